@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.16)
+project(pcl_spnerf VERSION 0.1.0 LANGUAGES CXX C)
+
+# ---------------------------------------------------------------------------
+# Options
+# ---------------------------------------------------------------------------
+option(PCL_SPNERF_BUILD_TESTS      "Build the GoogleTest suite"               ON)
+option(PCL_SPNERF_BUILD_APPS       "Build the command-line apps"              ON)
+option(PCL_SPNERF_BUILD_BENCHMARKS "Build the Google Benchmark targets"       ON)
+option(PCL_SPNERF_BUILD_EXAMPLES   "Build the examples in-tree"               ON)
+option(PCL_SPNERF_WITH_CUDA        "Build the optional CUDA backend"          OFF)
+option(PCL_SPNERF_NATIVE           "Optimise for the build machine (-march=native)" ON)
+set(PCL_SPNERF_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
+    "Folder holding the shared real data and oracle fixtures (data/, fixtures/)")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
+include(PclSpnerfDependencies)
+include(PclSpnerfCompileOptions)
+
+add_subdirectory(pcl_spnerf)
+if(PCL_SPNERF_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+if(PCL_SPNERF_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PCL_SPNERF_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+if(PCL_SPNERF_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+# ---------------------------------------------------------------------------
+# Install + package config: find_package(pcl_spnerf) / pcl_spnerf::pcl_spnerf
+# ---------------------------------------------------------------------------
+include(CMakePackageConfigHelpers)
+install(EXPORT pcl_spnerfTargets NAMESPACE pcl_spnerf::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_spnerf)
+configure_package_config_file(cmake/pcl_spnerfConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/pcl_spnerfConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_spnerf)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pcl_spnerfConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pcl_spnerfConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/pcl_spnerfConfigVersion.cmake
+              cmake/PclSpnerfFindPCL.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_spnerf)

@@ -1,0 +1,13 @@
+# One executable per apps/pcl_spnerf_*.cpp. Shared CLI helpers live in apps/common/.
+file(GLOB PCL_SPNERF_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pcl_spnerf_*.cpp)
+file(GLOB PCL_SPNERF_APP_COMMON CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/common/*.cpp)
+add_library(pcl_spnerf_app_common STATIC ${PCL_SPNERF_APP_COMMON})
+target_include_directories(pcl_spnerf_app_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(pcl_spnerf_app_common PUBLIC pcl_spnerf PRIVATE pcl_spnerf_warnings)
+foreach(src ${PCL_SPNERF_APP_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE pcl_spnerf pcl_spnerf_app_common pcl_spnerf_warnings)
+  target_compile_options(${name} PRIVATE ${PCL_SPNERF_ARCH_FLAGS})
+  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endforeach()

@@ -1,0 +1,73 @@
+#include "common/app_main.h"
+
+#include <pcl/spnerf/common/error.h>
+
+#include <omp.h>
+
+#include <fstream>
+#include <iostream>
+#include <new>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace app
+{
+int
+run (const std::string& name, int argc, char** argv,
+     const std::function<int (CLI::App&, int, char**)>& body)
+{
+  CLI::App cli;
+  cli.name (name);
+  try {
+    return body (cli, argc, argv);
+  }
+  catch (const CLI::CallForHelp&) {
+    std::cout << cli.help ();
+    return kExitOk;
+  }
+  catch (const CLI::CallForAllHelp&) {
+    std::cout << cli.help ("", CLI::AppFormatMode::All);
+    return kExitOk;
+  }
+  catch (const CLI::ParseError& e) {
+    std::cerr << name << ": error: " << e.what () << "\n"
+              << "Run with --help for usage.\n";
+    return kExitBadInput;
+  }
+  catch (const InputError& e) {
+    std::cerr << name << ": error: " << e.what () << "\n";
+    return kExitBadInput;
+  }
+  catch (const std::bad_alloc&) {
+    std::cerr << name << ": error: out of memory\n";
+    return kExitFailure;
+  }
+  catch (const std::exception& e) {
+    std::cerr << name << ": error: " << e.what () << "\n";
+    return kExitFailure;
+  }
+}
+
+void
+setThreads (int threads)
+{
+  if (threads > 0)
+    omp_set_num_threads (threads);
+}
+
+double
+peakMemoryMiB ()
+{
+  std::ifstream is ("/proc/self/status");
+  std::string line;
+  while (std::getline (is, line))
+    if (line.rfind ("VmHWM:", 0) == 0)
+      return std::stod (line.substr (6)) / 1024.0;
+  return 0.0;
+}
+
+} // namespace app
+} // namespace spnerf
+} // namespace pcl

@@ -1,0 +1,26 @@
+# The pcl_spnerf library. Sources are collected per module folder (src/<module>/*.cpp) so that
+# modules can be added without touching this file. Headers live in include/pcl/spnerf/.
+file(GLOB_RECURSE PCL_SPNERF_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB_RECURSE PCL_SPNERF_HEADERS CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/include/pcl/spnerf/*.h ${CMAKE_CURRENT_SOURCE_DIR}/include/pcl/spnerf/*.hpp)
+
+add_library(pcl_spnerf ${PCL_SPNERF_SOURCES} ${PCL_SPNERF_HEADERS})
+add_library(pcl_spnerf::pcl_spnerf ALIAS pcl_spnerf)
+target_include_directories(pcl_spnerf PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(pcl_spnerf SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
+target_include_directories(pcl_spnerf SYSTEM PRIVATE ${STB_INCLUDE_DIR}
+  ${CMAKE_CURRENT_SOURCE_DIR}/../third_party)
+target_compile_definitions(pcl_spnerf PUBLIC ${PCL_DEFINITIONS})
+target_link_libraries(pcl_spnerf
+  PUBLIC ${PCL_LIBRARIES} Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE ZLIB::ZLIB PkgConfig::RE2 $<BUILD_INTERFACE:pcl_spnerf_warnings>)
+target_compile_options(pcl_spnerf PRIVATE ${PCL_SPNERF_ARCH_FLAGS})
+set_target_properties(pcl_spnerf PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+
+install(TARGETS pcl_spnerf EXPORT pcl_spnerfTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

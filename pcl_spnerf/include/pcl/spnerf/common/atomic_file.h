@@ -1,0 +1,71 @@
+/*
+ * pcl_spnerf — crash-safe output files: write to a temporary name, then rename.
+ */
+#pragma once
+
+#include <functional>
+#include <ostream>
+#include <string>
+
+namespace pcl
+{
+namespace spnerf
+{
+/** \brief A file that appears under its final name only once it is complete.
+  *
+  * Writers write to tmpPath() (same directory, so the rename is atomic on POSIX), then call
+  * commit(), which flushes the data to disk and renames it over the final path. If the
+  * object is destroyed without commit() (an exception, an early return), the temporary file
+  * is removed, so no partial output is ever left under the final name.
+  */
+class AtomicFile
+{
+public:
+  explicit AtomicFile (std::string path);
+  ~AtomicFile ();
+  AtomicFile (const AtomicFile&) = delete;
+  AtomicFile& operator= (const AtomicFile&) = delete;
+
+  /** \brief The temporary path to write to (".<name>.tmp.<pid>.<n>" beside the target). */
+  const std::string& tmpPath () const { return tmp_; }
+  /** \brief The final path. */
+  const std::string& path () const { return path_; }
+  /** \brief fsync the temporary file and rename it to the final path (throws on failure). */
+  void commit ();
+
+private:
+  std::string path_;
+  std::string tmp_;
+  bool committed_ = false;
+};
+
+/** \brief Writes a file atomically through a std::ostream callback (binary mode).
+  * \param[in] path final file name
+  * \param[in] writer fills the stream; an exception aborts and removes the temporary file
+  */
+void
+writeFileAtomic (const std::string& path, const std::function<void (std::ostream&)>& writer);
+
+/** \brief Writes a string to a file atomically. */
+void
+writeTextFileAtomic (const std::string& path, const std::string& text);
+
+/** \brief Reads a whole file into a string; throws InputError naming the file when it cannot
+  * be opened or read, or is larger than max_bytes. */
+std::string
+readFile (const std::string& path, std::size_t max_bytes = std::size_t (1) << 34);
+
+/** \brief True when the path exists and is a regular file. */
+bool
+isRegularFile (const std::string& path);
+
+/** \brief True when the path exists and is a directory. */
+bool
+isDirectory (const std::string& path);
+
+/** \brief Size of a file in bytes (throws InputError if it does not exist). */
+std::size_t
+fileSize (const std::string& path);
+
+} // namespace spnerf
+} // namespace pcl

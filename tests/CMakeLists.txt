@@ -1,0 +1,30 @@
+# One GoogleTest executable per tests/test_*.cpp; each links the library and gtest_main.
+# Test data: PCL_SPNERF_SHARED_DIR (../shared by default) and tests/data (in the repo).
+include(GoogleTest)
+file(GLOB PCL_SPNERF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_library(pcl_spnerf_test_util STATIC ${CMAKE_CURRENT_SOURCE_DIR}/util/test_util.cpp)
+target_include_directories(pcl_spnerf_test_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(pcl_spnerf_test_util PUBLIC pcl_spnerf GTest::gtest)
+target_compile_definitions(pcl_spnerf_test_util PUBLIC
+  PCL_SPNERF_SHARED_DIR="${PCL_SPNERF_SHARED_DIR}"
+  PCL_SPNERF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  PCL_SPNERF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PCL_SPNERF_BINARY_DIR="${PROJECT_BINARY_DIR}")
+foreach(src ${PCL_SPNERF_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE pcl_spnerf_test_util GTest::gtest_main pcl_spnerf_warnings)
+  target_compile_options(${name} PRIVATE ${PCL_SPNERF_ARCH_FLAGS})
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endforeach()
+
+# Shell-level tests of the apps (exit codes, outputs, no partial files).
+file(GLOB PCL_SPNERF_APP_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_*.sh)
+foreach(script ${PCL_SPNERF_APP_TESTS})
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME app_${name} COMMAND bash ${script}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(app_${name} PROPERTIES TIMEOUT 900 ENVIRONMENT
+    "BIN=${PROJECT_BINARY_DIR}/apps;SHARED=${PCL_SPNERF_SHARED_DIR};SRC=${PROJECT_SOURCE_DIR};DATA=${CMAKE_CURRENT_SOURCE_DIR}/data")
+endforeach()

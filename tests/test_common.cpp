@@ -1,0 +1,57 @@
+#include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/error.h>
+
+#include "util/test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+using namespace pcl::spnerf;
+
+TEST (AtomicFile, AppearsOnlyAfterCommit)
+{
+  const std::string dir = test::makeTempDir ("atomic");
+  const std::string path = dir + "/out.txt";
+  {
+    AtomicFile f (path);
+    std::ofstream (f.tmpPath ()) << "hello";
+    EXPECT_FALSE (isRegularFile (path));
+    f.commit ();
+  }
+  EXPECT_TRUE (isRegularFile (path));
+  EXPECT_EQ (readFile (path), "hello");
+}
+
+TEST (AtomicFile, ExceptionLeavesPreviousFileAndNoTemp)
+{
+  const std::string dir = test::makeTempDir ("atomic");
+  const std::string path = dir + "/out.txt";
+  writeTextFileAtomic (path, "old");
+  EXPECT_THROW (writeFileAtomic (path,
+                                 [] (std::ostream& os) {
+                                   os << "partial";
+                                   throw std::runtime_error ("boom");
+                                 }),
+                std::runtime_error);
+  EXPECT_EQ (readFile (path), "old");
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator (dir)) {
+    (void)e;
+    ++n;
+  }
+  EXPECT_EQ (n, 1) << "temporary file left behind";
+}
+
+TEST (ReadFile, MissingFileNamesTheFile)
+{
+  try {
+    readFile ("/nonexistent/dir/file.bin");
+    FAIL () << "no exception";
+  }
+  catch (const InputError& e) {
+    EXPECT_NE (std::string (e.what ()).find ("/nonexistent/dir/file.bin"), std::string::npos);
+  }
+}
