@@ -1,0 +1,281 @@
+#include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/io/image.h>
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+
+#define STB_IMAGE_STATIC
+#define STB_IMAGE_IMPLEMENTATION
+#define STBI_NO_GIF
+#define STBI_NO_PSD
+#define STBI_NO_PIC
+#define STBI_NO_PNM
+#define STBI_NO_HDR
+#define STBI_FAILURE_USERMSG
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wunused-function"
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+#pragma GCC diagnostic ignored "-Wsign-compare"
+#pragma GCC diagnostic ignored "-Wimplicit-fallthrough"
+#endif
+#include <stb/stb_image.h>
+#define STB_IMAGE_WRITE_STATIC
+#define STB_IMAGE_WRITE_IMPLEMENTATION
+#include <stb/stb_image_write.h>
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace
+{
+constexpr std::size_t kMaxImageFileBytes = std::size_t (1) << 31;
+
+bool
+isPNG (const std::string& b)
+{
+  return b.size () >= 8 && std::memcmp (b.data (), "\x89PNG\r\n\x1a\n", 8) == 0;
+}
+
+bool
+isJPEG (const std::string& b)
+{
+  return b.size () >= 3 && static_cast<unsigned char> (b[0]) == 0xFF &&
+         static_cast<unsigned char> (b[1]) == 0xD8;
+}
+
+/** stb_image silently decodes truncated JPEG/PNG streams into partly grey images; refuse
+  * files whose end marker is missing instead. */
+void
+checkComplete (const std::string& bytes, const std::string& path)
+{
+  if (isPNG (bytes)) {
+    // The IEND chunk: length 0, type "IEND", CRC AE 42 60 82. Allow trailing garbage.
+    if (bytes.find (std::string ("IEND\xAE\x42\x60\x82", 8)) == std::string::npos)
+      throw InputError (path, "truncated PNG (no IEND chunk)");
+  }
+  else if (isJPEG (bytes)) {
+    const std::size_t tail = std::min<std::size_t> (bytes.size (), 4096);
+    const std::string end = bytes.substr (bytes.size () - tail);
+    if (end.find ("\xFF\xD9") == std::string::npos)
+      throw InputError (path, "truncated JPEG (no end-of-image marker)");
+  }
+}
+
+struct Decoded
+{
+  int w = 0, h = 0, c = 0;
+  bool is16 = false;
+  std::string bytes;
+};
+
+Decoded
+inspect (const std::string& path)
+{
+  Decoded d;
+  d.bytes = readFile (path, kMaxImageFileBytes);
+  if (d.bytes.empty ())
+    throw InputError (path, "empty image file");
+  const auto* buf = reinterpret_cast<const stbi_uc*> (d.bytes.data ());
+  const int len = static_cast<int> (d.bytes.size ());
+  if (!stbi_info_from_memory (buf, len, &d.w, &d.h, &d.c))
+    throw InputError (path, std::string ("not a readable image (") + stbi_failure_reason () + ")");
+  if (d.w <= 0 || d.h <= 0 || std::size_t (d.w) * std::size_t (d.h) > kMaxImagePixels)
+    throw InputError (path, "image size " + std::to_string (d.w) + "x" + std::to_string (d.h) +
+                                " is out of range (limit " + std::to_string (kMaxImagePixels) + " pixels)");
+  d.is16 = stbi_is_16_bit_from_memory (buf, len) != 0;
+  checkComplete (d.bytes, path);
+  return d;
+}
+} // namespace
+
+void
+readImageInfo (const std::string& path, int& width, int& height, int& channels, int& bits)
+{
+  Decoded d = inspect (path);
+  width = d.w;
+  height = d.h;
+  channels = d.c;
+  bits = d.is16 ? 16 : 8;
+}
+
+ImageRGB8
+readImageRGB8 (const std::string& path)
+{
+  Decoded d = inspect (path);
+  if (d.is16)
+    throw InputError (path, "expected an 8-bit colour image, found a 16-bit image");
+  int w, h, c;
+  stbi_uc* px = stbi_load_from_memory (reinterpret_cast<const stbi_uc*> (d.bytes.data ()),
+                                       static_cast<int> (d.bytes.size ()), &w, &h, &c, 3);
+  if (!px)
+    throw InputError (path, std::string ("cannot decode image (") + stbi_failure_reason () + ")");
+  ImageRGB8 img;
+  img.width = w;
+  img.height = h;
+  img.data.assign (px, px + std::size_t (w) * h * 3);
+  stbi_image_free (px);
+  return img;
+}
+
+ImageGray16
+readImageGray16 (const std::string& path)
+{
+  Decoded d = inspect (path);
+  if (!isPNG (d.bytes))
+    throw InputError (path, "expected a 16-bit single-channel PNG, found another format");
+  if (!d.is16)
+    throw InputError (path, "expected a 16-bit single-channel PNG, found an 8-bit image");
+  if (d.c != 1)
+    throw InputError (path, "expected a 16-bit single-channel PNG, found " + std::to_string (d.c) +
+                                " channels");
+  int w, h, c;
+  stbi_us* px = stbi_load_16_from_memory (reinterpret_cast<const stbi_uc*> (d.bytes.data ()),
+                                          static_cast<int> (d.bytes.size ()), &w, &h, &c, 1);
+  if (!px)
+    throw InputError (path, std::string ("cannot decode PNG (") + stbi_failure_reason () + ")");
+  ImageGray16 img;
+  img.width = w;
+  img.height = h;
+  img.data.assign (px, px + std::size_t (w) * h);
+  stbi_image_free (px);
+  return img;
+}
+
+DepthImage
+readDepthPNG (const std::string& path, float scale)
+{
+  if (!(scale > 0.f))
+    throw InputError (path, "depth scale must be positive");
+  const ImageGray16 raw = readImageGray16 (path);
+  DepthImage d (raw.width, raw.height, 0.f);
+  const float inv = 1.f / scale;
+  for (std::size_t i = 0; i < raw.data.size (); ++i)
+    d.data[i] = raw.data[i] == 0 ? 0.f : float (raw.data[i]) * inv;
+  return d;
+}
+
+// ---------------------------------------------------------------------------------------
+// PNG encoder (zlib), 8/16 bit. Rows use the "Sub" filter, which compresses depth maps
+// and renders well without a per-row filter search.
+// ---------------------------------------------------------------------------------------
+namespace
+{
+void
+put32 (std::vector<std::uint8_t>& out, std::uint32_t v)
+{
+  out.push_back (std::uint8_t (v >> 24));
+  out.push_back (std::uint8_t (v >> 16));
+  out.push_back (std::uint8_t (v >> 8));
+  out.push_back (std::uint8_t (v));
+}
+
+void
+chunk (std::vector<std::uint8_t>& out, const char* type, const std::uint8_t* data, std::size_t n)
+{
+  put32 (out, std::uint32_t (n));
+  const std::size_t start = out.size ();
+  out.insert (out.end (), type, type + 4);
+  if (n)
+    out.insert (out.end (), data, data + n);
+  const uLong crc = crc32 (0L, out.data () + start, uInt (n + 4));
+  put32 (out, std::uint32_t (crc));
+}
+} // namespace
+
+std::vector<std::uint8_t>
+encodePNG (const void* pixels, int width, int height, int channels, int bit_depth)
+{
+  if (width <= 0 || height <= 0 || (channels != 1 && channels != 3 && channels != 4) ||
+      (bit_depth != 8 && bit_depth != 16))
+    throw std::invalid_argument ("encodePNG: unsupported image layout");
+  const std::size_t bpp = std::size_t (channels) * (bit_depth / 8);
+  const std::size_t stride = bpp * width;
+  std::vector<std::uint8_t> raw ((stride + 1) * height);
+  std::vector<std::uint8_t> row (stride);
+  for (int y = 0; y < height; ++y) {
+    if (bit_depth == 8)
+      std::memcpy (row.data (), static_cast<const std::uint8_t*> (pixels) + stride * y, stride);
+    else {
+      const std::uint16_t* src = static_cast<const std::uint16_t*> (pixels) + std::size_t (width) * channels * y;
+      for (std::size_t i = 0; i < std::size_t (width) * channels; ++i) {
+        row[2 * i] = std::uint8_t (src[i] >> 8);
+        row[2 * i + 1] = std::uint8_t (src[i] & 0xFF);
+      }
+    }
+    std::uint8_t* dst = &raw[(stride + 1) * y];
+    dst[0] = 1; // Sub filter
+    for (std::size_t i = 0; i < stride; ++i)
+      dst[1 + i] = std::uint8_t (row[i] - (i >= bpp ? row[i - bpp] : 0));
+  }
+  uLongf zlen = compressBound (uLong (raw.size ()));
+  std::vector<std::uint8_t> z (zlen);
+  if (compress2 (z.data (), &zlen, raw.data (), uLong (raw.size ()), 6) != Z_OK)
+    throw std::runtime_error ("encodePNG: zlib compression failed");
+  std::vector<std::uint8_t> out = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  std::uint8_t ihdr[13];
+  const std::uint32_t w = width, h = height;
+  ihdr[0] = w >> 24; ihdr[1] = w >> 16; ihdr[2] = w >> 8; ihdr[3] = w;
+  ihdr[4] = h >> 24; ihdr[5] = h >> 16; ihdr[6] = h >> 8; ihdr[7] = h;
+  ihdr[8] = std::uint8_t (bit_depth);
+  ihdr[9] = channels == 1 ? 0 : channels == 3 ? 2 : 6;
+  ihdr[10] = ihdr[11] = ihdr[12] = 0;
+  chunk (out, "IHDR", ihdr, 13);
+  chunk (out, "IDAT", z.data (), zlen);
+  chunk (out, "IEND", nullptr, 0);
+  return out;
+}
+
+namespace
+{
+void
+writeBytes (const std::string& path, const std::vector<std::uint8_t>& bytes)
+{
+  writeFileAtomic (path, [&] (std::ostream& os) {
+    os.write (reinterpret_cast<const char*> (bytes.data ()), std::streamsize (bytes.size ()));
+  });
+}
+} // namespace
+
+void
+writePNG (const std::string& path, const ImageRGB8& img)
+{
+  writeBytes (path, encodePNG (img.data.data (), img.width, img.height, 3, 8));
+}
+
+void
+writePNG (const std::string& path, const ImageGray8& img)
+{
+  writeBytes (path, encodePNG (img.data.data (), img.width, img.height, 1, 8));
+}
+
+void
+writePNG (const std::string& path, const ImageGray16& img)
+{
+  writeBytes (path, encodePNG (img.data.data (), img.width, img.height, 1, 16));
+}
+
+void
+writeJPEG (const std::string& path, const ImageRGB8& img, int quality)
+{
+  std::vector<std::uint8_t> bytes;
+  auto sink = [] (void* ctx, void* data, int size) {
+    auto* v = static_cast<std::vector<std::uint8_t>*> (ctx);
+    v->insert (v->end (), static_cast<std::uint8_t*> (data), static_cast<std::uint8_t*> (data) + size);
+  };
+  if (!stbi_write_jpg_to_func (sink, &bytes, img.width, img.height, 3, img.data.data (),
+                               std::clamp (quality, 1, 100)))
+    throw std::runtime_error (path + ": JPEG encoding failed");
+  writeBytes (path, bytes);
+}
+
+} // namespace spnerf
+} // namespace pcl

@@ -1,0 +1,121 @@
+#include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/io/ply.h>
+
+#include "util/test_util.h"
+
+#include <gtest/gtest.h>
+
+using namespace pcl::spnerf;
+
+namespace
+{
+void
+expectInputError (const std::string& bytes, const std::string& needle)
+{
+  try {
+    io::parsePly (bytes, "bad.ply");
+    FAIL () << "no exception for: " << needle;
+  }
+  catch (const InputError& e) {
+    const std::string msg = e.what ();
+    EXPECT_NE (msg.find ("bad.ply"), std::string::npos) << msg;
+    EXPECT_NE (msg.find (needle), std::string::npos) << msg;
+  }
+}
+} // namespace
+
+TEST (Ply, ReadsFixtureMesh)
+{
+  const io::PlyMesh m = io::readPly (test::sharedPath ("fixtures/superpoints/room.ply"));
+  EXPECT_EQ (m.positions.size (), 14930u);
+  EXPECT_EQ (m.triangles.size (), 29648u);
+  EXPECT_TRUE (m.normals.empty ());
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k)
+      ASSERT_LT (t[k], 14930);
+}
+
+TEST (Ply, ReadsRealCloudWithNormalsAndColors)
+{
+  const io::PlyMesh m = io::readPly (test::sharedPath ("data/icl_livingroom/points.ply"));
+  EXPECT_EQ (m.positions.size (), 207928u);
+  ASSERT_EQ (m.normals.size (), m.positions.size ());
+  ASSERT_EQ (m.colors.size (), m.positions.size ());
+  // Bounds stated in the data README: x -1.59..2.37, y -1.21..0.43, z 0.78..2.72 m.
+  Eigen::Vector3f lo = m.positions[0], hi = m.positions[0];
+  for (const auto& p : m.positions) {
+    lo = lo.cwiseMin (p);
+    hi = hi.cwiseMax (p);
+  }
+  EXPECT_NEAR (lo.x (), -1.59, 0.01);
+  EXPECT_NEAR (hi.x (), 2.37, 0.01);
+  EXPECT_NEAR (lo.z (), 0.78, 0.01);
+  EXPECT_NEAR (hi.z (), 2.72, 0.01);
+  EXPECT_NEAR (m.normals[123].norm (), 1.0, 1e-3);
+}
+
+TEST (Ply, DoublePrecisionFragment)
+{
+  const io::PlyMesh m =
+      io::readPly (test::sharedPath ("data/icl_livingroom/test_fragments/fragment_002.ply"));
+  EXPECT_EQ (m.positions.size (), 112698u);
+  EXPECT_EQ (m.colors.size (), 112698u);
+}
+
+TEST (Ply, RoundTripBinaryAndAscii)
+{
+  io::PlyMesh m;
+  for (int i = 0; i < 5; ++i) {
+    m.positions.emplace_back (float (i), 0.5f * i, -1.f * i);
+    m.normals.emplace_back (0.f, 0.f, 1.f);
+    m.colors.push_back ({std::uint8_t (10 * i), 20, 30});
+    m.labels.push_back (i - 1);
+  }
+  m.extra["confidence"] = {0.1f, 0.2f, 0.3f, 0.4f, 0.5f};
+  m.triangles.push_back ({0, 1, 2});
+  m.triangles.push_back ({2, 3, 4});
+  const std::string dir = test::makeTempDir ("ply");
+  for (bool binary : {true, false}) {
+    io::PlyWriteOptions o;
+    o.binary = binary;
+    const std::string p = dir + (binary ? "/b.ply" : "/a.ply");
+    io::writePly (p, m, o);
+    const io::PlyMesh r = io::readPly (p);
+    ASSERT_EQ (r.positions.size (), 5u);
+    EXPECT_EQ (r.positions[3], m.positions[3]);
+    EXPECT_EQ (r.normals[4], m.normals[4]);
+    EXPECT_EQ (r.colors[2], m.colors[2]);
+    EXPECT_EQ (r.labels, m.labels);
+    ASSERT_EQ (r.triangles.size (), 2u);
+    EXPECT_EQ (r.triangles[1], m.triangles[1]);
+    ASSERT_EQ (r.extra.count ("confidence"), 1u);
+    EXPECT_FLOAT_EQ (r.extra.at ("confidence")[4], 0.5f);
+  }
+}
+
+TEST (Ply, BadInputsGiveClearErrors)
+{
+  expectInputError ("hello", "not a PLY file");
+  expectInputError ("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n", "end_header");
+  expectInputError ("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n",
+                    "no x/y/z");
+  const std::string hdr = "ply\nformat binary_little_endian 1.0\nelement vertex 1000000\n"
+                          "property float x\nproperty float y\nproperty float z\nend_header\n";
+  expectInputError (hdr + std::string (100, '\0'), "more than the file can hold");
+  const std::string tri = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                          "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                          "0 0 0\n1 0 0\n0 1 0\n";
+  expectInputError (tri + "3 0 1 7\n", "references vertex 7");
+  expectInputError (tri + "4 0 1 2 0\n", "only triangle meshes");
+  expectInputError (tri + "3 0 1\n", "ends early");
+  expectInputError (tri.substr (0, tri.size () - 6), "truncated");
+  EXPECT_THROW (io::readPly ("/nonexistent.ply"), InputError);
+}
+
+TEST (Ply, TruncatedBinaryFixture)
+{
+  std::string bytes = readFile (test::sharedPath ("fixtures/superpoints/room.ply"));
+  bytes.resize (bytes.size () - 7);
+  expectInputError (bytes, "truncated");
+}
