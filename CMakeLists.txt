@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.16)
 project(pcl_spnerf VERSION 0.1.0 LANGUAGES CXX C)
+include(GNUInstallDirs)
 
 # ---------------------------------------------------------------------------
 # Options
@@ -10,6 +11,7 @@ option(PCL_SPNERF_BUILD_BENCHMARKS "Build the Google Benchmark targets"       ON
 option(PCL_SPNERF_BUILD_EXAMPLES   "Build the examples in-tree"               ON)
 option(PCL_SPNERF_WITH_CUDA        "Build the optional CUDA backend"          OFF)
 option(PCL_SPNERF_NATIVE           "Optimise for the build machine (-march=native)" ON)
+option(BUILD_SHARED_LIBS           "Build libpcl_spnerf as a shared library"  ON)
 set(PCL_SPNERF_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
     "Folder holding the shared real data and oracle fixtures (data/, fixtures/)")
 
@@ -22,9 +24,10 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Installed apps find libpcl_spnerf in ../lib.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
-include(GNUInstallDirs)
 include(PclSpnerfDependencies)
 include(PclSpnerfCompileOptions)
 

@@ -12,7 +12,12 @@ target_include_directories(pcl_spnerf PUBLIC
 target_include_directories(pcl_spnerf SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_include_directories(pcl_spnerf SYSTEM PRIVATE ${STB_INCLUDE_DIR}
   ${CMAKE_CURRENT_SOURCE_DIR}/../third_party)
-target_compile_definitions(pcl_spnerf PUBLIC ${PCL_DEFINITIONS})
+# Debian's PCL (and every library a user may link beside us) is built without -march=native,
+# where Eigen aligns fixed-size types to 16 bytes. With AVX/AVX-512 enabled Eigen would align
+# e.g. Matrix4f to 32/64 bytes and the layout of structs holding Eigen members (PCL point
+# clouds, our Frame) would differ between translation units. Pin the alignment for the library
+# and everything that links it, so -march=native stays an optimisation and not an ABI change.
+target_compile_definitions(pcl_spnerf PUBLIC ${PCL_DEFINITIONS} EIGEN_MAX_ALIGN_BYTES=16)
 target_link_libraries(pcl_spnerf
   PUBLIC ${PCL_LIBRARIES} Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE ZLIB::ZLIB PkgConfig::RE2 $<BUILD_INTERFACE:pcl_spnerf_warnings>)

@@ -351,3 +351,36 @@ TEST (LabelFiles, ReplicaGroundTruthAndClassNames)
   writeTextFileAtomic (dir + "/l.txt", "1\n2\nx3\n");
   expectInputError ([&] { io::readLabelFile (dir + "/l.txt"); }, "l.txt", "line 3");
 }
+
+// ---------------------------------------------------------------------------------------
+// ScanNet export layout (tests/data/scannet_mini, made from ICL frames 0, 5, 10).
+TEST (ScanNet, MiniFixtureKnownValuesAndDepthCheck)
+{
+  const io::Scene s = io::loadScene (test::testDataPath ("scannet_mini/scene0000_00"), io::DatasetFormat::ScanNet);
+  ASSERT_EQ (s.images.size (), 3u);
+  const Frame& f = s.images.frame (1);
+  EXPECT_EQ (f.camera.width, 320);
+  EXPECT_FLOAT_EQ (f.camera.fx, 262.5f);
+  EXPECT_FLOAT_EQ (f.camera.cx, 159.5f);
+  EXPECT_EQ (f.depth_camera.width, 160);
+  EXPECT_FLOAT_EQ (f.depth_camera.cx, 79.375f);
+  const io::Scene icl = io::loadScene (kICL, io::DatasetFormat::ICL);
+  EXPECT_TRUE (f.c2w.isApprox (icl.images.frame (5).c2w, 1e-6f));
+  // Depth is resampled to the colour camera: pixel (160, 120) of the colour image sees the
+  // ICL depth pixel (320, 240) up to the nearest-neighbour grid of the depth image.
+  const DepthImage d = s.images.loadDepth (0);
+  EXPECT_EQ (d.width, 320);
+  EXPECT_NEAR (d.at (160, 120), icl.images.loadDepth (0).at (320, 240), 0.02);
+  EXPECT_LT (io::depthReprojectionError (s.images, {{0, 1}, {1, 2}, {0, 2}}, 2), 0.01);
+  EXPECT_FALSE (s.mesh_path.empty ());
+  EXPECT_FALSE (s.point_labels_path.empty ());
+}
+
+TEST (ScanNet, MissingPoseIsAnError)
+{
+  const std::string dir = test::makeTempDir ("scannet_bad");
+  fs::copy (test::testDataPath ("scannet_mini/scene0000_00"), dir + "/scene0000_00", fs::copy_options::recursive);
+  fs::remove (dir + "/scene0000_00/pose/2.txt");
+  expectInputError ([&] { io::loadScene (dir + "/scene0000_00", io::DatasetFormat::ScanNet); }, "pose/2.txt",
+                    "missing pose");
+}
