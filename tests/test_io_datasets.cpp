@@ -2,6 +2,7 @@
 // plus nerfstudio / COLMAP files derived from them, and every bad-input case.
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/eval/label_io.h>
 #include <pcl/spnerf/io/dataset.h>
 #include <pcl/spnerf/io/image.h>
 
@@ -342,14 +343,14 @@ TEST (BadInput, DepthWithWrongBitDepth)
 
 TEST (LabelFiles, ReplicaGroundTruthAndClassNames)
 {
-  const auto labels = io::readLabelFile (test::sharedPath ("data/replica_labels/semantic_labels_room0.txt"));
+  const auto labels = eval::readLabelFile (test::sharedPath ("data/replica_labels/semantic_labels_room0.txt"));
   EXPECT_EQ (labels.size (), 954492u);
   const auto names = io::readClassNames (test::sharedPath ("data/replica_labels/replica_class_id_to_names.txt"));
   ASSERT_EQ (names.size (), 52u);
   EXPECT_EQ (names[0], "undefined");
   const std::string dir = test::makeTempDir ("labels");
   writeTextFileAtomic (dir + "/l.txt", "1\n2\nx3\n");
-  expectInputError ([&] { io::readLabelFile (dir + "/l.txt"); }, "l.txt", "line 3");
+  expectInputError ([&] { eval::readLabelFile (dir + "/l.txt"); }, "l.txt", "line 3");
 }
 
 // ---------------------------------------------------------------------------------------

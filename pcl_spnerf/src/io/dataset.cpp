@@ -181,43 +181,6 @@ parseMatrix4 (const std::string& text, const std::string& name)
   return poseFromRowMajor (v.data ());
 }
 
-std::vector<int>
-readLabelFile (const std::string& path)
-{
-  const std::string text = readFile (path);
-  std::vector<int> labels;
-  labels.reserve (text.size () / 2);
-  std::size_t lineno = 0, pos = 0;
-  while (pos < text.size ()) {
-    std::size_t end = text.find ('\n', pos);
-    if (end == std::string::npos)
-      end = text.size ();
-    ++lineno;
-    const char* b = text.data () + pos;
-    const char* e = text.data () + end;
-    while (b < e && (*b == ' ' || *b == '\t'))
-      ++b;
-    while (e > b && (e[-1] == ' ' || e[-1] == '\t' || e[-1] == '\r'))
-      --e;
-    if (b == e) {
-      // blank line: only allowed at the end
-      const std::size_t rest = text.find_first_not_of (" \t\r\n", end);
-      if (rest != std::string::npos)
-        throw InputError (path, "line " + std::to_string (lineno) + ": empty line inside the label list");
-      break;
-    }
-    char* stop = nullptr;
-    const std::string tok (b, e);
-    const long v = std::strtol (tok.c_str (), &stop, 10);
-    if (*stop != '\0' || v < -2147483647L || v > 2147483647L)
-      throw InputError (path, "line " + std::to_string (lineno) + ": not an integer label: '" +
-                                  tok.substr (0, 20) + "'");
-    labels.push_back (int (v));
-    pos = end + 1;
-  }
-  return labels;
-}
-
 std::vector<std::string>
 readClassNames (const std::string& path)
 {

@@ -87,11 +87,7 @@ std::vector<Pose> parseTrajectoryLog (const std::string& text, const std::string
 Eigen::Matrix4f parseMatrix4 (const std::string& text, const std::string& name);
 ///@}
 
-/** \brief Reads one integer label per line (Replica GT of OpenNeRF, ScanNet exports).
-  * Blank trailing lines are ignored; anything else that is not an integer is an InputError
-  * naming the file and the line. */
-std::vector<int>
-readLabelFile (const std::string& path);
+/* Per-point label files (one id per line) are read by eval::readLabelFile (pcl/spnerf/eval/label_io.h). */
 
 /** \brief Reads class names, one per line (a leading "<id> " column, as in OpenNeRF's
   * replica_class_id_to_names.txt, is accepted when every line has one). */
