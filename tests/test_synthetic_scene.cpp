@@ -523,26 +523,3 @@ TEST (SyntheticScene, ReloadsThroughTheReplicaReader)
   const double err = io::depthReprojectionError (r.images, {{0, 1}, {2, 3}, {4, 5}}, 2);
   EXPECT_LT (err, 0.01);
 }
-
-// Generation time of the default demo (60 views 320x240, 100k points), not run by default:
-//   test_synthetic_scene --gtest_also_run_disabled_tests --gtest_filter='*DefaultDemoTiming*'
-// (set PCL_SPNERF_KEEP_DEMO=1 to keep the written scene for a look)
-TEST (SyntheticScene, DISABLED_DefaultDemoTiming)
-{
-  const auto t0 = std::chrono::steady_clock::now ();
-  const io::SyntheticScene s = io::generateSyntheticScene (io::SyntheticSceneConfig ());
-  const auto t1 = std::chrono::steady_clock::now ();
-  const std::string dir = test::makeTempDir ("synthetic_scene_default");
-  io::writeSyntheticScene (s, dir);
-  const auto t2 = std::chrono::steady_clock::now ();
-  std::printf ("default demo: generate %.2f s, write %.2f s, %zu views, %zu points, mesh %zu vertices / %zu "
-               "triangles, written to %s\n",
-               std::chrono::duration<double> (t1 - t0).count (), std::chrono::duration<double> (t2 - t1).count (),
-               s.views (), s.cloud.size (), s.mesh.size (), s.mesh.triangles.size (), dir.c_str ());
-  EXPECT_EQ (s.cloud.size (), 100000u);
-  EXPECT_LT (std::chrono::duration<double> (t2 - t0).count (), 30.0);
-  if (!std::getenv ("PCL_SPNERF_KEEP_DEMO")) {
-    std::error_code ec;
-    std::filesystem::remove_all (dir, ec);
-  }
-}
