@@ -1,5 +1,5 @@
-# Warnings on, no fast-math (the superpoint port reproduces float32 results bit-exactly,
-# so no FMA contraction either: -ffp-contract=off).
+# Warnings on, no fast-math. GCC contracts a*b+c into FMA by default even with -std=c++17; the
+# superpoint port (bit-exact float32) disables it per file with #pragma GCC optimize("fp-contract=off").
 add_library(pcl_spnerf_warnings INTERFACE)
 target_compile_options(pcl_spnerf_warnings INTERFACE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wno-unused-parameter>

@@ -1,0 +1,203 @@
+/*
+ * pcl_spnerf — SupervoxelGraphCut template body (thin: the work is in superpoints/*.cpp).
+ */
+#pragma once
+
+#include <pcl/spnerf/supervoxel_graph_cut.h>
+
+#include <pcl/spnerf/common/error.h>
+
+#include <pcl/conversions.h>
+#include <pcl/console/print.h>
+
+#include <array>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace pcl
+{
+namespace spnerf
+{
+template <typename PointT, typename NormalT>
+void
+SupervoxelGraphCut<PointT, NormalT>::setMesh (const pcl::PolygonMesh& mesh)
+{
+  typename PointCloud::Ptr cloud (new PointCloud);
+  pcl::fromPCLPointCloud2 (mesh.cloud, *cloud);
+  this->setInputCloud (cloud);
+  polygons_ = mesh.polygons;
+}
+
+template <typename PointT, typename NormalT>
+void
+SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& clusters)
+{
+  clusters.clear ();
+  labels_.clear ();
+  used_normals_.clear ();
+  segment_count_ = 0;
+  invalid_count_ = 0;
+  times_ = superpoints::PhaseTimes ();
+
+  if (!input_)
+    throw InputError ("input cloud", "no input cloud was set");
+  if (input_->empty ())
+    throw InputError ("input cloud", "the cloud is empty");
+  if (!(options_.k_threshold > 0.0f) || !std::isfinite (options_.k_threshold))
+    throw InputError ("k_threshold", "must be a finite value > 0 (got " +
+                                         std::to_string (options_.k_threshold) + ")");
+  if (options_.max_segment_size < 0)
+    throw InputError ("max_segment_size", "must be >= 0 (0 = unlimited)");
+  if (!initCompute ())
+    throw InputError ("input cloud", "could not initialise the input (cloud or indices)");
+
+  const std::size_t n = input_->size ();
+  if (n > static_cast<std::size_t> (std::numeric_limits<std::int32_t>::max () - 1)) {
+    deinitCompute ();
+    throw InputError ("input cloud", "too many points (" + std::to_string (n) + ")");
+  }
+  if (normals_ && normals_->size () != n) {
+    deinitCompute ();
+    throw InputError ("normals", "has " + std::to_string (normals_->size ()) +
+                                     " normals for a cloud of " + std::to_string (n) + " points");
+  }
+
+  // Included and valid points.
+  std::vector<char> valid (n, 0);
+  for (const auto i : *indices_) {
+    if (i < 0 || static_cast<std::size_t> (i) >= n) {
+      deinitCompute ();
+      throw InputError ("indices", "index " + std::to_string (i) + " is outside the cloud of " +
+                                       std::to_string (n) + " points");
+    }
+    valid[i] = 1;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!valid[i])
+      continue;
+    const PointT& p = (*input_)[i];
+    if (!std::isfinite (p.x) || !std::isfinite (p.y) || !std::isfinite (p.z)) {
+      valid[i] = 0;
+      ++invalid_count_;
+    }
+  }
+
+  GraphType graph = graph_.graph;
+  if (graph == GraphType::Auto)
+    graph = polygons_.empty () ? GraphType::KNN : GraphType::Mesh;
+
+  std::vector<std::int32_t> roots (n, -1);
+  if (graph == GraphType::Mesh) {
+    if (polygons_.empty ()) {
+      deinitCompute ();
+      throw InputError ("polygons", "the mesh graph was selected but no polygons were given");
+    }
+    std::vector<float> xyz (3 * n, 0.0f);
+    for (std::size_t i = 0; i < n; ++i)
+      if (valid[i]) {
+        const PointT& p = (*input_)[i];
+        xyz[3 * i] = p.x;
+        xyz[3 * i + 1] = p.y;
+        xyz[3 * i + 2] = p.z;
+      }
+    std::vector<std::int32_t> tri;
+    tri.reserve (3 * polygons_.size ());
+    for (std::size_t f = 0; f < polygons_.size (); ++f) {
+      const auto& v = polygons_[f].vertices;
+      if (v.size () != 3) {
+        deinitCompute ();
+        throw InputError ("polygons", "polygon " + std::to_string (f) + " has " +
+                                          std::to_string (v.size ()) +
+                                          " vertices; only triangles are supported");
+      }
+      bool keep = true;
+      for (const auto idx : v) {
+        if (static_cast<std::size_t> (idx) >= n) {
+          deinitCompute ();
+          throw InputError ("polygons", "polygon " + std::to_string (f) + " has vertex index " +
+                                            std::to_string (idx) + " outside the cloud of " +
+                                            std::to_string (n) + " points");
+        }
+        keep = keep && valid[idx];
+      }
+      if (keep)
+        for (const auto idx : v)
+          tri.push_back (static_cast<std::int32_t> (idx));
+    }
+    roots = superpoints::segmentMesh (xyz.data (), n, tri.data (), tri.size () / 3, options_, &times_);
+    for (std::size_t i = 0; i < n; ++i)
+      if (!valid[i])
+        roots[i] = -1;
+  }
+  else {
+    std::vector<std::int32_t> map;
+    map.reserve (n);
+    for (std::size_t i = 0; i < n; ++i)
+      if (valid[i])
+        map.push_back (static_cast<std::int32_t> (i));
+    if (map.empty ()) {
+      deinitCompute ();
+      throw InputError ("input cloud", "no valid (finite, selected) points");
+    }
+    std::vector<float> xyz (3 * map.size ());
+    std::vector<float> nrm;
+    for (std::size_t j = 0; j < map.size (); ++j) {
+      const PointT& p = (*input_)[map[j]];
+      xyz[3 * j] = p.x;
+      xyz[3 * j + 1] = p.y;
+      xyz[3 * j + 2] = p.z;
+    }
+    if (normals_) {
+      nrm.resize (3 * map.size ());
+      for (std::size_t j = 0; j < map.size (); ++j) {
+        const NormalT& q = (*normals_)[map[j]];
+        nrm[3 * j] = q.normal_x;
+        nrm[3 * j + 1] = q.normal_y;
+        nrm[3 * j + 2] = q.normal_z;
+      }
+    }
+    std::vector<std::array<float, 3>> vp;
+    vp.reserve (viewpoints_.size ());
+    for (const auto& v : viewpoints_)
+      vp.push_back ({v.x (), v.y (), v.z ()});
+    superpoints::CloudGraphOptions g = graph_;
+    g.graph = graph;
+    superpoints::CloudSegmentation res;
+    try {
+      res = superpoints::segmentCloud (xyz.data (), map.size (), normals_ ? nrm.data () : nullptr,
+                                       vp, g, options_, &times_);
+    }
+    catch (...) {
+      deinitCompute ();
+      throw;
+    }
+    const float qnan = std::numeric_limits<float>::quiet_NaN ();
+    used_normals_.assign (n, Eigen::Vector3f (qnan, qnan, qnan));
+    for (std::size_t j = 0; j < map.size (); ++j) {
+      roots[map[j]] = map[res.roots[j]];
+      used_normals_[map[j]] =
+          Eigen::Vector3f (res.normals[3 * j], res.normals[3 * j + 1], res.normals[3 * j + 2]);
+    }
+  }
+
+  segment_count_ = superpoints::relabelContiguous (roots, labels_);
+  clusters.resize (static_cast<std::size_t> (segment_count_));
+  for (std::size_t i = 0; i < n; ++i)
+    if (labels_[i] >= 0)
+      clusters[labels_[i]].indices.push_back (static_cast<pcl::index_t> (i));
+  for (auto& c : clusters)
+    c.header = input_->header;
+
+  if (invalid_count_ > 0)
+    PCL_WARN ("[pcl::spnerf::SupervoxelGraphCut::segment] %zu point(s) with NaN/Inf coordinates "
+              "were skipped (label -1).\n",
+              invalid_count_);
+  deinitCompute ();
+}
+
+} // namespace spnerf
+} // namespace pcl
+
+
+

@@ -1,0 +1,214 @@
+/*
+ * pcl_spnerf — SupervoxelGraphCut: superpoints as produced by ScanNet's Segmentator.
+ */
+#pragma once
+
+#include <pcl/spnerf/superpoints/cloud_graph.h>
+#include <pcl/spnerf/superpoints/graph_cut.h>
+
+#include <pcl/PointIndices.h>
+#include <pcl/PolygonMesh.h>
+#include <pcl/Vertices.h>
+#include <pcl/pcl_base.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace pcl
+{
+namespace spnerf
+{
+/** \brief Superpoints by a normal-based Felzenszwalb–Huttenlocher graph cut (ScanNet's
+  * `Segmentator`, used for superpoints by SAI3D, SAM3D, OpenMask3D and SPNeRF).
+  *
+  * Mesh mode (polygons given): reproduces the reference exactly — vertex normals as the
+  * running mean of unit face normals, three directed edges per triangle, w = 1 - n_a.n_b
+  * (squared on convex edges), float32, libstdc++ std::sort, merge when w <= Int(C) + k/|C| on
+  * both sides, then a pass joining segments smaller than the minimum size.
+  *
+  * Point-cloud mode (no polygons): a kNN or radius graph through PCL's FLANN kd-tree, normals
+  * from the input or estimated by PCA over the same neighbourhood, oriented towards the nearest
+  * viewpoint (setViewpoints) or else by propagation over the graph; see
+  * superpoints::segmentCloud and doc/superpoints.md.
+  *
+  * Points excluded by setIndices or with NaN/Inf coordinates get label -1 (and are counted in a
+  * warning); in mesh mode triangles touching them are dropped.
+  *
+  * Example:
+  * \code
+  * pcl::spnerf::SupervoxelGraphCut<pcl::PointXYZ> sp;
+  * sp.setInputCloud (cloud);
+  * sp.setPolygons (mesh.polygons);   // optional: mesh mode
+  * std::vector<pcl::PointIndices> segments;
+  * sp.segment (segments);
+  * const std::vector<int>& labels = sp.getLabels ();
+  * \endcode
+  *
+  * Instantiated in the library for PointXYZ, PointXYZRGB, PointXYZRGBNormal, PointNormal
+  * (with NormalT = pcl::Normal, and PointXYZRGBNormal / PointNormal as their own NormalT);
+  * define PCL_NO_PRECOMPILE or include impl/supervoxel_graph_cut.hpp for other types.
+  */
+template <typename PointT, typename NormalT = pcl::Normal>
+class SupervoxelGraphCut : public pcl::PCLBase<PointT>
+{
+  using BasePCLBase = pcl::PCLBase<PointT>;
+
+public:
+  using PointCloud = pcl::PointCloud<PointT>;
+  using PointCloudConstPtr = typename PointCloud::ConstPtr;
+  using Normals = pcl::PointCloud<NormalT>;
+  using NormalsConstPtr = typename Normals::ConstPtr;
+  using Ptr = std::shared_ptr<SupervoxelGraphCut<PointT, NormalT>>;
+  using ConstPtr = std::shared_ptr<const SupervoxelGraphCut<PointT, NormalT>>;
+  using GraphType = superpoints::GraphType;
+
+  using BasePCLBase::setInputCloud;
+  using BasePCLBase::setIndices;
+
+  SupervoxelGraphCut () = default;
+  ~SupervoxelGraphCut () override = default;
+
+  /** \brief Optional normals, one per input point (point-cloud mode; mesh mode always uses the
+    * reference's face-based vertex normals). Given normals are used as they are (not
+    * re-oriented).
+    * \param[in] normals the normals
+    */
+  void setInputNormals (const NormalsConstPtr& normals) { normals_ = normals; }
+  /** \brief The normals given with setInputNormals (may be null). */
+  NormalsConstPtr getInputNormals () const { return normals_; }
+
+  /** \brief Triangles over the input cloud's points (selects mesh mode with GraphType::Auto).
+    * \param[in] polygons triangles (any other size is an error in segment())
+    */
+  void setPolygons (const std::vector<pcl::Vertices>& polygons) { polygons_ = polygons; }
+  /** \brief The polygons. */
+  const std::vector<pcl::Vertices>& getPolygons () const { return polygons_; }
+
+  /** \brief Sets the input cloud from mesh.cloud and the polygons from mesh.polygons.
+    * \param[in] mesh the mesh
+    */
+  void setMesh (const pcl::PolygonMesh& mesh);
+
+  /** \brief Felzenszwalb's k (ScanNet "kThresh"); larger gives larger segments.
+    * \param[in] k threshold constant, > 0 (default 0.01)
+    */
+  void setKThreshold (float k) { options_.k_threshold = k; }
+  /** \brief Felzenszwalb's k. */
+  float getKThreshold () const { return options_.k_threshold; }
+
+  /** \brief Segments smaller than this are joined to a neighbour in a second pass.
+    * \param[in] size minimum size in points (default 20; <= 1 disables the pass)
+    */
+  void setMinSegmentSize (int size) { options_.min_segment_size = size; }
+  /** \brief Minimum segment size. */
+  int getMinSegmentSize () const { return options_.min_segment_size; }
+
+  /** \brief No join may create a segment larger than this (both passes).
+    * \param[in] size maximum size in points (default 0 = unlimited; not part of the reference)
+    */
+  void setMaxSegmentSize (int size) { options_.max_segment_size = size; }
+  /** \brief Maximum segment size (0 = none). */
+  int getMaxSegmentSize () const { return options_.max_segment_size; }
+
+  /** \brief Which graph to cut.
+    * \param[in] graph Auto (default: Mesh when polygons are set, else KNN), Mesh, KNN or Radius
+    */
+  void setGraph (GraphType graph) { graph_.graph = graph; }
+  /** \brief The graph type. */
+  GraphType getGraph () const { return graph_.graph; }
+
+  /** \brief Neighbours per point of the kNN graph (and the cap in radius mode).
+    * \param[in] k neighbours (default 16)
+    */
+  void setK (int k) { graph_.k = k; }
+  /** \brief Neighbours per point. */
+  int getK () const { return graph_.k; }
+
+  /** \brief Search radius of the radius graph.
+    * \param[in] radius in the unit of the points
+    */
+  void setRadius (float radius) { graph_.radius = radius; }
+  /** \brief Search radius. */
+  float getRadius () const { return graph_.radius; }
+
+  /** \brief Neighbours used for PCA normals (0 = the graph's neighbourhood, the default).
+    * \param[in] k neighbours
+    */
+  void setNormalK (int k) { graph_.normal_k = k; }
+  /** \brief Neighbours for normals. */
+  int getNormalK () const { return graph_.normal_k; }
+
+  /** \brief Capture positions (camera centres): estimated normals are oriented towards the
+    * nearest one. Without viewpoints the orientation is propagated over the graph.
+    * \param[in] viewpoints camera centres in the cloud's frame
+    */
+  void setViewpoints (const std::vector<Eigen::Vector3f>& viewpoints) { viewpoints_ = viewpoints; }
+  /** \brief The viewpoints. */
+  const std::vector<Eigen::Vector3f>& getViewpoints () const { return viewpoints_; }
+
+  /** \brief OpenMP threads (0 = default). Results do not depend on it.
+    * \param[in] threads thread count
+    */
+  void setNumberOfThreads (int threads) { options_.num_threads = threads; }
+
+  /** \brief Sort used in mesh mode: Exact (libstdc++ std::sort, reproduces the reference's tie
+    * order, default) or Stable (parallel stable sort; same partition on tie-free meshes).
+    * Point-cloud mode always uses the parallel stable sort.
+    * \param[in] mode sort mode
+    */
+  void setSortMode (superpoints::SortMode mode) { options_.sort_mode = mode; }
+
+  /** \brief Runs the segmentation.
+    * \param[out] clusters one PointIndices per superpoint, in label order, indices ascending
+    * Throws pcl::spnerf::InputError for: no or empty input cloud, normals of the wrong size,
+    * polygons with an out-of-range index or that are not triangles, Mesh graph without
+    * polygons, bad parameters.
+    */
+  void segment (std::vector<pcl::PointIndices>& clusters);
+
+  /** \brief One contiguous label per input point (0..K-1), -1 for points excluded by the
+    * indices or with non-finite coordinates. Valid after segment(). */
+  const std::vector<int>& getLabels () const { return labels_; }
+
+  /** \brief Number of superpoints found by the last segment(). */
+  int getSegmentCount () const { return segment_count_; }
+
+  /** \brief Points skipped by the last segment() because of NaN/Inf coordinates. */
+  std::size_t getInvalidPointCount () const { return invalid_count_; }
+
+  /** \brief Per-phase wall times of the last segment(). */
+  const superpoints::PhaseTimes& getPhaseTimes () const { return times_; }
+
+  /** \brief Normals used by the last point-cloud-mode segment() (oriented; NaN where
+    * undefined), one per input point (NaN for skipped points); empty after mesh mode. */
+  const std::vector<Eigen::Vector3f>& getUsedNormals () const { return used_normals_; }
+
+protected:
+  using BasePCLBase::deinitCompute;
+  using BasePCLBase::indices_;
+  using BasePCLBase::initCompute;
+  using BasePCLBase::input_;
+
+  NormalsConstPtr normals_;
+  std::vector<pcl::Vertices> polygons_;
+  std::vector<Eigen::Vector3f> viewpoints_;
+  superpoints::GraphCutOptions options_;
+  superpoints::CloudGraphOptions graph_{GraphType::Auto, 16, 0.0f, 0};
+  std::vector<int> labels_;
+  std::vector<Eigen::Vector3f> used_normals_;
+  int segment_count_ = 0;
+  std::size_t invalid_count_ = 0;
+  superpoints::PhaseTimes times_;
+};
+
+} // namespace spnerf
+} // namespace pcl
+
+#ifdef PCL_NO_PRECOMPILE
+#include <pcl/spnerf/impl/supervoxel_graph_cut.hpp>
+#endif
