@@ -29,3 +29,9 @@ install(TARGETS pcl_spnerf EXPORT pcl_spnerfTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# CLIP's BPE vocabulary (MIT, OpenAI CLIP), found by the tokenizer at its installed path, else
+# in the source tree (or $PCL_SPNERF_CLIP_VOCAB).
+install(FILES data/bpe_simple_vocab_16e6.txt.gz DESTINATION ${CMAKE_INSTALL_DATADIR}/pcl_spnerf)
+target_compile_definitions(pcl_spnerf PRIVATE
+  PCL_SPNERF_CLIP_VOCAB_PATH="${CMAKE_INSTALL_FULL_DATADIR}/pcl_spnerf/bpe_simple_vocab_16e6.txt.gz")

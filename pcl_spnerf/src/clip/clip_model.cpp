@@ -1,0 +1,536 @@
+/*
+ * pcl_spnerf — OpenCLIP forward passes.
+ */
+#include <pcl/spnerf/clip/clip_model.h>
+#include <pcl/spnerf/clip/safetensors.h>
+
+#include <pcl/spnerf/common/error.h>
+
+#include <unsupported/Eigen/SpecialFunctions>
+
+#include <algorithm>
+#include <exception>
+#include <cmath>
+#include <limits>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace clip
+{
+namespace
+{
+using Eigen::Index;
+using StridedMap = Eigen::Map<MatrixRM, 0, Eigen::OuterStride<>>;
+using ConstStridedMap = Eigen::Map<const MatrixRM, 0, Eigen::OuterStride<>>;
+
+/// True when an element-wise loop of this size is worth an OpenMP team (and we are not
+/// already inside one: the batch may be split across threads by the caller).
+inline bool
+par (Index work)
+{
+#ifdef _OPENMP
+  return work > 32768 && !omp_in_parallel ();
+#else
+  (void) work;
+  return false;
+#endif
+}
+
+/// Runs fn(begin, end) on contiguous sub-batches of [0, n), one per OpenMP thread. Returns
+/// false (and does nothing) when that is not worthwhile; exceptions are rethrown.
+template <typename Fn>
+bool
+splitBatch (int n, Fn&& fn)
+{
+#ifdef _OPENMP
+  if (omp_in_parallel ())
+    return false;
+  const int T = std::min (omp_get_max_threads (), n);
+  if (T < 2)
+    return false;
+  std::exception_ptr err;
+#pragma omp parallel num_threads(T)
+  {
+    const int t = omp_get_thread_num ();
+    const int nt = omp_get_num_threads ();
+    const int b0 = static_cast<int> (static_cast<long> (n) * t / nt);
+    const int b1 = static_cast<int> (static_cast<long> (n) * (t + 1) / nt);
+    try
+    {
+      if (b1 > b0)
+        fn (b0, b1);
+    }
+    catch (...)
+    {
+#pragma omp critical(pcl_spnerf_clip_split)
+      if (!err)
+        err = std::current_exception ();
+    }
+  }
+  if (err)
+    std::rethrow_exception (err);
+  return true;
+#else
+  (void) n;
+  (void) fn;
+  return false;
+#endif
+}
+
+/// y = LayerNorm(x) row by row (biased variance, two passes).
+void
+layerNorm (const float* x, float* y, Index rows, Index d, const Eigen::VectorXf& w,
+           const Eigen::VectorXf& b, float eps, Index in_stride, Index out_stride)
+{
+#pragma omp parallel for schedule(static) if (par (rows * d))
+  for (Index r = 0; r < rows; ++r)
+  {
+    const float* xr = x + r * in_stride;
+    float* yr = y + r * out_stride;
+    float s = 0.f;
+    for (Index i = 0; i < d; ++i)
+      s += xr[i];
+    const float mean = s / static_cast<float> (d);
+    float v = 0.f;
+    for (Index i = 0; i < d; ++i)
+    {
+      const float t = xr[i] - mean;
+      v += t * t;
+    }
+    const float rstd = 1.f / std::sqrt (v / static_cast<float> (d) + eps);
+    const float* wp = w.data ();
+    const float* bp = b.data ();
+    for (Index i = 0; i < d; ++i)
+      yr[i] = (xr[i] - mean) * rstd * wp[i] + bp[i];
+  }
+}
+
+void
+layerNorm (const MatrixRM& x, MatrixRM& y, const Eigen::VectorXf& w, const Eigen::VectorXf& b,
+           float eps)
+{
+  y.resize (x.rows (), x.cols ());
+  layerNorm (x.data (), y.data (), x.rows (), x.cols (), w, b, eps, x.cols (), y.cols ());
+}
+
+/// Adds a bias row to every row of y.
+void
+addBias (MatrixRM& y, const Eigen::VectorXf& b)
+{
+  const Index n = y.cols ();
+#pragma omp parallel for schedule(static) if (par (y.size ()))
+  for (Index r = 0; r < y.rows (); ++r)
+  {
+    float* yr = y.data () + r * n;
+    const float* bp = b.data ();
+    for (Index i = 0; i < n; ++i)
+      yr[i] += bp[i];
+  }
+}
+
+/// y = x·rhs (or y += x·rhs), rhs a (K x N) Eigen expression. Eigen's GEMM kernel runs
+/// single-threaded: outside a parallel region the output columns are split across an OpenMP
+/// team here (one barrier per GEMM) instead of Eigen's own threading, whose spin-waiting
+/// collapses on a loaded machine.
+template <typename Rhs>
+void
+gemm (const MatrixRM& x, const Rhs& rhs, MatrixRM& y, bool accumulate)
+{
+  const Index N = rhs.cols ();
+#ifdef _OPENMP
+  if (!omp_in_parallel ())
+  {
+    const double work = static_cast<double> (x.rows ()) * x.cols () * N;
+    const int T = work > 4e6 ? omp_get_max_threads () : 1;
+#pragma omp parallel num_threads(T)
+    {
+      const Index nt = omp_get_num_threads (), t = omp_get_thread_num ();
+      const Index chunk = ((N + nt - 1) / nt + 15) / 16 * 16;
+      const Index c0 = std::min (N, t * chunk), nc = std::min (chunk, N - c0);
+      if (nc > 0)
+      {
+        auto yb = y.middleCols (c0, nc);
+        if (accumulate)
+          yb.noalias () += x * rhs.middleCols (c0, nc);
+        else
+          yb.noalias () = x * rhs.middleCols (c0, nc);
+      }
+    }
+    return;
+  }
+#endif
+  if (accumulate)
+    y.noalias () += x * rhs;
+  else
+    y.noalias () = x * rhs;
+}
+
+/// y = x·Wᵀ + b
+void
+linear (const MatrixRM& x, const MatrixRM& W, const Eigen::VectorXf& b, MatrixRM& y)
+{
+  y.resize (x.rows (), W.rows ());
+  gemm (x, W.transpose (), y, false);
+  addBias (y, b);
+}
+
+/// x += y·Wᵀ + b
+void
+linearAccumulate (const MatrixRM& y, const MatrixRM& W, const Eigen::VectorXf& b, MatrixRM& x)
+{
+  gemm (y, W.transpose (), x, true);
+  addBias (x, b);
+}
+
+void
+activate (MatrixRM& h, Activation act)
+{
+  const Index rows = h.rows (), cols = h.cols ();
+#pragma omp parallel for schedule(static) if (par (h.size ()))
+  for (Index r = 0; r < rows; ++r)
+  {
+    Eigen::Map<Eigen::ArrayXf> a (h.data () + r * cols, cols);
+    switch (act)
+    {
+    case Activation::Gelu:
+      a = 0.5f * a * (1.f + (a * static_cast<float> (M_SQRT1_2)).erf ());
+      break;
+    case Activation::QuickGelu:
+      a = a / (1.f + (-1.702f * a).exp ());
+      break;
+    case Activation::GeluTanh:
+    {
+      const float k = std::sqrt (2.f / static_cast<float> (M_PI));
+      a = 0.5f * a * (1.f + (k * (a + 0.044715f * a * a * a)).tanh ());
+      break;
+    }
+    }
+  }
+}
+
+/// Multi-head self-attention on qkv (n·L, 3d) into out (n·L, d).
+void
+attention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int heads, bool causal)
+{
+  const Index hd = d / heads;
+  const float scale = 1.f / std::sqrt (static_cast<float> (hd));
+  out.resize (static_cast<Index> (n) * L, d);
+  const Index ld = qkv.cols ();
+  const int jobs = n * heads;
+#pragma omp parallel if (par (static_cast<Index> (jobs) * L * L * hd))
+  {
+    MatrixRM q (L, hd), s (L, L);
+#pragma omp for schedule(dynamic, 1)
+    for (int job = 0; job < jobs; ++job)
+    {
+      const int b = job / heads, h = job % heads;
+      const float* base = qkv.data () + static_cast<Index> (b) * L * ld;
+      ConstStridedMap Q (base + h * hd, L, hd, Eigen::OuterStride<> (ld));
+      ConstStridedMap K (base + d + h * hd, L, hd, Eigen::OuterStride<> (ld));
+      ConstStridedMap V (base + 2 * d + h * hd, L, hd, Eigen::OuterStride<> (ld));
+      q.noalias () = Q * scale;
+      s.noalias () = q * K.transpose ();
+      for (Index i = 0; i < L; ++i)
+      {
+        const Index m = causal ? i + 1 : L;
+        Eigen::Map<Eigen::ArrayXf> row (s.data () + i * L, m);
+        const float mx = row.maxCoeff ();
+        row = (row - mx).exp ();
+        row /= row.sum ();
+        if (m < L)
+          s.row (i).tail (L - m).setZero ();
+      }
+      StridedMap O (out.data () + static_cast<Index> (b) * L * d + h * hd, L, hd,
+                    Eigen::OuterStride<> (d));
+      O.noalias () = s * V;
+    }
+  }
+}
+
+/// Scratch buffers reused by consecutive blocks (no reallocation, no page faults).
+struct Workspace
+{
+  MatrixRM y, qkv, a, h;
+};
+
+/// One pre-norm residual block in place on x (n·L, d).
+void
+residualBlock (MatrixRM& x, const BlockWeights& w, int n, Index L, int heads, bool causal,
+               Activation act, float eps, Workspace& ws)
+{
+  const int d = static_cast<int> (x.cols ());
+  MatrixRM& y = ws.y;
+  MatrixRM& qkv = ws.qkv;
+  MatrixRM& a = ws.a;
+  MatrixRM& h = ws.h;
+  layerNorm (x, y, w.ln1_w, w.ln1_b, eps);
+  linear (y, w.in_proj_w, w.in_proj_b, qkv);
+  attention (qkv, a, n, L, d, heads, causal);
+  linearAccumulate (a, w.out_proj_w, w.out_proj_b, x);
+  layerNorm (x, y, w.ln2_w, w.ln2_b, eps);
+  linear (y, w.fc_w, w.fc_b, h);
+  activate (h, act);
+  linearAccumulate (h, w.proj_w, w.proj_b, x);
+}
+
+void
+checkBlock (const BlockWeights& b, int d, int mlp, const char* what)
+{
+  if (b.ln1_w.size () != d || b.ln1_b.size () != d || b.in_proj_w.rows () != 3 * d ||
+      b.in_proj_w.cols () != d || b.in_proj_b.size () != 3 * d || b.out_proj_w.rows () != d ||
+      b.out_proj_w.cols () != d || b.out_proj_b.size () != d || b.ln2_w.size () != d ||
+      b.ln2_b.size () != d || b.fc_w.rows () != mlp || b.fc_w.cols () != d ||
+      b.fc_b.size () != mlp || b.proj_w.rows () != d || b.proj_w.cols () != mlp ||
+      b.proj_b.size () != d)
+    throw std::invalid_argument (std::string ("ClipModel: ") + what + " block weights do not match the config");
+}
+} // namespace
+
+ClipModel::ClipModel (ClipConfig config, ClipWeights weights)
+  : config_ (std::move (config)), weights_ (std::move (weights))
+{
+  const auto& c = config_;
+  const auto& v = weights_.vision;
+  const auto& t = weights_.text;
+  const int p = c.vision.patch_size;
+  if (v.patch_w.rows () != c.vision.width || v.patch_w.cols () != 3 * p * p ||
+      v.class_emb.size () != c.vision.width || v.pos_emb.rows () != c.vision.tokens () ||
+      v.pos_emb.cols () != c.vision.width || v.proj.rows () != c.vision.width ||
+      v.proj.cols () != c.embed_dim || static_cast<int> (v.blocks.size ()) != c.vision.layers ||
+      t.token_emb.rows () != c.text.vocab_size || t.token_emb.cols () != c.text.width ||
+      t.pos_emb.rows () != c.text.context_length || t.proj.rows () != c.text.width ||
+      t.proj.cols () != c.embed_dim || static_cast<int> (t.blocks.size ()) != c.text.layers)
+    throw std::invalid_argument ("ClipModel: weights do not match the config");
+  for (const auto& b : v.blocks)
+    checkBlock (b, c.vision.width, c.vision.mlp_dim, "vision");
+  for (const auto& b : t.blocks)
+    checkBlock (b, c.text.width, c.text.mlp_dim, "text");
+}
+
+ClipModel
+ClipModel::load (const std::string& weights_path, const std::string& config_path)
+{
+  std::string cfg = config_path;
+  if (cfg.empty ())
+  {
+    cfg = findConfigBeside (weights_path);
+    if (cfg.empty ())
+      throw InputError (weights_path, "no model config given and none beside the weights "
+                                      "(open_clip_config.json or config.json)");
+  }
+  ClipConfig config = loadClipConfig (cfg);
+  SafeTensorsFile file (weights_path);
+  ClipWeights w = loadClipWeights (file, config);
+  return ClipModel (std::move (config), std::move (w));
+}
+
+MatrixRM
+ClipModel::embedPatches (const float* nchw, int n) const
+{
+  const auto& vc = config_.vision;
+  const int S = vc.image_size, p = vc.patch_size, g = vc.grid (), T = vc.tokens ();
+  const int k = 3 * p * p;
+  MatrixRM patches (static_cast<Index> (n) * g * g, k);
+#pragma omp parallel for schedule(static) if (par (patches.size ()))
+  for (Index r = 0; r < patches.rows (); ++r)
+  {
+    const Index b = r / (g * g), pi = (r % (g * g)) / g, pj = r % g;
+    float* dst = patches.data () + r * k;
+    for (int c = 0; c < 3; ++c)
+      for (int y = 0; y < p; ++y)
+      {
+        const float* src = nchw + ((b * 3 + c) * S + pi * p + y) * static_cast<Index> (S) + pj * p;
+        std::copy (src, src + p, dst + (c * p + y) * p);
+      }
+  }
+  MatrixRM e (patches.rows (), vc.width);
+  gemm (patches, weights_.vision.patch_w.transpose (), e, false);
+  MatrixRM x (static_cast<Index> (n) * T, vc.width);
+  const auto& w = weights_.vision;
+  for (int b = 0; b < n; ++b)
+  {
+    x.row (static_cast<Index> (b) * T) = w.class_emb.transpose () + w.pos_emb.row (0);
+    x.block (static_cast<Index> (b) * T + 1, 0, T - 1, vc.width) =
+        e.block (static_cast<Index> (b) * (T - 1), 0, T - 1, vc.width) +
+        w.pos_emb.bottomRows (T - 1);
+  }
+  return x;
+}
+
+MatrixRM
+ClipModel::encodeImage (const float* nchw, int n, VisionTrace* trace) const
+{
+  if (n <= 0)
+    return MatrixRM (0, config_.embed_dim);
+  const auto& vc = config_.vision;
+  const std::size_t per = static_cast<std::size_t> (3) * vc.image_size * vc.image_size;
+  if (!trace && batch_parallel_)
+  {
+    MatrixRM out (n, config_.embed_dim);
+    if (splitBatch (n, [&] (int b0, int b1) {
+          out.middleRows (b0, b1 - b0) = encodeImage (nchw + per * b0, b1 - b0);
+        }))
+      return out;
+  }
+  const auto& w = weights_.vision;
+  const float eps = config_.layer_norm_eps;
+  const int T = vc.tokens ();
+  MatrixRM x0 = embedPatches (nchw, n);
+  MatrixRM x;
+  layerNorm (x0, x, w.ln_pre_w, w.ln_pre_b, eps);
+  x0.resize (0, 0);
+  if (trace)
+    trace->after_ln_pre = x;
+  Workspace ws;
+  for (int l = 0; l < vc.layers; ++l)
+  {
+    residualBlock (x, w.blocks[l], n, T, vc.heads, false, config_.activation, eps, ws);
+    if (trace && l == 0)
+      trace->after_block0 = x;
+  }
+  MatrixRM pooled (n, vc.width);
+  layerNorm (x.data (), pooled.data (), n, vc.width, w.ln_post_w, w.ln_post_b, eps,
+             static_cast<Index> (T) * vc.width, vc.width);
+  if (trace)
+    trace->pooled = pooled;
+  MatrixRM out (n, config_.embed_dim);
+  gemm (pooled, w.proj, out, false);
+  return out;
+}
+
+MatrixRM
+ClipModel::densePatchFeatures (const float* nchw, int n) const
+{
+  if (n <= 0)
+    return MatrixRM (0, config_.embed_dim);
+  const auto& vc = config_.vision;
+  const int T = vc.tokens (), d = vc.width;
+  if (batch_parallel_)
+  {
+    const std::size_t per = static_cast<std::size_t> (3) * vc.image_size * vc.image_size;
+    MatrixRM out (static_cast<Index> (n) * (T - 1), config_.embed_dim);
+    if (splitBatch (n, [&] (int b0, int b1) {
+          out.middleRows (static_cast<Index> (b0) * (T - 1), static_cast<Index> (b1 - b0) * (T - 1)) =
+              densePatchFeatures (nchw + per * b0, b1 - b0);
+        }))
+      return out;
+  }
+  const auto& w = weights_.vision;
+  const float eps = config_.layer_norm_eps;
+  MatrixRM x0 = embedPatches (nchw, n);
+  MatrixRM x;
+  layerNorm (x0, x, w.ln_pre_w, w.ln_pre_b, eps);
+  x0.resize (0, 0);
+  Workspace ws;
+  for (int l = 0; l + 1 < vc.layers; ++l)
+    residualBlock (x, w.blocks[l], n, T, vc.heads, false, config_.activation, eps, ws);
+  const BlockWeights& last = w.blocks.back ();
+  MatrixRM y;
+  layerNorm (x, y, last.ln1_w, last.ln1_b, eps);
+  const MatrixRM wv = last.in_proj_w.bottomRows (d);
+  const Eigen::VectorXf bv = last.in_proj_b.tail (d);
+  MatrixRM v, o;
+  linear (y, wv, bv, v);
+  linear (v, last.out_proj_w, last.out_proj_b, o);
+  // Patch tokens only (drop the class token of each image).
+  const int P = T - 1;
+  MatrixRM patches (static_cast<Index> (n) * P, d);
+  for (int b = 0; b < n; ++b)
+    patches.block (static_cast<Index> (b) * P, 0, P, d) = o.block (static_cast<Index> (b) * T + 1, 0, P, d);
+  MatrixRM ln;
+  layerNorm (patches, ln, w.ln_post_w, w.ln_post_b, eps);
+  MatrixRM out (ln.rows (), config_.embed_dim);
+  gemm (ln, w.proj, out, false);
+  return out;
+}
+
+MatrixRM
+ClipModel::encodeText (const std::int64_t* tokens, int n, TextTrace* trace) const
+{
+  if (n <= 0)
+    return MatrixRM (0, config_.embed_dim);
+  const auto& tc = config_.text;
+  const auto& w = weights_.text;
+  const float eps = config_.layer_norm_eps;
+  const Index C = tc.context_length;
+  std::vector<Index> eot (n);
+  Index L = trace ? C : 1;
+  for (int b = 0; b < n; ++b)
+  {
+    const std::int64_t* t = tokens + b * C;
+    Index am = 0;
+    for (Index i = 0; i < C; ++i)
+    {
+      if (t[i] < 0 || t[i] >= tc.vocab_size)
+        throw InputError ("tokens", "token id " + std::to_string (t[i]) + " at position " +
+                                        std::to_string (i) + " of sequence " + std::to_string (b) +
+                                        " is outside the vocabulary [0, " +
+                                        std::to_string (tc.vocab_size) + ")");
+      if (t[i] > t[am])
+        am = i;
+    }
+    eot[b] = am;
+    L = std::max (L, am + 1);
+  }
+  if (!trace && batch_parallel_)
+  {
+    MatrixRM out (n, config_.embed_dim);
+    if (splitBatch (n, [&] (int b0, int b1) {
+          out.middleRows (b0, b1 - b0) = encodeText (tokens + C * b0, b1 - b0);
+        }))
+      return out;
+  }
+  // With the causal mask, positions after the EOT cannot change the pooled row: only the first
+  // max(EOT)+1 positions are computed (all of them when a trace is requested).
+  const int d = tc.width;
+  MatrixRM x (static_cast<Index> (n) * L, d);
+  for (int b = 0; b < n; ++b)
+    for (Index i = 0; i < L; ++i)
+      x.row (b * L + i) = w.token_emb.row (tokens[b * C + i]) + w.pos_emb.row (i);
+  Workspace ws;
+  for (int l = 0; l < tc.layers; ++l)
+  {
+    residualBlock (x, w.blocks[l], n, L, tc.heads, true, config_.activation, eps, ws);
+    if (trace && l == 0)
+      trace->after_block0 = x;
+  }
+  MatrixRM sel (n, d), pooled;
+  for (int b = 0; b < n; ++b)
+    sel.row (b) = x.row (b * L + eot[b]);
+  layerNorm (sel, pooled, w.ln_final_w, w.ln_final_b, eps);
+  if (trace)
+    trace->pooled = pooled;
+  MatrixRM out (n, config_.embed_dim);
+  gemm (pooled, w.proj, out, false);
+  return out;
+}
+
+MatrixRM
+normalizeRows (const MatrixRM& x)
+{
+  MatrixRM y = x;
+  for (Index r = 0; r < y.rows (); ++r)
+  {
+    const float nrm = std::max (y.row (r).norm (), 1e-12f);
+    y.row (r) /= nrm;
+  }
+  return y;
+}
+
+MatrixRM
+clipLogits (const MatrixRM& img, const MatrixRM& txt, float logit_scale)
+{
+  MatrixRM l = normalizeRows (img) * normalizeRows (txt).transpose ();
+  l *= std::exp (logit_scale);
+  return l;
+}
+
+} // namespace clip
+} // namespace spnerf
+} // namespace pcl
