@@ -1,0 +1,246 @@
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/field/language_network.h>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace field
+{
+namespace
+{
+constexpr std::uint32_t kLangMagic = 0x4E4C5053u; // "SPLN"
+constexpr std::uint32_t kLangVersion = 1;
+
+template <typename Scalar>
+void
+writeParams (std::ostream& os, const std::vector<Scalar>& v)
+{
+  bin::writeU64 (os, v.size ());
+  if constexpr (std::is_same<Scalar, float>::value)
+    bin::writeFloats (os, v.data (), v.size ());
+  else
+    bin::writeDoubles (os, v.data (), v.size ());
+}
+
+template <typename Scalar>
+void
+readParams (std::istream& is, std::vector<Scalar>& v, const std::string& source, const std::string& what)
+{
+  const std::uint64_t n = bin::readU64 (is, source);
+  require (n == v.size (), source, what + ": " + std::to_string (n) + " parameters, the architecture needs " +
+                                       std::to_string (v.size ()));
+  if constexpr (std::is_same<Scalar, float>::value)
+    bin::readFloats (is, v.data (), v.size (), source);
+  else
+    bin::readDoubles (is, v.data (), v.size (), source);
+}
+} // namespace
+
+LanguageNetworkConfig::LanguageNetworkConfig ()
+{
+  HashGridConfig a;
+  a.n_levels = 8;
+  a.n_features_per_level = 2;
+  a.log2_hashmap_size = 18;
+  a.base_resolution = 16;
+  a.max_resolution = 128;
+  a.seed = 2001;
+  HashGridConfig b = a;
+  b.base_resolution = 128;
+  b.max_resolution = 512;
+  b.seed = 2002;
+  grids = {a, b};
+}
+
+int
+LanguageNetworkConfig::inputDims () const
+{
+  int n = 1;
+  for (const auto& g : grids)
+    n += g.n_levels * g.n_features_per_level;
+  return n;
+}
+
+LanguageNetworkConfig
+LanguageNetworkConfig::fromJson (const nlohmann::json& j)
+{
+  LanguageNetworkConfig c;
+  if (!j.is_object ())
+    throw InputError ("language network config", "expected a JSON object");
+  if (j.contains ("grids")) {
+    if (!j["grids"].is_array () || j["grids"].empty ())
+      throw InputError ("language network config", "\"grids\" must be a non-empty array of HashGrid configs");
+    c.grids.clear ();
+    for (const auto& g : j["grids"])
+      c.grids.push_back (HashGridConfig::fromJson (g));
+  }
+  if (j.contains ("network")) {
+    const auto& n = j["network"];
+    c.n_neurons = jsonGet<int> (n, "n_neurons", c.n_neurons, "language network config");
+    c.n_hidden_layers = jsonGet<int> (n, "n_hidden_layers", c.n_hidden_layers, "language network config");
+  }
+  c.out_dim = jsonGet<int> (j, "out_dim", c.out_dim, "language network config");
+  c.seed = jsonGet<std::uint64_t> (j, "seed", c.seed, "language network config");
+  if (c.out_dim < 1 || c.out_dim > 8192 || c.n_neurons < 1 || c.n_neurons > 4096 || c.n_hidden_layers < 0 ||
+      c.n_hidden_layers > 16)
+    throw InputError ("language network config", "out_dim, n_neurons or n_hidden_layers out of range");
+  return c;
+}
+
+nlohmann::json
+LanguageNetworkConfig::toJson () const
+{
+  nlohmann::json j;
+  j["grids"] = nlohmann::json::array ();
+  for (const auto& g : grids)
+    j["grids"].push_back (g.toJson ());
+  j["network"] = {{"n_neurons", n_neurons}, {"n_hidden_layers", n_hidden_layers}};
+  j["out_dim"] = out_dim;
+  j["seed"] = seed;
+  return j;
+}
+
+namespace
+{
+MlpConfig
+mlpConfig (const LanguageNetworkConfig& c)
+{
+  MlpConfig m;
+  m.n_input = c.inputDims ();
+  m.n_output = c.out_dim;
+  m.n_neurons = c.n_neurons;
+  m.n_hidden_layers = c.n_hidden_layers;
+  m.seed = c.seed;
+  return m;
+}
+} // namespace
+
+template <typename Scalar>
+LanguageNetwork<Scalar>::LanguageNetwork (const LanguageNetworkConfig& config)
+  : config_ (config), mlp_ (mlpConfig (config))
+{
+  for (const auto& g : config_.grids)
+    grids_.emplace_back (g);
+}
+
+template <typename Scalar>
+std::size_t
+LanguageNetwork<Scalar>::numParams () const
+{
+  std::size_t n = mlp_.numParams ();
+  for (const auto& g : grids_)
+    n += g.numParams ();
+  return n;
+}
+
+template <typename Scalar>
+void
+LanguageNetwork<Scalar>::forward (const Mat3X<Scalar>& positions, const VecX<Scalar>& scales, MatX<Scalar>& out,
+                                  LanguageNetworkContext<Scalar>* ctx) const
+{
+  const Eigen::Index N = positions.cols ();
+  if (scales.size () != N)
+    throw std::invalid_argument ("LanguageNetwork::forward: one scale per position is needed");
+  MatX<Scalar> input (config_.inputDims (), N);
+  Eigen::Index row = 0;
+  MatX<Scalar> enc;
+  for (const auto& g : grids_) {
+    g.forward (positions, enc);
+    input.middleRows (row, enc.rows ()) = enc;
+    row += enc.rows ();
+  }
+  input.row (row) = scales.transpose ();
+  if (ctx) {
+    ctx->positions = positions;
+    ctx->input = input;
+    mlp_.forward (ctx->input, out, &ctx->mlp);
+  }
+  else
+    mlp_.forward (input, out, nullptr);
+}
+
+template <typename Scalar>
+void
+LanguageNetwork<Scalar>::backward (const LanguageNetworkContext<Scalar>& ctx, const MatX<Scalar>& dout)
+{
+  MatX<Scalar> din;
+  mlp_.backward (ctx.mlp, dout, &din);
+  Eigen::Index row = 0;
+  for (auto& g : grids_) {
+    const Eigen::Index n = g.outputDims ();
+    const MatX<Scalar> d = din.middleRows (row, n);
+    g.backward (ctx.positions, d, nullptr);
+    row += n;
+  }
+}
+
+template <typename Scalar>
+void
+LanguageNetwork<Scalar>::zeroGrad ()
+{
+  for (auto& g : grids_)
+    g.zeroGrad ();
+  mlp_.zeroGrad ();
+}
+
+template <typename Scalar>
+std::vector<ParamView<Scalar>>
+LanguageNetwork<Scalar>::paramViews (const std::string& prefix)
+{
+  std::vector<ParamView<Scalar>> v;
+  for (std::size_t i = 0; i < grids_.size (); ++i)
+    v.push_back (grids_[i].paramView (prefix + "grid" + std::to_string (i)));
+  for (auto& p : mlp_.paramViews (prefix + "net."))
+    v.push_back (p);
+  return v;
+}
+
+template <typename Scalar>
+void
+LanguageNetwork<Scalar>::save (std::ostream& os) const
+{
+  bin::writeU32 (os, kLangMagic);
+  bin::writeU32 (os, kLangVersion);
+  bin::writeU32 (os, sizeof (Scalar));
+  bin::writeString (os, config_.toJson ().dump ());
+  for (const auto& g : grids_)
+    writeParams (os, g.params ());
+  writeParams (os, mlp_.params ());
+}
+
+template <typename Scalar>
+void
+LanguageNetwork<Scalar>::load (std::istream& is, const std::string& source)
+{
+  require (bin::readU32 (is, source) == kLangMagic, source, "not a language network (bad magic)");
+  const std::uint32_t ver = bin::readU32 (is, source);
+  require (ver == kLangVersion, source, "unsupported language network version " + std::to_string (ver));
+  require (bin::readU32 (is, source) == sizeof (Scalar), source, "language network stored with another scalar type");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse (bin::readString (is, source, 1 << 20));
+  }
+  catch (const nlohmann::json::exception& e) {
+    throw InputError (source, std::string ("bad language network config JSON: ") + e.what ());
+  }
+  LanguageNetwork<Scalar> n (LanguageNetworkConfig::fromJson (j));
+  for (std::size_t i = 0; i < n.grids_.size (); ++i)
+    readParams (is, n.grids_[i].params (), source, "language grid " + std::to_string (i));
+  readParams (is, n.mlp_.params (), source, "language network");
+  if (n.config_.toJson () == config_.toJson ()) {
+    // Same architecture: copy into the existing arrays, so optimizer views stay valid.
+    for (std::size_t i = 0; i < grids_.size (); ++i)
+      grids_[i].params () = n.grids_[i].params ();
+    mlp_.params () = n.mlp_.params ();
+  }
+  else
+    *this = std::move (n);
+}
+
+template class LanguageNetwork<float>;
+template class LanguageNetwork<double>;
+
+} // namespace field
+} // namespace spnerf
+} // namespace pcl

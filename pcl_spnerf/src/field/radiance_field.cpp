@@ -1,0 +1,268 @@
+/*
+ * pcl_spnerf — radiance field composition, backward, serialization.
+ */
+#include <pcl/spnerf/field/radiance_field.h>
+#include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/error.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace field
+{
+namespace
+{
+MlpConfig
+densityConfig (const RadianceFieldConfig& c)
+{
+  MlpConfig m;
+  m.n_input = c.encoding.n_levels * c.encoding.n_features_per_level;
+  m.n_output = 1 + c.n_geo_features;
+  m.n_neurons = c.density_neurons;
+  m.n_hidden_layers = c.density_hidden_layers;
+  m.output_activation = Activation::kNone;
+  m.seed = c.seed + 1;
+  return m;
+}
+
+MlpConfig
+colorConfig (const RadianceFieldConfig& c)
+{
+  MlpConfig m;
+  m.n_input = c.sh_degree * c.sh_degree + 1 + c.n_geo_features;
+  m.n_output = 3;
+  m.n_neurons = c.color_neurons;
+  m.n_hidden_layers = c.color_hidden_layers;
+  m.output_activation = Activation::kSigmoid;
+  m.seed = c.seed + 2;
+  return m;
+}
+
+HashGridConfig
+gridConfig (const RadianceFieldConfig& c)
+{
+  HashGridConfig g = c.encoding;
+  g.seed = c.seed;
+  return g;
+}
+} // namespace
+
+RadianceFieldConfig
+RadianceFieldConfig::fromJson (const nlohmann::json& j)
+{
+  const std::string ctx = "radiance field config";
+  RadianceFieldConfig c;
+  if (j.is_object () && j.contains ("encoding"))
+    c.encoding = HashGridConfig::fromJson (j.at ("encoding"));
+  c.n_geo_features = jsonGet (j, "n_geo_features", c.n_geo_features, ctx);
+  c.sh_degree = jsonGet (j, "sh_degree", c.sh_degree, ctx);
+  c.seed = jsonGet (j, "seed", c.seed, ctx);
+  if (j.is_object () && j.contains ("density_network"))
+  {
+    c.density_neurons = jsonGet (j.at ("density_network"), "n_neurons", c.density_neurons, ctx);
+    c.density_hidden_layers = jsonGet (j.at ("density_network"), "n_hidden_layers", c.density_hidden_layers, ctx);
+  }
+  if (j.is_object () && j.contains ("color_network"))
+  {
+    c.color_neurons = jsonGet (j.at ("color_network"), "n_neurons", c.color_neurons, ctx);
+    c.color_hidden_layers = jsonGet (j.at ("color_network"), "n_hidden_layers", c.color_hidden_layers, ctx);
+  }
+  require (c.n_geo_features >= 0 && c.n_geo_features <= 256, ctx, "n_geo_features must be in [0, 256]");
+  require (c.sh_degree >= 1 && c.sh_degree <= 4, ctx, "sh_degree must be in [1, 4]");
+  densityConfig (c).validate ();
+  colorConfig (c).validate ();
+  return c;
+}
+
+nlohmann::json
+RadianceFieldConfig::toJson () const
+{
+  return {{"encoding", encoding.toJson ()},
+          {"n_geo_features", n_geo_features},
+          {"sh_degree", sh_degree},
+          {"seed", seed},
+          {"density_network", {{"n_neurons", density_neurons}, {"n_hidden_layers", density_hidden_layers}}},
+          {"color_network", {{"n_neurons", color_neurons}, {"n_hidden_layers", color_hidden_layers}}}};
+}
+
+template <typename Scalar>
+RadianceField<Scalar>::RadianceField (const RadianceFieldConfig& config)
+  : config_ (config), grid_ (gridConfig (config)), density_ (densityConfig (config)), color_ (colorConfig (config))
+{
+  sh_.degree = config_.sh_degree;
+}
+
+template <typename Scalar>
+void
+RadianceField<Scalar>::density (const Mat3X<Scalar>& positions, VecX<Scalar>& sigma,
+                                RadianceFieldContext<Scalar>* ctx) const
+{
+  RadianceFieldContext<Scalar> local;
+  RadianceFieldContext<Scalar>& c = ctx ? *ctx : local;
+  grid_.forward (positions, c.encoding);
+  density_.forward (c.encoding, c.density_out, ctx ? &c.density_ctx : nullptr);
+  sigma = c.density_out.row (0).transpose ().unaryExpr ([] (Scalar v) { return activate (Activation::kTruncExp, v); });
+  if (ctx)
+  {
+    c.positions = positions;
+    c.has_color = false;
+  }
+}
+
+template <typename Scalar>
+void
+RadianceField<Scalar>::forward (const Mat3X<Scalar>& positions, const Mat3X<Scalar>& dirs, VecX<Scalar>& sigma,
+                                MatX<Scalar>& rgb, RadianceFieldContext<Scalar>* ctx) const
+{
+  require (dirs.cols () == positions.cols (), "radiance field", "positions and dirs must have the same count");
+  RadianceFieldContext<Scalar> local;
+  RadianceFieldContext<Scalar>& c = ctx ? *ctx : local;
+  density (positions, sigma, &c);
+  MatX<Scalar> sh;
+  sh_.forward (dirs, sh);
+  MatX<Scalar> color_in (sh.rows () + c.density_out.rows (), positions.cols ());
+  color_in.topRows (sh.rows ()) = sh;
+  color_in.bottomRows (c.density_out.rows ()) = c.density_out;
+  color_.forward (color_in, rgb, ctx ? &c.color_ctx : nullptr);
+  c.has_color = true;
+}
+
+template <typename Scalar>
+void
+RadianceField<Scalar>::backward (const RadianceFieldContext<Scalar>& ctx, const VecX<Scalar>& dsigma,
+                                 const MatX<Scalar>& drgb, Mat3X<Scalar>* dpositions)
+{
+  const Eigen::Index n = ctx.positions.cols ();
+  require (dsigma.size () == n, "radiance field", "backward: dsigma must have one entry per sample");
+  MatX<Scalar> dout = MatX<Scalar>::Zero (ctx.density_out.rows (), n);
+  if (drgb.size ())
+  {
+    require (ctx.has_color && drgb.rows () == 3 && drgb.cols () == n, "radiance field",
+             "backward: drgb needs a forward() context and 3 x N values");
+    MatX<Scalar> dcolor_in;
+    color_.backward (ctx.color_ctx, drgb, &dcolor_in);
+    dout = dcolor_in.bottomRows (ctx.density_out.rows ());
+  }
+  for (Eigen::Index i = 0; i < n; ++i)
+  {
+    const Scalar z = ctx.density_out (0, i);
+    dout (0, i) += activateBackward (Activation::kTruncExp, z, std::exp (z), dsigma (i));
+  }
+  MatX<Scalar> denc;
+  density_.backward (ctx.density_ctx, dout, &denc);
+  grid_.backward (ctx.positions, denc, dpositions);
+}
+
+template <typename Scalar>
+void
+RadianceField<Scalar>::zeroGrad ()
+{
+  grid_.zeroGrad ();
+  density_.zeroGrad ();
+  color_.zeroGrad ();
+}
+
+template <typename Scalar>
+std::vector<ParamView<Scalar>>
+RadianceField<Scalar>::paramViews ()
+{
+  std::vector<ParamView<Scalar>> v{grid_.paramView ("encoding")};
+  for (auto& p : density_.paramViews ("density"))
+    v.push_back (p);
+  for (auto& p : color_.paramViews ("color"))
+    v.push_back (p);
+  return v;
+}
+
+namespace
+{
+constexpr std::uint32_t kFieldMagic = 0x46525053; // "SPRF"
+constexpr std::uint32_t kFieldVersion = 1;
+
+template <typename Scalar>
+void
+writeArray (std::ostream& os, const std::vector<Scalar>& a)
+{
+  bin::writeU64 (os, a.size ());
+  if (sizeof (Scalar) == 4)
+    bin::writeFloats (os, reinterpret_cast<const float*> (a.data ()), a.size ());
+  else
+    bin::writeDoubles (os, reinterpret_cast<const double*> (a.data ()), a.size ());
+}
+
+template <typename Scalar>
+void
+readArray (std::istream& is, std::vector<Scalar>& a, const std::string& source, const char* what)
+{
+  const std::uint64_t n = bin::readU64 (is, source);
+  require (n == a.size (), source, std::string ("parameter count of ") + what + " does not match its architecture");
+  if (sizeof (Scalar) == 4)
+    bin::readFloats (is, reinterpret_cast<float*> (a.data ()), a.size (), source);
+  else
+    bin::readDoubles (is, reinterpret_cast<double*> (a.data ()), a.size (), source);
+}
+} // namespace
+
+template <typename Scalar>
+void
+RadianceField<Scalar>::save (std::ostream& os) const
+{
+  bin::writeU32 (os, kFieldMagic);
+  bin::writeU32 (os, kFieldVersion);
+  bin::writeU32 (os, sizeof (Scalar));
+  bin::writeString (os, config_.toJson ().dump ());
+  writeArray (os, grid_.params ());
+  writeArray (os, density_.params ());
+  writeArray (os, color_.params ());
+}
+
+template <typename Scalar>
+void
+RadianceField<Scalar>::load (std::istream& is, const std::string& source)
+{
+  require (bin::readU32 (is, source) == kFieldMagic, source, "not a radiance field file (bad magic)");
+  const std::uint32_t ver = bin::readU32 (is, source);
+  require (ver == kFieldVersion, source, "unsupported radiance field version " + std::to_string (ver));
+  require (bin::readU32 (is, source) == sizeof (Scalar), source, "radiance field stored with another scalar type");
+  nlohmann::json j;
+  try
+  {
+    j = nlohmann::json::parse (bin::readString (is, source, 1 << 20));
+  }
+  catch (const nlohmann::json::exception& e)
+  {
+    throw InputError (source, std::string ("bad config JSON: ") + e.what ());
+  }
+  RadianceField<Scalar> f (RadianceFieldConfig::fromJson (j));
+  readArray (is, f.grid_.params (), source, "the encoding");
+  readArray (is, f.density_.params (), source, "the density network");
+  readArray (is, f.color_.params (), source, "the colour network");
+  *this = std::move (f);
+}
+
+template <typename Scalar>
+void
+RadianceField<Scalar>::saveFile (const std::string& path) const
+{
+  writeFileAtomic (path, [this] (std::ostream& os) { save (os); });
+}
+
+template <typename Scalar>
+void
+RadianceField<Scalar>::loadFile (const std::string& path)
+{
+  std::ifstream is (path, std::ios::binary);
+  require (static_cast<bool> (is), path, "cannot open");
+  load (is, path);
+}
+
+template class RadianceField<float>;
+template class RadianceField<double>;
+
+} // namespace field
+} // namespace spnerf
+} // namespace pcl

@@ -1,0 +1,367 @@
+/*
+ * pcl_spnerf — radiance field training loop.
+ */
+#include <pcl/spnerf/field/trainer.h>
+#include <pcl/spnerf/field/volume_rendering.h>
+#include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/error.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace field
+{
+TrainerConfig
+TrainerConfig::fromJson (const nlohmann::json& j)
+{
+  const std::string ctx = "trainer config";
+  TrainerConfig c;
+  c.rays_per_batch = jsonGet (j, "rays_per_batch", c.rays_per_batch, ctx);
+  c.lr = jsonGet (j, "lr", c.lr, ctx);
+  c.lr_decay_to = jsonGet (j, "lr_decay_to", c.lr_decay_to, ctx);
+  c.steps_for_decay = jsonGet (j, "steps_for_decay", c.steps_for_decay, ctx);
+  c.weight_decay = jsonGet (j, "weight_decay", c.weight_decay, ctx);
+  c.eps_encoding = jsonGet (j, "eps_encoding", c.eps_encoding, ctx);
+  c.eps_network = jsonGet (j, "eps_network", c.eps_network, ctx);
+  if (j.is_object () && j.contains ("background"))
+  {
+    const auto& b = j.at ("background");
+    require (b.is_array () && b.size () == 3, ctx, "background must be [r, g, b]");
+    c.background = Eigen::Vector3f (b[0].get<float> (), b[1].get<float> (), b[2].get<float> ());
+  }
+  c.huber_rgb = jsonGet (j, "huber_rgb", c.huber_rgb, ctx);
+  c.depth_weight = jsonGet (j, "depth_weight", c.depth_weight, ctx);
+  c.density_weight = jsonGet (j, "density_weight", c.density_weight, ctx);
+  c.density_points_per_batch = jsonGet (j, "density_points_per_batch", c.density_points_per_batch, ctx);
+  const std::string dm = jsonGet<std::string> (j, "density_mode", "occupancy", ctx);
+  require (dm == "occupancy" || dm == "raw", ctx, "density_mode must be \"occupancy\" or \"raw\"");
+  c.density_mode = dm == "raw" ? DensityLossMode::kRaw : DensityLossMode::kOccupancy;
+  c.occupancy_resolution = jsonGet (j, "occupancy_resolution", c.occupancy_resolution, ctx);
+  c.occupancy_dilation = jsonGet (j, "occupancy_dilation", c.occupancy_dilation, ctx);
+  c.occupancy_update_every = jsonGet (j, "occupancy_update_every", c.occupancy_update_every, ctx);
+  c.occupancy_update_fraction = jsonGet (j, "occupancy_update_fraction", c.occupancy_update_fraction, ctx);
+  c.occupancy_warmup = jsonGet (j, "occupancy_warmup", c.occupancy_warmup, ctx);
+  c.occupancy_decay = jsonGet (j, "occupancy_decay", c.occupancy_decay, ctx);
+  c.occupancy_threshold = jsonGet (j, "occupancy_threshold", c.occupancy_threshold, ctx);
+  c.depth_guided = jsonGet (j, "depth_guided", c.depth_guided, ctx);
+  c.pixel_jitter = jsonGet (j, "pixel_jitter", c.pixel_jitter, ctx);
+  if (j.is_object () && j.contains ("march"))
+    c.march = MarchConfig::fromJson (j.at ("march"));
+  c.transmittance_threshold = jsonGet (j, "transmittance_threshold", c.transmittance_threshold, ctx);
+  c.seed = jsonGet (j, "seed", c.seed, ctx);
+  require (c.rays_per_batch >= 1 && c.lr > 0 && c.lr_decay_to > 0 && c.lr_decay_to <= 1 && c.steps_for_decay >= 1,
+           ctx, "need rays_per_batch >= 1, lr > 0, lr_decay_to in (0, 1], steps_for_decay >= 1");
+  require (c.occupancy_update_every >= 1 && c.occupancy_update_fraction > 0 && c.occupancy_update_fraction <= 1, ctx,
+           "need occupancy_update_every >= 1 and occupancy_update_fraction in (0, 1]");
+  return c;
+}
+
+nlohmann::json
+TrainerConfig::toJson () const
+{
+  return {{"rays_per_batch", rays_per_batch}, {"lr", lr}, {"lr_decay_to", lr_decay_to},
+          {"steps_for_decay", steps_for_decay}, {"weight_decay", weight_decay}, {"eps_encoding", eps_encoding},
+          {"eps_network", eps_network}, {"background", {background.x (), background.y (), background.z ()}},
+          {"huber_rgb", huber_rgb}, {"depth_weight", depth_weight}, {"density_weight", density_weight},
+          {"density_points_per_batch", density_points_per_batch},
+          {"density_mode", density_mode == DensityLossMode::kRaw ? "raw" : "occupancy"},
+          {"occupancy_resolution", occupancy_resolution}, {"occupancy_dilation", occupancy_dilation},
+          {"occupancy_update_every", occupancy_update_every}, {"occupancy_update_fraction", occupancy_update_fraction},
+          {"occupancy_warmup", occupancy_warmup}, {"occupancy_decay", occupancy_decay},
+          {"occupancy_threshold", occupancy_threshold}, {"depth_guided", depth_guided}, {"pixel_jitter", pixel_jitter}, {"march", march.toJson ()},
+          {"transmittance_threshold", transmittance_threshold}, {"seed", seed}};
+}
+
+struct RadianceFieldTrainer::Batch
+{
+  PackedSamples samples;
+  RadianceFieldContext<float> ctx;
+  VecX<float> sigma;
+  MatX<float> rgb;
+  RenderResult<float> res;
+};
+
+RadianceFieldTrainer::RadianceFieldTrainer (const PosedImageSet& images, const UnitCubeTransform& tf,
+                                            const RadianceFieldConfig& field_config, const TrainerConfig& config)
+  : config_ (config), tf_ (tf), grid_ (config.occupancy_resolution), rng_ (config.seed)
+{
+  require (!images.empty (), "trainer", "no training images");
+  for (std::size_t i = 0; i < images.size (); ++i)
+  {
+    const Frame& f = images.frame (i);
+    cams_.push_back (f.camera);
+    poses_.push_back (f.c2w);
+    const ImageRGB8 img = images.loadRGB (i);
+    std::vector<float> v (img.data.size ());
+    for (std::size_t k = 0; k < v.size (); ++k)
+      v[k] = img.data[k] / 255.f;
+    rgb_.push_back (std::move (v));
+    if (config_.depth_weight > 0.f && (f.depth || !f.depth_path.empty ()))
+      depth_.push_back (images.loadDepth (i).data);
+    else
+      depth_.emplace_back ();
+  }
+  field_.reset (new RadianceField<float> (field_config));
+  opt_.reset (new Adam<float> ());
+  LrSchedule sched;
+  sched.type = LrSchedule::Type::kExponential;
+  sched.rate = config_.lr_decay_to;
+  sched.interval = config_.steps_for_decay;
+  const auto views = field_->paramViews ();
+  opt_->addGroup ("encoding", {views[0]}, config_.lr, 0.0, config_.eps_encoding, sched);
+  opt_->addGroup ("network", std::vector<ParamView<float>> (views.begin () + 1, views.end ()), config_.lr,
+                  config_.weight_decay, config_.eps_network, sched);
+  grid_.setAll ();
+}
+
+void
+RadianceFieldTrainer::setCloud (const std::vector<Eigen::Vector3f>& world_points)
+{
+  cloud_unit_.resize (3, static_cast<Eigen::Index> (world_points.size ()));
+  for (std::size_t i = 0; i < world_points.size (); ++i)
+    cloud_unit_.col (i) = tf_.toUnit (world_points[i]);
+  if (!world_points.empty ())
+    grid_.initFromPoints (cloud_unit_, config_.occupancy_dilation);
+}
+
+void
+RadianceFieldTrainer::renderRays (const RayBatch& rays, const float* jitter, const float* depth_t, Batch& b,
+                                  bool keep) const
+{
+  VecX<float> tn, tf;
+  intersectUnitCube (rays, config_.march.near, tn, tf);
+  grid_.march (rays, tn, tf, config_.march, jitter, depth_t, b.samples);
+  field_->forward (b.samples.positions, b.samples.dirs, b.sigma, b.rgb, keep ? &b.ctx : nullptr);
+  const VecX<float> bg = config_.background;
+  renderForward (b.samples.offsets, b.sigma.data (), b.samples.dt.data (), b.samples.t.data (), b.rgb, bg,
+                 config_.transmittance_threshold, b.res);
+}
+
+TrainStats
+RadianceFieldTrainer::step ()
+{
+  const int R = config_.rays_per_batch;
+  RayBatch rays;
+  rays.resize (R);
+  MatX<float> target (3, R);
+  std::vector<float> jitter (R), depth_m (R, 0.f), depth_t (R, 0.f);
+  std::uniform_int_distribution<std::size_t> pick_img (0, cams_.size () - 1);
+  std::uniform_real_distribution<float> u01 (0.f, 1.f);
+  bool any_depth = false;
+  for (int r = 0; r < R; ++r)
+  {
+    const std::size_t i = pick_img (rng_);
+    const PinholeCamera& cam = cams_[i];
+    const int px = std::min (cam.width - 1, int (u01 (rng_) * cam.width));
+    const int py = std::min (cam.height - 1, int (u01 (rng_) * cam.height));
+    const float ju0 = u01 (rng_) - 0.5f, jv0 = u01 (rng_) - 0.5f; // always drawn: same stream either way
+    const float ju = config_.pixel_jitter ? ju0 : 0.f, jv = config_.pixel_jitter ? jv0 : 0.f;
+    jitter[r] = u01 (rng_);
+    Eigen::Vector3f o, d;
+    float k;
+    pixelRay (cam, poses_[i], tf_, px + ju, py + jv, o, d, k);
+    rays.origins.col (r) = o;
+    rays.dirs.col (r) = d;
+    rays.t_to_depth (r) = k;
+    const std::size_t pix = std::size_t (py) * cam.width + px;
+    for (int c = 0; c < 3; ++c)
+      target (c, r) = rgb_[i][pix * 3 + c];
+    if (!depth_[i].empty ())
+    {
+      depth_m[r] = depth_[i][pix];
+      depth_t[r] = depth_m[r] / k;
+      any_depth = any_depth || depth_m[r] > 0.f;
+    }
+  }
+  Batch b;
+  renderRays (rays, jitter.data (), (config_.depth_guided && any_depth) ? depth_t.data () : nullptr, b, true);
+
+  TrainStats st;
+  MatX<float> dV;
+  MatX<float> pred = b.res.values;
+  st.rgb_mse = (pred - target).squaredNorm () / double (pred.size ());
+  st.loss = config_.huber_rgb ? huberLoss (pred, target, 0.1f, dV) : mseLoss (pred, target, dV);
+  st.psnr = psnrFromMse (st.rgb_mse);
+  VecX<float> ddepth;
+  if (config_.depth_weight > 0.f && any_depth)
+  {
+    VecX<float> pm = b.res.depth.cwiseProduct (rays.t_to_depth), gm;
+    const VecX<float> gt = Eigen::Map<const VecX<float>> (depth_m.data (), R);
+    st.loss += config_.depth_weight * depthLoss (pm, gt, DepthLossType::kL1, gm);
+    ddepth = (config_.depth_weight * gm).cwiseProduct (rays.t_to_depth);
+  }
+  VecX<float> dsigma;
+  MatX<float> drgb;
+  const VecX<float> bg = config_.background;
+  renderBackward<float> (b.samples.offsets, b.sigma.data (), b.samples.dt.data (), b.samples.t.data (), b.rgb, bg, b.res,
+                  dV, nullptr, ddepth.size () ? &ddepth : nullptr, dsigma, &drgb);
+  if (b.samples.numSamples () > 0)
+    field_->backward (b.ctx, dsigma, drgb);
+  st.samples = b.samples.numSamples ();
+
+  if (config_.density_weight > 0.f && cloud_unit_.cols () > 0)
+  {
+    const int B = config_.density_points_per_batch;
+    Mat3X<float> pts (3, B);
+    std::uniform_int_distribution<Eigen::Index> pick (0, cloud_unit_.cols () - 1);
+    for (int k = 0; k < B; ++k)
+      pts.col (k) = cloud_unit_.col (pick (rng_));
+    RadianceFieldContext<float> dctx;
+    VecX<float> s, g;
+    field_->density (pts, s, &dctx);
+    st.loss += config_.density_weight * densityLoss (s, config_.density_mode, config_.march.step, g);
+    field_->backward (dctx, VecX<float> (g * config_.density_weight), MatX<float> ());
+  }
+
+  opt_->step ();
+  opt_->zeroGrad ();
+  ++step_;
+  if (step_ >= config_.occupancy_warmup && step_ % config_.occupancy_update_every == 0)
+  {
+    const RadianceField<float>& f = *field_;
+    grid_.update ([&f] (const Mat3X<float>& p, VecX<float>& s) { f.density (p, s); }, config_.occupancy_decay,
+                  config_.occupancy_threshold, config_.march.step, rng_, config_.occupancy_update_fraction);
+  }
+  st.step = step_;
+  st.occupancy = grid_.occupancyFraction ();
+  return st;
+}
+
+void
+RadianceFieldTrainer::train (std::int64_t steps, double max_seconds,
+                             const std::function<bool (const TrainStats&)>& callback)
+{
+  const auto t0 = std::chrono::steady_clock::now ();
+  while (step_ < steps)
+  {
+    const TrainStats st = step ();
+    if (callback && !callback (st))
+      break;
+    const double el = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
+    if (max_seconds > 0 && el >= max_seconds)
+      break;
+  }
+}
+
+RenderedView
+RadianceFieldTrainer::render (const PinholeCamera& cam, const Pose& c2w) const
+{
+  RenderedView v;
+  v.width = cam.width;
+  v.height = cam.height;
+  const std::size_t n = std::size_t (cam.width) * cam.height;
+  v.rgb.assign (n * 3, 0.f);
+  v.depth.assign (n, 0.f);
+  v.opacity.assign (n, 0.f);
+  const std::size_t chunk = 8192;
+  for (std::size_t p0 = 0; p0 < n; p0 += chunk)
+  {
+    const std::size_t m = std::min (chunk, n - p0);
+    Eigen::Matrix2Xf uv (2, Eigen::Index (m));
+    for (std::size_t k = 0; k < m; ++k)
+    {
+      uv (0, k) = float ((p0 + k) % cam.width);
+      uv (1, k) = float ((p0 + k) / cam.width);
+    }
+    RayBatch rays;
+    generateRays (cam, c2w, tf_, uv, rays);
+    Batch b;
+    renderRays (rays, nullptr, nullptr, b, false);
+    for (std::size_t k = 0; k < m; ++k)
+    {
+      for (int c = 0; c < 3; ++c)
+        v.rgb[(p0 + k) * 3 + c] = b.res.values (c, k);
+      v.depth[p0 + k] = b.res.depth (k) * rays.t_to_depth (k);
+      v.opacity[p0 + k] = b.res.opacity (k);
+    }
+  }
+  return v;
+}
+
+double
+RadianceFieldTrainer::evaluatePsnr (const PosedImageSet& set, std::vector<double>* per_view) const
+{
+  double sum = 0;
+  if (per_view)
+    per_view->clear ();
+  for (std::size_t i = 0; i < set.size (); ++i)
+  {
+    const ImageRGB8 img = set.loadRGB (i);
+    const RenderedView v = render (set.frame (i).camera, set.frame (i).c2w);
+    double se = 0;
+    for (std::size_t k = 0; k < img.data.size (); ++k)
+    {
+      const double d = double (std::min (1.f, std::max (0.f, v.rgb[k]))) - img.data[k] / 255.0;
+      se += d * d;
+    }
+    const double p = psnrFromMse (se / double (img.data.size ()));
+    sum += p;
+    if (per_view)
+      per_view->push_back (p);
+  }
+  return set.empty () ? 0.0 : sum / double (set.size ());
+}
+
+namespace
+{
+constexpr std::uint32_t kCkptMagic = 0x4b435053; // "SPCK"
+constexpr std::uint32_t kCkptVersion = 1;
+} // namespace
+
+void
+RadianceFieldTrainer::saveCheckpoint (const std::string& path) const
+{
+  writeFileAtomic (path, [this] (std::ostream& os) {
+    bin::writeU32 (os, kCkptMagic);
+    bin::writeU32 (os, kCkptVersion);
+    bin::writeU64 (os, static_cast<std::uint64_t> (step_));
+    std::ostringstream rs;
+    rs << rng_;
+    bin::writeString (os, rs.str ());
+    bin::writeString (os, config_.toJson ().dump ());
+    field_->save (os);
+    opt_->save (os);
+    grid_.save (os);
+  });
+}
+
+void
+RadianceFieldTrainer::loadCheckpoint (const std::string& path)
+{
+  std::ifstream is (path, std::ios::binary);
+  require (static_cast<bool> (is), path, "cannot open checkpoint");
+  require (bin::readU32 (is, path) == kCkptMagic, path, "not a training checkpoint (bad magic)");
+  require (bin::readU32 (is, path) == kCkptVersion, path, "unsupported checkpoint version");
+  const std::int64_t step = static_cast<std::int64_t> (bin::readU64 (is, path));
+  std::istringstream rs (bin::readString (is, path, 1 << 16));
+  std::mt19937_64 rng;
+  rs >> rng;
+  require (!rs.fail (), path, "corrupt RNG state");
+  bin::readString (is, path, 1 << 20); // trainer config (informational)
+  RadianceField<float> tmp;
+  tmp.load (is, path);
+  // Copy into the existing arrays: the optimizer holds pointers to them.
+  require (tmp.encoding ().numParams () == field_->encoding ().numParams () &&
+             tmp.densityNet ().numParams () == field_->densityNet ().numParams () &&
+             tmp.colorNet ().numParams () == field_->colorNet ().numParams (),
+           path, "checkpoint architecture differs from the trainer's");
+  std::copy (tmp.encoding ().params ().begin (), tmp.encoding ().params ().end (), field_->encoding ().params ().begin ());
+  std::copy (tmp.densityNet ().params ().begin (), tmp.densityNet ().params ().end (),
+             field_->densityNet ().params ().begin ());
+  std::copy (tmp.colorNet ().params ().begin (), tmp.colorNet ().params ().end (), field_->colorNet ().params ().begin ());
+  opt_->load (is, path);
+  grid_.load (is, path);
+  rng_ = rng;
+  step_ = step;
+}
+
+} // namespace field
+} // namespace spnerf
+} // namespace pcl

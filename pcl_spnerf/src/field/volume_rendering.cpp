@@ -1,0 +1,125 @@
+/*
+ * pcl_spnerf — volume rendering: forward and exact backward.
+ */
+#include <pcl/spnerf/field/volume_rendering.h>
+#include <pcl/spnerf/common/error.h>
+
+#include <cmath>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace field
+{
+template <typename Scalar>
+void
+renderForward (const std::vector<int>& offsets, const Scalar* sigma, const Scalar* dt, const Scalar* t,
+               const MatX<Scalar>& values, const VecX<Scalar>& bg, Scalar t_threshold, RenderResult<Scalar>& out)
+{
+  require (!offsets.empty (), "volume rendering", "offsets must have R + 1 entries");
+  const int R = static_cast<int> (offsets.size ()) - 1;
+  const int S = offsets.back ();
+  const Eigen::Index D = values.rows ();
+  require (values.cols () == S, "volume rendering", "values must have one column per sample");
+  require (bg.size () == 0 || bg.size () == D, "volume rendering", "background must have D entries");
+  out.values.setZero (D, R);
+  out.opacity.setZero (R);
+  out.depth.setZero (R);
+  out.weights.setZero (S);
+  out.transmittance.setZero (S);
+  out.n_used.assign (R, 0);
+#pragma omp parallel for schedule(static, 64)
+  for (int r = 0; r < R; ++r)
+  {
+    Scalar T = 1, A = 0, dep = 0;
+    int i = offsets[r];
+    for (; i < offsets[r + 1]; ++i)
+    {
+      if (T < t_threshold)
+        break;
+      const Scalar decay = std::exp (-sigma[i] * dt[i]);
+      const Scalar w = T * (Scalar (1) - decay);
+      out.transmittance (i) = T;
+      out.weights (i) = w;
+      out.values.col (r) += w * values.col (i);
+      A += w;
+      if (t)
+        dep += w * t[i];
+      T *= decay;
+    }
+    out.n_used[r] = i - offsets[r];
+    out.opacity (r) = A;
+    out.depth (r) = dep;
+    if (bg.size ())
+      out.values.col (r) += (Scalar (1) - A) * bg;
+  }
+}
+
+template <typename Scalar>
+void
+renderBackward (const std::vector<int>& offsets, const Scalar* sigma, const Scalar* dt, const Scalar* t,
+                const MatX<Scalar>& values, const VecX<Scalar>& bg, const RenderResult<Scalar>& fwd,
+                const MatX<Scalar>& dvalues, const VecX<Scalar>* dopacity, const VecX<Scalar>* ddepth,
+                VecX<Scalar>& dsigma, MatX<Scalar>* dsample_values)
+{
+  const int R = static_cast<int> (offsets.size ()) - 1;
+  const int S = offsets.back ();
+  const Eigen::Index D = values.rows ();
+  require (dvalues.rows () == D && dvalues.cols () == R, "volume rendering", "dvalues must be D x R");
+  dsigma.setZero (S);
+  if (dsample_values)
+    dsample_values->setZero (D, S);
+#pragma omp parallel for schedule(static, 64)
+  for (int r = 0; r < R; ++r)
+  {
+    const int b = offsets[r], m = b + fwd.n_used[r];
+    const auto g = dvalues.col (r);
+    const Scalar gA = dopacity ? (*dopacity) (r) : Scalar (0);
+    const Scalar gd = ddepth ? (*ddepth) (r) : Scalar (0);
+    const Scalar c = gA - (bg.size () ? g.dot (bg) : Scalar (0));
+    // Walk back to front keeping suffix = sum_{i>k} w_i s_i.
+    Scalar suffix = 0;
+    for (int k = m - 1; k >= b; --k)
+    {
+      const Scalar w = fwd.weights (k);
+      const Scalar s = g.dot (values.col (k)) + (t ? gd * t[k] : Scalar (0)) + c;
+      const Scalar T_next = fwd.transmittance (k) * std::exp (-sigma[k] * dt[k]);
+      dsigma (k) = dt[k] * (T_next * s - suffix);
+      suffix += w * s;
+      if (dsample_values)
+        dsample_values->col (k) = w * g;
+    }
+  }
+}
+
+template <typename Scalar>
+void
+renderFeatures (const std::vector<int>& offsets, const VecX<Scalar>& weights, const MatX<Scalar>& features,
+                MatX<Scalar>& out)
+{
+  const int R = static_cast<int> (offsets.size ()) - 1;
+  require (features.cols () == offsets.back () && weights.size () == offsets.back (), "volume rendering",
+           "features / weights must have one entry per sample");
+  out.setZero (features.rows (), R);
+#pragma omp parallel for schedule(static, 64)
+  for (int r = 0; r < R; ++r)
+    for (int i = offsets[r]; i < offsets[r + 1]; ++i)
+      if (weights (i) != Scalar (0))
+        out.col (r) += weights (i) * features.col (i);
+}
+
+#define PCL_SPNERF_INSTANTIATE_RENDER(S)                                                                   \
+  template void renderForward<S> (const std::vector<int>&, const S*, const S*, const S*, const MatX<S>&,    \
+                                  const VecX<S>&, S, RenderResult<S>&);                                     \
+  template void renderBackward<S> (const std::vector<int>&, const S*, const S*, const S*, const MatX<S>&,   \
+                                   const VecX<S>&, const RenderResult<S>&, const MatX<S>&, const VecX<S>*,  \
+                                   const VecX<S>*, VecX<S>&, MatX<S>*);                                     \
+  template void renderFeatures<S> (const std::vector<int>&, const VecX<S>&, const MatX<S>&, MatX<S>&);
+PCL_SPNERF_INSTANTIATE_RENDER (float)
+PCL_SPNERF_INSTANTIATE_RENDER (double)
+#undef PCL_SPNERF_INSTANTIATE_RENDER
+
+} // namespace field
+} // namespace spnerf
+} // namespace pcl
