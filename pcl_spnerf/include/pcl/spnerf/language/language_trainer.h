@@ -1,0 +1,125 @@
+/*
+ * pcl_spnerf — the SPNeRF training procedure (§3.1-3.2): radiance field + language field,
+ * L_rgb, L_lang (eq. 2), L_c_batch (eq. 3-4), L_density (eq. 5), progressive schedule.
+ */
+#pragma once
+
+#include <pcl/spnerf/features/feature_extractor.h>
+#include <pcl/spnerf/field/adam.h>
+#include <pcl/spnerf/field/language_network.h>
+#include <pcl/spnerf/field/trainer.h>
+#include <pcl/spnerf/language/consistency_loss.h>
+#include <pcl/spnerf/language/language_loss.h>
+#include <pcl/spnerf/language_field.h>
+
+#include <nlohmann/json.hpp>
+
+#include <functional>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace language
+{
+/** \brief Everything the SPNeRF training procedure takes (JSON: the member names; the nested
+  * "radiance", "trainer" and "language" objects use their own classes' keys). The default is
+  * the paper's structure: RGB only → + L_lang → + L_c_batch and L_density. */
+struct LanguageTrainerConfig
+{
+  field::RadianceFieldConfig radiance;
+  field::TrainerConfig trainer;             ///< the RGB / occupancy part
+  field::LanguageNetworkConfig language;
+  std::int64_t steps = 3000;                ///< total steps
+  std::int64_t language_start = 600;        ///< stage 2 starts (L_lang joins)
+  std::int64_t consistency_start = 1800;    ///< stage 3 starts (L_c_batch and L_density join)
+  int language_rays_per_batch = 1024;
+  double language_lr = 1e-2;
+  LanguageLossParams language_loss;
+  bool use_consistency = true;              ///< the "w/o consistency" ablation turns it off
+  float consistency_weight = 0.1f;
+  float consistency_delta = 0.2f;           ///< δ of eq. 3, a distance between unit embeddings
+  int consistency_pairs = 1024;
+  int consistency_scales = 3;               ///< S of eq. 4: crop scales spread over the training range
+  float density_weight = 0.01f;             ///< λ of eq. 5 (0 disables it)
+  std::uint64_t seed = 0;
+
+  static LanguageTrainerConfig fromJson (const nlohmann::json& j);
+  nlohmann::json toJson () const;
+};
+
+/** \brief Statistics of one step. */
+struct LanguageTrainStats
+{
+  std::int64_t step = 0;
+  int stage = 1;
+  double loss_rgb = 0, psnr = 0, loss_language = 0, loss_consistency = 0;
+  double seconds = 0;   ///< wall time of the step
+  std::int64_t rays = 0; ///< rays rendered in the step (RGB + language)
+};
+
+/** \brief Trains the radiance field (through field::RadianceFieldTrainer) and, from stage 2 on,
+  * the language network: each step renders language_rays_per_batch rays with the radiance
+  * field's weights (detached), each ray supervised at a random crop scale by the image
+  * features, and from stage 3 on adds the consistency loss on pairs of cloud points inside
+  * the same superpoint at consistency_scales scales and the density loss at cloud points. */
+class LanguageTrainer
+{
+public:
+  /** \param[in] images training views \param[in] cloud world points of the scene (density loss,
+    * occupancy, consistency pairs) \param[in] superpoint_labels superpoint id per cloud point (−1 none)
+    * \param[in] extractor the supervision \param[in] config the schedule */
+  LanguageTrainer (const PosedImageSet& images, const std::vector<Eigen::Vector3f>& cloud,
+                   const std::vector<int>& superpoint_labels, FeatureExtractor::ConstPtr extractor,
+                   const LanguageTrainerConfig& config);
+
+  /** \brief One step of the schedule. */
+  LanguageTrainStats step ();
+  /** \brief Runs to config.steps (or until the callback returns false / max_seconds pass). */
+  void train (const std::function<bool (const LanguageTrainStats&)>& callback, double max_seconds = 0);
+
+  std::int64_t stepCount () const { return step_; }
+  int stage () const;
+  /** \brief The world scales (metres) used by the consistency loss and suggested for queries. */
+  const std::vector<float>& queryScales () const { return query_scales_; }
+  /** \brief The trained field (a copy; the trainer can go on). */
+  LanguageField result () const;
+
+  field::RadianceFieldTrainer& radianceTrainer () { return *rgb_; }
+  field::LanguageNetwork<float>& languageNetwork () { return net_; }
+
+  /** \brief Checkpoint of the whole state (radiance trainer, language network, its optimizer,
+    * RNG, step); resuming continues bit-identically on one thread. */
+  void saveCheckpoint (const std::string& path) const;
+  void loadCheckpoint (const std::string& path);
+
+private:
+  LanguageTrainerConfig config_;
+  PosedImageSet images_;
+  field::UnitCubeTransform tf_;
+  FeatureExtractor::ConstPtr extractor_;
+  std::vector<ImageFeatures::ConstPtr> features_;
+  std::unique_ptr<field::RadianceFieldTrainer> rgb_;
+  field::LanguageNetwork<float> net_;
+  std::unique_ptr<field::Adam<float>> opt_;
+  field::Mat3X<float> cloud_unit_;
+  SuperpointPairSampler pairs_;
+  std::vector<float> crop_scales_;
+  std::vector<float> query_scales_;   ///< metres
+  float height_over_fy_ = 1.f;
+  std::mt19937_64 rng_;
+  std::int64_t step_ = 0;
+};
+
+/** \brief The unit-cube transform SPNeRF uses: the cloud's bounds with a 5 % margin, grown to
+  * include the camera centres (rays start inside the cube). */
+field::UnitCubeTransform
+sceneTransform (const std::vector<Eigen::Vector3f>& cloud, const PosedImageSet& images);
+
+} // namespace language
+} // namespace spnerf
+} // namespace pcl

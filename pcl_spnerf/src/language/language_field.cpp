@@ -1,0 +1,179 @@
+#include <pcl/spnerf/common/binary_io.h>
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/field/volume_rendering.h>
+#include <pcl/spnerf/language/consistency_loss.h>
+#include <pcl/spnerf/language/language_loss.h>
+#include <pcl/spnerf/language_field.h>
+
+#include <nlohmann/json.hpp>
+
+#include <sstream>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace
+{
+constexpr char kMagic[8] = {'S', 'P', 'N', 'F', 'I', 'E', 'L', 'D'};
+constexpr std::uint32_t kVersion = 1;
+constexpr Eigen::Index kChunk = 8192;
+} // namespace
+
+LanguageField::LanguageField (const field::UnitCubeTransform& tf, field::RadianceField<float> radiance,
+                              field::OccupancyGrid grid, field::LanguageNetwork<float> language, LanguageFieldInfo info)
+  : tf_ (tf), radiance_ (std::move (radiance)), grid_ (std::move (grid)), language_ (std::move (language)),
+    info_ (std::move (info))
+{
+  info_.dim = language_.outputDims ();
+}
+
+merging::EmbeddingMatrix
+LanguageField::embed (const std::vector<Eigen::Vector3f>& world_points, float scale) const
+{
+  const Eigen::Index N = Eigen::Index (world_points.size ());
+  merging::EmbeddingMatrix out (N, language_.outputDims ());
+  for (Eigen::Index start = 0; start < N; start += kChunk) {
+    const Eigen::Index n = std::min (kChunk, N - start);
+    field::Mat3X<float> x (3, n);
+    for (Eigen::Index i = 0; i < n; ++i)
+      x.col (i) = tf_.toUnit (world_points[std::size_t (start + i)]);
+    const field::VecX<float> s = field::VecX<float>::Constant (n, scale * tf_.scale);
+    field::MatX<float> f, y;
+    field::VecX<float> norms;
+    language_.forward (x, s, f);
+    language::normalizeColumns (f, y, norms);
+    out.middleRows (start, n) = y.transpose ();
+  }
+  return out;
+}
+
+merging::EmbedFunction
+LanguageField::embedFunction () const
+{
+  return [this] (const std::vector<Eigen::Vector3f>& p, float s) { return embed (p, s); };
+}
+
+std::vector<float>
+LanguageField::density (const std::vector<Eigen::Vector3f>& world_points) const
+{
+  field::Mat3X<float> x (3, Eigen::Index (world_points.size ()));
+  for (std::size_t i = 0; i < world_points.size (); ++i)
+    x.col (Eigen::Index (i)) = tf_.toUnit (world_points[i]);
+  field::VecX<float> sigma;
+  radiance_.density (x, sigma);
+  return std::vector<float> (sigma.data (), sigma.data () + sigma.size ());
+}
+
+LanguageField::View
+LanguageField::render (const PinholeCamera& cam, const Pose& c2w, bool with_features, float crop) const
+{
+  View v;
+  v.width = cam.width;
+  v.height = cam.height;
+  const std::size_t P = std::size_t (cam.width) * cam.height;
+  const int D = language_.outputDims ();
+  v.rgb.assign (P * 3, 0.f);
+  v.depth.assign (P, 0.f);
+  v.opacity.assign (P, 0.f);
+  if (with_features)
+    v.features.assign (P * D, 0.f);
+  // Scale per unit-cube distance t: crop * H / fy * (t / tf.scale metres) * tf.scale = crop * H / fy * t.
+  const float scale_per_t = crop * float (cam.height) / cam.fy;
+  for (std::size_t start = 0; start < P; start += std::size_t (kChunk)) {
+    const Eigen::Index n = Eigen::Index (std::min<std::size_t> (std::size_t (kChunk), P - start));
+    Eigen::Matrix2Xf uv (2, n);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const std::size_t p = start + std::size_t (k);
+      uv.col (k) << float (p % std::size_t (cam.width)), float (p / std::size_t (cam.width));
+    }
+    field::RayBatch rays;
+    field::generateRays (cam, c2w, tf_, uv, rays);
+    field::VecX<float> tn, tf;
+    field::intersectUnitCube (rays, march_.near, tn, tf);
+    field::PackedSamples s;
+    grid_.march (rays, tn, tf, march_, nullptr, nullptr, s);
+    field::VecX<float> sigma;
+    field::MatX<float> rgb;
+    radiance_.forward (s.positions, s.dirs, sigma, rgb);
+    field::RenderResult<float> res;
+    field::renderForward (s.offsets, sigma.data (), s.dt.data (), s.t.data (), rgb, field::VecX<float> (), 1e-4f, res);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const std::size_t p = start + std::size_t (k);
+      for (int c = 0; c < 3; ++c)
+        v.rgb[3 * p + std::size_t (c)] = res.values (c, k);
+      v.opacity[p] = res.opacity[k];
+      v.depth[p] = res.opacity[k] > 1e-3f ? res.depth[k] / res.opacity[k] * rays.t_to_depth[k] : 0.f;
+    }
+    if (with_features && s.numSamples () > 0) {
+      field::VecX<float> sc (s.numSamples ());
+      for (int i = 0; i < s.numSamples (); ++i)
+        sc[i] = scale_per_t * s.t[std::size_t (i)];
+      field::MatX<float> f, F, Fn;
+      language_.forward (s.positions, sc, f);
+      field::renderFeatures (s.offsets, res.weights, f, F);
+      field::VecX<float> norms;
+      language::normalizeColumns (F, Fn, norms);
+      for (Eigen::Index k = 0; k < n; ++k)
+        for (int d = 0; d < D; ++d)
+          v.features[(start + std::size_t (k)) * std::size_t (D) + std::size_t (d)] = Fn (d, k);
+    }
+  }
+  return v;
+}
+
+void
+LanguageField::save (const std::string& path) const
+{
+  nlohmann::json meta = {{"feature_identity", info_.feature_identity}, {"clip_model", info_.clip_model},
+                         {"dim", info_.dim},       {"crop_scales", info_.crop_scales},
+                         {"typical_height_over_fy", info_.typical_height_over_fy},
+                         {"steps", info_.steps},   {"transform", tf_.toJson ()},
+                         {"march", march_.toJson ()}};
+  std::ostringstream os (std::ios::binary);
+  const std::string m = meta.dump ();
+  const std::uint64_t n = m.size ();
+  os.write (reinterpret_cast<const char*> (&n), 8);
+  os.write (m.data (), std::streamsize (m.size ()));
+  radiance_.save (os);
+  grid_.save (os);
+  language_.save (os);
+  writeChecksummedFile (path, kMagic, kVersion, os.str ());
+}
+
+LanguageField
+LanguageField::load (const std::string& path)
+{
+  const std::string payload = readChecksummedFile (path, kMagic, kVersion, "pcl_spnerf field");
+  std::istringstream is (payload, std::ios::binary);
+  std::uint64_t n = 0;
+  is.read (reinterpret_cast<char*> (&n), 8);
+  if (!is || n > payload.size ())
+    throw InputError (path, "corrupt field file (metadata)");
+  std::string m (n, '\0');
+  is.read (&m[0], std::streamsize (n));
+  LanguageField f;
+  try {
+    const auto j = nlohmann::json::parse (m);
+    f.info_.feature_identity = j.at ("feature_identity").get<std::string> ();
+    f.info_.clip_model = j.at ("clip_model").get<std::string> ();
+    f.info_.dim = j.at ("dim").get<int> ();
+    f.info_.crop_scales = j.at ("crop_scales").get<std::vector<float>> ();
+    f.info_.typical_height_over_fy = j.at ("typical_height_over_fy").get<float> ();
+    f.info_.steps = j.at ("steps").get<std::int64_t> ();
+    f.tf_ = field::UnitCubeTransform::fromJson (j.at ("transform"));
+    f.march_ = field::MarchConfig::fromJson (j.at ("march"));
+  }
+  catch (const nlohmann::json::exception& e) {
+    throw InputError (path, std::string ("corrupt field metadata: ") + e.what ());
+  }
+  f.radiance_.load (is, path);
+  f.grid_.load (is, path);
+  f.language_.load (is, path);
+  if (f.language_.outputDims () != f.info_.dim)
+    throw InputError (path, "field metadata and language network disagree on the embedding dimension");
+  return f;
+}
+
+} // namespace spnerf
+} // namespace pcl

@@ -1,0 +1,79 @@
+#include <pcl/spnerf/language/consistency_loss.h>
+#include <pcl/spnerf/language/language_loss.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace language
+{
+template <typename Scalar>
+Scalar
+languageLoss (field::LanguageNetwork<Scalar>& net, const std::vector<int>& offsets, const field::Mat3X<Scalar>& positions,
+              const field::VecX<Scalar>& scales, const field::VecX<Scalar>& weights, const field::MatX<Scalar>& targets,
+              const LanguageLossParams& params, bool backward, field::MatX<Scalar>* rendered)
+{
+  const Eigen::Index R = Eigen::Index (offsets.size ()) - 1;
+  const Eigen::Index S = positions.cols ();
+  if (R < 1 || offsets.back () != S || scales.size () != S || weights.size () != S || targets.cols () != R ||
+      targets.rows () != net.outputDims ())
+    throw std::invalid_argument ("languageLoss: inconsistent batch shapes");
+  field::LanguageNetworkContext<Scalar> ctx;
+  field::MatX<Scalar> f;
+  net.forward (positions, scales, f, backward ? &ctx : nullptr);
+  const Eigen::Index D = f.rows ();
+  field::MatX<Scalar> acc = field::MatX<Scalar>::Zero (D, R);
+  for (Eigen::Index r = 0; r < R; ++r)
+    for (int i = offsets[r]; i < offsets[r + 1]; ++i)
+      acc.col (r) += weights[i] * f.col (i);
+  field::MatX<Scalar> phi;
+  field::VecX<Scalar> norms;
+  normalizeColumns (acc, phi, norms);
+  if (rendered)
+    *rendered = phi;
+
+  const Scalar w = Scalar (params.weight), inv_r = Scalar (1) / Scalar (R);
+  Scalar L = 0;
+  field::MatX<Scalar> g (D, R);
+  if (params.type == LanguageLossType::Cosine) {
+    for (Eigen::Index r = 0; r < R; ++r)
+      L -= phi.col (r).dot (targets.col (r));
+    L *= w * inv_r;
+    g = -w * inv_r * targets;
+  }
+  else {
+    const Scalar delta = Scalar (params.delta);
+    for (Eigen::Index r = 0; r < R; ++r)
+      for (Eigen::Index d = 0; d < D; ++d) {
+        const Scalar e = phi (d, r) - targets (d, r);
+        const Scalar a = std::abs (e);
+        L += a <= delta ? Scalar (0.5) * e * e : delta * (a - Scalar (0.5) * delta);
+        g (d, r) = w * inv_r * (a <= delta ? e : (e > 0 ? delta : -delta));
+      }
+    L *= w * inv_r;
+  }
+  if (backward) {
+    field::MatX<Scalar> dacc;
+    normalizeColumnsBackward (phi, norms, g, dacc);
+    field::MatX<Scalar> df (D, S);
+    for (Eigen::Index r = 0; r < R; ++r)
+      for (int i = offsets[r]; i < offsets[r + 1]; ++i)
+        df.col (i) = weights[i] * dacc.col (r);
+    net.backward (ctx, df);
+  }
+  return L;
+}
+
+template float languageLoss<float> (field::LanguageNetwork<float>&, const std::vector<int>&, const field::Mat3X<float>&,
+                                    const field::VecX<float>&, const field::VecX<float>&, const field::MatX<float>&,
+                                    const LanguageLossParams&, bool, field::MatX<float>*);
+template double languageLoss<double> (field::LanguageNetwork<double>&, const std::vector<int>&,
+                                      const field::Mat3X<double>&, const field::VecX<double>&, const field::VecX<double>&,
+                                      const field::MatX<double>&, const LanguageLossParams&, bool, field::MatX<double>*);
+
+} // namespace language
+} // namespace spnerf
+} // namespace pcl

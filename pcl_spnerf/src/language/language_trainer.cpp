@@ -1,0 +1,330 @@
+#include <pcl/spnerf/common/binary_io.h>
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/field/volume_rendering.h>
+#include <pcl/spnerf/language/language_trainer.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace language
+{
+namespace
+{
+constexpr char kCkptMagic[8] = {'S', 'P', 'N', 'L', 'C', 'K', 'P', 'T'};
+constexpr std::uint32_t kCkptVersion = 1;
+
+float
+uniform01 (std::mt19937_64& rng)
+{
+  return float ((rng () >> 40) * (1.0 / 16777216.0));
+}
+} // namespace
+
+LanguageTrainerConfig
+LanguageTrainerConfig::fromJson (const nlohmann::json& j)
+{
+  const std::string ctx = "language trainer config";
+  LanguageTrainerConfig c;
+  if (!j.is_object ())
+    throw InputError (ctx, "expected a JSON object");
+  if (j.contains ("radiance"))
+    c.radiance = field::RadianceFieldConfig::fromJson (j["radiance"]);
+  if (j.contains ("trainer"))
+    c.trainer = field::TrainerConfig::fromJson (j["trainer"]);
+  if (j.contains ("language"))
+    c.language = field::LanguageNetworkConfig::fromJson (j["language"]);
+  c.steps = field::jsonGet<std::uint64_t> (j, "steps", std::uint64_t (c.steps), ctx);
+  c.language_start = field::jsonGet<std::uint64_t> (j, "language_start", std::uint64_t (c.language_start), ctx);
+  c.consistency_start = field::jsonGet<std::uint64_t> (j, "consistency_start", std::uint64_t (c.consistency_start), ctx);
+  c.language_rays_per_batch = field::jsonGet (j, "language_rays_per_batch", c.language_rays_per_batch, ctx);
+  c.language_lr = field::jsonGet (j, "language_lr", c.language_lr, ctx);
+  const std::string lt = field::jsonGet<std::string> (j, "language_loss", "cosine", ctx);
+  require (lt == "cosine" || lt == "huber", ctx, "language_loss must be \"cosine\" or \"huber\"");
+  c.language_loss.type = lt == "huber" ? LanguageLossType::Huber : LanguageLossType::Cosine;
+  c.language_loss.weight = field::jsonGet (j, "language_weight", c.language_loss.weight, ctx);
+  c.language_loss.delta = field::jsonGet (j, "language_huber_delta", c.language_loss.delta, ctx);
+  c.use_consistency = field::jsonGet (j, "use_consistency", c.use_consistency, ctx);
+  c.consistency_weight = field::jsonGet (j, "consistency_weight", c.consistency_weight, ctx);
+  c.consistency_delta = field::jsonGet (j, "consistency_delta", c.consistency_delta, ctx);
+  c.consistency_pairs = field::jsonGet (j, "consistency_pairs", c.consistency_pairs, ctx);
+  c.consistency_scales = field::jsonGet (j, "consistency_scales", c.consistency_scales, ctx);
+  c.density_weight = field::jsonGet (j, "density_weight", c.density_weight, ctx);
+  c.seed = field::jsonGet (j, "seed", c.seed, ctx);
+  require (c.language_start <= c.consistency_start && c.consistency_start <= c.steps, ctx,
+           "need language_start <= consistency_start <= steps");
+  require (c.language_rays_per_batch >= 1 && c.consistency_pairs >= 1 && c.consistency_scales >= 1 &&
+               c.language_lr > 0 && c.consistency_delta > 0,
+           ctx, "rays, pairs, scales, learning rate and delta must be positive");
+  return c;
+}
+
+nlohmann::json
+LanguageTrainerConfig::toJson () const
+{
+  return {{"radiance", radiance.toJson ()},
+          {"trainer", trainer.toJson ()},
+          {"language", language.toJson ()},
+          {"steps", steps},
+          {"language_start", language_start},
+          {"consistency_start", consistency_start},
+          {"language_rays_per_batch", language_rays_per_batch},
+          {"language_lr", language_lr},
+          {"language_loss", language_loss.type == LanguageLossType::Huber ? "huber" : "cosine"},
+          {"language_weight", language_loss.weight},
+          {"language_huber_delta", language_loss.delta},
+          {"use_consistency", use_consistency},
+          {"consistency_weight", consistency_weight},
+          {"consistency_delta", consistency_delta},
+          {"consistency_pairs", consistency_pairs},
+          {"consistency_scales", consistency_scales},
+          {"density_weight", density_weight},
+          {"seed", seed}};
+}
+
+field::UnitCubeTransform
+sceneTransform (const std::vector<Eigen::Vector3f>& cloud, const PosedImageSet& images)
+{
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant (std::numeric_limits<float>::infinity ());
+  Eigen::Vector3f hi = -lo;
+  for (const auto& p : cloud)
+    if (p.allFinite ()) {
+      lo = lo.cwiseMin (p);
+      hi = hi.cwiseMax (p);
+    }
+  for (std::size_t i = 0; i < images.size (); ++i) {
+    const Eigen::Vector3f c = images.frame (i).c2w.topRightCorner<3, 1> ();
+    lo = lo.cwiseMin (c);
+    hi = hi.cwiseMax (c);
+  }
+  return field::UnitCubeTransform::fromBounds (lo, hi, 0.05f);
+}
+
+LanguageTrainer::LanguageTrainer (const PosedImageSet& images, const std::vector<Eigen::Vector3f>& cloud,
+                                  const std::vector<int>& superpoint_labels, FeatureExtractor::ConstPtr extractor,
+                                  const LanguageTrainerConfig& config)
+  : config_ (config), images_ (images), tf_ (sceneTransform (cloud, images)), extractor_ (std::move (extractor)),
+    net_ (config.language), pairs_ (superpoint_labels), rng_ (config.seed ^ 0x9E3779B97F4A7C15ull)
+{
+  require (!images.empty (), "language trainer", "no training images");
+  require (bool (extractor_), "language trainer", "no feature extractor");
+  require (superpoint_labels.size () == cloud.size (), "language trainer",
+           "one superpoint label per cloud point is needed (" + std::to_string (superpoint_labels.size ()) + " labels, " +
+               std::to_string (cloud.size ()) + " points)");
+  require (extractor_->dim () == config.language.out_dim, "language trainer",
+           "the language network outputs " + std::to_string (config.language.out_dim) + " dimensions but the features have " +
+               std::to_string (extractor_->dim ()));
+  field::TrainerConfig tc = config.trainer;
+  tc.seed = config.seed;
+  tc.density_weight = 0.f; // joins in stage 3
+  rgb_.reset (new field::RadianceFieldTrainer (images, tf_, config.radiance, tc));
+  rgb_->setCloud (cloud);
+  cloud_unit_.resize (3, Eigen::Index (cloud.size ()));
+  for (std::size_t i = 0; i < cloud.size (); ++i)
+    cloud_unit_.col (Eigen::Index (i)) = tf_.toUnit (cloud[i]);
+
+  crop_scales_ = extractor_->scales ();
+  for (std::size_t i = 0; i < images.size (); ++i)
+    features_.push_back (extractor_->extract (images, i));
+
+  // World scales for the consistency loss and for queries: crop sizes at the typical
+  // camera-to-surface distance (median over cameras of the distance to the cloud centroid).
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero ();
+  for (const auto& p : cloud)
+    centroid += p.cast<double> ();
+  if (!cloud.empty ())
+    centroid /= double (cloud.size ());
+  std::vector<float> dist, hf;
+  for (std::size_t i = 0; i < images.size (); ++i) {
+    dist.push_back (float ((images.frame (i).c2w.topRightCorner<3, 1> ().cast<double> () - centroid).norm ()));
+    hf.push_back (float (images.frame (i).camera.height) / images.frame (i).camera.fy);
+  }
+  std::nth_element (dist.begin (), dist.begin () + dist.size () / 2, dist.end ());
+  std::nth_element (hf.begin (), hf.begin () + hf.size () / 2, hf.end ());
+  const float d_typ = std::max (dist[dist.size () / 2], 1e-3f);
+  height_over_fy_ = hf[hf.size () / 2];
+  const int S = config.consistency_scales;
+  for (int k = 0; k < S; ++k) {
+    const float c = S == 1 ? 0.5f * (crop_scales_.front () + crop_scales_.back ())
+                           : crop_scales_.front () + (crop_scales_.back () - crop_scales_.front ()) * float (k) / float (S - 1);
+    query_scales_.push_back (c * height_over_fy_ * d_typ);
+  }
+
+  opt_.reset (new field::Adam<float> ());
+  auto views = net_.paramViews ();
+  const std::size_t ng = config.language.grids.size ();
+  field::LrSchedule sched;
+  sched.type = field::LrSchedule::Type::kExponential;
+  sched.rate = config.trainer.lr_decay_to;
+  sched.interval = config.trainer.steps_for_decay;
+  opt_->addGroup ("language.grids", std::vector<field::ParamView<float>> (views.begin (), views.begin () + ng),
+                  config.language_lr, 0.0, 1e-15, sched);
+  opt_->addGroup ("language.net", std::vector<field::ParamView<float>> (views.begin () + ng, views.end ()),
+                  config.language_lr, config.trainer.weight_decay, 1e-15, sched);
+}
+
+int
+LanguageTrainer::stage () const
+{
+  return step_ < config_.language_start ? 1 : step_ < config_.consistency_start ? 2 : 3;
+}
+
+LanguageTrainStats
+LanguageTrainer::step ()
+{
+  const auto t0 = std::chrono::steady_clock::now ();
+  LanguageTrainStats st;
+  st.stage = stage ();
+  if (st.stage == 3 && config_.density_weight > 0.f)
+    rgb_->setDensityWeight (config_.density_weight);
+  const field::TrainStats rs = rgb_->step ();
+  st.loss_rgb = rs.loss;
+  st.psnr = rs.psnr;
+  st.rays = config_.trainer.rays_per_batch;
+
+  if (st.stage >= 2) {
+    const int R = config_.language_rays_per_batch;
+    const int D = net_.outputDims ();
+    const float S1 = float (crop_scales_.size () - 1);
+    field::RayBatch rays;
+    rays.resize (R);
+    field::MatX<float> targets (D, R);
+    std::vector<float> jitter (R), crop (R), hfy (R);
+    for (int r = 0; r < R; ++r) {
+      const std::size_t i = std::size_t (rng_ () % images_.size ());
+      const PinholeCamera& cam = images_.frame (i).camera;
+      const float u = uniform01 (rng_) * float (cam.width) - 0.5f;
+      const float v = uniform01 (rng_) * float (cam.height) - 0.5f;
+      const float k = uniform01 (rng_) * S1;
+      jitter[r] = uniform01 (rng_);
+      features_[i]->lookup (u, v, k, targets.col (r).data ());
+      const int k0 = std::min (int (k), int (S1));
+      const float a = k - float (k0);
+      crop[r] = k0 + 1 < int (crop_scales_.size ()) ? (1 - a) * crop_scales_[k0] + a * crop_scales_[k0 + 1] : crop_scales_[k0];
+      hfy[r] = float (cam.height) / cam.fy;
+      Eigen::Vector3f o, d;
+      float t2d;
+      field::pixelRay (cam, images_.frame (i).c2w, tf_, u, v, o, d, t2d);
+      rays.origins.col (r) = o;
+      rays.dirs.col (r) = d;
+      rays.t_to_depth[r] = t2d;
+    }
+    field::VecX<float> tn, tf;
+    field::intersectUnitCube (rays, config_.trainer.march.near, tn, tf);
+    field::PackedSamples s;
+    rgb_->occupancy ().march (rays, tn, tf, config_.trainer.march, jitter.data (), nullptr, s);
+    if (s.numSamples () > 0) {
+      field::VecX<float> sigma;
+      rgb_->field ().density (s.positions, sigma);
+      field::RenderResult<float> res;
+      const field::MatX<float> zeros = field::MatX<float>::Zero (1, s.numSamples ());
+      field::renderForward (s.offsets, sigma.data (), s.dt.data (), s.t.data (), zeros, field::VecX<float> (),
+                            config_.trainer.transmittance_threshold, res);
+      field::VecX<float> scales (s.numSamples ());
+      for (int r = 0; r < R; ++r)
+        for (int q = s.offsets[r]; q < s.offsets[r + 1]; ++q)
+          scales[q] = sampleScale (crop[r], 1, 1.f / hfy[r], s.t[std::size_t (q)]);
+      st.loss_language =
+          languageLoss (net_, s.offsets, s.positions, scales, res.weights, targets, config_.language_loss, true);
+    }
+    st.rays += R;
+    if (st.stage == 3 && config_.use_consistency && pairs_.eligiblePoints () > 0) {
+      std::vector<int> a, b;
+      pairs_.sample (std::size_t (config_.consistency_pairs), rng_, a, b);
+      field::Mat3X<float> xi (3, Eigen::Index (a.size ())), xj (3, Eigen::Index (a.size ()));
+      for (std::size_t k = 0; k < a.size (); ++k) {
+        xi.col (Eigen::Index (k)) = cloud_unit_.col (a[k]);
+        xj.col (Eigen::Index (k)) = cloud_unit_.col (b[k]);
+      }
+      std::vector<float> sc;
+      for (float m : query_scales_)
+        sc.push_back (m * tf_.scale);
+      st.loss_consistency =
+          consistencyLoss (net_, xi, xj, sc, config_.consistency_delta, config_.consistency_weight, true);
+    }
+    opt_->step ();
+    opt_->zeroGrad ();
+  }
+  ++step_;
+  st.step = step_;
+  st.seconds = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
+  return st;
+}
+
+void
+LanguageTrainer::train (const std::function<bool (const LanguageTrainStats&)>& callback, double max_seconds)
+{
+  const auto t0 = std::chrono::steady_clock::now ();
+  while (step_ < config_.steps) {
+    const LanguageTrainStats st = step ();
+    if (callback && !callback (st))
+      break;
+    if (max_seconds > 0 && std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count () > max_seconds)
+      break;
+  }
+}
+
+LanguageField
+LanguageTrainer::result () const
+{
+  LanguageFieldInfo info;
+  info.feature_identity = extractor_->identity ();
+  info.clip_model = extractor_->identity ().rfind ("simulated", 0) == 0 ? "simulated" : extractor_->identity ();
+  info.crop_scales = crop_scales_;
+  info.typical_height_over_fy = height_over_fy_;
+  info.steps = step_;
+  return LanguageField (tf_, rgb_->field (), rgb_->occupancy (), net_, info);
+}
+
+void
+LanguageTrainer::saveCheckpoint (const std::string& path) const
+{
+  rgb_->saveCheckpoint (path + ".radiance");
+  std::ostringstream os (std::ios::binary);
+  net_.save (os);
+  opt_->save (os);
+  std::ostringstream r;
+  r << rng_;
+  const std::string rs = r.str ();
+  BinaryWriter w;
+  w.put<std::int64_t> (step_);
+  w.put<std::int64_t> (rgb_->stepCount ());
+  w.putString (config_.toJson ().dump ());
+  w.putString (rs);
+  w.putString (os.str ());
+  writeChecksummedFile (path, kCkptMagic, kCkptVersion, w.bytes ());
+}
+
+void
+LanguageTrainer::loadCheckpoint (const std::string& path)
+{
+  const std::string payload = readChecksummedFile (path, kCkptMagic, kCkptVersion, "SPNeRF checkpoint");
+  BinaryReader r (payload, path);
+  const std::int64_t step = r.get<std::int64_t> ();
+  const std::int64_t rgb_step = r.get<std::int64_t> ();
+  const std::string cfg = r.getString (1 << 24);
+  if (cfg != config_.toJson ().dump ())
+    r.fail ("checkpoint was written with another configuration");
+  const std::string rs = r.getString (1 << 16);
+  const std::string blob = r.getString (std::size_t (1) << 34);
+  rgb_->loadCheckpoint (path + ".radiance");
+  if (rgb_->stepCount () != rgb_step)
+    throw InputError (path + ".radiance", "radiance checkpoint does not belong to this checkpoint (step " +
+                                              std::to_string (rgb_->stepCount ()) + ", expected " +
+                                              std::to_string (rgb_step) + ")");
+  std::istringstream is (blob, std::ios::binary);
+  net_.load (is, path);
+  opt_->load (is, path);
+  std::istringstream rr (rs);
+  rr >> rng_;
+  step_ = step;
+}
+
+} // namespace language
+} // namespace spnerf
+} // namespace pcl

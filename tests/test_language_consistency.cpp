@@ -1,0 +1,126 @@
+// L_c_batch (eq. 3-4): pair sampling inside superpoints, and finite-difference gradients
+// through the normalisation and the language network on both sides of the Huber transition.
+#include <pcl/spnerf/language/consistency_loss.h>
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <random>
+
+using namespace pcl::spnerf;
+using namespace pcl::spnerf::field;
+
+TEST (SuperpointPairSampler, PairsStayInsideSuperpoints)
+{
+  // superpoints: 0 → 3 points, 1 → 1 point (never eligible), 2 → 6 points, -1 → excluded.
+  const std::vector<int> labels = {0, 0, 0, 1, 2, 2, 2, 2, 2, 2, -1, -1};
+  language::SuperpointPairSampler s (labels);
+  EXPECT_EQ (s.eligiblePoints (), 9u);
+  std::mt19937_64 rng (1);
+  std::vector<int> a, b;
+  s.sample (6000, rng, a, b);
+  ASSERT_EQ (a.size (), 6000u);
+  std::map<int, int> per_sp;
+  for (std::size_t k = 0; k < a.size (); ++k) {
+    ASSERT_NE (a[k], b[k]);
+    ASSERT_EQ (labels[a[k]], labels[b[k]]);
+    ASSERT_GE (labels[a[k]], 0);
+    ASSERT_NE (labels[a[k]], 1);
+    ++per_sp[labels[a[k]]];
+  }
+  // Proportional to superpoint size: 3/9 and 6/9.
+  EXPECT_NEAR (per_sp[0] / 6000.0, 1.0 / 3.0, 0.03);
+  EXPECT_NEAR (per_sp[2] / 6000.0, 2.0 / 3.0, 0.03);
+  language::SuperpointPairSampler none ({0, 1, 2});
+  a.clear ();
+  none.sample (10, rng, a, b);
+  EXPECT_TRUE (a.empty ());
+}
+
+TEST (ConsistencyLoss, GradientsMatchFiniteDifferencesAcrossHuberTransition)
+{
+  LanguageNetworkConfig c;
+  for (auto& g : c.grids) {
+    g.n_levels = 2;
+    g.log2_hashmap_size = 8;
+    g.init_scale = 0.8f;
+  }
+  c.grids[0].max_resolution = 16;
+  c.grids[1].base_resolution = 16;
+  c.grids[1].max_resolution = 32;
+  c.n_neurons = 12;
+  c.n_hidden_layers = 1;
+  c.out_dim = 6;
+  LanguageNetwork<double> net (c);
+  std::mt19937 rng (11);
+  std::uniform_real_distribution<double> u (0.1, 0.9);
+  const int P = 10;
+  Mat3X<double> xi (3, P), xj (3, P);
+  for (int p = 0; p < P; ++p) {
+    xi.col (p) << u (rng), u (rng), u (rng);
+    xj.col (p) = xi.col (p) + Eigen::Vector3d (u (rng), u (rng), u (rng)) * (p % 2 ? 0.5 : 0.02);
+    xj.col (p) = xj.col (p).cwiseMin (0.95).cwiseMax (0.05);
+  }
+  const std::vector<double> scales = {0.1, 0.4, 0.9};
+  // δ = median pair distance: half of the terms are quadratic, half linear.
+  MatX<double> raw, f;
+  VecX<double> n;
+  std::vector<double> d;
+  for (double sc : scales) {
+    Mat3X<double> x (3, 2 * P);
+    x << xi, xj;
+    net.forward (x, VecX<double>::Constant (2 * P, sc), raw);
+    language::normalizeColumns (raw, f, n);
+    for (int p = 0; p < P; ++p)
+      d.push_back ((f.col (p) - f.col (P + p)).norm ());
+  }
+  std::sort (d.begin (), d.end ());
+  const double delta = d[d.size () / 2];
+  ASSERT_GT (d.back (), delta);
+  ASSERT_LT (d.front (), delta);
+
+  const double w = 0.7;
+  net.zeroGrad ();
+  const double L = language::consistencyLoss (net, xi, xj, scales, delta, w, true);
+  EXPECT_GT (L, 0.0);
+  int checked = 0;
+  for (auto& view : net.paramViews ()) {
+    std::vector<std::size_t> idx (view.size);
+    for (std::size_t k = 0; k < view.size; ++k)
+      idx[k] = k;
+    const std::size_t m = std::min<std::size_t> (5, view.size);
+    std::partial_sort (idx.begin (), idx.begin () + m, idx.end (),
+                       [&] (std::size_t a, std::size_t b) { return std::abs (view.grads[a]) > std::abs (view.grads[b]); });
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::size_t i = idx[k];
+      const double old = view.params[i], h = 1e-6;
+      view.params[i] = old + h;
+      const double lp = language::consistencyLoss (net, xi, xj, scales, delta, 1.0, false);
+      view.params[i] = old - h;
+      const double lm = language::consistencyLoss (net, xi, xj, scales, delta, 1.0, false);
+      view.params[i] = old;
+      const double fd = w * (lp - lm) / (2 * h);
+      EXPECT_NEAR (view.grads[i], fd, 1e-6 * std::max (1.0, std::abs (fd)) + 1e-9) << view.name << "[" << i << "]";
+      ++checked;
+    }
+  }
+  EXPECT_GE (checked, 15);
+}
+
+TEST (ConsistencyLoss, NormalizationBackwardMatchesFiniteDifferences)
+{
+  MatX<double> x = MatX<double>::Random (4, 3), g = MatX<double>::Random (4, 3), y, dx;
+  VecX<double> n;
+  language::normalizeColumns (x, y, n);
+  language::normalizeColumnsBackward (y, n, g, dx);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 3; ++c) {
+      MatX<double> xp = x, xm = x, yp, ym;
+      xp (r, c) += 1e-6;
+      xm (r, c) -= 1e-6;
+      language::normalizeColumns (xp, yp, n);
+      language::normalizeColumns (xm, ym, n);
+      const double fd = ((yp - ym).array () * g.array ()).sum () / 2e-6;
+      EXPECT_NEAR (dx (r, c), fd, 1e-7);
+    }
+}

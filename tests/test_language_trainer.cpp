@@ -1,0 +1,185 @@
+// The SPNeRF training procedure on a small demo scene with the simulated extractor: the
+// schedule, that trained embeddings pick the right class for most cloud points, that the
+// consistency loss reduces the embedding variance inside superpoints, save → load → embed,
+// and checkpoint / resume.
+#include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/features/simulated_extractor.h>
+#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/language/language_trainer.h>
+#include <pcl/spnerf/superpoints/cloud_graph.h>
+#include <pcl/spnerf/superpoints/graph_cut.h>
+
+#include "util/test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <map>
+
+using namespace pcl::spnerf;
+
+namespace
+{
+struct Fixture
+{
+  io::SyntheticScene scene;
+  PosedImageSet images;
+  std::vector<Eigen::Vector3f> cloud;
+  std::vector<int> superpoints;
+  std::shared_ptr<SimulatedFeatureExtractor> extractor;
+
+  Fixture ()
+  {
+    io::SyntheticSceneConfig cfg;
+    cfg.width = 96;
+    cfg.height = 72;
+    cfg.views = 12;
+    cfg.points = 8000;
+    scene = io::generateSyntheticScene (cfg);
+    images = io::toPosedImageSet (scene);
+    cloud = scene.cloud.positions;
+    std::vector<float> xyz, nrm;
+    for (std::size_t i = 0; i < cloud.size (); ++i)
+      for (int k = 0; k < 3; ++k) {
+        xyz.push_back (cloud[i][k]);
+        nrm.push_back (scene.cloud.normals[i][k]);
+      }
+    superpoints::CloudGraphOptions g;
+    superpoints::GraphCutOptions cut;
+    const auto seg = superpoints::segmentCloud (xyz.data (), cloud.size (), nrm.data (), {}, g, cut);
+    std::vector<std::int32_t> lab;
+    superpoints::relabelContiguous (seg.roots, lab);
+    superpoints.assign (lab.begin (), lab.end ());
+    SimulatedFeatureParams p;
+    p.dim = 32;
+    extractor = std::make_shared<SimulatedFeatureExtractor> (int (scene.class_names.size ()), p);
+  }
+
+  language::LanguageTrainerConfig
+  config (bool consistency) const
+  {
+    language::LanguageTrainerConfig c;
+    c.language.out_dim = 32;
+    c.trainer.rays_per_batch = 512;
+    c.language_rays_per_batch = 384;
+    c.radiance.encoding.log2_hashmap_size = 15;
+    for (auto& g : c.language.grids)
+      g.log2_hashmap_size = 14;
+    c.steps = 160;
+    c.language_start = 30;
+    c.consistency_start = 90;
+    c.use_consistency = consistency;
+    c.consistency_weight = 1.f;
+    c.seed = 3;
+    return c;
+  }
+
+  /** Fraction of cloud points whose best text embedding is their class, and the mean
+    * within-superpoint variance of the embeddings. */
+  std::pair<double, double>
+  evaluate (const LanguageField& f, float scale) const
+  {
+    const auto e = f.embed (cloud, scale);
+    const auto text = extractor->textEmbeddings ();
+    int correct = 0;
+    for (Eigen::Index i = 0; i < e.rows (); ++i) {
+      Eigen::Index best;
+      (text * e.row (i).transpose ()).maxCoeff (&best);
+      correct += int (best) == scene.cloud.labels[std::size_t (i)];
+    }
+    std::map<int, std::pair<Eigen::VectorXd, int>> mean;
+    for (Eigen::Index i = 0; i < e.rows (); ++i) {
+      auto& m = mean[superpoints[std::size_t (i)]];
+      if (m.second == 0)
+        m.first = Eigen::VectorXd::Zero (e.cols ());
+      m.first += e.row (i).transpose ().cast<double> ();
+      ++m.second;
+    }
+    double var = 0;
+    for (Eigen::Index i = 0; i < e.rows (); ++i) {
+      const auto& m = mean[superpoints[std::size_t (i)]];
+      var += (e.row (i).transpose ().cast<double> () - m.first / m.second).squaredNorm ();
+    }
+    return {double (correct) / double (e.rows ()), var / double (e.rows ())};
+  }
+};
+
+Fixture&
+fixture ()
+{
+  static Fixture f;
+  return f;
+}
+} // namespace
+
+TEST (LanguageTrainer, ScheduleAndTrainedEmbeddingsPickTheRightClass)
+{
+  Fixture& fx = fixture ();
+  language::LanguageTrainer t (fx.images, fx.cloud, fx.superpoints, fx.extractor, fx.config (true));
+  std::vector<int> stages;
+  double lang_first = 0, lang_last = 0;
+  t.train ([&] (const language::LanguageTrainStats& s) {
+    stages.push_back (s.stage);
+    if (s.step == 31)
+      lang_first = s.loss_language;
+    lang_last = s.loss_language;
+    EXPECT_EQ (s.loss_language != 0.0, s.stage >= 2) << s.step;
+    EXPECT_EQ (s.loss_consistency != 0.0, s.stage == 3) << s.step;
+    return true;
+  });
+  ASSERT_EQ (stages.size (), 160u);
+  EXPECT_EQ (stages[29], 1);
+  EXPECT_EQ (stages[30], 2);
+  EXPECT_EQ (stages[90], 3);
+  EXPECT_LT (lang_last, lang_first); // the cosine loss goes down (towards -1)
+  const LanguageField f = t.result ();
+  const auto [acc, var] = fx.evaluate (f, t.queryScales ()[0]);
+  std::printf ("trained: class accuracy %.3f, within-superpoint variance %.4f\n", acc, var);
+  EXPECT_GT (acc, 0.5);
+}
+
+TEST (LanguageTrainer, ConsistencyLossReducesVarianceInsideSuperpoints)
+{
+  Fixture& fx = fixture ();
+  language::LanguageTrainer with (fx.images, fx.cloud, fx.superpoints, fx.extractor, fx.config (true));
+  language::LanguageTrainer without (fx.images, fx.cloud, fx.superpoints, fx.extractor, fx.config (false));
+  with.train (nullptr);
+  without.train (nullptr);
+  const float s = with.queryScales ()[0];
+  const auto a = fx.evaluate (with.result (), s);
+  const auto b = fx.evaluate (without.result (), s);
+  std::printf ("with L_c: acc %.3f var %.4f; without: acc %.3f var %.4f\n", a.first, a.second, b.first, b.second);
+  EXPECT_LT (a.second, 0.8 * b.second);
+}
+
+TEST (LanguageTrainer, SaveLoadEmbedIdenticalAndCheckpointResume)
+{
+  Fixture& fx = fixture ();
+  auto cfg = fx.config (true);
+  cfg.steps = 100;
+  const std::string dir = test::makeTempDir ("lang_trainer");
+  language::LanguageTrainer a (fx.images, fx.cloud, fx.superpoints, fx.extractor, cfg);
+  for (int k = 0; k < 95; ++k)
+    a.step ();
+  a.saveCheckpoint (dir + "/ckpt.bin");
+  language::LanguageTrainer b (fx.images, fx.cloud, fx.superpoints, fx.extractor, cfg);
+  b.loadCheckpoint (dir + "/ckpt.bin");
+  EXPECT_EQ (b.stepCount (), 95);
+  a.train (nullptr);
+  b.train (nullptr);
+  const auto ea = a.result ().embed (fx.cloud, 0.3f);
+  const auto eb = b.result ().embed (fx.cloud, 0.3f);
+  EXPECT_EQ ((ea - eb).cwiseAbs ().maxCoeff (), 0.f) << "resume is not bit-identical (OMP_NUM_THREADS=1 required)";
+
+  const LanguageField f = a.result ();
+  f.save (dir + "/field.bin");
+  const LanguageField g = LanguageField::load (dir + "/field.bin");
+  EXPECT_TRUE (f.embed (fx.cloud, 0.3f) == g.embed (fx.cloud, 0.3f));
+  EXPECT_EQ (g.info ().feature_identity, fx.extractor->identity ());
+  EXPECT_EQ (g.info ().clip_model, "simulated");
+  std::string bytes = readFile (dir + "/field.bin");
+  bytes[bytes.size () / 2] ^= 0x5a;
+  writeTextFileAtomic (dir + "/bad.bin", bytes);
+  EXPECT_THROW (LanguageField::load (dir + "/bad.bin"), InputError);
+}
