@@ -3,6 +3,8 @@
 #include <pcl/spnerf/clip/clip_model.h>
 #include <pcl/spnerf/clip/feature_extractor.h>
 
+#include <pcl/spnerf/common/resources.h>
+
 #include <benchmark/benchmark.h>
 
 #include <fstream>
@@ -31,12 +33,7 @@ model ()
 double
 peakMiB ()
 {
-  std::ifstream is ("/proc/self/status");
-  std::string line;
-  while (std::getline (is, line))
-    if (line.rfind ("VmHWM:", 0) == 0)
-      return std::stod (line.substr (6)) / 1024.0;
-  return 0.0;
+  return pcl::spnerf::peakMemoryMiB ();
 }
 
 void

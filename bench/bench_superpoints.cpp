@@ -15,6 +15,8 @@
 #include <pcl/spnerf/superpoints/cloud_graph.h>
 #include <pcl/spnerf/superpoints/graph_cut.h>
 
+#include <pcl/spnerf/common/resources.h>
+
 #include <benchmark/benchmark.h>
 
 #include <fstream>
@@ -69,22 +71,8 @@ millionPoints ()
   return d;
 }
 
-void
-resetPeakMemory ()
-{
-  std::ofstream ("/proc/self/clear_refs") << "5";
-}
-
-double
-peakMemoryMiB ()
-{
-  std::ifstream is ("/proc/self/status");
-  std::string line;
-  while (std::getline (is, line))
-    if (line.rfind ("VmHWM:", 0) == 0)
-      return std::stod (line.substr (6)) / 1024.0;
-  return 0.0;
-}
+using pcl::spnerf::peakMemoryMiB;
+using pcl::spnerf::resetPeakMemory;
 
 void
 report (benchmark::State& state, const PhaseTimes& sum, std::int64_t segments, std::size_t edges)

@@ -2,6 +2,8 @@
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/field/language_network.h>
 
+#include "util/language_test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
@@ -14,18 +16,11 @@ namespace
 LanguageNetworkConfig
 smallConfig ()
 {
-  LanguageNetworkConfig c;
-  for (auto& g : c.grids) {
-    g.n_levels = 3;
-    g.log2_hashmap_size = 10;
-    g.init_scale = 0.5f; // large entries so the grid term matters in the check
-  }
+  LanguageNetworkConfig c = pcl::spnerf::test::tinyLanguageConfig (5, 16, 3, 10);
+  c.grids[0].init_scale = c.grids[1].init_scale = 0.5f;
   c.grids[0].max_resolution = 32;
   c.grids[1].base_resolution = 32;
   c.grids[1].max_resolution = 64;
-  c.n_neurons = 16;
-  c.n_hidden_layers = 1;
-  c.out_dim = 5;
   return c;
 }
 } // namespace
@@ -53,27 +48,7 @@ TEST (LanguageNetwork, GradientsMatchFiniteDifferences)
   net.zeroGrad ();
   net.forward (x, s, out, &ctx);
   net.backward (ctx, r);
-  int checked = 0;
-  for (auto& view : net.paramViews ()) {
-    // Check the entries with the largest analytic gradient of each array (touched ones).
-    std::vector<std::size_t> idx (view.size);
-    for (std::size_t k = 0; k < view.size; ++k)
-      idx[k] = k;
-    std::partial_sort (idx.begin (), idx.begin () + std::min<std::size_t> (6, view.size), idx.end (),
-                       [&] (std::size_t a, std::size_t b) { return std::abs (view.grads[a]) > std::abs (view.grads[b]); });
-    for (std::size_t k = 0; k < std::min<std::size_t> (6, view.size); ++k) {
-      const std::size_t i = idx[k];
-      const double old = view.params[i], h = 1e-6;
-      view.params[i] = old + h;
-      const double lp = loss ();
-      view.params[i] = old - h;
-      const double lm = loss ();
-      view.params[i] = old;
-      const double fd = (lp - lm) / (2 * h);
-      EXPECT_NEAR (view.grads[i], fd, 1e-6 * std::max (1.0, std::abs (fd))) << view.name << "[" << i << "]";
-      ++checked;
-    }
-  }
+  const int checked = pcl::spnerf::test::expectGradientsMatchFiniteDifferences (net, loss, 6, 1e-6, 0.0);
   EXPECT_GE (checked, 20);
   // The scale input matters: changing s changes the output.
   MatX<double> o1, o2;

@@ -2,6 +2,8 @@
 // through the normalisation and the language network on both sides of the Huber transition.
 #include <pcl/spnerf/language/consistency_loss.h>
 
+#include "util/language_test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <map>
@@ -39,19 +41,7 @@ TEST (SuperpointPairSampler, PairsStayInsideSuperpoints)
 
 TEST (ConsistencyLoss, GradientsMatchFiniteDifferencesAcrossHuberTransition)
 {
-  LanguageNetworkConfig c;
-  for (auto& g : c.grids) {
-    g.n_levels = 2;
-    g.log2_hashmap_size = 8;
-    g.init_scale = 0.8f;
-  }
-  c.grids[0].max_resolution = 16;
-  c.grids[1].base_resolution = 16;
-  c.grids[1].max_resolution = 32;
-  c.n_neurons = 12;
-  c.n_hidden_layers = 1;
-  c.out_dim = 6;
-  LanguageNetwork<double> net (c);
+  LanguageNetwork<double> net (test::tinyLanguageConfig (6, 12));
   std::mt19937 rng (11);
   std::uniform_real_distribution<double> u (0.1, 0.9);
   const int P = 10;
@@ -83,27 +73,8 @@ TEST (ConsistencyLoss, GradientsMatchFiniteDifferencesAcrossHuberTransition)
   net.zeroGrad ();
   const double L = language::consistencyLoss (net, xi, xj, scales, delta, w, true);
   EXPECT_GT (L, 0.0);
-  int checked = 0;
-  for (auto& view : net.paramViews ()) {
-    std::vector<std::size_t> idx (view.size);
-    for (std::size_t k = 0; k < view.size; ++k)
-      idx[k] = k;
-    const std::size_t m = std::min<std::size_t> (5, view.size);
-    std::partial_sort (idx.begin (), idx.begin () + m, idx.end (),
-                       [&] (std::size_t a, std::size_t b) { return std::abs (view.grads[a]) > std::abs (view.grads[b]); });
-    for (std::size_t k = 0; k < m; ++k) {
-      const std::size_t i = idx[k];
-      const double old = view.params[i], h = 1e-6;
-      view.params[i] = old + h;
-      const double lp = language::consistencyLoss (net, xi, xj, scales, delta, 1.0, false);
-      view.params[i] = old - h;
-      const double lm = language::consistencyLoss (net, xi, xj, scales, delta, 1.0, false);
-      view.params[i] = old;
-      const double fd = w * (lp - lm) / (2 * h);
-      EXPECT_NEAR (view.grads[i], fd, 1e-6 * std::max (1.0, std::abs (fd)) + 1e-9) << view.name << "[" << i << "]";
-      ++checked;
-    }
-  }
+  const int checked = test::expectGradientsMatchFiniteDifferences (
+      net, [&] { return w * language::consistencyLoss (net, xi, xj, scales, delta, 1.0, false); });
   EXPECT_GE (checked, 15);
 }
 

@@ -2,6 +2,8 @@
 // through the language network, for the cosine and the Huber variant.
 #include <pcl/spnerf/language/language_loss.h>
 
+#include "util/language_test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
@@ -14,19 +16,7 @@ namespace
 void
 checkVariant (language::LanguageLossType type, float delta)
 {
-  LanguageNetworkConfig c;
-  for (auto& g : c.grids) {
-    g.n_levels = 2;
-    g.log2_hashmap_size = 8;
-    g.init_scale = 0.8f;
-  }
-  c.grids[0].max_resolution = 16;
-  c.grids[1].base_resolution = 16;
-  c.grids[1].max_resolution = 32;
-  c.n_neurons = 10;
-  c.n_hidden_layers = 1;
-  c.out_dim = 5;
-  LanguageNetwork<double> net (c);
+  LanguageNetwork<double> net (test::tinyLanguageConfig (5, 10));
   std::mt19937 rng (3);
   std::uniform_real_distribution<double> u (0.1, 0.9);
   const std::vector<int> offsets = {0, 3, 4, 8};
@@ -54,27 +44,8 @@ checkVariant (language::LanguageLossType type, float delta)
       ref -= phi.col (r).dot (tgt.col (r));
     EXPECT_NEAR (L, 0.5 * ref / R, 1e-12);
   }
-  int checked = 0;
-  for (auto& view : net.paramViews ()) {
-    std::vector<std::size_t> idx (view.size);
-    for (std::size_t k = 0; k < view.size; ++k)
-      idx[k] = k;
-    const std::size_t m = std::min<std::size_t> (5, view.size);
-    std::partial_sort (idx.begin (), idx.begin () + m, idx.end (),
-                       [&] (std::size_t a, std::size_t b) { return std::abs (view.grads[a]) > std::abs (view.grads[b]); });
-    for (std::size_t k = 0; k < m; ++k) {
-      const std::size_t i = idx[k];
-      const double old = view.params[i], h = 1e-6;
-      view.params[i] = old + h;
-      const double lp = language::languageLoss (net, offsets, x, s, w, tgt, p, false);
-      view.params[i] = old - h;
-      const double lm = language::languageLoss (net, offsets, x, s, w, tgt, p, false);
-      view.params[i] = old;
-      const double fd = (lp - lm) / (2 * h);
-      EXPECT_NEAR (view.grads[i], fd, 1e-6 * std::max (1.0, std::abs (fd)) + 1e-10) << view.name << "[" << i << "]";
-      ++checked;
-    }
-  }
+  const int checked = test::expectGradientsMatchFiniteDifferences (
+      net, [&] { return language::languageLoss (net, offsets, x, s, w, tgt, p, false); }, 5, 1e-6, 1e-10);
   EXPECT_GE (checked, 15);
 }
 } // namespace

@@ -1,6 +1,7 @@
 #include "common/app_main.h"
 
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/common/resources.h>
 
 #include <omp.h>
 
@@ -60,12 +61,7 @@ setThreads (int threads)
 double
 peakMemoryMiB ()
 {
-  std::ifstream is ("/proc/self/status");
-  std::string line;
-  while (std::getline (is, line))
-    if (line.rfind ("VmHWM:", 0) == 0)
-      return std::stod (line.substr (6)) / 1024.0;
-  return 0.0;
+  return pcl::spnerf::peakMemoryMiB ();
 }
 
 } // namespace app

@@ -2,6 +2,8 @@
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/dataset.h>
 
+#include "dataset_util.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -214,7 +216,7 @@ readClassNames (const std::string& path)
 // ---------------------------------------------------------------------------------------
 // Common scene helpers
 // ---------------------------------------------------------------------------------------
-namespace
+namespace detail
 {
 std::string
 firstExisting (const std::vector<fs::path>& candidates)
@@ -226,39 +228,44 @@ firstExisting (const std::vector<fs::path>& candidates)
 }
 
 void
-applyStride (Scene& s, const SceneLoadOptions& o)
+finishScene (Scene& s, const SceneLoadOptions& o)
 {
+  if (s.images.empty ())
+    throw InputError (s.root, "the scene has no frames");
   if (o.stride < 1)
     throw InputError ("--stride", "must be >= 1");
-  if (o.stride == 1 && (o.max_frames <= 0 || std::size_t (o.max_frames) >= s.images.size ()))
-    return;
   std::vector<std::size_t> keep;
   for (std::size_t i = 0; i < s.images.size (); i += std::size_t (o.stride))
     if (o.max_frames <= 0 || keep.size () < std::size_t (o.max_frames))
       keep.push_back (i);
-  s.images = s.images.subset (keep);
-}
-
-void
-finish (Scene& s, const SceneLoadOptions& o)
-{
-  if (s.images.empty ())
-    throw InputError (s.root, "the scene has no frames");
-  applyStride (s, o);
+  if (keep.size () != s.images.size ())
+    s.images = s.images.subset (keep);
   if (o.validate_images)
     s.images.validate ();
 }
 
-PinholeCamera
-readReplicaCamParams (const std::string& path, float& scale)
+nlohmann::json
+parseJsonFile (const std::string& path, std::size_t max_bytes)
 {
-  nlohmann::json j;
   try {
-    j = nlohmann::json::parse (readFile (path, 1 << 20));
+    return nlohmann::json::parse (readFile (path, max_bytes));
   }
   catch (const nlohmann::json::exception& e) {
     throw InputError (path, std::string ("invalid JSON: ") + e.what ());
   }
+}
+} // namespace detail
+
+namespace
+{
+using detail::finishScene;
+using detail::firstExisting;
+using detail::parseJsonFile;
+
+PinholeCamera
+readReplicaCamParams (const std::string& path, float& scale)
+{
+  const nlohmann::json j = parseJsonFile (path, 1 << 20);
   if (!j.is_object () || !j.contains ("camera") || !j["camera"].is_object ())
     throw InputError (path, "expected an object with a \"camera\" entry");
   const auto& c = j["camera"];
@@ -378,7 +385,7 @@ loadReplica (const std::string& path, const SceneLoadOptions& o)
   s.point_labels_path = firstExisting ({scene_dir / ("semantic_labels_" + s.name + ".txt"),
                                         dataset_root / ("semantic_labels_" + s.name + ".txt")});
   s.class_names_path = firstExisting ({scene_dir / "class_names.txt", dataset_root / "class_names.txt"});
-  finish (s, o);
+  finishScene (s, o);
   return s;
 }
 
@@ -416,13 +423,7 @@ sortedImages (const fs::path& dir, const std::vector<std::string>& exts)
 PinholeCamera
 readOpen3DIntrinsic (const std::string& path)
 {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse (readFile (path, 1 << 20));
-  }
-  catch (const nlohmann::json::exception& e) {
-    throw InputError (path, std::string ("invalid JSON: ") + e.what ());
-  }
+  const nlohmann::json j = parseJsonFile (path, 1 << 20);
   if (!j.contains ("width") || !j.contains ("height") || !j.contains ("intrinsic_matrix") ||
       !j["intrinsic_matrix"].is_array () || j["intrinsic_matrix"].size () != 9)
     throw InputError (path, "expected Open3D PinholeCameraIntrinsic JSON (width, height, intrinsic_matrix[9])");
@@ -500,7 +501,7 @@ loadICL (const std::string& path, const SceneLoadOptions& o)
   }
   s.cloud_path = firstExisting ({root / "points.ply"});
   s.mesh_path = firstExisting ({root / "mesh.ply"});
-  finish (s, o);
+  finishScene (s, o);
   return s;
 }
 

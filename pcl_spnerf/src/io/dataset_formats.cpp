@@ -3,6 +3,8 @@
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/dataset.h>
 
+#include "dataset_util.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -21,50 +23,10 @@ namespace fs = std::filesystem;
 
 namespace
 {
-std::string
-firstExisting (const std::vector<fs::path>& candidates)
-{
-  for (const auto& c : candidates)
-    if (isRegularFile (c.string ()))
-      return c.string ();
-  return "";
-}
+using detail::finishScene;
+using detail::firstExisting;
+using detail::parseJsonFile;
 
-void
-finishScene (Scene& s, const SceneLoadOptions& o)
-{
-  if (s.images.empty ())
-    throw InputError (s.root, "the scene has no frames");
-  if (o.stride < 1)
-    throw InputError ("--stride", "must be >= 1");
-  std::vector<std::size_t> keep;
-  for (std::size_t i = 0; i < s.images.size (); i += std::size_t (o.stride))
-    if (o.max_frames <= 0 || keep.size () < std::size_t (o.max_frames))
-      keep.push_back (i);
-  if (keep.size () != s.images.size ())
-    s.images = s.images.subset (keep);
-  if (o.validate_images)
-    s.images.validate ();
-}
-
-nlohmann::json
-parseJsonFile (const std::string& path)
-{
-  try {
-    return nlohmann::json::parse (readFile (path, std::size_t (1) << 30));
-  }
-  catch (const nlohmann::json::exception& e) {
-    throw InputError (path, std::string ("invalid JSON: ") + e.what ());
-  }
-}
-
-double
-jnum (const nlohmann::json& j, const char* key, const std::string& where)
-{
-  if (!j.contains (key) || !j[key].is_number ())
-    throw InputError (where, std::string ("\"") + key + "\" is missing or not a number");
-  return j[key].get<double> ();
-}
 } // namespace
 
 // ---------------------------------------------------------------------------------------

@@ -9,6 +9,8 @@
 
 #include <pcl/spnerf/common/error.h>
 
+#include "superpoints_util.h"
+
 #include <pcl/common/centroid.h>
 #include <pcl/features/feature.h>
 #include <pcl/point_cloud.h>
@@ -34,24 +36,9 @@ namespace superpoints
 {
 namespace
 {
-using Clock = std::chrono::steady_clock;
-
-double
-secondsSince (Clock::time_point t0)
-{
-  return std::chrono::duration<double> (Clock::now () - t0).count ();
-}
-
-int
-threadCount (int requested)
-{
-#ifdef _OPENMP
-  return requested > 0 ? requested : omp_get_max_threads ();
-#else
-  (void) requested;
-  return 1;
-#endif
-}
+using detail::Clock;
+using detail::secondsSince;
+using detail::threadCount;
 
 inline float
 dot3 (const float* a, const float* b)

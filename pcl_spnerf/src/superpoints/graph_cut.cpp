@@ -17,6 +17,8 @@
 
 #include <pcl/spnerf/common/error.h>
 
+#include "superpoints_util.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -39,24 +41,9 @@ namespace superpoints
 {
 namespace
 {
-using Clock = std::chrono::steady_clock;
-
-double
-secondsSince (Clock::time_point t0)
-{
-  return std::chrono::duration<double> (Clock::now () - t0).count ();
-}
-
-int
-threadCount (int requested)
-{
-#ifdef _OPENMP
-  return requested > 0 ? requested : omp_get_max_threads ();
-#else
-  (void) requested;
-  return 1;
-#endif
-}
+using detail::Clock;
+using detail::secondsSince;
+using detail::threadCount;
 
 bool
 weightLess (const Edge& x, const Edge& y)

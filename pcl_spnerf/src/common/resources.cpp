@@ -1,0 +1,28 @@
+#include <pcl/spnerf/common/resources.h>
+
+#include <fstream>
+#include <string>
+
+namespace pcl
+{
+namespace spnerf
+{
+double
+peakMemoryMiB ()
+{
+  std::ifstream is ("/proc/self/status");
+  std::string line;
+  while (std::getline (is, line))
+    if (line.rfind ("VmHWM:", 0) == 0)
+      return std::stod (line.substr (6)) / 1024.0;
+  return 0.0;
+}
+
+void
+resetPeakMemory ()
+{
+  std::ofstream ("/proc/self/clear_refs") << "5";
+}
+
+} // namespace spnerf
+} // namespace pcl
