@@ -2,6 +2,9 @@
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/ply.h>
 
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
+
 #include "util/test_util.h"
 
 #include <gtest/gtest.h>
@@ -118,4 +121,39 @@ TEST (Ply, TruncatedBinaryFixture)
   std::string bytes = readFile (test::sharedPath ("fixtures/superpoints/room.ply"));
   bytes.resize (bytes.size () - 7);
   expectInputError (bytes, "truncated");
+}
+
+TEST (PointCloudIO, PcdThroughPcl)
+{
+  pcl::PointCloud<pcl::PointXYZRGBNormal> c;
+  for (int i = 0; i < 10; ++i) {
+    pcl::PointXYZRGBNormal p;
+    p.x = float (i);
+    p.y = 2.f * i;
+    p.z = -1.f;
+    p.r = std::uint8_t (10 * i);
+    p.g = 5;
+    p.b = 6;
+    p.normal_x = 0.f;
+    p.normal_y = 1.f;
+    p.normal_z = 0.f;
+    c.push_back (p);
+  }
+  const std::string dir = test::makeTempDir ("pcd");
+  pcl::io::savePCDFileBinary (dir + "/c.pcd", c);
+  const io::PlyMesh m = io::readPointCloud (dir + "/c.pcd");
+  ASSERT_EQ (m.size (), 10u);
+  EXPECT_FLOAT_EQ (m.positions[3].y (), 6.f);
+  ASSERT_EQ (m.normals.size (), 10u);
+  EXPECT_FLOAT_EQ (m.normals[2].y (), 1.f);
+  ASSERT_EQ (m.colors.size (), 10u);
+  EXPECT_EQ (m.colors[4][0], 40);
+  // The same through the PLY path.
+  EXPECT_EQ (io::readPointCloud (test::sharedPath ("fixtures/superpoints/room.ply")).size (), 14930u);
+  writeTextFileAtomic (dir + "/bad.pcd", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\n");
+  EXPECT_THROW (io::readPointCloud (dir + "/bad.pcd"), InputError);
+  EXPECT_THROW (io::readPointCloud (dir + "/c.xyz"), InputError);
+  const std::string bytes = readFile (dir + "/c.pcd");
+  writeTextFileAtomic (dir + "/trunc.pcd", bytes.substr (0, bytes.size () - 100));
+  EXPECT_THROW (io::readPointCloud (dir + "/trunc.pcd"), InputError);
 }

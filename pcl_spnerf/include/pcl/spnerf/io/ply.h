@@ -72,3 +72,18 @@ writePly (const std::string& path, const PlyMesh& mesh, const PlyWriteOptions& o
 } // namespace io
 } // namespace spnerf
 } // namespace pcl
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace io
+{
+/** \brief Reads a point cloud or mesh by extension: `.ply` through readPly, `.pcd` through
+  * PCL's PCD reader (x y z, and normal_x.., rgb/rgba, label when the file has them; no faces).
+  * Throws InputError naming the file for an unknown extension or an unreadable file. */
+PlyMesh
+readPointCloud (const std::string& path, const PlyReadOptions& options = PlyReadOptions ());
+} // namespace io
+} // namespace spnerf
+} // namespace pcl
