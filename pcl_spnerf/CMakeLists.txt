@@ -5,6 +5,10 @@ file(GLOB_RECURSE PCL_SPNERF_HEADERS CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/include/pcl/spnerf/*.h ${CMAKE_CURRENT_SOURCE_DIR}/include/pcl/spnerf/*.hpp)
 
 add_library(pcl_spnerf ${PCL_SPNERF_SOURCES} ${PCL_SPNERF_HEADERS})
+# The superpoint port reproduces ScanNet's Segmentator bit-exactly in float32: no FMA
+# contraction there (GCC contracts by default, even with -std=c++17).
+file(GLOB PCL_SPNERF_EXACT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/superpoints/*.cpp)
+set_source_files_properties(${PCL_SPNERF_EXACT_SOURCES} PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 add_library(pcl_spnerf::pcl_spnerf ALIAS pcl_spnerf)
 target_include_directories(pcl_spnerf PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -1,9 +1,6 @@
 /*
  * Superpoints: the PCL-style SupervoxelGraphCut API, point-cloud mode, and bad input.
  */
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("fp-contract=off")
-#endif
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/supervoxel_graph_cut.h>

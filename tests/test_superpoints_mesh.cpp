@@ -4,9 +4,6 @@
  */
 // The reference arithmetic below must not be contracted into FMAs (GCC contracts by default in
 // C++, even with -std=c++17, when -march has FMA).
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("fp-contract=off")
-#endif
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/superpoints/graph_cut.h>

@@ -1,9 +1,6 @@
 /*
  * pcl_spnerf — point-cloud mode of the superpoint graph cut, see cloud_graph.h.
  */
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("fp-contract=off")
-#endif
 
 #include <pcl/spnerf/superpoints/cloud_graph.h>
 

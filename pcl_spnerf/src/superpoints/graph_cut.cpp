@@ -2,13 +2,11 @@
  * pcl_spnerf — superpoint graph cut core (ScanNet Segmentator port), see graph_cut.h.
  *
  * Bit-exactness notes: every float operation below is written out per component in the
- * reference's order. The library is compiled in ISO C++ mode (-std=c++17), where GCC does not
- * contract a*b+c into an FMA (-ffp-contract=off is the ISO default); the pragma below makes
- * that explicit for this file in case the build ever switches to gnu++17 or -ffp-contract=fast.
+ * reference's order. GCC contracts a*b+c into an FMA by default even in ISO C++ mode, so the
+ * superpoint sources are compiled with -ffp-contract=off (pcl_spnerf/CMakeLists.txt; a
+ * `#pragma GCC optimize` would do it too, but it keeps GCC from inlining std::sort's helpers
+ * and costs ~25 % of the sort). Clang gets the pragma below.
  */
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("fp-contract=off")
-#endif
 #if defined(__clang__)
 #pragma clang fp contract(off)
 #endif
