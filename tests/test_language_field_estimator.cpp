@@ -1,0 +1,150 @@
+// The PCL-style stages composed over pcl::PointCloud<pcl::PointXYZRGBNormal>:
+// SupervoxelGraphCut → LanguageFieldEstimator → AffinityMerger, on a tiny demo scene with the
+// simulated extractor; progress reporting, early stop, checkpoint resume and bad inputs.
+#include <pcl/point_types.h>
+#include <pcl/spnerf/affinity_merger.h>
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/features/simulated_extractor.h>
+#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/language_field_estimator.h>
+#include <pcl/spnerf/supervoxel_graph_cut.h>
+
+#include "util/test_util.h"
+
+#include <gtest/gtest.h>
+
+using namespace pcl::spnerf;
+using Cloud = pcl::PointCloud<pcl::PointXYZRGBNormal>;
+
+namespace
+{
+struct Tiny
+{
+  io::SyntheticScene scene;
+  Cloud::Ptr cloud{new Cloud};
+  std::vector<pcl::PointIndices> superpoints;
+  std::shared_ptr<SimulatedFeatureExtractor> extractor;
+  language::LanguageTrainerConfig config;
+
+  Tiny ()
+  {
+    io::SyntheticSceneConfig cfg;
+    cfg.width = 64;
+    cfg.height = 48;
+    cfg.views = 8;
+    cfg.points = 4000;
+    scene = io::generateSyntheticScene (cfg);
+    for (std::size_t i = 0; i < scene.cloud.size (); ++i) {
+      pcl::PointXYZRGBNormal p;
+      p.getVector3fMap () = scene.cloud.positions[i];
+      p.getNormalVector3fMap () = scene.cloud.normals[i];
+      p.r = scene.cloud.colors[i][0];
+      p.g = scene.cloud.colors[i][1];
+      p.b = scene.cloud.colors[i][2];
+      cloud->push_back (p);
+    }
+    SupervoxelGraphCut<pcl::PointXYZRGBNormal, pcl::PointXYZRGBNormal> sp;
+    sp.setInputCloud (cloud);
+    sp.setInputNormals (cloud);
+    sp.segment (superpoints);
+    SimulatedFeatureParams p;
+    p.dim = 16;
+    extractor = std::make_shared<SimulatedFeatureExtractor> (int (scene.class_names.size ()), p);
+    config.language.out_dim = 16;
+    config.trainer.rays_per_batch = 256;
+    config.language_rays_per_batch = 256;
+    config.radiance.encoding.log2_hashmap_size = 14;
+    for (auto& g : config.language.grids)
+      g.log2_hashmap_size = 12;
+    config.steps = 40;
+    config.language_start = 10;
+    config.consistency_start = 25;
+  }
+};
+
+Tiny&
+tiny ()
+{
+  static Tiny t;
+  return t;
+}
+} // namespace
+
+TEST (LanguageFieldEstimator, ComposesWithSuperpointsAndMerger)
+{
+  Tiny& t = tiny ();
+  ASSERT_GT (t.superpoints.size (), 5u);
+  LanguageFieldEstimator<pcl::PointXYZRGBNormal> est;
+  est.setInputCloud (t.cloud);
+  est.setSuperpoints (t.superpoints);
+  est.setPosedImages (io::toPosedImageSet (t.scene));
+  est.setFeatureExtractor (t.extractor);
+  est.setConfig (t.config);
+  int calls = 0, last_stage = 0;
+  est.setProgressCallback ([&] (const language::LanguageTrainStats& s) {
+    ++calls;
+    last_stage = s.stage;
+    return true;
+  });
+  LanguageField field;
+  est.compute (field);
+  EXPECT_EQ (calls, 40);
+  EXPECT_EQ (last_stage, 3);
+  EXPECT_EQ (field.info ().steps, 40);
+  ASSERT_FALSE (est.getQueryScales ().empty ());
+
+  AffinityMerger<pcl::PointXYZRGBNormal> merger;
+  merger.setInputCloud (t.cloud);
+  merger.setSuperpoints (t.superpoints);
+  merger.setEmbeddingFunction (field.embedFunction ());
+  merger.setScales (est.getQueryScales ());
+  merger.setQueries (t.extractor->textEmbeddings ());
+  merger.setNegatives (t.extractor->negativeEmbeddings ());
+  std::vector<int> labels;
+  merger.segment (labels);
+  ASSERT_EQ (labels.size (), t.cloud->size ());
+  for (int l : labels)
+    ASSERT_LT (l, int (t.scene.class_names.size ()));
+}
+
+TEST (LanguageFieldEstimator, EarlyStopCheckpointResumeAndBadInput)
+{
+  Tiny& t = tiny ();
+  const std::string dir = test::makeTempDir ("estimator");
+  LanguageFieldEstimator<pcl::PointXYZRGBNormal> est;
+  est.setInputCloud (t.cloud);
+  est.setSuperpoints (t.superpoints);
+  est.setPosedImages (io::toPosedImageSet (t.scene));
+  est.setFeatureExtractor (t.extractor);
+  est.setConfig (t.config);
+  est.setCheckpoint (dir + "/ckpt.bin", 10);
+  est.setProgressCallback ([] (const language::LanguageTrainStats& s) { return s.step < 20; }); // "killed" at 20
+  LanguageField partial;
+  est.compute (partial);
+  EXPECT_EQ (partial.info ().steps, 20);
+  // Resume from the step-20 checkpoint and finish; compare with an uninterrupted run.
+  est.setProgressCallback (nullptr);
+  LanguageField resumed;
+  est.compute (resumed);
+  EXPECT_EQ (resumed.info ().steps, 40);
+  LanguageFieldEstimator<pcl::PointXYZRGBNormal> ref = est;
+  ref.setCheckpoint ("", 0);
+  LanguageField full;
+  ref.compute (full);
+  std::vector<Eigen::Vector3f> pts;
+  for (std::size_t i = 0; i < t.cloud->size (); i += 37)
+    pts.push_back ((*t.cloud)[i].getVector3fMap ());
+  EXPECT_TRUE (resumed.embed (pts, 0.3f) == full.embed (pts, 0.3f));
+
+  LanguageFieldEstimator<pcl::PointXYZRGBNormal> bad;
+  bad.setInputCloud (t.cloud);
+  LanguageField f;
+  EXPECT_THROW (bad.compute (f), InputError); // no images
+  bad.setPosedImages (io::toPosedImageSet (t.scene));
+  EXPECT_THROW (bad.compute (f), InputError); // no extractor
+  std::vector<pcl::PointIndices> broken (1);
+  broken[0].indices = {0, int (t.cloud->size ()) + 5};
+  bad.setFeatureExtractor (t.extractor);
+  bad.setSuperpoints (broken);
+  EXPECT_THROW (bad.compute (f), InputError); // index outside the cloud
+}
