@@ -1,0 +1,154 @@
+// pcl_spnerf_train — trains the radiance field of a scene (the language field joins in
+// pcl_spnerf_segment) and writes field.bin, held-out renders beside their ground truth and
+// report.json.
+#include "common/app_main.h"
+
+#include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/field/trainer.h>
+#include <pcl/spnerf/io/dataset.h>
+#include <pcl/spnerf/io/image.h>
+#include <pcl/spnerf/io/ply.h>
+#include <pcl/spnerf/language/language_trainer.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+using namespace pcl::spnerf;
+namespace fs = std::filesystem;
+
+namespace
+{
+/** Ground truth (left) and render (right) side by side. */
+ImageRGB8
+sideBySide (const ImageRGB8& gt, const field::RenderedView& r)
+{
+  ImageRGB8 out (gt.width * 2, gt.height);
+  for (int y = 0; y < gt.height; ++y)
+    for (int x = 0; x < gt.width; ++x)
+      for (int c = 0; c < 3; ++c) {
+        out.at (x, y, c) = gt.at (x, y, c);
+        const float v = r.rgb[(std::size_t (y) * r.width + x) * 3 + c];
+        out.at (gt.width + x, y, c) = std::uint8_t (std::lround (std::clamp (v, 0.f, 1.f) * 255.f));
+      }
+  return out;
+}
+} // namespace
+
+int
+main (int argc, char** argv)
+{
+  return app::run ("pcl_spnerf_train", argc, argv, [] (CLI::App& cli, int argc, char** argv) {
+    std::string scene_dir, format, out_dir, scene_name, cloud_path, config_path;
+    long long steps = 2000;
+    double max_seconds = 0;
+    int holdout_every = 8, threads = 0;
+    std::uint64_t seed = 0;
+    bool resume = false;
+    cli.description ("Trains the radiance field of a scene (hash grid + MLPs, volume rendering).");
+    cli.add_option ("SCENE", scene_dir, "dataset folder")->required ();
+    cli.add_option ("--format", format, "replica|icl|nerfstudio|scannet|colmap|synthetic")->required ();
+    cli.add_option ("--out", out_dir, "output folder")->required ();
+    cli.add_option ("--scene", scene_name, "scene inside a dataset root (Replica)");
+    cli.add_option ("--cloud", cloud_path, "scene point cloud (default: the dataset's)");
+    cli.add_option ("--config", config_path, "trainer JSON ({\"trainer\": {...}, \"radiance\": {...}})");
+    cli.add_option ("--steps", steps, "training steps")->capture_default_str ()->check (CLI::Range (1LL, 10000000LL));
+    cli.add_option ("--max-seconds", max_seconds, "stop after this wall time (0 = no limit)")->capture_default_str ()
+        ->check (CLI::NonNegativeNumber);
+    cli.add_option ("--holdout-every", holdout_every, "hold out every K-th frame for evaluation")->capture_default_str ()
+        ->check (CLI::Range (2, 100000));
+    cli.add_flag ("--resume", resume, "continue from OUT/checkpoint.bin");
+    cli.add_option ("--seed", seed, "random seed")->capture_default_str ();
+    cli.add_option ("--threads", threads, "OpenMP threads (0 = all)")->capture_default_str ();
+    cli.parse (argc, argv);
+    app::setThreads (threads);
+
+    io::SceneLoadOptions lo;
+    lo.scene = scene_name;
+    const io::Scene s = io::loadScene (scene_dir, io::parseDatasetFormat (format), lo);
+    language::LanguageTrainerConfig lc;
+    if (!config_path.empty ()) {
+      nlohmann::json j;
+      try {
+        j = nlohmann::json::parse (readFile (config_path, 1 << 24));
+      }
+      catch (const nlohmann::json::exception& e) {
+        throw InputError (config_path, std::string ("invalid JSON: ") + e.what ());
+      }
+      lc = language::LanguageTrainerConfig::fromJson (j);
+    }
+    field::TrainerConfig tc = lc.trainer;
+    tc.seed = seed;
+    std::vector<std::size_t> train_ids, test_ids;
+    for (std::size_t i = 0; i < s.images.size (); ++i)
+      (i % std::size_t (holdout_every) == std::size_t (holdout_every / 2) ? test_ids : train_ids).push_back (i);
+    if (train_ids.empty () || test_ids.empty ())
+      throw InputError (scene_dir, "too few frames to hold out every " + std::to_string (holdout_every) + "-th one");
+    const PosedImageSet train = s.images.subset (train_ids), test = s.images.subset (test_ids);
+    std::vector<Eigen::Vector3f> cloud;
+    const std::string cp = !cloud_path.empty () ? cloud_path : !s.cloud_path.empty () ? s.cloud_path : s.mesh_path;
+    if (!cp.empty ()) {
+      io::PlyReadOptions ro;
+      ro.read_faces = false;
+      cloud = io::readPointCloud (cp, ro).positions;
+    }
+    const field::UnitCubeTransform tf = language::sceneTransform (cloud, s.images);
+
+    fs::create_directories (out_dir);
+    const std::string ckpt = (fs::path (out_dir) / "checkpoint.bin").string ();
+    field::RadianceFieldTrainer trainer (train, tf, lc.radiance, tc);
+    trainer.setCloud (cloud);
+    if (resume && isRegularFile (ckpt))
+      trainer.loadCheckpoint (ckpt);
+    const auto t0 = std::chrono::steady_clock::now ();
+    const std::int64_t start = trainer.stepCount ();
+    std::int64_t rays = 0;
+    double last_print = -1;
+    trainer.train (steps, max_seconds, [&] (const field::TrainStats& st) {
+      rays += tc.rays_per_batch;
+      const double el = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
+      if (el - last_print > 1.0 || st.step == steps) {
+        const double rate = double (st.step - start) / std::max (el, 1e-9);
+        std::fprintf (stderr, "\rstep %lld/%lld  loss %.5f  psnr %.2f dB  %.0f rays/s  eta %.0f s   ",
+                      static_cast<long long> (st.step), steps, st.loss, st.psnr, double (rays) / std::max (el, 1e-9),
+                      rate > 0 ? double (steps - st.step) / rate : 0.0);
+        last_print = el;
+      }
+      if (st.step % 500 == 0)
+        trainer.saveCheckpoint (ckpt);
+      return true;
+    });
+    std::fprintf (stderr, "\n");
+    const double seconds = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
+    trainer.saveCheckpoint (ckpt);
+    trainer.field ().saveFile ((fs::path (out_dir) / "field.bin").string ());
+
+    std::vector<double> per_view;
+    const double psnr = trainer.evaluatePsnr (test, &per_view);
+    const fs::path renders = fs::path (out_dir) / "renders";
+    fs::create_directories (renders);
+    for (std::size_t k = 0; k < test.size (); ++k) {
+      const Frame& f = test.frame (k);
+      writePNG ((renders / ("heldout_" + f.name + ".png")).string (), sideBySide (test.loadRGB (k), trainer.render (f.camera, f.c2w)));
+    }
+    nlohmann::json rep;
+    rep["psnr_heldout"] = psnr;
+    rep["psnr_heldout_per_view"] = per_view;
+    rep["steps"] = trainer.stepCount ();
+    rep["seconds"] = seconds;
+    rep["rays_per_second"] = double (rays) / std::max (seconds, 1e-9);
+    rep["train_frames"] = train.size ();
+    rep["heldout_frames"] = test.size ();
+    rep["trainer"] = tc.toJson ();
+    rep["peak_memory_mib"] = app::peakMemoryMiB ();
+    writeTextFileAtomic ((fs::path (out_dir) / "report.json").string (), rep.dump (2) + "\n");
+    std::printf ("held-out PSNR %.2f dB over %zu views after %lld steps (%.1f s, %.0f rays/s); outputs in %s\n", psnr,
+                 test.size (), static_cast<long long> (trainer.stepCount ()), seconds, double (rays) / std::max (seconds, 1e-9),
+                 out_dir.c_str ());
+    return app::kExitOk;
+  });
+}
