@@ -9,6 +9,8 @@
 
 #include <pcl/conversions.h>
 
+#include "util/superpoints_reference.h"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -177,47 +179,14 @@ naiveCloud (const std::vector<float>& xyz, const std::vector<float>& nrm, int k,
     for (int t = 0; t < k && t < static_cast<int> (d.size ()); ++t)
       pairs.insert ({std::min<int> (i, d[t].second), std::max<int> (i, d[t].second)});
   }
-  struct E
-  {
-    float w;
-    int a, b;
-  };
-  std::vector<E> edges;
+  std::vector<pcl::spnerf::test::NaiveEdge> edges;
   for (const auto& p : pairs) {
     const int a = p.first, b = p.second;
     const float w1 = naiveWeight (&xyz[3 * a], &xyz[3 * b], &nrm[3 * a], &nrm[3 * b]);
     const float w2 = naiveWeight (&xyz[3 * b], &xyz[3 * a], &nrm[3 * b], &nrm[3 * a]);
     edges.push_back ({std::min (w1, w2), a, b});
   }
-  std::sort (edges.begin (), edges.end (), [] (const E& x, const E& y) { return x.w < y.w; });
-  std::vector<int> parent (n), size (n, 1);
-  std::vector<float> thr (n, kt);
-  for (std::size_t i = 0; i < n; ++i)
-    parent[i] = static_cast<int> (i);
-  auto root = [&] (int x) {
-    while (parent[x] != x)
-      x = parent[x];
-    return x;
-  };
-  for (const E& e : edges) {
-    const int a = root (e.a), b = root (e.b);
-    if (a != b && e.w <= thr[a] && e.w <= thr[b]) {
-      parent[a] = b;
-      size[b] += size[a];
-      thr[b] = e.w + kt / static_cast<float> (size[b]);
-    }
-  }
-  for (const E& e : edges) {
-    const int a = root (e.a), b = root (e.b);
-    if (a != b && (size[a] < min_size || size[b] < min_size)) {
-      parent[a] = b;
-      size[b] += size[a];
-    }
-  }
-  std::vector<std::int32_t> out (n);
-  for (std::size_t i = 0; i < n; ++i)
-    out[i] = root (static_cast<int> (i));
-  return out;
+  return pcl::spnerf::test::naiveSegment (n, edges, kt, min_size, false);
 }
 
 TEST (SuperpointsCloud, AgreesWithNaiveReferenceOnRandomClouds)
