@@ -10,14 +10,21 @@ namespace spnerf
 {
 namespace
 {
+/** The one size check of every image against its intrinsics. */
+void
+checkDims (int width, int height, const PinholeCamera& cam, const std::string& path)
+{
+  if (width != cam.width || height != cam.height)
+    throw InputError (path, "image is " + std::to_string (width) + "x" + std::to_string (height) +
+                                " but the intrinsics say " + std::to_string (cam.width) + "x" +
+                                std::to_string (cam.height));
+}
+
 template <typename Img>
 void
 checkSize (const Img& img, const PinholeCamera& cam, const std::string& path)
 {
-  if (img.width != cam.width || img.height != cam.height)
-    throw InputError (path, "image is " + std::to_string (img.width) + "x" + std::to_string (img.height) +
-                                " but the intrinsics say " + std::to_string (cam.width) + "x" +
-                                std::to_string (cam.height));
+  checkDims (img.width, img.height, cam, path);
 }
 } // namespace
 
@@ -116,10 +123,7 @@ PosedImageSet::validate () const
         throw InputError (path, "missing image file");
       int w, h, c, bits;
       readImageInfo (path, w, h, c, bits);
-      if (w != cam.width || h != cam.height)
-        throw InputError (path, "image is " + std::to_string (w) + "x" + std::to_string (h) +
-                                    " but the intrinsics say " + std::to_string (cam.width) + "x" +
-                                    std::to_string (cam.height));
+      checkDims (w, h, cam, path);
       if (want_bits == 16 && (bits != 16 || c != 1))
         throw InputError (path, "expected a 16-bit single-channel PNG, found " + std::to_string (bits) +
                                     "-bit with " + std::to_string (c) + " channel(s)");
