@@ -10,8 +10,9 @@ option(PCL_SPNERF_BUILD_APPS       "Build the command-line apps"              ON
 option(PCL_SPNERF_BUILD_BENCHMARKS "Build the Google Benchmark targets"       ON)
 option(PCL_SPNERF_BUILD_EXAMPLES   "Build the examples in-tree"               ON)
 option(PCL_SPNERF_WITH_CUDA        "Build the optional CUDA backend"          OFF)
-option(PCL_SPNERF_NATIVE           "Optimise for the build machine (-march=native)" ON)
+option(PCL_SPNERF_NATIVE           "Optimise for the build machine (-march=native): only for programs all built with it (Eigen heap ABI, see pcl_spnerf/CMakeLists.txt)" OFF)
 option(BUILD_SHARED_LIBS           "Build libpcl_spnerf as a shared library"  ON)
+option(PCL_SPNERF_BUILD_FUZZERS    "Build the libFuzzer targets of fuzz/ (clang only; instruments everything with ASan+UBSan)" OFF)
 set(PCL_SPNERF_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
     "Folder holding the shared real data and oracle fixtures (data/, fixtures/)")
 
@@ -30,6 +31,9 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(PclSpnerfDependencies)
 include(PclSpnerfCompileOptions)
+if(PCL_SPNERF_BUILD_FUZZERS)
+  include(PclSpnerfFuzzing)
+endif()
 
 add_subdirectory(pcl_spnerf)
 if(PCL_SPNERF_BUILD_APPS)
@@ -44,6 +48,9 @@ if(PCL_SPNERF_BUILD_BENCHMARKS)
 endif()
 if(PCL_SPNERF_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(PCL_SPNERF_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 # ---------------------------------------------------------------------------

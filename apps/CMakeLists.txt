@@ -11,3 +11,19 @@ foreach(src ${PCL_SPNERF_APP_SOURCES})
   target_compile_options(${name} PRIVATE ${PCL_SPNERF_ARCH_FLAGS})
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endforeach()
+
+# pcl_spnerf_view also needs PCLVisualizer. The library's find_package(PCL) does not ask for
+# the visualization component: that would put pcl_visualization and every VTK module PCL knows
+# (Qt included) into PCL_LIBRARIES, i.e. into the link of every target and of the installed
+# package. A second find_package(PCL) would redefine PCL's imported targets, so the library
+# is found directly here (it sits beside the other PCL libraries; its headers are in
+# PCL_INCLUDE_DIRS).
+if(TARGET pcl_spnerf_view)
+  find_library(PCL_SPNERF_PCL_VISUALIZATION_LIBRARY NAMES pcl_visualization
+               HINTS ${PCL_LIBRARY_DIRS} REQUIRED)
+  find_package(VTK 9 REQUIRED COMPONENTS RenderingLOD InteractionWidgets)
+  target_link_libraries(pcl_spnerf_view PRIVATE ${PCL_SPNERF_PCL_VISUALIZATION_LIBRARY}
+    ${PCL_SPNERF_VTK_TARGETS} VTK::RenderingLOD VTK::InteractionWidgets)
+  vtk_module_autoinit(TARGETS pcl_spnerf_view MODULES ${PCL_SPNERF_VTK_TARGETS}
+                      VTK::RenderingLOD VTK::InteractionWidgets)
+endif()

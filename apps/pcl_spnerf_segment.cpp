@@ -1,68 +1,73 @@
-// pcl_spnerf_segment — the main job. Stage 1 (foundation): the built-in demo scene is
-// generated, written in the Replica layout, loaded back through the Replica reader and
-// summarised. Superpoints, features, training and merging join as those stages land.
+// pcl_spnerf_segment — the main job: a scene folder in, a labeled point cloud out
+// (superpoints → features → training → merging → outputs; see doc/tutorial.md).
 #include "common/app_main.h"
 
 #include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/directory_lock.h>
 #include <pcl/spnerf/common/error.h>
-#include <pcl/spnerf/io/dataset.h>
-#include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/pipeline/segment_pipeline.h>
 
-#include <chrono>
-#include <cmath>
-#include <cstdio>
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 #include <iostream>
-#include <map>
 
 using namespace pcl::spnerf;
 namespace fs = std::filesystem;
+using json = nlohmann::json;
 
 namespace
 {
-double
-seconds (std::chrono::steady_clock::time_point t0)
+/** The demo's training schedule: sized to finish in a few minutes on 2 cores. Anything in
+  * --config overrides it. */
+json
+demoConfig ()
 {
-  return std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
+  return json::parse (R"({
+    "train": {
+      "steps": 800, "language_start": 160, "consistency_start": 480,
+      "language_rays_per_batch": 512, "consistency_pairs": 512,
+      "trainer": {"rays_per_batch": 1024, "depth_guided": true},
+      "radiance": {"encoding": {"n_levels": 12, "log2_hashmap_size": 17}}
+    }
+  })");
 }
 
-int
-runDemo (const std::string& out_dir, const io::SyntheticSceneConfig& cfg)
+/** Generates the demo scene into dir unless the same scene is already there (regenerating
+  * would change every file time and so invalidate the finished stages). */
+void
+ensureDemoScene (const std::string& dir, const io::SyntheticSceneConfig& cfg)
 {
-  fs::create_directories (out_dir);
-  const std::string scene_dir = (fs::path (out_dir) / "scene").string ();
-  auto t0 = std::chrono::steady_clock::now ();
-  std::printf ("[1/2] generating the demo scene (%d views %dx%d, %d points, seed %llu)...\n", cfg.views, cfg.width,
-               cfg.height, cfg.points, static_cast<unsigned long long> (cfg.seed));
-  std::fflush (stdout);
-  const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
-  io::writeSyntheticScene (scene, scene_dir);
-  const double t_gen = seconds (t0);
-  std::printf ("      written to %s in %.1f s\n", scene_dir.c_str (), t_gen);
+  const json key = {{"seed", cfg.seed},     {"width", cfg.width},   {"height", cfg.height}, {"views", cfg.views},
+                    {"points", cfg.points}, {"layout", cfg.layout}, {"name", cfg.name},     {"version", 1}};
+  const std::string stamp = (fs::path (dir) / "demo_scene.json").string ();
+  if (isRegularFile (stamp)) {
+    try {
+      if (json::parse (readFile (stamp, 1 << 20)) == key) {
+        std::cout << "[demo] scene up to date in " << dir << "\n";
+        return;
+      }
+    }
+    catch (const std::exception&) {
+    }
+  }
+  std::cout << "[demo] generating the demo scene (" << cfg.layout << ", " << cfg.views << " views " << cfg.width << "x"
+            << cfg.height << ", " << cfg.points << " points, seed " << cfg.seed << ") into " << dir << std::endl;
+  io::writeSyntheticScene (io::generateSyntheticScene (cfg), dir);
+  writeTextFileAtomic (stamp, key.dump (2) + "\n");
+}
 
-  t0 = std::chrono::steady_clock::now ();
-  std::printf ("[2/2] loading it back through the Replica reader...\n");
-  const io::Scene s = io::loadScene (scene_dir, io::DatasetFormat::Synthetic);
-  const io::PlyMesh cloud = io::readPly (s.cloud_path);
-  std::map<int, std::size_t> per_class;
-  for (int l : cloud.labels)
-    ++per_class[l];
-  const auto names = io::readClassNames (s.class_names_path);
-  const double reproj = io::depthReprojectionError (s.images, {{0, 1}, {10, 12}, {20, 23}, {40, 41}}, 4);
-  std::printf ("      %zu frames %dx%d, fx %.1f, depth %s, label images %s\n", s.images.size (),
-               s.images.frame (0).camera.width, s.images.frame (0).camera.height, s.images.frame (0).camera.fx,
-               s.images.hasDepth () ? "yes" : "no", s.images.hasLabels () ? "yes" : "no");
-  std::printf ("      cloud %zu points with normals, mesh %s, depth reprojection median %.5f m\n", cloud.size (),
-               s.mesh_path.empty () ? "none" : fs::path (s.mesh_path).filename ().c_str (), reproj);
-  std::printf ("      %-12s %8s\n", "class", "points");
-  for (const auto& kv : per_class)
-    std::printf ("      %-12s %8zu\n", kv.first >= 0 && std::size_t (kv.first) < names.size () ? names[kv.first].c_str () : "?",
-                 kv.second);
-  std::printf ("      contact sheet: %s\n", (fs::path (scene_dir) / "contact_sheet.png").c_str ());
-  std::printf ("done in %.1f s (generation %.1f s, reload %.1f s); peak memory %.0f MiB\n", t_gen + seconds (t0), t_gen,
-               seconds (t0), app::peakMemoryMiB ());
-  return app::kExitOk;
+/** a ∪ b, b winning (objects merged recursively). */
+json
+mergeJson (json a, const json& b)
+{
+  for (const auto& kv : b.items ())
+    if (a.contains (kv.key ()) && a[kv.key ()].is_object () && kv.value ().is_object ())
+      a[kv.key ()] = mergeJson (a[kv.key ()], kv.value ());
+    else
+      a[kv.key ()] = kv.value ();
+  return a;
 }
 } // namespace
 
@@ -70,18 +75,112 @@ int
 main (int argc, char** argv)
 {
   return app::run ("pcl_spnerf_segment", argc, argv, [] (CLI::App& cli, int argc, char** argv) {
-    std::string demo_out;
-    io::SyntheticSceneConfig cfg;
+    pipeline::SegmentOptions o;
+    std::string scene, format = "replica", demo_out, config_path, method = "spnerf", ablation = "none";
+    io::SyntheticSceneConfig demo;
     int threads = 0;
-    cli.description ("SPNeRF open-vocabulary segmentation of a scene.\n"
-                     "This build runs the built-in demo scene (--demo OUT_DIR); the segmentation stages are "
-                     "being added.");
-    cli.add_option ("--demo", demo_out, "generate and process the built-in demo scene into OUT_DIR")->required ();
-    cli.add_option ("--seed", cfg.seed, "random seed")->capture_default_str ();
-    cli.add_option ("--views", cfg.views, "demo views")->capture_default_str ()->check (CLI::Range (2, 2000));
-    cli.add_option ("--threads", threads, "OpenMP threads (0 = all cores)")->capture_default_str ();
+    bool no_renders = false;
+    cli.description ("SPNeRF open-vocabulary 3D segmentation: labels every point of a scene's cloud with one of the "
+                     "given classes.\n"
+                     "  pcl_spnerf_segment SCENE_DIR --format replica --classes names.txt --out OUT_DIR "
+                     "--clip-weights open_clip_model.safetensors\n"
+                     "  pcl_spnerf_segment --demo OUT_DIR   (built-in demo scene, simulated features)\n"
+                     "Outputs in OUT_DIR: labels.txt, labeled.ply, superpoints.ply, field.bin, embeddings.bin, "
+                     "report.json, report.md, renders/. Finished stages are skipped when their inputs did not change. "
+                     "Exit: 0 ok, 1 runtime failure, 2 usage or bad input.");
+    cli.add_option ("scene", scene, "scene folder")->check (CLI::ExistingDirectory);
+    cli.add_option ("--format", format, "replica | scannet | nerfstudio | icl | colmap | synthetic")
+        ->capture_default_str ()
+        ->check (CLI::IsMember ({"replica", "scannet", "nerfstudio", "icl", "colmap", "synthetic"}));
+    cli.add_option ("--classes", o.classes_path, "class names, one per line (default: the scene's class_names.txt)");
+    cli.add_option ("--out", o.out_dir, "output folder");
+    cli.add_option ("--cloud", o.cloud_path, "point cloud or mesh, .ply or .pcd (default: the scene's)");
+    cli.add_option ("--gt", o.gt_path, "per-point ground-truth labels, one id per line, for evaluation");
+    cli.add_option ("--clip-weights", o.clip_weights, "OpenCLIP weights, open_clip_model.safetensors (doc/clip.md)");
+    cli.add_option ("--clip-config", o.clip_config, "OpenCLIP model config JSON (default: beside the weights)");
+    cli.add_option ("--features", o.features, "pyramid | dense | simulated (simulated = NOT CLIP; the demo's default)")
+        ->capture_default_str ()
+        ->check (CLI::IsMember ({"pyramid", "dense", "simulated"}));
+    cli.add_option ("--feature-cache", o.feature_cache, "CLIP feature cache folder (default OUT_DIR/cache/features)");
+    cli.add_option ("--method", method, "spnerf | pointwise | render-project | fusion2d")
+        ->capture_default_str ()
+        ->check (CLI::IsMember ({"spnerf", "pointwise", "render-project", "fusion2d"}));
+    cli.add_option ("--ablation", ablation, "none | no-affinity | no-consistency | no-both")
+        ->capture_default_str ()
+        ->check (CLI::IsMember ({"none", "no-affinity", "no-consistency", "no-both"}));
+    cli.add_option ("--config", config_path, "run configuration JSON (doc/parameters.md)");
+    cli.add_flag ("--resume", o.resume, "continue an interrupted training from its checkpoint");
+    cli.add_flag ("--force", o.force, "recompute every stage");
+    cli.add_option ("--threads", threads, "OpenMP threads (0 = all cores)")->capture_default_str ()->check (CLI::Range (0, 1024));
+    cli.add_option ("--seed", o.seed, "random seed (training, sampling, demo scene)")->capture_default_str ();
+    cli.add_option ("--scene", o.load.scene, "scene inside a dataset root (Replica: room0, office3, ...)");
+    cli.add_option ("--stride", o.load.stride, "use every k-th frame")->capture_default_str ()->check (CLI::Range (1, 100000));
+    cli.add_option ("--max-frames", o.load.max_frames, "use at most this many frames (0 = all)")
+        ->capture_default_str ()
+        ->check (CLI::Range (0, 1000000));
+    cli.add_option ("--max-memory", o.max_memory_mib, "refuse to run when the estimate exceeds this many MiB (0 = available RAM)")
+        ->capture_default_str ()
+        ->check (CLI::Range (0.0, 1e9));
+    cli.add_option ("--checkpoint-every", o.checkpoint_every, "training steps between checkpoints (0 = none)")
+        ->capture_default_str ()
+        ->check (CLI::Range (0, 100000000));
+    cli.add_flag ("--no-renders", no_renders, "do not write renders/");
+    cli.add_option ("--demo", demo_out, "generate the built-in demo scene into OUT_DIR/scene and process it");
+    cli.add_option ("--layout", demo.layout, "demo scene layout: living_room | office")
+        ->capture_default_str ()
+        ->check (CLI::IsMember ({"living_room", "office"}));
+    cli.add_option ("--views", demo.views, "demo scene views")->capture_default_str ()->check (CLI::Range (2, 2000));
+    bool scene_only = false;
+    cli.add_flag ("--scene-only", scene_only, "with --demo: only write the demo scene (OUT_DIR/scene) and stop");
+    cli.add_option ("--points", demo.points, "demo scene points")->capture_default_str ()->check (CLI::Range (100, 10000000));
     cli.parse (argc, argv);
     app::setThreads (threads);
-    return runDemo (demo_out, cfg);
+    o.renders = !no_renders;
+    o.method = pipeline::parseMethod (method);
+    o.ablation = pipeline::parseAblation (ablation);
+    json user = json::object ();
+    if (!config_path.empty ()) {
+      try {
+        user = json::parse (readFile (config_path, 1 << 24));
+      }
+      catch (const json::exception& e) {
+        throw InputError (config_path, std::string ("not valid JSON: ") + e.what ());
+      }
+      if (!user.is_object ())
+        throw InputError (config_path, "expected a JSON object");
+    }
+
+    if (!demo_out.empty ()) {
+      if (!scene.empty () || !o.out_dir.empty ())
+        throw CLI::ValidationError ("--demo", "takes the output folder itself; do not also give SCENE_DIR or --out");
+      demo.seed = o.seed ? o.seed : demo.seed;
+      o.out_dir = demo_out;
+      o.scene_dir = (fs::path (demo_out) / "scene").string ();
+      o.format = io::DatasetFormat::Synthetic;
+      if (cli.count ("--features") == 0)
+        o.features = "simulated";
+      o.demo = true;
+      o.config = mergeJson (demoConfig (), user);
+      if (scene_only) {
+        DirectoryLock lock (demo_out);
+        ensureDemoScene (o.scene_dir, demo);
+        return app::kExitOk;
+      }
+      const std::string scene_dir = o.scene_dir;
+      o.prepare = [scene_dir, demo] { ensureDemoScene (scene_dir, demo); };
+    }
+    else {
+      if (scene.empty ())
+        throw CLI::ValidationError ("scene", "give SCENE_DIR (or --demo OUT_DIR)");
+      if (scene_only)
+        throw CLI::ValidationError ("--scene-only", "needs --demo");
+      if (o.out_dir.empty ())
+        throw CLI::ValidationError ("--out", "is required");
+      o.scene_dir = scene;
+      o.format = io::parseDatasetFormat (format);
+      o.config = user;
+    }
+    pipeline::runSegmentation (o, std::cout);
+    return app::kExitOk;
   });
 }

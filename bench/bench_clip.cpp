@@ -130,8 +130,8 @@ BM_ClipDenseExtractor640x480 (benchmark::State& state)
     img.data[i] = static_cast<std::uint8_t> ((i * 2654435761u) >> 24);
   for (auto _ : state)
   {
-    ImageFeatures f = dense.extract (img);
-    benchmark::DoNotOptimize (f.levels[0].data.data ());
+    const auto f = dense.extractImage (img);
+    benchmark::DoNotOptimize (f->grids ()[0].data.data ());
   }
   state.counters["dense_forwards"] = dense.forwards (640, 480);
   state.counters["pyramid_forwards"] = pyramid.forwards (640, 480);

@@ -2,12 +2,17 @@
  * Neural field kernels: samples/s of the hash grid, the MLPs and the full radiance field,
  * forward and forward+backward, fast vs naive, on 1 and 2 threads (argument = threads).
  *   ./bench_field --benchmark_filter=... ; items_per_second = samples/s
+ * BM_LanguageLoss{,Naive}: L_lang forward+backward, 1024 rays x 32 samples, D = 512; the naive
+ * variant applies the 64 -> 512 output layer per sample, the default one per ray (renderRays).
  */
 #include <pcl/spnerf/field/adam.h>
 #include <pcl/spnerf/field/hash_grid.h>
+#include <pcl/spnerf/field/language_network.h>
 #include <pcl/spnerf/field/mlp.h>
 #include <pcl/spnerf/field/radiance_field.h>
 #include <pcl/spnerf/field/volume_rendering.h>
+#include <pcl/spnerf/language/consistency_loss.h>
+#include <pcl/spnerf/language/language_loss.h>
 
 #include <benchmark/benchmark.h>
 
@@ -256,6 +261,86 @@ BM_VolumeRenderForwardBackward (benchmark::State& state)
   }
   state.SetItemsProcessed (state.iterations () * S);
 }
+
+/** The language batch of the benchmark: 1024 rays x 32 samples, weights summing to ~0.9 per ray. */
+struct LanguageBatch
+{
+  static constexpr int kRays = 1024, kPer = 32;
+  std::vector<int> off;
+  Mat3X<float> x;
+  VecX<float> s, w;
+  MatX<float> targets;
+  LanguageBatch (int D)
+  {
+    off.resize (kRays + 1);
+    for (int r = 0; r <= kRays; ++r)
+      off[r] = r * kPer;
+    x = points (kRays * kPer);
+    s = VecX<float>::Random (kRays * kPer).cwiseAbs () * 0.2f;
+    w = VecX<float>::Constant (kRays * kPer, 0.9f / kPer);
+    targets = MatX<float>::Random (D, kRays);
+    targets.colwise ().normalize ();
+  }
+};
+
+/** The old path (kept as the naive variant): forward per sample (D x S), weighted sum per ray,
+  * normalise, cosine loss; backward through df_i = w_i dL/dacc_r per sample. */
+float
+languageLossPerSample (LanguageNetwork<float>& net, const LanguageBatch& b)
+{
+  const int R = LanguageBatch::kRays;
+  LanguageNetworkContext<float> ctx;
+  MatX<float> f;
+  net.forward (b.x, b.s, f, &ctx);
+  const Eigen::Index D = f.rows (), S = f.cols ();
+  MatX<float> acc = MatX<float>::Zero (D, R);
+  for (int r = 0; r < R; ++r)
+    for (int i = b.off[r]; i < b.off[r + 1]; ++i)
+      acc.col (r) += b.w[i] * f.col (i);
+  MatX<float> phi, dacc;
+  VecX<float> norms;
+  pcl::spnerf::language::normalizeColumns (acc, phi, norms);
+  float L = 0;
+  for (int r = 0; r < R; ++r)
+    L -= phi.col (r).dot (b.targets.col (r));
+  const MatX<float> g = -(1.f / R) * b.targets;
+  pcl::spnerf::language::normalizeColumnsBackward (phi, norms, g, dacc);
+  MatX<float> df (D, S);
+  for (int r = 0; r < R; ++r)
+    for (int i = b.off[r]; i < b.off[r + 1]; ++i)
+      df.col (i) = b.w[i] * dacc.col (r);
+  net.backward (ctx, df);
+  return L / R;
+}
+
+void
+BM_LanguageLossNaive (benchmark::State& state)
+{
+  setThreads (state);
+  LanguageNetwork<float> net;
+  const LanguageBatch b (net.outputDims ());
+  for (auto _ : state)
+  {
+    benchmark::DoNotOptimize (languageLossPerSample (net, b));
+    benchmark::ClobberMemory ();
+  }
+  state.SetItemsProcessed (state.iterations () * LanguageBatch::kRays);
+}
+
+void
+BM_LanguageLoss (benchmark::State& state)
+{
+  setThreads (state);
+  LanguageNetwork<float> net;
+  const LanguageBatch b (net.outputDims ());
+  const pcl::spnerf::language::LanguageLossParams p;
+  for (auto _ : state)
+  {
+    benchmark::DoNotOptimize (pcl::spnerf::language::languageLoss (net, b.off, b.x, b.s, b.w, b.targets, p, true));
+    benchmark::ClobberMemory ();
+  }
+  state.SetItemsProcessed (state.iterations () * LanguageBatch::kRays);
+}
 } // namespace
 
 BENCHMARK (BM_HashGridForward)->Arg (1)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
@@ -272,5 +357,8 @@ BENCHMARK (BM_RadianceFieldForward)->Arg (1)->Arg (2)->Unit (benchmark::kMillise
 BENCHMARK (BM_RadianceFieldForwardBackward)->Arg (1)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
 BENCHMARK (BM_VolumeRenderForwardBackward)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
 BENCHMARK (BM_AdamStepFullField)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
+
+BENCHMARK (BM_LanguageLossNaive)->Arg (1)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
+BENCHMARK (BM_LanguageLoss)->Arg (1)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
 
 BENCHMARK_MAIN ();

@@ -7,8 +7,17 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(RE2 REQUIRED IMPORTED_TARGET re2)
 find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
-find_package(VTK 9 QUIET COMPONENTS RenderingCore RenderingOpenGL2 RenderingAnnotation
-             InteractionStyle IOImage RenderingFreeType)
+# VTK (already a dependency of Debian's PCL) for the offscreen pictures of pcl::spnerf::viz
+# (linked privately into the library) and PCLVisualizer in pcl_spnerf_view. PclSpnerfFindPCL has
+# found MPI first, so VTK::mpi resolves.
+set(PCL_SPNERF_VTK_COMPONENTS CommonCore CommonDataModel CommonExecutionModel RenderingCore
+    RenderingOpenGL2 RenderingAnnotation RenderingFreeType RenderingContext2D
+    RenderingContextOpenGL2 ChartsCore ViewsContext2D InteractionStyle IOImage)
+find_package(VTK 9 REQUIRED COMPONENTS ${PCL_SPNERF_VTK_COMPONENTS})
+set(PCL_SPNERF_VTK_TARGETS "")
+foreach(_c ${PCL_SPNERF_VTK_COMPONENTS})
+  list(APPEND PCL_SPNERF_VTK_TARGETS VTK::${_c})
+endforeach()
 if(PCL_SPNERF_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

@@ -4,6 +4,10 @@ file(GLOB_RECURSE PCL_SPNERF_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DI
 file(GLOB_RECURSE PCL_SPNERF_HEADERS CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/include/pcl/spnerf/*.h ${CMAKE_CURRENT_SOURCE_DIR}/include/pcl/spnerf/*.hpp)
 
+# Sources that include VTK (src/viz/*_vtk.cpp) build separately, see below.
+set(PCL_SPNERF_VTK_SOURCES ${PCL_SPNERF_SOURCES})
+list(FILTER PCL_SPNERF_VTK_SOURCES INCLUDE REGEX "/src/viz/[^/]*_vtk\\.cpp$")
+list(FILTER PCL_SPNERF_SOURCES EXCLUDE REGEX "/src/viz/[^/]*_vtk\\.cpp$")
 add_library(pcl_spnerf ${PCL_SPNERF_SOURCES} ${PCL_SPNERF_HEADERS})
 # The superpoint port reproduces ScanNet's Segmentator bit-exactly in float32: no FMA
 # contraction there (GCC contracts by default, even with -std=c++17).
@@ -20,12 +24,36 @@ target_include_directories(pcl_spnerf SYSTEM PRIVATE ${STB_INCLUDE_DIR}
 # where Eigen aligns fixed-size types to 16 bytes. With AVX/AVX-512 enabled Eigen would align
 # e.g. Matrix4f to 32/64 bytes and the layout of structs holding Eigen members (PCL point
 # clouds, our Frame) would differ between translation units. Pin the alignment for the library
-# and everything that links it, so -march=native stays an optimisation and not an ABI change.
+# and everything that links it. That fixes the layout but not the heap: with AVX/AVX-512 Eigen
+# still allocates dynamic matrices with its own aligned allocator (EIGEN_DEFAULT_ALIGN_BYTES
+# follows the ideal 32/64-byte alignment), while a plain-SSE2 translation unit (a user's
+# program, Debian's PCL) frees them with free() -> heap corruption. -march=native is therefore
+# OFF by default (PCL_SPNERF_NATIVE) and only safe when every program linking the library is
+# built with the same flags (the project's own benchmarks).
 target_compile_definitions(pcl_spnerf PUBLIC ${PCL_DEFINITIONS} EIGEN_MAX_ALIGN_BYTES=16)
 target_link_libraries(pcl_spnerf
   PUBLIC ${PCL_LIBRARIES} Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE ZLIB::ZLIB PkgConfig::RE2 $<BUILD_INTERFACE:pcl_spnerf_warnings>)
 target_compile_options(pcl_spnerf PRIVATE ${PCL_SPNERF_ARCH_FLAGS})
+
+# viz: the VTK renders (src/viz/*_vtk.cpp) are compiled in an object library of their own, so
+# VTK's include paths and autoinit definitions reach only those files (the public header has
+# no VTK, the other sources are not rebuilt or slowed down by VTK). Linking the object library
+# privately adds its objects to libpcl_spnerf and links VTK without propagating it.
+# vtk_module_autoinit registers the object-factory overrides (vtkRenderWindow -> X11/OpenGL2,
+# FreeType text, context 2-D); without it VTK reports "no override found for vtkRenderWindow".
+add_library(pcl_spnerf_viz_vtk OBJECT ${PCL_SPNERF_VTK_SOURCES})
+target_include_directories(pcl_spnerf_viz_vtk PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(pcl_spnerf_viz_vtk PRIVATE EIGEN_MAX_ALIGN_BYTES=16)
+target_compile_options(pcl_spnerf_viz_vtk PRIVATE ${PCL_SPNERF_ARCH_FLAGS})
+target_link_libraries(pcl_spnerf_viz_vtk PRIVATE Eigen3::Eigen ${PCL_SPNERF_VTK_TARGETS}
+  ${CMAKE_DL_LIBS} pcl_spnerf_warnings)
+vtk_module_autoinit(TARGETS pcl_spnerf_viz_vtk MODULES ${PCL_SPNERF_VTK_TARGETS})
+target_link_libraries(pcl_spnerf PRIVATE $<BUILD_INTERFACE:pcl_spnerf_viz_vtk>)
+if(NOT BUILD_SHARED_LIBS)
+  # a static libpcl_spnerf needs VTK at the consumer's link (pcl_spnerfConfig finds it)
+  target_link_libraries(pcl_spnerf PRIVATE ${PCL_SPNERF_VTK_TARGETS} ${CMAKE_DL_LIBS})
+endif()
 set_target_properties(pcl_spnerf PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
 install(TARGETS pcl_spnerf EXPORT pcl_spnerfTargets
@@ -39,3 +67,11 @@ install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES data/bpe_simple_vocab_16e6.txt.gz DESTINATION ${CMAKE_INSTALL_DATADIR}/pcl_spnerf)
 target_compile_definitions(pcl_spnerf PRIVATE
   PCL_SPNERF_CLIP_VOCAB_PATH="${CMAKE_INSTALL_FULL_DATADIR}/pcl_spnerf/bpe_simple_vocab_16e6.txt.gz")
+
+# Sanitizer builds (the asan preset, PCL_SPNERF_BUILD_FUZZERS): stb_image_write's JPEG encoder,
+# compiled into src/io/image.cpp, left-shifts negative ints (undefined before C++20, what every
+# compiler does is the intended two's-complement result). Third-party code: that one UBSan check
+# is off for this file only.
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*undefined" OR PCL_SPNERF_BUILD_FUZZERS)
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/io/image.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-sanitize=shift-base)
+endif()

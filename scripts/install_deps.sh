@@ -14,10 +14,13 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # small helpers
   nlohmann-json3-dev libstb-dev libre2-dev libcli11-dev zlib1g-dev
-  # headless VTK rendering for the visualization tests
-  xvfb xauth
+  # headless VTK rendering (pcl::spnerf::viz, pcl_spnerf_view): an X server and Mesa's
+  # software OpenGL (llvmpipe), which --no-install-recommends would otherwise leave out
+  xvfb xauth libgl1-mesa-dri libglx-mesa0
   # python3 only for the small JSON checks in the test scripts
   python3
+  # fuzzing (fuzz/, PCL_SPNERF_BUILD_FUZZERS, cmake --preset fuzz): clang + libFuzzer runtime
+  clang-14 libclang-rt-14-dev libomp-14-dev
 )
 
 SUDO=""

@@ -15,9 +15,34 @@ foreach(src ${PCL_SPNERF_TEST_SOURCES})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE pcl_spnerf_test_util GTest::gtest_main pcl_spnerf_warnings)
   target_compile_options(${name} PRIVATE ${PCL_SPNERF_ARCH_FLAGS})
+  if(name STREQUAL "test_fuzz_regressions")
+    # Each fuzz/fuzz_<x>.cpp is compiled in (without libFuzzer), its entry points renamed, so
+    # the test feeds fuzz/regressions/<x>/* and the seeds of fuzz/corpus/<x>/ to the same code.
+    file(GLOB fuzz_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/fuzz/fuzz_*.cpp)
+    set(fuzz_list "")
+    foreach(fsrc ${fuzz_sources})
+      get_filename_component(fname ${fsrc} NAME_WE)
+      target_sources(${name} PRIVATE ${fsrc})
+      set_source_files_properties(${fsrc} PROPERTIES COMPILE_DEFINITIONS
+        "LLVMFuzzerTestOneInput=${fname}_one;LLVMFuzzerInitialize=${fname}_init")
+      string(APPEND fuzz_list "PCL_SPNERF_FUZZ_TARGET(${fname})\n")
+    endforeach()
+    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/fuzz_targets.inc.tmp "${fuzz_list}")
+    configure_file(${CMAKE_CURRENT_BINARY_DIR}/fuzz_targets.inc.tmp ${CMAKE_CURRENT_BINARY_DIR}/fuzz_targets.inc COPYONLY)
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/fuzz)
+  endif()
   if(name MATCHES "^test_superpoints")
     # the naive reference in these tests must round like the port (no FMA)
     target_compile_options(${name} PRIVATE -ffp-contract=off)
+  endif()
+  if(name MATCHES "^test_viz")
+    # VTK renders need an X display: the tests (and their discovery) run through a launcher
+    # that starts a private Xvfb (xvfb-run -a) when DISPLAY is unset. One Xvfb at a time.
+    set_target_properties(${name} PROPERTIES
+      CROSSCOMPILING_EMULATOR ${CMAKE_CURRENT_SOURCE_DIR}/tools/with_display.sh)
+    gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_PREFIX "viz."
+                         DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK xvfb)
+    continue()
   endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
                        DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
@@ -31,4 +56,7 @@ foreach(script ${PCL_SPNERF_APP_TESTS})
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(app_${name} PROPERTIES TIMEOUT 900 ENVIRONMENT
     "BIN=${PROJECT_BINARY_DIR}/apps;SHARED=${PCL_SPNERF_SHARED_DIR};SRC=${PROJECT_SOURCE_DIR};DATA=${CMAKE_CURRENT_SOURCE_DIR}/data")
+  if(name MATCHES "view")
+    set_tests_properties(app_${name} PROPERTIES RESOURCE_LOCK xvfb)
+  endif()
 endforeach()

@@ -1,16 +1,21 @@
 /*
- * CLIP feature extractors: dense (MaskCLIP value path) tiles, lookup, on-disk cache.
+ * CLIP feature extractors: dense (MaskCLIP value path) tiles, LERF pyramid, lookup, and both
+ * through the on-disk cache (CachedFeatureExtractor).
  */
 #include <pcl/spnerf/clip/feature_extractor.h>
 #include <pcl/spnerf/clip/preprocess.h>
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
-#include <pcl/spnerf/io/npy.h>
+#include <pcl/spnerf/features/cached_extractor.h>
+#include <pcl/spnerf/io/image.h>
 
 #include "util/test_util.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <filesystem>
 
 using namespace pcl::spnerf;
@@ -40,6 +45,42 @@ synthetic (int w, int h)
     }
   return img;
 }
+
+/// A one-frame PosedImageSet whose colour image is a PNG file (frame identity from the file).
+PosedImageSet
+fileSet (const std::string& dir, const ImageRGB8& img)
+{
+  const std::string path = dir + "/frame.png";
+  writePNG (path, img);
+  Frame f;
+  f.camera.width = img.width;
+  f.camera.height = img.height;
+  f.camera.fx = f.camera.fy = 300.f;
+  f.camera.cx = img.width / 2.f;
+  f.camera.cy = img.height / 2.f;
+  f.rgb_path = path;
+  PosedImageSet s;
+  s.add (f);
+  return s;
+}
+
+const GridImageFeatures&
+grid (const ImageFeatures::ConstPtr& f)
+{
+  const auto* g = dynamic_cast<const GridImageFeatures*> (f.get ());
+  if (!g)
+    throw std::runtime_error ("not grid features");
+  return *g;
+}
+
+int
+countFiles (const std::string& dir, const std::string& ext)
+{
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator (dir))
+    n += e.path ().extension () == ext;
+  return n;
+}
 } // namespace
 
 TEST (ClipDenseExtractor, SingleTileEqualsPatchFeatures)
@@ -47,14 +88,20 @@ TEST (ClipDenseExtractor, SingleTileEqualsPatchFeatures)
   const DenseFeatureExtractor ex (tiny (), "tiny");
   const ImageRGB8 img = synthetic (224, 224);
   EXPECT_EQ (ex.forwards (224, 224), 1);
-  const ImageFeatures f = ex.extract (img);
-  ASSERT_EQ (f.levels.size (), 1u);
-  const FeatureGrid& g = f.levels[0];
-  ASSERT_EQ (g.grid_w, 14);
-  ASSERT_EQ (g.grid_h, 14);
-  ASSERT_EQ (g.dim, 32);
-  EXPECT_FLOAT_EQ (g.step_x, 16.f);
-  EXPECT_FLOAT_EQ (g.x0, 7.5f);
+  EXPECT_EQ (ex.name (), "dense");
+  EXPECT_EQ (ex.dim (), 32);
+  EXPECT_EQ (ex.scales (), std::vector<float> ({1.f})); // one scale: a tile is the short side
+  const auto fp = ex.extractImage (img);
+  const GridImageFeatures& f = *fp;
+  ASSERT_EQ (f.grids ().size (), 1u);
+  EXPECT_EQ (f.scales (), ex.scales ());
+  const GridImageFeatures::Grid& g = f.grids ()[0];
+  ASSERT_EQ (g.width, 14);
+  ASSERT_EQ (g.height, 14);
+  ASSERT_EQ (f.dim (), 32);
+  EXPECT_FLOAT_EQ (g.stride, 16.f);
+  EXPECT_FLOAT_EQ (g.strideY (), 16.f);
+  EXPECT_FLOAT_EQ (g.origin_x, 7.5f);
   std::vector<float> x (3 * 224 * 224);
   toNormalizedCHW (img, x.data ());
   const MatrixRM ref = normalizeRows (tiny ()->densePatchFeatures (x.data (), 1));
@@ -63,11 +110,14 @@ TEST (ClipDenseExtractor, SingleTileEqualsPatchFeatures)
     for (int k = 0; k < 32; ++k)
       err = std::max (err, std::abs (g.data[c * 32 + k] - ref (c, k)));
   EXPECT_LE (err, 1e-5f);
-  // Lookup at a cell centre returns the cell.
+  // Lookup at a cell centre returns the cell, whatever the scale index (a single scale).
   std::vector<float> v (32);
-  f.lookup (5 * 16 + 7.5f, 3 * 16 + 7.5f, 0.3f, v.data ());
-  for (int k = 0; k < 32; ++k)
-    EXPECT_NEAR (v[k], g.cell (3, 5)[k], 1e-6f);
+  for (float si : {0.f, 0.3f, 5.f})
+  {
+    f.lookup (5 * 16 + 7.5f, 3 * 16 + 7.5f, si, v.data ());
+    for (int k = 0; k < 32; ++k)
+      EXPECT_NEAR (v[k], g.cell (5, 3, 32)[k], 1e-6f);
+  }
 }
 
 TEST (ClipDenseExtractor, TilesA640x480Image)
@@ -75,54 +125,71 @@ TEST (ClipDenseExtractor, TilesA640x480Image)
   const DenseFeatureExtractor ex (tiny (), "tiny");
   const ImageRGB8 img = synthetic (640, 480);
   EXPECT_EQ (ex.forwards (640, 480), 2); // resized to 298 x 224: two 224² tiles
-  const ImageFeatures f = ex.extract (img);
-  const FeatureGrid& g = f.levels[0];
-  EXPECT_EQ (g.grid_w, 18);
-  EXPECT_EQ (g.grid_h, 14);
-  for (int c = 0; c < g.grid_w * g.grid_h; ++c)
+  const auto fp = ex.extractImage (img);
+  const GridImageFeatures::Grid& g = fp->grids ()[0];
+  const int D = fp->dim ();
+  EXPECT_EQ (g.width, 18);
+  EXPECT_EQ (g.height, 14);
+  EXPECT_NEAR (g.stride, 16.f * 640 / 298, 1e-4f); // non-square cells
+  EXPECT_NEAR (g.strideY (), 16.f * 480 / 224, 1e-4f);
+  for (int c = 0; c < g.width * g.height; ++c)
   {
     float n = 0.f;
-    for (int k = 0; k < g.dim; ++k)
-      n += g.data[c * g.dim + k] * g.data[c * g.dim + k];
+    for (int k = 0; k < D; ++k)
+      n += g.data[c * D + k] * g.data[c * D + k];
     EXPECT_NEAR (n, 1.f, 1e-4f);
   }
   std::vector<float> v (32);
-  g.lookup (639.f, 479.f, v.data ()); // clamped at the border
+  fp->lookup (639.f, 479.f, 0.f, v.data ()); // clamped at the border
   for (int k = 0; k < 32; ++k)
-    EXPECT_NEAR (v[k], g.cell (13, 17)[k], 1e-6f);
+    EXPECT_NEAR (v[k], g.cell (17, 13, D)[k], 1e-6f);
+  EXPECT_FLOAT_EQ (DenseFeatureExtractor (tiny (), "tiny", {448, 0, true}).scales ()[0], 0.5f);
   EXPECT_EQ (DenseFeatureExtractor (tiny (), "tiny", {224, 7, true}).forwards (640, 480), 2);
   EXPECT_EQ (DenseFeatureExtractor (tiny (), "tiny", {448, 7, true}).forwards (640, 480), 15); // 597 x 448: 5 x 3 tiles
   EXPECT_THROW (DenseFeatureExtractor (tiny (), "tiny", {100, 0, true}), InputError);
 }
 
-TEST (ClipDenseExtractor, CacheIsKeyedOnModelAndParameters)
+TEST (ClipDenseExtractor, CacheIsKeyedOnModelParametersAndImage)
 {
   const std::string dir = test::makeTempDir ("clip_cache");
-  const ImageRGB8 img = synthetic (300, 240);
-  const DenseFeatureExtractor a (tiny (), "tiny");
-  const FeatureGrid g1 = a.extractCached (img, "img0", dir).levels[0];
-  int files = 0;
-  for (const auto& e : std::filesystem::directory_iterator (dir))
-    files += e.path ().extension () == ".npy";
-  EXPECT_EQ (files, 1);
-  const FeatureGrid g2 = a.extractCached (img, "img0", dir).levels[0];
-  EXPECT_EQ (g1.data, g2.data);
-  EXPECT_EQ (g1.grid_w, g2.grid_w);
+  const std::string cache = dir + "/cache";
+  const PosedImageSet set = fileSet (dir, synthetic (300, 240));
+  const auto a = std::make_shared<const DenseFeatureExtractor> (tiny (), "tiny");
+  const CachedFeatureExtractor ca (a, cache);
+  EXPECT_EQ (ca.name (), "dense");
+  EXPECT_EQ (ca.identity (), a->identity ());
+  // The PosedImageSet path gives the same features as the image itself.
+  const auto fresh = a->extractImage (set.loadRGB (0));
+  const auto g1 = ca.extract (set, 0);
+  EXPECT_EQ (grid (g1).grids ()[0].data, fresh->grids ()[0].data);
+  EXPECT_EQ (countFiles (cache, ".feat"), 1);
+  const auto g2 = ca.extract (set, 0);
+  EXPECT_EQ (ca.stats ().hits, 1u);
+  EXPECT_EQ (ca.stats ().computed, 1u);
+  EXPECT_EQ (grid (g2).grids ()[0].data, fresh->grids ()[0].data); // bit-exact
+  EXPECT_EQ (grid (g2).grids ()[0].width, fresh->grids ()[0].width);
+  EXPECT_EQ (grid (g2).grids ()[0].strideY (), fresh->grids ()[0].strideY ());
   // A changed setting or model identity never reuses the entry.
-  const DenseFeatureExtractor b (tiny (), "tiny", {224, 0, false});
-  const FeatureGrid g3 = b.extractCached (img, "img0", dir).levels[0];
-  EXPECT_NE (g1.data, g3.data);
-  EXPECT_NE (a.cacheKey (), DenseFeatureExtractor (tiny (), "other weights").cacheKey ());
-  files = 0;
-  for (const auto& e : std::filesystem::directory_iterator (dir))
-    files += e.path ().extension () == ".npy";
-  EXPECT_EQ (files, 2);
-  // A corrupt entry is recomputed.
-  for (const auto& e : std::filesystem::directory_iterator (dir))
-    if (e.path ().extension () == ".npy")
-      writeTextFileAtomic (e.path ().string (), "garbage");
-  const FeatureGrid g4 = a.extractCached (img, "img0", dir).levels[0];
-  EXPECT_EQ (g4.data, g1.data);
+  const CachedFeatureExtractor cb (std::make_shared<const DenseFeatureExtractor> (tiny (), "tiny", DenseExtractorParams{224, 0, false}), cache);
+  const auto g3 = cb.extract (set, 0);
+  EXPECT_EQ (cb.stats ().computed, 1u);
+  EXPECT_NE (grid (g1).grids ()[0].data, grid (g3).grids ()[0].data);
+  EXPECT_NE (a->identity (), DenseFeatureExtractor (tiny (), "other weights").identity ());
+  EXPECT_EQ (countFiles (cache, ".feat"), 2);
+  // A corrupt entry is recomputed (and overwritten).
+  writeTextFileAtomic (ca.cachePath (set, 0), "garbage");
+  const CachedFeatureExtractor ca2 (a, cache);
+  EXPECT_EQ (grid (ca2.extract (set, 0)).grids ()[0].data, fresh->grids ()[0].data);
+  EXPECT_EQ (ca2.stats ().rejected, 1u);
+  EXPECT_EQ (ca2.warnings ().size (), 1u);
+  EXPECT_EQ (grid (ca2.extract (set, 0)).grids ()[0].data, fresh->grids ()[0].data);
+  EXPECT_EQ (ca2.stats ().hits, 1u);
+  // A changed image (same path) is recomputed: the frame identity has its size and mtime.
+  const std::string old_path = ca.cachePath (set, 0);
+  const auto mtime = std::filesystem::last_write_time (set.frame (0).rgb_path);
+  writePNG (set.frame (0).rgb_path, synthetic (300, 240)); // same content ...
+  std::filesystem::last_write_time (set.frame (0).rgb_path, mtime - std::chrono::hours (1)); // ... other mtime
+  EXPECT_NE (ca.cachePath (set, 0), old_path);
 }
 
 TEST (ClipPyramidExtractor, LerfCropGrids)
@@ -132,22 +199,27 @@ TEST (ClipPyramidExtractor, LerfCropGrids)
   EXPECT_EQ (ex.forwards (640, 480), 1148);
   // Three scales (0.25, 0.375, 0.5) on a small image keep the test fast (177 crops).
   const PyramidFeatureExtractor ex3 (tiny (), "tiny", {3, 0.25f, 0.5f, 0.5f, 64});
+  EXPECT_EQ (ex.scales (), lerfScales ());
+  EXPECT_EQ (ex.name (), "pyramid");
   const ImageRGB8 img = synthetic (64, 48);
   EXPECT_EQ (ex3.forwards (64, 48), 99 + 48 + 30);
-  const ImageFeatures f = ex3.extract (img);
-  ASSERT_EQ (f.levels.size (), 3u);
-  ASSERT_EQ (f.scales.size (), 3u);
-  EXPECT_FLOAT_EQ (f.scales.front (), 0.25f);
-  EXPECT_FLOAT_EQ (f.scales.back (), 0.5f);
+  const auto fp = ex3.extractImage (img);
+  const GridImageFeatures& f = *fp;
+  const int D = f.dim ();
+  ASSERT_EQ (f.grids ().size (), 3u);
+  ASSERT_EQ (f.scales ().size (), 3u);
+  EXPECT_EQ (f.scales (), ex3.scales ());
+  EXPECT_FLOAT_EQ (f.scales ().front (), 0.25f);
+  EXPECT_FLOAT_EQ (f.scales ().back (), 0.5f);
   // Largest scale: kernel 24, stride 12, padding 12 -> (64 + 24 - 24) / 12 + 1 = 6 by 5 cells.
-  const FeatureGrid& top = f.levels.back ();
-  EXPECT_EQ (top.grid_w, 6);
-  EXPECT_EQ (top.grid_h, 5);
-  EXPECT_FLOAT_EQ (top.x0, -0.5f);
-  EXPECT_FLOAT_EQ (top.step_x, 12.f);
+  const GridImageFeatures::Grid& top = f.grids ().back ();
+  EXPECT_EQ (top.width, 6);
+  EXPECT_EQ (top.height, 5);
+  EXPECT_FLOAT_EQ (top.origin_x, -0.5f);
+  EXPECT_FLOAT_EQ (top.stride, 12.f);
   int total = 0;
-  for (const auto& g : f.levels)
-    total += g.grid_w * g.grid_h;
+  for (const auto& g : f.grids ())
+    total += g.width * g.height;
   EXPECT_EQ (total, ex3.forwards (64, 48));
   // The cell at (1, 2) of the top level is the CLIP embedding of that zero-padded crop.
   ImageRGB8 crop (24, 24, 0);
@@ -163,27 +235,53 @@ TEST (ClipPyramidExtractor, LerfCropGrids)
   toNormalizedCHW (resizeBicubic (crop, 224, 224), x.data ());
   const MatrixRM e = normalizeRows (tiny ()->encodeImage (x.data (), 1));
   for (int k = 0; k < 32; ++k)
-    EXPECT_NEAR (top.cell (1, 2)[k], e (0, k), 1e-5f);
-  // Lookup: at a cell centre of a level's scale, the cell itself; between scales, the blend.
-  std::vector<float> v (32), a (32), b (32);
-  f.lookup (top.x0 + 2 * top.step_x, top.y0 + 1 * top.step_y, 0.5f, v.data ());
+    EXPECT_NEAR (top.cell (2, 1, D)[k], e (0, k), 1e-5f);
+  // Lookup: at a cell centre of a level's scale, the cell itself; between scales, the
+  // normalised blend (scale values map to continuous indices with scaleIndex).
+  std::vector<float> v (32), a (32), b (32), m (32);
+  f.lookup (top.origin_x + 2 * top.stride, top.origin_y + 1 * top.strideY (), scaleIndex (f.scales (), 0.5f), v.data ());
   for (int k = 0; k < 32; ++k)
-    EXPECT_NEAR (v[k], top.cell (1, 2)[k], 1e-6f);
-  const float mid = 0.5f * (f.scales[0] + f.scales[1]);
-  f.lookup (20.f, 20.f, mid, v.data ());
-  f.levels[0].lookup (20.f, 20.f, a.data ());
-  f.levels[1].lookup (20.f, 20.f, b.data ());
+    EXPECT_NEAR (v[k], top.cell (2, 1, D)[k], 1e-6f);
+  const float mid = 0.5f * (f.scales ()[0] + f.scales ()[1]);
+  EXPECT_FLOAT_EQ (scaleIndex (f.scales (), mid), 0.5f);
+  f.lookup (20.f, 20.f, scaleIndex (f.scales (), mid), v.data ());
+  f.lookup (20.f, 20.f, 0.f, a.data ());
+  f.lookup (20.f, 20.f, 1.f, b.data ());
+  // Grid lookups are unit length; interpolate the raw cells by hand for the blend.
+  const auto bilinear = [&] (const GridImageFeatures::Grid& g, float x, float y, float* out) {
+    const float gx = std::clamp ((x - g.origin_x) / g.stride, 0.f, float (g.width - 1));
+    const float gy = std::clamp ((y - g.origin_y) / g.strideY (), 0.f, float (g.height - 1));
+    const int x0 = int (gx), y0 = int (gy), x1 = std::min (x0 + 1, g.width - 1), y1 = std::min (y0 + 1, g.height - 1);
+    const float ax = gx - x0, ay = gy - y0;
+    for (int k = 0; k < D; ++k)
+      out[k] = (1 - ax) * (1 - ay) * g.cell (x0, y0, D)[k] + ax * (1 - ay) * g.cell (x1, y0, D)[k] +
+               (1 - ax) * ay * g.cell (x0, y1, D)[k] + ax * ay * g.cell (x1, y1, D)[k];
+  };
+  bilinear (f.grids ()[0], 20.f, 20.f, a.data ());
+  bilinear (f.grids ()[1], 20.f, 20.f, b.data ());
+  float n = 0.f;
   for (int k = 0; k < 32; ++k)
-    EXPECT_NEAR (v[k], 0.5f * (a[k] + b[k]), 1e-5f);
-  // Cached round trip of all levels.
+  {
+    m[k] = 0.5f * (a[k] + b[k]);
+    n += m[k] * m[k];
+  }
+  for (int k = 0; k < 32; ++k)
+    EXPECT_NEAR (v[k], m[k] / std::sqrt (n), 1e-5f);
+  // Cached round trip of all levels, through the PosedImageSet interface.
   const std::string dir = test::makeTempDir ("clip_pyr");
-  const ImageFeatures c1 = ex3.extractCached (img, "small", dir);
-  const ImageFeatures c2 = ex3.extractCached (img, "small", dir);
-  ASSERT_EQ (c2.levels.size (), 3u);
+  const PosedImageSet set = fileSet (dir, img);
+  const auto inner = std::make_shared<const PyramidFeatureExtractor> (tiny (), "tiny", PyramidExtractorParams{3, 0.25f, 0.5f, 0.5f, 64});
+  const CachedFeatureExtractor cached (inner, dir + "/cache");
+  const auto c1 = cached.extract (set, 0);
+  const auto c2 = cached.extract (set, 0);
+  EXPECT_EQ (cached.stats ().hits, 1u);
+  ASSERT_EQ (grid (c2).grids ().size (), 3u);
+  EXPECT_EQ (c2->scales (), f.scales ());
   for (std::size_t l = 0; l < 3; ++l)
   {
-    EXPECT_EQ (c1.levels[l].data, c2.levels[l].data);
-    EXPECT_EQ (c2.levels[l].x0, f.levels[l].x0);
+    EXPECT_EQ (grid (c1).grids ()[l].data, f.grids ()[l].data);
+    EXPECT_EQ (grid (c2).grids ()[l].data, f.grids ()[l].data);
+    EXPECT_EQ (grid (c2).grids ()[l].origin_x, f.grids ()[l].origin_x);
   }
-  EXPECT_NE (ex.cacheKey (), PyramidFeatureExtractor (tiny (), "tiny", {5, 0.05f, 0.5f, 0.5f, 32}).cacheKey ());
+  EXPECT_NE (ex.identity (), PyramidFeatureExtractor (tiny (), "tiny", {5, 0.05f, 0.5f, 0.5f, 32}).identity ());
 }

@@ -91,3 +91,18 @@ TEST (SimulatedFeatures, ClassStructureOnDemoScene)
   f2->lookup (50.3f, 40.7f, 2.5f, b.data ());
   EXPECT_EQ (a, b);
 }
+
+TEST (FeatureScales, LerfScalesAndScaleIndex)
+{
+  const auto s = lerfScales ();
+  ASSERT_EQ (s.size (), 7u);
+  EXPECT_EQ (s.front (), 0.05f);
+  EXPECT_EQ (s.back (), 0.5f); // exactly: the crop sizes int(H * r) depend on it
+  EXPECT_EQ (lerfScales (3, 0.25f, 0.5f), std::vector<float> ({0.25f, 0.375f, 0.5f}));
+  EXPECT_EQ (lerfScales (1, 0.3f, 0.5f), std::vector<float> ({0.3f}));
+  EXPECT_FLOAT_EQ (scaleIndex (s, 0.05f), 0.f);
+  EXPECT_FLOAT_EQ (scaleIndex (s, 0.01f), 0.f);
+  EXPECT_FLOAT_EQ (scaleIndex (s, 0.9f), 6.f);
+  EXPECT_NEAR (scaleIndex (s, 0.5f * (s[2] + s[3])), 2.5f, 1e-5);
+  EXPECT_FLOAT_EQ (scaleIndex ({1.f}, 0.3f), 0.f);
+}

@@ -168,3 +168,132 @@ TEST (FieldMlp, ConfigFromJson)
   MatX<float> out;
   EXPECT_THROW (net.forward (MatX<float>::Zero (9, 4), out), pcl::spnerf::InputError);
 }
+
+namespace
+{
+/** Composites per-group sums of the columns of m with weights w: out.col(r) = Σ_i w_i m.col(i). */
+MatX<double>
+composite (const std::vector<int>& off, const VecX<double>& w, const MatX<double>& m)
+{
+  MatX<double> out = MatX<double>::Zero (m.rows (), Eigen::Index (off.size ()) - 1);
+  for (std::size_t r = 0; r + 1 < off.size (); ++r)
+    for (int i = off[r]; i < off[r + 1]; ++i)
+      out.col (Eigen::Index (r)) += w[i] * m.col (i);
+  return out;
+}
+} // namespace
+
+TEST (FieldMlp, RenderBeforeOutputLayerFiniteDifferenceGradients)
+{
+  // L = Σ r .* (W H + b ω), H_r = Σ_i w_i h_i: analytic (applyOutputBackward, then backwardHidden
+  // of dh_i = w_i dL/dH_r) against central differences, every parameter (output W and b included)
+  // and the input; rays with zero samples and weights that do not sum to 1.
+  ThreadGuard tg (1);
+  const std::vector<int> off = {0, 3, 3, 4, 9, 9};
+  const int n = 9, R = 5;
+  VecX<double> w (n);
+  for (int i = 0; i < n; ++i)
+    w[i] = 0.15 + 0.1 * i;
+  for (int hidden : {0, 1, 2})
+  {
+    Mlp<double> net (cfg (4, 5, 6, hidden, Activation::kNone));
+    for (auto& p : net.params ())
+      p += 0.05;
+    const MatX<double> x = MatX<double>::Random (4, n);
+    const MatX<double> rr = MatX<double>::Random (5, R);
+    VecX<double> ws = VecX<double>::Zero (R);
+    for (int r = 0; r < R; ++r)
+      for (int i = off[r]; i < off[r + 1]; ++i)
+        ws[r] += w[i];
+    auto loss = [&] (const MatX<double>& in) {
+      MatX<double> h, o;
+      net.forwardHidden (in, h);
+      net.applyOutput (composite (off, w, h), ws, o);
+      return (o.array () * rr.array ()).sum ();
+    };
+    MlpContext<double> ctx;
+    MatX<double> h, o, dH, dx;
+    net.forwardHidden (x, h, &ctx);
+    const MatX<double> H = composite (off, w, h);
+    net.applyOutput (H, ws, o);
+    // Same as the per-sample output layer followed by the weighted sum.
+    MatX<double> full;
+    net.forward (x, full);
+    EXPECT_LE ((o - composite (off, w, full)).cwiseAbs ().maxCoeff (), 1e-12) << hidden;
+    net.zeroGrad ();
+    net.applyOutputBackward (H, ws, rr, &dH);
+    MatX<double> dh (dH.rows (), n);
+    for (int r = 0; r < R; ++r)
+      for (int i = off[r]; i < off[r + 1]; ++i)
+        dh.col (i) = w[i] * dH.col (r);
+    net.backwardHidden (ctx, dh, &dx);
+    const double step = 1e-6;
+    for (std::size_t i = 0; i < net.numParams (); ++i)
+    {
+      const double p0 = net.params ()[i];
+      net.params ()[i] = p0 + step;
+      const double lp = loss (x);
+      net.params ()[i] = p0 - step;
+      const double lm = loss (x);
+      net.params ()[i] = p0;
+      const double fd = (lp - lm) / (2 * step);
+      ASSERT_NEAR (net.grads ()[i], fd, 1e-7 * (1 + std::abs (fd))) << "hidden " << hidden << " param " << i;
+    }
+    for (int j = 0; j < n; ++j)
+      for (int a = 0; a < 4; ++a)
+      {
+        MatX<double> xp = x, xm = x;
+        xp (a, j) += step;
+        xm (a, j) -= step;
+        const double fd = (loss (xp) - loss (xm)) / (2 * step);
+        ASSERT_NEAR (dx (a, j), fd, 1e-7 * (1 + std::abs (fd)));
+      }
+    // The per-sample path gives the same gradients.
+    std::vector<double> g_new = net.grads ();
+    MlpContext<double> c2;
+    MatX<double> o2, dx2;
+    net.forward (x, o2, &c2);
+    MatX<double> dout (5, n);
+    for (int r = 0; r < R; ++r)
+      for (int i = off[r]; i < off[r + 1]; ++i)
+        dout.col (i) = w[i] * rr.col (r);
+    net.zeroGrad ();
+    net.backward (c2, dout, &dx2);
+    for (std::size_t i = 0; i < g_new.size (); ++i)
+      EXPECT_NEAR (g_new[i], net.grads ()[i], 1e-12 * (1 + std::abs (g_new[i])));
+    EXPECT_LE ((dx - dx2).cwiseAbs ().maxCoeff (), 1e-12);
+  }
+}
+
+TEST (FieldMlp, RenderBeforeOutputLayerNeedsLinearOutput)
+{
+  Mlp<float> net (cfg (4, 5, 6, 1, Activation::kSigmoid));
+  MatX<float> h, o;
+  EXPECT_THROW (net.forwardHidden (MatX<float>::Zero (4, 3), h), std::logic_error);
+  EXPECT_THROW (net.applyOutput (MatX<float>::Zero (6, 2), VecX<float>::Ones (2), o), std::logic_error);
+}
+
+TEST (FieldMlp, RenderBeforeOutputLayerDeterministicAcrossThreadCounts)
+{
+  const MatX<float> x = MatX<float>::Random (32, 5000);
+  const MatX<float> dh = MatX<float>::Random (64, 5000);
+  const MatX<float> H = MatX<float>::Random (64, 700), g = MatX<float>::Random (16, 700);
+  const VecX<float> ws = VecX<float>::Random (700);
+  std::vector<float> g1, g2;
+  MatX<float> o[2], d[2];
+  for (int t : {1, 2})
+  {
+    ThreadGuard tg (t);
+    Mlp<float> net (cfg (32, 16, 64, 2, Activation::kNone));
+    MlpContext<float> ctx;
+    MatX<float> h;
+    net.forwardHidden (x, h, &ctx);
+    net.backwardHidden (ctx, dh, &d[t - 1]);
+    net.applyOutput (H, ws, o[t - 1]);
+    net.applyOutputBackward (H, ws, g);
+    (t == 1 ? g1 : g2) = net.grads ();
+  }
+  EXPECT_EQ (g1, g2);
+  EXPECT_TRUE (o[0] == o[1]);
+  EXPECT_TRUE (d[0] == d[1]);
+}

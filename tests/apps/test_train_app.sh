@@ -8,7 +8,7 @@ trap 'rm -rf "$WORK"' EXIT
 fail=0
 ok () { echo "ok: $1"; }
 bad () { echo "FAIL: $1"; fail=1; }
-"$BIN/pcl_spnerf_segment" --demo "$WORK/demo" --views 20 > /dev/null || { echo "FAIL: demo generation"; exit 1; }
+"$BIN/pcl_spnerf_segment" --demo "$WORK/demo" --views 20 --scene-only > /dev/null || { echo "FAIL: demo generation"; exit 1; }
 echo '{"trainer": {"rays_per_batch": 512}, "radiance": {"encoding": {"log2_hashmap_size": 15}}}' > "$WORK/cfg.json"
 if "$BIN/pcl_spnerf_train" "$WORK/demo/scene" --format synthetic --out "$WORK/t" --steps 20 --holdout-every 10 \
      --config "$WORK/cfg.json" > "$WORK/log.txt" 2>&1; then ok "trains"; else bad "trains: $(tail -3 "$WORK/log.txt")"; fi

@@ -3,6 +3,8 @@
  */
 #include <pcl/spnerf/clip/clip_config.h>
 
+#include "../common/json_number.h"
+
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
 
@@ -27,11 +29,11 @@ getInt (const json& j, const char* key, int def, const std::string& src, const s
   if (!j.contains (key) || j[key].is_null ())
     return def;
   const auto& v = j[key];
-  if (v.is_number_integer ())
-    return v.get<int> ();
-  if (v.is_number_float () && std::floor (v.get<double> ()) == v.get<double> ())
-    return static_cast<int> (v.get<double> ());
-  throw InputError (src, ctx + "." + key + " must be an integer, got " + v.dump ());
+  int out = 0;
+  // Range-checked: get<int>() of 1e300 or 2^40 is undefined / wraps around.
+  if (::pcl::spnerf::detail::jsonToInt (v, out))
+    return out;
+  throw InputError (src, ctx + "." + key + " must be an integer in the int range, got " + v.dump ());
 }
 
 double
@@ -42,6 +44,17 @@ getNum (const json& j, const char* key, double def, const std::string& src, cons
   if (!j[key].is_number ())
     throw InputError (src, ctx + "." + key + " must be a number, got " + j[key].dump ());
   return j[key].get<double> ();
+}
+
+/** width * mlp_ratio as an int; a ratio that does not give a width in (0, 2^20] is refused
+  * here (the cast of a huge or NaN product to int would be undefined). */
+int
+mlpWidth (int width, double ratio, const std::string& src, const std::string& ctx)
+{
+  const double w = double (width) * ratio;
+  if (!(w >= 1.0 && w <= double (1 << 20)))
+    throw InputError (src, ctx + ".mlp_ratio gives an MLP width out of range (" + std::to_string (w) + ")");
+  return static_cast<int> (w);
 }
 
 bool
@@ -97,7 +110,8 @@ parseOpenClip (const json& j, const std::string& src)
     const auto& s = v["image_size"];
     if (s.size () != 2 || s[0] != s[1])
       throw InputError (src, "vision_cfg.image_size must be square");
-    c.vision.image_size = s[0].get<int> ();
+    if (!::pcl::spnerf::detail::jsonToInt (s[0], c.vision.image_size))
+      throw InputError (src, "vision_cfg.image_size must be integers");
   }
   else
     c.vision.image_size = getInt (v, "image_size", 224, src, "vision_cfg");
@@ -109,7 +123,7 @@ parseOpenClip (const json& j, const std::string& src)
   if (head_width <= 0 || c.vision.width % head_width != 0)
     throw InputError (src, "vision_cfg.width must be a multiple of head_width");
   c.vision.heads = c.vision.width / head_width;
-  c.vision.mlp_dim = static_cast<int> (c.vision.width * vr);
+  c.vision.mlp_dim = mlpWidth (c.vision.width, vr, src, "vision_cfg");
 
   const json& t = j["text_cfg"];
   for (const char* unsupported : {"hf_model_name", "ls_init_value", "embed_cls", "proj_bias",
@@ -127,7 +141,7 @@ parseOpenClip (const json& j, const std::string& src)
   c.text.heads = getInt (t, "heads", 8, src, "text_cfg");
   c.text.layers = getInt (t, "layers", 12, src, "text_cfg");
   const double tr = getNum (t, "mlp_ratio", 4.0, src, "text_cfg");
-  c.text.mlp_dim = static_cast<int> (c.text.width * tr);
+  c.text.mlp_dim = mlpWidth (c.text.width, tr, src, "text_cfg");
   return c;
 }
 

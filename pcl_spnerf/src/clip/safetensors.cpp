@@ -167,6 +167,29 @@ SafeTensorsFile::SafeTensorsFile (const std::string& path) : path_ (path)
     throw InputError (path, std::string ("cannot memory-map: ") + std::strerror (errno));
   map_ = static_cast<const std::uint8_t*> (m);
   map_size_ = size;
+  parse ();
+}
+
+SafeTensorsFile
+SafeTensorsFile::fromBytes (std::string bytes, const std::string& name)
+{
+  SafeTensorsFile f;
+  f.path_ = name;
+  if (bytes.size () < 8)
+    throw InputError (name, "truncated safetensors file (" + std::to_string (bytes.size ()) +
+                                " bytes, shorter than the 8-byte header length)");
+  f.owned_ = std::make_unique<std::string> (std::move (bytes));
+  f.map_ = reinterpret_cast<const std::uint8_t*> (f.owned_->data ());
+  f.map_size_ = f.owned_->size ();
+  f.parse ();
+  return f;
+}
+
+void
+SafeTensorsFile::parse ()
+{
+  const std::string& path = path_;
+  const std::size_t size = map_size_;
   try
   {
     std::uint64_t hlen = 0;
@@ -273,8 +296,9 @@ SafeTensorsFile::SafeTensorsFile (const std::string& path) : path_ (path)
 void
 SafeTensorsFile::unmap ()
 {
-  if (map_)
+  if (map_ && !owned_)
     ::munmap (const_cast<std::uint8_t*> (map_), map_size_);
+  owned_.reset ();
   map_ = nullptr;
   map_size_ = 0;
 }
@@ -282,7 +306,7 @@ SafeTensorsFile::unmap ()
 SafeTensorsFile::~SafeTensorsFile () { unmap (); }
 
 SafeTensorsFile::SafeTensorsFile (SafeTensorsFile&& o) noexcept
-  : path_ (std::move (o.path_)), map_ (o.map_), map_size_ (o.map_size_),
+  : path_ (std::move (o.path_)), owned_ (std::move (o.owned_)), map_ (o.map_), map_size_ (o.map_size_),
     data_start_ (o.data_start_), tensors_ (std::move (o.tensors_)), index_ (std::move (o.index_)),
     metadata_ (std::move (o.metadata_))
 {
@@ -297,6 +321,7 @@ SafeTensorsFile::operator= (SafeTensorsFile&& o) noexcept
   {
     unmap ();
     path_ = std::move (o.path_);
+    owned_ = std::move (o.owned_);
     map_ = o.map_;
     map_size_ = o.map_size_;
     data_start_ = o.data_start_;

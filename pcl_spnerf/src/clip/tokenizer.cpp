@@ -9,6 +9,7 @@
 #include <re2/re2.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <climits>
 #include <cstdlib>
 #include <cstring>
@@ -439,6 +440,58 @@ readMaybeGz (const std::string& path)
   gzclose (f);
   return out;
 }
+
+/** In-memory counterpart of readMaybeGz: gunzips (every member) when the bytes start with the
+  * gzip magic, else returns them as they are. */
+std::string
+gunzipIfNeeded (const std::string& bytes, const std::string& name)
+{
+  if (bytes.size () < 2 || static_cast<unsigned char> (bytes[0]) != 0x1f ||
+      static_cast<unsigned char> (bytes[1]) != 0x8b)
+    return bytes;
+  std::string out;
+  z_stream zs;
+  std::memset (&zs, 0, sizeof zs);
+  if (inflateInit2 (&zs, 16 + MAX_WBITS) != Z_OK)
+    throw std::runtime_error ("CLIP tokenizer: inflateInit2 failed");
+  zs.next_in = reinterpret_cast<Bytef*> (const_cast<char*> (bytes.data ()));
+  zs.avail_in = static_cast<uInt> (std::min<std::size_t> (bytes.size (), UINT_MAX));
+  char buf[1 << 16];
+  for (;;)
+  {
+    zs.next_out = reinterpret_cast<Bytef*> (buf);
+    zs.avail_out = sizeof (buf);
+    const int rc = inflate (&zs, Z_NO_FLUSH);
+    out.append (buf, sizeof (buf) - zs.avail_out);
+    if (out.size () > (std::size_t (1) << 28))
+    {
+      inflateEnd (&zs);
+      throw InputError (name, "vocabulary file too large");
+    }
+    if (rc == Z_STREAM_END)
+    {
+      // Another gzip member may follow (as gzread reads them all).
+      if (zs.avail_in == 0)
+        break;
+      if (inflateReset (&zs) != Z_OK)
+        break;
+      continue;
+    }
+    if (rc != Z_OK)
+    {
+      const std::string msg = zs.msg ? zs.msg : "truncated gzip stream";
+      inflateEnd (&zs);
+      throw InputError (name, "corrupt gzip data: " + msg);
+    }
+    if (zs.avail_in == 0 && zs.avail_out != 0)
+    {
+      inflateEnd (&zs);
+      throw InputError (name, "corrupt gzip data: truncated gzip stream");
+    }
+  }
+  inflateEnd (&zs);
+  return out;
+}
 } // namespace
 
 std::string
@@ -638,7 +691,23 @@ struct ClipTokenizer::Impl
 
 ClipTokenizer::ClipTokenizer (const std::string& vocab_path) : impl_ (new Impl)
 {
-  const std::string text = readMaybeGz (vocab_path);
+  init (readMaybeGz (vocab_path), vocab_path);
+}
+
+ClipTokenizer::ClipTokenizer (FromText, const std::string& text, const std::string& name) : impl_ (new Impl)
+{
+  init (text, name);
+}
+
+ClipTokenizer
+ClipTokenizer::fromBytes (const std::string& bytes, const std::string& name)
+{
+  return ClipTokenizer (FromText{}, gunzipIfNeeded (bytes, name), name);
+}
+
+void
+ClipTokenizer::init (const std::string& text, const std::string& vocab_path)
+{
   const ByteEncoder& be = byteEncoder ();
   std::vector<std::string>& dec = impl_->decoder;
   dec.reserve (49408);

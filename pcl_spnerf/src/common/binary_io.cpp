@@ -45,7 +45,13 @@ writeChecksummedFile (const std::string& path, const char magic[8], std::uint32_
 std::string
 readChecksummedFile (const std::string& path, const char magic[8], std::uint32_t version, const std::string& what)
 {
-  const std::string b = readFile (path);
+  return checksummedPayload (readFile (path), path, magic, version, what);
+}
+
+std::string
+checksummedPayload (const std::string& b, const std::string& path, const char magic[8], std::uint32_t version,
+                    const std::string& what)
+{
   if (b.size () < 24 || std::memcmp (b.data (), magic, 8) != 0)
     throw InputError (path, "not a " + what + " file (bad magic)");
   std::uint32_t v;

@@ -5,6 +5,9 @@
 
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/io/dataset.h>
+
+#include "../common/json_number.h"
 
 #include <nlohmann/json.hpp>
 
@@ -76,9 +79,8 @@ shown (std::string_view s)
 }
 
 ordered_json
-parseJson (const std::string& path)
+parseJson (const std::string& text, const std::string& path)
 {
-  const std::string text = readFile (path);
   try {
     return ordered_json::parse (text);
   }
@@ -90,9 +92,11 @@ parseJson (const std::string& path)
 int
 jsonInt (const ordered_json& v, const std::string& path, const std::string& what)
 {
-  if (!v.is_number_integer ())
-    throw InputError (path, what + " must be an integer, got " + v.dump ());
-  return v.get<int> ();
+  int out = 0;
+  // get<int>() would silently wrap 2^32 + 5 to 5: range-checked.
+  if (!v.is_number_integer () || !::pcl::spnerf::detail::jsonToInt (v, out))
+    throw InputError (path, what + " must be an integer (in the int range), got " + v.dump ());
+  return out;
 }
 
 std::vector<ClassSplit>
@@ -175,7 +179,13 @@ ClassTable::mapRawToReduced (const std::vector<int>& raw, const std::string& sou
 ClassTable
 readClassTable (const std::string& path)
 {
-  const ordered_json j = parseJson (path);
+  return parseClassTable (readFile (path), path);
+}
+
+ClassTable
+parseClassTable (const std::string& text, const std::string& path)
+{
+  const ordered_json j = parseJson (text, path);
   if (!j.is_object ())
     throw InputError (path, "expected a JSON object");
   for (const char* key : {"classes", "raw_id_to_reduced_id", "ignore_reduced_id"})
@@ -238,7 +248,13 @@ readClassTable (const std::string& path)
 std::vector<ClassSplit>
 readSplits (const std::string& path, int num_classes)
 {
-  const ordered_json j = parseJson (path);
+  return parseSplits (readFile (path), path, num_classes);
+}
+
+std::vector<ClassSplit>
+parseSplits (const std::string& text, const std::string& path, int num_classes)
+{
+  const ordered_json j = parseJson (text, path);
   if (j.is_object () && j.contains ("splits"))
     return splitsFromJson (j["splits"], path, num_classes);
   return splitsFromJson (j, path, num_classes);
@@ -247,7 +263,12 @@ readSplits (const std::string& path, int num_classes)
 std::vector<std::pair<int, std::string>>
 readIdNameFile (const std::string& path)
 {
-  const std::string text = readFile (path);
+  return parseIdNames (readFile (path), path);
+}
+
+std::vector<std::pair<int, std::string>>
+parseIdNames (const std::string& text, const std::string& path)
+{
   const auto lines = splitLines (text);
   std::vector<std::pair<int, std::string>> out;
   for (std::size_t i = 0; i < lines.size (); ++i) {
@@ -270,51 +291,31 @@ readIdNameFile (const std::string& path)
 std::vector<std::string>
 readClassNames (const std::string& path, int num_classes, const ClassTable* table)
 {
-  const std::string text = readFile (path);
-  const auto lines = splitLines (text);
-  std::vector<std::string_view> entries;
-  for (const auto& l : lines)
-    entries.push_back (trim (l));
-  while (!entries.empty () && entries.back ().empty ())
-    entries.pop_back ();
-  // "id name" format when every non-empty line starts with an integer followed by a name.
-  bool id_name = !entries.empty ();
-  for (const auto& e : entries) {
-    if (e.empty ())
-      continue;
-    std::size_t sp = 0;
-    while (sp < e.size () && !isBlank (e[sp]))
-      ++sp;
-    int id = 0;
-    if (sp == e.size () || !parseInt (e.substr (0, sp), id)) {
-      id_name = false;
-      break;
-    }
-  }
+  // The format detection and parsing are io::parseClassNames'; this maps the ids.
+  const io::ClassNameList list = io::parseClassNames (readFile (path), path);
   std::vector<std::string> names (num_classes);
-  if (id_name) {
-    for (const auto& [id, name] : readIdNameFile (path)) {
-      int c = id;
+  if (list.with_ids) {
+    for (const auto& e : list.entries) {
+      int c = e.id;
       if (table) {
-        const auto it = table->raw_to_reduced.find (id);
+        const auto it = table->raw_to_reduced.find (e.id);
         if (it == table->raw_to_reduced.end () || it->second == table->ignore_reduced_id)
           continue;
         c = it->second;
       }
       if (c < 0 || c >= num_classes)
         continue;
-      names[c] = name;
+      names[c] = e.name;
     }
   }
   else {
-    if (static_cast<int> (entries.size ()) > num_classes)
-      throw InputError (path, std::to_string (entries.size ()) + " names for " +
+    if (!list.empty_lines.empty ())
+      throw InputError (path, "line " + std::to_string (list.empty_lines.front ()) + ": empty class name");
+    if (static_cast<int> (list.entries.size ()) > num_classes)
+      throw InputError (path, std::to_string (list.entries.size ()) + " names for " +
                         std::to_string (num_classes) + " classes");
-    for (std::size_t i = 0; i < entries.size (); ++i) {
-      if (entries[i].empty ())
-        throw InputError (path, "line " + std::to_string (i + 1) + ": empty class name");
-      names[i] = std::string (entries[i]);
-    }
+    for (const auto& e : list.entries)
+      names[e.id] = e.name;
   }
   for (int c = 0; c < num_classes; ++c)
     if (names[c].empty ())

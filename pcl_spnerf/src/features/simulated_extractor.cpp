@@ -1,3 +1,4 @@
+#include <pcl/spnerf/common/binary_io.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/features/simulated_extractor.h>
 
@@ -52,6 +53,33 @@ public:
     : basis_ (std::move (basis)), scales_ (std::move (scales)),
       weights_ (int (basis_.rows ()), scales_, std::move (weights))
   {}
+  bool
+  serialize (BinaryWriter& out) const override
+  {
+    out.putString ("simulated");
+    out.put<std::int64_t> (basis_.rows ());
+    out.put<std::int64_t> (basis_.cols ());
+    out.putArray (basis_.data (), std::size_t (basis_.size ()));
+    return weights_.serialize (out);
+  }
+  static ImageFeatures::ConstPtr
+  deserialize (BinaryReader& in)
+  {
+    if (in.getString (64) != "simulated")
+      in.fail ("not simulated features");
+    const std::int64_t rows = in.get<std::int64_t> (), cols = in.get<std::int64_t> ();
+    if (rows < 1 || cols < 1 || rows > (1 << 20) || cols > (1 << 20))
+      in.fail ("bad basis size");
+    // Check rows x cols against the bytes left before allocating the basis (up to 2^40 floats).
+    if (std::uint64_t (rows) * std::uint64_t (cols) > in.remaining () / sizeof (float))
+      in.fail ("basis of " + std::to_string (rows) + " x " + std::to_string (cols) + " does not fit the file");
+    RowMatrix basis (rows, cols);
+    in.getArrayInto (basis.data (), std::size_t (basis.size ()));
+    const auto w = GridImageFeatures::deserialize (in);
+    if (w->dim () != rows)
+      in.fail ("weight grids do not match the basis");
+    return std::make_shared<const SimulatedImageFeatures> (std::move (basis), w->scales (), w->grids ());
+  }
   int dim () const override { return int (basis_.cols ()); }
   const std::vector<float>& scales () const override { return scales_; }
   void
@@ -135,6 +163,22 @@ SimulatedFeatureExtractor::negativeEmbeddings (int k) const
     t.row (j) = v.normalized ().transpose ();
   }
   return t;
+}
+
+std::string
+SimulatedFeatureExtractor::frameIdentity (const PosedImageSet& images, std::size_t i) const
+{
+  const Frame& f = images.frame (i);
+  const std::string labels = f.labels ? imageIdentity ("", f.labels->data.data (), f.labels->data.size () * sizeof (std::int32_t),
+                                                        f.labels->width, f.labels->height, 1)
+                                      : imageIdentity (f.label_path);
+  return "view=" + std::to_string (i) + " labels=" + labels;
+}
+
+ImageFeatures::ConstPtr
+SimulatedFeatureExtractor::deserialize (BinaryReader& in) const
+{
+  return SimulatedImageFeatures::deserialize (in);
 }
 
 ImageFeatures::ConstPtr

@@ -1,6 +1,7 @@
 /*
  * pcl_spnerf — neural field core: shared helpers.
  */
+#include "../common/json_number.h"
 #include <pcl/spnerf/field/field_common.h>
 #include <pcl/spnerf/common/error.h>
 
@@ -32,7 +33,16 @@ jsonGet (const nlohmann::json& j, const std::string& key, const T& def, const st
     return def;
   try
   {
-    return j.at (key).get<T> ();
+    if constexpr (std::is_integral<T>::value && !std::is_same<T, bool>::value)
+    {
+      // get<int>() of 1e300 or of 2^40 would be undefined / wrap around: range-check first.
+      T v{};
+      if (!::pcl::spnerf::detail::jsonToInt (j.at (key), v))
+        throw std::out_of_range ("not an integer in range");
+      return v;
+    }
+    else
+      return j.at (key).get<T> ();
   }
   catch (const std::exception& e)
   {
@@ -114,6 +124,26 @@ void
 readFloats (std::istream& is, float* data, std::size_t n, const std::string& source)
 {
   readExact (is, reinterpret_cast<char*> (data), n * sizeof (float), source, "float data");
+}
+std::uint64_t
+remaining (std::istream& is)
+{
+  constexpr std::uint64_t kUnknown = ~std::uint64_t (0);
+  if (!is)
+    return kUnknown;
+  const std::streampos cur = is.tellg ();
+  if (cur == std::streampos (-1))
+  {
+    is.clear ();
+    return kUnknown;
+  }
+  is.seekg (0, std::ios::end);
+  const std::streampos end = is.tellg ();
+  is.clear ();
+  is.seekg (cur);
+  if (end == std::streampos (-1) || end < cur)
+    return kUnknown;
+  return static_cast<std::uint64_t> (end - cur);
 }
 void
 readDoubles (std::istream& is, double* data, std::size_t n, const std::string& source)

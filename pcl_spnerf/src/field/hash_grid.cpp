@@ -83,6 +83,24 @@ HashGridConfig::validate () const
   require (std::isfinite (init_scale) && init_scale >= 0.f, ctx, "init_scale must be finite and >= 0");
 }
 
+std::size_t
+HashGridConfig::paramCount () const
+{
+  validate ();
+  // Same level sizes as the HashGrid constructor.
+  const double b = growthFactor ();
+  const std::uint64_t table = std::uint64_t (1) << log2_hashmap_size;
+  std::uint64_t n = 0;
+  for (int l = 0; l < n_levels; ++l)
+  {
+    int res = static_cast<int> (std::floor (base_resolution * std::pow (b, l) + 1e-9));
+    res = std::max (res, 1);
+    const std::uint64_t verts = std::uint64_t (res + 1) * (res + 1) * (res + 1);
+    n += std::min (verts, table);
+  }
+  return static_cast<std::size_t> (n * std::uint64_t (n_features_per_level));
+}
+
 HashGridConfig
 HashGridConfig::fromJson (const nlohmann::json& j)
 {

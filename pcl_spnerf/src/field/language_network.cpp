@@ -1,6 +1,8 @@
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/field/language_network.h>
 
+#include <stdexcept>
+
 namespace pcl
 {
 namespace spnerf
@@ -136,13 +138,10 @@ LanguageNetwork<Scalar>::numParams () const
 
 template <typename Scalar>
 void
-LanguageNetwork<Scalar>::forward (const Mat3X<Scalar>& positions, const VecX<Scalar>& scales, MatX<Scalar>& out,
-                                  LanguageNetworkContext<Scalar>* ctx) const
+LanguageNetwork<Scalar>::encode (const Mat3X<Scalar>& positions, const VecX<Scalar>& scales, MatX<Scalar>& input) const
 {
   const Eigen::Index N = positions.cols ();
-  if (scales.size () != N)
-    throw std::invalid_argument ("LanguageNetwork::forward: one scale per position is needed");
-  MatX<Scalar> input (config_.inputDims (), N);
+  input.resize (config_.inputDims (), N);
   Eigen::Index row = 0;
   MatX<Scalar> enc;
   for (const auto& g : grids_) {
@@ -151,9 +150,34 @@ LanguageNetwork<Scalar>::forward (const Mat3X<Scalar>& positions, const VecX<Sca
     row += enc.rows ();
   }
   input.row (row) = scales.transpose ();
+}
+
+template <typename Scalar>
+void
+LanguageNetwork<Scalar>::backwardGrids (const Mat3X<Scalar>& positions, const MatX<Scalar>& din)
+{
+  Eigen::Index row = 0;
+  for (auto& g : grids_) {
+    const Eigen::Index n = g.outputDims ();
+    const MatX<Scalar> d = din.middleRows (row, n);
+    g.backward (positions, d, nullptr);
+    row += n;
+  }
+}
+
+template <typename Scalar>
+void
+LanguageNetwork<Scalar>::forward (const Mat3X<Scalar>& positions, const VecX<Scalar>& scales, MatX<Scalar>& out,
+                                  LanguageNetworkContext<Scalar>* ctx) const
+{
+  const Eigen::Index N = positions.cols ();
+  if (scales.size () != N)
+    throw std::invalid_argument ("LanguageNetwork::forward: one scale per position is needed");
+  MatX<Scalar> input;
+  encode (positions, scales, input);
   if (ctx) {
     ctx->positions = positions;
-    ctx->input = input;
+    ctx->input = std::move (input);
     mlp_.forward (ctx->input, out, &ctx->mlp);
   }
   else
@@ -166,13 +190,67 @@ LanguageNetwork<Scalar>::backward (const LanguageNetworkContext<Scalar>& ctx, co
 {
   MatX<Scalar> din;
   mlp_.backward (ctx.mlp, dout, &din);
-  Eigen::Index row = 0;
-  for (auto& g : grids_) {
-    const Eigen::Index n = g.outputDims ();
-    const MatX<Scalar> d = din.middleRows (row, n);
-    g.backward (ctx.positions, d, nullptr);
-    row += n;
+  backwardGrids (ctx.positions, din);
+}
+
+template <typename Scalar>
+void
+LanguageNetwork<Scalar>::renderRays (const Mat3X<Scalar>& positions, const VecX<Scalar>& scales,
+                                     const std::vector<int>& offsets, const VecX<Scalar>& weights, MatX<Scalar>& out,
+                                     LanguageNetworkContext<Scalar>* ctx) const
+{
+  const Eigen::Index N = positions.cols ();
+  if (scales.size () != N || weights.size () != N)
+    throw std::invalid_argument ("LanguageNetwork::renderRays: one scale and one weight per position are needed");
+  if (offsets.empty () || offsets.front () != 0 || offsets.back () != N)
+    throw std::invalid_argument ("LanguageNetwork::renderRays: offsets must run from 0 to the number of samples");
+  for (std::size_t r = 0; r + 1 < offsets.size (); ++r)
+    if (offsets[r + 1] < offsets[r])
+      throw std::invalid_argument ("LanguageNetwork::renderRays: offsets must not decrease");
+  const int R = static_cast<int> (offsets.size ()) - 1;
+  MatX<Scalar> input_local, hidden;
+  MatX<Scalar>& input = ctx ? ctx->input : input_local;
+  encode (positions, scales, input);
+  mlp_.forwardHidden (input, hidden, ctx ? &ctx->mlp : nullptr);
+  // Composite the last hidden activations per ray: H_r = Σ_i w_i h_i, ω_r = Σ_i w_i.
+  MatX<Scalar> H_local;
+  VecX<Scalar> ws_local;
+  MatX<Scalar>& H = ctx ? ctx->hidden_rays : H_local;
+  VecX<Scalar>& ws = ctx ? ctx->weight_sums : ws_local;
+  H.setZero (hidden.rows (), R);
+  ws.setZero (R);
+#pragma omp parallel for schedule(static, 64)
+  for (int r = 0; r < R; ++r)
+    for (int i = offsets[std::size_t (r)]; i < offsets[std::size_t (r) + 1]; ++i) {
+      H.col (r) += weights[i] * hidden.col (i);
+      ws[r] += weights[i];
+    }
+  mlp_.applyOutput (H, ws, out);
+  if (ctx) {
+    ctx->positions = positions;
+    ctx->offsets = offsets;
+    ctx->weights = weights;
   }
+}
+
+template <typename Scalar>
+void
+LanguageNetwork<Scalar>::renderRaysBackward (const LanguageNetworkContext<Scalar>& ctx, const MatX<Scalar>& dout)
+{
+  const int R = static_cast<int> (ctx.offsets.size ()) - 1;
+  if (R < 0 || ctx.hidden_rays.cols () != R || dout.cols () != R || dout.rows () != config_.out_dim)
+    throw std::invalid_argument ("LanguageNetwork::renderRaysBackward: context not from renderRays() or dout shape wrong");
+  MatX<Scalar> dH;
+  mlp_.applyOutputBackward (ctx.hidden_rays, ctx.weight_sums, dout, &dH);
+  // dh_i = w_i dL/dH_r for sample i of ray r.
+  MatX<Scalar> dh (dH.rows (), ctx.positions.cols ());
+#pragma omp parallel for schedule(static, 64)
+  for (int r = 0; r < R; ++r)
+    for (int i = ctx.offsets[std::size_t (r)]; i < ctx.offsets[std::size_t (r) + 1]; ++i)
+      dh.col (i) = ctx.weights[i] * dH.col (r);
+  MatX<Scalar> din;
+  mlp_.backwardHidden (ctx.mlp, dh, &din);
+  backwardGrids (ctx.positions, din);
 }
 
 template <typename Scalar>
@@ -224,7 +302,17 @@ LanguageNetwork<Scalar>::load (std::istream& is, const std::string& source)
   catch (const nlohmann::json::exception& e) {
     throw InputError (source, std::string ("bad language network config JSON: ") + e.what ());
   }
-  LanguageNetwork<Scalar> n (LanguageNetworkConfig::fromJson (j));
+  const LanguageNetworkConfig cfg = LanguageNetworkConfig::fromJson (j);
+  // Check the parameter count against the stream before allocating (a corrupt config could
+  // ask for many huge grids).
+  std::uint64_t n_params = mlpConfig (cfg).paramCount ();
+  for (const auto& g : cfg.grids)
+    n_params += g.paramCount ();
+  const std::uint64_t left = bin::remaining (is);
+  require (n_params <= left / sizeof (Scalar), source,
+           "truncated language network: its config needs " + std::to_string (n_params) + " parameters but " +
+               std::to_string (left) + " bytes are left");
+  LanguageNetwork<Scalar> n (cfg);
   for (std::size_t i = 0; i < n.grids_.size (); ++i)
     readParams (is, n.grids_[i].params (), source, "language grid " + std::to_string (i));
   readParams (is, n.mlp_.params (), source, "language network");

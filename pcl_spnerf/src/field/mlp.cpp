@@ -8,6 +8,7 @@
 #include <cctype>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 
 namespace pcl
 {
@@ -78,6 +79,21 @@ MlpConfig::validate () const
   require (n_neurons >= 1 && n_neurons <= 4096, ctx, "n_neurons must be in [1, 4096], got " + std::to_string (n_neurons));
   require (n_hidden_layers >= 0 && n_hidden_layers <= 16, ctx,
            "n_hidden_layers must be in [0, 16], got " + std::to_string (n_hidden_layers));
+}
+
+std::size_t
+MlpConfig::paramCount () const
+{
+  validate ();
+  std::size_t n = 0;
+  int prev = n_input;
+  for (int k = 0; k <= n_hidden_layers; ++k)
+  {
+    const int next = k == n_hidden_layers ? n_output : n_neurons;
+    n += std::size_t (prev) * std::size_t (next) + (biases ? std::size_t (next) : 0);
+    prev = next;
+  }
+  return n;
 }
 
 template <typename Scalar>
@@ -285,6 +301,229 @@ Mlp<Scalar>::backward (const MlpContext<Scalar>& ctx, const Eigen::Ref<const Mat
     }
   }
   const std::ptrdiff_t m = static_cast<std::ptrdiff_t> (params_.size ());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t p = 0; p < m; ++p)
+  {
+    Scalar s = grads_[p];
+    for (Eigen::Index g = 0; g < n_groups; ++g)
+      s += partial[g][p];
+    grads_[p] = s;
+  }
+}
+
+namespace
+{
+void
+requireLinearOutput (const MlpConfig& c, const char* what)
+{
+  if (c.output_activation != Activation::kNone)
+    throw std::logic_error (std::string ("Mlp::") + what +
+                            ": rendering before the output layer needs output_activation None, got " +
+                            toString (c.output_activation));
+}
+
+/** delta = prev * g'(z) from the post-activation h = g(z) (as in backward()). */
+template <typename Scalar, typename Prev, typename H>
+void
+hiddenDelta (Activation a, const Prev& prev, const H& hk, MatX<Scalar>& delta)
+{
+  if (a == Activation::kReLU)
+    delta = (hk.array () > Scalar (0)).select (prev, Scalar (0));
+  else if (a == Activation::kSigmoid)
+    delta = prev.array () * hk.array () * (Scalar (1) - hk.array ());
+  else if (a == Activation::kTruncExp)
+    delta = prev.array () * hk.array ().min (Scalar (std::exp (kTruncExpClamp)));
+  else
+    delta = prev;
+}
+
+Eigen::Index
+numGroups (Eigen::Index n)
+{
+  return std::max<Eigen::Index> (1, std::min (kMaxGroups, (n + kBlock - 1) / kBlock));
+}
+} // namespace
+
+template <typename Scalar>
+void
+Mlp<Scalar>::forwardHidden (const Eigen::Ref<const MatX<Scalar>>& in, MatX<Scalar>& hidden, MlpContext<Scalar>* ctx) const
+{
+  requireLinearOutput (config_, "forwardHidden");
+  require (in.rows () == config_.n_input, "mlp", "forwardHidden: input has " + std::to_string (in.rows ()) +
+                                                    " rows, expected " + std::to_string (config_.n_input));
+  const Eigen::Index n = in.cols ();
+  const int K = numLayers ();
+  if (ctx)
+  {
+    ctx->h.resize (K);
+    ctx->h[0] = in;
+    for (int k = 1; k < K; ++k)
+      ctx->h[k].resize (dims_[k], n);
+    ctx->z_out.resize (0, 0);
+    ctx->out.resize (0, 0);
+  }
+  if (K == 1)
+  {
+    hidden = in;
+    return;
+  }
+  hidden.resize (dims_[K - 1], n);
+  const Eigen::Index n_blocks = (n + kBlock - 1) / kBlock;
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index blk = 0; blk < n_blocks; ++blk)
+  {
+    const Eigen::Index c0 = blk * kBlock, nc = std::min (n, c0 + kBlock) - c0;
+    MatX<Scalar> a = in.middleCols (c0, nc), z;
+    for (int k = 0; k + 1 < K; ++k)
+    {
+      ConstMatMap<Scalar> W (params_.data () + w_off_[k], dims_[k + 1], dims_[k]);
+      z.noalias () = W * a;
+      if (config_.biases)
+        z.colwise () += VecMap<Scalar> (params_.data () + b_off_[k], dims_[k + 1]);
+      a = z.unaryExpr ([this] (Scalar v) { return activate (config_.activation, v); });
+      if (ctx)
+        ctx->h[k + 1].middleCols (c0, nc) = a;
+    }
+    hidden.middleCols (c0, nc) = a;
+  }
+}
+
+template <typename Scalar>
+void
+Mlp<Scalar>::applyOutput (const Eigen::Ref<const MatX<Scalar>>& H, const Eigen::Ref<const VecX<Scalar>>& wsum,
+                          MatX<Scalar>& out) const
+{
+  requireLinearOutput (config_, "applyOutput");
+  const int K = numLayers ();
+  const Eigen::Index R = H.cols ();
+  require (H.rows () == dims_[K - 1] && wsum.size () == R, "mlp", "applyOutput: H / wsum have the wrong shape");
+  out.resize (config_.n_output, R);
+  ConstMatMap<Scalar> W (params_.data () + w_off_[K - 1], dims_[K], dims_[K - 1]);
+  const Eigen::Index n_blocks = (R + kBlock - 1) / kBlock;
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index blk = 0; blk < n_blocks; ++blk)
+  {
+    const Eigen::Index c0 = blk * kBlock, nc = std::min (R, c0 + kBlock) - c0;
+    MatX<Scalar> z;
+    z.noalias () = W * H.middleCols (c0, nc);
+    if (config_.biases)
+    {
+      const Scalar* b = params_.data () + b_off_[K - 1];
+      for (Eigen::Index j = 0; j < nc; ++j)
+        for (int r = 0; r < dims_[K]; ++r)
+          z (r, j) += b[r] * wsum[c0 + j];
+    }
+    out.middleCols (c0, nc) = z;
+  }
+}
+
+template <typename Scalar>
+void
+Mlp<Scalar>::applyOutputBackward (const Eigen::Ref<const MatX<Scalar>>& H, const Eigen::Ref<const VecX<Scalar>>& wsum,
+                                  const Eigen::Ref<const MatX<Scalar>>& dout, MatX<Scalar>* dH)
+{
+  requireLinearOutput (config_, "applyOutputBackward");
+  const int K = numLayers ();
+  const Eigen::Index R = H.cols ();
+  require (H.rows () == dims_[K - 1] && wsum.size () == R && dout.rows () == config_.n_output && dout.cols () == R,
+           "mlp", "applyOutputBackward: H / wsum / dout have the wrong shape");
+  if (dH)
+    dH->resize (dims_[K - 1], R);
+  // The output layer's W then b are the last parameters; a private buffer per group of columns,
+  // groups fixed by R, reduced in order (thread-count independent, as backward()).
+  const std::size_t off = w_off_[K - 1], len = params_.size () - off;
+  const std::size_t wlen = std::size_t (dims_[K]) * dims_[K - 1];
+  const Eigen::Index n_groups = numGroups (R);
+  std::vector<std::vector<Scalar>> partial (n_groups);
+  ConstMatMap<Scalar> W (params_.data () + off, dims_[K], dims_[K - 1]);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (Eigen::Index g = 0; g < n_groups; ++g)
+  {
+    std::vector<Scalar>& pg = partial[g];
+    pg.assign (len, Scalar (0));
+    const Eigen::Index g0 = R * g / n_groups, g1 = R * (g + 1) / n_groups;
+    Eigen::Map<MatX<Scalar>> dW (pg.data (), dims_[K], dims_[K - 1]);
+    for (Eigen::Index c0 = g0; c0 < g1; c0 += kBlock)
+    {
+      const Eigen::Index nc = std::min (g1, c0 + kBlock) - c0;
+      dW.noalias () += dout.middleCols (c0, nc) * H.middleCols (c0, nc).transpose ();
+      if (config_.biases)
+      {
+        Scalar* db = pg.data () + wlen;
+        for (Eigen::Index j = 0; j < nc; ++j)
+          for (int r = 0; r < dims_[K]; ++r)
+            db[r] += dout (r, c0 + j) * wsum[c0 + j];
+      }
+      if (dH)
+        dH->middleCols (c0, nc).noalias () = W.transpose () * dout.middleCols (c0, nc);
+    }
+  }
+  const std::ptrdiff_t m = static_cast<std::ptrdiff_t> (len);
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t p = 0; p < m; ++p)
+  {
+    Scalar s = grads_[off + p];
+    for (Eigen::Index g = 0; g < n_groups; ++g)
+      s += partial[g][p];
+    grads_[off + p] = s;
+  }
+}
+
+template <typename Scalar>
+void
+Mlp<Scalar>::backwardHidden (const MlpContext<Scalar>& ctx, const Eigen::Ref<const MatX<Scalar>>& dhidden,
+                             MatX<Scalar>* din)
+{
+  requireLinearOutput (config_, "backwardHidden");
+  const int K = numLayers ();
+  require (static_cast<int> (ctx.h.size ()) == K, "mlp", "backwardHidden: context does not come from forwardHidden()");
+  const Eigen::Index n = ctx.h[0].cols ();
+  require (dhidden.rows () == dims_[K - 1] && dhidden.cols () == n, "mlp", "backwardHidden: dhidden has the wrong shape");
+  if (K == 1)
+  {
+    if (din)
+      *din = dhidden;
+    return;
+  }
+  if (din)
+    din->resize (config_.n_input, n);
+  const std::size_t len = w_off_[K - 1]; // the hidden layers' parameters come first
+  const Eigen::Index n_groups = numGroups (n);
+  std::vector<std::vector<Scalar>> partial (n_groups);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (Eigen::Index g = 0; g < n_groups; ++g)
+  {
+    std::vector<Scalar>& pg = partial[g];
+    pg.assign (len, Scalar (0));
+    const Eigen::Index g0 = n * g / n_groups, g1 = n * (g + 1) / n_groups;
+    MatX<Scalar> delta, prev;
+    for (Eigen::Index c0 = g0; c0 < g1; c0 += kBlock)
+    {
+      const Eigen::Index nc = std::min (g1, c0 + kBlock) - c0;
+      prev = dhidden.middleCols (c0, nc);
+      for (int k = K - 2; k >= 0; --k)
+      {
+        // delta_k = dL/dh_{k+1} * g'(z_k), then the layer-k gradients.
+        hiddenDelta<Scalar> (config_.activation, prev, ctx.h[k + 1].middleCols (c0, nc), delta);
+        Eigen::Map<MatX<Scalar>> dW (pg.data () + w_off_[k], dims_[k + 1], dims_[k]);
+        dW.noalias () += delta * ctx.h[k].middleCols (c0, nc).transpose ();
+        if (config_.biases)
+        {
+          Scalar* db = pg.data () + b_off_[k];
+          for (Eigen::Index j = 0; j < nc; ++j)
+            for (int r = 0; r < dims_[k + 1]; ++r)
+              db[r] += delta (r, j);
+        }
+        if (k == 0 && !din)
+          break;
+        ConstMatMap<Scalar> W (params_.data () + w_off_[k], dims_[k + 1], dims_[k]);
+        prev.noalias () = W.transpose () * delta;
+        if (k == 0)
+          din->middleCols (c0, nc) = prev;
+      }
+    }
+  }
+  const std::ptrdiff_t m = static_cast<std::ptrdiff_t> (len);
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t p = 0; p < m; ++p)
   {

@@ -292,6 +292,10 @@ OccupancyGrid::load (std::istream& is, const std::string& source)
   require (bin::readU32 (is, source) == kGridVersion, source, "unsupported occupancy grid version");
   const std::uint32_t r = bin::readU32 (is, source);
   require (r >= 1 && r <= 1024, source, "implausible occupancy grid resolution " + std::to_string (r));
+  const std::uint64_t cells = std::uint64_t (r) * r * r;
+  require (cells * (sizeof (float) + 1) <= bin::remaining (is), source,
+           "truncated occupancy grid (resolution " + std::to_string (r) + " needs " +
+               std::to_string (cells * (sizeof (float) + 1)) + " bytes)");
   res_ = static_cast<int> (r);
   values_.resize (std::size_t (r) * r * r);
   bits_.resize (values_.size ());

@@ -237,7 +237,16 @@ RadianceField<Scalar>::load (std::istream& is, const std::string& source)
   {
     throw InputError (source, std::string ("bad config JSON: ") + e.what ());
   }
-  RadianceField<Scalar> f (RadianceFieldConfig::fromJson (j));
+  const RadianceFieldConfig cfg = RadianceFieldConfig::fromJson (j);
+  // The three arrays (count + values each) must be in the stream: check before allocating them
+  // (a corrupt config could ask for a 2^26-entry grid of 32 levels).
+  const std::uint64_t n_params = std::uint64_t (gridConfig (cfg).paramCount ()) + densityConfig (cfg).paramCount () +
+                                 colorConfig (cfg).paramCount ();
+  const std::uint64_t left = bin::remaining (is);
+  require (n_params <= (left / sizeof (Scalar)), source,
+           "truncated radiance field: its config needs " + std::to_string (n_params) + " parameters (" +
+               std::to_string (n_params * sizeof (Scalar)) + " bytes) but " + std::to_string (left) + " bytes are left");
+  RadianceField<Scalar> f (cfg);
   readArray (is, f.grid_.params (), source, "the encoding");
   readArray (is, f.density_.params (), source, "the density network");
   readArray (is, f.color_.params (), source, "the colour network");

@@ -103,7 +103,7 @@ RadianceFieldTrainer::RadianceFieldTrainer (const PosedImageSet& images, const U
     for (std::size_t k = 0; k < v.size (); ++k)
       v[k] = img.data[k] / 255.f;
     rgb_.push_back (std::move (v));
-    if (config_.depth_weight > 0.f && (f.depth || !f.depth_path.empty ()))
+    if ((config_.depth_weight > 0.f || config_.depth_guided) && (f.depth || !f.depth_path.empty ()))
       depth_.push_back (images.loadDepth (i).data);
     else
       depth_.emplace_back ();
@@ -318,18 +318,22 @@ constexpr std::uint32_t kCkptVersion = 1;
 void
 RadianceFieldTrainer::saveCheckpoint (const std::string& path) const
 {
-  writeFileAtomic (path, [this] (std::ostream& os) {
-    bin::writeU32 (os, kCkptMagic);
-    bin::writeU32 (os, kCkptVersion);
-    bin::writeU64 (os, static_cast<std::uint64_t> (step_));
-    std::ostringstream rs;
-    rs << rng_;
-    bin::writeString (os, rs.str ());
-    bin::writeString (os, config_.toJson ().dump ());
-    field_->save (os);
-    opt_->save (os);
-    grid_.save (os);
-  });
+  writeFileAtomic (path, [this] (std::ostream& os) { saveState (os); });
+}
+
+void
+RadianceFieldTrainer::saveState (std::ostream& os) const
+{
+  bin::writeU32 (os, kCkptMagic);
+  bin::writeU32 (os, kCkptVersion);
+  bin::writeU64 (os, static_cast<std::uint64_t> (step_));
+  std::ostringstream rs;
+  rs << rng_;
+  bin::writeString (os, rs.str ());
+  bin::writeString (os, config_.toJson ().dump ());
+  field_->save (os);
+  opt_->save (os);
+  grid_.save (os);
 }
 
 void
@@ -337,6 +341,12 @@ RadianceFieldTrainer::loadCheckpoint (const std::string& path)
 {
   std::ifstream is (path, std::ios::binary);
   require (static_cast<bool> (is), path, "cannot open checkpoint");
+  loadState (is, path);
+}
+
+void
+RadianceFieldTrainer::loadState (std::istream& is, const std::string& path)
+{
   require (bin::readU32 (is, path) == kCkptMagic, path, "not a training checkpoint (bad magic)");
   require (bin::readU32 (is, path) == kCkptVersion, path, "unsupported checkpoint version");
   const std::int64_t step = static_cast<std::int64_t> (bin::readU64 (is, path));

@@ -3,10 +3,12 @@
 #include <pcl/spnerf/io/dataset.h>
 
 #include "dataset_util.h"
+#include "../common/json_number.h"
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -183,33 +185,91 @@ parseMatrix4 (const std::string& text, const std::string& name)
   return poseFromRowMajor (v.data ());
 }
 
+ClassNameList
+parseClassNames (const std::string& text, const std::string& /*name*/)
+{
+  const auto blank = [] (char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; };
+  const auto trim = [&] (std::string l) {
+    std::size_t b = 0, e = l.size ();
+    while (b < e && blank (l[b]))
+      ++b;
+    while (e > b && blank (l[e - 1]))
+      --e;
+    return l.substr (b, e - b);
+  };
+  const auto parseId = [] (const std::string& t, int& v) {
+    if (t.empty ())
+      return false;
+    const char* b = t.data () + (t[0] == '+' ? 1 : 0);
+    const char* e = t.data () + t.size ();
+    const auto r = std::from_chars (b, e, v);
+    return b != e && r.ec == std::errc () && r.ptr == e;
+  };
+  ClassNameList out;
+  std::vector<std::string> raw;
+  {
+    std::size_t start = 0;
+    while (start < text.size ()) {
+      std::size_t end = text.find ('\n', start);
+      if (end == std::string::npos)
+        end = text.size ();
+      raw.push_back (trim (text.substr (start, end - start)));
+      start = end + 1;
+    }
+  }
+  while (!raw.empty () && raw.back ().empty ())
+    raw.pop_back ();
+  struct Split
+  {
+    bool ok = false;
+    int id = 0;
+    std::string rest;
+  };
+  std::vector<Split> split (raw.size ());
+  bool with_ids = false;
+  for (std::size_t i = 0; i < raw.size (); ++i) {
+    const std::string& l = raw[i];
+    if (l.empty ())
+      continue;
+    std::size_t sp = 0;
+    while (sp < l.size () && !blank (l[sp]))
+      ++sp;
+    Split& s = split[i];
+    s.ok = sp < l.size () && parseId (l.substr (0, sp), s.id);
+    if (s.ok)
+      s.rest = trim (l.substr (sp));
+    with_ids = s.ok;
+    if (!with_ids)
+      break;
+  }
+  out.with_ids = with_ids;
+  std::size_t index = 0;
+  for (std::size_t i = 0; i < raw.size (); ++i) {
+    if (raw[i].empty ()) {
+      out.empty_lines.push_back (i + 1);
+      continue;
+    }
+    ClassNameList::Entry e;
+    e.line = i + 1;
+    e.id = with_ids ? split[i].id : static_cast<int> (index);
+    e.name = with_ids ? split[i].rest : raw[i];
+    ++index;
+    out.entries.push_back (std::move (e));
+  }
+  return out;
+}
+
 std::vector<std::string>
 readClassNames (const std::string& path)
 {
-  auto lines = splitLines (readFile (path));
-  std::vector<std::string> names;
-  for (auto& l : lines) {
-    const auto b = l.find_first_not_of (" \t");
-    l = b == std::string::npos ? "" : l.substr (b);
-    while (!l.empty () && (l.back () == ' ' || l.back () == '\t'))
-      l.pop_back ();
-  }
-  // "<id> <name>" on every line?
-  bool numbered = !lines.empty ();
-  for (const auto& l : lines) {
-    const auto sp = l.find (' ');
-    if (sp == std::string::npos) { numbered = false; break; }
-    char* e = nullptr;
-    std::strtol (l.substr (0, sp).c_str (), &e, 10);
-    if (*e != '\0') { numbered = false; break; }
-  }
-  for (const auto& l : lines) {
-    if (l.empty ())
-      throw InputError (path, "empty class name");
-    names.push_back (numbered ? l.substr (l.find (' ') + 1) : l);
-  }
-  if (names.empty ())
+  const ClassNameList list = parseClassNames (readFile (path), path);
+  if (!list.empty_lines.empty ())
+    throw InputError (path, "line " + std::to_string (list.empty_lines.front ()) + ": empty class name");
+  if (list.entries.empty ())
     throw InputError (path, "no class names");
+  std::vector<std::string> names;
+  for (const auto& e : list.entries)
+    names.push_back (e.name);
   return names;
 }
 
@@ -247,11 +307,17 @@ finishScene (Scene& s, const SceneLoadOptions& o)
 nlohmann::json
 parseJsonFile (const std::string& path, std::size_t max_bytes)
 {
+  return parseJsonText (readFile (path, max_bytes), path);
+}
+
+nlohmann::json
+parseJsonText (const std::string& text, const std::string& name)
+{
   try {
-    return nlohmann::json::parse (readFile (path, max_bytes));
+    return nlohmann::json::parse (text);
   }
   catch (const nlohmann::json::exception& e) {
-    throw InputError (path, std::string ("invalid JSON: ") + e.what ());
+    throw InputError (name, std::string ("invalid JSON: ") + e.what ());
   }
 }
 } // namespace detail
@@ -265,7 +331,14 @@ using detail::parseJsonFile;
 PinholeCamera
 readReplicaCamParams (const std::string& path, float& scale)
 {
-  const nlohmann::json j = parseJsonFile (path, 1 << 20);
+  return parseReplicaCamParams (readFile (path, 1 << 20), path, scale);
+}
+} // namespace
+
+PinholeCamera
+parseReplicaCamParams (const std::string& text, const std::string& path, float& scale)
+{
+  const nlohmann::json j = detail::parseJsonText (text, path);
   if (!j.is_object () || !j.contains ("camera") || !j["camera"].is_object ())
     throw InputError (path, "expected an object with a \"camera\" entry");
   const auto& c = j["camera"];
@@ -284,13 +357,13 @@ readReplicaCamParams (const std::string& path, float& scale)
   cam.fy = float (num ("fy"));
   cam.cx = float (num ("cx"));
   cam.cy = float (num ("cy"));
-  scale = c.contains ("scale") && c["scale"].is_number () ? c["scale"].get<float> () : 6553.5f;
-  if (!(scale > 0.f))
-    throw InputError (path, "camera.scale must be positive");
+  const double sc = c.contains ("scale") && c["scale"].is_number () ? c["scale"].get<double> () : 6553.5;
+  if (!(sc > 0.0 && sc < 1e30))
+    throw InputError (path, "camera.scale must be positive and finite");
+  scale = float (sc);
   cam.validate (path);
   return cam;
 }
-} // namespace
 
 // ---------------------------------------------------------------------------------------
 // Replica (NICE-SLAM layout) and the synthetic demo scene (same layout + labels)
@@ -423,14 +496,21 @@ sortedImages (const fs::path& dir, const std::vector<std::string>& exts)
 PinholeCamera
 readOpen3DIntrinsic (const std::string& path)
 {
-  const nlohmann::json j = parseJsonFile (path, 1 << 20);
-  if (!j.contains ("width") || !j.contains ("height") || !j.contains ("intrinsic_matrix") ||
+  return parseOpen3DIntrinsic (readFile (path, 1 << 20), path);
+}
+} // namespace
+
+PinholeCamera
+parseOpen3DIntrinsic (const std::string& text, const std::string& path)
+{
+  const nlohmann::json j = detail::parseJsonText (text, path);
+  if (!j.is_object () || !j.contains ("width") || !j.contains ("height") || !j.contains ("intrinsic_matrix") ||
       !j["intrinsic_matrix"].is_array () || j["intrinsic_matrix"].size () != 9)
     throw InputError (path, "expected Open3D PinholeCameraIntrinsic JSON (width, height, intrinsic_matrix[9])");
   PinholeCamera c;
+  if (!::pcl::spnerf::detail::jsonToInt (j["width"], c.width) || !::pcl::spnerf::detail::jsonToInt (j["height"], c.height))
+    throw InputError (path, "width and height must be integers");
   try {
-    c.width = j["width"].get<int> ();
-    c.height = j["height"].get<int> ();
     const auto& m = j["intrinsic_matrix"]; // column-major 3x3
     c.fx = m[0].get<float> ();
     c.fy = m[4].get<float> ();
@@ -443,7 +523,6 @@ readOpen3DIntrinsic (const std::string& path)
   c.validate (path);
   return c;
 }
-} // namespace
 
 Scene
 loadICL (const std::string& path, const SceneLoadOptions& o)

@@ -4,6 +4,7 @@
 #include <pcl/spnerf/io/dataset.h>
 
 #include "dataset_util.h"
+#include "../common/json_number.h"
 
 #include <nlohmann/json.hpp>
 
@@ -32,6 +33,23 @@ using detail::parseJsonFile;
 // ---------------------------------------------------------------------------------------
 // nerfstudio / instant-ngp transforms.json
 // ---------------------------------------------------------------------------------------
+namespace
+{
+/** A JSON number as an image size (NaN, inf or 1e300 would make int() undefined). */
+int
+jsonImageSize (const nlohmann::json& v, const std::string& where, const char* key)
+{
+  const double d = v.get<double> ();
+  if (!(d >= 1.0 && d < 1e6))
+    throw InputError (where, std::string ("\"") + key + "\" out of range");
+  return int (d);
+}
+
+Scene
+nerfstudioFromJson (const nlohmann::json& j, const fs::path& json_path, const std::string& root,
+                    const SceneLoadOptions& o);
+} // namespace
+
 Scene
 loadNerfstudio (const std::string& path, const SceneLoadOptions& o)
 {
@@ -40,16 +58,33 @@ loadNerfstudio (const std::string& path, const SceneLoadOptions& o)
     json_path = fs::path (path) / "transforms.json";
   if (!isRegularFile (json_path.string ()))
     throw InputError (json_path.string (), "missing transforms.json");
+  return nerfstudioFromJson (parseJsonFile (json_path.string ()), json_path, path, o);
+}
+
+Scene
+parseNerfstudio (const std::string& json_text, const std::string& json_path, const SceneLoadOptions& o)
+{
+  const fs::path jp (json_path);
+  return nerfstudioFromJson (detail::parseJsonText (json_text, json_path), jp, jp.parent_path ().string (), o);
+}
+
+namespace
+{
+Scene
+nerfstudioFromJson (const nlohmann::json& j, const fs::path& json_path, const std::string& root,
+                    const SceneLoadOptions& o)
+{
   const fs::path dir = json_path.parent_path ();
-  const nlohmann::json j = parseJsonFile (json_path.string ());
   const std::string jp = json_path.string ();
   if (!j.is_object () || !j.contains ("frames") || !j["frames"].is_array ())
     throw InputError (jp, "expected an object with a \"frames\" array");
   Scene s;
-  s.root = path;
+  s.root = root;
   s.name = dir.filename ().string ();
   s.format = DatasetFormat::Nerfstudio;
-  const double depth_unit = j.value ("depth_unit_scale_factor", 1e-3); // metres per depth-PNG unit
+  const double depth_unit = j.contains ("depth_unit_scale_factor") ? (j["depth_unit_scale_factor"].is_number () ? j["depth_unit_scale_factor"].get<double> () : -1.0) : 1e-3; // metres per depth-PNG unit
+  if (!(depth_unit > 0.0 && depth_unit < 1e30))
+    throw InputError (jp, "\"depth_unit_scale_factor\" must be a positive number");
 
   // Intrinsics: per frame or shared; fl_x/fl_y or camera_angle_x/_y (instant-ngp).
   auto intrinsics = [&] (const nlohmann::json& f, const std::string& where, int img_w, int img_h) {
@@ -61,8 +96,8 @@ loadNerfstudio (const std::string& path, const SceneLoadOptions& o)
     PinholeCamera c;
     const auto* w = get ("w");
     const auto* h = get ("h");
-    c.width = w ? int (w->get<double> ()) : img_w;
-    c.height = h ? int (h->get<double> ()) : img_h;
+    c.width = w ? jsonImageSize (*w, where, "w") : img_w;
+    c.height = h ? jsonImageSize (*h, where, "h") : img_h;
     if (c.width <= 0 || c.height <= 0)
       throw InputError (where, "image size unknown: no \"w\"/\"h\" and the image could not be read");
     if (const auto* fx = get ("fl_x"))
@@ -157,6 +192,7 @@ loadNerfstudio (const std::string& path, const SceneLoadOptions& o)
   finishScene (s, o);
   return s;
 }
+} // namespace
 
 // ---------------------------------------------------------------------------------------
 // ScanNet exported layout (reader.py of the ScanNet SDK)
@@ -277,38 +313,20 @@ dataLines (const std::string& text, bool keep_empty)
 }
 } // namespace
 
-Scene
-loadColmap (const std::string& path, const SceneLoadOptions& o)
+std::map<long, PinholeCamera>
+parseColmapCameras (const std::string& text, const std::string& cam_path)
 {
-  if (!isDirectory (path))
-    throw InputError (path, "scene folder does not exist");
-  const fs::path root (path);
-  fs::path model;
-  for (const fs::path& c : {root / "sparse" / "0", root / "sparse", root})
-    if (isRegularFile ((c / "cameras.txt").string ())) {
-      model = c;
-      break;
-    }
-  if (model.empty ())
-    throw InputError ((root / "sparse" / "0" / "cameras.txt").string (),
-                      "missing COLMAP text model (looked in sparse/0/, sparse/ and the folder itself; "
-                      "convert a binary model with `colmap model_converter --output_type TXT`)");
-  const fs::path images_dir = isDirectory ((root / "images").string ()) ? root / "images" : root;
-  Scene s;
-  s.root = path;
-  s.name = root.filename ().string ();
-  s.format = DatasetFormat::Colmap;
-
   // cameras.txt: CAMERA_ID MODEL WIDTH HEIGHT PARAMS[]
-  const std::string cam_path = (model / "cameras.txt").string ();
   std::map<long, PinholeCamera> cams;
-  for (const auto& [ln, line] : dataLines (readFile (cam_path), false)) {
+  for (const auto& [ln, line] : dataLines (text, false)) {
     std::istringstream ls (line);
     long id;
     std::string m;
     double w, h;
     if (!(ls >> id >> m >> w >> h))
       throw InputError (cam_path, "line " + std::to_string (ln) + ": expected 'CAMERA_ID MODEL WIDTH HEIGHT PARAMS'");
+    if (!(w >= 1 && h >= 1 && w < 1e6 && h < 1e6))
+      throw InputError (cam_path, "line " + std::to_string (ln) + ": image size out of range");
     std::vector<double> p;
     double x;
     while (ls >> x)
@@ -338,14 +356,15 @@ loadColmap (const std::string& path, const SceneLoadOptions& o)
   }
   if (cams.empty ())
     throw InputError (cam_path, "no cameras");
+  return cams;
+}
 
+std::vector<ColmapImage>
+parseColmapImages (const std::string& text, const std::string& img_path, const std::map<long, PinholeCamera>& cams)
+{
   // images.txt: two lines per image; the second (2D points) may be empty.
-  const std::string img_path = (model / "images.txt").string ();
-  if (!isRegularFile (img_path))
-    throw InputError (img_path, "missing images.txt");
-  const auto lines = dataLines (readFile (img_path), true);
-  struct Entry { std::string name; Frame f; };
-  std::vector<Entry> entries;
+  const auto lines = dataLines (text, true);
+  std::vector<ColmapImage> entries;
   for (std::size_t i = 0; i < lines.size ();) {
     const auto& [ln, line] = lines[i];
     if (line.find_first_not_of (" \t") == std::string::npos) { ++i; continue; }
@@ -365,22 +384,62 @@ loadColmap (const std::string& path, const SceneLoadOptions& o)
     Eigen::Matrix4d w2c = Eigen::Matrix4d::Identity ();
     w2c.topLeftCorner<3, 3> () = q.normalized ().toRotationMatrix ();
     w2c.topRightCorner<3, 1> () = Eigen::Vector3d (tx, ty, tz);
-    Entry e;
+    ColmapImage e;
     e.name = name;
-    e.f.camera = cams[cam_id];
-    e.f.c2w = w2c.inverse ().cast<float> ();
-    validatePose (e.f.c2w, img_path + " line " + std::to_string (ln));
-    e.f.name = fs::path (name).stem ().string ();
-    e.f.rgb_path = (images_dir / name).string ();
-    if (!isRegularFile (e.f.rgb_path))
-      throw InputError (e.f.rgb_path, "missing image named in " + img_path + " line " + std::to_string (ln));
+    e.camera_id = cam_id;
+    e.line = ln;
+    e.c2w = w2c.inverse ().cast<float> ();
+    validatePose (e.c2w, img_path + " line " + std::to_string (ln));
     entries.push_back (std::move (e));
     i += 2; // skip the POINTS2D line
   }
+  return entries;
+}
+
+Scene
+loadColmap (const std::string& path, const SceneLoadOptions& o)
+{
+  if (!isDirectory (path))
+    throw InputError (path, "scene folder does not exist");
+  const fs::path root (path);
+  fs::path model;
+  for (const fs::path& c : {root / "sparse" / "0", root / "sparse", root})
+    if (isRegularFile ((c / "cameras.txt").string ())) {
+      model = c;
+      break;
+    }
+  if (model.empty ())
+    throw InputError ((root / "sparse" / "0" / "cameras.txt").string (),
+                      "missing COLMAP text model (looked in sparse/0/, sparse/ and the folder itself; "
+                      "convert a binary model with `colmap model_converter --output_type TXT`)");
+  const fs::path images_dir = isDirectory ((root / "images").string ()) ? root / "images" : root;
+  Scene s;
+  s.root = path;
+  s.name = root.filename ().string ();
+  s.format = DatasetFormat::Colmap;
+
+  const std::string cam_path = (model / "cameras.txt").string ();
+  const std::map<long, PinholeCamera> cams = parseColmapCameras (readFile (cam_path), cam_path);
+  const std::string img_path = (model / "images.txt").string ();
+  if (!isRegularFile (img_path))
+    throw InputError (img_path, "missing images.txt");
+  std::vector<ColmapImage> entries = parseColmapImages (readFile (img_path), img_path, cams);
+  for (const auto& e : entries) {
+    const std::string rgb = (images_dir / e.name).string ();
+    if (!isRegularFile (rgb))
+      throw InputError (rgb, "missing image named in " + img_path + " line " + std::to_string (e.line));
+  }
   // COLMAP lists images in registration order; sort by name for a stable frame order.
-  std::sort (entries.begin (), entries.end (), [] (const Entry& a, const Entry& b) { return a.name < b.name; });
-  for (auto& e : entries)
-    s.images.add (std::move (e.f));
+  std::stable_sort (entries.begin (), entries.end (),
+                    [] (const ColmapImage& a, const ColmapImage& b) { return a.name < b.name; });
+  for (auto& e : entries) {
+    Frame f;
+    f.camera = cams.at (e.camera_id);
+    f.c2w = e.c2w;
+    f.name = fs::path (e.name).stem ().string ();
+    f.rgb_path = (images_dir / e.name).string ();
+    s.images.add (std::move (f));
+  }
 
   const std::string pts_path = (model / "points3D.txt").string ();
   if (isRegularFile (pts_path))

@@ -28,6 +28,10 @@ finishScene (Scene& s, const SceneLoadOptions& o);
 /** Parses a JSON file; InputError naming the file on a syntax error. */
 nlohmann::json
 parseJsonFile (const std::string& path, std::size_t max_bytes = std::size_t (1) << 30);
+
+/** Parses JSON text; InputError naming `name` on a syntax error. */
+nlohmann::json
+parseJsonText (const std::string& text, const std::string& name);
 } // namespace detail
 } // namespace io
 } // namespace spnerf

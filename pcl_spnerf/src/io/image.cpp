@@ -15,6 +15,9 @@
 #define STBI_NO_PIC
 #define STBI_NO_PNM
 #define STBI_NO_HDR
+// TGA off too: stb_image 2.27's TGA loader reads uninitialised memory on crafted files
+// (CVE-2023-45663) and no supported dataset stores TGA images.
+#define STBI_NO_TGA
 #define STBI_FAILURE_USERMSG
 #if defined(__GNUC__)
 #pragma GCC diagnostic push
@@ -77,13 +80,98 @@ struct Decoded
   std::string bytes;
 };
 
+std::uint32_t
+be32 (const std::string& b, std::size_t at)
+{
+  return (std::uint32_t (static_cast<unsigned char> (b[at])) << 24) |
+         (std::uint32_t (static_cast<unsigned char> (b[at + 1])) << 16) |
+         (std::uint32_t (static_cast<unsigned char> (b[at + 2])) << 8) | std::uint32_t (static_cast<unsigned char> (b[at + 3]));
+}
+
+/** Refuses headers announcing far more pixels than the file can hold, before stb_image
+  * allocates the output (a 100-byte PNG may claim 16384 x 16384 x 4 x 16 bit = 2 GiB).
+  * PNG: deflate expands at most ~1032:1, so the filtered rows cannot exceed 1032 x the file
+  * size. JPEG: every 8x8 luma block costs at least one bit per scan. Other formats (BMP, TGA,
+  * GIF, ...): no run-length or LZW scheme reaches 4096 pixels per byte. */
+void
+checkPlausibleSize (const std::string& bytes, int w, int h, const std::string& path)
+{
+  const std::uint64_t n = bytes.size ();
+  const std::uint64_t px = std::uint64_t (w) * std::uint64_t (h);
+  std::uint64_t bound = 0;
+  if (isPNG (bytes) && n >= 33) {
+    const unsigned bit_depth = static_cast<unsigned char> (bytes[24]);
+    const unsigned color = static_cast<unsigned char> (bytes[25]);
+    const unsigned ch = color == 2 ? 3 : color == 4 ? 2 : color == 6 ? 4 : 1;
+    const std::uint64_t row = (std::uint64_t (be32 (bytes, 16)) * ch * std::max (bit_depth, 1u) + 7) / 8 + 1;
+    const std::uint64_t raw = row * be32 (bytes, 20);
+    if (raw > 1040 * n + 4096)
+      throw InputError (path, "PNG header announces " + std::to_string (w) + "x" + std::to_string (h) +
+                                  " pixels, more than a " + std::to_string (n) +
+                                  "-byte file can hold (corrupt or truncated file)");
+    return;
+  }
+  bound = isJPEG (bytes) ? 64 * 8 * n + 65536 : 4096 * n + 65536;
+  if (px > bound)
+    throw InputError (path, "image header announces " + std::to_string (w) + "x" + std::to_string (h) +
+                                " pixels, more than a " + std::to_string (n) +
+                                "-byte file can hold (corrupt or truncated file)");
+}
+
+/** stb_image 2.27 (Debian 12) trusts the code counts of a JPEG Huffman table (DHT): more than
+  * 256 codes overflow stbi__huffman::size[257] and ::values[256] (heap corruption; fixed
+  * upstream in 2.28). Walk the marker segments and refuse such a table before stb sees it. */
+void
+checkJpegHuffmanTables (const std::string& b, const std::string& path)
+{
+  const auto u8 = [&] (std::size_t i) { return static_cast<unsigned char> (b[i]); };
+  std::size_t pos = 2;
+  while (pos + 1 < b.size ()) {
+    if (u8 (pos) != 0xFF) { // entropy-coded data between markers
+      ++pos;
+      continue;
+    }
+    const unsigned m = u8 (pos + 1);
+    if (m == 0xFF) { // fill byte
+      ++pos;
+      continue;
+    }
+    if (m == 0x00 || m == 0x01 || (m >= 0xD0 && m <= 0xD8)) { // stuffed byte, TEM, RSTn, SOI
+      pos += 2;
+      continue;
+    }
+    if (m == 0xD9 || pos + 3 >= b.size ()) // EOI, or a truncated segment (stb reports it)
+      return;
+    const std::size_t len = (std::size_t (u8 (pos + 2)) << 8) | u8 (pos + 3);
+    if (m == 0xC4) {
+      // Exactly as stb reads it: tables while the declared length lasts, even past the
+      // segment or the file end (stb reads zeros there).
+      long left = long (len) - 2;
+      std::size_t q = pos + 4;
+      while (left > 0) {
+        unsigned n = 0;
+        for (std::size_t i = 1; i <= 16; ++i)
+          n += q + i < b.size () ? u8 (q + i) : 0u;
+        if (n > 256)
+          throw InputError (path, "corrupt JPEG: a Huffman table declares " + std::to_string (n) +
+                                      " codes (at most 256)");
+        q += 17 + n;
+        left -= long (17 + n);
+      }
+    }
+    pos += 2 + std::max<std::size_t> (len, 2);
+  }
+}
+
 Decoded
-inspect (const std::string& path)
+inspect (std::string bytes, const std::string& path)
 {
   Decoded d;
-  d.bytes = readFile (path, kMaxImageFileBytes);
+  d.bytes = std::move (bytes);
   if (d.bytes.empty ())
     throw InputError (path, "empty image file");
+  if (isJPEG (d.bytes))
+    checkJpegHuffmanTables (d.bytes, path);
   const auto* buf = reinterpret_cast<const stbi_uc*> (d.bytes.data ());
   const int len = static_cast<int> (d.bytes.size ());
   if (!stbi_info_from_memory (buf, len, &d.w, &d.h, &d.c))
@@ -91,11 +179,52 @@ inspect (const std::string& path)
   if (d.w <= 0 || d.h <= 0 || std::size_t (d.w) * std::size_t (d.h) > kMaxImagePixels)
     throw InputError (path, "image size " + std::to_string (d.w) + "x" + std::to_string (d.h) +
                                 " is out of range (limit " + std::to_string (kMaxImagePixels) + " pixels)");
+  checkPlausibleSize (d.bytes, d.w, d.h, path);
   d.is16 = stbi_is_16_bit_from_memory (buf, len) != 0;
   checkComplete (d.bytes, path);
   return d;
 }
+
+Decoded
+inspect (const std::string& path)
+{
+  return inspect (readFile (path, kMaxImageFileBytes), path);
+}
+
+ImageRGB8
+decodeRGB8 (const Decoded& d, const std::string& path);
+ImageGray16
+decodeGray16 (const Decoded& d, const std::string& path);
 } // namespace
+
+ImageRGB8
+decodeImageRGB8 (const std::string& bytes, const std::string& name)
+{
+  if (bytes.size () > kMaxImageFileBytes)
+    throw InputError (name, "image file too large");
+  return decodeRGB8 (inspect (bytes, name), name);
+}
+
+ImageGray16
+decodeImageGray16 (const std::string& bytes, const std::string& name)
+{
+  if (bytes.size () > kMaxImageFileBytes)
+    throw InputError (name, "image file too large");
+  return decodeGray16 (inspect (bytes, name), name);
+}
+
+void
+imageInfoFromBytes (const std::string& bytes, const std::string& name, int& width, int& height, int& channels,
+                    int& bits)
+{
+  if (bytes.size () > kMaxImageFileBytes)
+    throw InputError (name, "image file too large");
+  const Decoded d = inspect (bytes, name);
+  width = d.w;
+  height = d.h;
+  channels = d.c;
+  bits = d.is16 ? 16 : 8;
+}
 
 void
 readImageInfo (const std::string& path, int& width, int& height, int& channels, int& bits)
@@ -110,7 +239,20 @@ readImageInfo (const std::string& path, int& width, int& height, int& channels, 
 ImageRGB8
 readImageRGB8 (const std::string& path)
 {
-  Decoded d = inspect (path);
+  return decodeRGB8 (inspect (path), path);
+}
+
+ImageGray16
+readImageGray16 (const std::string& path)
+{
+  return decodeGray16 (inspect (path), path);
+}
+
+namespace
+{
+ImageRGB8
+decodeRGB8 (const Decoded& d, const std::string& path)
+{
   if (d.is16)
     throw InputError (path, "expected an 8-bit colour image, found a 16-bit image");
   int w, h, c;
@@ -127,9 +269,8 @@ readImageRGB8 (const std::string& path)
 }
 
 ImageGray16
-readImageGray16 (const std::string& path)
+decodeGray16 (const Decoded& d, const std::string& path)
 {
-  Decoded d = inspect (path);
   if (!isPNG (d.bytes))
     throw InputError (path, "expected a 16-bit single-channel PNG, found another format");
   if (!d.is16)
@@ -149,6 +290,7 @@ readImageGray16 (const std::string& path)
   stbi_image_free (px);
   return img;
 }
+} // namespace
 
 DepthImage
 readDepthPNG (const std::string& path, float scale)

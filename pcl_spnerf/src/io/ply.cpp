@@ -357,7 +357,11 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
       }
     }
     else {
-      // Skip an element we don't use (edges, materials, or faces when not requested).
+      // Skip an element we don't use (edges, materials, or faces when not requested). An
+      // element without properties holds no bytes: its count (any size, it is not checked
+      // against the file above) must not drive a loop.
+      if (e.props.empty ())
+        continue;
       for (std::size_t i = 0; i < e.count; ++i)
         for (const Property& p : e.props) {
           if (p.list) {

@@ -5,6 +5,8 @@
 #include <pcl/spnerf/language/language_loss.h>
 #include <pcl/spnerf/language_field.h>
 
+#include "../common/json_number.h"
+
 #include <nlohmann/json.hpp>
 
 #include <sstream>
@@ -18,6 +20,43 @@ namespace
 constexpr char kMagic[8] = {'S', 'P', 'N', 'F', 'I', 'E', 'L', 'D'};
 constexpr std::uint32_t kVersion = 1;
 constexpr Eigen::Index kChunk = 8192;
+
+/** Smallest valid parts: load() replaces them with what the file holds. (Default-constructed
+  * parts would first allocate and initialise ~150 MB of parameters that are thrown away.) */
+field::HashGridConfig
+tinyGrid ()
+{
+  field::HashGridConfig g;
+  g.n_levels = 1;
+  g.n_features_per_level = 1;
+  g.log2_hashmap_size = 4;
+  g.base_resolution = 1;
+  g.max_resolution = 1;
+  return g;
+}
+
+field::RadianceFieldConfig
+tinyRadiance ()
+{
+  field::RadianceFieldConfig c;
+  c.encoding = tinyGrid ();
+  c.n_geo_features = 0;
+  c.sh_degree = 1;
+  c.density_neurons = c.color_neurons = 1;
+  c.density_hidden_layers = c.color_hidden_layers = 0;
+  return c;
+}
+
+field::LanguageNetworkConfig
+tinyLanguage ()
+{
+  field::LanguageNetworkConfig c;
+  c.grids = {tinyGrid ()};
+  c.n_neurons = 1;
+  c.n_hidden_layers = 0;
+  c.out_dim = 1;
+  return c;
+}
 } // namespace
 
 LanguageField::LanguageField (const field::UnitCubeTransform& tf, field::RadianceField<float> radiance,
@@ -109,9 +148,9 @@ LanguageField::render (const PinholeCamera& cam, const Pose& c2w, bool with_feat
       field::VecX<float> sc (s.numSamples ());
       for (int i = 0; i < s.numSamples (); ++i)
         sc[i] = scale_per_t * s.t[std::size_t (i)];
-      field::MatX<float> f, F, Fn;
-      language_.forward (s.positions, sc, f);
-      field::renderFeatures (s.offsets, res.weights, f, F);
+      // Σ_i w_i F_lang(x_i, s_i), composited before the linear output layer (renderRays).
+      field::MatX<float> F, Fn;
+      language_.renderRays (s.positions, sc, s.offsets, res.weights, F);
       field::VecX<float> norms;
       language::normalizeColumns (F, Fn, norms);
       for (Eigen::Index k = 0; k < n; ++k)
@@ -144,7 +183,18 @@ LanguageField::save (const std::string& path) const
 LanguageField
 LanguageField::load (const std::string& path)
 {
-  const std::string payload = readChecksummedFile (path, kMagic, kVersion, "pcl_spnerf field");
+  return parsePayload (readChecksummedFile (path, kMagic, kVersion, "pcl_spnerf field"), path);
+}
+
+LanguageField
+LanguageField::fromBytes (const std::string& bytes, const std::string& name)
+{
+  return parsePayload (checksummedPayload (bytes, name, kMagic, kVersion, "pcl_spnerf field"), name);
+}
+
+LanguageField
+LanguageField::parsePayload (const std::string& payload, const std::string& path)
+{
   std::istringstream is (payload, std::ios::binary);
   std::uint64_t n = 0;
   is.read (reinterpret_cast<char*> (&n), 8);
@@ -152,15 +202,18 @@ LanguageField::load (const std::string& path)
     throw InputError (path, "corrupt field file (metadata)");
   std::string m (n, '\0');
   is.read (&m[0], std::streamsize (n));
-  LanguageField f;
+  LanguageField f (field::UnitCubeTransform (), field::RadianceField<float> (tinyRadiance ()), field::OccupancyGrid (1),
+                   field::LanguageNetwork<float> (tinyLanguage ()), LanguageFieldInfo ());
   try {
     const auto j = nlohmann::json::parse (m);
     f.info_.feature_identity = j.at ("feature_identity").get<std::string> ();
     f.info_.clip_model = j.at ("clip_model").get<std::string> ();
-    f.info_.dim = j.at ("dim").get<int> ();
+    if (!::pcl::spnerf::detail::jsonToInt (j.at ("dim"), f.info_.dim))
+      throw InputError (path, "corrupt field metadata: dim is not an integer");
     f.info_.crop_scales = j.at ("crop_scales").get<std::vector<float>> ();
     f.info_.typical_height_over_fy = j.at ("typical_height_over_fy").get<float> ();
-    f.info_.steps = j.at ("steps").get<std::int64_t> ();
+    if (!::pcl::spnerf::detail::jsonToInt (j.at ("steps"), f.info_.steps))
+      throw InputError (path, "corrupt field metadata: steps is not an integer");
     f.tf_ = field::UnitCubeTransform::fromJson (j.at ("transform"));
     f.march_ = field::MarchConfig::fromJson (j.at ("march"));
   }

@@ -21,14 +21,11 @@ languageLoss (field::LanguageNetwork<Scalar>& net, const std::vector<int>& offse
   if (R < 1 || offsets.back () != S || scales.size () != S || weights.size () != S || targets.cols () != R ||
       targets.rows () != net.outputDims ())
     throw std::invalid_argument ("languageLoss: inconsistent batch shapes");
+  // Σ_i w_i F_lang(x_i, s_i) per ray, composited before the linear output layer (renderRays).
   field::LanguageNetworkContext<Scalar> ctx;
-  field::MatX<Scalar> f;
-  net.forward (positions, scales, f, backward ? &ctx : nullptr);
-  const Eigen::Index D = f.rows ();
-  field::MatX<Scalar> acc = field::MatX<Scalar>::Zero (D, R);
-  for (Eigen::Index r = 0; r < R; ++r)
-    for (int i = offsets[r]; i < offsets[r + 1]; ++i)
-      acc.col (r) += weights[i] * f.col (i);
+  field::MatX<Scalar> acc;
+  net.renderRays (positions, scales, offsets, weights, acc, backward ? &ctx : nullptr);
+  const Eigen::Index D = acc.rows ();
   field::MatX<Scalar> phi;
   field::VecX<Scalar> norms;
   normalizeColumns (acc, phi, norms);
@@ -58,11 +55,7 @@ languageLoss (field::LanguageNetwork<Scalar>& net, const std::vector<int>& offse
   if (backward) {
     field::MatX<Scalar> dacc;
     normalizeColumnsBackward (phi, norms, g, dacc);
-    field::MatX<Scalar> df (D, S);
-    for (Eigen::Index r = 0; r < R; ++r)
-      for (int i = offsets[r]; i < offsets[r + 1]; ++i)
-        df.col (i) = weights[i] * dacc.col (r);
-    net.backward (ctx, df);
+    net.renderRaysBackward (ctx, dacc);
   }
   return L;
 }

@@ -17,7 +17,7 @@ namespace language
 namespace
 {
 constexpr char kCkptMagic[8] = {'S', 'P', 'N', 'L', 'C', 'K', 'P', 'T'};
-constexpr std::uint32_t kCkptVersion = 1;
+constexpr std::uint32_t kCkptVersion = 2; // 2: the radiance state is inside the file
 
 float
 uniform01 (std::mt19937_64& rng)
@@ -284,7 +284,8 @@ LanguageTrainer::result () const
 void
 LanguageTrainer::saveCheckpoint (const std::string& path) const
 {
-  rgb_->saveCheckpoint (path + ".radiance");
+  std::ostringstream radiance (std::ios::binary);
+  rgb_->saveState (radiance);
   std::ostringstream os (std::ios::binary);
   net_.save (os);
   opt_->save (os);
@@ -297,6 +298,7 @@ LanguageTrainer::saveCheckpoint (const std::string& path) const
   w.putString (config_.toJson ().dump ());
   w.putString (rs);
   w.putString (os.str ());
+  w.putString (radiance.str ());
   writeChecksummedFile (path, kCkptMagic, kCkptVersion, w.bytes ());
 }
 
@@ -312,11 +314,12 @@ LanguageTrainer::loadCheckpoint (const std::string& path)
     r.fail ("checkpoint was written with another configuration");
   const std::string rs = r.getString (1 << 16);
   const std::string blob = r.getString (std::size_t (1) << 34);
-  rgb_->loadCheckpoint (path + ".radiance");
+  const std::string radiance = r.getString (std::size_t (1) << 34);
+  std::istringstream ris (radiance, std::ios::binary);
+  rgb_->loadState (ris, path);
   if (rgb_->stepCount () != rgb_step)
-    throw InputError (path + ".radiance", "radiance checkpoint does not belong to this checkpoint (step " +
-                                              std::to_string (rgb_->stepCount ()) + ", expected " +
-                                              std::to_string (rgb_step) + ")");
+    throw InputError (path, "inconsistent checkpoint: radiance trainer at step " + std::to_string (rgb_->stepCount ()) +
+                                ", expected " + std::to_string (rgb_step));
   std::istringstream is (blob, std::ios::binary);
   net_.load (is, path);
   opt_->load (is, path);

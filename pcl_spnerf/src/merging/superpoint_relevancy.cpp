@@ -63,7 +63,18 @@ SuperpointEmbeddings::save (const std::string& path) const
 SuperpointEmbeddings
 SuperpointEmbeddings::load (const std::string& path)
 {
-  const std::string payload = readChecksummedFile (path, kMagic, kVersion, "superpoint embedding cache");
+  return parsePayload (readChecksummedFile (path, kMagic, kVersion, "superpoint embedding cache"), path);
+}
+
+SuperpointEmbeddings
+SuperpointEmbeddings::fromBytes (const std::string& bytes, const std::string& name)
+{
+  return parsePayload (checksummedPayload (bytes, name, kMagic, kVersion, "superpoint embedding cache"), name);
+}
+
+SuperpointEmbeddings
+SuperpointEmbeddings::parsePayload (const std::string& payload, const std::string& path)
+{
   BinaryReader r (payload, path);
   SuperpointEmbeddings c;
   c.scales = r.getVector<float> ();
@@ -73,6 +84,13 @@ SuperpointEmbeddings::load (const std::string& path)
   if (c.offsets.empty () || c.offsets.front () != 0 || c.offsets.back () != int (c.sample_points.size ()) ||
       !std::is_sorted (c.offsets.begin (), c.offsets.end ()) || d == 0 || d > 65536)
     r.fail ("inconsistent superpoint embedding cache");
+  // Every scale stores a count and samples x d floats: check that against the payload size
+  // before allocating (a corrupt d or scale count would otherwise ask for terabytes).
+  const std::uint64_t per_scale = 8 + std::uint64_t (c.sample_points.size ()) * d * sizeof (float);
+  if (!c.scales.empty () && per_scale > payload.size () / c.scales.size ())
+    r.fail ("embedding matrices of " + std::to_string (c.scales.size ()) + " scales x " +
+            std::to_string (c.sample_points.size ()) + " samples x " + std::to_string (d) +
+            " dimensions do not fit the file (corrupt or truncated)");
   for (std::size_t s = 0; s < c.scales.size (); ++s) {
     EmbeddingMatrix m (c.sample_points.size (), Eigen::Index (d));
     r.getArrayInto (m.data (), std::size_t (m.size ()));

@@ -75,6 +75,10 @@ public:
   void save (const std::string& path) const;
   /** \brief Throws InputError naming the file for another format version, a corrupt or truncated file. */
   static LanguageField load (const std::string& path);
+  /** \brief load() on the bytes of a field file already in memory (`name` in errors). */
+  static LanguageField fromBytes (const std::string& bytes, const std::string& name);
+  /** \brief Parses the payload of a field file (what follows the checked header). */
+  static LanguageField parsePayload (const std::string& payload, const std::string& name);
 
 private:
   field::UnitCubeTransform tf_;

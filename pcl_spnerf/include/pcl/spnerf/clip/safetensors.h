@@ -70,6 +70,10 @@ class SafeTensorsFile
 public:
   /** \brief Opens and validates a file. */
   explicit SafeTensorsFile (const std::string& path);
+  /** \brief Validates safetensors bytes already in memory (the object keeps its own copy);
+    * `name` is used as the path in error messages. Same checks as the file constructor. */
+  static SafeTensorsFile
+  fromBytes (std::string bytes, const std::string& name);
   ~SafeTensorsFile ();
   SafeTensorsFile (const SafeTensorsFile&) = delete;
   SafeTensorsFile& operator= (const SafeTensorsFile&) = delete;
@@ -97,8 +101,11 @@ public:
   std::vector<std::int64_t> toInt64 (const std::string& name) const;
 
 private:
+  SafeTensorsFile () = default;
+  void parse ();
   void unmap ();
   std::string path_;
+  std::unique_ptr<std::string> owned_; ///< the bytes of fromBytes (no mapping then)
   const std::uint8_t* map_ = nullptr;
   std::size_t map_size_ = 0;
   std::size_t data_start_ = 0;

@@ -34,6 +34,10 @@ public:
   /** \brief Loads the merges file (bpe_simple_vocab_16e6.txt.gz; gzip or plain text).
     * Throws InputError naming the file when it is missing or malformed. */
   explicit ClipTokenizer (const std::string& vocab_path = defaultVocabPath ());
+  /** \brief Builds the tokenizer from the bytes of a merges file already in memory (gzip or
+    * plain text, as the file constructor); `name` is used in error messages. */
+  static ClipTokenizer
+  fromBytes (const std::string& bytes, const std::string& name);
   ~ClipTokenizer ();
   ClipTokenizer (ClipTokenizer&&) noexcept;
   ClipTokenizer& operator= (ClipTokenizer&&) noexcept;
@@ -72,6 +76,9 @@ public:
   vocabSize () const;
 
 private:
+  struct FromText {};
+  ClipTokenizer (FromText, const std::string& text, const std::string& name);
+  void init (const std::string& text, const std::string& vocab_path);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -105,6 +105,8 @@ public:
     return std::string (v.begin (), v.end ());
   }
   bool atEnd () const { return pos_ == b_.size (); }
+  /** \brief Bytes not read yet: check counts a file announces against it before allocating. */
+  std::size_t remaining () const { return b_.size () - pos_; }
   [[noreturn]] void fail (const std::string& problem) const;
   const std::string& file () const { return file_; }
 
@@ -129,6 +131,12 @@ writeChecksummedFile (const std::string& path, const char magic[8], std::uint32_
   * a size mismatch (truncated) or a checksum mismatch (corrupt). */
 std::string
 readChecksummedFile (const std::string& path, const char magic[8], std::uint32_t version, const std::string& what);
+
+/** \brief The checks of readChecksummedFile on bytes already in memory (`name` in errors);
+  * returns the payload. */
+std::string
+checksummedPayload (const std::string& bytes, const std::string& name, const char magic[8], std::uint32_t version,
+                    const std::string& what);
 
 /** \brief CRC-32 (zlib polynomial) of a byte range. */
 std::uint32_t

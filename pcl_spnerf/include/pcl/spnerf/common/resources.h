@@ -17,5 +17,10 @@ peakMemoryMiB ();
 void
 resetPeakMemory ();
 
+/** \brief Memory the kernel says is available for new allocations (MemAvailable of
+  * /proc/meminfo) in MiB; 0 where unavailable. */
+double
+availableMemoryMiB ();
+
 } // namespace spnerf
 } // namespace pcl

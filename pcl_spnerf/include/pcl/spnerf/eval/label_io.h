@@ -66,6 +66,11 @@ struct ClassTable
 ClassTable
 readClassTable (const std::string& path);
 
+/** \brief Parses the text of a replica_classes.json (same rules as readClassTable); `source`
+  * names it in errors. */
+ClassTable
+parseClassTable (const std::string& json_text, const std::string& source);
+
 /** \brief Reads a split JSON. Accepted forms, in file order: {"splits": {...}} (as in
   * replica_classes.json) or the inner object directly; each split is either a list of class
   * ids or an object with a `reduced_ids` list. Ids must lie in 0..num_classes-1.
@@ -82,7 +87,15 @@ readSplits (const std::string& path, int num_classes);
 std::vector<std::pair<int, std::string>>
 readIdNameFile (const std::string& path);
 
-/** \brief Class names for 0..num_classes-1 from a text file: either one name per line
+/** \brief Parses "id name" lines (same rules as readIdNameFile); `source` names it in errors. */
+std::vector<std::pair<int, std::string>>
+parseIdNames (const std::string& text, const std::string& source);
+
+/** \brief Parses split JSON text (same rules as readSplits). */
+std::vector<ClassSplit>
+parseSplits (const std::string& json_text, const std::string& source, int num_classes);
+
+/** \brief Class names for 0..num_classes-1 from a text file (parsed by io::parseClassNames): either one name per line
   * (line i = class i), or "id name" lines. In the latter case, when table is given the ids
   * are raw ids mapped to reduced ids (ignored ids such as "-1 undefined" are skipped),
   * otherwise they are class ids directly. Classes without a name get "class_<i>".

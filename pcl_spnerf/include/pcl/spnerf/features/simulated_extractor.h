@@ -50,11 +50,16 @@ public:
   /** \param[in] num_classes classes of the label images (ids 0..num_classes-1) */
   SimulatedFeatureExtractor (int num_classes, const SimulatedFeatureParams& params = SimulatedFeatureParams ());
 
+  std::string name () const override { return "simulated"; }
   std::string identity () const override;
   int dim () const override { return params_.dim; }
   std::vector<float> scales () const override { return params_.scales; }
-  /** \brief Needs the frame's label image (PosedImageSet::loadLabels). */
+  /** \brief Needs the frame's label image (PosedImageSet::loadLabels); the per-view noise
+    * depends on the frame index i. Thread-safe. */
   ImageFeatures::ConstPtr extract (const PosedImageSet& images, std::size_t i) const override;
+  /** \brief The frame's label image (not its colour) and the frame index. */
+  std::string frameIdentity (const PosedImageSet& images, std::size_t i) const override;
+  ImageFeatures::ConstPtr deserialize (BinaryReader& in) const override;
 
   /** \brief Text embeddings of the classes (num_classes × D, unit rows). */
   Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> textEmbeddings () const;

@@ -64,6 +64,9 @@ std::uint64_t readU64 (std::istream& is, const std::string& source);
 std::string readString (std::istream& is, const std::string& source, std::size_t max_len = 1u << 24);
 void readFloats (std::istream& is, float* data, std::size_t n, const std::string& source);
 void readDoubles (std::istream& is, double* data, std::size_t n, const std::string& source);
+/** \brief Bytes left in a seekable stream (max of uint64 when it cannot tell). Readers check
+  * the sizes a header announces against it before allocating. */
+std::uint64_t remaining (std::istream& is);
 } // namespace bin
 
 } // namespace field

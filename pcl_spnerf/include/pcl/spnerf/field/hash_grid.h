@@ -33,6 +33,8 @@ struct HashGridConfig
   nlohmann::json toJson () const;
   /** \brief Throws InputError("hash grid", ...) on out-of-range values. */
   void validate () const;
+  /** \brief Number of parameters a HashGrid of this config holds (computed without allocating). */
+  std::size_t paramCount () const;
 };
 
 /** \brief How backward() scatters gradients into the tables from several threads.

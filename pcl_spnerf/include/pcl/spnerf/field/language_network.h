@@ -45,6 +45,11 @@ struct LanguageNetworkContext
   Mat3X<Scalar> positions;
   MatX<Scalar> input;          ///< concatenated grid features and scale, inputDims() x N
   MlpContext<Scalar> mlp;
+  // renderRays() only:
+  std::vector<int> offsets;    ///< packed ray layout (R + 1 entries)
+  VecX<Scalar> weights;        ///< S rendering weights w_i
+  MatX<Scalar> hidden_rays;    ///< H_r = Σ_i w_i h_i, n_neurons x R (last hidden activations)
+  VecX<Scalar> weight_sums;    ///< ω_r = Σ_i w_i, R
 };
 
 /** \brief F_lang(x, s) = MLP([enc_1(x); ...; enc_G(x); s]): unit-cube positions x and a scale s
@@ -68,6 +73,21 @@ public:
   /** \brief grads() += dL/dparams for dL/dout (D x N). */
   void backward (const LanguageNetworkContext<Scalar>& ctx, const MatX<Scalar>& dout);
 
+  /** \brief Renders packed rays: out.col(r) = Σ_{i in ray r} w_i F_lang(x_i, s_i) (eq. 1 before the
+    * normalisation), computed before the (linear) output layer:
+    *   Σ_i w_i (W h_i + b) = W H_r + b ω_r,   H_r = Σ_i w_i h_i,  ω_r = Σ_i w_i,
+    * h_i the last hidden activation of sample i (Mlp::forwardHidden / applyOutput), so the
+    * n_neurons → D layer runs once per ray instead of once per sample. Equal to forward()
+    * followed by the weighted sum up to rounding; a ray without samples gives 0.
+    * \param[in] positions 3 x S \param[in] scales S \param[in] offsets R + 1 entries, ray r owns
+    * samples [offsets[r], offsets[r+1]) \param[in] weights S (need not sum to 1)
+    * \param[out] out D x R \param[out] ctx for renderRaysBackward() (nullable) */
+  void renderRays (const Mat3X<Scalar>& positions, const VecX<Scalar>& scales, const std::vector<int>& offsets,
+                   const VecX<Scalar>& weights, MatX<Scalar>& out, LanguageNetworkContext<Scalar>* ctx = nullptr) const;
+  /** \brief grads() += dL/dparams for G = dL/dout (D x R) of renderRays():
+    *   dW += G Hᵀ, db += G ω, dh_i = w_i Wᵀ G_r, then dh_i back through the hidden layers and grids. */
+  void renderRaysBackward (const LanguageNetworkContext<Scalar>& ctx, const MatX<Scalar>& dout);
+
   void zeroGrad ();
   /** \brief "<prefix>grid0", "<prefix>grid1", ..., then the MLP's views. */
   std::vector<ParamView<Scalar>> paramViews (const std::string& prefix = "language.");
@@ -82,6 +102,9 @@ public:
   void load (std::istream& is, const std::string& source);
 
 private:
+  void encode (const Mat3X<Scalar>& positions, const VecX<Scalar>& scales, MatX<Scalar>& input) const;
+  void backwardGrids (const Mat3X<Scalar>& positions, const MatX<Scalar>& din);
+
   LanguageNetworkConfig config_;
   std::vector<HashGrid<Scalar>> grids_;
   Mlp<Scalar> mlp_;

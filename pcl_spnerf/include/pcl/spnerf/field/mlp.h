@@ -32,6 +32,8 @@ struct MlpConfig
   static MlpConfig fromJson (const nlohmann::json& j, int n_input, int n_output);
   nlohmann::json toJson () const;
   void validate () const;
+  /** \brief Number of parameters an Mlp of this config holds (computed without allocating). */
+  std::size_t paramCount () const;
 };
 
 /** \brief What forward() keeps for backward(): the input and every layer's output. */
@@ -85,6 +87,39 @@ public:
   /** \brief grads() += dL/dparams; din (if non-null) = dL/din (overwritten).
     * \param[in] ctx from forward() \param[in] dout dL/dout, n_output x N */
   void backward (const MlpContext<Scalar>& ctx, const Eigen::Ref<const MatX<Scalar>>& dout, MatX<Scalar>* din = nullptr);
+
+  /** \name Rendering before the output layer (only when output_activation == kNone).
+    *
+    * With a linear output layer y = W_K h + b_K, a weighted sum of outputs over a group of
+    * samples (a ray) equals the output layer applied once to the weighted sum of last hidden
+    * activations:
+    *   Σ_i w_i (W_K h_i + b_K) = W_K (Σ_i w_i h_i) + b_K (Σ_i w_i) = W_K H + b_K ω.
+    * forwardHidden() gives h_i, the caller composites H and ω, applyOutput() maps them to y.
+    * Backward, with G = dL/dy per group:  dL/dW_K += G Hᵀ,  dL/db_K += G ω,  dL/dH = W_K^T G
+    * (applyOutputBackward), then dL/dh_i = w_i dL/dH of its group, and backwardHidden() takes
+    * dL/dh_i through the hidden layers. Each throws std::logic_error if output_activation is not
+    * kNone. Thread-count independent rounding, as forward()/backward(). */
+  ///@{
+  /** \brief Every layer but the output one: hidden = h_{K-1} (n_neurons x N; the input itself when
+    * n_hidden_layers == 0). \param[out] ctx when non-null, keeps what backwardHidden() needs
+    * (ctx->h as forward() fills it; z_out and out are left empty). */
+  void forwardHidden (const Eigen::Ref<const MatX<Scalar>>& in, MatX<Scalar>& hidden,
+                      MlpContext<Scalar>* ctx = nullptr) const;
+  /** \brief out = W_K H + b_K ωᵀ. \param[in] H layerIn(K-1) x R composited hidden activations
+    * \param[in] wsum R weights ω_r multiplying the bias (all ones gives the plain output layer)
+    * \param[out] out n_output x R */
+  void applyOutput (const Eigen::Ref<const MatX<Scalar>>& H, const Eigen::Ref<const VecX<Scalar>>& wsum,
+                    MatX<Scalar>& out) const;
+  /** \brief grads() of the output layer += (dW_K = G Hᵀ, db_K = G ω); dH (if non-null) = W_Kᵀ G
+    * (overwritten). \param[in] dout G = dL/dout, n_output x R */
+  void applyOutputBackward (const Eigen::Ref<const MatX<Scalar>>& H, const Eigen::Ref<const VecX<Scalar>>& wsum,
+                            const Eigen::Ref<const MatX<Scalar>>& dout, MatX<Scalar>* dH = nullptr);
+  /** \brief grads() of the hidden layers += dL/dparams for dL/dhidden (n_neurons x N, the
+    * per-sample gradient of forwardHidden()'s output); din (if non-null) = dL/din (overwritten).
+    * \param[in] ctx from forwardHidden() */
+  void backwardHidden (const MlpContext<Scalar>& ctx, const Eigen::Ref<const MatX<Scalar>>& dhidden,
+                       MatX<Scalar>* din = nullptr);
+  ///@}
 
   /** \brief Naive reference (plain loops, single thread). */
   void forwardReference (const Eigen::Ref<const MatX<Scalar>>& in, MatX<Scalar>& out) const;

@@ -121,6 +121,11 @@ public:
     * input, not part of the checkpoint: call setCloud() first (the checkpoint's grid then replaces
     * the one setCloud() made). */
   void loadCheckpoint (const std::string& path);
+  /** \brief The checkpoint's content as a stream (for checkpoints that embed it, e.g. the
+    * language trainer's single-file checkpoint). */
+  void saveState (std::ostream& os) const;
+  /** \brief Reads what saveState() wrote; name is used in error messages. */
+  void loadState (std::istream& is, const std::string& name);
 
 private:
   /** Renders rays: march, field forward, volume render; keeps what backward needs when train. */

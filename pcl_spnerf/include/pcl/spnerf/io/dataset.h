@@ -9,6 +9,7 @@
 
 #include <pcl/spnerf/io/posed_image_set.h>
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -87,10 +88,61 @@ std::vector<Pose> parseTrajectoryLog (const std::string& text, const std::string
 Eigen::Matrix4f parseMatrix4 (const std::string& text, const std::string& name);
 ///@}
 
+/** \brief In-memory parsers of the other per-format text files (`name` is used in errors, every
+  * problem is an InputError naming it). The load* functions above read the files and call
+  * these. */
+///@{
+/** Replica / NICE-SLAM cam_params.json: the camera and the depth scale (PNG units per metre). */
+PinholeCamera parseReplicaCamParams (const std::string& json_text, const std::string& name, float& depth_scale);
+/** Open3D PinholeCameraIntrinsic JSON (intrinsic.json of the ICL / Open3D layout). */
+PinholeCamera parseOpen3DIntrinsic (const std::string& json_text, const std::string& name);
+/** COLMAP cameras.txt: camera id -> camera (OpenCV pixel centres; distortion refused). */
+std::map<long, PinholeCamera> parseColmapCameras (const std::string& text, const std::string& name);
+/** One image entry of COLMAP's images.txt. */
+struct ColmapImage
+{
+  std::string name;      ///< NAME column (relative to the images folder)
+  long camera_id = 0;
+  Pose c2w = Pose::Identity (); ///< camera-to-world, OpenCV axes
+  std::size_t line = 0;  ///< 1-based line number in images.txt
+};
+/** COLMAP images.txt, checked against the cameras of cameras.txt (does not touch the images). */
+std::vector<ColmapImage> parseColmapImages (const std::string& text, const std::string& name,
+                                            const std::map<long, PinholeCamera>& cameras);
+/** nerfstudio / instant-ngp transforms.json given as text; `json_path` is the path it is read
+  * from (frame images are resolved, and must exist, relative to its folder). */
+Scene parseNerfstudio (const std::string& json_text, const std::string& json_path, const SceneLoadOptions& options);
+///@}
+
 /* Per-point label files (one id per line) are read by eval::readLabelFile (pcl/spnerf/eval/label_io.h). */
 
-/** \brief Reads class names, one per line (a leading "<id> " column, as in OpenNeRF's
-  * replica_class_id_to_names.txt, is accepted when every line has one). */
+/** \brief A parsed class-name file: one name per line, or "<id> <name>" lines. */
+struct ClassNameList
+{
+  struct Entry
+  {
+    std::size_t line = 0; ///< 1-based line number
+    int id = -1;          ///< the id column (with_ids), else the 0-based index of the line
+    std::string name;     ///< trimmed; may contain blanks
+  };
+  bool with_ids = false;                ///< every non-empty line is "<integer id><blanks><name>"
+  std::vector<Entry> entries;           ///< the non-empty lines, in file order
+  std::vector<std::size_t> empty_lines; ///< 1-based numbers of empty lines before the last entry
+};
+
+/** \brief The single parser of class-name files (io::readClassNames, eval::readClassNames):
+  * lines are trimmed (blanks, CR) and trailing empty lines dropped; the file is in "id name"
+  * format (OpenNeRF's replica_class_id_to_names.txt) when every non-empty line starts with an
+  * integer followed by blanks and a name, else one name per line.
+  * \param[in] text the file contents
+  * \param[in] name file name for messages (unused: parsing never fails) */
+ClassNameList
+parseClassNames (const std::string& text, const std::string& name = "");
+
+/** \brief Reads class names in file order, one per line (a leading "<id> " column, as in
+  * OpenNeRF's replica_class_id_to_names.txt, is accepted when every line has one and dropped;
+  * eval::readClassNames maps ids instead). Throws InputError on an empty line or an empty
+  * file. */
 std::vector<std::string>
 readClassNames (const std::string& path);
 

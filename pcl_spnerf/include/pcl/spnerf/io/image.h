@@ -60,6 +60,15 @@ readDepthPNG (const std::string& path, float scale);
 void
 readImageInfo (const std::string& path, int& width, int& height, int& channels, int& bits);
 
+/** \brief The readers above on file bytes already in memory (`name` is used in errors). */
+ImageRGB8
+decodeImageRGB8 (const std::string& bytes, const std::string& name);
+ImageGray16
+decodeImageGray16 (const std::string& bytes, const std::string& name);
+void
+imageInfoFromBytes (const std::string& bytes, const std::string& name, int& width, int& height, int& channels,
+                    int& bits);
+
 /** \brief Writes PNG files (atomically). 16-bit PNGs are written big-endian as the spec says. */
 void
 writePNG (const std::string& path, const ImageRGB8& img);

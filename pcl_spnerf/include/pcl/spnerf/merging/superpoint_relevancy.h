@@ -43,6 +43,9 @@ struct SuperpointEmbeddings
   /** \brief Binary save/load (versioned, checksummed); load throws InputError naming the file. */
   void save (const std::string& path) const;
   static SuperpointEmbeddings load (const std::string& path);
+  /** \brief load() on file bytes already in memory / on the payload after the checked header. */
+  static SuperpointEmbeddings fromBytes (const std::string& bytes, const std::string& name);
+  static SuperpointEmbeddings parsePayload (const std::string& payload, const std::string& name);
 };
 
 /** \brief Samples N_p points per superpoint by FPS and queries the field at every scale. */

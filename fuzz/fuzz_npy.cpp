@@ -1,0 +1,26 @@
+// .npy arrays (io/npy.h parseNpy) and their conversions.
+#include "fuzz_common.h"
+
+#include <pcl/spnerf/io/npy.h>
+
+using namespace pcl::spnerf;
+
+extern "C" int
+LLVMFuzzerInitialize (int*, char***)
+{
+  return 0;
+}
+
+extern "C" int
+LLVMFuzzerTestOneInput (const std::uint8_t* data, std::size_t size)
+{
+  fuzz::expectInputErrorOnly ([&] {
+    const NpyArray a = parseNpy (fuzz::bytes (data, size), "fuzz.npy");
+    (void) a.size ();
+    if (a.dtype == NpyDtype::Float32 || a.dtype == NpyDtype::Float64)
+      (void) a.toFloat ();
+    else
+      (void) a.toInt64 ();
+  });
+  return 0;
+}

@@ -1,0 +1,212 @@
+/*
+ * pcl_spnerf — the baselines of SPNeRF's Table 1 as library functions: per-point queries of
+ * the language field (LERF-like), rendered relevancy maps projected onto the cloud (how
+ * OpenNeRF evaluated LERF), and 2D-feature fusion without a NeRF (OpenScene's 2D fusion).
+ *
+ * All three score the same C text queries against the same K canonical negatives with
+ * merging::relevancy() (eq. 6-7, τ = 10 by default), so their numbers are comparable with
+ * SPNeRF's merging block. See doc/baselines.md.
+ */
+#pragma once
+
+#include <pcl/spnerf/features/feature_extractor.h>
+#include <pcl/spnerf/io/posed_image_set.h>
+#include <pcl/spnerf/language_field.h>
+#include <pcl/spnerf/merging/relevancy.h>
+#include <pcl/spnerf/merging/superpoint_relevancy.h>
+
+#include <Eigen/Core>
+
+#include <cmath>
+#include <functional>
+#include <vector>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace baselines
+{
+using merging::EmbeddingMatrix;
+using merging::EmbedFunction;
+using merging::ScaleSelection;
+
+/** \brief Per-point output of every baseline. */
+struct BaselineResult
+{
+  /** \brief N × C relevancies (eq. 6-7). Rows of points without evidence are 0. */
+  Eigen::MatrixXf relevancy;
+  /** \brief Per point: arg-max_c relevancy, −1 where the point got no evidence (never
+    * visible). See labelsForEvaluation() before passing them to eval::ConfusionMatrix. */
+  std::vector<int> labels;
+  /** \brief Per point: how many views contributed (render-project, fusion2d); pointwise: 1. */
+  std::vector<int> views;
+  /** \brief pointwise only: per query the scale index used (−1 = mean over the scales). */
+  std::vector<int> chosen_scale;
+};
+
+// ---------------------------------------------------------------------------------------
+// 1. pointwise: LERF-like per-point queries
+// ---------------------------------------------------------------------------------------
+
+/** \brief Parameters of pointwise(). */
+struct PointwiseParams
+{
+  /** \brief World scales (metres) to query (required, e.g. LanguageTrainer::queryScales(),
+    * the scales SPNeRF's merging block uses). */
+  std::vector<float> scales;
+  /** \brief How the scales enter: BestPerQuery (default, LERF: per query the scale whose best
+    * point relevancy is highest) or Mean (relevancy averaged over the scales) — the same rule
+    * as merging::mergeSuperpoints, over points instead of superpoints. */
+  ScaleSelection scale_selection = ScaleSelection::BestPerQuery;
+  float temperature = 10.f; ///< τ of eq. 6 (see merging::relevancy())
+  int chunk = 65536;        ///< points per embed() call (bounds the memory of one batch)
+};
+
+/** \brief LERF-like baseline (Table 1 "LERF"): every cloud point x is queried on its own,
+  * F_lang(x, s) at each scale s, relevancy per point per scale against the negatives, the
+  * scale chosen per query as in SPNeRF (ScaleSelection), arg-max over the classes. No
+  * superpoints, no median, no affinity: the per-point noise of the field is what SPNeRF's
+  * merging block removes.
+  * \param[in] points world points (metres)
+  * \param[in] embed the field query (LanguageField::embedFunction(); rows of any norm)
+  * \param[in] queries C × D text embeddings \param[in] negatives K × D canonical negatives
+  * \param[in] params scales etc.; throws InputError for no scales / bad shapes */
+BaselineResult
+pointwise (const std::vector<Eigen::Vector3f>& points, const EmbedFunction& embed, const EmbeddingMatrix& queries,
+           const EmbeddingMatrix& negatives, const PointwiseParams& params);
+
+/** \brief pointwise() through LanguageField::embed. */
+BaselineResult
+pointwise (const std::vector<Eigen::Vector3f>& points, const LanguageField& field, const EmbeddingMatrix& queries,
+           const EmbeddingMatrix& negatives, const PointwiseParams& params);
+
+// ---------------------------------------------------------------------------------------
+// 2. render-project: OpenNeRF's evaluation of LERF
+// ---------------------------------------------------------------------------------------
+
+/** \brief Renders one camera: the View must hold depth (metres along the optical axis, 0 =
+  * empty) and features (H W D) for camera.width × camera.height pixels. */
+using RenderFunction = std::function<LanguageField::View (const PinholeCamera& camera, const Pose& c2w)>;
+
+/** \brief Parameters of renderProject(). */
+struct RenderProjectParams
+{
+  int view_stride = 1;          ///< use views 0, k, 2k, ... (k ≥ 1)
+  float resolution = 1.f;       ///< render at this fraction of each view's resolution (0, 1]
+                                ///< (PinholeCamera::scaled; at least 1 pixel per side)
+  float crop = 0.2f;            ///< LERF crop fraction of the rendered language features
+                                ///< (LanguageField overload only; ≤ 0: middle of info().crop_scales)
+  float depth_tol_abs = 0.05f;  ///< depth test: |z − depth(u,v)| < abs + rel · depth(u,v)
+  float depth_tol_rel = 0.05f;
+  float min_opacity = 0.5f;     ///< LanguageField overload: pixels of lower opacity have no depth
+  float temperature = 10.f;     ///< τ
+};
+
+/** \brief OpenNeRF's evaluation of LERF (Table 1 "LERF" numbers of OpenNeRF / SPNeRF): for
+  * every view (every k-th, optionally at a lower resolution) the field's language feature
+  * image is rendered and turned into one relevancy map per class; every cloud point is
+  * projected (OpenCV pinhole, x_cam = Rᵀ (X − t) for the c2w pose [R | t], u = fx x/z + cx,
+  * v = fy y/z + cy, nearest pixel) and kept when it lies in the image, in front of the camera
+  * and passes the depth test against the rendered depth; its relevancy is the mean over the
+  * views that keep it, its label the arg-max. Points no view keeps get label −1 and a zero row.
+  * \param[in] points world points \param[in] views cameras and poses (images are not read)
+  * \param[in] render the renderer \param[in] queries C × D \param[in] negatives K × D */
+BaselineResult
+renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& views, const RenderFunction& render,
+               const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const RenderProjectParams& params);
+
+/** \brief renderProject() through LanguageField::render (with features, at params.crop);
+  * rendered depth of pixels with opacity < params.min_opacity is treated as empty. */
+BaselineResult
+renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& views, const LanguageField& field,
+               const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const RenderProjectParams& params);
+
+// ---------------------------------------------------------------------------------------
+// 3. fusion2d: OpenScene's 2D fusion (no NeRF)
+// ---------------------------------------------------------------------------------------
+
+/** \brief How fusion2d() decides that a point is visible in a view. */
+enum class Visibility
+{
+  Auto,       ///< DepthImage when the frame has depth, else ZBuffer
+  DepthImage, ///< depth test against the frame's depth image (InputError when it has none)
+  ZBuffer     ///< depth test against a z-buffer made by splatting the cloud itself into the view
+};
+
+/** \brief Parameters of fusion2d(). */
+struct Fusion2DParams
+{
+  float scale_index = 0.f;      ///< continuous index into the extractor's scales (ImageFeatures::lookup);
+                                ///< OpenScene fuses one dense (pixel-level) feature map: use the
+                                ///< smallest crop (0, default) for the most local feature
+  int view_stride = 1;          ///< use views 0, k, 2k, ...
+  Visibility visibility = Visibility::Auto;
+  float depth_tol_abs = 0.f;    ///< visible when |z − depth(u,v)| < abs + rel · depth(u,v) (passesDepthTest);
+  float depth_tol_rel = 0.25f;  ///< the default is OpenScene's fusion check |d − z| ≤ 0.25 · d
+                                ///< (`visibility_threshold`, see doc/baselines.md)
+  int splat_radius = 1;         ///< ZBuffer: each point writes its depth into (2r+1)² pixels
+  float temperature = 10.f;     ///< τ
+};
+
+/** \brief OpenScene-style 2D fusion (Table 1 "OpenScene (2D fusion)"): for every view the
+  * FeatureExtractor's feature at each visible cloud point's pixel (ImageFeatures::lookup at
+  * params.scale_index, bilinear) is accumulated; features are averaged per point and
+  * normalised, scored against the queries and negatives with relevancy(), and arg-maxed.
+  * Visibility: the point projects inside the image, in front of the camera, and its depth z
+  * satisfies |z − d(u,v)| < abs + rel · d(u,v) with d the frame's depth image (DepthImage) or a
+  * z-buffer of the cloud splatted into the view (ZBuffer, for scenes without depth). Points
+  * never visible get label −1 and a zero row. Memory: N × D floats for the accumulation.
+  * \param[in] points world points \param[in] images posed frames (depth, and whatever the
+  * extractor needs) \param[in] extractor per-image features \param[in] queries C × D
+  * \param[in] negatives K × D */
+BaselineResult
+fusion2d (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& images, const FeatureExtractor& extractor,
+          const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const Fusion2DParams& params);
+
+// ---------------------------------------------------------------------------------------
+// Helpers
+// ---------------------------------------------------------------------------------------
+
+/** \brief Arg-max per row (first maximum on ties); −1 where views[i] ≤ 0 (views may be empty:
+  * every row labelled). */
+std::vector<int>
+argmaxLabels (const Eigen::MatrixXf& relevancy, const std::vector<int>& views);
+
+/** \brief How a point without evidence (label −1) is scored; eval::ConfusionMatrix::add
+  * rejects −1, so every −1 must be mapped first. */
+enum class Unlabelled
+{
+  /** \brief OpenNeRF protocol (the default protocol): a point without a prediction counts as
+    * wrong. It becomes the class (gt + 1) mod C: one FN for its true class and one FP for
+    * another; ground truth that is ignored or out of range gives class 0 (never counted).
+    * With C = 1 nothing can be wrong: the point then counts as class 0. */
+  AsWrong,
+  /** \brief OpenScene protocol: the "no feature" label (setNoFeatureLabels) — dropped from
+    * the matrix, still in the accuracy denominator. Under the OpenNeRF protocol no-feature
+    * predictions are dropped entirely, which would flatter the baseline: use AsWrong there. */
+  AsNoFeature
+};
+
+/** \brief Predictions ready for eval::ConfusionMatrix::add: labels with every −1 replaced as
+  * `policy` says (other labels unchanged). \param[in] gt ground truth (same length)
+  * \param[in] num_classes C \param[in] no_feature_label the value for AsNoFeature */
+std::vector<int>
+labelsForEvaluation (const std::vector<int>& labels, const std::vector<int>& gt, int num_classes,
+                     Unlabelled policy = Unlabelled::AsWrong, int no_feature_label = 256);
+
+/** \brief The depth test of render-project and fusion2d: true when |z − d| < abs + rel · d,
+  * z the point's depth along the optical axis, d the surface depth at its pixel (rendered,
+  * depth image or z-buffer); d ≤ 0 (an empty pixel) → false. Two-sided as in OpenScene's
+  * fusion (a point in front of the recorded surface is not on it either). */
+inline bool
+passesDepthTest (float z, float d, float tol_abs, float tol_rel)
+{
+  if (!(d > 0.f))
+    return false;
+  return std::abs (z - d) < tol_abs + tol_rel * d;
+}
+
+} // namespace baselines
+} // namespace spnerf
+} // namespace pcl

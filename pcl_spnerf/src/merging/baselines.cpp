@@ -1,0 +1,376 @@
+/*
+ * pcl_spnerf — Table 1 baselines: pointwise (LERF-like), render-project (OpenNeRF's
+ * evaluation of LERF), fusion2d (OpenScene 2D fusion). See baselines.h / doc/baselines.md.
+ */
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/merging/baselines.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace baselines
+{
+namespace
+{
+void
+checkQueries (const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, int dim, const char* who)
+{
+  require (queries.rows () >= 1, who, "no queries");
+  require (negatives.rows () >= 1, who, "no canonical negatives");
+  require (queries.cols () == negatives.cols (), who, "query and negative dimensions differ");
+  if (dim > 0)
+    require (queries.cols () == dim, who,
+             "query dimension " + std::to_string (queries.cols ()) + " differs from the features' " +
+                 std::to_string (dim));
+}
+
+/** World → camera for a c2w pose: x_cam = Rᵀ (X − t). */
+struct WorldToCamera
+{
+  Eigen::Matrix3f Rt;
+  Eigen::Vector3f t;
+  explicit WorldToCamera (const Pose& c2w) : Rt (c2w.topLeftCorner<3, 3> ().transpose ()), t (c2w.topRightCorner<3, 1> ()) {}
+  Eigen::Vector3f operator() (const Eigen::Vector3f& X) const { return Rt * (X - t); }
+};
+
+/** Nearest pixel of a camera-frame point; false when behind the camera or outside. */
+bool
+pixelOf (const PinholeCamera& cam, const Eigen::Vector3f& pc, int& px, int& py, float& u, float& v)
+{
+  if (!(pc.z () > 0.f))
+    return false;
+  u = cam.fx * pc.x () / pc.z () + cam.cx;
+  v = cam.fy * pc.y () / pc.z () + cam.cy;
+  if (!(u > -0.5f && v > -0.5f && u < float (cam.width) - 0.5f && v < float (cam.height) - 0.5f))
+    return false;
+  px = std::min (cam.width - 1, std::max (0, int (std::lround (u))));
+  py = std::min (cam.height - 1, std::max (0, int (std::lround (v))));
+  return true;
+}
+
+std::vector<std::size_t>
+selectViews (std::size_t n, int stride, const char* who)
+{
+  require (stride >= 1, who, "view_stride must be >= 1");
+  std::vector<std::size_t> v;
+  for (std::size_t i = 0; i < n; i += std::size_t (stride))
+    v.push_back (i);
+  return v;
+}
+
+/** Mean relevancy over the views that saw each point: rows with views 0 stay zero. */
+void
+finishAverage (BaselineResult& r)
+{
+  for (Eigen::Index i = 0; i < r.relevancy.rows (); ++i)
+    if (r.views[std::size_t (i)] > 0)
+      r.relevancy.row (i) /= float (r.views[std::size_t (i)]);
+  r.labels = argmaxLabels (r.relevancy, r.views);
+}
+} // namespace
+
+std::vector<int>
+argmaxLabels (const Eigen::MatrixXf& relevancy, const std::vector<int>& views)
+{
+  std::vector<int> labels (std::size_t (relevancy.rows ()), -1);
+  for (Eigen::Index i = 0; i < relevancy.rows (); ++i) {
+    if (!views.empty () && views[std::size_t (i)] <= 0)
+      continue;
+    if (relevancy.cols () == 0)
+      continue;
+    Eigen::Index arg = 0;
+    relevancy.row (i).maxCoeff (&arg);
+    labels[std::size_t (i)] = int (arg);
+  }
+  return labels;
+}
+
+// ---------------------------------------------------------------------------------------
+// pointwise
+// ---------------------------------------------------------------------------------------
+
+BaselineResult
+pointwise (const std::vector<Eigen::Vector3f>& points, const EmbedFunction& embed, const EmbeddingMatrix& queries,
+           const EmbeddingMatrix& negatives, const PointwiseParams& params)
+{
+  const char* who = "baselines::pointwise";
+  checkQueries (queries, negatives, 0, who);
+  require (!params.scales.empty (), who, "no query scales");
+  require (params.chunk >= 1, who, "chunk must be >= 1");
+  require (bool (embed), who, "no embedding function");
+  const Eigen::Index N = Eigen::Index (points.size ());
+  const Eigen::Index C = queries.rows ();
+  const int S = int (params.scales.size ());
+
+  std::vector<Eigen::MatrixXf> R (std::size_t (S), Eigen::MatrixXf (N, C));
+  std::vector<Eigen::Vector3f> batch;
+  for (Eigen::Index start = 0; start < N; start += params.chunk) {
+    const Eigen::Index n = std::min<Eigen::Index> (params.chunk, N - start);
+    batch.assign (points.begin () + start, points.begin () + start + n);
+    for (int s = 0; s < S; ++s) {
+      const EmbeddingMatrix f = embed (batch, params.scales[std::size_t (s)]);
+      require (f.rows () == n && f.cols () == queries.cols (), who,
+               "the embedding function returned " + std::to_string (f.rows ()) + " x " + std::to_string (f.cols ()) +
+                   " for " + std::to_string (n) + " points of dimension " + std::to_string (queries.cols ()));
+      R[std::size_t (s)].middleRows (start, n) = merging::relevancy (f, queries, negatives, params.temperature, true);
+    }
+  }
+
+  BaselineResult out;
+  out.views.assign (std::size_t (N), 1);
+  out.chosen_scale.assign (std::size_t (C), -1);
+  out.relevancy.resize (N, C);
+  if (params.scale_selection == ScaleSelection::Mean) {
+    out.relevancy = R[0];
+    for (int s = 1; s < S; ++s)
+      out.relevancy += R[std::size_t (s)];
+    out.relevancy /= float (S);
+  }
+  else {
+    for (Eigen::Index c = 0; c < C; ++c) {
+      int best = 0;
+      float best_val = -std::numeric_limits<float>::infinity ();
+      for (int s = 0; s < S; ++s) {
+        const float mx = N > 0 ? R[std::size_t (s)].col (c).maxCoeff () : 0.f;
+        if (mx > best_val) {
+          best_val = mx;
+          best = s;
+        }
+      }
+      out.chosen_scale[std::size_t (c)] = best;
+      out.relevancy.col (c) = R[std::size_t (best)].col (c);
+    }
+  }
+  out.labels = argmaxLabels (out.relevancy, out.views);
+  return out;
+}
+
+BaselineResult
+pointwise (const std::vector<Eigen::Vector3f>& points, const LanguageField& field, const EmbeddingMatrix& queries,
+           const EmbeddingMatrix& negatives, const PointwiseParams& params)
+{
+  checkQueries (queries, negatives, field.info ().dim, "baselines::pointwise");
+  return pointwise (points, field.embedFunction (), queries, negatives, params);
+}
+
+// ---------------------------------------------------------------------------------------
+// render-project
+// ---------------------------------------------------------------------------------------
+
+BaselineResult
+renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& views, const RenderFunction& render,
+               const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const RenderProjectParams& params)
+{
+  const char* who = "baselines::renderProject";
+  checkQueries (queries, negatives, 0, who);
+  require (params.resolution > 0.f && params.resolution <= 1.f, who, "resolution must be in (0, 1]");
+  require (bool (render), who, "no render function");
+  const std::size_t N = points.size ();
+  const Eigen::Index C = queries.rows ();
+  const Eigen::Index D = queries.cols ();
+
+  BaselineResult out;
+  out.relevancy = Eigen::MatrixXf::Zero (Eigen::Index (N), C);
+  out.views.assign (N, 0);
+  std::vector<int> pixel (N);
+  for (std::size_t vi : selectViews (views.size (), params.view_stride, who)) {
+    const Frame& fr = views.frame (vi);
+    PinholeCamera cam = fr.camera;
+    if (params.resolution < 1.f)
+      cam = cam.scaled (std::max (1, int (std::lround (cam.width * params.resolution))),
+                        std::max (1, int (std::lround (cam.height * params.resolution))));
+    const LanguageField::View view = render (cam, fr.c2w);
+    const std::size_t P = std::size_t (cam.width) * std::size_t (cam.height);
+    require (view.width == cam.width && view.height == cam.height && view.depth.size () == P &&
+                 view.features.size () == P * std::size_t (D),
+             who, "the render of view " + std::to_string (vi) + " has the wrong size (or no features / depth)");
+
+    // Which pixel every point lands on (−1: not kept).
+    const WorldToCamera w2c (fr.c2w);
+    std::vector<char> used (P, 0);
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < std::ptrdiff_t (N); ++i) {
+      pixel[std::size_t (i)] = -1;
+      const Eigen::Vector3f pc = w2c (points[std::size_t (i)]);
+      int px, py;
+      float u, v;
+      if (!pixelOf (cam, pc, px, py, u, v))
+        continue;
+      const std::size_t p = std::size_t (py) * std::size_t (cam.width) + std::size_t (px);
+      if (!passesDepthTest (pc.z (), view.depth[p], params.depth_tol_abs, params.depth_tol_rel))
+        continue;
+      pixel[std::size_t (i)] = int (p);
+    }
+    for (std::size_t i = 0; i < N; ++i)
+      if (pixel[i] >= 0)
+        used[std::size_t (pixel[i])] = 1;
+    // Relevancy maps, only at the pixels some point uses (the same values as the full maps).
+    std::vector<int> rows (P, -1);
+    int nu = 0;
+    for (std::size_t p = 0; p < P; ++p)
+      if (used[p])
+        rows[p] = nu++;
+    if (nu == 0)
+      continue;
+    EmbeddingMatrix feats (nu, D);
+    for (std::size_t p = 0; p < P; ++p)
+      if (rows[p] >= 0)
+        feats.row (rows[p]) = Eigen::Map<const Eigen::RowVectorXf> (view.features.data () + p * std::size_t (D), D);
+    const Eigen::MatrixXf rel = merging::relevancy (feats, queries, negatives, params.temperature, true);
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < std::ptrdiff_t (N); ++i)
+      if (pixel[std::size_t (i)] >= 0) {
+        out.relevancy.row (i) += rel.row (rows[std::size_t (pixel[std::size_t (i)])]);
+        ++out.views[std::size_t (i)];
+      }
+  }
+  finishAverage (out);
+  return out;
+}
+
+BaselineResult
+renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& views, const LanguageField& field,
+               const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const RenderProjectParams& params)
+{
+  checkQueries (queries, negatives, field.info ().dim, "baselines::renderProject");
+  float crop = params.crop;
+  if (!(crop > 0.f)) {
+    const auto& cs = field.info ().crop_scales;
+    crop = cs.empty () ? 0.2f : 0.5f * (cs.front () + cs.back ());
+  }
+  const float min_opacity = params.min_opacity;
+  RenderFunction render = [&field, crop, min_opacity] (const PinholeCamera& cam, const Pose& c2w) {
+    LanguageField::View v = field.render (cam, c2w, true, crop);
+    for (std::size_t p = 0; p < v.depth.size (); ++p)
+      if (v.opacity[p] < min_opacity)
+        v.depth[p] = 0.f;
+    return v;
+  };
+  return renderProject (points, views, render, queries, negatives, params);
+}
+
+// ---------------------------------------------------------------------------------------
+// fusion2d
+// ---------------------------------------------------------------------------------------
+
+BaselineResult
+fusion2d (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& images, const FeatureExtractor& extractor,
+          const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const Fusion2DParams& params)
+{
+  const char* who = "baselines::fusion2d";
+  const int D = extractor.dim ();
+  checkQueries (queries, negatives, D, who);
+  require (params.splat_radius >= 0, who, "splat_radius must be >= 0");
+  const std::size_t N = points.size ();
+
+  EmbeddingMatrix sum = EmbeddingMatrix::Zero (Eigen::Index (N), D);
+  BaselineResult out;
+  out.views.assign (N, 0);
+  std::vector<Eigen::Vector3f> pc (N);
+  std::vector<int> pix (N);
+  std::vector<float> uu (N), vv (N);
+  for (std::size_t vi : selectViews (images.size (), params.view_stride, who)) {
+    const Frame& fr = images.frame (vi);
+    const PinholeCamera& cam = fr.camera;
+    const std::size_t W = std::size_t (cam.width), P = W * std::size_t (cam.height);
+    const WorldToCamera w2c (fr.c2w);
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < std::ptrdiff_t (N); ++i) {
+      const std::size_t k = std::size_t (i);
+      pc[k] = w2c (points[k]);
+      int px, py;
+      pix[k] = pixelOf (cam, pc[k], px, py, uu[k], vv[k]) ? int (std::size_t (py) * W + std::size_t (px)) : -1;
+    }
+
+    // The surface depth per pixel: the frame's depth image, or the cloud's own z-buffer.
+    bool use_depth = false;
+    if (params.visibility == Visibility::DepthImage) {
+      require (bool (fr.depth) || !fr.depth_path.empty (), who,
+               "view " + std::to_string (vi) + " (" + fr.name + ") has no depth image");
+      use_depth = true;
+    }
+    else if (params.visibility == Visibility::Auto)
+      use_depth = bool (fr.depth) || !fr.depth_path.empty ();
+    std::vector<float> surface;
+    if (use_depth) {
+      const DepthImage d = images.loadDepth (vi);
+      require (d.width == cam.width && d.height == cam.height, who, "depth image size differs from the camera");
+      surface.assign (d.data.begin (), d.data.end ());
+    }
+    else {
+      surface.assign (P, std::numeric_limits<float>::infinity ());
+      const int r = params.splat_radius;
+      for (std::size_t k = 0; k < N; ++k) {
+        if (pix[k] < 0)
+          continue;
+        const int px = pix[k] % cam.width, py = pix[k] / cam.width;
+        for (int y = std::max (0, py - r); y <= std::min (cam.height - 1, py + r); ++y)
+          for (int x = std::max (0, px - r); x <= std::min (cam.width - 1, px + r); ++x) {
+            float& z = surface[std::size_t (y) * W + std::size_t (x)];
+            z = std::min (z, pc[k].z ());
+          }
+      }
+      for (float& z : surface)
+        if (!std::isfinite (z))
+          z = 0.f;
+    }
+
+    const ImageFeatures::ConstPtr feats = extractor.extract (images, vi);
+    require (bool (feats) && feats->dim () == D, who, "the extractor returned no features / another dimension");
+    const float max_index = float (std::max<std::size_t> (feats->scales ().size (), 1) - 1);
+    const float si = std::min (std::max (params.scale_index, 0.f), max_index);
+#pragma omp parallel
+    {
+      std::vector<float> f (std::size_t (D), 0.f);
+#pragma omp for schedule(static)
+      for (std::ptrdiff_t i = 0; i < std::ptrdiff_t (N); ++i) {
+        const std::size_t k = std::size_t (i);
+        if (pix[k] < 0 || !passesDepthTest (pc[k].z (), surface[std::size_t (pix[k])], params.depth_tol_abs,
+                                            params.depth_tol_rel))
+          continue;
+        feats->lookup (uu[k], vv[k], si, f.data ());
+        sum.row (i) += Eigen::Map<const Eigen::RowVectorXf> (f.data (), D);
+        ++out.views[k];
+      }
+    }
+  }
+  // Mean feature per point, normalised (relevancy() normalises; the mean's norm does not matter).
+  out.relevancy = merging::relevancy (sum, queries, negatives, params.temperature, true);
+  for (std::size_t k = 0; k < N; ++k)
+    if (out.views[k] == 0)
+      out.relevancy.row (Eigen::Index (k)).setZero ();
+  out.labels = argmaxLabels (out.relevancy, out.views);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------
+// evaluation helper
+// ---------------------------------------------------------------------------------------
+
+std::vector<int>
+labelsForEvaluation (const std::vector<int>& labels, const std::vector<int>& gt, int num_classes, Unlabelled policy,
+                     int no_feature_label)
+{
+  require (labels.size () == gt.size (), "baselines::labelsForEvaluation", "labels and ground truth differ in length");
+  require (num_classes >= 1, "baselines::labelsForEvaluation", "num_classes must be >= 1");
+  std::vector<int> out (labels);
+  for (std::size_t i = 0; i < out.size (); ++i) {
+    if (out[i] >= 0)
+      continue;
+    if (policy == Unlabelled::AsNoFeature)
+      out[i] = no_feature_label;
+    else
+      out[i] = (gt[i] >= 0 && gt[i] < num_classes) ? (gt[i] + 1) % num_classes : 0;
+  }
+  return out;
+}
+
+} // namespace baselines
+} // namespace spnerf
+} // namespace pcl

@@ -1,0 +1,98 @@
+// Private pieces of the segmentation pipeline (segment_pipeline.cpp): feature extractor
+// factory, baseline dispatch, output writers. Not installed.
+#pragma once
+
+#include <pcl/spnerf/eval/metrics.h>
+#include <pcl/spnerf/features/feature_extractor.h>
+#include <pcl/spnerf/io/ply.h>
+#include <pcl/spnerf/io/posed_image_set.h>
+#include <pcl/spnerf/language_field.h>
+#include <pcl/spnerf/pipeline/segment_pipeline.h>
+#include <pcl/spnerf/pipeline/text_embeddings.h>
+
+#include <nlohmann/json.hpp>
+
+#include <memory>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace clip
+{
+class ClipModel;
+}
+namespace pipeline
+{
+/** The CLIP extractor of a name ("pyramid" or "dense"), parameters from config "clip". */
+FeatureExtractor::ConstPtr
+makeClipExtractor (const std::string& name, std::shared_ptr<const clip::ClipModel> model, const std::string& model_id,
+                   const nlohmann::json& params);
+
+/** What a baseline needs. */
+struct BaselineInputs
+{
+  const std::vector<Eigen::Vector3f>& points;
+  const PosedImageSet& images;
+  const FeatureExtractor* extractor;
+  const LanguageField* field;        ///< null for fusion2d
+  const std::vector<float>& query_scales;
+  const merging::EmbeddingMatrix& queries;
+  const merging::EmbeddingMatrix& negatives;
+  nlohmann::json params;             ///< config "baseline"
+};
+
+struct BaselineOutput
+{
+  std::vector<int> labels;    ///< per point, −1 = no evidence
+  Eigen::MatrixXf relevancy;  ///< points × classes
+  nlohmann::json params;      ///< the parameters used (for the report)
+};
+
+BaselineOutput
+runBaseline (Method method, const BaselineInputs& in, std::ostream& log);
+
+/** The metrics as report.json holds them. */
+nlohmann::json
+metricsToJson (const eval::Metrics& m, const std::vector<std::string>& names);
+
+/** The per-class table printed at the end of a run. */
+std::string
+formatMetricsTable (const eval::Metrics& m, const std::vector<std::string>& names, bool simulated);
+
+/** Everything the output writers look at. */
+struct OutputContext
+{
+  const SegmentOptions& options;
+  const io::PlyMesh& cloud;
+  const std::vector<std::string>& class_names;
+  const std::vector<int>& gt;          ///< empty without ground truth
+  const std::vector<int>& superpoints; ///< per point
+  const std::vector<int>& labels;      ///< per point
+  const TextEmbeddings& text;
+  const LanguageField* field;          ///< null for fusion2d
+  const PosedImageSet* images;
+  const nlohmann::json& curve;         ///< training curve entries
+  const Eigen::MatrixXf& relevancy;    ///< points × classes (empty when the method has none)
+};
+
+/** labels.txt, labeled.ply, superpoints.ply, classes.txt and renders/ (pictures are listed in
+  * report["renders"]). */
+void
+writeOutputs (const OutputContext& ctx, nlohmann::json& report, std::ostream& log);
+
+/** renders/: the pictures of the run; returns {name: relative path, ...}. Pictures that need
+  * an X display are skipped with a note when none can be opened. */
+nlohmann::json
+writeRenders (const OutputContext& ctx, std::ostream& log);
+
+/** report.json and report.md. */
+void
+writeReports (const OutputContext& ctx, const nlohmann::json& report);
+
+} // namespace pipeline
+} // namespace spnerf
+} // namespace pcl

@@ -1,0 +1,229 @@
+// renders/ of a segmentation run: labeled cloud, superpoints, ground truth vs prediction, a
+// relevancy heat map, the trained field's views beside the inputs, and the training curves.
+#include "pipeline_internal.h"
+
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/io/image.h>
+#include <pcl/spnerf/viz/headless_display.h>
+#include <pcl/spnerf/viz/render.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <map>
+
+namespace fs = std::filesystem;
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace pipeline
+{
+namespace
+{
+using json = nlohmann::json;
+
+/** The class shown in the relevancy picture: config renders.query, else the least frequent
+  * predicted class that still covers 1% of the points (walls and floors are rarely interesting). */
+int
+pictureQuery (const OutputContext& ctx)
+{
+  const json r = ctx.options.config.value ("renders", json::object ());
+  if (r.contains ("query")) {
+    const int c = ctx.text.find (r["query"].get<std::string> ());
+    require (c >= 0, "config renders.query", "\"" + r["query"].get<std::string> () + "\" is not one of the classes");
+    return c;
+  }
+  std::map<int, std::size_t> count;
+  for (int l : ctx.labels)
+    if (l >= 0)
+      ++count[l];
+  int best = count.empty () ? 0 : count.begin ()->first;
+  std::size_t best_n = ~std::size_t (0);
+  for (const auto& kv : count)
+    if (kv.second >= ctx.labels.size () / 100 && kv.second < best_n) {
+      best = kv.first;
+      best_n = kv.second;
+    }
+  return best;
+}
+
+/** The points shown in the 3D pictures: the top `clip_top` fraction of the room's height
+  * (along z, the up axis of the demo, Replica and ScanNet) is cut away, so that the view from
+  * above looks into the room instead of onto the ceiling. */
+std::vector<std::size_t>
+shownPoints (const OutputContext& ctx)
+{
+  const json r = ctx.options.config.value ("renders", json::object ());
+  const float clip_top = r.value ("clip_top", 0.12f);
+  float lo = std::numeric_limits<float>::max (), hi = -lo;
+  for (const auto& p : ctx.cloud.positions)
+    if (std::isfinite (p.z ())) {
+      lo = std::min (lo, p.z ());
+      hi = std::max (hi, p.z ());
+    }
+  const float cut = hi - clip_top * (hi - lo);
+  std::vector<std::size_t> keep;
+  for (std::size_t i = 0; i < ctx.cloud.size (); ++i)
+    if (clip_top <= 0.f || ctx.cloud.positions[i].z () <= cut)
+      keep.push_back (i);
+  return keep;
+}
+
+template <typename T>
+std::vector<T>
+pick (const std::vector<T>& v, const std::vector<std::size_t>& idx)
+{
+  std::vector<T> out;
+  out.reserve (idx.size ());
+  for (std::size_t i : idx)
+    out.push_back (v[i]);
+  return out;
+}
+
+std::vector<viz::Color>
+classColors (const std::vector<int>& labels)
+{
+  std::vector<viz::Color> c (labels.size ());
+  for (std::size_t i = 0; i < labels.size (); ++i)
+    c[i] = labels[i] < 0 ? viz::Color{{40, 40, 40}} : viz::classColor (labels[i]);
+  return c;
+}
+
+/** The views figure: for a few training views, input | rendered RGB | depth | feature PCA. */
+void
+viewsFigure (const OutputContext& ctx, const std::string& file)
+{
+  const PosedImageSet& images = *ctx.images;
+  const int n = int (images.size ());
+  const int shown = std::min (3, n);
+  std::vector<ImageRGB8> tiles;
+  std::vector<std::string> captions;
+  for (int k = 0; k < shown; ++k) {
+    const std::size_t i = std::size_t ((k * 2 + 1) * n / (2 * shown));
+    const auto& fr = images.frame (i);
+    const LanguageField::View v = ctx.field->render (fr.camera, fr.c2w, true);
+    tiles.push_back (images.loadRGB (i));
+    tiles.push_back (viz::imageFromFloatRGB (v.rgb.data (), v.width, v.height));
+    tiles.push_back (viz::depthImage (v.depth.data (), v.width, v.height));
+    tiles.push_back (viz::featurePCAImage (v.features.data (), v.width, v.height, ctx.field->info ().dim));
+    const std::string id = "view " + std::to_string (i);
+    captions.insert (captions.end (), {id + " input", "rendered RGB", "rendered depth", "language PCA"});
+  }
+  writePNG (file, viz::composeGrid (tiles, 4, captions));
+}
+} // namespace
+
+json
+writeRenders (const OutputContext& ctx, std::ostream& log)
+{
+  const fs::path dir = fs::path (ctx.options.out_dir) / OutputLayout::kRenders;
+  fs::create_directories (dir);
+  json out = json::object ();
+  auto rel = [] (const std::string& name) { return std::string (OutputLayout::kRenders) + "/" + name; };
+
+  if (ctx.field) { // no display needed
+    viewsFigure (ctx, (dir / "views.png").string ());
+    out["views: input, rendered RGB, depth, language features (PCA)"] = rel ("views.png");
+  }
+
+  viz::HeadlessDisplay display;
+  if (!display.available ()) {
+    log << "[renders] 3D pictures skipped: " << display.problem () << "\n";
+    return out;
+  }
+  const std::vector<std::size_t> shown = shownPoints (ctx);
+  const std::vector<Eigen::Vector3f> pts = pick (ctx.cloud.positions, shown);
+  const std::vector<int> labels = pick (ctx.labels, shown);
+  viz::RenderOptions ro;
+  ro.width = 1200;
+  ro.height = 900;
+  ro.point_size = ctx.cloud.size () > 200000 ? 2.f : 3.f;
+  const std::string suffix = ctx.options.features == "simulated" ? " (simulated features)" : "";
+
+  ro.title = "SPNeRF labels" + suffix;
+  if (ctx.options.method != Method::SPNeRF)
+    ro.title = methodName (ctx.options.method) + " labels" + suffix;
+  viz::renderPointCloudPNG (pts, classColors (labels), viz::classLegend (labels, ctx.class_names), ro,
+                            (dir / "labels.png").string ());
+  out["labels"] = rel ("labels.png");
+
+  std::vector<viz::Color> spc (ctx.superpoints.size ());
+  int nsp = 0;
+  for (std::size_t i = 0; i < spc.size (); ++i) {
+    spc[i] = ctx.superpoints[i] < 0 ? viz::Color{{40, 40, 40}} : viz::superpointColor (ctx.superpoints[i]);
+    nsp = std::max (nsp, ctx.superpoints[i] + 1);
+  }
+  ro.title = std::to_string (nsp) + " superpoints";
+  viz::renderPointCloudPNG (pts, pick (spc, shown), {}, ro, (dir / "superpoints.png").string ());
+  out["superpoints"] = rel ("superpoints.png");
+
+  if (!ctx.gt.empty ()) {
+    viz::RenderOptions so = ro;
+    so.width = 800;
+    so.height = 640;
+    so.title.clear ();
+    const std::vector<int> gt = pick (ctx.gt, shown);
+    std::vector<int> both = gt;
+    both.insert (both.end (), labels.begin (), labels.end ());
+    viz::renderSideBySidePNG (pts, classColors (gt), classColors (labels), "ground truth",
+                              "prediction" + suffix, viz::classLegend (both, ctx.class_names), so,
+                              (dir / "gt_vs_prediction.png").string ());
+    out["ground truth vs prediction"] = rel ("gt_vs_prediction.png");
+  }
+
+  if (ctx.relevancy.rows () == Eigen::Index (ctx.cloud.size ()) && ctx.relevancy.cols () > 0) {
+    const int q = pictureQuery (ctx);
+    std::vector<float> v (shown.size ());
+    for (std::size_t k = 0; k < v.size (); ++k)
+      v[k] = ctx.relevancy (Eigen::Index (shown[k]), q);
+    const auto mm = std::minmax_element (v.begin (), v.end ());
+    ro.title = "relevancy of \"" + ctx.class_names[std::size_t (q)] + "\"" + suffix;
+    viz::renderHeatmapPNG (pts, v, *mm.first, std::max (*mm.second, *mm.first + 1e-6f), "relevancy", ro,
+                           (dir / "relevancy.png").string ());
+    out["relevancy of \"" + ctx.class_names[std::size_t (q)] + "\""] = rel ("relevancy.png");
+  }
+
+  if (ctx.curve.is_array () && ctx.curve.size () >= 2) {
+    viz::Curve psnr{"PSNR (dB)", {}, {}};
+    viz::Curve rgb{"L_rgb", {}, {}}, lang{"L_lang", {}, {}}, cons{"L_c_batch", {}, {}};
+    for (const auto& e : ctx.curve) {
+      const double s = e.value ("step", 0.0);
+      psnr.xs.push_back (s);
+      psnr.ys.push_back (e.value ("psnr", 0.0));
+      auto add = [&] (viz::Curve& c, const char* key) {
+        const double y = e.value (key, 0.0);
+        if (y > 0) {
+          c.xs.push_back (s);
+          c.ys.push_back (y);
+        }
+      };
+      add (rgb, "loss_rgb");
+      add (lang, "loss_language");
+      add (cons, "loss_consistency");
+    }
+    viz::PlotOptions po;
+    po.title = "radiance field PSNR on training rays";
+    viz::plotCurvesPNG ({psnr}, "step", "PSNR (dB)", po, (dir / "training_psnr.png").string ());
+    std::vector<viz::Curve> losses;
+    for (auto* c : {&rgb, &lang, &cons})
+      if (c->xs.size () >= 2)
+        losses.push_back (*c);
+    po.title = "training losses";
+    po.log_y = true;
+    if (!losses.empty ())
+      viz::plotCurvesPNG (losses, "step", "loss", po, (dir / "training_losses.png").string ());
+    out["training PSNR"] = rel ("training_psnr.png");
+    if (!losses.empty ())
+      out["training losses"] = rel ("training_losses.png");
+  }
+  if (display.started ())
+    log << "[renders] pictures rendered offscreen on a private Xvfb display\n";
+  return out;
+}
+
+} // namespace pipeline
+} // namespace spnerf
+} // namespace pcl

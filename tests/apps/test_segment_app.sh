@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# pcl_spnerf_segment end to end on a small demo scene: every output, the evaluation, stages
+# skipped on a rerun, the output-folder lock, bad input (exit 2, no outputs), a baseline, and
+# pcl_spnerf_query on the result.
+set -u
+: "${BIN:?}" "${DATA:?}" "${SRC:?}"
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/spnerf_segment.XXXXXX")
+trap 'rm -rf "$WORK"' EXIT
+fail=0
+ok () { echo "ok: $1"; }
+bad () { echo "FAIL: $1"; fail=1; }
+CFG="$DATA/configs/tiny_demo.json"
+RUN=("$BIN/pcl_spnerf_segment" --demo "$WORK/d" --views 12 --points 8000 --config "$CFG" --threads 2)
+
+if "${RUN[@]}" > "$WORK/log1.txt" 2>&1; then ok "demo run"; else bad "demo run: $(tail -5 "$WORK/log1.txt")"; fi
+for f in labels.txt labeled.ply superpoints.ply field.bin embeddings.bin text_embeddings.bin classes.txt report.json report.md \
+         renders/views.png renders/labels.png renders/superpoints.png renders/gt_vs_prediction.png renders/relevancy.png \
+         renders/training_psnr.png; do
+  [ -s "$WORK/d/$f" ] && ok "$f" || bad "missing $f"
+done
+[ "$(wc -l < "$WORK/d/labels.txt")" -eq 8000 ] && ok "one label per point" || bad "labels.txt line count"
+grep -q "mean" "$WORK/log1.txt" && grep -q "SIMULATED" "$WORK/log1.txt" && ok "per-class table printed, marked simulated" \
+  || bad "table"
+python3 - "$WORK/d/report.json" <<'PY' && ok "report.json" || bad "report.json"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["simulated"] is True and r["method"] == "spnerf", r["method"]
+assert 0.0 <= r["metrics"]["miou"] <= 1.0 and len(r["metrics"]["per_class"]) == 14
+assert r["peak_memory_mib"] > 0 and r["seconds_total"] > 0
+for s in ("load", "superpoints", "train", "embeddings", "merge", "outputs"):
+    assert s in r["stages"], s
+assert r["stages"]["train"]["skipped"] is False
+PY
+grep -q "Simulated features" "$WORK/d/report.md" && grep -q "renders/labels.png" "$WORK/d/report.md" && ok "report.md" || bad "report.md"
+# The labeled PLY carries the labels of labels.txt.
+python3 - "$WORK/d/labeled.ply" "$WORK/d/labels.txt" <<'PY' && ok "labeled.ply labels = labels.txt" || bad "labeled.ply"
+import sys, struct
+data = open(sys.argv[1], "rb").read()
+head, body = data.split(b"end_header\n", 1)
+props = [l.split()[-1].decode() for l in head.splitlines() if l.startswith(b"property")]
+types = [l.split()[1].decode() for l in head.splitlines() if l.startswith(b"property")]
+n = int([l for l in head.splitlines() if l.startswith(b"element vertex")][0].split()[-1])
+fmt = "<" + "".join({"float": "f", "uchar": "B", "int": "i"}[t] for t in types)
+size = struct.calcsize(fmt)
+li = props.index("label")
+labels = [struct.unpack_from(fmt, body, i * size)[li] for i in range(n)]
+ref = [int(x) for x in open(sys.argv[2]).read().split()]
+assert labels == ref, "differ"
+PY
+
+# Rerun: every stage is up to date, same labels.
+cp "$WORK/d/labels.txt" "$WORK/labels_first.txt"
+"${RUN[@]}" > "$WORK/log2.txt" 2>&1 || bad "rerun failed: $(tail -3 "$WORK/log2.txt")"
+grep -q "\[superpoints\] up to date" "$WORK/log2.txt" && grep -q "\[train\] up to date" "$WORK/log2.txt" \
+  && ok "rerun skips finished stages" || bad "rerun did not skip: $(head -8 "$WORK/log2.txt")"
+cmp -s "$WORK/d/labels.txt" "$WORK/labels_first.txt" && ok "rerun gives the same labels" || bad "rerun labels differ"
+
+# A second run on the same folder while one holds it is refused.
+if command -v flock > /dev/null; then
+  flock -n "$WORK/d/.lock" -c "\"$BIN/pcl_spnerf_segment\" --demo \"$WORK/d\" --views 12 --points 8000 --config \"$CFG\" > \"$WORK/log3.txt\" 2>&1; echo \$? > \"$WORK/rc3\""
+  [ "$(cat "$WORK/rc3")" = 2 ] && grep -q "another run is using this output folder" "$WORK/log3.txt" && ok "lock refuses a second run" \
+    || bad "lock: rc $(cat "$WORK/rc3") $(cat "$WORK/log3.txt")"
+else bad "flock(1) missing"; fi
+
+# The viewer reads the folder (offscreen snapshot under a private X server).
+if "$SRC/tests/tools/with_display.sh" "$BIN/pcl_spnerf_view" "$WORK/d" --snapshot "$WORK/view.png" --mode superpoints \
+     > "$WORK/v.txt" 2>&1 && [ -s "$WORK/view.png" ]; then ok "pcl_spnerf_view snapshot of the output folder"
+else bad "pcl_spnerf_view: $(tail -3 "$WORK/v.txt")"; fi
+
+# Query the processed scene.
+"$BIN/pcl_spnerf_query" "$WORK/d" sofa --out "$WORK/q.ply" --threshold 0.4 > "$WORK/q.txt" 2>&1 && [ -s "$WORK/q.ply" ] \
+  && grep -q "query" "$WORK/q.txt" && ok "query a class" || bad "query: $(cat "$WORK/q.txt")"
+"$BIN/pcl_spnerf_query" "$WORK/d" "a red chair" --out "$WORK/q2.ply" > /dev/null 2> "$WORK/q2.txt"
+rc=$?
+[ $rc -eq 2 ] && [ ! -e "$WORK/q2.ply" ] && grep -q "SIMULATED" "$WORK/q2.txt" && ok "free text on a simulated run → exit 2" \
+  || bad "free text query (rc=$rc)"
+
+# A baseline on the same scene (no training needed for fusion2d).
+"$BIN/pcl_spnerf_segment" "$WORK/d/scene" --format synthetic --features simulated --method fusion2d --out "$WORK/f" \
+  --config "$CFG" --no-renders > "$WORK/log4.txt" 2>&1 && python3 -c "
+import json,sys; r=json.load(open(sys.argv[1])); assert r['method']=='fusion2d' and 0<=r['metrics']['miou']<=1" "$WORK/f/report.json" \
+  && [ ! -e "$WORK/f/field.bin" ] && ok "fusion2d baseline" || bad "fusion2d: $(tail -3 "$WORK/log4.txt")"
+
+# Bad input: exit 2, a message naming the problem, no outputs.
+"$BIN/pcl_spnerf_segment" "$WORK/nope" --format replica --out "$WORK/b1" > /dev/null 2> "$WORK/e1.txt"
+rc=$?; [ $rc -eq 2 ] && [ ! -e "$WORK/b1/labels.txt" ] && ok "missing scene → exit 2" || bad "missing scene (rc=$rc)"
+echo '{"train": {' > "$WORK/bad.json"
+"$BIN/pcl_spnerf_segment" "$WORK/d/scene" --format synthetic --features simulated --out "$WORK/b2" --config "$WORK/bad.json" \
+  > /dev/null 2> "$WORK/e2.txt"
+rc=$?; [ $rc -eq 2 ] && grep -q "bad.json" "$WORK/e2.txt" && [ ! -e "$WORK/b2/labels.txt" ] && ok "bad config JSON → exit 2" \
+  || bad "bad config (rc=$rc: $(cat "$WORK/e2.txt"))"
+"$BIN/pcl_spnerf_segment" "$WORK/d/scene" --format synthetic --features pyramid --out "$WORK/b3" > /dev/null 2> "$WORK/e3.txt"
+rc=$?; [ $rc -eq 2 ] && grep -q "clip-weights" "$WORK/e3.txt" && [ ! -e "$WORK/b3/labels.txt" ] && ok "CLIP features without weights → exit 2" \
+  || bad "no weights (rc=$rc: $(cat "$WORK/e3.txt"))"
+"$BIN/pcl_spnerf_segment" "$WORK/d/scene" --format synthetic --method nope --out "$WORK/b4" > /dev/null 2>&1
+[ $? -eq 2 ] && ok "unknown --method → exit 2" || bad "unknown method"
+"$BIN/pcl_spnerf_segment" --demo "$WORK/b5" --max-memory 1 --config "$CFG" --views 12 --points 8000 > /dev/null 2> "$WORK/e5.txt"
+rc=$?; [ $rc -eq 2 ] && grep -q "MiB" "$WORK/e5.txt" && [ ! -e "$WORK/b5/labels.txt" ] && ok "--max-memory refuses with the estimate" \
+  || bad "--max-memory (rc=$rc: $(cat "$WORK/e5.txt"))"
+"$BIN/pcl_spnerf_segment" -h > "$WORK/h.txt" 2>&1 && grep -q -- "--method" "$WORK/h.txt" && ok "-h" || bad "-h"
+[ $fail -eq 0 ] && echo "all segment app checks passed" || exit 1

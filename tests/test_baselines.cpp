@@ -1,0 +1,722 @@
+// The Table 1 baselines (merging/baselines.h): fusion2d on hand-made two-plane scenes with a
+// stub extractor (left/right halves, occlusion in depth-image and z-buffer modes, unseen
+// points), render-project against a naive per-point reference, pointwise against relevancy()
+// of embed() rows, and fusion2d end to end on a small generated demo scene.
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/eval/metrics.h>
+#include <pcl/spnerf/features/simulated_extractor.h>
+#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/language/language_trainer.h>
+#include <pcl/spnerf/merging/baselines.h>
+
+#include "util/language_test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <random>
+
+using namespace pcl::spnerf;
+using baselines::BaselineResult;
+using merging::EmbeddingMatrix;
+
+namespace
+{
+constexpr int kW = 64, kH = 48;
+constexpr int kD = 8;
+
+PinholeCamera
+camera ()
+{
+  PinholeCamera c;
+  c.width = kW;
+  c.height = kH;
+  c.fx = c.fy = 40.f;
+  c.cx = (kW - 1) * 0.5f;
+  c.cy = (kH - 1) * 0.5f;
+  return c;
+}
+
+Pose
+poseAt (const Eigen::Vector3f& t, float yaw_deg = 0.f)
+{
+  Pose p = Pose::Identity ();
+  p.topLeftCorner<3, 3> () = Eigen::AngleAxisf (yaw_deg * float (M_PI) / 180.f, Eigen::Vector3f::UnitY ()).toRotationMatrix ();
+  p.topRightCorner<3, 1> () = t;
+  return p;
+}
+
+// Two square planes facing the cameras: front z = 2, |x|,|y| ≤ 0.6; back z = 4, |x|,|y| ≤ 3.
+struct Plane
+{
+  float z, half;
+};
+const Plane kPlanes[2] = {{2.f, 0.6f}, {4.f, 3.f}};
+
+/** Depth along the optical axis of the first plane hit through pixel (u, v), 0 for none. */
+float
+analyticDepth (const PinholeCamera& cam, const Pose& c2w, float u, float v)
+{
+  const Eigen::Vector3f dw = c2w.topLeftCorner<3, 3> () * cam.direction (u, v);
+  const Eigen::Vector3f o = c2w.topRightCorner<3, 1> ();
+  float best = 0.f;
+  for (const Plane& pl : kPlanes) {
+    if (std::abs (dw.z ()) < 1e-9f)
+      continue;
+    const float t = (pl.z - o.z ()) / dw.z (); // = depth, the camera-frame direction has z = 1
+    if (t <= 0.f)
+      continue;
+    const Eigen::Vector3f h = o + t * dw;
+    if (std::abs (h.x ()) <= pl.half && std::abs (h.y ()) <= pl.half && (best == 0.f || t < best))
+      best = t;
+  }
+  return best;
+}
+
+DepthImage
+depthImage (const PinholeCamera& cam, const Pose& c2w)
+{
+  DepthImage d (cam.width, cam.height, 0.f);
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x)
+      d.at (x, y) = analyticDepth (cam, c2w, float (x), float (y));
+  return d;
+}
+
+/** The cloud: both planes sampled on grids (front 0.02 m, back 0.05 m), offset by a quarter
+  * step so no point sits on a pixel boundary, plus one point far outside every view. */
+std::vector<Eigen::Vector3f>
+twoPlaneCloud ()
+{
+  std::vector<Eigen::Vector3f> pts;
+  for (const Plane& pl : kPlanes) {
+    const float step = pl.z < 3.f ? 0.02f : 0.05f;
+    const int n = int (std::lround (2.f * pl.half / step));
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        pts.emplace_back (-pl.half + (float (i) + 0.25f) * step, -pl.half + (float (j) + 0.3f) * step, pl.z);
+  }
+  pts.emplace_back (100.f, 0.f, 4.f);
+  return pts;
+}
+
+Eigen::RowVectorXf
+basis (int k)
+{
+  Eigen::RowVectorXf e = Eigen::RowVectorXf::Zero (kD);
+  e[k] = 1.f;
+  return e;
+}
+
+/** Class A = e0, class B = e1; negatives e2, e3 (orthogonal to both). */
+EmbeddingMatrix
+queriesAB ()
+{
+  EmbeddingMatrix q (2, kD);
+  q.row (0) = basis (0);
+  q.row (1) = basis (1);
+  return q;
+}
+EmbeddingMatrix
+negativesStub ()
+{
+  EmbeddingMatrix n (2, kD);
+  n.row (0) = basis (2);
+  n.row (1) = basis (3);
+  return n;
+}
+
+/** Stub features: which basis vector pixel (u, v) of frame i holds. */
+using Chooser = std::function<int (std::size_t frame, float u, float v)>;
+
+class StubFeatures : public ImageFeatures
+{
+public:
+  StubFeatures (Chooser c, std::size_t frame) : choose_ (std::move (c)), frame_ (frame) {}
+  int dim () const override { return kD; }
+  const std::vector<float>& scales () const override { return scales_; }
+  void
+  lookup (float u, float v, float, float* out) const override
+  {
+    const Eigen::RowVectorXf e = basis (choose_ (frame_, u, v));
+    for (int d = 0; d < kD; ++d)
+      out[d] = e[d];
+  }
+
+private:
+  Chooser choose_;
+  std::size_t frame_;
+  std::vector<float> scales_{0.1f, 0.3f};
+};
+
+class StubExtractor : public FeatureExtractor
+{
+public:
+  explicit StubExtractor (Chooser c) : choose_ (std::move (c)) {}
+  std::string identity () const override { return "stub"; }
+  int dim () const override { return kD; }
+  std::vector<float> scales () const override { return {0.1f, 0.3f}; }
+  ImageFeatures::ConstPtr
+  extract (const PosedImageSet&, std::size_t i) const override
+  {
+    return std::make_shared<StubFeatures> (choose_, i);
+  }
+
+private:
+  Chooser choose_;
+};
+
+PosedImageSet
+views (const std::vector<Pose>& poses, bool with_depth)
+{
+  PosedImageSet set;
+  for (std::size_t i = 0; i < poses.size (); ++i) {
+    Frame f;
+    f.camera = camera ();
+    f.c2w = poses[i];
+    f.name = "v" + std::to_string (i);
+    if (with_depth)
+      f.depth = std::make_shared<DepthImage> (depthImage (f.camera, f.c2w));
+    set.add (f);
+  }
+  return set;
+}
+
+/** Relevancy row of a single feature, through relevancy(). */
+Eigen::RowVectorXf
+relevancyOf (const Eigen::RowVectorXf& f, const EmbeddingMatrix& q, const EmbeddingMatrix& n)
+{
+  EmbeddingMatrix m (1, f.size ());
+  m.row (0) = f;
+  return merging::relevancy (m, q, n, 10.f, true).row (0);
+}
+
+struct ModeCase
+{
+  const char* name;
+  bool with_depth;
+  baselines::Visibility vis;
+};
+const ModeCase kModes[] = {{"depth image", true, baselines::Visibility::DepthImage},
+                           {"auto (depth)", true, baselines::Visibility::Auto},
+                           {"z-buffer", false, baselines::Visibility::ZBuffer},
+                           {"auto (z-buffer)", false, baselines::Visibility::Auto}};
+} // namespace
+
+// ---------------------------------------------------------------------------------------
+// fusion2d on hand-made scenes
+// ---------------------------------------------------------------------------------------
+
+TEST (baselines, Fusion2DLeftRightHalvesAndOcclusion)
+{
+  const auto pts = twoPlaneCloud ();
+  // Frame 0 at the origin: class A on the left half of the image, class B on the right.
+  StubExtractor ex ([] (std::size_t, float u, float) { return u < kW * 0.5f ? 0 : 1; });
+  for (const ModeCase& m : kModes) {
+    SCOPED_TRACE (m.name);
+    const PosedImageSet set = views ({poseAt ({0, 0, 0})}, m.with_depth);
+    baselines::Fusion2DParams p;
+    p.visibility = m.vis;
+    const BaselineResult r = baselines::fusion2d (pts, set, ex, queriesAB (), negativesStub (), p);
+    ASSERT_EQ (r.labels.size (), pts.size ());
+    ASSERT_EQ (r.relevancy.rows (), Eigen::Index (pts.size ()));
+    ASSERT_EQ (r.relevancy.cols (), 2);
+    int front_checked = 0, hidden_checked = 0, back_visible = 0;
+    for (std::size_t i = 0; i < pts.size (); ++i) {
+      const Eigen::Vector3f& x = pts[i];
+      if (x.z () < 3.f) { // front plane: fully visible, left → A, right → B
+        if (std::abs (x.x ()) < 0.05f)
+          continue;
+        ASSERT_EQ (r.views[i], 1) << i;
+        ASSERT_EQ (r.labels[i], x.x () < 0.f ? 0 : 1) << i;
+        ++front_checked;
+      }
+      else if (x.x () > 50.f) { // outside every view
+        EXPECT_EQ (r.labels[i], -1);
+        EXPECT_EQ (r.views[i], 0);
+        EXPECT_EQ (r.relevancy.row (Eigen::Index (i)).squaredNorm (), 0.f);
+      }
+      else if (std::abs (x.x ()) < 1.1f && std::abs (x.y ()) < 1.1f) { // in the front plane's shadow
+        ASSERT_EQ (r.views[i], 0) << i << " (" << x.transpose () << ") received features through the front plane";
+        ASSERT_EQ (r.labels[i], -1);
+        ++hidden_checked;
+      }
+      else if (std::abs (x.x ()) > 1.4f && std::abs (x.y ()) > 1.4f && std::abs (x.y ()) < 2.3f) {
+        ASSERT_EQ (r.views[i], 1) << i;
+        ASSERT_EQ (r.labels[i], x.x () < 0.f ? 0 : 1) << i;
+        ++back_visible;
+      }
+    }
+    EXPECT_GT (front_checked, 3000);
+    EXPECT_GT (hidden_checked, 1500);
+    EXPECT_GT (back_visible, 500);
+  }
+}
+
+TEST (baselines, Fusion2DOccludedPointGetsOnlyTheViewThatSeesIt)
+{
+  const auto pts0 = twoPlaneCloud ();
+  // Frame 0 (origin) holds class A everywhere, frame 1 (between the planes, at x = 1.5) class B.
+  StubExtractor ex ([] (std::size_t frame, float, float) { return frame == 0 ? 0 : 1; });
+  std::vector<Eigen::Vector3f> pts = pts0;
+  const std::size_t hidden = pts.size ();      // behind the front plane in frame 0, seen by frame 1
+  pts.emplace_back (1.0f, 0.013f, 4.f);
+  const std::size_t both = pts.size ();        // seen by both
+  pts.emplace_back (2.0f, 0.013f, 4.f);
+  const std::size_t front = pts.size ();       // front plane: behind frame 1's camera
+  pts.emplace_back (0.31f, 0.29f, 2.f);
+  const std::size_t far = pts0.size () - 1;    // the far point
+  const Eigen::RowVectorXf rA = relevancyOf (basis (0), queriesAB (), negativesStub ());
+  const Eigen::RowVectorXf rB = relevancyOf (basis (1), queriesAB (), negativesStub ());
+  for (const ModeCase& m : kModes) {
+    SCOPED_TRACE (m.name);
+    const PosedImageSet set = views ({poseAt ({0, 0, 0}), poseAt ({1.5f, 0, 3})}, m.with_depth);
+    baselines::Fusion2DParams p;
+    p.visibility = m.vis;
+    const BaselineResult r = baselines::fusion2d (pts, set, ex, queriesAB (), negativesStub (), p);
+    EXPECT_EQ (r.views[hidden], 1);
+    EXPECT_EQ (r.labels[hidden], 1);
+    EXPECT_TRUE (r.relevancy.row (Eigen::Index (hidden)).isApprox (rB, 1e-6f)) << r.relevancy.row (Eigen::Index (hidden));
+    EXPECT_EQ (r.views[both], 2);
+    EXPECT_TRUE (r.relevancy.row (Eigen::Index (both)).isApprox (relevancyOf (basis (0) + basis (1), queriesAB (), negativesStub ()), 1e-6f));
+    EXPECT_EQ (r.views[front], 1);
+    EXPECT_EQ (r.labels[front], 0);
+    EXPECT_TRUE (r.relevancy.row (Eigen::Index (front)).isApprox (rA, 1e-6f));
+    EXPECT_EQ (r.views[far], 0);
+    EXPECT_EQ (r.labels[far], -1);
+  }
+}
+
+TEST (baselines, Fusion2DBadInput)
+{
+  const auto pts = twoPlaneCloud ();
+  StubExtractor ex ([] (std::size_t, float, float) { return 0; });
+  baselines::Fusion2DParams p;
+  p.visibility = baselines::Visibility::DepthImage;
+  EXPECT_THROW (baselines::fusion2d (pts, views ({poseAt ({0, 0, 0})}, false), ex, queriesAB (), negativesStub (), p),
+                InputError);
+  EXPECT_THROW (baselines::fusion2d (pts, views ({poseAt ({0, 0, 0})}, true), ex, EmbeddingMatrix (2, 5),
+                                     negativesStub (), baselines::Fusion2DParams ()),
+                InputError);
+  // No views: nothing is labelled.
+  const BaselineResult r = baselines::fusion2d (pts, PosedImageSet (), ex, queriesAB (), negativesStub (), {});
+  for (int l : r.labels)
+    ASSERT_EQ (l, -1);
+}
+
+TEST (baselines, LabelsForEvaluation)
+{
+  const std::vector<int> labels{0, -1, 2, -1, -1};
+  const std::vector<int> gt{0, 1, 2, 2, -1};
+  EXPECT_EQ (baselines::labelsForEvaluation (labels, gt, 3), (std::vector<int>{0, 2, 2, 0, 0}));
+  EXPECT_EQ (baselines::labelsForEvaluation (labels, gt, 3, baselines::Unlabelled::AsNoFeature),
+             (std::vector<int>{0, 256, 2, 256, 256}));
+  // AsWrong: every unlabelled point with a real class is an error in the matrix.
+  eval::ConfusionMatrix cm (3);
+  cm.setIgnoreLabels ({-1});
+  cm.add (gt, baselines::labelsForEvaluation (labels, gt, 3));
+  EXPECT_EQ (cm.at (1, 2), 1);
+  EXPECT_EQ (cm.at (2, 0), 1);
+  EXPECT_THROW (cm.add (gt, labels), InputError); // −1 itself is rejected by the matrix
+}
+
+// ---------------------------------------------------------------------------------------
+// render-project against a naive reference
+// ---------------------------------------------------------------------------------------
+
+namespace
+{
+/** A stub renderer: the two planes' analytic depth and a pseudo-random unit feature per pixel. */
+LanguageField::View
+stubRender (const PinholeCamera& cam, const Pose& c2w, std::vector<PinholeCamera>* seen)
+{
+  if (seen)
+    seen->push_back (cam);
+  LanguageField::View v;
+  v.width = cam.width;
+  v.height = cam.height;
+  const std::size_t P = std::size_t (cam.width) * cam.height;
+  v.depth.assign (P, 0.f);
+  v.opacity.assign (P, 1.f);
+  v.rgb.assign (3 * P, 0.f);
+  v.features.assign (P * kD, 0.f);
+  std::mt19937 rng (unsigned (P) + unsigned (std::lround (c2w (0, 3) * 1000.f)));
+  std::normal_distribution<float> g;
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x) {
+      const std::size_t p = std::size_t (y) * cam.width + x;
+      v.depth[p] = analyticDepth (cam, c2w, float (x), float (y));
+      Eigen::VectorXf f (kD);
+      for (int d = 0; d < kD; ++d)
+        f[d] = g (rng);
+      f.normalize ();
+      for (int d = 0; d < kD; ++d)
+        v.features[p * kD + std::size_t (d)] = f[d];
+    }
+  return v;
+}
+} // namespace
+
+TEST (baselines, RenderProjectMatchesNaiveReference)
+{
+  const std::vector<Pose> poses{poseAt ({0.1f, -0.05f, 0}, 8.f), poseAt ({1.5f, 0, 3}), poseAt ({-0.4f, 0.2f, 0.3f}, -12.f)};
+  const PosedImageSet set = views (poses, false);
+  // Points: on the surfaces seen by view 0 (back-projected random sub-pixel positions, jittered
+  // in depth), and random points in the room (most fail the depth test).
+  std::mt19937 rng (3);
+  std::uniform_real_distribution<float> uni (0.f, 1.f);
+  std::vector<Eigen::Vector3f> pts;
+  const PinholeCamera cam = camera ();
+  for (int i = 0; i < 1500; ++i) {
+    const float u = uni (rng) * (kW - 1), v = uni (rng) * (kH - 1);
+    const float z = analyticDepth (cam, poses[0], u, v);
+    if (z <= 0.f)
+      continue;
+    const Eigen::Vector3f pc = cam.backproject (u, v, z + 0.04f * (uni (rng) - 0.5f));
+    pts.push_back (poses[0].topLeftCorner<3, 3> () * pc + poses[0].topRightCorner<3, 1> ());
+  }
+  for (int i = 0; i < 500; ++i)
+    pts.emplace_back (6.f * uni (rng) - 3.f, 4.f * uni (rng) - 2.f, 5.f * uni (rng));
+
+  EmbeddingMatrix q (3, kD), n (2, kD);
+  std::normal_distribution<float> g;
+  for (int r = 0; r < 3; ++r)
+    for (int d = 0; d < kD; ++d)
+      q (r, d) = g (rng);
+  for (int r = 0; r < 2; ++r)
+    for (int d = 0; d < kD; ++d)
+      n (r, d) = g (rng);
+
+  baselines::RenderProjectParams p;
+  p.view_stride = 2;
+  p.resolution = 0.5f;
+  std::vector<PinholeCamera> seen;
+  const BaselineResult r = baselines::renderProject (
+      pts, set, [&] (const PinholeCamera& c, const Pose& T) { return stubRender (c, T, &seen); }, q, n, p);
+  ASSERT_EQ (seen.size (), 2u); // views 0 and 2
+  EXPECT_EQ (seen[0].width, kW / 2);
+  EXPECT_EQ (seen[0].height, kH / 2);
+
+  // The naive reference: by hand, per view, per point, in double precision.
+  const std::size_t N = pts.size ();
+  Eigen::MatrixXd sum = Eigen::MatrixXd::Zero (Eigen::Index (N), 3);
+  ASSERT_EQ (r.views.size (), N);
+  std::vector<int> count (r.views);
+  std::fill (count.begin (), count.end (), 0);
+  Eigen::MatrixXd qn = q.cast<double> (), nn = n.cast<double> ();
+  qn.rowwise ().normalize ();
+  nn.rowwise ().normalize ();
+  for (std::size_t vi = 0; vi < poses.size (); vi += 2) {
+    const PinholeCamera c = cam.scaled (kW / 2, kH / 2);
+    const LanguageField::View view = stubRender (c, poses[vi], nullptr);
+    const Eigen::Matrix4d w2c = poses[vi].cast<double> ().inverse ();
+    for (std::size_t i = 0; i < N; ++i) {
+      const Eigen::Vector4d X = w2c * pts[i].cast<double> ().homogeneous ();
+      if (X.z () <= 0)
+        continue;
+      const double u = c.fx * X.x () / X.z () + c.cx, v = c.fy * X.y () / X.z () + c.cy;
+      const int px = int (std::floor (u + 0.5)), py = int (std::floor (v + 0.5));
+      if (px < 0 || py < 0 || px >= c.width || py >= c.height)
+        continue;
+      const double d = view.depth[std::size_t (py) * c.width + px];
+      if (!(d > 0) || std::abs (X.z () - d) >= p.depth_tol_abs + p.depth_tol_rel * d)
+        continue;
+      Eigen::VectorXd f (kD);
+      for (int k = 0; k < kD; ++k)
+        f[k] = view.features[(std::size_t (py) * c.width + px) * kD + std::size_t (k)];
+      f.normalize ();
+      for (int cl = 0; cl < 3; ++cl) {
+        double rel = 1.0;
+        for (int k = 0; k < 2; ++k)
+          rel = std::min (rel, 1.0 / (1.0 + std::exp (10.0 * (f.dot (nn.row (k)) - f.dot (qn.row (cl))))));
+        sum (Eigen::Index (i), cl) += rel;
+      }
+      ++count[i];
+    }
+  }
+  int kept = 0, both = 0;
+  for (std::size_t i = 0; i < N; ++i) {
+    ASSERT_EQ (r.views[i], count[i]) << "point " << i;
+    if (count[i] == 0) {
+      EXPECT_EQ (r.labels[i], -1);
+      continue;
+    }
+    ++kept;
+    both += count[i] == 2;
+    Eigen::Index arg;
+    const Eigen::RowVectorXd ref = sum.row (Eigen::Index (i)) / double (count[i]);
+    ref.maxCoeff (&arg);
+    for (int cl = 0; cl < 3; ++cl)
+      ASSERT_NEAR (r.relevancy (Eigen::Index (i), cl), ref[cl], 1e-5) << i;
+    EXPECT_EQ (r.labels[i], int (arg));
+  }
+  EXPECT_GT (kept, 1000);
+  EXPECT_GT (both, 100);
+  std::printf ("render-project reference: %zu points, %d kept, %d seen by both views\n", N, kept, both);
+}
+
+// ---------------------------------------------------------------------------------------
+// pointwise
+// ---------------------------------------------------------------------------------------
+
+TEST (baselines, PointwiseEqualsRelevancyOfEmbedRows)
+{
+  std::mt19937 rng (5);
+  std::uniform_real_distribution<float> uni (-1.f, 1.f);
+  std::vector<Eigen::Vector3f> pts (50);
+  for (auto& x : pts)
+    x = Eigen::Vector3f (uni (rng), uni (rng), uni (rng));
+  // A deterministic stub field with rows of any norm.
+  merging::EmbedFunction embed = [] (const std::vector<Eigen::Vector3f>& p, float s) {
+    EmbeddingMatrix m (Eigen::Index (p.size ()), kD);
+    for (std::size_t i = 0; i < p.size (); ++i)
+      for (int d = 0; d < kD; ++d)
+        m (Eigen::Index (i), d) = (1.f + float (d)) * std::sin (p[i].dot (Eigen::Vector3f (float (d), 1.f - float (d), 0.5f * float (d))) + 3.f * s * d);
+    return m;
+  };
+  EmbeddingMatrix q (3, kD), n (2, kD);
+  for (int r = 0; r < 3; ++r)
+    for (int d = 0; d < kD; ++d)
+      q (r, d) = uni (rng);
+  for (int r = 0; r < 2; ++r)
+    for (int d = 0; d < kD; ++d)
+      n (r, d) = uni (rng);
+  const std::vector<float> scales{0.1f, 0.3f, 0.7f};
+  std::vector<Eigen::MatrixXf> R;
+  for (float s : scales)
+    R.push_back (merging::relevancy (embed (pts, s), q, n, 10.f, true));
+
+  baselines::PointwiseParams p;
+  p.scales = scales;
+  p.chunk = 7; // batches of 7: the result must not depend on the batching
+  p.scale_selection = merging::ScaleSelection::Mean;
+  BaselineResult r = baselines::pointwise (pts, embed, q, n, p);
+  const Eigen::MatrixXf mean = (R[0] + R[1] + R[2]) / 3.f;
+  EXPECT_TRUE (r.relevancy.isApprox (mean, 1e-6f));
+  EXPECT_EQ (r.chosen_scale, (std::vector<int>{-1, -1, -1}));
+  for (std::size_t i = 0; i < pts.size (); ++i) {
+    Eigen::Index arg;
+    r.relevancy.row (Eigen::Index (i)).maxCoeff (&arg);
+    EXPECT_EQ (r.labels[i], int (arg));
+    EXPECT_EQ (r.views[i], 1);
+  }
+
+  p.scale_selection = merging::ScaleSelection::BestPerQuery;
+  r = baselines::pointwise (pts, embed, q, n, p);
+  for (int c = 0; c < 3; ++c) {
+    int best = 0;
+    for (int s = 1; s < 3; ++s)
+      if (R[s].col (c).maxCoeff () > R[best].col (c).maxCoeff ())
+        best = s;
+    EXPECT_EQ (r.chosen_scale[std::size_t (c)], best);
+    EXPECT_TRUE (r.relevancy.col (c).isApprox (R[best].col (c), 1e-6f));
+  }
+  p.scales.clear ();
+  EXPECT_THROW (baselines::pointwise (pts, embed, q, n, p), InputError);
+}
+
+namespace
+{
+LanguageField
+untrainedField (int dim)
+{
+  field::RadianceFieldConfig rc;
+  rc.encoding.n_levels = 4;
+  rc.encoding.log2_hashmap_size = 10;
+  rc.encoding.max_resolution = 64;
+  field::UnitCubeTransform tf;
+  tf.scale = 0.2f;
+  tf.offset = Eigen::Vector3f (0.5f, 0.5f, 0.5f);
+  LanguageFieldInfo info;
+  info.crop_scales = {0.05f, 0.5f};
+  info.clip_model = "test";
+  return LanguageField (tf, field::RadianceField<float> (rc), field::OccupancyGrid (16),
+                        field::LanguageNetwork<float> (test::tinyLanguageConfig (dim, 16)), info);
+}
+} // namespace
+
+TEST (baselines, PointwiseAndRenderProjectOnALanguageField)
+{
+  const LanguageField f = untrainedField (kD);
+  std::mt19937 rng (9);
+  std::uniform_real_distribution<float> uni (-2.f, 2.f);
+  std::vector<Eigen::Vector3f> pts (300);
+  for (auto& x : pts)
+    x = Eigen::Vector3f (uni (rng), uni (rng), uni (rng));
+  EmbeddingMatrix q (2, kD), n (3, kD);
+  q.setRandom ();
+  n.setRandom ();
+  baselines::PointwiseParams p;
+  p.scales = {0.3f};
+  p.scale_selection = merging::ScaleSelection::Mean;
+  const BaselineResult r = baselines::pointwise (pts, f, q, n, p);
+  const Eigen::MatrixXf ref = merging::relevancy (f.embed (pts, 0.3f), q, n, 10.f, true);
+  EXPECT_TRUE (r.relevancy == ref) << "pointwise must equal relevancy() of embed() rows exactly";
+  EXPECT_THROW (baselines::pointwise (pts, f, EmbeddingMatrix (2, kD + 1), EmbeddingMatrix (1, kD + 1), p), InputError);
+
+  // render-project through the field equals render-project through its own render().
+  std::vector<Pose> poses{poseAt ({0, 0, -1.5f})};
+  const PosedImageSet set = views (poses, false);
+  baselines::RenderProjectParams rp;
+  rp.resolution = 0.25f;
+  rp.crop = 0.2f;
+  rp.min_opacity = 0.f;
+  rp.depth_tol_abs = 10.f; // keep everything the field renders in front of
+  const BaselineResult a = baselines::renderProject (pts, set, f, q, n, rp);
+  const BaselineResult b = baselines::renderProject (
+      pts, set, [&] (const PinholeCamera& c, const Pose& T) { return f.render (c, T, true, 0.2f); }, q, n, rp);
+  ASSERT_EQ (a.labels.size (), pts.size ());
+  int kept = 0;
+  for (int v : a.views)
+    kept += v;
+  std::printf ("render-project through an untrained field: %d of %zu points kept\n", kept, pts.size ());
+  EXPECT_EQ (a.views, b.views);
+  EXPECT_TRUE (a.relevancy == b.relevancy);
+}
+
+// ---------------------------------------------------------------------------------------
+// end to end: fusion2d on a small generated demo scene with simulated features
+// ---------------------------------------------------------------------------------------
+
+TEST (baselines, Fusion2DOnDemoSceneBeatsChance)
+{
+  const auto t0 = std::chrono::steady_clock::now ();
+  io::SyntheticSceneConfig cfg;
+  cfg.width = 96;
+  cfg.height = 72;
+  cfg.views = 24;
+  cfg.points = 6000;
+  const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
+  const PosedImageSet set = io::toPosedImageSet (scene);
+  const int C = int (scene.class_names.size ());
+  SimulatedFeatureParams sp;
+  sp.dim = 64;
+  const SimulatedFeatureExtractor ex (C, sp);
+  const std::vector<int> gt (scene.cloud.labels.begin (), scene.cloud.labels.end ());
+
+  auto miou = [&] (const std::vector<int>& pred, baselines::Unlabelled policy = baselines::Unlabelled::AsWrong) {
+    eval::ConfusionMatrix cm (C);
+    cm.setIgnoreLabels ({-1});
+    cm.setNoFeatureLabels ({256});
+    cm.add (gt, baselines::labelsForEvaluation (pred, gt, C, policy));
+    // OpenScene means (classes absent from this small scene's GT contribute 0; the OpenNeRF
+    // protocol is undefined for them), rescaled to the classes present.
+    const eval::Metrics m = eval::computeMetrics (cm, eval::Protocol::OpenScene);
+    const int present = C - int (m.absent_from_gt.size ());
+    return m.miou * double (C) / double (present);
+  };
+  // Chance: uniformly random labels, and everything the majority class.
+  std::mt19937 rng (1);
+  std::vector<int> random (gt.size ()), majority (gt.size ());
+  std::vector<int> counts (std::size_t (C), 0);
+  for (int l : gt)
+    if (l >= 0)
+      ++counts[std::size_t (l)];
+  const int maj = int (std::max_element (counts.begin (), counts.end ()) - counts.begin ());
+  for (std::size_t i = 0; i < gt.size (); ++i) {
+    random[i] = int (rng () % unsigned (C));
+    majority[i] = maj;
+  }
+  const double chance = std::max (miou (random), miou (majority));
+
+  baselines::Fusion2DParams p;
+  p.visibility = baselines::Visibility::DepthImage;
+  const BaselineResult rd = baselines::fusion2d (scene.cloud.positions, set, ex, ex.textEmbeddings (),
+                                                 ex.negativeEmbeddings (), p);
+  p.visibility = baselines::Visibility::ZBuffer;
+  p.splat_radius = 1;
+  const BaselineResult rz = baselines::fusion2d (scene.cloud.positions, set, ex, ex.textEmbeddings (),
+                                                 ex.negativeEmbeddings (), p);
+  int unseen_d = 0, unseen_z = 0;
+  for (std::size_t i = 0; i < gt.size (); ++i) {
+    unseen_d += rd.labels[i] < 0;
+    unseen_z += rz.labels[i] < 0;
+  }
+  const double md = miou (rd.labels), mz = miou (rz.labels);
+  const double secs = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
+  std::printf ("demo scene (%d classes, %zu points, %zu views): fusion2d mIoU depth-image %.4f (unseen %d), "
+               "z-buffer %.4f (unseen %d), chance %.4f; unseen as no-feature: %.4f / %.4f; %.2f s\n",
+               C, gt.size (), set.size (), md, unseen_d, mz, unseen_z, chance,
+               miou (rd.labels, baselines::Unlabelled::AsNoFeature), miou (rz.labels, baselines::Unlabelled::AsNoFeature),
+               secs);
+  // Measured (Release, this configuration): depth image 0.454, z-buffer 0.431, chance 0.028
+  // (unseen points counted as wrong; 821 of the 6000 points lie outside every view).
+  EXPECT_GT (md, 0.30);
+  EXPECT_GT (mz, 0.30);
+  EXPECT_GT (md, 5 * chance);
+  EXPECT_GT (mz, 5 * chance);
+  EXPECT_LT (unseen_d, int (gt.size ()) / 2);
+}
+
+// ---------------------------------------------------------------------------------------
+// end to end: pointwise and render-project on a field trained briefly on the demo scene (smoke)
+// ---------------------------------------------------------------------------------------
+
+TEST (baselines, PointwiseAndRenderProjectOnTrainedDemoField)
+{
+  const auto t0 = std::chrono::steady_clock::now ();
+  io::SyntheticSceneConfig cfg;
+  cfg.width = 64;
+  cfg.height = 48;
+  cfg.views = 8;
+  cfg.points = 4000;
+  const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
+  const PosedImageSet set = io::toPosedImageSet (scene);
+  const int C = int (scene.class_names.size ());
+  SimulatedFeatureParams sp;
+  sp.dim = 16;
+  auto ex = std::make_shared<SimulatedFeatureExtractor> (C, sp);
+  language::LanguageTrainerConfig config;
+  config.language.out_dim = 16;
+  config.trainer.rays_per_batch = 256;
+  config.language_rays_per_batch = 256;
+  config.radiance.encoding.log2_hashmap_size = 14;
+  for (auto& g : config.language.grids)
+    g.log2_hashmap_size = 12;
+  config.steps = 25; // a smoke test of the LanguageField overloads, not a quality measurement
+  config.language_start = 5;
+  config.consistency_start = 1000; // no stage 3 (no superpoints here)
+  const std::vector<int> no_sp (scene.cloud.positions.size (), -1);
+  language::LanguageTrainer trainer (set, scene.cloud.positions, no_sp, ex, config);
+  trainer.train ([] (const language::LanguageTrainStats&) { return true; });
+  const LanguageField field = trainer.result ();
+  const auto t1 = std::chrono::steady_clock::now ();
+
+  const std::vector<int> gt (scene.cloud.labels.begin (), scene.cloud.labels.end ());
+  auto miou = [&] (const std::vector<int>& pred) {
+    eval::ConfusionMatrix cm (C);
+    cm.setIgnoreLabels ({-1});
+    cm.add (gt, baselines::labelsForEvaluation (pred, gt, C));
+    const eval::Metrics m = eval::computeMetrics (cm, eval::Protocol::OpenScene);
+    return m.miou * double (C) / double (C - int (m.absent_from_gt.size ()));
+  };
+  baselines::PointwiseParams pp;
+  pp.scales = trainer.queryScales ();
+  const BaselineResult pw = baselines::pointwise (scene.cloud.positions, field, ex->textEmbeddings (),
+                                                  ex->negativeEmbeddings (), pp);
+  for (std::size_t s = 0; s < pp.scales.size (); ++s)
+    if (int (s) == pw.chosen_scale[0]) {
+      const Eigen::MatrixXf ref = merging::relevancy (field.embed (scene.cloud.positions, pp.scales[s]),
+                                                      ex->textEmbeddings (), ex->negativeEmbeddings (), 10.f, true);
+      EXPECT_TRUE (pw.relevancy.col (0) == ref.col (0));
+    }
+  baselines::RenderProjectParams rp;
+  rp.resolution = 0.5f;
+  rp.crop = 0.f; // middle of the field's training crops
+  const BaselineResult rpj = baselines::renderProject (scene.cloud.positions, set, field, ex->textEmbeddings (),
+                                                       ex->negativeEmbeddings (), rp);
+  int unseen = 0;
+  for (int l : rpj.labels)
+    unseen += l < 0;
+  const double secs_train = std::chrono::duration<double> (t1 - t0).count ();
+  const double secs = std::chrono::duration<double> (std::chrono::steady_clock::now () - t1).count ();
+  std::printf ("trained demo field (%d classes, %zu points, 25 steps, %.2f s): pointwise mIoU %.4f, "
+               "render-project mIoU %.4f (unseen %d); baselines %.2f s\n",
+               C, gt.size (), secs_train, miou (pw.labels), miou (rpj.labels), unseen, secs);
+  EXPECT_EQ (pw.labels.size (), gt.size ());
+  EXPECT_LT (unseen, int (gt.size ()));
+}
