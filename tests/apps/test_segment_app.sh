@@ -25,7 +25,11 @@ python3 - "$WORK/d/report.json" <<'PY' && ok "report.json" || bad "report.json"
 import json, sys
 r = json.load(open(sys.argv[1]))
 assert r["simulated"] is True and r["method"] == "spnerf", r["method"]
-assert 0.0 <= r["metrics"]["miou"] <= 1.0 and len(r["metrics"]["per_class"]) == 14
+assert len(r["metrics"]["per_class"]) == 14
+# Measured 0.171 with this tiny schedule (seeds 1, 2: 0.132, 0.206); labelling everything
+# "wall" gives 0.028 and a random class per superpoint 0.00-0.06 (mean 0.018 over 5 draws),
+# so a broken merger fails here.
+assert r["metrics"]["miou"] > 0.10, r["metrics"]["miou"]
 assert r["peak_memory_mib"] > 0 and r["seconds_total"] > 0
 for s in ("load", "superpoints", "train", "embeddings", "merge", "outputs"):
     assert s in r["stages"], s
