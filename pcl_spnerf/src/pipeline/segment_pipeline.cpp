@@ -263,21 +263,13 @@ estimateMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const 
   return (images + features + fields + cloud) / (1024.0 * 1024.0) + 150.0; // + code, PCL, buffers
 }
 
-/** Memory of one frame's features: the size of their serialized form (every extractor's
-  * features serialize for the cache), else the grids' data. */
+/** Memory of one frame's features: the size of their serialized form (grid and simulated
+  * features serialize for the cache; 0 for a type that does not). */
 std::size_t
 featureBytes (const ImageFeatures& f)
 {
   BinaryWriter w;
-  if (f.serialize (w))
-    return w.bytes ().size ();
-  if (const auto* g = dynamic_cast<const GridImageFeatures*> (&f)) {
-    std::size_t b = 0;
-    for (const auto& grid : g->grids ())
-      b += grid.data.size () * sizeof (float);
-    return b;
-  }
-  return 0;
+  return f.serialize (w) ? w.bytes ().size () : 0;
 }
 
 struct Features
