@@ -10,7 +10,7 @@ option(PCL_SPNERF_BUILD_APPS       "Build the command-line apps"              ON
 option(PCL_SPNERF_BUILD_BENCHMARKS "Build the Google Benchmark targets"       ON)
 option(PCL_SPNERF_BUILD_EXAMPLES   "Build the examples in-tree"               ON)
 option(PCL_SPNERF_WITH_CUDA        "Build the optional CUDA backend"          OFF)
-option(PCL_SPNERF_NATIVE           "Optimise for the build machine (-march=native): only for programs all built with it (Eigen heap ABI, see pcl_spnerf/CMakeLists.txt)" OFF)
+option(PCL_SPNERF_NATIVE           "Compile the float GEMM kernel for the build machine (-march=native); OFF for a binary that must run on other CPUs" ON)
 option(BUILD_SHARED_LIBS           "Build libpcl_spnerf as a shared library"  ON)
 option(PCL_SPNERF_BUILD_FUZZERS    "Build the libFuzzer targets of fuzz/ (clang only; instruments everything with ASan+UBSan)" OFF)
 set(PCL_SPNERF_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH

@@ -8,7 +8,6 @@ foreach(src ${PCL_SPNERF_APP_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE pcl_spnerf pcl_spnerf_app_common pcl_spnerf_warnings)
-  target_compile_options(${name} PRIVATE ${PCL_SPNERF_ARCH_FLAGS})
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endforeach()
 

@@ -47,6 +47,7 @@ main (int argc, char** argv)
     long long steps = 2000;
     double max_seconds = 0;
     int holdout_every = 8, threads = 0;
+    long long eval_every = 0;
     std::uint64_t seed = 0;
     bool resume = false;
     cli.description ("Trains the radiance field of a scene (hash grid + MLPs, volume rendering).");
@@ -57,10 +58,14 @@ main (int argc, char** argv)
     cli.add_option ("--cloud", cloud_path, "scene point cloud (default: the dataset's)");
     cli.add_option ("--config", config_path, "trainer JSON ({\"trainer\": {...}, \"radiance\": {...}})");
     cli.add_option ("--steps", steps, "training steps")->capture_default_str ()->check (CLI::Range (1LL, 10000000LL));
-    cli.add_option ("--max-seconds", max_seconds, "stop after this wall time (0 = no limit)")->capture_default_str ()
+    cli.add_option ("--max-seconds", max_seconds, "stop after this much training time (evaluations not counted; 0 = no limit)")->capture_default_str ()
         ->check (CLI::NonNegativeNumber);
     cli.add_option ("--holdout-every", holdout_every, "hold out every K-th frame for evaluation")->capture_default_str ()
         ->check (CLI::Range (2, 100000));
+    cli.add_option ("--eval-every", eval_every,
+                    "held-out PSNR every N steps, written to report.json's curve with the time to 25 and 30 dB "
+                    "(0 = only at the end; evaluation time is not counted as training time)")
+        ->capture_default_str ()->check (CLI::NonNegativeNumber);
     cli.add_flag ("--resume", resume, "continue from OUT/checkpoint.bin");
     cli.add_option ("--seed", seed, "random seed")->capture_default_str ();
     cli.add_option ("--threads", threads, "OpenMP threads (0 = all)")->capture_default_str ();
@@ -104,13 +109,22 @@ main (int argc, char** argv)
     trainer.setCloud (cloud);
     if (resume && isRegularFile (ckpt))
       trainer.loadCheckpoint (ckpt);
-    const auto t0 = std::chrono::steady_clock::now ();
+    // Training time excludes the periodic evaluations (and the final one), so that the curve's
+    // seconds and rays/s measure training alone.
+    using Clock = std::chrono::steady_clock;
+    const auto t0 = Clock::now ();
+    const auto since = [] (Clock::time_point t) { return std::chrono::duration<double> (Clock::now () - t).count (); };
+    double eval_seconds = 0;
+    const auto trainSeconds = [&] { return since (t0) - eval_seconds; };
     const std::int64_t start = trainer.stepCount ();
-    std::int64_t rays = 0;
+    std::int64_t rays = 0, samples = 0;
     double last_print = -1;
-    trainer.train (steps, max_seconds, [&] (const field::TrainStats& st) {
+    nlohmann::json curve = nlohmann::json::array ();
+    nlohmann::json to_psnr = {{"25", nullptr}, {"30", nullptr}};
+    trainer.train (steps, 0.0, [&] (const field::TrainStats& st) {
       rays += tc.rays_per_batch;
-      const double el = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
+      samples += st.samples;
+      const double el = trainSeconds ();
       if (el - last_print > 1.0 || st.step == steps) {
         const double rate = double (st.step - start) / std::max (el, 1e-9);
         std::fprintf (stderr, "\rstep %lld/%lld  loss %.5f  psnr %.2f dB  %.0f rays/s  eta %.0f s   ",
@@ -120,10 +134,22 @@ main (int argc, char** argv)
       }
       if (st.step % 500 == 0)
         trainer.saveCheckpoint (ckpt);
-      return true;
+      if (eval_every > 0 && st.step % eval_every == 0) {
+        const auto e0 = Clock::now ();
+        const double p = trainer.evaluatePsnr (test);
+        eval_seconds += since (e0);
+        const double ts = trainSeconds ();
+        curve.push_back ({{"step", st.step}, {"seconds", ts}, {"psnr_heldout", p}});
+        for (const char* level : {"25", "30"})
+          if (to_psnr[level].is_null () && p >= std::stod (level))
+            to_psnr[level] = ts;
+        std::fprintf (stderr, "\n[eval] step %lld: held-out PSNR %.2f dB after %.1f s of training\n",
+                      static_cast<long long> (st.step), p, ts);
+      }
+      return !(max_seconds > 0 && trainSeconds () >= max_seconds);
     });
     std::fprintf (stderr, "\n");
-    const double seconds = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
+    const double seconds = trainSeconds ();
     trainer.saveCheckpoint (ckpt);
     trainer.field ().saveFile ((fs::path (out_dir) / "field.bin").string ());
 
@@ -141,6 +167,12 @@ main (int argc, char** argv)
     rep["steps"] = trainer.stepCount ();
     rep["seconds"] = seconds;
     rep["rays_per_second"] = double (rays) / std::max (seconds, 1e-9);
+    rep["samples_per_second"] = double (samples) / std::max (seconds, 1e-9);
+    rep["eval_seconds"] = eval_seconds;
+    if (eval_every > 0) {
+      rep["curve"] = curve;
+      rep["seconds_to_psnr"] = to_psnr;
+    }
     rep["train_frames"] = train.size ();
     rep["heldout_frames"] = test.size ();
     rep["trainer"] = tc.toJson ();

@@ -6,6 +6,12 @@ find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(RE2 REQUIRED IMPORTED_TARGET re2)
+# OpenBLAS behind the float GEMM kernel (src/common/sgemm_kernel.cpp); without it the kernel
+# falls back to a private Eigen build (PCL_SPNERF_NATIVE decides its instruction set).
+option(PCL_SPNERF_USE_OPENBLAS "Use OpenBLAS (if found) for the float GEMMs" ON)
+if(PCL_SPNERF_USE_OPENBLAS)
+  pkg_check_modules(OPENBLAS IMPORTED_TARGET openblas)
+endif()
 find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
 # VTK (already a dependency of Debian's PCL) for the offscreen pictures of pcl::spnerf::viz
 # (linked privately into the library) and PCLVisualizer in pcl_spnerf_view. PclSpnerfFindPCL has

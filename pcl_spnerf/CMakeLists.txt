@@ -21,20 +21,31 @@ target_include_directories(pcl_spnerf SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_include_directories(pcl_spnerf SYSTEM PRIVATE ${STB_INCLUDE_DIR}
   ${CMAKE_CURRENT_SOURCE_DIR}/../third_party)
 # Debian's PCL (and every library a user may link beside us) is built without -march=native,
-# where Eigen aligns fixed-size types to 16 bytes. With AVX/AVX-512 enabled Eigen would align
-# e.g. Matrix4f to 32/64 bytes and the layout of structs holding Eigen members (PCL point
-# clouds, our Frame) would differ between translation units. Pin the alignment for the library
-# and everything that links it. That fixes the layout but not the heap: with AVX/AVX-512 Eigen
-# still allocates dynamic matrices with its own aligned allocator (EIGEN_DEFAULT_ALIGN_BYTES
-# follows the ideal 32/64-byte alignment), while a plain-SSE2 translation unit (a user's
-# program, Debian's PCL) frees them with free() -> heap corruption. -march=native is therefore
-# OFF by default (PCL_SPNERF_NATIVE) and only safe when every program linking the library is
-# built with the same flags (the project's own benchmarks).
+# where Eigen aligns fixed-size types to 16 bytes. Pin that alignment for the library and
+# everything linking it, so that structs holding Eigen members (PCL point clouds, our Frame)
+# have one layout in every translation unit.
 target_compile_definitions(pcl_spnerf PUBLIC ${PCL_DEFINITIONS} EIGEN_MAX_ALIGN_BYTES=16)
+# -march=native (PCL_SPNERF_NATIVE) reaches one file only: the float GEMM kernel, which uses a
+# private, renamed copy of Eigen behind a raw-pointer interface (src/common/sgemm_kernel.h).
+# Compiling the whole library with AVX would break the heap ABI: with AVX Eigen's
+# EIGEN_DEFAULT_ALIGN_BYTES is 32/64 whatever the maximum, its aligned_malloc switches to a
+# hand-made allocator whose blocks a plain-SSE2 translation unit (a user's program, Debian's
+# PCL) frees with free() ("double free or corruption"), and forcing malloc instead breaks the
+# GEMM's aligned packing stores.
+# With OpenBLAS found the kernel calls cblas_sgemm instead (its own runtime CPU dispatch).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/common/sgemm_kernel.cpp PROPERTIES
+  COMPILE_OPTIONS "${PCL_SPNERF_ARCH_FLAGS}")
+if(OPENBLAS_FOUND)
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/common/sgemm_kernel.cpp APPEND PROPERTY
+    COMPILE_DEFINITIONS PCL_SPNERF_HAVE_OPENBLAS)
+  target_link_libraries(pcl_spnerf PRIVATE PkgConfig::OPENBLAS)
+  message(STATUS "pcl_spnerf: float GEMMs through OpenBLAS ${OPENBLAS_VERSION} (${OPENBLAS_LIBDIR})")
+else()
+  message(STATUS "pcl_spnerf: float GEMMs through Eigen (OpenBLAS not found or PCL_SPNERF_USE_OPENBLAS=OFF)")
+endif()
 target_link_libraries(pcl_spnerf
   PUBLIC ${PCL_LIBRARIES} Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE ZLIB::ZLIB PkgConfig::RE2 $<BUILD_INTERFACE:pcl_spnerf_warnings>)
-target_compile_options(pcl_spnerf PRIVATE ${PCL_SPNERF_ARCH_FLAGS})
 
 # viz: the VTK renders (src/viz/*_vtk.cpp) are compiled in an object library of their own, so
 # VTK's include paths and autoinit definitions reach only those files (the public header has
@@ -45,7 +56,6 @@ target_compile_options(pcl_spnerf PRIVATE ${PCL_SPNERF_ARCH_FLAGS})
 add_library(pcl_spnerf_viz_vtk OBJECT ${PCL_SPNERF_VTK_SOURCES})
 target_include_directories(pcl_spnerf_viz_vtk PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(pcl_spnerf_viz_vtk PRIVATE EIGEN_MAX_ALIGN_BYTES=16)
-target_compile_options(pcl_spnerf_viz_vtk PRIVATE ${PCL_SPNERF_ARCH_FLAGS})
 target_link_libraries(pcl_spnerf_viz_vtk PRIVATE Eigen3::Eigen ${PCL_SPNERF_VTK_TARGETS}
   ${CMAKE_DL_LIBS} pcl_spnerf_warnings)
 vtk_module_autoinit(TARGETS pcl_spnerf_viz_vtk MODULES ${PCL_SPNERF_VTK_TARGETS})

@@ -8,6 +8,9 @@ PACKAGES=(
   ca-certificates git build-essential g++ cmake ninja-build pkg-config
   # core libraries (design card)
   libpcl-dev libvtk9-dev libeigen3-dev libflann-dev libomp-dev
+  # OpenBLAS (OpenMP build: single-threaded inside our OpenMP teams) for the float GEMMs of the
+  # CLIP encoders and field MLPs; runtime CPU dispatch, so the build stays portable
+  libopenblas-openmp-dev
   # VTK 9.1 on Debian references VTK::mpi: find_package(MPI) needs the MPI dev files
   libopenmpi-dev
   # tests and benchmarks

@@ -14,7 +14,6 @@ foreach(src ${PCL_SPNERF_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE pcl_spnerf_test_util GTest::gtest_main pcl_spnerf_warnings)
-  target_compile_options(${name} PRIVATE ${PCL_SPNERF_ARCH_FLAGS})
   if(name STREQUAL "test_fuzz_regressions")
     # Each fuzz/fuzz_<x>.cpp is compiled in (without libFuzzer), its entry points renamed, so
     # the test feeds fuzz/regressions/<x>/* and the seeds of fuzz/corpus/<x>/ to the same code.

@@ -10,7 +10,7 @@ ok () { echo "ok: $1"; }
 bad () { echo "FAIL: $1"; fail=1; }
 "$BIN/pcl_spnerf_segment" --demo "$WORK/demo" --views 20 --scene-only > /dev/null || { echo "FAIL: demo generation"; exit 1; }
 echo '{"trainer": {"rays_per_batch": 512}, "radiance": {"encoding": {"log2_hashmap_size": 15}}}' > "$WORK/cfg.json"
-if "$BIN/pcl_spnerf_train" "$WORK/demo/scene" --format synthetic --out "$WORK/t" --steps 20 --holdout-every 10 \
+if "$BIN/pcl_spnerf_train" "$WORK/demo/scene" --format synthetic --out "$WORK/t" --steps 20 --holdout-every 10 --eval-every 10 \
      --config "$WORK/cfg.json" > "$WORK/log.txt" 2>&1; then ok "trains"; else bad "trains: $(tail -3 "$WORK/log.txt")"; fi
 [ -s "$WORK/t/field.bin" ] && ok "field.bin" || bad "field.bin"
 [ "$(ls "$WORK/t/renders" | grep -c '^heldout_.*\.png$')" -eq 2 ] && ok "held-out renders" || bad "held-out renders"
@@ -19,6 +19,11 @@ import json, sys
 r = json.load(open(sys.argv[1]))
 assert r["steps"] == 20 and r["seconds"] > 0 and r["rays_per_second"] > 0, r
 assert 3.0 < r["psnr_heldout"] < 60.0, r["psnr_heldout"]
+assert r["samples_per_second"] > r["rays_per_second"], r
+c = r["curve"]
+assert [e["step"] for e in c] == [10, 20] and 0 < c[0]["seconds"] < c[1]["seconds"] <= r["seconds"] + 1e-6, c
+assert abs(c[1]["psnr_heldout"] - r["psnr_heldout"]) < 1e-6, (c, r["psnr_heldout"])
+assert set(r["seconds_to_psnr"]) == {"25", "30"}, r["seconds_to_psnr"]
 PY
 if "$BIN/pcl_spnerf_train" "$WORK/demo/scene" --format synthetic --out "$WORK/t" --steps 25 --holdout-every 10 \
      --config "$WORK/cfg.json" --resume > "$WORK/log2.txt" 2>&1 && \

@@ -6,6 +6,8 @@
 
 #include <pcl/spnerf/common/error.h>
 
+#include "../common/sgemm.h"
+
 #include <unsupported/Eigen/SpecialFunctions>
 
 #include <algorithm>
@@ -134,15 +136,17 @@ addBias (MatrixRM& y, const Eigen::VectorXf& b)
   }
 }
 
-/// y = x·rhs (or y += x·rhs), rhs a (K x N) Eigen expression. Eigen's GEMM kernel runs
-/// single-threaded: outside a parallel region the output columns are split across an OpenMP
-/// team here (one barrier per GEMM) instead of Eigen's own threading, whose spin-waiting
-/// collapses on a loaded machine.
+/// y = x·rhs (or y += x·rhs), rhs a (K x N) Eigen expression with direct access. The product
+/// runs in the native-ISA kernel (kernels::matmul), single-threaded: outside a parallel region
+/// the output columns are split across an OpenMP team here (one barrier per GEMM) instead of
+/// Eigen's own threading, whose spin-waiting collapses on a loaded machine.
 template <typename Rhs>
 void
 gemm (const MatrixRM& x, const Rhs& rhs, MatrixRM& y, bool accumulate)
 {
   const Index N = rhs.cols ();
+  if (!accumulate)
+    y.resize (x.rows (), N);
 #ifdef _OPENMP
   if (!omp_in_parallel ())
   {
@@ -154,21 +158,12 @@ gemm (const MatrixRM& x, const Rhs& rhs, MatrixRM& y, bool accumulate)
       const Index chunk = ((N + nt - 1) / nt + 15) / 16 * 16;
       const Index c0 = std::min (N, t * chunk), nc = std::min (chunk, N - c0);
       if (nc > 0)
-      {
-        auto yb = y.middleCols (c0, nc);
-        if (accumulate)
-          yb.noalias () += x * rhs.middleCols (c0, nc);
-        else
-          yb.noalias () = x * rhs.middleCols (c0, nc);
-      }
+        kernels::matmul (x, rhs.middleCols (c0, nc), y.middleCols (c0, nc), accumulate);
     }
     return;
   }
 #endif
-  if (accumulate)
-    y.noalias () += x * rhs;
-  else
-    y.noalias () = x * rhs;
+  kernels::matmul (x, rhs, y, accumulate);
 }
 
 /// y = x·Wᵀ + b
@@ -235,7 +230,7 @@ attention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int heads,
       ConstStridedMap K (base + d + h * hd, L, hd, Eigen::OuterStride<> (ld));
       ConstStridedMap V (base + 2 * d + h * hd, L, hd, Eigen::OuterStride<> (ld));
       q.noalias () = Q * scale;
-      s.noalias () = q * K.transpose ();
+      kernels::matmul (q, K.transpose (), s, false);
       for (Index i = 0; i < L; ++i)
       {
         const Index m = causal ? i + 1 : L;
@@ -248,7 +243,7 @@ attention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int heads,
       }
       StridedMap O (out.data () + static_cast<Index> (b) * L * d + h * hd, L, hd,
                     Eigen::OuterStride<> (d));
-      O.noalias () = s * V;
+      kernels::matmul (s, V, O, false);
     }
   }
 }

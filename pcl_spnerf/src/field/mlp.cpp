@@ -4,6 +4,8 @@
 #include <pcl/spnerf/field/mlp.h>
 #include <pcl/spnerf/common/error.h>
 
+#include "../common/sgemm.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -216,7 +218,8 @@ Mlp<Scalar>::forward (const Eigen::Ref<const MatX<Scalar>>& in, MatX<Scalar>& ou
     for (int k = 0; k < K; ++k)
     {
       ConstMatMap<Scalar> W (params_.data () + w_off_[k], dims_[k + 1], dims_[k]);
-      z.noalias () = W * a;
+      z.resize (W.rows (), a.cols ());
+      kernels::matmul (W, a, z, false);
       if (config_.biases)
         z.colwise () += VecMap<Scalar> (params_.data () + b_off_[k], dims_[k + 1]);
       if (k + 1 < K)
@@ -267,7 +270,7 @@ Mlp<Scalar>::backward (const MlpContext<Scalar>& ctx, const Eigen::Ref<const Mat
       for (int k = K - 1; k >= 0; --k)
       {
         Eigen::Map<MatX<Scalar>> dW (pg.data () + w_off_[k], dims_[k + 1], dims_[k]);
-        dW.noalias () += delta * ctx.h[k].middleCols (c0, nc).transpose ();
+        kernels::matmul (delta, ctx.h[k].middleCols (c0, nc).transpose (), dW, true);
         if (config_.biases)
         {
           // Plain loop: Eigen's vectorized rowwise().sum() peels by pointer alignment, which varies
@@ -280,7 +283,8 @@ Mlp<Scalar>::backward (const MlpContext<Scalar>& ctx, const Eigen::Ref<const Mat
         if (k == 0 && !din)
           break;
         ConstMatMap<Scalar> W (params_.data () + w_off_[k], dims_[k + 1], dims_[k]);
-        prev.noalias () = W.transpose () * delta;
+        prev.resize (W.cols (), delta.cols ());
+        kernels::matmul (W.transpose (), delta, prev, false);
         if (k == 0)
           din->middleCols (c0, nc) = prev;
         else
@@ -377,7 +381,8 @@ Mlp<Scalar>::forwardHidden (const Eigen::Ref<const MatX<Scalar>>& in, MatX<Scala
     for (int k = 0; k + 1 < K; ++k)
     {
       ConstMatMap<Scalar> W (params_.data () + w_off_[k], dims_[k + 1], dims_[k]);
-      z.noalias () = W * a;
+      z.resize (W.rows (), a.cols ());
+      kernels::matmul (W, a, z, false);
       if (config_.biases)
         z.colwise () += VecMap<Scalar> (params_.data () + b_off_[k], dims_[k + 1]);
       a = z.unaryExpr ([this] (Scalar v) { return activate (config_.activation, v); });
@@ -405,7 +410,8 @@ Mlp<Scalar>::applyOutput (const Eigen::Ref<const MatX<Scalar>>& H, const Eigen::
   {
     const Eigen::Index c0 = blk * kBlock, nc = std::min (R, c0 + kBlock) - c0;
     MatX<Scalar> z;
-    z.noalias () = W * H.middleCols (c0, nc);
+    z.resize (W.rows (), nc);
+    kernels::matmul (W, H.middleCols (c0, nc), z, false);
     if (config_.biases)
     {
       const Scalar* b = params_.data () + b_off_[K - 1];
@@ -446,7 +452,7 @@ Mlp<Scalar>::applyOutputBackward (const Eigen::Ref<const MatX<Scalar>>& H, const
     for (Eigen::Index c0 = g0; c0 < g1; c0 += kBlock)
     {
       const Eigen::Index nc = std::min (g1, c0 + kBlock) - c0;
-      dW.noalias () += dout.middleCols (c0, nc) * H.middleCols (c0, nc).transpose ();
+      kernels::matmul (dout.middleCols (c0, nc), H.middleCols (c0, nc).transpose (), dW, true);
       if (config_.biases)
       {
         Scalar* db = pg.data () + wlen;
@@ -455,7 +461,7 @@ Mlp<Scalar>::applyOutputBackward (const Eigen::Ref<const MatX<Scalar>>& H, const
             db[r] += dout (r, c0 + j) * wsum[c0 + j];
       }
       if (dH)
-        dH->middleCols (c0, nc).noalias () = W.transpose () * dout.middleCols (c0, nc);
+        kernels::matmul (W.transpose (), dout.middleCols (c0, nc), dH->middleCols (c0, nc), false);
     }
   }
   const std::ptrdiff_t m = static_cast<std::ptrdiff_t> (len);
@@ -506,7 +512,7 @@ Mlp<Scalar>::backwardHidden (const MlpContext<Scalar>& ctx, const Eigen::Ref<con
         // delta_k = dL/dh_{k+1} * g'(z_k), then the layer-k gradients.
         hiddenDelta<Scalar> (config_.activation, prev, ctx.h[k + 1].middleCols (c0, nc), delta);
         Eigen::Map<MatX<Scalar>> dW (pg.data () + w_off_[k], dims_[k + 1], dims_[k]);
-        dW.noalias () += delta * ctx.h[k].middleCols (c0, nc).transpose ();
+        kernels::matmul (delta, ctx.h[k].middleCols (c0, nc).transpose (), dW, true);
         if (config_.biases)
         {
           Scalar* db = pg.data () + b_off_[k];
@@ -517,7 +523,8 @@ Mlp<Scalar>::backwardHidden (const MlpContext<Scalar>& ctx, const Eigen::Ref<con
         if (k == 0 && !din)
           break;
         ConstMatMap<Scalar> W (params_.data () + w_off_[k], dims_[k + 1], dims_[k]);
-        prev.noalias () = W.transpose () * delta;
+        prev.resize (W.cols (), delta.cols ());
+        kernels::matmul (W.transpose (), delta, prev, false);
         if (k == 0)
           din->middleCols (c0, nc) = prev;
       }
