@@ -153,14 +153,15 @@ main (int argc, char** argv)
     trainer.saveCheckpoint (ckpt);
     trainer.field ().saveFile ((fs::path (out_dir) / "field.bin").string ());
 
+    // Held-out PSNR and the side-by-side pictures from one render per view.
     std::vector<double> per_view;
-    const double psnr = trainer.evaluatePsnr (test, &per_view);
     const fs::path renders = fs::path (out_dir) / "renders";
     fs::create_directories (renders);
-    for (std::size_t k = 0; k < test.size (); ++k) {
-      const Frame& f = test.frame (k);
-      writePNG ((renders / ("heldout_" + f.name + ".png")).string (), sideBySide (test.loadRGB (k), trainer.render (f.camera, f.c2w)));
-    }
+    const double psnr = trainer.evaluatePsnr (test, &per_view,
+                                              [&] (std::size_t k, const ImageRGB8& gt, const field::RenderedView& v) {
+                                                writePNG ((renders / ("heldout_" + test.frame (k).name + ".png")).string (),
+                                                          sideBySide (gt, v));
+                                              });
     nlohmann::json rep;
     rep["psnr_heldout"] = psnr;
     rep["psnr_heldout_per_view"] = per_view;

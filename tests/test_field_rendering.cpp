@@ -197,6 +197,66 @@ TEST (FieldRendering, FiniteDifferenceBackward)
   }
 }
 
+TEST (FieldRendering, PerRayBackgroundFiniteDifference)
+{
+  // V = V0 + (1 - A) bg_r (compositeBackground), backward through renderBackward's opacity input.
+  std::mt19937 rng (5);
+  std::uniform_real_distribution<double> u (0.0, 1.0);
+  std::vector<int> off{0, 5, 5, 6, 14};
+  const int S = off.back (), R = 4, D = 3;
+  std::vector<double> s (S), dt (S), t (S);
+  for (int i = 0; i < S; ++i)
+  {
+    s[i] = 3.0 * u (rng);
+    dt[i] = 0.05 + 0.2 * u (rng);
+    t[i] = 0.1 * i;
+  }
+  MatX<double> v = MatX<double>::Random (D, S);
+  const MatX<double> bg = (MatX<double>::Random (D, R).array () + 1.0) / 2.0, gV = MatX<double>::Random (D, R);
+  const VecX<double> zero = VecX<double>::Zero (D);
+  auto loss = [&] () {
+    RenderResult<double> r;
+    renderForward (off, s.data (), dt.data (), t.data (), v, zero, 0.0, r);
+    return (compositeBackground (r, bg).array () * gV.array ()).sum ();
+  };
+  RenderResult<double> r;
+  renderForward (off, s.data (), dt.data (), t.data (), v, zero, 0.0, r);
+  // One ray at a time, the composite equals rendering over that ray's background.
+  for (int k = 0; k < R; ++k)
+  {
+    std::vector<int> o1{0, off[k + 1] - off[k]};
+    RenderResult<double> r1;
+    renderForward (o1, s.data () + off[k], dt.data () + off[k], t.data () + off[k],
+                   MatX<double> (v.middleCols (off[k], o1[1])), VecX<double> (bg.col (k)), 0.0, r1);
+    EXPECT_LT ((r1.values.col (0) - compositeBackground (r, bg).col (k)).cwiseAbs ().maxCoeff (), 1e-12) << k;
+  }
+  const VecX<double> gA = compositeBackgroundOpacityGrad (gV, bg);
+  VecX<double> dsig;
+  MatX<double> dv;
+  renderBackward (off, s.data (), dt.data (), t.data (), v, zero, r, gV, &gA, static_cast<const VecX<double>*> (nullptr), dsig, &dv);
+  const double h = 1e-6;
+  for (int i = 0; i < S; ++i)
+  {
+    const double s0 = s[i];
+    s[i] = s0 + h;
+    const double lp = loss ();
+    s[i] = s0 - h;
+    const double lm = loss ();
+    s[i] = s0;
+    EXPECT_NEAR (dsig (i), (lp - lm) / (2 * h), 1e-7) << "sigma " << i;
+    for (int d = 0; d < D; ++d)
+    {
+      const double v0 = v (d, i);
+      v (d, i) = v0 + h;
+      const double vp = loss ();
+      v (d, i) = v0 - h;
+      const double vm = loss ();
+      v (d, i) = v0;
+      EXPECT_NEAR (dv (d, i), (vp - vm) / (2 * h), 1e-7);
+    }
+  }
+}
+
 TEST (FieldRendering, FeaturesUseTheSameWeights)
 {
   std::vector<int> off{0, 3, 5};

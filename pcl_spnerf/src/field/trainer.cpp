@@ -36,6 +36,7 @@ TrainerConfig::fromJson (const nlohmann::json& j)
     require (b.is_array () && b.size () == 3, ctx, "background must be [r, g, b]");
     c.background = Eigen::Vector3f (b[0].get<float> (), b[1].get<float> (), b[2].get<float> ());
   }
+  c.random_background = jsonGet (j, "random_background", c.random_background, ctx);
   c.huber_rgb = jsonGet (j, "huber_rgb", c.huber_rgb, ctx);
   c.depth_weight = jsonGet (j, "depth_weight", c.depth_weight, ctx);
   c.density_weight = jsonGet (j, "density_weight", c.density_weight, ctx);
@@ -69,6 +70,7 @@ TrainerConfig::toJson () const
   return {{"rays_per_batch", rays_per_batch}, {"lr", lr}, {"lr_decay_to", lr_decay_to},
           {"steps_for_decay", steps_for_decay}, {"weight_decay", weight_decay}, {"eps_encoding", eps_encoding},
           {"eps_network", eps_network}, {"background", {background.x (), background.y (), background.z ()}},
+          {"random_background", random_background},
           {"huber_rgb", huber_rgb}, {"depth_weight", depth_weight}, {"density_weight", density_weight},
           {"density_points_per_batch", density_points_per_batch},
           {"density_mode", density_mode == DensityLossMode::kRaw ? "raw" : "occupancy"},
@@ -133,13 +135,12 @@ RadianceFieldTrainer::setCloud (const std::vector<Eigen::Vector3f>& world_points
 
 void
 RadianceFieldTrainer::renderRays (const RayBatch& rays, const float* jitter, const float* depth_t, Batch& b,
-                                  bool keep) const
+                                  bool keep, const VecX<float>& bg) const
 {
   VecX<float> tn, tf;
   intersectUnitCube (rays, config_.march.near, tn, tf);
   grid_.march (rays, tn, tf, config_.march, jitter, depth_t, b.samples);
   field_->forward (b.samples.positions, b.samples.dirs, b.sigma, b.rgb, keep ? &b.ctx : nullptr);
-  const VecX<float> bg = config_.background;
   renderForward (b.samples.offsets, b.sigma.data (), b.samples.dt.data (), b.samples.t.data (), b.rgb, bg,
                  config_.transmittance_threshold, b.res);
 }
@@ -180,12 +181,22 @@ RadianceFieldTrainer::step ()
       any_depth = any_depth || depth_m[r] > 0.f;
     }
   }
+  // Random background: rendered over black, then composited per ray (compositeBackground).
+  MatX<float> bg_r;
+  if (config_.random_background)
+  {
+    bg_r.resize (3, R);
+    for (int r = 0; r < R; ++r)
+      for (int c = 0; c < 3; ++c)
+        bg_r (c, r) = u01 (rng_);
+  }
+  const VecX<float> bg = config_.random_background ? VecX<float> (VecX<float>::Zero (3)) : VecX<float> (config_.background);
   Batch b;
-  renderRays (rays, jitter.data (), (config_.depth_guided && any_depth) ? depth_t.data () : nullptr, b, true);
+  renderRays (rays, jitter.data (), (config_.depth_guided && any_depth) ? depth_t.data () : nullptr, b, true, bg);
 
   TrainStats st;
   MatX<float> dV;
-  MatX<float> pred = b.res.values;
+  const MatX<float> pred = config_.random_background ? compositeBackground (b.res, bg_r) : b.res.values;
   st.rgb_mse = (pred - target).squaredNorm () / double (pred.size ());
   st.loss = config_.huber_rgb ? huberLoss (pred, target, 0.1f, dV) : mseLoss (pred, target, dV);
   st.psnr = psnrFromMse (st.rgb_mse);
@@ -197,11 +208,12 @@ RadianceFieldTrainer::step ()
     st.loss += config_.depth_weight * depthLoss (pm, gt, DepthLossType::kL1, gm);
     ddepth = (config_.depth_weight * gm).cwiseProduct (rays.t_to_depth);
   }
-  VecX<float> dsigma;
+  VecX<float> dsigma, dopacity;
   MatX<float> drgb;
-  const VecX<float> bg = config_.background;
+  if (config_.random_background)
+    dopacity = compositeBackgroundOpacityGrad (dV, bg_r);
   renderBackward<float> (b.samples.offsets, b.sigma.data (), b.samples.dt.data (), b.samples.t.data (), b.rgb, bg, b.res,
-                  dV, nullptr, ddepth.size () ? &ddepth : nullptr, dsigma, &drgb);
+                         dV, dopacity.size () ? &dopacity : nullptr, ddepth.size () ? &ddepth : nullptr, dsigma, &drgb);
   if (b.samples.numSamples () > 0)
     field_->backward (b.ctx, dsigma, drgb);
   st.samples = b.samples.numSamples ();
@@ -273,7 +285,7 @@ RadianceFieldTrainer::render (const PinholeCamera& cam, const Pose& c2w) const
     RayBatch rays;
     generateRays (cam, c2w, tf_, uv, rays);
     Batch b;
-    renderRays (rays, nullptr, nullptr, b, false);
+    renderRays (rays, nullptr, nullptr, b, false, VecX<float> (config_.background));
     for (std::size_t k = 0; k < m; ++k)
     {
       for (int c = 0; c < 3; ++c)
@@ -286,7 +298,8 @@ RadianceFieldTrainer::render (const PinholeCamera& cam, const Pose& c2w) const
 }
 
 double
-RadianceFieldTrainer::evaluatePsnr (const PosedImageSet& set, std::vector<double>* per_view) const
+RadianceFieldTrainer::evaluatePsnr (const PosedImageSet& set, std::vector<double>* per_view,
+                                    const std::function<void (std::size_t, const ImageRGB8&, const RenderedView&)>& on_view) const
 {
   double sum = 0;
   if (per_view)
@@ -305,6 +318,8 @@ RadianceFieldTrainer::evaluatePsnr (const PosedImageSet& set, std::vector<double
     sum += p;
     if (per_view)
       per_view->push_back (p);
+    if (on_view)
+      on_view (i, img, v);
   }
   return set.empty () ? 0.0 : sum / double (set.size ());
 }

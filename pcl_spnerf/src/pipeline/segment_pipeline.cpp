@@ -489,7 +489,14 @@ trainStage (const SegmentOptions& o, const Inputs& in, const Features& feats, co
   double acc_rgb = 0, acc_psnr = 0, acc_lang = 0, acc_cons = 0, acc_sec = 0;
   std::int64_t acc_n = 0, acc_rays = 0;
   const std::int64_t start_step = trainer.stepCount ();
+  // Step time per schedule stage (1 RGB, 2 + language, 3 + consistency/density), this run only.
+  double stage_sec[3] = {0, 0, 0};
+  std::int64_t stage_steps[3] = {0, 0, 0};
   trainer.train ([&] (const language::LanguageTrainStats& s) {
+    if (s.stage >= 1 && s.stage <= 3) {
+      stage_sec[s.stage - 1] += s.seconds;
+      ++stage_steps[s.stage - 1];
+    }
     acc_rgb += s.loss_rgb;
     acc_psnr += s.psnr;
     acc_lang += s.loss_language;
@@ -531,6 +538,12 @@ trainStage (const SegmentOptions& o, const Inputs& in, const Features& feats, co
                                {"steps", tc.steps},
                                {"steps_this_run", tc.steps - start_step},
                                {"resumed_from", start_step}};
+  json per_step = json::object ();
+  const char* stage_names[3] = {"rgb", "language", "consistency_density"};
+  for (int k = 0; k < 3; ++k)
+    if (stage_steps[k] > 0)
+      per_step[stage_names[k]] = {{"steps", stage_steps[k]}, {"seconds_per_step", stage_sec[k] / double (stage_steps[k])}};
+  report["stages"]["train"]["per_stage"] = per_step;
   report["train_config"] = tc.toJson ();
   return t;
 }

@@ -32,7 +32,11 @@ struct TrainerConfig
   double weight_decay = 1e-6;       ///< L2 on MLP weights
   double eps_encoding = 1e-15;
   double eps_network = 1e-15;
-  Eigen::Vector3f background = Eigen::Vector3f::Zero ();
+  Eigen::Vector3f background = Eigen::Vector3f::Zero ();  ///< renders and evaluation (and training without random_background)
+  /// Training composites every ray over its own uniform random colour (instant-ngp): with a
+  /// fixed black background a field can darken a white surface through opacity instead of
+  /// colour (seen on ICL-NUIM: grey renders), a random one makes opacity carry no colour.
+  bool random_background = true;
   bool huber_rgb = false;           ///< Huber (delta 0.1) instead of MSE on colour
   float depth_weight = 0.f;         ///< > 0 and the set has depth: + w * depth L1 (metres)
   float density_weight = 0.f;       ///< > 0 with cloud points: + w * density loss (eq. 5)
@@ -102,8 +106,12 @@ public:
 
   /** \brief Renders a full view (all pixel centres). */
   RenderedView render (const PinholeCamera& cam, const Pose& c2w) const;
-  /** \brief Mean PSNR (dB) of the rendered views against the images of `set`. */
-  double evaluatePsnr (const PosedImageSet& set, std::vector<double>* per_view = nullptr) const;
+  /** \brief Mean PSNR (dB) of the rendered views against the images of `set`.
+    * \param[out] per_view PSNR of each view (nullable)
+    * \param[in] on_view called with (index, ground truth, render) of each view, e.g. to save the
+    * pictures without rendering twice (empty: not called) */
+  double evaluatePsnr (const PosedImageSet& set, std::vector<double>* per_view = nullptr,
+                       const std::function<void (std::size_t, const ImageRGB8&, const RenderedView&)>& on_view = {}) const;
 
   /** \brief Changes the weight of the density loss (eq. 5) from the next step on (SPNeRF's
     * progressive schedule turns it on in its last stage). */
@@ -130,7 +138,8 @@ public:
 private:
   /** Renders rays: march, field forward, volume render; keeps what backward needs when train. */
   struct Batch;
-  void renderRays (const RayBatch& rays, const float* jitter, const float* depth_t, Batch& b, bool keep) const;
+  void renderRays (const RayBatch& rays, const float* jitter, const float* depth_t, Batch& b, bool keep,
+                   const VecX<float>& background) const;
 
   TrainerConfig config_;
   UnitCubeTransform tf_;

@@ -77,6 +77,27 @@ void
 renderFeatures (const std::vector<int>& offsets, const VecX<Scalar>& weights, const MatX<Scalar>& features,
                 MatX<Scalar>& out);
 
+/** \brief Per-ray backgrounds (instant-ngp's random background): from a result rendered over
+  * black (bg = 0), V_r = V0_r + (1 - A_r) bg_r for each ray r (bg: D x R). */
+template <typename Scalar>
+inline MatX<Scalar>
+compositeBackground (const RenderResult<Scalar>& over_black, const MatX<Scalar>& bg)
+{
+  MatX<Scalar> v = over_black.values;
+  for (Eigen::Index r = 0; r < v.cols (); ++r)
+    v.col (r) += (Scalar (1) - over_black.opacity (r)) * bg.col (r);
+  return v;
+}
+
+/** \brief Backward of compositeBackground: with g = dL/dV, dL/dV0 = g and
+  * dL/dA_r = -g_r . bg_r; pass g and the returned dL/dA (R) to renderBackward (bg = 0). */
+template <typename Scalar>
+inline VecX<Scalar>
+compositeBackgroundOpacityGrad (const MatX<Scalar>& dvalues, const MatX<Scalar>& bg)
+{
+  return -(dvalues.cwiseProduct (bg)).colwise ().sum ().transpose ();
+}
+
 } // namespace field
 } // namespace spnerf
 } // namespace pcl
