@@ -23,7 +23,7 @@ PACKAGES=(
   # python3 only for the small JSON checks in the test scripts
   python3
   # fuzzing (fuzz/, PCL_SPNERF_BUILD_FUZZERS, cmake --preset fuzz): clang + libFuzzer runtime
-  clang-14 libclang-rt-14-dev libomp-14-dev
+  clang clang-14 libclang-rt-14-dev libomp-14-dev
 )
 
 SUDO=""
