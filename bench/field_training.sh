@@ -26,8 +26,8 @@ run () {  # name, extra args...
     --threads "$THREADS" --seed 1 > "$OUT/$name.log" 2> "$OUT/$name.err" || { tail -5 "$OUT/$name.err"; exit 1; }
   grep "Maximum resident" "$OUT/$name.err" | awk '{print $6}' > "$OUT/$name.maxrss_kb"
 }
-run demo "$OUT/demo/scene" --format synthetic --eval-every 250
-run icl "$SHARED/data/icl_livingroom" --format icl
+run demo "$OUT/demo/scene" --format synthetic --eval-every 100
+run icl "$SHARED/data/icl_livingroom" --format icl --holdout-every 30
 run replica "$SHARED/data/replica_room0_mini" --format replica --scene room0
 python3 - "$OUT" <<'PY'
 import json, os, sys
