@@ -9,9 +9,43 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 
 using namespace pcl::spnerf;
 using namespace pcl::spnerf::field;
+
+namespace
+{
+/// Central differences (h = 1e-6) of loss() w.r.t. every density s[i] and value v(d, i),
+/// compared with the analytic dsig / dv.
+template <typename Loss>
+void
+expectFiniteDifferences (Loss loss, std::vector<double>& s, MatX<double>& v, const VecX<double>& dsig,
+                         const MatX<double>& dv, const std::string& what)
+{
+  const double h = 1e-6;
+  for (std::size_t i = 0; i < s.size (); ++i)
+  {
+    const double s0 = s[i];
+    s[i] = s0 + h;
+    const double lp = loss ();
+    s[i] = s0 - h;
+    const double lm = loss ();
+    s[i] = s0;
+    EXPECT_NEAR (dsig (Eigen::Index (i)), (lp - lm) / (2 * h), 1e-7) << "sigma " << i << " " << what;
+    for (Eigen::Index d = 0; d < v.rows (); ++d)
+    {
+      const double v0 = v (d, Eigen::Index (i));
+      v (d, Eigen::Index (i)) = v0 + h;
+      const double vp = loss ();
+      v (d, Eigen::Index (i)) = v0 - h;
+      const double vm = loss ();
+      v (d, Eigen::Index (i)) = v0;
+      EXPECT_NEAR (dv (d, Eigen::Index (i)), (vp - vm) / (2 * h), 1e-7) << "value " << d << ", " << i << " " << what;
+    }
+  }
+}
+} // namespace
 
 TEST (FieldRays, PixelRayHitsBackprojectedPoint)
 {
@@ -169,27 +203,7 @@ TEST (FieldRendering, FiniteDifferenceBackward)
     VecX<double> dsig;
     MatX<double> dv;
     renderBackward (off, s.data (), dt.data (), t.data (), v, bg, r, gV, &gA, &gD, dsig, &dv);
-    const double h = 1e-6;
-    for (int i = 0; i < S; ++i)
-    {
-      const double s0 = s[i];
-      s[i] = s0 + h;
-      const double lp = loss ();
-      s[i] = s0 - h;
-      const double lm = loss ();
-      s[i] = s0;
-      EXPECT_NEAR (dsig (i), (lp - lm) / (2 * h), 1e-7) << "sigma " << i << " thr " << thr;
-      for (int d = 0; d < D; ++d)
-      {
-        const double v0 = v (d, i);
-        v (d, i) = v0 + h;
-        const double vp = loss ();
-        v (d, i) = v0 - h;
-        const double vm = loss ();
-        v (d, i) = v0;
-        EXPECT_NEAR (dv (d, i), (vp - vm) / (2 * h), 1e-7);
-      }
-    }
+    expectFiniteDifferences (loss, s, v, dsig, dv, "thr " + std::to_string (thr));
     if (thr > 0)
     {
       EXPECT_LT (r.n_used[3], 10); // termination actually happened on the long ray
@@ -234,27 +248,7 @@ TEST (FieldRendering, PerRayBackgroundFiniteDifference)
   VecX<double> dsig;
   MatX<double> dv;
   renderBackward (off, s.data (), dt.data (), t.data (), v, zero, r, gV, &gA, static_cast<const VecX<double>*> (nullptr), dsig, &dv);
-  const double h = 1e-6;
-  for (int i = 0; i < S; ++i)
-  {
-    const double s0 = s[i];
-    s[i] = s0 + h;
-    const double lp = loss ();
-    s[i] = s0 - h;
-    const double lm = loss ();
-    s[i] = s0;
-    EXPECT_NEAR (dsig (i), (lp - lm) / (2 * h), 1e-7) << "sigma " << i;
-    for (int d = 0; d < D; ++d)
-    {
-      const double v0 = v (d, i);
-      v (d, i) = v0 + h;
-      const double vp = loss ();
-      v (d, i) = v0 - h;
-      const double vm = loss ();
-      v (d, i) = v0;
-      EXPECT_NEAR (dv (d, i), (vp - vm) / (2 * h), 1e-7);
-    }
-  }
+  expectFiniteDifferences (loss, s, v, dsig, dv, "per-ray background");
 }
 
 TEST (FieldRendering, FeaturesUseTheSameWeights)
