@@ -332,6 +332,28 @@ TEST (BadInput, TruncatedImages)
   EXPECT_NO_THROW (io::loadScene (root, io::DatasetFormat::Replica));
 }
 
+TEST (BadInput, JpegFillBytesBeforeStartMarker)
+{
+  // stb_image reads any number of 0xFF fill bytes before SOI (fuzz/regressions/fuzz_image/
+  // jpeg_fill_bytes_before_soi_dht_257_codes.jpg): such a file must decode as the plain one, and
+  // the Huffman-table check must still see its tables.
+  const std::string root = makeMiniReplica ("jpeg_fill");
+  const std::string plain = readFile (root + "/sc/results/frame000001.jpg");
+  const std::string filled = std::string (80, '\xFF') + plain;
+  const ImageRGB8 a = decodeImageRGB8 (plain, "plain.jpg");
+  const ImageRGB8 b = decodeImageRGB8 (filled, "filled.jpg");
+  EXPECT_EQ (a.width, b.width);
+  EXPECT_EQ (a.height, b.height);
+  EXPECT_EQ (a.data, b.data);
+
+  const std::size_t dht = filled.find ("\xFF\xC4");
+  ASSERT_NE (dht, std::string::npos);
+  std::string bad = filled;
+  for (std::size_t i = 0; i < 16; ++i) // 16 code counts of 0x20: 512 codes in one table
+    bad[dht + 5 + i] = '\x20';
+  expectInputError ([&] { decodeImageRGB8 (bad, "fill_dht.jpg"); }, "fill_dht.jpg", "Huffman table");
+}
+
 TEST (BadInput, DepthWithWrongBitDepth)
 {
   const std::string root = makeMiniReplica ("bad_bits");

@@ -48,11 +48,23 @@ isPNG (const std::string& b)
   return b.size () >= 8 && std::memcmp (b.data (), "\x89PNG\r\n\x1a\n", 8) == 0;
 }
 
+/** Offset just past the JPEG start-of-image marker, or 0 when \a b is not a JPEG. Read as
+  * stb_image reads it (stbi__get_marker): one 0xFF, any number of 0xFF fill bytes, then 0xD8. */
+std::size_t
+jpegStart (const std::string& b)
+{
+  if (b.size () < 3 || static_cast<unsigned char> (b[0]) != 0xFF)
+    return 0;
+  std::size_t pos = 1;
+  while (pos < b.size () && static_cast<unsigned char> (b[pos]) == 0xFF)
+    ++pos;
+  return pos < b.size () && static_cast<unsigned char> (b[pos]) == 0xD8 ? pos + 1 : 0;
+}
+
 bool
 isJPEG (const std::string& b)
 {
-  return b.size () >= 3 && static_cast<unsigned char> (b[0]) == 0xFF &&
-         static_cast<unsigned char> (b[1]) == 0xD8;
+  return jpegStart (b) != 0;
 }
 
 /** stb_image silently decodes truncated JPEG/PNG streams into partly grey images; refuse
@@ -125,7 +137,7 @@ void
 checkJpegHuffmanTables (const std::string& b, const std::string& path)
 {
   const auto u8 = [&] (std::size_t i) { return static_cast<unsigned char> (b[i]); };
-  std::size_t pos = 2;
+  std::size_t pos = jpegStart (b);
   while (pos + 1 < b.size ()) {
     if (u8 (pos) != 0xFF) { // entropy-coded data between markers
       ++pos;
