@@ -117,13 +117,14 @@ main (int argc, char** argv)
     double eval_seconds = 0;
     const auto trainSeconds = [&] { return since (t0) - eval_seconds; };
     const std::int64_t start = trainer.stepCount ();
-    std::int64_t rays = 0, samples = 0;
+    std::int64_t rays = 0, samples = 0, samples_used = 0;
     double last_print = -1;
     nlohmann::json curve = nlohmann::json::array ();
     nlohmann::json to_psnr = {{"25", nullptr}, {"30", nullptr}};
     trainer.train (steps, 0.0, [&] (const field::TrainStats& st) {
       rays += tc.rays_per_batch;
       samples += st.samples;
+      samples_used += st.samples_used;
       const double el = trainSeconds ();
       if (el - last_print > 1.0 || st.step == steps) {
         const double rate = double (st.step - start) / std::max (el, 1e-9);
@@ -169,6 +170,8 @@ main (int argc, char** argv)
     rep["seconds"] = seconds;
     rep["rays_per_second"] = double (rays) / std::max (seconds, 1e-9);
     rep["samples_per_second"] = double (samples) / std::max (seconds, 1e-9);
+    // Marched samples before early termination: the rest are evaluated but get no gradient.
+    rep["samples_used_fraction"] = double (samples_used) / double (std::max<std::int64_t> (samples, 1));
     rep["eval_seconds"] = eval_seconds;
     if (eval_every > 0) {
       rep["curve"] = curve;

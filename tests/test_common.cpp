@@ -1,5 +1,6 @@
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/common/resources.h>
 
 #include "util/test_util.h"
 
@@ -8,6 +9,11 @@
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <vector>
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 using namespace pcl::spnerf;
 
@@ -55,3 +61,15 @@ TEST (ReadFile, MissingFileNamesTheFile)
     EXPECT_NE (std::string (e.what ()).find ("/nonexistent/dir/file.bin"), std::string::npos);
   }
 }
+
+#if defined(__GLIBC__)
+TEST (Resources, LargeBlocksComeFromTheHeap)
+{
+  // Default glibc: a 96 MiB block is an mmap of its own (counted in hblkhd).
+  ASSERT_TRUE (keepLargeAllocationsInHeap ());
+  const std::size_t before = mallinfo2 ().hblkhd;
+  std::vector<float> big (std::size_t (24) << 20, 1.f);
+  EXPECT_EQ (mallinfo2 ().hblkhd, before) << "the block was mmap'd";
+  EXPECT_FLOAT_EQ (big.back (), 1.f);
+}
+#endif

@@ -21,6 +21,7 @@ run (const std::string& name, int argc, char** argv,
 {
   CLI::App cli;
   cli.name (name);
+  keepLargeAllocationsInHeap (); // batch buffers reused instead of mmap'd and faulted in per step
   try {
     return body (cli, argc, argv);
   }

@@ -1,7 +1,12 @@
 #include <pcl/spnerf/common/resources.h>
 
 #include <fstream>
+#include <limits>
 #include <string>
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace pcl
 {
@@ -22,6 +27,18 @@ void
 resetPeakMemory ()
 {
   std::ofstream ("/proc/self/clear_refs") << "5";
+}
+
+bool
+keepLargeAllocationsInHeap ()
+{
+#if defined(__GLIBC__)
+  const bool no_mmap = mallopt (M_MMAP_MAX, 0) == 1;
+  const bool keep = mallopt (M_TRIM_THRESHOLD, std::numeric_limits<int>::max ()) == 1;
+  return no_mmap && keep;
+#else
+  return false;
+#endif
 }
 
 double

@@ -217,6 +217,8 @@ RadianceFieldTrainer::step ()
   if (b.samples.numSamples () > 0)
     field_->backward (b.ctx, dsigma, drgb);
   st.samples = b.samples.numSamples ();
+  for (int n : b.res.n_used)
+    st.samples_used += n;
 
   if (config_.density_weight > 0.f && cloud_unit_.cols () > 0)
   {

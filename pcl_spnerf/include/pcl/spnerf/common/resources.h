@@ -22,5 +22,17 @@ resetPeakMemory ();
 double
 availableMemoryMiB ();
 
+/** \brief Makes glibc's malloc keep large blocks in the heap: no mmap for big blocks
+  * (M_MMAP_MAX = 0) and freed memory kept for reuse (M_TRIM_THRESHOLD = 2 GiB). A training step
+  * allocates and frees tens of MiB of batch buffers (samples, encodings, activations); by
+  * default each of them is a fresh mmap whose pages the kernel zero-fills on first touch and
+  * unmaps on free, which measured as 1/3 of a radiance-field training step on 2 cores
+  * (sys time 22.7 s of 66 s). Peak memory is unchanged; memory freed after the peak stays
+  * resident until exit. Process-wide and idempotent; the apps call it at start-up, library
+  * users who train fields call it themselves (it is not called behind their back). Returns false
+  * (and changes nothing) where the C library is not glibc. */
+bool
+keepLargeAllocationsInHeap ();
+
 } // namespace spnerf
 } // namespace pcl

@@ -66,7 +66,8 @@ struct TrainStats
   double loss = 0;       ///< total loss of the step
   double rgb_mse = 0;    ///< colour MSE of the batch (PSNR = -10 log10)
   double psnr = 0;
-  std::int64_t samples = 0;
+  std::int64_t samples = 0;       ///< samples marched through occupied cells
+  std::int64_t samples_used = 0;  ///< of those, samples before early termination (the rest get no gradient)
   double occupancy = 0;  ///< fraction of occupied grid cells
 };
 
