@@ -57,6 +57,55 @@ corners (const HashGrid<Scalar>& g, int l, Scalar x0, Scalar x1, Scalar x2, std:
     w[k] = (b0 ? f[0] : Scalar (1) - f[0]) * (b1 ? f[1] : Scalar (1) - f[1]) * (b2 ? f[2] : Scalar (1) - f[2]);
   }
 }
+
+/** The constants of one level, read once per level instead of once per corner. */
+template <typename Scalar>
+struct LevelGeometry
+{
+  int res;
+  bool dense;
+  std::uint32_t stride, mask;
+  LevelGeometry (const HashGrid<Scalar>& g, int l)
+    : res (g.levelResolution (l)), dense (g.levelDense (l)), stride (std::uint32_t (res + 1)),
+      mask (g.levelSize (l) - 1u)
+  {
+  }
+};
+
+/** Corner entries and trilinear weights of a block of points at one level: the same values as
+  * corners() (same formulas, same order of operations). Each entry's table line is prefetched
+  * as soon as its index is known, so that the block's random memory reads are in flight
+  * together before the gathers (or scatters) that use them. */
+template <typename Scalar>
+struct CornerBlock
+{
+  std::uint32_t idx[kChunk][8];
+  Scalar w[kChunk][8];
+
+  void
+  compute (const LevelGeometry<Scalar>& geo, const Eigen::Ref<const Mat3X<Scalar>>& x, Eigen::Index i0,
+           Eigen::Index i1, const Scalar* table, int F)
+  {
+    for (Eigen::Index i = i0; i < i1; ++i)
+    {
+      std::uint32_t c[3];
+      Scalar f[3], d[3];
+      axisCell (x (0, i), geo.res, c[0], f[0], d[0]);
+      axisCell (x (1, i), geo.res, c[1], f[1], d[1]);
+      axisCell (x (2, i), geo.res, c[2], f[2], d[2]);
+      std::uint32_t* id = idx[i - i0];
+      Scalar* wk = w[i - i0];
+      for (int k = 0; k < 8; ++k)
+      {
+        const std::uint32_t b0 = k & 1, b1 = (k >> 1) & 1, b2 = (k >> 2) & 1;
+        const std::uint32_t X = c[0] + b0, Y = c[1] + b1, Z = c[2] + b2;
+        id[k] = geo.dense ? X + geo.stride * (Y + geo.stride * Z) : (X ^ (Y * kPrime1) ^ (Z * kPrime2)) & geo.mask;
+        wk[k] = (b0 ? f[0] : Scalar (1) - f[0]) * (b1 ? f[1] : Scalar (1) - f[1]) * (b2 ? f[2] : Scalar (1) - f[2]);
+        __builtin_prefetch (table + std::size_t (id[k]) * F, 1, 3);
+      }
+    }
+  }
+};
 } // namespace
 
 double
@@ -215,14 +264,17 @@ HashGrid<Scalar>::forward (const Eigen::Ref<const Mat3X<Scalar>>& x, MatX<Scalar
   for (Eigen::Index ch = 0; ch < n_chunks; ++ch)
   {
     const Eigen::Index i0 = ch * kChunk, i1 = std::min (n, i0 + kChunk);
-    std::uint32_t idx[8];
-    Scalar w[8], f[3], d[3];
+    CornerBlock<Scalar> cb;
     for (int l = 0; l < L; ++l)
     {
       const Scalar* table = params_.data () + offsets_[l] * F;
+      // Two passes per level: all corner indices of the chunk first (prefetching their table
+      // lines, so that the chunk's random reads overlap), then the gathers.
+      cb.compute (LevelGeometry (*this, l), x, i0, i1, table, F);
       for (Eigen::Index i = i0; i < i1; ++i)
       {
-        corners (*this, l, x (0, i), x (1, i), x (2, i), idx, w, f, d);
+        const std::uint32_t* idx = cb.idx[i - i0];
+        const Scalar* w = cb.w[i - i0];
         Scalar* o = out.data () + i * out.rows () + l * F;
         if (F == 2)
         {
@@ -259,27 +311,33 @@ HashGrid<Scalar>::backwardLevelRange (int l0, int l1, const Eigen::Ref<const Mat
                                       Eigen::Index i0, Eigen::Index i1) const
 {
   const int F = config_.n_features_per_level;
-  std::uint32_t idx[8];
-  Scalar w[8], f[3], d[3];
+  CornerBlock<Scalar> cb;
   for (int l = l0; l < l1; ++l)
   {
     Scalar* table = g + offsets_[l] * F;
-    for (Eigen::Index i = i0; i < i1; ++i)
+    const LevelGeometry<Scalar> geo (*this, l);
+    for (Eigen::Index b0 = i0; b0 < i1; b0 += kChunk)
     {
-      corners (*this, l, x (0, i), x (1, i), x (2, i), idx, w, f, d);
-      for (int k = 0; k < 8; ++k)
+      const Eigen::Index b1 = std::min (i1, b0 + kChunk);
+      cb.compute (geo, x, b0, b1, table, F); // indices first, prefetching the entries to update
+      for (Eigen::Index i = b0; i < b1; ++i)
       {
-        Scalar* e = table + std::size_t (idx[k]) * F;
-        for (int c = 0; c < F; ++c)
+        const std::uint32_t* idx = cb.idx[i - b0];
+        const Scalar* w = cb.w[i - b0];
+        for (int k = 0; k < 8; ++k)
         {
-          const Scalar v = w[k] * dout (l * F + c, i);
-          if (atomic)
+          Scalar* e = table + std::size_t (idx[k]) * F;
+          for (int c = 0; c < F; ++c)
           {
+            const Scalar v = w[k] * dout (l * F + c, i);
+            if (atomic)
+            {
 #pragma omp atomic
-            e[c] += v;
+              e[c] += v;
+            }
+            else
+              e[c] += v;
           }
-          else
-            e[c] += v;
         }
       }
     }

@@ -188,6 +188,20 @@ template <typename Scalar>
 using ConstMatMap = Eigen::Map<const MatX<Scalar>>;
 template <typename Scalar>
 using VecMap = Eigen::Map<const VecX<Scalar>>;
+
+/** a = g(z) elementwise; the same values as activate() (ReLU: z > 0 ? z : 0, so -0 and NaN give
+  * +0), but ReLU and the identity run vectorized instead of through activate()'s switch. */
+template <typename Scalar, typename Dst>
+void
+activateBlock (Activation g, const MatX<Scalar>& z, Dst&& a)
+{
+  if (g == Activation::kReLU)
+    a = (z.array () > Scalar (0)).select (z, Scalar (0));
+  else if (g == Activation::kNone)
+    a = z;
+  else
+    a = z.unaryExpr ([g] (Scalar v) { return activate (g, v); });
+}
 } // namespace
 
 template <typename Scalar>
@@ -224,14 +238,14 @@ Mlp<Scalar>::forward (const Eigen::Ref<const MatX<Scalar>>& in, MatX<Scalar>& ou
         z.colwise () += VecMap<Scalar> (params_.data () + b_off_[k], dims_[k + 1]);
       if (k + 1 < K)
       {
-        a = z.unaryExpr ([this] (Scalar v) { return activate (config_.activation, v); });
+        activateBlock (config_.activation, z, a);
         if (ctx)
           ctx->h[k + 1].middleCols (c0, nc) = a;
       }
       else
       {
         z_out.middleCols (c0, nc) = z;
-        out.middleCols (c0, nc) = z.unaryExpr ([this] (Scalar v) { return activate (config_.output_activation, v); });
+        activateBlock (config_.output_activation, z, out.middleCols (c0, nc));
       }
     }
   }
@@ -385,7 +399,7 @@ Mlp<Scalar>::forwardHidden (const Eigen::Ref<const MatX<Scalar>>& in, MatX<Scala
       kernels::matmul (W, a, z, false);
       if (config_.biases)
         z.colwise () += VecMap<Scalar> (params_.data () + b_off_[k], dims_[k + 1]);
-      a = z.unaryExpr ([this] (Scalar v) { return activate (config_.activation, v); });
+      activateBlock (config_.activation, z, a);
       if (ctx)
         ctx->h[k + 1].middleCols (c0, nc) = a;
     }
