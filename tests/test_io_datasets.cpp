@@ -354,6 +354,23 @@ TEST (BadInput, JpegFillBytesBeforeStartMarker)
   expectInputError ([&] { decodeImageRGB8 (bad, "fill_dht.jpg"); }, "fill_dht.jpg", "Huffman table");
 }
 
+TEST (BadInput, PngWithEmptyDataChunk)
+{
+  // A zero-length IDAT before the image data is legal PNG; stb_image 2.27 would memcpy it to a
+  // null pointer (fuzz/regressions/fuzz_image/png_empty_first_idat_chunk.png). It must decode
+  // as the file without it.
+  const std::string root = makeMiniReplica ("png_empty_idat");
+  const std::string plain = readFile (root + "/sc/results/depth000001.png");
+  const std::size_t idat = plain.find ("IDAT");
+  ASSERT_NE (idat, std::string::npos);
+  const std::string empty_chunk ("\0\0\0\0IDAT\x35\xAF\x06\x1E", 12); // length 0, CRC of "IDAT"
+  const std::string with_empty = plain.substr (0, idat - 4) + empty_chunk + plain.substr (idat - 4);
+  const ImageGray16 a = decodeImageGray16 (plain, "plain.png");
+  const ImageGray16 b = decodeImageGray16 (with_empty, "empty_idat.png");
+  EXPECT_EQ (a.width, b.width);
+  EXPECT_EQ (a.data, b.data);
+}
+
 TEST (BadInput, DepthWithWrongBitDepth)
 {
   const std::string root = makeMiniReplica ("bad_bits");

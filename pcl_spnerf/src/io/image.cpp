@@ -175,6 +175,26 @@ checkJpegHuffmanTables (const std::string& b, const std::string& path)
   }
 }
 
+/** Removes the zero-length IDAT chunks of a PNG (they hold no data; the format allows them).
+  * stb_image 2.27 copies a first empty IDAT into its not yet allocated buffer (memcpy to a null
+  * pointer, undefined behaviour; found by fuzz_image). Malformed chunk lists are left to stb. */
+void
+dropEmptyPngDataChunks (std::string& b)
+{
+  std::size_t pos = 8;
+  while (pos + 12 <= b.size ()) {
+    const auto u8 = [&] (std::size_t i) { return std::uint32_t (static_cast<unsigned char> (b[i])); };
+    const std::uint32_t len = (u8 (pos) << 24) | (u8 (pos + 1) << 16) | (u8 (pos + 2) << 8) | u8 (pos + 3);
+    const std::string type = b.substr (pos + 4, 4);
+    if (type == "IEND" || len > b.size () - pos - 12)
+      return;
+    if (type == "IDAT" && len == 0)
+      b.erase (pos, 12);
+    else
+      pos += 12 + std::size_t (len);
+  }
+}
+
 Decoded
 inspect (std::string bytes, const std::string& path)
 {
@@ -184,6 +204,8 @@ inspect (std::string bytes, const std::string& path)
     throw InputError (path, "empty image file");
   if (isJPEG (d.bytes))
     checkJpegHuffmanTables (d.bytes, path);
+  if (isPNG (d.bytes))
+    dropEmptyPngDataChunks (d.bytes);
   const auto* buf = reinterpret_cast<const stbi_uc*> (d.bytes.data ());
   const int len = static_cast<int> (d.bytes.size ());
   if (!stbi_info_from_memory (buf, len, &d.w, &d.h, &d.c))
