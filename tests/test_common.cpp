@@ -62,7 +62,7 @@ TEST (ReadFile, MissingFileNamesTheFile)
   }
 }
 
-#if defined(__GLIBC__)
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) // ASan's allocator ignores mallopt
 TEST (Resources, LargeBlocksComeFromTheHeap)
 {
   // Default glibc: a 96 MiB block is an mmap of its own (counted in hblkhd).
