@@ -11,6 +11,7 @@
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/pipeline/segment_pipeline.h>
 #include <pcl/spnerf/pipeline/text_embeddings.h>
+#include <pcl/spnerf/superpoints/labels.h>
 #include <pcl/spnerf/viz/headless_display.h>
 #include <pcl/spnerf/viz/render.h>
 
@@ -108,10 +109,7 @@ main (int argc, char** argv)
     }
     require (nsp == emb.superpoints (), emb_path,
              "has " + std::to_string (emb.superpoints ()) + " superpoints, " + sp_path + " has " + std::to_string (nsp));
-    std::vector<pcl::PointIndices> clusters (static_cast<std::size_t> (nsp));
-    for (std::size_t i = 0; i < sp.size (); ++i)
-      if (sp.labels[i] >= 0)
-        clusters[std::size_t (sp.labels[i])].indices.push_back (int (i));
+    const std::vector<pcl::PointIndices> clusters = superpoints::labelsToClusters (sp.labels);
     merging::MergeParams mp;
     const std::string report_path = (fs::path (dir) / L::kReportJson).string ();
     if (isRegularFile (report_path)) {

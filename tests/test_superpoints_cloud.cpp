@@ -3,6 +3,7 @@
  */
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/ply.h>
+#include <pcl/spnerf/superpoints/labels.h>
 #include <pcl/spnerf/supervoxel_graph_cut.h>
 
 #include "util/test_util.h"
@@ -439,3 +440,14 @@ TEST (SuperpointsCloud, TinyAndDegenerateCloudsDoNotCrash)
   }
 }
 } // namespace
+
+TEST (SuperpointLabels, ToClustersAndBack)
+{
+  const std::vector<int> labels = {1, -1, 0, 1, 2, -1, 0};
+  const auto c = superpoints::labelsToClusters (labels);
+  ASSERT_EQ (c.size (), 3u);
+  EXPECT_EQ (c[0].indices, (std::vector<pcl::index_t>{2, 6}));
+  EXPECT_EQ (c[1].indices, (std::vector<pcl::index_t>{0, 3}));
+  EXPECT_EQ (c[2].indices, (std::vector<pcl::index_t>{4}));
+  EXPECT_TRUE (superpoints::labelsToClusters ({-1, -1}).empty ());
+}

@@ -20,6 +20,7 @@
 #include "pipeline_internal.h"
 #include <pcl/spnerf/pipeline/progress.h>
 #include <pcl/spnerf/pipeline/text_embeddings.h>
+#include <pcl/spnerf/superpoints/labels.h>
 #include <pcl/spnerf/supervoxel_graph_cut.h>
 
 #include <algorithm>
@@ -566,19 +567,6 @@ mergeParams (const SegmentOptions& o, int& samples)
   return p;
 }
 
-std::vector<std::vector<int>>
-superpointLists (const std::vector<int>& sp_labels)
-{
-  int n = 0;
-  for (int l : sp_labels)
-    n = std::max (n, l + 1);
-  std::vector<std::vector<int>> lists (static_cast<std::size_t> (n));
-  for (std::size_t i = 0; i < sp_labels.size (); ++i)
-    if (sp_labels[i] >= 0)
-      lists[std::size_t (sp_labels[i])].push_back (int (i));
-  return lists;
-}
-
 /** Temporary files of atomic writes (".name.tmp.PID.N") left by a killed run; safe to delete
   * while holding the folder's lock. */
 void
@@ -637,8 +625,8 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
 
   std::string sp_key;
   const std::vector<int> sp_labels = superpointStage (o, in, manifest, o.out_dir, sp_key, report, log);
-  const auto sp_lists = superpointLists (sp_labels);
-  report["superpoints"] = sp_lists.size ();
+  const std::vector<pcl::PointIndices> clusters = superpoints::labelsToClusters (sp_labels);
+  report["superpoints"] = clusters.size ();
 
   t0 = Clock::now ();
   const Features feats = makeFeatures (o, in);
@@ -658,9 +646,6 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   if (o.method == Method::SPNeRF) {
     int samples = 32;
     const merging::MergeParams mp = mergeParams (o, samples);
-    std::vector<pcl::PointIndices> clusters (sp_lists.size ());
-    for (std::size_t s = 0; s < sp_lists.size (); ++s)
-      clusters[s].indices = sp_lists[s];
     AffinityMerger<PointT> merger;
     merger.setInputCloud (in.pcl_cloud);
     merger.setSuperpoints (clusters);
@@ -700,7 +685,7 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
                               {"temperature", mp.temperature},
                               {"scale_selection", mp.scale_selection == merging::ScaleSelection::Mean ? "mean" : "best"},
                               {"query_scales", trained.query_scales}};
-    log << "[merge] " << sp_lists.size () << " superpoints x " << in.class_names.size () << " classes ("
+    log << "[merge] " << clusters.size () << " superpoints x " << in.class_names.size () << " classes ("
         << (mp.use_affinity ? "with" : "without") << " affinity) in " << ProgressBar::formatDuration (since (t0)) << "\n";
   }
   else {

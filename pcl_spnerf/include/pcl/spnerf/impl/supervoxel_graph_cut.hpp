@@ -1,11 +1,12 @@
 /*
- * pcl_spnerf — SupervoxelGraphCut template body (thin: the work is in superpoints/*.cpp).
+ * pcl_spnerf — SupervoxelGraphCut template body (thin: the work is in src/superpoints/).
  */
 #pragma once
 
 #include <pcl/spnerf/supervoxel_graph_cut.h>
 
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/superpoints/labels.h>
 
 #include <pcl/conversions.h>
 #include <pcl/console/print.h>
@@ -182,10 +183,7 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
   }
 
   segment_count_ = superpoints::relabelContiguous (roots, labels_);
-  clusters.resize (static_cast<std::size_t> (segment_count_));
-  for (std::size_t i = 0; i < n; ++i)
-    if (labels_[i] >= 0)
-      clusters[labels_[i]].indices.push_back (static_cast<pcl::index_t> (i));
+  clusters = superpoints::labelsToClusters (labels_); // labels are 0..segment_count_-1, all used
   for (auto& c : clusters)
     c.header = input_->header;
 
