@@ -15,17 +15,6 @@ using namespace pcl::spnerf;
 
 namespace
 {
-field::HashGridConfig
-tinyGrid ()
-{
-  field::HashGridConfig g;
-  g.n_levels = 1;
-  g.n_features_per_level = 1;
-  g.log2_hashmap_size = 4;
-  g.base_resolution = 1;
-  g.max_resolution = 1;
-  return g;
-}
 std::unique_ptr<field::RadianceField<float>> radiance;
 std::unique_ptr<field::OccupancyGrid> grid;
 std::unique_ptr<field::LanguageNetwork<float>> language;
@@ -34,20 +23,9 @@ std::unique_ptr<field::LanguageNetwork<float>> language;
 extern "C" int
 LLVMFuzzerInitialize (int*, char***)
 {
-  field::RadianceFieldConfig rc;
-  rc.encoding = tinyGrid ();
-  rc.n_geo_features = 0;
-  rc.sh_degree = 1;
-  rc.density_neurons = rc.color_neurons = 1;
-  rc.density_hidden_layers = rc.color_hidden_layers = 0;
-  radiance = std::make_unique<field::RadianceField<float>> (rc);
+  radiance = std::make_unique<field::RadianceField<float>> (field::RadianceFieldConfig::placeholder ());
   grid = std::make_unique<field::OccupancyGrid> (1);
-  field::LanguageNetworkConfig lc;
-  lc.grids = {tinyGrid ()};
-  lc.n_neurons = 1;
-  lc.n_hidden_layers = 0;
-  lc.out_dim = 1;
-  language = std::make_unique<field::LanguageNetwork<float>> (lc);
+  language = std::make_unique<field::LanguageNetwork<float>> (field::LanguageNetworkConfig::placeholder ());
   return 0;
 }
 

@@ -151,6 +151,18 @@ HashGridConfig::paramCount () const
 }
 
 HashGridConfig
+HashGridConfig::placeholder ()
+{
+  HashGridConfig g;
+  g.n_levels = 1;
+  g.n_features_per_level = 1;
+  g.log2_hashmap_size = 4;
+  g.base_resolution = 1;
+  g.max_resolution = 1;
+  return g;
+}
+
+HashGridConfig
 HashGridConfig::fromJson (const nlohmann::json& j)
 {
   const std::string ctx = "hash grid config";

@@ -65,6 +65,17 @@ LanguageNetworkConfig::inputDims () const
 }
 
 LanguageNetworkConfig
+LanguageNetworkConfig::placeholder ()
+{
+  LanguageNetworkConfig c;
+  c.grids = {HashGridConfig::placeholder ()};
+  c.n_neurons = 1;
+  c.n_hidden_layers = 0;
+  c.out_dim = 1;
+  return c;
+}
+
+LanguageNetworkConfig
 LanguageNetworkConfig::fromJson (const nlohmann::json& j)
 {
   LanguageNetworkConfig c;

@@ -52,6 +52,18 @@ gridConfig (const RadianceFieldConfig& c)
 } // namespace
 
 RadianceFieldConfig
+RadianceFieldConfig::placeholder ()
+{
+  RadianceFieldConfig c;
+  c.encoding = HashGridConfig::placeholder ();
+  c.n_geo_features = 0;
+  c.sh_degree = 1;
+  c.density_neurons = c.color_neurons = 1;
+  c.density_hidden_layers = c.color_hidden_layers = 0;
+  return c;
+}
+
+RadianceFieldConfig
 RadianceFieldConfig::fromJson (const nlohmann::json& j)
 {
   const std::string ctx = "radiance field config";

@@ -21,42 +21,6 @@ constexpr char kMagic[8] = {'S', 'P', 'N', 'F', 'I', 'E', 'L', 'D'};
 constexpr std::uint32_t kVersion = 1;
 constexpr Eigen::Index kChunk = 8192;
 
-/** Smallest valid parts: load() replaces them with what the file holds. (Default-constructed
-  * parts would first allocate and initialise ~150 MB of parameters that are thrown away.) */
-field::HashGridConfig
-tinyGrid ()
-{
-  field::HashGridConfig g;
-  g.n_levels = 1;
-  g.n_features_per_level = 1;
-  g.log2_hashmap_size = 4;
-  g.base_resolution = 1;
-  g.max_resolution = 1;
-  return g;
-}
-
-field::RadianceFieldConfig
-tinyRadiance ()
-{
-  field::RadianceFieldConfig c;
-  c.encoding = tinyGrid ();
-  c.n_geo_features = 0;
-  c.sh_degree = 1;
-  c.density_neurons = c.color_neurons = 1;
-  c.density_hidden_layers = c.color_hidden_layers = 0;
-  return c;
-}
-
-field::LanguageNetworkConfig
-tinyLanguage ()
-{
-  field::LanguageNetworkConfig c;
-  c.grids = {tinyGrid ()};
-  c.n_neurons = 1;
-  c.n_hidden_layers = 0;
-  c.out_dim = 1;
-  return c;
-}
 } // namespace
 
 LanguageField::LanguageField (const field::UnitCubeTransform& tf, field::RadianceField<float> radiance,
@@ -202,8 +166,10 @@ LanguageField::parsePayload (const std::string& payload, const std::string& path
     throw InputError (path, "corrupt field file (metadata)");
   std::string m (n, '\0');
   is.read (&m[0], std::streamsize (n));
-  LanguageField f (field::UnitCubeTransform (), field::RadianceField<float> (tinyRadiance ()), field::OccupancyGrid (1),
-                   field::LanguageNetwork<float> (tinyLanguage ()), LanguageFieldInfo ());
+  // Placeholder parts (the smallest valid ones), replaced by what the file holds.
+  LanguageField f (field::UnitCubeTransform (), field::RadianceField<float> (field::RadianceFieldConfig::placeholder ()),
+                   field::OccupancyGrid (1), field::LanguageNetwork<float> (field::LanguageNetworkConfig::placeholder ()),
+                   LanguageFieldInfo ());
   try {
     const auto j = nlohmann::json::parse (m);
     f.info_.feature_identity = j.at ("feature_identity").get<std::string> ();

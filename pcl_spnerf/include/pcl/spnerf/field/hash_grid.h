@@ -29,6 +29,9 @@ struct HashGridConfig
   double growthFactor () const;
   /** \brief Keys: n_levels, n_features_per_level, log2_hashmap_size, base_resolution,
     * max_resolution (or per_level_scale), init_scale, seed. Throws InputError on bad values. */
+  /** \brief The smallest valid configuration: a placeholder for an object that load() will
+    * overwrite (the default one allocates and initialises its full tables first). */
+  static HashGridConfig placeholder ();
   static HashGridConfig fromJson (const nlohmann::json& j);
   nlohmann::json toJson () const;
   /** \brief Throws InputError("hash grid", ...) on out-of-range values. */

@@ -33,6 +33,9 @@ struct LanguageNetworkConfig
   std::uint64_t seed = 7;
 
   LanguageNetworkConfig ();    ///< two grids: 8 levels 16→128 and 8 levels 128→512, 2 features, 2^18
+  /** \brief The smallest valid configuration: a placeholder for an object that load() will
+    * overwrite (the default one allocates and initialises its full tables first). */
+  static LanguageNetworkConfig placeholder ();
   static LanguageNetworkConfig fromJson (const nlohmann::json& j);
   nlohmann::json toJson () const;
   int inputDims () const;      ///< sum of grid outputs + 1 (the scale)

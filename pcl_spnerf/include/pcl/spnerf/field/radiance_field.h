@@ -33,6 +33,9 @@ struct RadianceFieldConfig
   int sh_degree = 4;
   std::uint64_t seed = 42;   ///< seeds all three parts
 
+  /** \brief The smallest valid configuration: a placeholder for an object that load() will
+    * overwrite (the default one allocates and initialises its full tables first). */
+  static RadianceFieldConfig placeholder ();
   static RadianceFieldConfig fromJson (const nlohmann::json& j);
   nlohmann::json toJson () const;
 };
