@@ -624,3 +624,23 @@ TEST (VizRender, DemoRoomPictures)
   keep (curves_png);
   EXPECT_GT (countNotBackground (readImageRGB8 (curves_png)), 3000u);
 }
+
+TEST (VizCutaway, ClipTopDropsTheUpperPartAlongUp)
+{
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i <= 100; ++i)
+    pts.emplace_back (0.3f * float (i % 7), 1.f, 0.01f * float (i)); // heights 0 .. 1
+  pts.emplace_back (0.f, 0.f, std::numeric_limits<float>::quiet_NaN ());
+  viz::RenderOptions o;
+  const auto all = viz::cutawayIndices (pts, {}, {}, {}, o);
+  EXPECT_EQ (all.size (), pts.size ()); // no clip: everything, the NaN point too
+  const auto kept = viz::cutawayIndices (pts, {}, {}, {}, o, 0.2f, 0.25f);
+  ASSERT_EQ (kept.size (), 76u); // heights 0.00 .. 0.75
+  for (std::size_t i : kept)
+    EXPECT_LE (pts[i].z (), 0.75f + 1e-6f);
+  o.up = Eigen::Vector3f::UnitX (); // another up axis: the same rule along x
+  const auto kx = viz::cutawayIndices (pts, {}, {}, {}, o, 0.2f, 0.5f);
+  for (std::size_t i : kx)
+    EXPECT_LE (pts[i].x (), 0.9f + 1e-6f);
+  EXPECT_LT (kx.size (), pts.size () - 1);
+}

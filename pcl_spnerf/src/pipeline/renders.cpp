@@ -50,28 +50,6 @@ pictureQuery (const OutputContext& ctx)
   return best;
 }
 
-/** The points shown in the 3D pictures: the top `clip_top` fraction of the room's height
-  * (along z, the up axis of the demo, Replica and ScanNet) is cut away, so that the view from
-  * above looks into the room instead of onto the ceiling. */
-std::vector<std::size_t>
-shownPoints (const OutputContext& ctx)
-{
-  const json r = ctx.options.config.value ("renders", json::object ());
-  const float clip_top = r.value ("clip_top", 0.12f);
-  float lo = std::numeric_limits<float>::max (), hi = -lo;
-  for (const auto& p : ctx.cloud.positions)
-    if (std::isfinite (p.z ())) {
-      lo = std::min (lo, p.z ());
-      hi = std::max (hi, p.z ());
-    }
-  const float cut = hi - clip_top * (hi - lo);
-  std::vector<std::size_t> keep;
-  for (std::size_t i = 0; i < ctx.cloud.size (); ++i)
-    if (clip_top <= 0.f || ctx.cloud.positions[i].z () <= cut)
-      keep.push_back (i);
-  return keep;
-}
-
 template <typename T>
 std::vector<T>
 pick (const std::vector<T>& v, const std::vector<std::size_t>& idx)
@@ -134,10 +112,13 @@ writeRenders (const OutputContext& ctx, std::ostream& log)
     log << "[renders] 3D pictures skipped: " << display.problem () << "\n";
     return out;
   }
-  const std::vector<std::size_t> shown = shownPoints (ctx);
+  // The 3D pictures look from above into the room: the top `clip_top` of its height along z
+  // (the up axis of the demo, Replica and ScanNet) is cut away, the ceiling.
+  viz::RenderOptions ro;
+  const float clip_top = ctx.options.config.value ("renders", json::object ()).value ("clip_top", 0.12f);
+  const std::vector<std::size_t> shown = viz::cutawayIndices (ctx.cloud.positions, {}, {}, {}, ro, 0.2f, clip_top);
   const std::vector<Eigen::Vector3f> pts = pick (ctx.cloud.positions, shown);
   const std::vector<int> labels = pick (ctx.labels, shown);
-  viz::RenderOptions ro;
   ro.width = 1200;
   ro.height = 900;
   ro.point_size = ctx.cloud.size () > 200000 ? 2.f : 3.f;

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <stdexcept>
 #include <unordered_map>
@@ -205,19 +206,34 @@ viewDirection (const RenderOptions& o)
 std::vector<std::size_t>
 cutawayIndices (const std::vector<Eigen::Vector3f>& points, const std::vector<int>& labels,
                 const std::vector<int>& hide, const std::vector<int>& cut, const RenderOptions& o,
-                float margin)
+                float margin, float clip_top)
 {
   std::vector<std::size_t> keep;
   keep.reserve (points.size ());
-  const bool labelled = labels.size () == points.size ();
-  if (!labelled || (hide.empty () && cut.empty ()) || points.empty ())
-  {
-    for (std::size_t i = 0; i < points.size (); ++i)
-      keep.push_back (i);
-    return keep;
-  }
   const Eigen::Vector3f up =
       o.up.allFinite () && o.up.norm () > 1e-6f ? o.up.normalized () : Eigen::Vector3f::UnitZ ();
+  // Height clip: keep heights <= hi - clip_top (hi - lo).
+  const bool clip = clip_top > 0.f;
+  float cut_height = std::numeric_limits<float>::infinity ();
+  if (clip)
+  {
+    float lo = std::numeric_limits<float>::max (), hi = -lo;
+    for (const auto& p : points)
+    {
+      const float h = p.dot (up);
+      if (std::isfinite (h))
+        lo = std::min (lo, h), hi = std::max (hi, h);
+    }
+    cut_height = hi - clip_top * (hi - lo);
+  }
+  const bool by_label = labels.size () == points.size () && !(hide.empty () && cut.empty ()) && !points.empty ();
+  if (!by_label)
+  {
+    for (std::size_t i = 0; i < points.size (); ++i)
+      if (!clip || points[i].dot (up) <= cut_height)
+        keep.push_back (i);
+    return keep;
+  }
   Eigen::Vector3f dh = viewDirection (o);
   dh -= dh.dot (up) * up;
   if (dh.norm () < 1e-4f)
@@ -235,7 +251,7 @@ cutawayIndices (const std::vector<Eigen::Vector3f>& points, const std::vector<in
   for (std::size_t i = 0; i < points.size (); ++i)
   {
     const int l = labels[i];
-    if (in (hide, l))
+    if (in (hide, l) || (clip && !(points[i].dot (up) <= cut_height)))
       continue;
     if (in (cut, l) && (points[i] - c).dot (dh) > margin * half)
       continue;

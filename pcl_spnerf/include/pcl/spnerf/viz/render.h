@@ -81,11 +81,13 @@ viewDirection (const RenderOptions& options);
 /** \brief Indices of the points to draw for a look into a room from outside: drops the points
   * whose label is in `hide` (e.g. the ceiling) and the points of the classes in `cut` (walls)
   * on the camera's side of the cloud centre (more than `margin` times the horizontal half
-  * extent towards the camera). labels may be empty (nothing dropped). */
+  * extent towards the camera); labels may be empty (nothing dropped by label). With
+  * `clip_top` > 0 it also drops the top fraction `clip_top` of the cloud's height along
+  * `options.up` (the ceiling of an unlabelled room; points of non-finite height go too). */
 std::vector<std::size_t>
 cutawayIndices (const std::vector<Eigen::Vector3f>& points, const std::vector<int>& labels,
                 const std::vector<int>& hide, const std::vector<int>& cut,
-                const RenderOptions& options, float margin = 0.2f);
+                const RenderOptions& options, float margin = 0.2f, float clip_top = 0.f);
 
 /** \brief True when an X display can be opened (DISPLAY is set and XOpenDisplay succeeds,
   * retried briefly). Never aborts; false when libX11 cannot be loaded. The first successful
