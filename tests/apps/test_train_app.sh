@@ -20,6 +20,7 @@ r = json.load(open(sys.argv[1]))
 assert r["steps"] == 20 and r["seconds"] > 0 and r["rays_per_second"] > 0, r
 assert 3.0 < r["psnr_heldout"] < 60.0, r["psnr_heldout"]
 assert r["samples_per_second"] > r["rays_per_second"], r
+assert 0.0 < r["samples_used_fraction"] <= 1.0, r
 c = r["curve"]
 assert [e["step"] for e in c] == [10, 20] and 0 < c[0]["seconds"] < c[1]["seconds"] <= r["seconds"] + 1e-6, c
 assert abs(c[1]["psnr_heldout"] - r["psnr_heldout"]) < 1e-6, (c, r["psnr_heldout"])

@@ -274,7 +274,7 @@ RadianceFieldTrainer::render (const PinholeCamera& cam, const Pose& c2w) const
   v.rgb.assign (n * 3, 0.f);
   v.depth.assign (n, 0.f);
   v.opacity.assign (n, 0.f);
-  const std::size_t chunk = 8192;
+  const std::size_t chunk = 2048; // rays per batch (each with all its marched samples)
   for (std::size_t p0 = 0; p0 < n; p0 += chunk)
   {
     const std::size_t m = std::min (chunk, n - p0);

@@ -19,7 +19,8 @@ namespace
 {
 constexpr char kMagic[8] = {'S', 'P', 'N', 'F', 'I', 'E', 'L', 'D'};
 constexpr std::uint32_t kVersion = 1;
-constexpr Eigen::Index kChunk = 8192;
+constexpr Eigen::Index kChunk = 8192;      // points per batch of embed() / density()
+constexpr Eigen::Index kRenderRays = 2048; // rays per batch of render(): each holds all its marched samples
 
 } // namespace
 
@@ -83,8 +84,8 @@ LanguageField::render (const PinholeCamera& cam, const Pose& c2w, bool with_feat
     v.features.assign (P * D, 0.f);
   // Scale per unit-cube distance t: crop * H / fy * (t / tf.scale metres) * tf.scale = crop * H / fy * t.
   const float scale_per_t = crop * float (cam.height) / cam.fy;
-  for (std::size_t start = 0; start < P; start += std::size_t (kChunk)) {
-    const Eigen::Index n = Eigen::Index (std::min<std::size_t> (std::size_t (kChunk), P - start));
+  for (std::size_t start = 0; start < P; start += std::size_t (kRenderRays)) {
+    const Eigen::Index n = Eigen::Index (std::min<std::size_t> (std::size_t (kRenderRays), P - start));
     Eigen::Matrix2Xf uv (2, n);
     for (Eigen::Index k = 0; k < n; ++k) {
       const std::size_t p = start + std::size_t (k);

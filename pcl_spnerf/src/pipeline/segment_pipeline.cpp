@@ -240,7 +240,9 @@ loadInputs (const SegmentOptions& o, std::ostream& log)
 }
 
 /** Rough peak of the training stage: decoded images, the feature maps of every frame, both
-  * fields with their Adam moments, and the cloud. */
+  * fields with their Adam moments, the cloud, and one step's batch buffers (rays x ~48 marched
+  * samples x ~3 KiB of forward context and backward temporaries per sample, calibrated on the
+  * demo and ICL runs of bench/language_training.sh). */
 double
 estimateMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const language::LanguageTrainerConfig& tc)
 {
@@ -261,7 +263,8 @@ estimateMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const 
   for (const auto& g : tc.language.grids)
     fields += gridBytes (g);
   const double cloud = double (in.cloud.size ()) * 64.0;
-  return (images + features + fields + cloud) / (1024.0 * 1024.0) + 150.0; // + code, PCL, buffers
+  const double batch = double (tc.trainer.rays_per_batch) * 48.0 * 3072.0;
+  return (images + features + fields + cloud + batch) / (1024.0 * 1024.0) + 150.0; // + code, PCL
 }
 
 /** Memory of one frame's features: the size of their serialized form (grid and simulated
