@@ -2,6 +2,7 @@
  * Tests of the composed radiance field: finite differences through all parts, serialization.
  */
 #include <pcl/spnerf/field/radiance_field.h>
+#include <pcl/spnerf/field/render.h>
 #include <pcl/spnerf/common/error.h>
 
 #include <gtest/gtest.h>
@@ -190,4 +191,65 @@ TEST (FieldRadiance, GradientsIndependentOfThreadCount)
   omp_set_num_threads (saved);
   EXPECT_EQ (g[0], g[1]);
 #endif
+}
+
+// Naive twin of renderTrainedField: every marched sample through the full field, one render.
+TEST (FieldRadiance, RenderTrainedFieldEqualsEvaluatingEverySample)
+{
+  RadianceField<float> f (tinyConfig ());
+  // Make the density high enough that most rays terminate early: raw density bias + 5.
+  bool found = false;
+  for (auto& v : f.paramViews ())
+    if (v.name == "density.b" + std::to_string (f.densityNet ().numLayers () - 1)) {
+      v.params[0] += 5.f;
+      found = true;
+    }
+  ASSERT_TRUE (found);
+  OccupancyGrid grid (16);
+  grid.setAll ();
+  std::mt19937 rng (3);
+  std::uniform_real_distribution<float> u (0.05f, 0.95f);
+  std::normal_distribution<float> g;
+  RayBatch rays;
+  const int R = 300;
+  rays.resize (R);
+  for (int r = 0; r < R; ++r) {
+    rays.origins.col (r) = Eigen::Vector3f (u (rng), u (rng), u (rng));
+    rays.dirs.col (r) = Eigen::Vector3f (g (rng), g (rng), g (rng)).normalized ();
+    rays.t_to_depth (r) = 1.f;
+  }
+  MarchConfig mc;
+  const VecX<float> bg = Eigen::Vector3f (0.2f, 0.5f, 0.9f);
+  for (const float threshold : {1e-4f, 0.f}) {
+    VecX<float> tn, tf, sigma;
+    intersectUnitCube (rays, mc.near, tn, tf);
+    PackedSamples all;
+    grid.march (rays, tn, tf, mc, nullptr, nullptr, all);
+    MatX<float> rgb;
+    f.forward (all.positions, all.dirs, sigma, rgb);
+    RenderResult<float> ref;
+    renderForward (all.offsets, sigma.data (), all.dt.data (), all.t.data (), rgb, bg, threshold, ref);
+    int used_ref = 0;
+    for (int n : ref.n_used)
+      used_ref += n;
+
+    RenderResult<float> res;
+    PackedSamples used;
+    renderTrainedField (f, grid, rays, mc, threshold, bg, res, &used);
+    ASSERT_EQ (used.numSamples (), used_ref);
+    if (threshold > 0.f)
+      EXPECT_LT (used_ref, all.numSamples () / 2) << "the test should exercise early termination";
+    else
+      EXPECT_EQ (used_ref, all.numSamples ());
+    EXPECT_LT ((res.values - ref.values).cwiseAbs ().maxCoeff (), 1e-6f);
+    EXPECT_LT ((res.opacity - ref.opacity).cwiseAbs ().maxCoeff (), 1e-6f);
+    EXPECT_LT ((res.depth - ref.depth).cwiseAbs ().maxCoeff (), 1e-6f);
+    // The kept samples and their weights are the reference's first n_used of each ray.
+    for (int r = 0; r < R; ++r)
+      for (int k = 0; k < ref.n_used[r]; ++k) {
+        const int i = all.offsets[r] + k, j = used.offsets[r] + k;
+        ASSERT_EQ (used.t[j], all.t[i]);
+        ASSERT_NEAR (res.weights (j), ref.weights (i), 1e-7f);
+      }
+  }
 }

@@ -134,13 +134,40 @@ RadianceField<Scalar>::forward (const Mat3X<Scalar>& positions, const Mat3X<Scal
   RadianceFieldContext<Scalar> local;
   RadianceFieldContext<Scalar>& c = ctx ? *ctx : local;
   density (positions, sigma, &c);
+  colorForward (c.density_out, dirs, rgb, ctx ? &c.color_ctx : nullptr);
+  c.has_color = true;
+}
+
+template <typename Scalar>
+void
+RadianceField<Scalar>::densityFeatures (const Mat3X<Scalar>& positions, VecX<Scalar>& sigma, MatX<Scalar>& h) const
+{
+  MatX<Scalar> encoding;
+  grid_.forward (positions, encoding);
+  density_.forward (encoding, h, nullptr);
+  sigma = h.row (0).transpose ().unaryExpr ([] (Scalar v) { return activate (Activation::kTruncExp, v); });
+}
+
+template <typename Scalar>
+void
+RadianceField<Scalar>::color (const MatX<Scalar>& h, const Mat3X<Scalar>& dirs, MatX<Scalar>& rgb) const
+{
+  require (dirs.cols () == h.cols () && h.rows () == density_.config ().n_output, "radiance field",
+           "color: h must be the density network's output, one column per direction");
+  colorForward (h, dirs, rgb, nullptr);
+}
+
+template <typename Scalar>
+void
+RadianceField<Scalar>::colorForward (const MatX<Scalar>& h, const Mat3X<Scalar>& dirs, MatX<Scalar>& rgb,
+                                     MlpContext<Scalar>* ctx) const
+{
   MatX<Scalar> sh;
   sh_.forward (dirs, sh);
-  MatX<Scalar> color_in (sh.rows () + c.density_out.rows (), positions.cols ());
+  MatX<Scalar> color_in (sh.rows () + h.rows (), dirs.cols ());
   color_in.topRows (sh.rows ()) = sh;
-  color_in.bottomRows (c.density_out.rows ()) = c.density_out;
-  color_.forward (color_in, rgb, ctx ? &c.color_ctx : nullptr);
-  c.has_color = true;
+  color_in.bottomRows (h.rows ()) = h;
+  color_.forward (color_in, rgb, ctx);
 }
 
 template <typename Scalar>

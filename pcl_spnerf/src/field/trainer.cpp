@@ -2,6 +2,7 @@
  * pcl_spnerf — radiance field training loop.
  */
 #include <pcl/spnerf/field/trainer.h>
+#include <pcl/spnerf/field/render.h>
 #include <pcl/spnerf/field/volume_rendering.h>
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
@@ -286,14 +287,15 @@ RadianceFieldTrainer::render (const PinholeCamera& cam, const Pose& c2w) const
     }
     RayBatch rays;
     generateRays (cam, c2w, tf_, uv, rays);
-    Batch b;
-    renderRays (rays, nullptr, nullptr, b, false, VecX<float> (config_.background));
+    RenderResult<float> res;
+    renderTrainedField (*field_, grid_, rays, config_.march, config_.transmittance_threshold,
+                        VecX<float> (config_.background), res);
     for (std::size_t k = 0; k < m; ++k)
     {
       for (int c = 0; c < 3; ++c)
-        v.rgb[(p0 + k) * 3 + c] = b.res.values (c, k);
-      v.depth[p0 + k] = b.res.depth (k) * rays.t_to_depth (k);
-      v.opacity[p0 + k] = b.res.opacity (k);
+        v.rgb[(p0 + k) * 3 + c] = res.values (c, k);
+      v.depth[p0 + k] = res.depth (k) * rays.t_to_depth (k);
+      v.opacity[p0 + k] = res.opacity (k);
     }
   }
   return v;

@@ -109,6 +109,45 @@ renderFeatures (const std::vector<int>& offsets, const VecX<Scalar>& weights, co
         out.col (r) += weights (i) * features.col (i);
 }
 
+PackedSamples
+compactSamples (const PackedSamples& s, const std::vector<int>& n_used, std::vector<int>* kept)
+{
+  const int R = s.numRays ();
+  require (static_cast<int> (n_used.size ()) == R, "volume rendering", "compactSamples: one n_used entry per ray");
+  PackedSamples c;
+  c.offsets.assign (std::size_t (R) + 1, 0);
+  for (int r = 0; r < R; ++r)
+  {
+    require (n_used[r] >= 0 && n_used[r] <= s.offsets[r + 1] - s.offsets[r], "volume rendering",
+             "compactSamples: n_used exceeds the ray's samples");
+    c.offsets[r + 1] = c.offsets[r] + n_used[r];
+  }
+  const int S = c.offsets.back ();
+  c.t.resize (std::size_t (S));
+  c.dt.resize (std::size_t (S));
+  c.positions.resize (3, S);
+  c.dirs.resize (3, S);
+  const bool with_rays = s.ray_index.size () == std::size_t (s.numSamples ());
+  if (with_rays)
+    c.ray_index.resize (std::size_t (S));
+  if (kept)
+    kept->resize (std::size_t (S));
+  for (int r = 0; r < R; ++r)
+    for (int k = 0; k < n_used[r]; ++k)
+    {
+      const int i = s.offsets[r] + k, j = c.offsets[r] + k;
+      c.t[j] = s.t[i];
+      c.dt[j] = s.dt[i];
+      c.positions.col (j) = s.positions.col (i);
+      c.dirs.col (j) = s.dirs.col (i);
+      if (with_rays)
+        c.ray_index[j] = s.ray_index[i];
+      if (kept)
+        (*kept)[j] = i;
+    }
+  return c;
+}
+
 #define PCL_SPNERF_INSTANTIATE_RENDER(S)                                                                   \
   template void renderForward<S> (const std::vector<int>&, const S*, const S*, const S*, const MatX<S>&,    \
                                   const VecX<S>&, S, RenderResult<S>&);                                     \

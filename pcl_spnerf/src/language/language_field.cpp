@@ -1,5 +1,6 @@
 #include <pcl/spnerf/common/binary_io.h>
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/field/render.h>
 #include <pcl/spnerf/field/volume_rendering.h>
 #include <pcl/spnerf/language/consistency_loss.h>
 #include <pcl/spnerf/language/language_loss.h>
@@ -93,15 +94,10 @@ LanguageField::render (const PinholeCamera& cam, const Pose& c2w, bool with_feat
     }
     field::RayBatch rays;
     field::generateRays (cam, c2w, tf_, uv, rays);
-    field::VecX<float> tn, tf;
-    field::intersectUnitCube (rays, march_.near, tn, tf);
+    // s: the samples before early termination (res.weights belong to them).
     field::PackedSamples s;
-    grid_.march (rays, tn, tf, march_, nullptr, nullptr, s);
-    field::VecX<float> sigma;
-    field::MatX<float> rgb;
-    radiance_.forward (s.positions, s.dirs, sigma, rgb);
     field::RenderResult<float> res;
-    field::renderForward (s.offsets, sigma.data (), s.dt.data (), s.t.data (), rgb, field::VecX<float> (), 1e-4f, res);
+    field::renderTrainedField (radiance_, grid_, rays, march_, 1e-4f, field::VecX<float> (), res, &s);
     for (Eigen::Index k = 0; k < n; ++k) {
       const std::size_t p = start + std::size_t (k);
       for (int c = 0; c < 3; ++c)

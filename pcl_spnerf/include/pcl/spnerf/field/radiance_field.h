@@ -77,6 +77,12 @@ public:
                 RadianceFieldContext<Scalar>* ctx = nullptr) const;
   /** \brief Density only (occupancy updates, density loss). */
   void density (const Mat3X<Scalar>& positions, VecX<Scalar>& sigma, RadianceFieldContext<Scalar>* ctx = nullptr) const;
+  /** \brief Density and the density network's whole output h (row 0 the log-density, the rest
+    * the geometry features the colour network sees), for inference: pass columns of h to
+    * color() later. forward() = densityFeatures() + color(). */
+  void densityFeatures (const Mat3X<Scalar>& positions, VecX<Scalar>& sigma, MatX<Scalar>& h) const;
+  /** \brief Colours from the density network's output h (densityFeatures) and unit directions. */
+  void color (const MatX<Scalar>& h, const Mat3X<Scalar>& dirs, MatX<Scalar>& rgb) const;
   /** \brief Accumulates dL/dparams. \param[in] dsigma dL/dsigma (N) \param[in] drgb dL/drgb (3 x N; may be
     * empty after density()) \param[out] dpositions optional dL/dpositions */
   void backward (const RadianceFieldContext<Scalar>& ctx, const VecX<Scalar>& dsigma, const MatX<Scalar>& drgb,
@@ -94,6 +100,8 @@ public:
   void loadFile (const std::string& path);
 
 private:
+  void colorForward (const MatX<Scalar>& h, const Mat3X<Scalar>& dirs, MatX<Scalar>& rgb, MlpContext<Scalar>* ctx) const;
+
   RadianceFieldConfig config_;
   HashGrid<Scalar> grid_;
   Mlp<Scalar> density_;

@@ -77,6 +77,13 @@ void
 renderFeatures (const std::vector<int>& offsets, const VecX<Scalar>& weights, const MatX<Scalar>& features,
                 MatX<Scalar>& out);
 
+/** \brief The samples of each ray before its early termination: ray r keeps its first
+  * n_used[r] samples (RenderResult::n_used of renderForward), all fields of \a s alike.
+  * Rendering the kept samples gives the same result (the dropped ones have weight 0).
+  * \param[out] kept when non-null, the index in \a s of each kept sample */
+PackedSamples
+compactSamples (const PackedSamples& s, const std::vector<int>& n_used, std::vector<int>* kept = nullptr);
+
 /** \brief Per-ray backgrounds (instant-ngp's random background): from a result rendered over
   * black (bg = 0), V_r = V0_r + (1 - A_r) bg_r for each ray r (bg: D x R). */
 template <typename Scalar>
