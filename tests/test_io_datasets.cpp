@@ -371,6 +371,18 @@ TEST (BadInput, PngWithEmptyDataChunk)
   EXPECT_EQ (a.data, b.data);
 }
 
+TEST (BadInput, PngChunkLongerThanTheFile)
+{
+  // fuzz/regressions/fuzz_image/png_idat_length_past_end_of_file.png: stb_image would grow its
+  // buffer to the declared length (2 GiB for a 116-byte file) before reading.
+  const std::string root = makeMiniReplica ("png_long_chunk");
+  std::string bytes = readFile (root + "/sc/results/depth000001.png");
+  const std::size_t idat = bytes.find ("IDAT");
+  ASSERT_NE (idat, std::string::npos);
+  bytes.replace (idat - 4, 4, std::string ("\x67\x00\x00\x1c", 4));
+  expectInputError ([&] { decodeImageGray16 (bytes, "long_chunk.png"); }, "long_chunk.png", "declares 1728053276 bytes");
+}
+
 TEST (BadInput, DepthWithWrongBitDepth)
 {
   const std::string root = makeMiniReplica ("bad_bits");

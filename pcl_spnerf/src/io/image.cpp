@@ -5,6 +5,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstring>
 #include <fstream>
 
@@ -175,19 +176,37 @@ checkJpegHuffmanTables (const std::string& b, const std::string& path)
   }
 }
 
-/** Removes the zero-length IDAT chunks of a PNG (they hold no data; the format allows them).
-  * stb_image 2.27 copies a first empty IDAT into its not yet allocated buffer (memcpy to a null
-  * pointer, undefined behaviour; found by fuzz_image). Malformed chunk lists are left to stb. */
+/** A chunk type for a message: letters kept, other bytes as '?'. */
+std::string
+printable (const std::string& s)
+{
+  std::string o = s;
+  for (char& c : o)
+    if (!std::isalnum (static_cast<unsigned char> (c)))
+      c = '?';
+  return o;
+}
+
+/** Walks the chunks of a PNG up to IEND (found by fuzz_image, both in stb_image 2.27):
+  * - a chunk longer than the rest of the file is refused: stb grows its IDAT buffer to the
+  *   declared length before reading (a 116-byte file asked for 2 GiB);
+  * - zero-length IDAT chunks (legal, empty) are removed: stb copies a first empty IDAT into its
+  *   not yet allocated buffer (memcpy to a null pointer, undefined behaviour).
+  * A chunk list that ends early is left to the IEND check (checkComplete). */
 void
-dropEmptyPngDataChunks (std::string& b)
+checkPngChunks (std::string& b, const std::string& path)
 {
   std::size_t pos = 8;
   while (pos + 12 <= b.size ()) {
     const auto u8 = [&] (std::size_t i) { return std::uint32_t (static_cast<unsigned char> (b[i])); };
     const std::uint32_t len = (u8 (pos) << 24) | (u8 (pos + 1) << 16) | (u8 (pos + 2) << 8) | u8 (pos + 3);
     const std::string type = b.substr (pos + 4, 4);
-    if (type == "IEND" || len > b.size () - pos - 12)
+    if (type == "IEND")
       return;
+    if (len > b.size () - pos - 12)
+      throw InputError (path, "corrupt PNG: chunk '" + printable (type) + "' at byte " + std::to_string (pos) +
+                                  " declares " + std::to_string (len) + " bytes, the file has " +
+                                  std::to_string (b.size () - pos - 12) + " left");
     if (type == "IDAT" && len == 0)
       b.erase (pos, 12);
     else
@@ -205,7 +224,7 @@ inspect (std::string bytes, const std::string& path)
   if (isJPEG (d.bytes))
     checkJpegHuffmanTables (d.bytes, path);
   if (isPNG (d.bytes))
-    dropEmptyPngDataChunks (d.bytes);
+    checkPngChunks (d.bytes, path);
   const auto* buf = reinterpret_cast<const stbi_uc*> (d.bytes.data ());
   const int len = static_cast<int> (d.bytes.size ());
   if (!stbi_info_from_memory (buf, len, &d.w, &d.h, &d.c))
