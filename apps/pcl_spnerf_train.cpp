@@ -117,7 +117,7 @@ main (int argc, char** argv)
     double eval_seconds = 0;
     const auto trainSeconds = [&] { return since (t0) - eval_seconds; };
     const std::int64_t start = trainer.stepCount ();
-    std::int64_t rays = 0, samples = 0, samples_used = 0;
+    std::int64_t rays = 0, samples = 0, samples_used = 0, win_rays = 0, win_samples = 0, win_used = 0;
     double last_print = -1;
     nlohmann::json curve = nlohmann::json::array ();
     nlohmann::json to_psnr = {{"25", nullptr}, {"30", nullptr}};
@@ -125,6 +125,9 @@ main (int argc, char** argv)
       rays += tc.rays_per_batch;
       samples += st.samples;
       samples_used += st.samples_used;
+      win_rays += tc.rays_per_batch;
+      win_samples += st.samples;
+      win_used += st.samples_used;
       const double el = trainSeconds ();
       if (el - last_print > 1.0 || st.step == steps) {
         const double rate = double (st.step - start) / std::max (el, 1e-9);
@@ -140,7 +143,14 @@ main (int argc, char** argv)
         const double p = trainer.evaluatePsnr (test);
         eval_seconds += since (e0);
         const double ts = trainSeconds ();
-        curve.push_back ({{"step", st.step}, {"seconds", ts}, {"psnr_heldout", p}});
+        // Marched samples per ray and the fraction before early termination since the last point.
+        curve.push_back ({{"step", st.step},
+                          {"seconds", ts},
+                          {"psnr_heldout", p},
+                          {"samples_per_ray", double (win_samples) / double (std::max<std::int64_t> (win_rays, 1))},
+                          {"samples_used_fraction", double (win_used) / double (std::max<std::int64_t> (win_samples, 1))},
+                          {"occupancy", st.occupancy}});
+        win_rays = win_samples = win_used = 0;
         for (const char* level : {"25", "30"})
           if (to_psnr[level].is_null () && p >= std::stod (level))
             to_psnr[level] = ts;

@@ -73,6 +73,36 @@ TEST (FieldOccupancy, UpdateFollowsDensity)
   EXPECT_FLOAT_EQ (g.value (c), 0.5f * v0);
 }
 
+TEST (FieldOccupancy, RestrictedUpdateStaysInsideTheCloudCells)
+{
+  // A cloud occupying a slab z in [0.4, 0.6]; a density that is high everywhere.
+  Mat3X<float> p (3, 8000);
+  std::mt19937 r (2);
+  std::uniform_real_distribution<float> u (0.f, 1.f);
+  for (Eigen::Index i = 0; i < p.cols (); ++i)
+    p.col (i) = Eigen::Vector3f (u (r), u (r), 0.4f + 0.2f * u (r));
+  auto dense = [] (const Mat3X<float>& q, VecX<float>& s) { s.setConstant (q.cols (), 1e3f); };
+  std::mt19937_64 rng (1);
+  OccupancyGrid free (16), masked (16);
+  free.initFromPoints (p, 0);
+  masked.initFromPoints (p, 0);
+  const double cloud = masked.occupancyFraction ();
+  ASSERT_GT (cloud, 0.1);
+  ASSERT_LT (cloud, 0.5);
+  masked.restrictToOccupied ();
+  free.update (dense, 0.95f, 0.01f, 1.f / 64, rng);
+  masked.update (dense, 0.95f, 0.01f, 1.f / 64, rng);
+  EXPECT_DOUBLE_EQ (free.occupancyFraction (), 1.0); // instant-ngp's rule: everything fills up
+  EXPECT_DOUBLE_EQ (masked.occupancyFraction (), cloud);
+  EXPECT_FALSE (masked.occupied (Eigen::Vector3f (0.5f, 0.5f, 0.1f)));
+  EXPECT_TRUE (masked.occupied (Eigen::Vector3f (0.5f, 0.5f, 0.5f)));
+  // Inside the mask the grid still follows the density: zero density empties it.
+  auto zero = [] (const Mat3X<float>& q, VecX<float>& s) { s.setZero (q.cols ()); };
+  for (int k = 0; k < 200; ++k)
+    masked.update (zero, 0.5f, 0.01f, 1.f / 64, rng);
+  EXPECT_LT (masked.occupancyFraction (), 0.01 * cloud + 1e-12);
+}
+
 TEST (FieldOccupancy, MarchAllOccupiedIsUniform)
 {
   OccupancyGrid g (16);

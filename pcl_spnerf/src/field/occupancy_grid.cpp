@@ -112,6 +112,12 @@ OccupancyGrid::initFromPoints (const Eigen::Ref<const Mat3X<float>>& points, int
 }
 
 void
+OccupancyGrid::restrictToOccupied ()
+{
+  mask_ = bits_;
+}
+
+void
 OccupancyGrid::update (const std::function<void (const Mat3X<float>&, VecX<float>&)>& density, float decay,
                        float threshold, float dt, std::mt19937_64& rng, float fraction)
 {
@@ -133,6 +139,8 @@ OccupancyGrid::update (const std::function<void (const Mat3X<float>&, VecX<float
     for (auto& c : cells)
       c = pick (rng);
   }
+  if (!mask_.empty ())
+    cells.erase (std::remove_if (cells.begin (), cells.end (), [this] (std::size_t c) { return !mask_[c]; }), cells.end ());
   std::uniform_real_distribution<float> u (0.f, 1.f);
   const std::size_t batch = 1 << 16;
   Mat3X<float> pts;
@@ -160,12 +168,17 @@ OccupancyGrid::update (const std::function<void (const Mat3X<float>&, VecX<float
     }
   }
   double mean = 0;
-  for (float v : values_)
-    mean += v;
-  mean /= double (n);
+  std::size_t counted = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (mask_.empty () || mask_[i])
+    {
+      mean += values_[i];
+      ++counted;
+    }
+  mean /= double (std::max<std::size_t> (counted, 1));
   const float thr = std::min (threshold, float (mean));
   for (std::size_t i = 0; i < n; ++i)
-    bits_[i] = values_[i] > thr ? 1 : 0;
+    bits_[i] = values_[i] > thr && (mask_.empty () || mask_[i]) ? 1 : 0;
 }
 
 template <typename Emit>

@@ -63,11 +63,20 @@ public:
     * are ignored), dilated by `dilation` cells in every direction (a (2 dilation + 1)^3 cube). The
     * occupied cells get value 1, the others 0. */
   void initFromPoints (const Eigen::Ref<const Mat3X<float>>& points, int dilation);
+  /** \brief Confines every later update() to the cells occupied now (for a grid initialised
+    * from the scene's point cloud: space far from the reconstruction stays empty). Without it,
+    * cells that no training ray reaches (behind walls) take whatever density the hash grid's
+    * collisions give them, become occupied, and the march crosses them: on ICL-NUIM the grid
+    * went from 3 % to 95 % occupied in 900 steps, 32 -> 162 samples per ray. Not saved with the
+    * grid (a resumed trainer sets it again from the cloud). */
+  void restrictToOccupied ();
 
   /** \brief EMA update from the density field: for every cell (or, with fraction < 1, a random subset
     * drawn from rng), sample one uniformly random point p in the cell and set
     *   value = max(decay * value, 1 - exp(-density(p) * dt)),
     * then occupied = value > min(threshold, mean value) (nerfacc's rule, so a grid never empties).
+    * After restrictToOccupied(), cells outside the mask are neither sampled nor occupied and the
+    * mean is over the mask (nerfacc likewise leaves out cells no camera sees).
     * \param[in] density batched density function (3 x B unit points -> B densities)
     * \param[in] dt the step the opacity refers to (normally MarchConfig::step) */
   void update (const std::function<void (const Mat3X<float>&, VecX<float>&)>& density, float decay, float threshold,
@@ -94,6 +103,7 @@ private:
   int res_;
   std::vector<float> values_;
   std::vector<std::uint8_t> bits_;
+  std::vector<std::uint8_t> mask_; ///< empty: no restriction
 };
 
 } // namespace field

@@ -44,6 +44,9 @@ struct TrainerConfig
   DensityLossMode density_mode = DensityLossMode::kOccupancy;
   int occupancy_resolution = 128;
   int occupancy_dilation = 2;       ///< cells around cloud points marked occupied at start
+  /// With a cloud: occupancy stays inside those cells (OccupancyGrid::restrictToOccupied);
+  /// false: instant-ngp's rule anywhere in the cube
+  bool occupancy_within_cloud = true;
   int occupancy_update_every = 16;
   float occupancy_update_fraction = 0.125f; ///< cells re-sampled per update (random subset)
   bool pixel_jitter = false;        ///< jitter rays within the pixel (targets are still the pixel's value)
@@ -53,6 +56,10 @@ struct TrainerConfig
   float occupancy_threshold = 0.01f;
   MarchConfig march;
   float transmittance_threshold = 1e-4f;
+  /// Train on the samples before early termination only: density of every marched sample
+  /// first, then colour, rendering and backward on those before T < transmittance_threshold
+  /// (the others have weight 0 and no gradient). Same gradients, less work.
+  bool compact_samples = true;
   std::uint64_t seed = 0;
 
   static TrainerConfig fromJson (const nlohmann::json& j);
