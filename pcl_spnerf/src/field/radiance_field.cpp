@@ -159,45 +159,6 @@ RadianceField<Scalar>::color (const MatX<Scalar>& h, const Mat3X<Scalar>& dirs, 
 
 template <typename Scalar>
 void
-RadianceField<Scalar>::forwardColor (RadianceFieldContext<Scalar>& ctx, const Mat3X<Scalar>& dirs, MatX<Scalar>& rgb) const
-{
-  require (dirs.cols () == ctx.density_out.cols () && ctx.positions.cols () == ctx.density_out.cols (), "radiance field",
-           "forwardColor: needs a density() context and one direction per sample");
-  colorForward (ctx.density_out, dirs, rgb, &ctx.color_ctx);
-  ctx.has_color = true;
-}
-
-namespace
-{
-template <typename M>
-M
-columns (const M& m, const std::vector<int>& cols)
-{
-  M out (m.rows (), Eigen::Index (cols.size ()));
-  for (std::size_t j = 0; j < cols.size (); ++j)
-    out.col (Eigen::Index (j)) = m.col (cols[j]);
-  return out;
-}
-} // namespace
-
-template <typename Scalar>
-RadianceFieldContext<Scalar>
-selectSamples (const RadianceFieldContext<Scalar>& ctx, const std::vector<int>& cols)
-{
-  require (!ctx.has_color, "radiance field", "selectSamples: takes a density() context (no colour part)");
-  RadianceFieldContext<Scalar> s;
-  s.positions = columns (ctx.positions, cols);
-  s.encoding = columns (ctx.encoding, cols);
-  s.density_out = columns (ctx.density_out, cols);
-  for (const auto& h : ctx.density_ctx.h)
-    s.density_ctx.h.push_back (columns (h, cols));
-  s.density_ctx.z_out = columns (ctx.density_ctx.z_out, cols);
-  s.density_ctx.out = columns (ctx.density_ctx.out, cols);
-  return s;
-}
-
-template <typename Scalar>
-void
 RadianceField<Scalar>::colorForward (const MatX<Scalar>& h, const Mat3X<Scalar>& dirs, MatX<Scalar>& rgb,
                                      MlpContext<Scalar>* ctx) const
 {
@@ -349,8 +310,7 @@ RadianceField<Scalar>::loadFile (const std::string& path)
 
 template class RadianceField<float>;
 template class RadianceField<double>;
-template RadianceFieldContext<float> selectSamples (const RadianceFieldContext<float>&, const std::vector<int>&);
-template RadianceFieldContext<double> selectSamples (const RadianceFieldContext<double>&, const std::vector<int>&);
+
 
 } // namespace field
 } // namespace spnerf

@@ -57,7 +57,6 @@ TrainerConfig::fromJson (const nlohmann::json& j)
   if (j.is_object () && j.contains ("march"))
     c.march = MarchConfig::fromJson (j.at ("march"));
   c.transmittance_threshold = jsonGet (j, "transmittance_threshold", c.transmittance_threshold, ctx);
-  c.compact_samples = jsonGet (j, "compact_samples", c.compact_samples, ctx);
   c.occupancy_within_cloud = jsonGet (j, "occupancy_within_cloud", c.occupancy_within_cloud, ctx);
   c.seed = jsonGet (j, "seed", c.seed, ctx);
   require (c.rays_per_batch >= 1 && c.lr > 0 && c.lr_decay_to > 0 && c.lr_decay_to <= 1 && c.steps_for_decay >= 1,
@@ -81,14 +80,13 @@ TrainerConfig::toJson () const
           {"occupancy_update_every", occupancy_update_every}, {"occupancy_update_fraction", occupancy_update_fraction},
           {"occupancy_warmup", occupancy_warmup}, {"occupancy_decay", occupancy_decay},
           {"occupancy_threshold", occupancy_threshold}, {"depth_guided", depth_guided}, {"pixel_jitter", pixel_jitter}, {"march", march.toJson ()},
-          {"transmittance_threshold", transmittance_threshold}, {"compact_samples", compact_samples},
+          {"transmittance_threshold", transmittance_threshold},
           {"occupancy_within_cloud", occupancy_within_cloud}, {"seed", seed}};
 }
 
 struct RadianceFieldTrainer::Batch
 {
-  PackedSamples samples;     ///< the samples the field is trained on (before early termination)
-  int marched = 0;           ///< samples marched (all of them evaluated for density)
+  PackedSamples samples;
   RadianceFieldContext<float> ctx;
   VecX<float> sigma;
   MatX<float> rgb;
@@ -149,27 +147,7 @@ RadianceFieldTrainer::renderRays (const RayBatch& rays, const float* jitter, con
   VecX<float> tn, tf;
   intersectUnitCube (rays, config_.march.near, tn, tf);
   grid_.march (rays, tn, tf, config_.march, jitter, depth_t, b.samples);
-  b.marched = b.samples.numSamples ();
-  if (keep && config_.compact_samples && config_.transmittance_threshold > 0.f)
-  {
-    // Density of every marched sample, then colour, rendering and backward only for the samples
-    // before early termination: the later ones have weight 0 and no gradient.
-    RadianceFieldContext<float> all;
-    VecX<float> sigma_all;
-    field_->density (b.samples.positions, sigma_all, &all);
-    RenderResult<float> pre;
-    renderForward (b.samples.offsets, sigma_all.data (), b.samples.dt.data (), b.samples.t.data (),
-                   MatX<float> (0, b.marched), VecX<float> (), config_.transmittance_threshold, pre);
-    std::vector<int> kept;
-    b.samples = compactSamples (b.samples, pre.n_used, &kept);
-    b.ctx = selectSamples (all, kept);
-    b.sigma.resize (Eigen::Index (kept.size ()));
-    for (std::size_t j = 0; j < kept.size (); ++j)
-      b.sigma (Eigen::Index (j)) = sigma_all (kept[j]);
-    field_->forwardColor (b.ctx, b.samples.dirs, b.rgb);
-  }
-  else
-    field_->forward (b.samples.positions, b.samples.dirs, b.sigma, b.rgb, keep ? &b.ctx : nullptr);
+  field_->forward (b.samples.positions, b.samples.dirs, b.sigma, b.rgb, keep ? &b.ctx : nullptr);
   renderForward (b.samples.offsets, b.sigma.data (), b.samples.dt.data (), b.samples.t.data (), b.rgb, bg,
                  config_.transmittance_threshold, b.res);
 }
@@ -245,7 +223,7 @@ RadianceFieldTrainer::step ()
                          dV, dopacity.size () ? &dopacity : nullptr, ddepth.size () ? &ddepth : nullptr, dsigma, &drgb);
   if (b.samples.numSamples () > 0)
     field_->backward (b.ctx, dsigma, drgb);
-  st.samples = b.marched;
+  st.samples = b.samples.numSamples ();
   for (int n : b.res.n_used)
     st.samples_used += n;
 

@@ -52,12 +52,6 @@ struct RadianceFieldContext
   bool has_color = false;
 };
 
-/** \brief The columns \a cols of a density() context (no colour part), as if density() had run on
-  * those samples alone: for training on the samples before early termination only. */
-template <typename Scalar>
-RadianceFieldContext<Scalar>
-selectSamples (const RadianceFieldContext<Scalar>& ctx, const std::vector<int>& cols);
-
 /** \brief sigma(x) = exp(h_0(x)), rgb(x, d) = sigmoid(c([SH(d); h(x)])), h = MLP_density(enc(x)).
   * The colour MLP sees the whole density output (log-density and geometry features), as in
   * instant-ngp. Positions are unit-cube coordinates; directions are unit vectors. Gradients
@@ -89,9 +83,7 @@ public:
   void densityFeatures (const Mat3X<Scalar>& positions, VecX<Scalar>& sigma, MatX<Scalar>& h) const;
   /** \brief Colours from the density network's output h (densityFeatures) and unit directions. */
   void color (const MatX<Scalar>& h, const Mat3X<Scalar>& dirs, MatX<Scalar>& rgb) const;
-  /** \brief Completes a density() context with the colours of its samples (forward() =
-    * density() + forwardColor()); ctx then serves backward() with colour gradients. */
-  void forwardColor (RadianceFieldContext<Scalar>& ctx, const Mat3X<Scalar>& dirs, MatX<Scalar>& rgb) const;
+
   /** \brief Accumulates dL/dparams. \param[in] dsigma dL/dsigma (N) \param[in] drgb dL/drgb (3 x N; may be
     * empty after density()) \param[out] dpositions optional dL/dpositions */
   void backward (const RadianceFieldContext<Scalar>& ctx, const VecX<Scalar>& dsigma, const MatX<Scalar>& drgb,

@@ -56,10 +56,6 @@ struct TrainerConfig
   float occupancy_threshold = 0.01f;
   MarchConfig march;
   float transmittance_threshold = 1e-4f;
-  /// Train on the samples before early termination only: density of every marched sample
-  /// first, then colour, rendering and backward on those before T < transmittance_threshold
-  /// (the others have weight 0 and no gradient). Same gradients, less work.
-  bool compact_samples = true;
   std::uint64_t seed = 0;
 
   static TrainerConfig fromJson (const nlohmann::json& j);
