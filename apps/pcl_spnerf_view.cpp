@@ -293,8 +293,10 @@ interactive (const Scene& s, std::string mode, const viz::RenderOptions& o, int 
       p.b = colors[i][2];
     }
     pcl::visualization::PointCloudColorHandlerRGBField<pcl::PointXYZRGB> handler (cloud);
-    if (!viewer.updatePointCloud<pcl::PointXYZRGB> (cloud, handler, "cloud"))
-      viewer.addPointCloud<pcl::PointXYZRGB> (cloud, handler, "cloud");
+    // Remove + add instead of PCLVisualizer::updatePointCloud: PCL 1.13's updatePointCloud casts
+    // the actor's vtkDataSetMapper to vtkPolyDataMapper (undefined behaviour, UBSan reports it).
+    viewer.removePointCloud ("cloud");
+    viewer.addPointCloud<pcl::PointXYZRGB> (cloud, handler, "cloud");
     viewer.setPointCloudRenderingProperties (pcl::visualization::PCL_VISUALIZER_POINT_SIZE,
                                              double (o.point_size), "cloud");
     for (const auto& id : text_ids)

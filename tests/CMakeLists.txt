@@ -40,7 +40,7 @@ foreach(src ${PCL_SPNERF_TEST_SOURCES})
     set_target_properties(${name} PROPERTIES
       CROSSCOMPILING_EMULATOR ${CMAKE_CURRENT_SOURCE_DIR}/tools/with_display.sh)
     gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_PREFIX "viz."
-                         DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK xvfb)
+                         DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK xvfb LABELS gl)
     continue()
   endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
@@ -54,8 +54,12 @@ foreach(script ${PCL_SPNERF_APP_TESTS})
   add_test(NAME app_${name} COMMAND bash ${script}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(app_${name} PROPERTIES TIMEOUT 900 ENVIRONMENT
-    "BIN=${PROJECT_BINARY_DIR}/apps;SHARED=${PCL_SPNERF_SHARED_DIR};SRC=${PROJECT_SOURCE_DIR};DATA=${CMAKE_CURRENT_SOURCE_DIR}/data")
+    "BIN=${PROJECT_BINARY_DIR}/apps;SHARED=${PCL_SPNERF_SHARED_DIR};SRC=${PROJECT_SOURCE_DIR};DATA=${CMAKE_CURRENT_SOURCE_DIR}/data;EXAMPLE_CXX_FLAGS=${CMAKE_CXX_FLAGS};EXAMPLE_LINK_FLAGS=${CMAKE_EXE_LINKER_FLAGS}")
   if(name MATCHES "view")
     set_tests_properties(app_${name} PROPERTIES RESOURCE_LOCK xvfb)
+  endif()
+  if(name MATCHES "view|install|segment")
+    # label gl: they render through VTK / Mesa (see tests/sanitizer/run_ctest.sh)
+    set_tests_properties(app_${name} PROPERTIES LABELS gl)
   endif()
 endforeach()

@@ -14,7 +14,11 @@ for dir in "$SRC"/examples/*/; do
   name=$(basename "$dir")
   [ -f "$dir/CMakeLists.txt" ] || continue
   echo "== example $name"
-  cmake -S "$dir" -B "$WORK/ex_$name" -DCMAKE_PREFIX_PATH="$WORK/prefix" -DCMAKE_BUILD_TYPE=Release > "$WORK/cfg_$name.log" \
+  # The examples get the tree's own compile flags: a sanitized library (asan preset) and an
+  # unsanitized program disagree on Eigen's heap (Eigen stops trusting malloc's alignment under
+  # ASan), which shows as a bad free.
+  cmake -S "$dir" -B "$WORK/ex_$name" -DCMAKE_PREFIX_PATH="$WORK/prefix" -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_CXX_FLAGS="${EXAMPLE_CXX_FLAGS:-}" -DCMAKE_EXE_LINKER_FLAGS="${EXAMPLE_LINK_FLAGS:-}" > "$WORK/cfg_$name.log" \
     || { cat "$WORK/cfg_$name.log"; echo "FAIL: configure $name"; exit 1; }
   cmake --build "$WORK/ex_$name" -j 2 > "$WORK/build_$name.log" || { tail -50 "$WORK/build_$name.log"; echo "FAIL: build $name"; exit 1; }
   if [ -f "$dir/RUN" ]; then

@@ -14,4 +14,11 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1:suppres
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$HERE/lsan.supp:print_suppressions=0}
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-2}
 cd "$BUILD_DIR"
-ctest --output-on-failure -j "${JOBS:-2}" "$@"
+# Tests labelled gl render through VTK and Mesa (llvmpipe) on an X display. That stack keeps
+# per-process state it never frees (the X connection, driver objects) in modules it has
+# unloaded by exit, so LeakSanitizer can neither attribute nor suppress those reports: the gl
+# tests run with ASan and UBSan as everything else, with leak detection off.
+rc=0
+ctest --output-on-failure -j "${JOBS:-2}" -LE gl "$@" || rc=$?
+ASAN_OPTIONS=${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0} ctest --output-on-failure -j "${JOBS:-2}" -L gl "$@" || rc=$?
+exit $rc
