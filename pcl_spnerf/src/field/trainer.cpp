@@ -142,12 +142,12 @@ RadianceFieldTrainer::setCloud (const std::vector<Eigen::Vector3f>& world_points
 
 void
 RadianceFieldTrainer::renderRays (const RayBatch& rays, const float* jitter, const float* depth_t, Batch& b,
-                                  bool keep, const VecX<float>& bg) const
+                                  const VecX<float>& bg) const
 {
   VecX<float> tn, tf;
   intersectUnitCube (rays, config_.march.near, tn, tf);
   grid_.march (rays, tn, tf, config_.march, jitter, depth_t, b.samples);
-  field_->forward (b.samples.positions, b.samples.dirs, b.sigma, b.rgb, keep ? &b.ctx : nullptr);
+  field_->forward (b.samples.positions, b.samples.dirs, b.sigma, b.rgb, &b.ctx);
   renderForward (b.samples.offsets, b.sigma.data (), b.samples.dt.data (), b.samples.t.data (), b.rgb, bg,
                  config_.transmittance_threshold, b.res);
 }
@@ -199,7 +199,7 @@ RadianceFieldTrainer::step ()
   }
   const VecX<float> bg = config_.random_background ? VecX<float> (VecX<float>::Zero (3)) : VecX<float> (config_.background);
   Batch b;
-  renderRays (rays, jitter.data (), (config_.depth_guided && any_depth) ? depth_t.data () : nullptr, b, true, bg);
+  renderRays (rays, jitter.data (), (config_.depth_guided && any_depth) ? depth_t.data () : nullptr, b, bg);
 
   TrainStats st;
   MatX<float> dV;

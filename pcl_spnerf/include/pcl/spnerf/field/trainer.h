@@ -142,7 +142,8 @@ public:
 private:
   /** Renders rays: march, field forward, volume render; keeps what backward needs when train. */
   struct Batch;
-  void renderRays (const RayBatch& rays, const float* jitter, const float* depth_t, Batch& b, bool keep,
+  /** Training rays: march, field forward with the backward context kept in b, render. */
+  void renderRays (const RayBatch& rays, const float* jitter, const float* depth_t, Batch& b,
                    const VecX<float>& background) const;
 
   TrainerConfig config_;
