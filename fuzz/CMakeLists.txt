@@ -12,7 +12,7 @@ set(PCL_SPNERF_FUZZCORE_SOURCES
   io/camera.cpp io/dataset.cpp io/dataset_formats.cpp io/image.cpp io/npy.cpp io/ply.cpp io/posed_image_set.cpp
   field/adam.cpp field/field_common.cpp field/hash_grid.cpp field/language_network.cpp field/losses.cpp
   field/mlp.cpp field/occupancy_grid.cpp field/radiance_field.cpp field/rays.cpp field/sh_encoding.cpp
-  field/volume_rendering.cpp
+  field/render.cpp field/volume_rendering.cpp
   language/language_field.cpp language/consistency_loss.cpp language/language_loss.cpp
   merging/superpoint_relevancy.cpp merging/relevancy.cpp)
 if(EXISTS ${PROJECT_SOURCE_DIR}/pcl_spnerf/src/features/cached_extractor.cpp)
