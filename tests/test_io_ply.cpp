@@ -110,6 +110,18 @@ TEST (Ply, BadInputsGiveClearErrors)
                           "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
                           "0 0 0\n1 0 0\n0 1 0\n";
   expectInputError (tri + "3 0 1 7\n", "references vertex 7");
+  // ASCII integers must be integers of their type (an int32 index of 65 digits, or 2.5, used to
+  // pass through a double; fuzz/regressions/fuzz_ply/face_index_beyond_long_long.ply).
+  expectInputError (tri + "3 0 1 " + std::string (64, '1') + "\n", "bad int32 value '1111");
+  expectInputError (tri + "3 0 1 2.5\n", "bad int32 value '2.5'");
+  expectInputError (tri + "3 0 1 nan\n", "bad int32 value 'nan'");
+  expectInputError (tri + "256 0 1 2\n", "bad uint8 value '256'");
+  // A float64 index list may hold any number; the message prints it as read (casting 1e63 to
+  // an integer for the message was UB: float-cast-overflow).
+  std::string dbl = tri;
+  dbl.replace (dbl.find ("uchar int"), 9, "uchar double");
+  expectInputError (dbl + "3 0 1 1e63\n", "references vertex 1e+63");
+  expectInputError (dbl + "3 0 1 2.5\n", "references vertex 2.5");
   expectInputError (tri + "4 0 1 2 0\n", "only triangle meshes");
   expectInputError (tri + "3 0 1\n", "ends early");
   expectInputError (tri.substr (0, tri.size () - 6), "truncated");

@@ -29,6 +29,51 @@ typeSize (PType t)
   }
 }
 
+/** Whether v is an integer in the range of the integer type t. */
+bool
+fitsIntegerType (double v, PType t)
+{
+  if (!(v == std::floor (v)))
+    return false; // NaN, infinities and fractions
+  switch (t) {
+  case PType::I8: return v >= -128 && v <= 127;
+  case PType::U8: return v >= 0 && v <= 255;
+  case PType::I16: return v >= -32768 && v <= 32767;
+  case PType::U16: return v >= 0 && v <= 65535;
+  case PType::I32: return v >= -2147483648.0 && v <= 2147483647.0;
+  case PType::U32: return v >= 0 && v <= 4294967295.0;
+  default: return true;
+  }
+}
+
+std::string
+typeName (PType t)
+{
+  switch (t) {
+  case PType::I8: return "int8";
+  case PType::U8: return "uint8";
+  case PType::I16: return "int16";
+  case PType::U16: return "uint16";
+  case PType::I32: return "int32";
+  case PType::U32: return "uint32";
+  case PType::F32: return "float32";
+  case PType::F64: return "float64";
+  default: return "unknown";
+  }
+}
+
+/** A value read from a file, for a message: an integer where it is one that fits, else as read
+  * (an ASCII index field may hold any number, NaN included; casting it to an integer is UB). */
+std::string
+formatValue (double v)
+{
+  if (std::isfinite (v) && std::abs (v) < 9e15 && v == std::floor (v))
+    return std::to_string (static_cast<long long> (v));
+  std::ostringstream os;
+  os << v;
+  return os.str ();
+}
+
 PType
 parseType (const std::string& s)
 {
@@ -117,7 +162,8 @@ private:
     const double v = std::strtod (tok.c_str (), &e);
     if (e == tok.c_str () || *e != '\0')
       throw InputError (name_, "bad number '" + tok + "' in ASCII PLY body");
-    (void)t;
+    if (t != PType::F32 && t != PType::F64 && !fitsIntegerType (v, t))
+      throw InputError (name_, "bad " + typeName (t) + " value '" + tok + "' in ASCII PLY body");
     return v;
   }
 
@@ -345,9 +391,9 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
           n = int (c);
           for (int j = 0; j < n; ++j) {
             const double v = cur.read (p.type);
-            if (!(v >= 0 && v < nv))
+            if (!(v >= 0 && v < nv && v == std::floor (v)))
               throw InputError (name, "face " + std::to_string (f) + " references vertex " +
-                                          std::to_string ((long long)v) + ", but the mesh has " +
+                                          formatValue (v) + ", but the mesh has " +
                                           std::to_string (mesh.positions.size ()) + " vertices");
             idx[j] = std::int32_t (v);
           }
