@@ -88,6 +88,23 @@ void BM_HashGridBackwardLevelPartition (benchmark::State& s) { hashGridBackward 
 void BM_HashGridBackwardAtomic (benchmark::State& s) { hashGridBackward (s, ScatterMode::kAtomic); }
 void BM_HashGridBackwardPerThreadBuffer (benchmark::State& s) { hashGridBackward (s, ScatterMode::kPerThreadBuffer); }
 
+/** The parameter gradient and the position gradient dL/dx together (the default scatter mode). */
+void
+BM_HashGridBackwardWithPositionGradient (benchmark::State& state)
+{
+  setThreads (state);
+  HashGrid<float> g;
+  const Mat3X<float> x = points (kBatch);
+  const MatX<float> dout = MatX<float>::Random (g.outputDims (), kBatch);
+  Mat3X<float> dx;
+  for (auto _ : state)
+  {
+    g.backward (x, dout, &dx);
+    benchmark::DoNotOptimize (dx.data ());
+  }
+  state.SetItemsProcessed (state.iterations () * kBatch);
+}
+
 void
 BM_HashGridBackwardNaive (benchmark::State& state)
 {
@@ -348,6 +365,7 @@ BENCHMARK (BM_HashGridForwardNaive)->Unit (benchmark::kMillisecond)->UseRealTime
 BENCHMARK (BM_HashGridBackwardLevelPartition)->Arg (1)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
 BENCHMARK (BM_HashGridBackwardAtomic)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
 BENCHMARK (BM_HashGridBackwardPerThreadBuffer)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
+BENCHMARK (BM_HashGridBackwardWithPositionGradient)->Arg (1)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
 BENCHMARK (BM_HashGridBackwardNaive)->Unit (benchmark::kMillisecond)->UseRealTime ();
 BENCHMARK (BM_MlpForward)->Arg (1)->Arg (2)->Unit (benchmark::kMillisecond)->UseRealTime ();
 BENCHMARK (BM_MlpForwardNaive)->Unit (benchmark::kMillisecond)->UseRealTime ();

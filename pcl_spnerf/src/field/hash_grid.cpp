@@ -39,25 +39,6 @@ axisCell (Scalar x, int res, std::uint32_t& cell, Scalar& frac, Scalar& dfdx)
   dfdx = inside ? Scalar (res) : Scalar (0);
 }
 
-/** Corner entries and trilinear weights of point x at level l. */
-template <typename Scalar>
-inline void
-corners (const HashGrid<Scalar>& g, int l, Scalar x0, Scalar x1, Scalar x2, std::uint32_t idx[8], Scalar w[8],
-         Scalar f[3], Scalar dfdx[3])
-{
-  const int res = g.levelResolution (l);
-  std::uint32_t c[3];
-  axisCell (x0, res, c[0], f[0], dfdx[0]);
-  axisCell (x1, res, c[1], f[1], dfdx[1]);
-  axisCell (x2, res, c[2], f[2], dfdx[2]);
-  for (int k = 0; k < 8; ++k)
-  {
-    const std::uint32_t b0 = k & 1, b1 = (k >> 1) & 1, b2 = (k >> 2) & 1;
-    idx[k] = g.entryIndex (l, c[0] + b0, c[1] + b1, c[2] + b2);
-    w[k] = (b0 ? f[0] : Scalar (1) - f[0]) * (b1 ? f[1] : Scalar (1) - f[1]) * (b2 ? f[2] : Scalar (1) - f[2]);
-  }
-}
-
 /** The constants of one level, read once per level instead of once per corner. */
 template <typename Scalar>
 struct LevelGeometry
@@ -70,17 +51,39 @@ struct LevelGeometry
       mask (g.levelSize (l) - 1u)
   {
   }
+  /** Table entry of grid vertex (X, Y, Z): dense levels index the (res+1)^3 vertices directly,
+    * the others hash them, (X ^ Y*p1 ^ Z*p2) mod T (instant-ngp, T a power of two). */
+  std::uint32_t
+  index (std::uint32_t X, std::uint32_t Y, std::uint32_t Z) const
+  {
+    return dense ? X + stride * (Y + stride * Z) : (X ^ (Y * kPrime1) ^ (Z * kPrime2)) & mask;
+  }
 };
 
-/** Corner entries and trilinear weights of a block of points at one level: the same values as
-  * corners() (same formulas, same order of operations). Each entry's table line is prefetched
-  * as soon as its index is known, so that the block's random memory reads are in flight
-  * together before the gathers (or scatters) that use them. */
+/** Per-point fractions f and their derivatives d = df/dx, kept by CornerBlock<Scalar, true> for
+  * the position gradient (the parameter paths do without: 6 KiB more per block cost them ~10 %). */
+template <typename Scalar, bool kKeep>
+struct BlockFractions
+{
+  Scalar f[kChunk][3], d[kChunk][3];
+};
 template <typename Scalar>
+struct BlockFractions<Scalar, false>
+{
+};
+
+/** Corner entries and trilinear weights of a block of points at one level: the one place of
+  * the grid's index and weight formulas (the reference in the tests recomputes them
+  * independently). For corner k = (b0, b1, b2) of the cell holding x, with per-axis fractions f:
+  *   w_k = prod_a (b_a ? f_a : 1 - f_a).
+  * Each entry's table line is prefetched as soon as its index is known, so that the block's
+  * random memory reads are in flight together before the gathers (or scatters) that use them. */
+template <typename Scalar, bool kKeepFractions = false>
 struct CornerBlock
 {
   std::uint32_t idx[kChunk][8];
   Scalar w[kChunk][8];
+  BlockFractions<Scalar, kKeepFractions> fr;
 
   void
   compute (const LevelGeometry<Scalar>& geo, const Eigen::Ref<const Mat3X<Scalar>>& x, Eigen::Index i0,
@@ -89,7 +92,14 @@ struct CornerBlock
     for (Eigen::Index i = i0; i < i1; ++i)
     {
       std::uint32_t c[3];
-      Scalar f[3], d[3];
+      Scalar f_local[3], d_local[3];
+      Scalar* f = f_local;
+      Scalar* d = d_local;
+      if constexpr (kKeepFractions)
+      {
+        f = fr.f[i - i0];
+        d = fr.d[i - i0];
+      }
       axisCell (x (0, i), geo.res, c[0], f[0], d[0]);
       axisCell (x (1, i), geo.res, c[1], f[1], d[1]);
       axisCell (x (2, i), geo.res, c[2], f[2], d[2]);
@@ -98,8 +108,7 @@ struct CornerBlock
       for (int k = 0; k < 8; ++k)
       {
         const std::uint32_t b0 = k & 1, b1 = (k >> 1) & 1, b2 = (k >> 2) & 1;
-        const std::uint32_t X = c[0] + b0, Y = c[1] + b1, Z = c[2] + b2;
-        id[k] = geo.dense ? X + geo.stride * (Y + geo.stride * Z) : (X ^ (Y * kPrime1) ^ (Z * kPrime2)) & geo.mask;
+        id[k] = geo.index (c[0] + b0, c[1] + b1, c[2] + b2);
         wk[k] = (b0 ? f[0] : Scalar (1) - f[0]) * (b1 ? f[1] : Scalar (1) - f[1]) * (b2 ? f[2] : Scalar (1) - f[2]);
         __builtin_prefetch (table + std::size_t (id[k]) * F, 1, 3);
       }
@@ -226,12 +235,7 @@ template <typename Scalar>
 std::uint32_t
 HashGrid<Scalar>::entryIndex (int l, std::uint32_t x, std::uint32_t y, std::uint32_t z) const
 {
-  if (dense_[l])
-  {
-    const std::uint32_t s = static_cast<std::uint32_t> (res_[l] + 1);
-    return x + s * (y + s * z);
-  }
-  return (x ^ (y * kPrime1) ^ (z * kPrime2)) & (sizes_[l] - 1u);
+  return LevelGeometry<Scalar> (*this, l).index (x, y, z);
 }
 
 template <typename Scalar>
@@ -422,37 +426,45 @@ HashGrid<Scalar>::backward (const Eigen::Ref<const Mat3X<Scalar>>& x, const Eige
   if (dx)
   {
     dx->resize (3, n);
+    const Eigen::Index n_chunks = (n + kChunk - 1) / kChunk;
 #pragma omp parallel for schedule(static)
-    for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index ch = 0; ch < n_chunks; ++ch)
     {
-      std::uint32_t idx[8];
-      Scalar w[8], f[3], d[3];
-      Scalar gx[3] = {0, 0, 0};
+      const Eigen::Index i0 = ch * kChunk, i1 = std::min (n, i0 + kChunk);
+      CornerBlock<Scalar, true> cb;
+      Scalar gx[kChunk][3] = {};
       for (int l = 0; l < L; ++l)
       {
-        corners (*this, l, x (0, i), x (1, i), x (2, i), idx, w, f, d);
         const Scalar* table = params_.data () + offsets_[l] * F;
-        for (int k = 0; k < 8; ++k)
+        cb.compute (LevelGeometry (*this, l), x, i0, i1, table, F);
+        for (Eigen::Index i = i0; i < i1; ++i)
         {
-          Scalar s = 0; // dL/dw_k
-          const Scalar* e = table + std::size_t (idx[k]) * F;
-          for (int c = 0; c < F; ++c)
-            s += e[c] * dout (l * F + c, i);
-          const int b[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
-          for (int a = 0; a < 3; ++a)
+          const std::uint32_t* idx = cb.idx[i - i0];
+          const Scalar* f = cb.fr.f[i - i0];
+          const Scalar* d = cb.fr.d[i - i0];
+          Scalar* g = gx[i - i0];
+          for (int k = 0; k < 8; ++k)
           {
-            // dw_k / df_a = (b_a ? 1 : -1) * prod_{other axes} weight factors
-            Scalar p = b[a] ? Scalar (1) : Scalar (-1);
-            for (int o = 0; o < 3; ++o)
-              if (o != a)
-                p *= b[o] ? f[o] : Scalar (1) - f[o];
-            gx[a] += s * p * d[a];
+            Scalar s = 0; // dL/dw_k
+            const Scalar* e = table + std::size_t (idx[k]) * F;
+            for (int c = 0; c < F; ++c)
+              s += e[c] * dout (l * F + c, i);
+            const int b[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
+            for (int a = 0; a < 3; ++a)
+            {
+              // dw_k / df_a = (b_a ? 1 : -1) * prod_{other axes} weight factors
+              Scalar p = b[a] ? Scalar (1) : Scalar (-1);
+              for (int o = 0; o < 3; ++o)
+                if (o != a)
+                  p *= b[o] ? f[o] : Scalar (1) - f[o];
+              g[a] += s * p * d[a];
+            }
           }
         }
       }
-      (*dx) (0, i) = gx[0];
-      (*dx) (1, i) = gx[1];
-      (*dx) (2, i) = gx[2];
+      for (Eigen::Index i = i0; i < i1; ++i)
+        for (int a = 0; a < 3; ++a)
+          (*dx) (a, i) = gx[i - i0][a];
     }
   }
 }
