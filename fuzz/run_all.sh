@@ -10,6 +10,10 @@
 #        ONLY        space-separated target names (default: every fuzz_* executable)
 #        NO_BUILD=1  skip configure + build
 #        NICE        niceness of the fuzzers (default 19)
+#        FUZZ_SEED   libFuzzer -seed (default: a random one per run). CI sets it, so that its
+#                    short pass replays the same mutations each time (up to where the time
+#                    limit stops it) instead of failing at random on a new finding; new ground
+#                    is covered by the long unseeded runs.
 #        SUMMARY_ONLY=1  only print the table of an earlier (or still running) run in $WORK
 #        PCL_SPNERF_SHARED_DIR  shared data (default <repo>/../shared), for extra seeds
 # Exit status: 0 when no target crashed, 1 otherwise (see $WORK/artifacts/<target>/).
@@ -82,7 +86,7 @@ run_one () {
   # 2 GB RSS / malloc limit: a slower input or a bigger allocation is a finding.
   nice -n "$NICE" "$BIN/$t" "$c" "${seeds[@]}" $(dict_for "$t") \
     -max_total_time="$SECONDS_PER_TARGET" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=2048 \
-    -print_final_stats=1 -artifact_prefix="$a/" > "$WORK/logs/$t.log" 2>&1
+    ${FUZZ_SEED:+-seed=$FUZZ_SEED} -print_final_stats=1 -artifact_prefix="$a/" > "$WORK/logs/$t.log" 2>&1
   echo $? > "$WORK/logs/$t.rc"
 }
 
