@@ -1,4 +1,5 @@
 #include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/binary_io.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/common/resources.h>
 
@@ -8,6 +9,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <vector>
 
@@ -73,3 +75,30 @@ TEST (Resources, LargeBlocksComeFromTheHeap)
   EXPECT_FLOAT_EQ (big.back (), 1.f);
 }
 #endif
+
+TEST (BinaryWriter, SectionIsLaidOutAsTheStringOfAStream)
+{
+  // putSection writes straight into the buffer; its naive twin goes through an ostringstream.
+  auto write = [] (std::ostream& os) {
+    for (int i = 0; i < 100000; ++i)
+      os.write (reinterpret_cast<const char*> (&i), sizeof i);
+    os.put ('x');
+    os << "tail" << 42;
+  };
+  std::ostringstream ref (std::ios::binary);
+  write (ref);
+  BinaryWriter a, b;
+  a.put<std::int32_t> (7);
+  a.putSection (write);
+  a.putSection ([] (std::ostream&) {});
+  a.putString ("after");
+  b.put<std::int32_t> (7);
+  b.putString (ref.str ());
+  b.putString ("");
+  b.putString ("after");
+  ASSERT_EQ (a.bytes ().size (), b.bytes ().size ());
+  EXPECT_TRUE (a.bytes () == b.bytes ());
+  BinaryReader r (a.bytes (), "mem");
+  EXPECT_EQ (r.get<std::int32_t> (), 7);
+  EXPECT_EQ (r.getString (), ref.str ());
+}

@@ -4,10 +4,54 @@
 
 #include <zlib.h>
 
+#include <ostream>
+#include <streambuf>
+
 namespace pcl
 {
 namespace spnerf
 {
+namespace
+{
+/** A streambuf that appends to a std::string. */
+class AppendBuf : public std::streambuf
+{
+public:
+  explicit AppendBuf (std::string& s) : s_ (s) {}
+
+protected:
+  std::streamsize
+  xsputn (const char* p, std::streamsize n) override
+  {
+    s_.append (p, std::size_t (n));
+    return n;
+  }
+  int_type
+  overflow (int_type c) override
+  {
+    if (!traits_type::eq_int_type (c, traits_type::eof ()))
+      s_.push_back (traits_type::to_char_type (c));
+    return traits_type::not_eof (c);
+  }
+
+private:
+  std::string& s_;
+};
+} // namespace
+
+void
+BinaryWriter::putSection (const std::function<void (std::ostream&)>& write)
+{
+  const std::size_t at = buf_.size ();
+  put<std::uint64_t> (0); // the length, patched below
+  AppendBuf sb (buf_);
+  std::ostream os (&sb);
+  write (os);
+  os.flush ();
+  const std::uint64_t n = buf_.size () - at - sizeof (std::uint64_t);
+  std::memcpy (&buf_[at], &n, sizeof n);
+}
+
 void
 BinaryReader::fail (const std::string& problem) const
 {

@@ -284,21 +284,20 @@ LanguageTrainer::result () const
 void
 LanguageTrainer::saveCheckpoint (const std::string& path) const
 {
-  std::ostringstream radiance (std::ios::binary);
-  rgb_->saveState (radiance);
-  std::ostringstream os (std::ios::binary);
-  net_.save (os);
-  opt_->save (os);
   std::ostringstream r;
   r << rng_;
-  const std::string rs = r.str ();
   BinaryWriter w;
   w.put<std::int64_t> (step_);
   w.put<std::int64_t> (rgb_->stepCount ());
   w.putString (config_.toJson ().dump ());
-  w.putString (rs);
-  w.putString (os.str ());
-  w.putString (radiance.str ());
+  w.putString (r.str ());
+  // The two big sections go straight into the payload (one copy of the state in memory; the
+  // ostringstreams used before held it ~4 times over, +690 MiB of peak on ICL-NUIM).
+  w.putSection ([this] (std::ostream& os) {
+    net_.save (os);
+    opt_->save (os);
+  });
+  w.putSection ([this] (std::ostream& os) { rgb_->saveState (os); });
   writeChecksummedFile (path, kCkptMagic, kCkptVersion, w.bytes ());
 }
 

@@ -9,6 +9,8 @@
 
 #include <cstdint>
 #include <cstring>
+#include <functional>
+#include <iosfwd>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -48,6 +50,11 @@ public:
   {
     putArray (s.data (), s.size ());
   }
+  /** \brief Appends what `write` puts on a stream, laid out as putString of it (uint64 length,
+    * bytes), but written straight into the buffer: no std::ostringstream whose doubling
+    * buffer and str() copy would hold the section two or three times over (a checkpoint of
+    * the fields with their Adam moments is hundreds of MiB). */
+  void putSection (const std::function<void (std::ostream&)>& write);
   const std::string& bytes () const { return buf_; }
 
 private:
