@@ -239,17 +239,21 @@ loadInputs (const SegmentOptions& o, std::ostream& log)
   return in;
 }
 
-/** Rough peak of the training stage: decoded images, the feature maps of every frame, both
-  * fields with their Adam moments, the cloud, and one step's batch buffers (rays x ~48 marched
-  * samples x ~3 KiB of forward context and backward temporaries per sample, calibrated on the
-  * demo and ICL runs of bench/language_training.sh). */
+/** Rough peak of the training stage: the images as the trainer keeps them (float RGB, float
+  * depth only when a depth loss or depth-guided sampling uses it), the feature maps of every
+  * frame, both fields with their Adam moments, the cloud, one step's batch buffers (rays x ~48
+  * marched samples x ~3 KiB of forward context and backward temporaries per sample, calibrated
+  * on the demo and ICL runs of bench/language_training.sh) and a checkpoint's payload (one copy
+  * of the parameters and Adam moments). */
 double
 estimateMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const language::LanguageTrainerConfig& tc)
 {
   const auto& cam = in.scene.images.frame (0).camera;
   const double frames = double (in.scene.images.size ());
   const double pixels = double (cam.width) * double (cam.height);
-  const double images = frames * pixels * (3.0 + (in.scene.images.hasDepth () ? 4.0 : 0.0) + 2.0);
+  const bool keeps_depth =
+      in.scene.images.hasDepth () && (tc.trainer.depth_weight > 0.f || tc.trainer.depth_guided);
+  const double images = frames * pixels * (12.0 + (keeps_depth ? 4.0 : 0.0));
   const double features = frames * double (feature_bytes_per_frame);
   auto gridBytes = [] (const field::HashGridConfig& g) {
     double entries = 0;
@@ -264,7 +268,8 @@ estimateMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const 
     fields += gridBytes (g);
   const double cloud = double (in.cloud.size ()) * 64.0;
   const double batch = double (tc.trainer.rays_per_batch) * 48.0 * 3072.0;
-  return (images + features + fields + cloud + batch) / (1024.0 * 1024.0) + 150.0; // + code, PCL
+  const double checkpoint = 0.75 * fields; // params, m, v (not the gradients)
+  return (images + features + fields + cloud + batch + checkpoint) / (1024.0 * 1024.0) + 150.0; // + code, PCL
 }
 
 /** Memory of one frame's features: the size of their serialized form (grid and simulated
