@@ -40,14 +40,20 @@ private:
 } // namespace
 
 void
-BinaryWriter::putSection (const std::function<void (std::ostream&)>& write)
+BinaryWriter::putStream (const std::function<void (std::ostream&)>& write)
 {
-  const std::size_t at = buf_.size ();
-  put<std::uint64_t> (0); // the length, patched below
   AppendBuf sb (buf_);
   std::ostream os (&sb);
   write (os);
   os.flush ();
+}
+
+void
+BinaryWriter::putSection (const std::function<void (std::ostream&)>& write)
+{
+  const std::size_t at = buf_.size ();
+  put<std::uint64_t> (0); // the length, patched below
+  putStream (write);
   const std::uint64_t n = buf_.size () - at - sizeof (std::uint64_t);
   std::memcpy (&buf_[at], &n, sizeof n);
 }

@@ -130,15 +130,14 @@ LanguageField::save (const std::string& path) const
                          {"typical_height_over_fy", info_.typical_height_over_fy},
                          {"steps", info_.steps},   {"transform", tf_.toJson ()},
                          {"march", march_.toJson ()}};
-  std::ostringstream os (std::ios::binary);
-  const std::string m = meta.dump ();
-  const std::uint64_t n = m.size ();
-  os.write (reinterpret_cast<const char*> (&n), 8);
-  os.write (m.data (), std::streamsize (m.size ()));
-  radiance_.save (os);
-  grid_.save (os);
-  language_.save (os);
-  writeChecksummedFile (path, kMagic, kVersion, os.str ());
+  BinaryWriter w;
+  w.putString (meta.dump ());
+  w.putStream ([this] (std::ostream& os) { // straight into the payload, as the checkpoints
+    radiance_.save (os);
+    grid_.save (os);
+    language_.save (os);
+  });
+  writeChecksummedFile (path, kMagic, kVersion, w.bytes ());
 }
 
 LanguageField

@@ -242,9 +242,11 @@ loadInputs (const SegmentOptions& o, std::ostream& log)
 /** Rough peak of the training stage: the images as the trainer keeps them (float RGB, float
   * depth only when a depth loss or depth-guided sampling uses it), the feature maps of every
   * frame, both fields with their Adam moments, the cloud, one step's batch buffers (rays x ~48
-  * marched samples x ~3 KiB of forward context and backward temporaries per sample, calibrated
-  * on the demo and ICL runs of bench/language_training.sh) and a checkpoint's payload (one copy
-  * of the parameters and Adam moments). */
+  * marched samples x ~3 KiB of forward context and backward temporaries per sample) and a
+  * checkpoint's payload (one copy of the parameters and Adam moments). Matches the default
+  * schedule (ICL-NUIM, demo scene) but errs ~25 % low on the demo's small one, whose peak hardly
+  * depends on the batch: the per-ray term stands in for a fixed part not yet found
+  * (doc/benchmarks.md). */
 double
 estimateMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const language::LanguageTrainerConfig& tc)
 {

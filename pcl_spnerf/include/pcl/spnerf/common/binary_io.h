@@ -55,6 +55,9 @@ public:
     * buffer and str() copy would hold the section two or three times over (a checkpoint of
     * the fields with their Adam moments is hundreds of MiB). */
   void putSection (const std::function<void (std::ostream&)>& write);
+  /** \brief Appends what `write` puts on a stream as raw bytes (no length), straight into the
+    * buffer like putSection. */
+  void putStream (const std::function<void (std::ostream&)>& write);
   const std::string& bytes () const { return buf_; }
 
 private:
