@@ -133,7 +133,23 @@ main (int argc, char** argv)
     bool scene_only = false;
     cli.add_flag ("--scene-only", scene_only, "with --demo: only write the demo scene (OUT_DIR/scene) and stop");
     cli.add_option ("--points", demo.points, "demo scene points")->capture_default_str ()->check (CLI::Range (100, 10000000));
+    std::string estimate_path;
+    cli.add_option ("--estimate-memory", estimate_path,
+                    "write the training's memory estimate (JSON {\"memory_estimate_mib\": N}) to this file after the "
+                    "superpoints and the first frame's features, and stop (pcl_spnerf_batch slurm sizes tasks with it)");
+    bool list_options = false;
+    cli.add_flag ("--list-options", list_options, "print the long options as JSON (pcl_spnerf_batch checks manifests with it)")
+        ->group ("");
     cli.parse (argc, argv);
+    if (list_options) {
+      json list = json::array ();
+      for (const CLI::Option* opt : cli.get_options ())
+        for (const std::string& name : opt->get_lnames ())
+          list.push_back ({{"name", name}, {"value", opt->get_items_expected_max () != 0}});
+      std::cout << list.dump () << "\n";
+      return app::kExitOk;
+    }
+    o.estimate_only = !estimate_path.empty ();
     app::setThreads (threads);
     o.renders = !no_renders;
     o.method = pipeline::parseMethod (method);
@@ -180,7 +196,16 @@ main (int argc, char** argv)
       o.format = io::parseDatasetFormat (format);
       o.config = user;
     }
-    pipeline::runSegmentation (o, std::cout);
+    const pipeline::SegmentResult r = pipeline::runSegmentation (o, std::cout);
+    if (o.estimate_only) {
+      writeTextFileAtomic (estimate_path, json ({{"memory_estimate_mib", r.report.at ("memory_estimate_mib")},
+                                                 {"frames", r.report.at ("frames")},
+                                                 {"points", r.report.at ("points")}})
+                                                  .dump (2) +
+                                              "\n");
+      std::cout << "memory estimate: " << r.report.at ("memory_estimate_mib").get<double> () << " MiB -> " << estimate_path
+                << "\n";
+    }
     return app::kExitOk;
   });
 }

@@ -20,6 +20,9 @@ PACKAGES=(
   # headless VTK rendering (pcl::spnerf::viz, pcl_spnerf_view): an X server and Mesa's
   # software OpenGL (llvmpipe), which --no-install-recommends would otherwise leave out
   xvfb xauth libgl1-mesa-dri libglx-mesa0
+  # datasets (pcl_spnerf_batch, doc/datasets.md): GNU parallel for local runs; Slurm and munge for
+  # the single-node cluster that tests/apps/test_batch_app.sh starts on localhost
+  parallel slurm-wlm munge
   # python3 only for the small JSON checks in the test scripts
   python3
   # fuzzing (fuzz/, PCL_SPNERF_BUILD_FUZZERS, cmake --preset fuzz): clang + libFuzzer runtime

@@ -134,6 +134,42 @@ ConfusionMatrix::add (const std::vector<int>& gt, const std::vector<int>& pred,
   }
 }
 
+void
+ConfusionMatrix::merge (const ConfusionMatrix& other, const std::string& source)
+{
+  require (other.n_ == n_, source,
+           "has " + std::to_string (other.n_) + " classes, expected " + std::to_string (n_));
+  for (std::size_t k = 0; k < counts_.size (); ++k)
+    counts_[k] += other.counts_[k];
+  for (int c = 0; c < n_; ++c)
+    no_feature_count_[c] += other.no_feature_count_[c];
+  ignored_ += other.ignored_;
+}
+
+ConfusionMatrix
+ConfusionMatrix::fromCounts (int num_classes, const std::vector<std::int64_t>& counts,
+                             const std::vector<std::int64_t>& no_feature, std::int64_t ignored,
+                             const std::string& source)
+{
+  require (num_classes >= 1, source, "needs at least 1 class");
+  ConfusionMatrix cm (num_classes);
+  require (counts.size () == cm.counts_.size (), source,
+           "has " + std::to_string (counts.size ()) + " counts for " + std::to_string (num_classes) +
+               " classes (expected " + std::to_string (cm.counts_.size ()) + ")");
+  require (no_feature.size () == std::size_t (num_classes), source,
+           "has " + std::to_string (no_feature.size ()) + " no-feature counts for " +
+               std::to_string (num_classes) + " classes");
+  for (std::int64_t v : counts)
+    require (v >= 0, source, "negative count " + std::to_string (v));
+  for (std::int64_t v : no_feature)
+    require (v >= 0, source, "negative no-feature count " + std::to_string (v));
+  require (ignored >= 0, source, "negative ignored count");
+  cm.counts_ = counts;
+  cm.no_feature_count_ = no_feature;
+  cm.ignored_ = ignored;
+  return cm;
+}
+
 std::int64_t
 ConfusionMatrix::rowSum (int c) const
 {

@@ -63,6 +63,29 @@ metricsToJson (const eval::Metrics& m, const std::vector<std::string>& names)
           {"absent_from_gt", m.absent_from_gt}};
 }
 
+json
+confusionToJson (const eval::ConfusionMatrix& cm)
+{
+  std::vector<std::int64_t> nf (std::size_t (cm.numClasses ()));
+  for (int c = 0; c < cm.numClasses (); ++c)
+    nf[std::size_t (c)] = cm.noFeatureCount (c);
+  return {{"num_classes", cm.numClasses ()}, {"counts", cm.counts ()}, {"no_feature", nf}, {"ignored", cm.ignoredCount ()}};
+}
+
+eval::ConfusionMatrix
+confusionFromJson (const json& j, const std::string& source)
+{
+  try {
+    require (j.is_object (), source, "metrics.confusion is not an object");
+    return eval::ConfusionMatrix::fromCounts (j.at ("num_classes").get<int> (), j.at ("counts").get<std::vector<std::int64_t>> (),
+                                              j.at ("no_feature").get<std::vector<std::int64_t>> (),
+                                              j.at ("ignored").get<std::int64_t> (), source + ": metrics.confusion");
+  }
+  catch (const json::exception& e) {
+    throw InputError (source, std::string ("metrics.confusion: ") + e.what ());
+  }
+}
+
 std::string
 formatMetricsTable (const eval::Metrics& m, const std::vector<std::string>& names, bool simulated)
 {

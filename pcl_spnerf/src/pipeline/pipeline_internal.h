@@ -59,6 +59,15 @@ runBaseline (Method method, const BaselineInputs& in, std::ostream& log);
 nlohmann::json
 metricsToJson (const eval::Metrics& m, const std::vector<std::string>& names);
 
+/** A confusion matrix as report.json holds it (metrics.confusion): {num_classes, counts
+  * (row-major, rows = ground truth), no_feature, ignored}. */
+nlohmann::json
+confusionToJson (const eval::ConfusionMatrix& cm);
+
+/** Reads what confusionToJson wrote; InputError naming source when it is malformed. */
+eval::ConfusionMatrix
+confusionFromJson (const nlohmann::json& j, const std::string& source);
+
 /** The per-class table printed at the end of a run. */
 std::string
 formatMetricsTable (const eval::Metrics& m, const std::vector<std::string>& names, bool simulated);

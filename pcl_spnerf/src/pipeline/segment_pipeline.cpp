@@ -646,6 +646,12 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
 
   SegmentResult result;
   result.class_names = in.class_names;
+  if (o.estimate_only) { // pcl_spnerf_segment --estimate-memory: the training's estimate, nothing trained
+    const auto f0 = feats.extractor->extract (in.scene.images, 0);
+    report["memory_estimate_mib"] = estimateMemoryMiB (in, featureBytes (*f0), trainerConfig (o, feats.extractor->dim ()));
+    result.report = report;
+    return result;
+  }
   Trained trained;
   const bool needs_field = o.method != Method::Fusion2D;
   if (needs_field)
@@ -724,6 +730,7 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
     cm.add (in.gt, pred, in.gt_source);
     const eval::Metrics met = eval::computeMetrics (cm, eval::Protocol::OpenNeRF);
     metrics_json = metricsToJson (met, in.class_names);
+    metrics_json["confusion"] = confusionToJson (cm); // pooled over scenes by pcl_spnerf_batch report
     report["metrics"] = metrics_json;
     log << formatMetricsTable (met, in.class_names, o.features == "simulated");
   }

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <stdexcept>
@@ -393,6 +394,45 @@ drawText (ImageRGB8& img, int x, int y, const std::string& text, Color color, in
     cx += 4 * scale;
   }
   return textWidth (text, scale);
+}
+
+ImageRGB8
+barChart (const std::vector<float>& values, const std::vector<std::string>& labels, const std::string& title)
+{
+  require (!values.empty (), "barChart", "no values");
+  require (values.size () == labels.size (), "barChart",
+           std::to_string (values.size ()) + " values for " + std::to_string (labels.size ()) + " labels");
+  const int scale = 2, row = 22, bar_w = 400, margin = 10;
+  int label_w = 0;
+  for (const std::string& l : labels)
+    label_w = std::max (label_w, textWidth (l, scale));
+  const int width = margin + label_w + 12 + bar_w + 12 + textWidth ("100.0", scale) + margin;
+  const int height = margin + 24 + int (values.size ()) * row + margin;
+  ImageRGB8 img (width, height, 255);
+  drawText (img, margin, margin, title, Color{{0, 0, 0}}, scale);
+  const int x0 = margin + label_w + 12;
+  for (std::size_t i = 0; i < values.size (); ++i) {
+    const int y = margin + 24 + int (i) * row;
+    drawText (img, margin + label_w - textWidth (labels[i], scale), y + 5, labels[i], Color{{0, 0, 0}}, scale);
+    const float v = values[i];
+    char text[16];
+    if (std::isfinite (v)) {
+      const int len = int (std::lround (std::clamp (v, 0.f, 1.f) * float (bar_w)));
+      const Color c = classColor (int (i));
+      for (int yy = y + 2; yy < y + row - 4; ++yy)
+        for (int xx = x0; xx < x0 + len; ++xx)
+          for (int k = 0; k < 3; ++k)
+            img.at (xx, yy, k) = c[std::size_t (k)];
+      std::snprintf (text, sizeof text, "%.1f", 100.0 * double (v));
+      drawText (img, x0 + len + 6, y + 5, text, Color{{0, 0, 0}}, scale);
+    }
+    else
+      drawText (img, x0 + 6, y + 5, "-", Color{{0, 0, 0}}, scale);
+  }
+  for (int yy = margin + 22; yy < height - margin; ++yy) // the zero axis
+    for (int k = 0; k < 3; ++k)
+      img.at (x0 - 1, yy, k) = 0;
+  return img;
 }
 
 ImageRGB8

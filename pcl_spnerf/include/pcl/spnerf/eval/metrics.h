@@ -82,6 +82,22 @@ public:
   add (const std::vector<int>& gt, const std::vector<int>& pred,
        const std::string& source = "labels");
 
+  /** \brief Pools another matrix (another scene) into this one: counts, "no feature" counts
+    * and ignored points are added. Throws InputError (naming source) when the class counts
+    * differ; the matrix is then unchanged.
+    * \param[in] other the matrix to add
+    * \param[in] source name used in error messages
+    */
+  void
+  merge (const ConfusionMatrix& other, const std::string& source = "confusion matrix");
+  /** \brief A matrix from its counts, as counts(), noFeatureCount() and ignoredCount() give
+    * them (a stored report). Throws InputError (naming source) for sizes that do not match
+    * num_classes or negative counts.
+    */
+  static ConfusionMatrix
+  fromCounts (int num_classes, const std::vector<std::int64_t>& counts,
+              const std::vector<std::int64_t>& no_feature, std::int64_t ignored,
+              const std::string& source = "confusion matrix");
   /** \brief Number of classes. */
   int
   numClasses () const { return n_; }

@@ -72,6 +72,10 @@ struct SegmentOptions
   int checkpoint_every = 200;             ///< training steps between checkpoints
   bool renders = true;                    ///< write renders/ (PNG pictures)
   bool demo = false;                      ///< the scene is the built-in demo (report wording)
+  /** \brief Stop after the superpoints and the first frame's features and return the
+    * training's memory estimate in report["memory_estimate_mib"] (pcl_spnerf_segment
+    * --estimate-memory; pcl_spnerf_batch sizes Slurm tasks with it). Nothing is trained. */
+  bool estimate_only = false;
   /** \brief Called once the output folder is locked, before the scene is read (the demo
     * writes its generated scene here, so two runs never write it at once). */
   std::function<void ()> prepare;

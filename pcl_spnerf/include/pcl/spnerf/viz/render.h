@@ -201,6 +201,13 @@ composeGrid (const std::vector<ImageRGB8>& tiles, int cols,
              const std::vector<std::string>& captions = {}, int tile_width = 0,
              int tile_height = 0, int gap = 4, Color background = Color{{255, 255, 255}});
 
+/** \brief Horizontal bar chart of values in [0, 1] (one bar per label, in order, each in its
+  * class colour, the value in percent at its end), with a title; the built-in bitmap font.
+  * Values outside [0, 1] are clamped for drawing; NaN draws no bar and "-". Throws
+  * InputError when the sizes differ or there are no values. */
+ImageRGB8
+barChart (const std::vector<float>& values, const std::vector<std::string>& labels, const std::string& title);
+
 /** \brief Draws text with the built-in 3x5 bitmap font (upper case; scale = pixels per font
   * pixel) with its top-left corner at (x, y); clipped to the image. Returns the text width. */
 int
