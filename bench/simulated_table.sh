@@ -1,82 +1,90 @@
 #!/usr/bin/env bash
 # The paper's Tables 1-2 on the SIMULATED benchmark (generated scenes, simulated CLIP-like
-# features — not CLIP): SPNeRF, its three ablations and the three baselines, over several
-# layouts and seeds, printed as mean ± std of mIoU / mAcc (OpenNeRF protocol).
+# features - not CLIP), every row on the same scenes, paired statistics:
 #
 #   bench/simulated_table.sh [BUILD_DIR] [OUT_DIR]
-#   env: LAYOUTS="living_room office"  SEEDS="1 2 3"  VIEWS=30  POINTS=30000  CONFIG=file.json
+#   env: PRESETS="realistic hard"  LAYOUTS="living_room office"  SEEDS="1 2 3 4 5"
+#        RESULTS=bench/results/simulated_table.jsonl (rewritten)  JOBS=2 (scenes at a time)
 #
-# Runs share training where the method allows it (the stage manifest of pcl_spnerf_segment
-# skips a training whose inputs and settings did not change): per layout and seed one field
-# with and one without the consistency loss. Expected run time on 2 cores: ~4 min per
-# training, ~50 min for the default 2 layouts x 3 seeds.
+# Rows (doc/baselines.md): spnerf, spnerf w/o affinity, spnerf w/o consistency, spnerf w/o both,
+# lerf render-project, lerf pointwise, fusion2d, fusion2d superpoints. Per scene (layout, seed)
+# and preset, rows of one training recipe run one after the other in one folder, so the stage
+# manifest trains each field once (3 trainings: SPNeRF, SPNeRF w/o consistency, LERF).
+#
+# Every run appends one JSON line to RESULTS with its `command`: self-contained, run from the
+# repository root with BUILD (the build folder) and OUT (an empty folder) set, it writes the
+# run's report.json into $OUT and gives the same numbers (in an empty folder it trains its field
+# itself). Runs use one thread (--threads 1: bit-for-bit deterministic training), JOBS scenes at
+# a time. The scene and the configs come from the command line and the committed
+# bench/simulated_table/*.json. bench/simulated_table_stats.py turns RESULTS into the table.
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
-BUILD=${1:-$HERE/../build}
-OUT=${2:-$HERE/../out/simulated_table}
-SEG="$BUILD/apps/pcl_spnerf_segment"
-[ -x "$SEG" ] || { echo "error: $SEG not found (build the project first)" >&2; exit 2; }
+ROOT=$(cd "$HERE/.." && pwd)
+BUILD_ARG=$(cd "${1:-$ROOT/build}" && pwd)
+OUT_ROOT=${2:-$ROOT/out/simulated_table}
+[ -x "$BUILD_ARG/apps/pcl_spnerf_segment" ] || { echo "error: $BUILD_ARG/apps/pcl_spnerf_segment not found (build first)" >&2; exit 2; }
+PRESETS=${PRESETS:-"realistic hard"}
 LAYOUTS=${LAYOUTS:-"living_room office"}
-SEEDS=${SEEDS:-"1 2 3"}
-VIEWS=${VIEWS:-30}
-POINTS=${POINTS:-30000}
-mkdir -p "$OUT"
-CONFIG=${CONFIG:-$OUT/bench_config.json}
-if [ ! -f "$CONFIG" ]; then
-  cat > "$CONFIG" <<'EOF'
-{"train": {"steps": 800, "language_start": 160, "consistency_start": 480, "language_rays_per_batch": 512,
-           "trainer": {"rays_per_batch": 1024}, "language": {"out_dim": 128}},
- "simulated": {"dim": 128}}
-EOF
-fi
-RESULTS="$OUT/results.jsonl"
-: > "$RESULTS"
-run () { # layout seed label dir args...
-  local layout=$1 seed=$2 label=$3 dir=$4; shift 4
+SEEDS=${SEEDS:-"1 2 3 4 5"}
+RESULTS=${RESULTS:-$ROOT/bench/results/simulated_table.jsonl}
+mkdir -p "$OUT_ROOT" "$(dirname "$RESULTS")"
+JOBS=${JOBS:-2}
+cd "$ROOT"
+COMMIT=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
+git diff --quiet HEAD -- pcl_spnerf apps bench/simulated_table 2>/dev/null || COMMIT="$COMMIT+dirty"
+
+# The scene of a preset: scene size and geometry noise are in the command; the schedule and the
+# feature simulation in bench/simulated_table/PRESET.json.
+scene_args () { # preset layout seed
+  local geo
+  case $1 in
+    hard) geo="--depth-noise 0.02 --depth-holes 0.1 --pose-jitter 0.02,1" ;;
+    *)    geo="--depth-noise 0.01 --depth-holes 0.05 --pose-jitter 0.01,0.5" ;;
+  esac
+  echo "--layout $2 --seed $3 --views 24 --points 20000 $geo --config bench/simulated_table/$1.json --no-renders --threads 1"
+}
+
+run_row () { # preset layout seed row dir method-args...
+  local preset=$1 layout=$2 seed=$3 row=$4 dir=$5; shift 5
+  local cmd="\$BUILD/apps/pcl_spnerf_segment --demo \$OUT $(scene_args "$preset" "$layout" "$seed") $*"
+  local log="$dir.$(echo "$row" | tr -c 'A-Za-z0-9\n' '_').log"
   mkdir -p "$(dirname "$dir")"
-  echo "== $layout seed $seed: $label"
-  "$SEG" --demo "$dir" --layout "$layout" --seed "$seed" --views "$VIEWS" --points "$POINTS" --config "$CONFIG" \
-    --no-renders "$@" > "$dir.${label//[^A-Za-z0-9]/_}.log" 2>&1 \
-    || { echo "FAILED, see $dir.${label//[^A-Za-z0-9]/_}.log" >&2; exit 1; }
-  python3 - "$dir/report.json" "$layout" "$seed" "$label" >> "$RESULTS" <<'PY'
+  echo "== $preset $layout s$seed: $row"
+  BUILD="$BUILD_ARG" OUT="$dir" bash -c "$cmd" > "$log" 2>&1 || { echo "FAILED: $cmd (log $log)" >&2; exit 1; }
+  python3 - "$dir/report.json" "$preset" "$layout" "$seed" "$row" "$COMMIT" "$cmd" >> "$(dirname "$dir")/results.jsonl" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
-print(json.dumps({"layout": sys.argv[2], "seed": int(sys.argv[3]), "row": sys.argv[4],
-                  "miou": r["metrics"]["miou"], "macc": r["metrics"]["macc"], "seconds": r["seconds_total"]}))
+m = r["metrics"]
+print(json.dumps({"layout": sys.argv[3], "seed": int(sys.argv[4]), "preset": sys.argv[2], "row": sys.argv[5],
+                  "miou": m["miou"], "macc": m["macc"],
+                  "per_class_iou": {c["class"]: c["iou"] for c in m["per_class"]},
+                  "seconds": r["seconds_total"], "train_skipped": r["stages"].get("train", {}).get("skipped"),
+                  "heldout_psnr": r.get("heldout_psnr"), "simulated_preset": r.get("simulated_preset"),
+                  "commit": sys.argv[6], "command": sys.argv[7]}))
 PY
 }
-for layout in $LAYOUTS; do
-  for seed in $SEEDS; do
-    d="$OUT/${layout}_s$seed"
-    run "$layout" "$seed" spnerf "$d/full" --method spnerf
-    run "$layout" "$seed" "w/o affinity" "$d/full" --method spnerf --ablation no-affinity
-    run "$layout" "$seed" "pointwise (LERF-like)" "$d/full" --method pointwise
-    run "$layout" "$seed" "render-project (OpenNeRF eval of LERF)" "$d/full" --method render-project
-    run "$layout" "$seed" "w/o consistency" "$d/nocons" --method spnerf --ablation no-consistency
-    run "$layout" "$seed" "w/o both" "$d/nocons" --method spnerf --ablation no-both
-    run "$layout" "$seed" "fusion2d (OpenScene-style)" "$d/fusion" --method fusion2d
-  done
-done
-python3 - "$RESULTS" <<'PY' | tee "$OUT/table.md"
-import json, sys, statistics as st
-rows = [json.loads(l) for l in open(sys.argv[1])]
-order = ["spnerf", "w/o affinity", "w/o consistency", "w/o both", "pointwise (LERF-like)",
-         "render-project (OpenNeRF eval of LERF)", "fusion2d (OpenScene-style)"]
-layouts = sorted({r["layout"] for r in rows})
-def cell(vals):
-    vals = [100 * v for v in vals if v is not None]
-    if not vals: return "-"
-    return "%.1f ± %.1f" % (st.mean(vals), st.stdev(vals) if len(vals) > 1 else 0.0)
-print("SIMULATED benchmark (simulated CLIP-like features, not CLIP); mean ± std over seeds, OpenNeRF protocol\n")
-print("| method | " + " | ".join("%s mIoU | %s mAcc" % (l, l) for l in layouts) + " | all mIoU | all mAcc |")
-print("|---|" + "---:|---:|" * (len(layouts) + 1))
-for name in order:
-    sel = [r for r in rows if r["row"] == name]
-    if not sel: continue
-    cells = []
-    for l in layouts:
-        s = [r for r in sel if r["layout"] == l]
-        cells += [cell([r["miou"] for r in s]), cell([r["macc"] for r in s])]
-    cells += [cell([r["miou"] for r in sel]), cell([r["macc"] for r in sel])]
-    print("| %s | %s |" % (name, " | ".join(cells)))
-PY
+
+scene () { # preset layout seed: the eight rows of one scene, in order
+  local preset=$1 layout=$2 seed=$3 d="$OUT_ROOT/$1/${2}_s$3"
+  mkdir -p "$d"
+  : > "$d/results.jsonl"
+  run_row "$preset" "$layout" "$seed" "spnerf" "$d/spnerf" --method spnerf
+  run_row "$preset" "$layout" "$seed" "spnerf w/o affinity" "$d/spnerf" --method spnerf --ablation no-affinity
+  run_row "$preset" "$layout" "$seed" "spnerf w/o consistency" "$d/nocons" --method spnerf --ablation no-consistency
+  run_row "$preset" "$layout" "$seed" "spnerf w/o both" "$d/nocons" --method spnerf --ablation no-both
+  run_row "$preset" "$layout" "$seed" "lerf render-project" "$d/lerf" --method lerf-render-project
+  run_row "$preset" "$layout" "$seed" "lerf pointwise" "$d/lerf" --method lerf-pointwise
+  run_row "$preset" "$layout" "$seed" "fusion2d" "$d/fusion" --method fusion2d
+  run_row "$preset" "$layout" "$seed" "fusion2d superpoints" "$d/fusion" --method fusion2d-superpoints
+}
+export -f scene run_row scene_args
+export OUT_ROOT BUILD_ARG COMMIT
+t0=$(date +%s)
+for preset in $PRESETS; do for layout in $LAYOUTS; do for seed in $SEEDS; do echo "$preset $layout $seed"; done; done; done \
+  | xargs -P "$JOBS" -L 1 bash -c 'scene "$0" "$1" "$2"'
+: > "$RESULTS"
+for preset in $PRESETS; do for layout in $LAYOUTS; do for seed in $SEEDS; do
+  cat "$OUT_ROOT/$preset/${layout}_s$seed/results.jsonl" >> "$RESULTS"
+done; done; done
+echo "table: $(( $(date +%s) - t0 )) s for $(wc -l < "$RESULTS") runs"
+python3 "$HERE/simulated_table_stats.py" "$RESULTS" | tee "$OUT_ROOT/table.md"
