@@ -34,13 +34,30 @@ demoConfig ()
   })");
 }
 
+/** The demo scene's parameters (the stamp of a generated scene; recorded in report.json). */
+json
+demoSceneJson (const io::SyntheticSceneConfig& cfg)
+{
+  return {{"seed", cfg.seed},
+          {"width", cfg.width},
+          {"height", cfg.height},
+          {"views", cfg.views},
+          {"points", cfg.points},
+          {"layout", cfg.layout},
+          {"name", cfg.name},
+          {"depth_noise", cfg.depth_noise},
+          {"depth_holes", cfg.depth_holes},
+          {"pose_jitter_translation", cfg.pose_jitter_translation},
+          {"pose_jitter_rotation", cfg.pose_jitter_rotation},
+          {"version", 2}};
+}
+
 /** Generates the demo scene into dir unless the same scene is already there (regenerating
   * would change every file time and so invalidate the finished stages). */
 void
 ensureDemoScene (const std::string& dir, const io::SyntheticSceneConfig& cfg)
 {
-  const json key = {{"seed", cfg.seed},     {"width", cfg.width},   {"height", cfg.height}, {"views", cfg.views},
-                    {"points", cfg.points}, {"layout", cfg.layout}, {"name", cfg.name},     {"version", 1}};
+  const json key = demoSceneJson (cfg);
   const std::string stamp = (fs::path (dir) / "demo_scene.json").string ();
   if (isRegularFile (stamp)) {
     try {
@@ -133,6 +150,19 @@ main (int argc, char** argv)
     bool scene_only = false;
     cli.add_flag ("--scene-only", scene_only, "with --demo: only write the demo scene (OUT_DIR/scene) and stop");
     cli.add_option ("--points", demo.points, "demo scene points")->capture_default_str ()->check (CLI::Range (100, 10000000));
+    cli.add_option ("--depth-noise", demo.depth_noise,
+                    "demo scene depth noise: std at 1 m in metres, growing as depth² (0 = exact depth)")
+        ->capture_default_str ()
+        ->check (CLI::Range (0.0, 1.0));
+    cli.add_option ("--depth-holes", demo.depth_holes, "demo scene: fraction of each view's depth pixels missing (blobs)")
+        ->capture_default_str ()
+        ->check (CLI::Range (0.0, 0.99));
+    std::vector<float> pose_jitter;
+    cli.add_option ("--pose-jitter", pose_jitter,
+                    "demo scene pose error handed to the pipeline: METRES,DEGREES (std per axis of position and "
+                    "rotation; images are rendered from the true poses)")
+        ->delimiter (',')
+        ->expected (2);
     cli.parse (argc, argv);
     app::setThreads (threads);
     o.renders = !no_renders;
@@ -154,6 +184,13 @@ main (int argc, char** argv)
       if (!scene.empty () || !o.out_dir.empty ())
         throw CLI::ValidationError ("--demo", "takes the output folder itself; do not also give SCENE_DIR or --out");
       demo.seed = o.seed ? o.seed : demo.seed;
+      if (pose_jitter.size () == 2) {
+        if (!(pose_jitter[0] >= 0.f && pose_jitter[0] <= 1.f && pose_jitter[1] >= 0.f && pose_jitter[1] <= 30.f))
+          throw CLI::ValidationError ("--pose-jitter", "needs METRES in [0, 1] and DEGREES in [0, 30]");
+        demo.pose_jitter_translation = pose_jitter[0];
+        demo.pose_jitter_rotation = pose_jitter[1];
+      }
+      o.demo_scene = demoSceneJson (demo);
       o.out_dir = demo_out;
       o.scene_dir = (fs::path (demo_out) / "scene").string ();
       o.format = io::DatasetFormat::Synthetic;
@@ -174,6 +211,9 @@ main (int argc, char** argv)
         throw CLI::ValidationError ("scene", "give SCENE_DIR (or --demo OUT_DIR)");
       if (scene_only)
         throw CLI::ValidationError ("--scene-only", "needs --demo");
+      for (const char* flag : {"--depth-noise", "--depth-holes", "--pose-jitter"})
+        if (cli.count (flag))
+          throw CLI::ValidationError (flag, "only applies to the demo scene (--demo)");
       if (o.out_dir.empty ())
         throw CLI::ValidationError ("--out", "is required");
       o.scene_dir = scene;

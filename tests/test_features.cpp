@@ -1,5 +1,7 @@
 // Feature maps: grid lookup (bilinear / across scales) against a direct evaluation, and the
 // simulated extractor's properties on a small demo scene.
+#include <pcl/spnerf/common/binary_io.h>
+#include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/features/feature_extractor.h>
 #include <pcl/spnerf/features/simulated_extractor.h>
 #include <pcl/spnerf/io/synthetic_scene.h>
@@ -7,6 +9,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <set>
 
 using namespace pcl::spnerf;
 
@@ -47,7 +51,7 @@ TEST (SimulatedFeatures, ClassStructureOnDemoScene)
   const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
   const PosedImageSet images = io::toPosedImageSet (scene);
   const int C = int (scene.class_names.size ());
-  SimulatedFeatureParams p;
+  SimulatedFeatureParams p = SimulatedFeatureParams::fromPreset ("v1");
   p.dim = 128;
   SimulatedFeatureExtractor ex (C, p);
   EXPECT_NE (ex.identity (), SimulatedFeatureExtractor (C, SimulatedFeatureParams ()).identity ());
@@ -106,3 +110,510 @@ TEST (FeatureScales, LerfScalesAndScaleIndex)
   EXPECT_NEAR (scaleIndex (s, 0.5f * (s[2] + s[3])), 2.5f, 1e-5);
   EXPECT_FLOAT_EQ (scaleIndex ({1.f}, 0.3f), 0.f);
 }
+
+namespace
+{
+/** FNV-1a over the features of every grid cell centre and scale of a few views, each value
+  * rounded to 1e-5 (robust to last-bit differences between compilers, not to any change of
+  * the model). */
+std::uint64_t
+featureChecksum (const SimulatedFeatureExtractor& ex, const PosedImageSet& images, std::uint64_t* exact = nullptr)
+{
+  std::uint64_t h = 1469598103934665603ull, he = h;
+  auto put = [] (std::uint64_t& hh, const void* p, std::size_t n) {
+    const unsigned char* c = static_cast<const unsigned char*> (p);
+    for (std::size_t i = 0; i < n; ++i) {
+      hh ^= c[i];
+      hh *= 1099511628211ull;
+    }
+  };
+  std::vector<float> f (std::size_t (ex.dim ()));
+  for (std::size_t i = 0; i < images.size (); ++i) {
+    const auto feat = ex.extract (images, i);
+    BinaryWriter w;
+    feat->serialize (w);
+    put (he, w.bytes ().data (), w.bytes ().size ());
+    const auto& cam = images.frame (i).camera;
+    for (std::size_t s = 0; s < ex.scales ().size (); ++s)
+      for (int y = 3; y < cam.height; y += 8)
+        for (int x = 3; x < cam.width; x += 8) {
+          feat->lookup (float (x) + 0.5f, float (y) + 0.5f, float (s), f.data ());
+          for (float v : f) {
+            const std::int64_t q = std::llround (double (v) * 1e5);
+            put (h, &q, sizeof q);
+          }
+        }
+  }
+  if (exact)
+    *exact = he;
+  return h;
+}
+} // namespace
+
+/** A small demo scene shared by the simulator tests. */
+const io::SyntheticScene&
+smallScene ()
+{
+  static const io::SyntheticScene scene = [] {
+    io::SyntheticSceneConfig cfg;
+    cfg.width = 96;
+    cfg.height = 72;
+    cfg.views = 4;
+    cfg.points = 500;
+    cfg.seed = 3;
+    cfg.layout = "office";
+    return io::generateSyntheticScene (cfg);
+  }();
+  return scene;
+}
+
+TEST (SimulatedFeatures, PresetV1Unchanged)
+{
+  // The checksum and identity were computed with the code before simulation v2 (commit
+  // 25c4b34, SimulatedFeatureParams{} with dim 64, seed 5): preset v1 must give the same
+  // features and the same cache identity.
+  const io::SyntheticScene& scene = smallScene ();
+  const PosedImageSet images = io::toPosedImageSet (scene);
+  SimulatedFeatureParams p = SimulatedFeatureParams::fromPreset ("v1");
+  p.dim = 64;
+  p.seed = 5;
+  EXPECT_TRUE (p.isV1Model ());
+  const SimulatedFeatureExtractor ex (int (scene.class_names.size ()), p);
+  const SimulatedFeatureExtractor named (scene.class_names, p);
+  std::uint64_t exact = 0, exact_named = 0;
+  EXPECT_EQ (featureChecksum (ex, images, &exact), 0x608e96cf6b837270ull);
+  EXPECT_EQ (featureChecksum (named, images, &exact_named), 0x608e96cf6b837270ull);
+  EXPECT_EQ (exact, exact_named);
+  std::printf ("v1 serialized-bytes checksum %016llx (a0e99780a304b476 before v2 on the development machine)\n",
+               (unsigned long long) exact);
+  EXPECT_EQ (ex.identity (), "simulated-v1 classes=14 dim=64 seed=5 generic=0.8 center=2 view_noise=0.15 pixel_noise=0.05 "
+                             "text=0.3/0.9/0.12 stride=8 scales=0.05,0.125,0.2,0.275,0.35,0.425,0.5,");
+  EXPECT_EQ (ex.frameIdentity (images, 1), SimulatedFeatureExtractor (scene.class_names, p).frameIdentity (images, 1));
+  // The realistic preset does change them.
+  SimulatedFeatureParams r = SimulatedFeatureParams::fromPreset ("realistic");
+  r.dim = 64;
+  r.seed = 5;
+  EXPECT_NE (featureChecksum (SimulatedFeatureExtractor (scene.class_names, r), images), 0x608e96cf6b837270ull);
+}
+
+TEST (SimulatedFeatures, ConfigParsingIsStrict)
+{
+  using nlohmann::json;
+  // defaults: realistic, the seed from the caller
+  const SimulatedFeatureParams d = SimulatedFeatureParams::fromJson (json::object (), 9);
+  EXPECT_EQ (d.preset, "realistic");
+  EXPECT_EQ (d.seed, 9u);
+  EXPECT_EQ (d.toJson (), [] {
+    SimulatedFeatureParams x = SimulatedFeatureParams::fromPreset ("realistic");
+    x.seed = 9;
+    return x.toJson ();
+  }());
+  // the C++ default is v1 (callers keep their behaviour)
+  EXPECT_TRUE (SimulatedFeatureParams ().isV1Model ());
+  EXPECT_EQ (SimulatedFeatureParams ().toJson (), SimulatedFeatureParams::fromPreset ("v1").toJson ());
+  // a preset, then individual keys override it
+  const SimulatedFeatureParams h = SimulatedFeatureParams::fromJson (json{{"preset", "hard"}, {"part_noise", 0.05}, {"seed", 4}}, 9);
+  const SimulatedFeatureParams hard = SimulatedFeatureParams::fromPreset ("hard");
+  EXPECT_EQ (h.preset, "hard");
+  EXPECT_FLOAT_EQ (h.part_noise, 0.05f);
+  EXPECT_FLOAT_EQ (h.confusion_rate, hard.confusion_rate);
+  EXPECT_FLOAT_EQ (h.instance_noise, hard.instance_noise);
+  EXPECT_EQ (h.seed, 4u);
+  const SimulatedFeatureParams v1 = SimulatedFeatureParams::fromJson (json{{"preset", "v1"}}, 1);
+  EXPECT_TRUE (v1.isV1Model ());
+  EXPECT_FALSE (d.isV1Model ());
+  EXPECT_FALSE (hard.isV1Model ());
+  // round trip of every key
+  EXPECT_EQ (SimulatedFeatureParams::fromJson (h.toJson (), 1).toJson (), h.toJson ());
+  auto error = [] (const json& j) -> std::string {
+    try {
+      SimulatedFeatureParams::fromJson (j, 1);
+    }
+    catch (const InputError& e) {
+      return e.what ();
+    }
+    return "";
+  };
+  EXPECT_NE (error (json{{"part_nosie", 0.1}}).find ("config simulated.part_nosie: unknown key"), std::string::npos)
+      << error (json{{"part_nosie", 0.1}});
+  EXPECT_NE (error (json{{"part_noise", "0.1"}}).find ("config simulated.part_noise"), std::string::npos);
+  EXPECT_NE (error (json{{"dim", 64.5}}).find ("config simulated.dim"), std::string::npos);
+  EXPECT_NE (error (json{{"seed", -1}}).find ("config simulated.seed"), std::string::npos);
+  EXPECT_NE (error (json{{"preset", "easy"}}).find ("config simulated.preset"), std::string::npos);
+  EXPECT_NE (error (json{{"preset", 1}}).find ("config simulated.preset"), std::string::npos);
+  EXPECT_NE (error (json{{"confusion_rate", 1.5}}).find ("config simulated.confusion_rate"), std::string::npos);
+  EXPECT_NE (error (json{{"part_length", 0}}).find ("part_length"), std::string::npos);
+  EXPECT_NE (error (json{{"scales", json::array ({0.1, "x"})}}).find ("config simulated.scales[1]"), std::string::npos);
+  EXPECT_NE (error (json::array ()).find ("config simulated"), std::string::npos);
+}
+
+TEST (SimulatedFeatures, IdentityChangesWithEveryParameter)
+{
+  using nlohmann::json;
+  const std::vector<std::string> names = io::syntheticClassNames ();
+  const SimulatedFeatureParams base = SimulatedFeatureParams::fromPreset ("realistic");
+  const json bj = base.toJson ();
+  std::set<std::string> ids = {SimulatedFeatureExtractor (names, base).identity ()};
+  int changed = 0;
+  for (const auto& kv : bj.items ()) {
+    json j = bj;
+    const std::string& k = kv.key ();
+    if (k == "preset")
+      j[k] = "hard";
+    else if (k == "scales")
+      j[k] = json::array ({0.1, 0.3});
+    else if (kv.value ().is_number_integer ())
+      j[k] = kv.value ().get<std::int64_t> () + 8;
+    else
+      j[k] = kv.value ().get<double> () * 0.5 + 0.01;
+    const SimulatedFeatureParams p = SimulatedFeatureParams::fromJson (j, 1);
+    const std::string id = SimulatedFeatureExtractor (names, p).identity ();
+    EXPECT_TRUE (ids.insert (id).second) << "identity unchanged by " << k << ": " << id;
+    ++changed;
+  }
+  EXPECT_EQ (changed, int (bj.size ()));
+  EXPECT_GE (changed, 20);
+  // the class names (they give the near classes) are part of a v2 identity
+  std::vector<std::string> other = names;
+  std::swap (other[3], other[4]);
+  EXPECT_NE (SimulatedFeatureExtractor (other, base).identity (), SimulatedFeatureExtractor (names, base).identity ());
+  // with the fields on, the frame identity includes depth and pose
+  const io::SyntheticScene& scene = smallScene ();
+  PosedImageSet images = io::toPosedImageSet (scene);
+  const SimulatedFeatureExtractor ex (names, base);
+  const std::string id0 = ex.frameIdentity (images, 0);
+  images.frame (0).c2w (0, 3) += 0.01f;
+  EXPECT_NE (ex.frameIdentity (images, 0), id0);
+}
+
+TEST (SimulatedFeatures, SimilarityStructure)
+{
+  const std::vector<std::string> names = io::syntheticClassNames ();
+  auto id = [&] (const std::string& n) { return int (std::find (names.begin (), names.end (), n) - names.begin ()); };
+  const auto near = simulatedNearClasses (names);
+  auto isNear = [&] (const std::string& a, const std::string& b) {
+    const auto& v = near[std::size_t (id (a))];
+    return std::find (v.begin (), v.end (), id (b)) != v.end ();
+  };
+  EXPECT_TRUE (isNear ("chair", "table"));
+  EXPECT_TRUE (isNear ("chair", "sofa"));
+  EXPECT_TRUE (isNear ("sofa", "rug")); // soft furnishings
+  EXPECT_TRUE (isNear ("wall", "ceiling"));
+  EXPECT_TRUE (isNear ("floor", "rug"));
+  EXPECT_TRUE (isNear ("ball", "box"));
+  EXPECT_FALSE (isNear ("chair", "ceiling"));
+  EXPECT_FALSE (isNear ("wall", "ball"));
+  for (std::size_t c = 0; c < near.size (); ++c) {
+    EXPECT_FALSE (near[c].empty ()) << names[c];
+    for (int d : near[c])
+      EXPECT_TRUE (isNear (names[std::size_t (d)], names[c])) << "symmetric";
+  }
+  EXPECT_EQ (simulatedClassGroups ("Sofa"), (std::vector<std::string>{"furniture", "soft furnishings"}));
+  // a name in no group may be confused with any class
+  const auto n2 = simulatedNearClasses ({"wall", "floor", "zebra"});
+  EXPECT_EQ (n2[2], (std::vector<int>{0, 1}));
+}
+
+TEST (SimulatedFeatures, SmoothWorldFieldStatistics)
+{
+  // Over many draws: mean 0, variance 1, corr(d) = exp(-d² / 2 L²).
+  const float L = 0.4f;
+  const int fields = 400, points = 50;
+  double s = 0, s2 = 0, c1 = 0, c3 = 0;
+  long n = 0;
+  for (int k = 0; k < fields; ++k) {
+    const SmoothWorldField f (0x1234u + 977u * std::uint64_t (k), L);
+    for (int q = 0; q < points; ++q) {
+      const Eigen::Vector3f x (0.37f * q, -0.21f * q + 1.f, 0.11f * q * q * 0.01f);
+      const Eigen::Vector3f dir = Eigen::Vector3f (std::cos (0.7f * q), std::sin (0.7f * q), 0.3f).normalized ();
+      const float a = f (x);
+      s += a;
+      s2 += a * a;
+      c1 += a * f (x + L * dir);
+      c3 += a * f (x + 3.f * L * dir);
+      ++n;
+    }
+  }
+  const double mean = s / n, var = s2 / n;
+  EXPECT_NEAR (mean, 0.0, 0.06);
+  EXPECT_NEAR (var, 1.0, 0.08);
+  EXPECT_NEAR (c1 / n, std::exp (-0.5), 0.06);
+  EXPECT_NEAR (c3 / n, std::exp (-4.5), 0.05);
+  // deterministic, and different keys differ
+  EXPECT_EQ (SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)), SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)));
+  EXPECT_NE (SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)), SmoothWorldField (6, L) (Eigen::Vector3f (1, 2, 3)));
+}
+
+namespace
+{
+/** Projects a world point into frame f: pixel (u, v) and depth z. */
+Eigen::Vector3f
+project (const Frame& f, const Eigen::Vector3f& xw)
+{
+  const Eigen::Matrix3f R = f.c2w.block<3, 3> (0, 0);
+  const Eigen::Vector3f pc = R.transpose () * (xw - f.c2w.block<3, 1> (0, 3));
+  return {f.camera.fx * pc.x () / pc.z () + f.camera.cx, f.camera.fy * pc.y () / pc.z () + f.camera.cy, pc.z ()};
+}
+} // namespace
+
+TEST (SimulatedFeatures, OffsetsMatchTheParametersAndTheWorldPoint)
+{
+  const io::SyntheticScene& scene = smallScene ();
+  const PosedImageSet images = io::toPosedImageSet (scene);
+  const int C = int (scene.class_names.size ());
+  for (int kind = 0; kind < 2; ++kind) {
+    SimulatedFeatureParams p;
+    p.dim = 32;
+    p.seed = 11;
+    p.instance_noise = kind == 0 ? 0.3f : 0.f;
+    p.part_noise = kind == 1 ? 0.3f : 0.f;
+    const SimulatedFeatureExtractor ex (scene.class_names, p);
+    double s2 = 0;
+    long n = 0, cells = 0;
+    for (std::size_t i = 0; i < images.size (); ++i) {
+      const SimulatedMixture m = ex.mixture (images, i);
+      ASSERT_TRUE (m.has_offsets);
+      const int K = C + 1, R = K + SimulatedMixture::kNoiseBasis + C;
+      ASSERT_EQ (m.basis.rows (), R);
+      const auto& g0 = m.grids[0];
+      const LabelImage lab = images.loadLabels (i);
+      for (int y = 0; y < g0.height; ++y)
+        for (int x = 0; x < g0.width; ++x) {
+          const std::size_t ci = std::size_t (y) * g0.width + x;
+          const int c = m.cell_class[ci];
+          if (c < 0)
+            continue;
+          ++cells;
+          // the world point lies on a pixel of class c within half a stride of the cell centre,
+          // at that pixel's depth
+          const Eigen::Vector3f uvz = project (images.frame (i), m.cell_points[ci]);
+          const float cx = g0.origin_x + x * g0.stride, cy = g0.origin_y + y * g0.stride;
+          ASSERT_LE (std::abs (uvz.x () - cx), 0.5f * g0.stride + 1.f);
+          ASSERT_LE (std::abs (uvz.y () - cy), 0.5f * g0.stride + 1.f);
+          const int u = int (std::lround (uvz.x ())), v = int (std::lround (uvz.y ()));
+          ASSERT_EQ (lab.at (u, v), c);
+          ASSERT_NEAR (uvz.z (), scene.depth[i].at (u, v), 1e-3f);
+          const Eigen::VectorXf off = ex.offsets (c, m.cell_points[ci]);
+          for (std::size_t s = 0; s < m.grids.size (); ++s) {
+            const float* w = &m.grids[s].data[ci * std::size_t (R)];
+            for (int d = 0; d < C; ++d)
+              ASSERT_NEAR (w[K + SimulatedMixture::kNoiseBasis + d], w[c] * off[d], 1e-6f);
+          }
+          for (int d = 0; d < C; ++d) {
+            const float f = ex.field (kind, c, d, m.cell_points[ci]);
+            ASSERT_NEAR (off[d], 0.3f * f, 1e-5f);
+            s2 += double (off[d]) * off[d];
+            ++n;
+          }
+        }
+    }
+    ASSERT_GT (cells, 200);
+    // measured std of the offsets = the parameter (the part field decorrelates within the
+    // room; the instance field over ~1 m has fewer independent samples, a wider tolerance)
+    EXPECT_NEAR (std::sqrt (s2 / n), 0.3, kind == 1 ? 0.03 : 0.06) << (kind ? "part" : "instance");
+  }
+}
+
+TEST (SimulatedFeatures, PartFieldIsConsistentAcrossViews)
+{
+  // The same world point seen from two views gets the same part offset; distant points differ.
+  io::SyntheticSceneConfig cfg;
+  cfg.width = 128;
+  cfg.height = 96;
+  cfg.views = 12;
+  cfg.points = 500;
+  cfg.seed = 5;
+  const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
+  const PosedImageSet images = io::toPosedImageSet (scene);
+  SimulatedFeatureParams p = SimulatedFeatureParams::fromPreset ("realistic");
+  p.dim = 32;
+  p.instance_noise = 0.f;
+  p.part_noise = 0.3f;
+  p.grid_stride = 4.f;
+  const SimulatedFeatureExtractor ex (scene.class_names, p);
+  const int C = int (scene.class_names.size ()), R = C + 1 + SimulatedMixture::kNoiseBasis + C;
+  std::vector<SimulatedMixture> mx;
+  for (std::size_t i = 0; i < images.size (); ++i)
+    mx.push_back (ex.mixture (images, i));
+  // the stored offsets of a cell, divided by its class share at the smallest crop
+  auto stored = [&] (const SimulatedMixture& m, std::size_t ci) {
+    const float* w = &m.grids[0].data[ci * std::size_t (R)];
+    Eigen::VectorXf o (C);
+    for (int d = 0; d < C; ++d)
+      o[d] = w[C + 1 + SimulatedMixture::kNoiseBasis + d] / w[m.cell_class[ci]];
+    return o;
+  };
+  double near_diff = 0, far_diff = 0;
+  long near_n = 0, far_n = 0;
+  for (std::size_t a = 0; a < mx.size (); ++a)
+    for (std::size_t b = a + 1; b < mx.size (); ++b) {
+      const auto& A = mx[a];
+      const auto& B = mx[b];
+      for (std::size_t i = 0; i < A.cell_class.size (); i += 3)
+        for (std::size_t j = 0; j < B.cell_class.size (); j += 1) {
+          if (A.cell_class[i] < 0 || A.cell_class[i] != B.cell_class[j])
+            continue;
+          const float d = (A.cell_points[i] - B.cell_points[j]).norm ();
+          if (d < 0.01f) {
+            near_diff += (stored (A, i) - stored (B, j)).norm ();
+            ++near_n;
+          }
+          else if (d > 4.f * p.part_length && far_n < 20000 && (i + j) % 7 == 0) {
+            far_diff += (stored (A, i) - stored (B, j)).norm ();
+            ++far_n;
+          }
+        }
+    }
+  ASSERT_GT (near_n, 30);
+  ASSERT_GT (far_n, 1000);
+  near_diff /= near_n;
+  far_diff /= far_n;
+  // far: two independent offset vectors, |a - b| ≈ sqrt(2 C) · 0.3
+  EXPECT_GT (far_diff, 0.7 * std::sqrt (2.0 * C) * 0.3);
+  // near (< 1 cm apart, seen from different views): the field's gradient ~ 1 / L moves it little
+  EXPECT_LT (near_diff, 0.1 * far_diff);
+  std::printf ("part offsets: %ld pairs < 1 cm apart differ by %.4f, %ld pairs > 4 L apart by %.3f\n", near_n, near_diff,
+               far_n, far_diff);
+}
+
+TEST (SimulatedFeatures, ConfusionRateAndEffect)
+{
+  const std::vector<std::string> names = io::syntheticClassNames ();
+  const int C = int (names.size ());
+  for (float rate : {0.1f, 0.3f}) {
+    SimulatedFeatureParams p;
+    p.dim = 64;
+    p.confusion_rate = rate;
+    const SimulatedFeatureExtractor ex (names, p);
+    long confused = 0, n = 0;
+    std::vector<long> per_target (std::size_t (C * C), 0);
+    for (std::size_t v = 0; v < 4000; ++v)
+      for (int c = 0; c < C; ++c) {
+        const int to = ex.confusion (v, c);
+        ++n;
+        if (to < 0)
+          continue;
+        ++confused;
+        const auto& near = ex.nearClasses ()[std::size_t (c)];
+        ASSERT_NE (std::find (near.begin (), near.end (), to), near.end ()) << names[std::size_t (c)] << " -> " << names[std::size_t (to)];
+        ++per_target[std::size_t (c * C + to)];
+      }
+    // within 4 binomial standard deviations of the set rate
+    const double sd = std::sqrt (double (rate) * (1.0 - rate) / double (n));
+    EXPECT_NEAR (double (confused) / double (n), rate, 4.0 * sd) << "rate " << rate;
+    // the near class is drawn uniformly: chair's targets each get about their share
+    const int chair = 4;
+    const auto& nc = ex.nearClasses ()[chair];
+    long tot = 0;
+    for (int d : nc)
+      tot += per_target[std::size_t (chair * C + d)];
+    for (int d : nc)
+      EXPECT_NEAR (double (per_target[std::size_t (chair * C + d)]) / double (tot), 1.0 / double (nc.size ()),
+                   4.0 * std::sqrt (1.0 / double (tot))) << names[std::size_t (d)];
+  }
+  // Effect on the features: a confused class row moves towards its target.
+  const io::SyntheticScene& scene = smallScene ();
+  const PosedImageSet images = io::toPosedImageSet (scene);
+  SimulatedFeatureParams p;
+  p.dim = 64;
+  p.confusion_rate = 0.5f;
+  const SimulatedFeatureExtractor ex (scene.class_names, p);
+  int checked = 0;
+  for (std::size_t i = 0; i < images.size (); ++i) {
+    const SimulatedMixture m = ex.mixture (images, i);
+    for (int c = 0; c < C; ++c) {
+      ASSERT_EQ (m.confused_to[std::size_t (c)], ex.confusion (i, c));
+      const int to = m.confused_to[std::size_t (c)];
+      if (to < 0)
+        continue;
+      const Eigen::VectorXf e = m.basis.row (c).transpose ();
+      // strength 0.6 > 1/2: the row is closer to the near class than to its own
+      EXPECT_GT (e.dot (ex.classDirections ().row (to).transpose ()), e.dot (ex.classDirections ().row (c).transpose ()));
+      ++checked;
+    }
+  }
+  EXPECT_GT (checked, 10);
+}
+
+TEST (SimulatedFeatures, SmallCropsAreMoreGeneric)
+{
+  const io::SyntheticScene& scene = smallScene ();
+  const PosedImageSet images = io::toPosedImageSet (scene);
+  SimulatedFeatureParams p = SimulatedFeatureParams::fromPreset ("v1");
+  p.dim = 32;
+  p.small_crop_generic = 1.5f;
+  p.small_crop_scale = 0.2f;
+  const SimulatedFeatureExtractor ex (scene.class_names, p);
+  const SimulatedMixture m = ex.mixture (images, 1);
+  ASSERT_FALSE (m.has_offsets);
+  const int C = int (scene.class_names.size ()), R = C + 1 + SimulatedMixture::kNoiseBasis;
+  long pure = 0;
+  for (std::size_t s = 0; s < p.scales.size (); ++s) {
+    const float extra = 1.5f * std::max (0.f, 1.f - p.scales[s] / 0.2f);
+    const auto& g = m.grids[s];
+    for (std::size_t ci = 0; ci < std::size_t (g.width) * g.height; ++ci) {
+      const float* w = &g.data[ci * std::size_t (R)];
+      float mass = 0.f;
+      for (int c = 0; c < C; ++c)
+        mass += w[c];
+      // the labelled mass shares its weight with the generic extra: labelled : generic extra = 1 : extra
+      if (w[C] < 1e-6f || mass > 0.f) {
+        const float unlabelled = w[C] - extra * mass; // the crop's own unlabelled pixels
+        EXPECT_NEAR (mass + w[C], 1.f, 1e-5f);
+        EXPECT_GE (unlabelled, -1e-5f);
+        if (s == 0 && std::abs (unlabelled) < 1e-6f) {
+          EXPECT_NEAR (w[C], extra / (1.f + extra), 1e-5f); // a fully labelled small crop
+          ++pure;
+        }
+      }
+    }
+  }
+  EXPECT_GT (pure, 20);
+}
+
+TEST (SimulatedFeatures, PresetsOrderTheDifficulty)
+{
+  // Share of labelled small-crop cells whose nearest text embedding is their own class: v1
+  // > realistic > hard (the figures are quoted in doc/simulated_features.md).
+  io::SyntheticSceneConfig cfg;
+  cfg.width = 160;
+  cfg.height = 120;
+  cfg.views = 8;
+  cfg.points = 500;
+  const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
+  const PosedImageSet images = io::toPosedImageSet (scene);
+  double acc[3][2] = {};
+  const char* presets[3] = {"v1", "realistic", "hard"};
+  for (int k = 0; k < 3; ++k) {
+    SimulatedFeatureParams p = SimulatedFeatureParams::fromPreset (presets[k]);
+    p.dim = 128;
+    const SimulatedFeatureExtractor ex (scene.class_names, p);
+    const auto text = ex.textEmbeddings ();
+    std::vector<float> feat (std::size_t (p.dim));
+    for (int pass = 0; pass < 2; ++pass) {
+      long ok = 0, n = 0;
+      for (std::size_t i = 0; i < images.size (); ++i) {
+        const auto f = ex.extract (images, i);
+        const LabelImage& lab = scene.labels[i];
+        for (int y = 2; y < cfg.height; y += 4)
+          for (int x = 2; x < cfg.width; x += 4) {
+            const int l = lab.at (x, y);
+            if (l < 0)
+              continue;
+            f->lookup (float (x), float (y), pass == 0 ? 0.f : 3.f, feat.data ());
+            Eigen::Index best;
+            (text * Eigen::Map<const Eigen::VectorXf> (feat.data (), p.dim)).maxCoeff (&best);
+            ok += int (best) == l;
+            ++n;
+          }
+      }
+      acc[k][pass] = double (ok) / double (n);
+    }
+    std::printf ("preset %-9s nearest text = own class: %.1f %% of cells at the smallest crop, %.1f %% at the middle one\n",
+                 presets[k], 100.0 * acc[k][0], 100.0 * acc[k][1]);
+  }
+  EXPECT_GT (acc[0][0], acc[1][0] + 0.05);
+  EXPECT_GT (acc[1][0], acc[2][0] + 0.05);
+  EXPECT_GT (acc[2][0], 1.5 / 14.0); // still far better than chance
+}
+

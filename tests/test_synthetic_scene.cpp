@@ -523,3 +523,97 @@ TEST (SyntheticScene, ReloadsThroughTheReplicaReader)
   const double err = io::depthReprojectionError (r.images, {{0, 1}, {2, 3}, {4, 5}}, 2);
   EXPECT_LT (err, 0.01);
 }
+
+TEST (SyntheticScene, ImperfectGeometryStatistics)
+{
+  // Depth noise σ(z) = depth_noise · z², holes as an exact fraction of the hit pixels, pose
+  // jitter of the set size; images rendered from the true poses, so colour and labels are the
+  // clean scene's.
+  io::SyntheticSceneConfig c = smallConfig ();
+  c.width = 64;
+  c.height = 48;
+  c.views = 150;
+  c.points = 2000;
+  io::SyntheticSceneConfig n = c;
+  n.depth_noise = 0.01f;
+  n.depth_holes = 0.06f;
+  n.pose_jitter_translation = 0.02f;
+  n.pose_jitter_rotation = 0.8f;
+  const io::SyntheticScene clean = io::generateSyntheticScene (c);
+  const io::SyntheticScene noisy = io::generateSyntheticScene (n);
+  ASSERT_EQ (noisy.views (), clean.views ());
+  double r = 0, r2 = 0;
+  long valid = 0, hits = 0, holes = 0, hole_nbr = 0, hole_nbr_holes = 0;
+  for (std::size_t i = 0; i < clean.views (); ++i) {
+    EXPECT_EQ (noisy.rgb[i].data, clean.rgb[i].data);
+    EXPECT_EQ (noisy.labels[i].data, clean.labels[i].data);
+    EXPECT_TRUE (noisy.true_poses[i].isApprox (clean.poses[i], 0.f));
+    EXPECT_TRUE (clean.true_poses[i].isApprox (clean.poses[i], 0.f));
+    const DepthImage& d = noisy.depth[i];
+    const DepthImage& t = clean.depth[i];
+    long view_hits = 0, view_holes = 0;
+    for (int y = 0; y < d.height; ++y)
+      for (int x = 0; x < d.width; ++x) {
+        const float z = t.at (x, y);
+        if (!(z > 0.f)) {
+          ASSERT_EQ (d.at (x, y), 0.f); // no depth where nothing was hit
+          continue;
+        }
+        ++view_hits;
+        if (d.at (x, y) == 0.f) {
+          ++view_holes;
+          // holes come in blobs: most 4-neighbours of a hole (that hit something) are holes
+          for (const auto& o : {std::pair<int, int> (1, 0), {-1, 0}, {0, 1}, {0, -1}}) {
+            const int xx = x + o.first, yy = y + o.second;
+            if (xx < 0 || yy < 0 || xx >= d.width || yy >= d.height || !(t.at (xx, yy) > 0.f))
+              continue;
+            ++hole_nbr;
+            hole_nbr_holes += d.at (xx, yy) == 0.f;
+          }
+          continue;
+        }
+        const double e = (double (d.at (x, y)) - z) / (double (z) * z);
+        r += e;
+        r2 += e * e;
+        ++valid;
+      }
+    // exactly round(holes · hits) per view
+    EXPECT_EQ (view_holes, std::lround (0.06 * double (view_hits)));
+    hits += view_hits;
+    holes += view_holes;
+  }
+  ASSERT_GT (valid, 100000);
+  const double mean = r / valid, sd = std::sqrt (r2 / valid - mean * mean);
+  EXPECT_NEAR (mean, 0.0, 0.0005);
+  EXPECT_NEAR (sd, 0.01, 0.0005);
+  EXPECT_NEAR (double (holes) / double (hits), 0.06, 0.002);
+  EXPECT_GT (double (hole_nbr_holes) / double (hole_nbr), 0.6);
+  // pose jitter: per-axis std of the position error and of the rotation error (camera frame)
+  double t2 = 0, w2 = 0;
+  for (std::size_t i = 0; i < noisy.views (); ++i) {
+    const Pose& J = noisy.poses[i];
+    const Pose& T = noisy.true_poses[i];
+    t2 += (J.block<3, 1> (0, 3) - T.block<3, 1> (0, 3)).squaredNorm ();
+    const Eigen::Matrix3f dR = T.block<3, 3> (0, 0).transpose () * J.block<3, 3> (0, 0);
+    const Eigen::AngleAxisf aa (dR);
+    w2 += double (aa.angle ()) * aa.angle ();
+    EXPECT_NEAR ((J.block<3, 3> (0, 0).transpose () * J.block<3, 3> (0, 0) - Eigen::Matrix3f::Identity ()).norm (), 0.f, 1e-5f);
+  }
+  const double views = double (noisy.views ());
+  // 450 samples each: the std estimates are within ~10 % (4 standard errors of 3.3 %)
+  EXPECT_NEAR (std::sqrt (t2 / (3 * views)), 0.02, 0.02 * 0.14);
+  EXPECT_NEAR (std::sqrt (w2 / (3 * views)) * 180.0 / M_PI, 0.8, 0.8 * 0.14);
+  // the same config gives the same scene
+  const io::SyntheticScene again = io::generateSyntheticScene (n);
+  EXPECT_EQ (again.depth[3].data, noisy.depth[3].data);
+  EXPECT_TRUE (again.poses[7].isApprox (noisy.poses[7], 0.f));
+  // the clean streams are untouched: a clean scene's cloud is the same either way
+  EXPECT_EQ (noisy.cloud.positions, clean.cloud.positions);
+  // bad values
+  io::SyntheticSceneConfig b = c;
+  b.depth_holes = 1.f;
+  EXPECT_THROW (io::generateSyntheticScene (b), InputError);
+  b = c;
+  b.pose_jitter_rotation = -1.f;
+  EXPECT_THROW (io::generateSyntheticScene (b), InputError);
+}

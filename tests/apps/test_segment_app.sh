@@ -34,6 +34,11 @@ assert r["peak_memory_mib"] > 0 and r["seconds_total"] > 0
 for s in ("load", "superpoints", "train", "embeddings", "merge", "outputs"):
     assert s in r["stages"], s
 assert r["stages"]["train"]["skipped"] is False
+# the effective simulation settings and the demo scene are recorded
+assert r["simulated_preset"] == "realistic", r.get("simulated_preset")
+assert r["simulated_params"]["dim"] == 32 and r["simulated_params"]["confusion_rate"] > 0
+assert r["feature_identity"].startswith("simulated-v2 preset=realistic")
+assert r["demo_scene"]["views"] == 12 and r["demo_scene"]["depth_noise"] == 0
 PY
 grep -q "Simulated features" "$WORK/d/report.md" && grep -q "renders/labels.png" "$WORK/d/report.md" && ok "report.md" || bad "report.md"
 # The labeled PLY carries the labels of labels.txt.
@@ -101,5 +106,30 @@ rc=$?; [ $rc -eq 2 ] && grep -q "clip-weights" "$WORK/e3.txt" && [ ! -e "$WORK/b
 "$BIN/pcl_spnerf_segment" --demo "$WORK/b5" --max-memory 1 --config "$CFG" --views 12 --points 8000 > /dev/null 2> "$WORK/e5.txt"
 rc=$?; [ $rc -eq 2 ] && grep -q "MiB" "$WORK/e5.txt" && [ ! -e "$WORK/b5/labels.txt" ] && ok "--max-memory refuses with the estimate" \
   || bad "--max-memory (rc=$rc: $(cat "$WORK/e5.txt"))"
+echo '{"simulated": {"preset": "hard", "part_nosie": 0.1}}' > "$WORK/badsim.json"
+"$BIN/pcl_spnerf_segment" --demo "$WORK/b6" --config "$WORK/badsim.json" --views 12 --points 8000 > /dev/null 2> "$WORK/e6.txt"
+rc=$?; [ $rc -eq 2 ] && grep -q "simulated.part_nosie: unknown key" "$WORK/e6.txt" && [ ! -e "$WORK/b6" ] \
+  && ok "unknown simulated key → exit 2, nothing written" || bad "unknown simulated key (rc=$rc: $(cat "$WORK/e6.txt"))"
+echo '{"simulated": {"confusion_rate": "high"}}' > "$WORK/badsim2.json"
+"$BIN/pcl_spnerf_segment" --demo "$WORK/b7" --config "$WORK/badsim2.json" --views 12 --points 8000 > /dev/null 2> "$WORK/e7.txt"
+rc=$?; [ $rc -eq 2 ] && grep -q "simulated.confusion_rate" "$WORK/e7.txt" && [ ! -e "$WORK/b7" ] \
+  && ok "wrongly typed simulated key → exit 2" || bad "wrongly typed simulated key (rc=$rc: $(cat "$WORK/e7.txt"))"
+# Imperfect geometry: the written depth and poses differ from a clean scene, colour does not.
+"$BIN/pcl_spnerf_segment" --demo "$WORK/g" --scene-only --views 6 --points 2000 --depth-noise 0.01 --depth-holes 0.05 \
+  --pose-jitter 0.02,1 > /dev/null 2>&1 && "$BIN/pcl_spnerf_segment" --demo "$WORK/g0" --scene-only --views 6 --points 2000 > /dev/null 2>&1
+python3 - "$WORK/g/scene" "$WORK/g0/scene" <<'PY' && ok "--depth-noise / --depth-holes / --pose-jitter" || bad "imperfect geometry flags"
+import json, sys
+a, b = sys.argv[1], sys.argv[2]
+sa, sb = json.load(open(a + "/demo_scene.json")), json.load(open(b + "/demo_scene.json"))
+assert sa["depth_noise"] == 0.01 and sa["pose_jitter_rotation"] == 1 and sb["depth_noise"] == 0
+ta = [[float(x) for x in l.split()] for l in open(a + "/demo/traj.txt")]
+tb = [[float(x) for x in l.split()] for l in open(b + "/demo/traj.txt")]
+d = [max(abs(x - y) for x, y in zip(p, q)) for p, q in zip(ta, tb)]
+assert len(d) == 6 and min(d) > 1e-4 and max(d) < 0.2, d
+assert open(a + "/demo/results/frame000002.jpg", "rb").read() == open(b + "/demo/results/frame000002.jpg", "rb").read()
+assert open(a + "/demo/results/depth000002.png", "rb").read() != open(b + "/demo/results/depth000002.png", "rb").read()
+PY
+"$BIN/pcl_spnerf_segment" "$WORK/d/scene" --format synthetic --out "$WORK/b8" --depth-noise 0.01 > /dev/null 2> "$WORK/e8.txt"
+[ $? -eq 2 ] && grep -q -- "--depth-noise" "$WORK/e8.txt" && ok "--depth-noise without --demo → exit 2" || bad "--depth-noise without --demo"
 "$BIN/pcl_spnerf_segment" -h > "$WORK/h.txt" 2>&1 && grep -q -- "--method" "$WORK/h.txt" && ok "-h" || bad "-h"
 [ $fail -eq 0 ] && echo "all segment app checks passed" || exit 1

@@ -1177,6 +1177,65 @@ tessellate (SyntheticScene& scene, float res)
   m.triangles = std::move (tri);
 }
 
+// ---------------------------------------------------------------------------------------
+// Imperfect geometry
+// ---------------------------------------------------------------------------------------
+/** \brief Standard normal (Box-Muller on two uniforms of the stream). */
+float
+gaussian (Pcg32& rng)
+{
+  const float u1 = (static_cast<float> (rng.next () >> 8) + 0.5f) * (1.f / 16777216.f);
+  const float u2 = rng.uniform ();
+  return std::sqrt (-2.f * std::log (u1)) * std::cos (2.f * kPi * u2);
+}
+
+/** \brief Depth noise σ(z) = sigma1 · z² (per pixel, independent) and holes: the hit pixels
+  * where a value-noise field (cells of 6 px, a fresh seed per view) is highest, exactly
+  * round(holes · hits) of them, so holes come as blobs. */
+void
+degradeDepth (DepthImage& d, float sigma1, float holes, Pcg32& rng)
+{
+  const std::uint32_t seed = rng.next ();
+  for (float& z : d.data)
+    if (z > 0.f && sigma1 > 0.f)
+      z = std::max (1e-3f, z + sigma1 * z * z * gaussian (rng));
+  if (!(holes > 0.f))
+    return;
+  std::vector<std::pair<float, std::size_t>> v;
+  v.reserve (d.data.size ());
+  for (int y = 0; y < d.height; ++y)
+    for (int x = 0; x < d.width; ++x) {
+      const std::size_t p = std::size_t (y) * std::size_t (d.width) + std::size_t (x);
+      if (d.data[p] > 0.f)
+        v.emplace_back (valueNoise (Eigen::Vector3f (x / 6.f, y / 6.f, 0.5f), seed), p);
+    }
+  const std::size_t k = std::min (v.size (), static_cast<std::size_t> (std::lround (double (holes) * double (v.size ()))));
+  if (k == 0)
+    return;
+  std::nth_element (v.begin (), v.begin () + std::ptrdiff_t (k - 1), v.end (),
+                    [] (const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+  for (std::size_t j = 0; j < k; ++j)
+    d.data[v[j].second] = 0.f;
+}
+
+/** \brief The pose as a tracker would report it: position + N(0, t²) per axis, rotation
+  * R · Exp(ω) with ω ~ N(0, r²) per axis (radians, camera frame). */
+Pose
+jitterPose (const Pose& T, float t, float r, Pcg32& rng)
+{
+  Eigen::Vector3f w, dt;
+  for (int a = 0; a < 3; ++a)
+    w[a] = r * gaussian (rng);
+  for (int a = 0; a < 3; ++a)
+    dt[a] = t * gaussian (rng);
+  Pose out = T;
+  const float angle = w.norm ();
+  if (angle > 0.f)
+    out.block<3, 3> (0, 0) = T.block<3, 3> (0, 0) * Eigen::AngleAxisf (angle, w / angle).toRotationMatrix ();
+  out.block<3, 1> (0, 3) += dt;
+  return out;
+}
+
 } // namespace
 
 std::vector<std::string>
@@ -1296,6 +1355,12 @@ generateSyntheticScene (const SyntheticSceneConfig& config)
            "mesh_resolution must be in [0.005, 1] m");
   require (!config.name.empty () && config.name.find ('/') == std::string::npos, kSource,
            "the scene name must be a non-empty file name");
+  require (config.depth_noise >= 0.f && config.depth_noise <= 1.f, kSource, "depth_noise must be in [0, 1] m (std at 1 m)");
+  require (config.depth_holes >= 0.f && config.depth_holes < 1.f, kSource, "depth_holes must be in [0, 1)");
+  require (config.pose_jitter_translation >= 0.f && config.pose_jitter_translation <= 1.f, kSource,
+           "pose_jitter_translation must be in [0, 1] m");
+  require (config.pose_jitter_rotation >= 0.f && config.pose_jitter_rotation <= 30.f, kSource,
+           "pose_jitter_rotation must be in [0, 30] degrees");
 
   SyntheticScene scene;
   scene.name = config.name;
@@ -1319,6 +1384,18 @@ generateSyntheticScene (const SyntheticSceneConfig& config)
   scene.labels.resize (n);
   for (std::size_t i = 0; i < n; ++i)
     renderSyntheticView (scene, cam, scene.poses[i], &scene.rgb[i], &scene.depth[i], &scene.labels[i]);
+  scene.true_poses = scene.poses;
+  // imperfect geometry, each from its own stream (so a clean scene is unchanged)
+  if (config.depth_noise > 0.f || config.depth_holes > 0.f) {
+    Pcg32 depth_rng (config.seed, 4);
+    for (std::size_t i = 0; i < n; ++i)
+      degradeDepth (scene.depth[i], config.depth_noise, config.depth_holes, depth_rng);
+  }
+  if (config.pose_jitter_translation > 0.f || config.pose_jitter_rotation > 0.f) {
+    Pcg32 pose_rng (config.seed, 5);
+    for (Pose& T : scene.poses)
+      T = jitterPose (T, config.pose_jitter_translation, config.pose_jitter_rotation * kPi / 180.f, pose_rng);
+  }
 
   sampleCloud (scene, config.points, cloud_rng);
   tessellate (scene, config.mesh_resolution);

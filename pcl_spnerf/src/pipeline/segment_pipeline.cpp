@@ -295,22 +295,11 @@ makeFeatures (const SegmentOptions& o, const Inputs& in)
 {
   Features f;
   if (o.features == "simulated") {
-    SimulatedFeatureParams p;
-    const json sim = o.config.value ("simulated", json::object ());
-    p.dim = sim.value ("dim", p.dim);
-    p.seed = sim.value ("seed", std::uint64_t (o.seed + 1));
-    p.generic_share = sim.value ("generic_share", p.generic_share);
-    p.center_weight = sim.value ("center_weight", p.center_weight);
-    p.view_noise = sim.value ("view_noise", p.view_noise);
-    p.pixel_noise = sim.value ("pixel_noise", p.pixel_noise);
-    p.text_alignment = sim.value ("text_alignment", p.text_alignment);
-    p.text_modality = sim.value ("text_modality", p.text_modality);
-    p.text_noise = sim.value ("text_noise", p.text_noise);
-    p.grid_stride = sim.value ("grid_stride", p.grid_stride);
-    require (p.dim >= 4 && p.dim <= 4096, "config simulated.dim", "must be in 4..4096");
+    const SimulatedFeatureParams p =
+        SimulatedFeatureParams::fromJson (o.config.value ("simulated", json::object ()), std::uint64_t (o.seed + 1));
     require (in.scene.images.hasLabels (), o.scene_dir,
              "--features simulated needs per-pixel label images (the demo scene has them)");
-    auto sim_ex = std::make_shared<SimulatedFeatureExtractor> (int (in.class_names.size ()), p);
+    auto sim_ex = std::make_shared<SimulatedFeatureExtractor> (in.class_names, p);
     f.text.model = "simulated:" + sim_ex->identity ();
     f.text.names = in.class_names;
     f.text.classes = sim_ex->textEmbeddings ();
@@ -602,6 +591,8 @@ SegmentResult
 runSegmentation (const SegmentOptions& o, std::ostream& log)
 {
   require (!o.out_dir.empty (), "--out", "an output folder is required");
+  if (o.features == "simulated") // a bad "simulated" object fails before anything is written
+    SimulatedFeatureParams::fromJson (o.config.value ("simulated", json::object ()), std::uint64_t (o.seed + 1));
   const auto t_all = Clock::now ();
   DirectoryLock lock (o.out_dir);
   removeStaleTemporaries (o.out_dir, log);
@@ -620,6 +611,8 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   report["config"] = o.config;
   report["simulated"] = o.features == "simulated";
   report["demo"] = o.demo;
+  if (!o.demo_scene.is_null ())
+    report["demo_scene"] = o.demo_scene;
 
   auto t0 = Clock::now ();
   Inputs in = loadInputs (o, log);
@@ -643,6 +636,11 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   feats.text.save ((fs::path (o.out_dir) / OutputLayout::kText).string ());
   report["stages"]["text"] = {{"seconds", since (t0)}};
   report["feature_identity"] = feats.extractor->identity ();
+  if (feats.simulated) {
+    const auto& sp = std::static_pointer_cast<const SimulatedFeatureExtractor> (feats.extractor)->params ();
+    report["simulated_preset"] = sp.preset;
+    report["simulated_params"] = sp.toJson ();
+  }
 
   SegmentResult result;
   result.class_names = in.class_names;

@@ -36,6 +36,13 @@ struct SyntheticSceneConfig
   std::string layout = "living_room";   ///< "living_room" or "office" (different furniture placement)
   std::string name = "demo";            ///< scene name: folder "<name>/", mesh "<name>_mesh.ply"
   float mesh_resolution = 0.04f;        ///< target edge length of the tessellated mesh (m)
+  /// Imperfect geometry (doc/simulated_features.md, "Imperfect geometry"); all 0 = exact.
+  /// The images are rendered from the true poses; the depth the scene hands out carries the
+  /// noise and holes, and the poses it hands out (SyntheticScene::poses, traj.txt) the jitter.
+  float depth_noise = 0.f;              ///< depth noise std at 1 m (m); grows as z²: σ(z) = depth_noise · z²
+  float depth_holes = 0.f;              ///< fraction of the hit pixels of each view without depth (blobs)
+  float pose_jitter_translation = 0.f;  ///< std of the camera position error per axis (m)
+  float pose_jitter_rotation = 0.f;     ///< std of the camera rotation error per axis (degrees)
 };
 
 /** \brief Analytic primitive shapes of the scene. */
@@ -87,9 +94,11 @@ struct SyntheticScene
   Eigen::Vector3f room_max = Eigen::Vector3f::Zero ();
   PinholeCamera camera;                        ///< shared intrinsics
   float depth_scale = 6553.5f;                 ///< depth PNG value / depth_scale = metres
-  std::vector<Pose> poses;                     ///< camera-to-world, OpenCV axes
+  std::vector<Pose> poses;                     ///< camera-to-world, OpenCV axes, as handed out (jittered)
+  std::vector<Pose> true_poses;                ///< the poses the views were rendered from
   std::vector<ImageRGB8> rgb;                  ///< per view
-  std::vector<DepthImage> depth;               ///< per view, metres along the optical axis, 0 = no hit
+  std::vector<DepthImage> depth;               ///< per view, metres along the optical axis, 0 = no hit or hole
+                                               ///< (with the config's depth noise and holes)
   std::vector<LabelImage> labels;              ///< per view, class id, -1 = no hit
   PlyMesh cloud;  ///< labeled point cloud: positions, normals, colors, labels
   PlyMesh mesh;   ///< labeled triangle mesh: positions, normals, colors, labels, triangles

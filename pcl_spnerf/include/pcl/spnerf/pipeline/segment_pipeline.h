@@ -63,7 +63,8 @@ struct SegmentOptions
   Ablation ablation;
   /** \brief Overrides: {"superpoints": {k_threshold, min_segment_size}, "train": LanguageTrainerConfig
     * JSON, "merge": {samples_per_superpoint, affinity_count, affinity_weight, temperature,
-    * scale_selection}, "simulated": {dim, seed, ...}, "renders": {views}}. */
+    * scale_selection}, "simulated": SimulatedFeatureParams::fromJson keys (preset, dim, seed, ...),
+    * "renders": {views}}. */
   nlohmann::json config = nlohmann::json::object ();
   bool resume = false;                    ///< continue an interrupted training from its checkpoint
   bool force = false;                     ///< recompute every stage
@@ -72,6 +73,7 @@ struct SegmentOptions
   int checkpoint_every = 200;             ///< training steps between checkpoints
   bool renders = true;                    ///< write renders/ (PNG pictures)
   bool demo = false;                      ///< the scene is the built-in demo (report wording)
+  nlohmann::json demo_scene;              ///< the demo scene's parameters (recorded in report.json as "demo_scene")
   /** \brief Called once the output folder is locked, before the scene is read (the demo
     * writes its generated scene here, so two runs never write it at once). */
   std::function<void ()> prepare;
