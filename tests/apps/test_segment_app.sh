@@ -26,7 +26,8 @@ import json, sys
 r = json.load(open(sys.argv[1]))
 assert r["simulated"] is True and r["method"] == "spnerf", r["method"]
 assert len(r["metrics"]["per_class"]) == 14
-# Measured 0.171 with this tiny schedule (seeds 1, 2: 0.132, 0.206); labelling everything
+# Measured 0.174 with this tiny schedule and the default preset realistic (seeds 1, 2: 0.118,
+# 0.091; preset v1: 0.171, 0.132, 0.206); labelling everything
 # "wall" gives 0.028 and a random class per superpoint 0.00-0.06 (mean 0.018 over 5 draws),
 # so a broken merger fails here.
 assert r["metrics"]["miou"] > 0.10, r["metrics"]["miou"]
@@ -121,7 +122,7 @@ python3 - "$WORK/g/scene" "$WORK/g0/scene" <<'PY' && ok "--depth-noise / --depth
 import json, sys
 a, b = sys.argv[1], sys.argv[2]
 sa, sb = json.load(open(a + "/demo_scene.json")), json.load(open(b + "/demo_scene.json"))
-assert sa["depth_noise"] == 0.01 and sa["pose_jitter_rotation"] == 1 and sb["depth_noise"] == 0
+assert abs(sa["depth_noise"] - 0.01) < 1e-6 and abs(sa["pose_jitter_rotation"] - 1) < 1e-6 and sb["depth_noise"] == 0, sa
 ta = [[float(x) for x in l.split()] for l in open(a + "/demo/traj.txt")]
 tb = [[float(x) for x in l.split()] for l in open(b + "/demo/traj.txt")]
 d = [max(abs(x - y) for x, y in zip(p, q)) for p, q in zip(ta, tb)]

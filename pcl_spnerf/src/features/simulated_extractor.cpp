@@ -292,13 +292,17 @@ SimulatedFeatureParams::validate (const std::string& context) const
   need (dim >= 8 && dim <= 4096, "dim", "must be in 8..4096");
   need (generic_share >= 0.f && generic_share < 1.f, "generic_share", "must be in [0, 1)");
   need (center_weight >= 0.f, "center_weight", "must be >= 0");
-  need (view_noise >= 0.f && pixel_noise >= 0.f && text_noise >= 0.f, "view_noise/pixel_noise/text_noise", "must be >= 0");
+  need (view_noise >= 0.f, "view_noise", "must be >= 0");
+  need (pixel_noise >= 0.f, "pixel_noise", "must be >= 0");
+  need (text_noise >= 0.f, "text_noise", "must be >= 0");
   need (grid_stride >= 1.f && grid_stride <= 1024.f, "grid_stride", "must be in [1, 1024]");
   need (!scales.empty (), "scales", "must not be empty");
   for (float s : scales)
     need (s > 0.f && s <= 4.f, "scales", "every crop size must be in (0, 4]");
-  need (instance_noise >= 0.f && part_noise >= 0.f, "instance_noise/part_noise", "must be >= 0");
-  need (instance_length > 0.f && part_length > 0.f, "instance_length/part_length", "must be > 0 (metres)");
+  need (instance_noise >= 0.f, "instance_noise", "must be >= 0");
+  need (part_noise >= 0.f, "part_noise", "must be >= 0");
+  need (instance_length > 0.f, "instance_length", "must be > 0 (metres)");
+  need (part_length > 0.f, "part_length", "must be > 0 (metres)");
   need (confusion_rate >= 0.f && confusion_rate <= 1.f, "confusion_rate", "must be in [0, 1]");
   need (confusion_strength >= 0.f && confusion_strength <= 1.f, "confusion_strength", "must be in [0, 1]");
   need (small_crop_generic >= 0.f, "small_crop_generic", "must be >= 0");
@@ -406,9 +410,6 @@ SimulatedFeatureExtractor::init ()
   const SimulatedFeatureParams& params = params_;
   if (num_classes < 1)
     throw InputError ("simulated features", "need at least one class");
-  if (params.dim < 8 || params.scales.empty () || !(params.grid_stride >= 1.f) || !(params.generic_share >= 0.f) ||
-      !(params.generic_share < 1.f))
-    throw InputError ("simulated features", "invalid parameters (dim >= 8, scales, grid_stride >= 1, 0 <= generic_share < 1)");
   params.validate ("simulated features");
   generic_ = randomUnit (1);
   text_modality_ = randomUnit (2);

@@ -110,8 +110,9 @@ struct SimulatedMixture
   int num_classes = 0;
   bool has_offsets = false;       ///< the last C basis rows carry the instance + part offsets
   std::vector<int> confused_to;   ///< per class: the near class it is pulled towards in this view, −1 = none
-  /** per grid cell (row-major over the grid): the world point the offsets were evaluated at and
-    * the class of the centre pixel (−1: no labelled pixel with depth near the centre, no offsets) */
+  /** per grid cell (row-major over the grid), only with the fields on (else empty): the world
+    * point the offsets were evaluated at and the class of the centre pixel (−1: unlabelled
+    * centre or no pixel of its class with depth within half a stride; no offsets) */
   std::vector<Eigen::Vector3f> cell_points;
   std::vector<int> cell_class;
 };
