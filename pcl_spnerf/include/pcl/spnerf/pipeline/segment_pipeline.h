@@ -63,7 +63,8 @@ struct SegmentOptions
   Ablation ablation;
   /** \brief Overrides: {"superpoints": {k_threshold, min_segment_size}, "train": LanguageTrainerConfig
     * JSON, "merge": {samples_per_superpoint, affinity_count, affinity_weight, temperature,
-    * scale_selection}, "simulated": {dim, seed, ...}, "renders": {views}}. */
+    * scale_selection}, "simulated": SimulatedFeatureParams::fromJson keys (preset, dim, seed, ...),
+    * "renders": {views}}. */
   nlohmann::json config = nlohmann::json::object ();
   bool resume = false;                    ///< continue an interrupted training from its checkpoint
   bool force = false;                     ///< recompute every stage
@@ -76,6 +77,7 @@ struct SegmentOptions
     * training's memory estimate in report["memory_estimate_mib"] (pcl_spnerf_segment
     * --estimate-memory; pcl_spnerf_batch sizes Slurm tasks with it). Nothing is trained. */
   bool estimate_only = false;
+  nlohmann::json demo_scene;              ///< the demo scene's parameters (recorded in report.json as "demo_scene")
   /** \brief Called once the output folder is locked, before the scene is read (the demo
     * writes its generated scene here, so two runs never write it at once). */
   std::function<void ()> prepare;
