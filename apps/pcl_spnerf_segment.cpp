@@ -102,10 +102,13 @@ main (int argc, char** argv)
         ->capture_default_str ()
         ->check (CLI::IsMember ({"pyramid", "dense", "simulated"}));
     cli.add_option ("--feature-cache", o.feature_cache, "CLIP feature cache folder (default OUT_DIR/cache/features)");
-    cli.add_option ("--method", method, "spnerf | pointwise | render-project | fusion2d")
+    cli.add_option ("--method", method,
+                    "spnerf | lerf-render-project | lerf-pointwise | fusion2d | fusion2d-superpoints (the rows of "
+                    "doc/baselines.md) | pointwise | render-project (readouts of the SPNeRF field, not LERF)")
         ->capture_default_str ()
-        ->check (CLI::IsMember ({"spnerf", "pointwise", "render-project", "fusion2d"}));
-    cli.add_option ("--ablation", ablation, "none | no-affinity | no-consistency | no-both")
+        ->check (CLI::IsMember ({"spnerf", "pointwise", "render-project", "fusion2d", "lerf-render-project",
+                                 "lerf-pointwise", "fusion2d-superpoints"}));
+    cli.add_option ("--ablation", ablation, "none | no-affinity | no-consistency | no-both (SPNeRF's Table 2)")
         ->capture_default_str ()
         ->check (CLI::IsMember ({"none", "no-affinity", "no-consistency", "no-both"}));
     cli.add_option ("--config", config_path, "run configuration JSON (doc/parameters.md)");

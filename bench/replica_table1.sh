@@ -19,8 +19,8 @@
 # prints both tables with the paper's figures beside them.
 # Expected run time (2-core CPU): the CLIP pyramid encodes 1148 crops per 640x480 frame at 2-3
 # crops/s, i.e. 6-9 min per frame and about a day per 200-frame scene (cached in
-# OUT/<scene>/features and shared by all rows; FEATURES=dense: ~1 s per frame); then two
-# trainings per scene. The full 8 scenes want a many-core machine.
+# OUT/<scene>/features and shared by all rows; FEATURES=dense: ~1 s per frame); then three
+# trainings per scene (SPNeRF, SPNeRF w/o consistency, LERF). The full 8 scenes want a many-core machine.
 set -euo pipefail
 [ $# -ge 3 ] || { sed -n 2,22p "$0"; exit 2; }
 REPLICA=$1; LABELS=$2; WEIGHTS=$3
@@ -49,10 +49,12 @@ open(out + "/classes.txt", "w").write("".join(e["name"] + "\n" for e in sorted(c
 json.dump(c["raw_id_to_reduced_id"], open(out + "/raw_to_reduced.json", "w"))
 PY
 
-ROWS=("spnerf|full|--method spnerf" "w/o affinity|full|--method spnerf --ablation no-affinity"
-      "w/o consistency|nocons|--method spnerf --ablation no-consistency" "w/o both|nocons|--method spnerf --ablation no-both"
-      "LERF (pointwise)|full|--method pointwise" "LERF (render-project, OpenNeRF's evaluation)|full|--method render-project"
-      "OpenScene-style 2D fusion|fusion|--method fusion2d")
+# The rows of doc/baselines.md; rows of one group share the output folder and so the training.
+ROWS=("spnerf|full|--method spnerf" "spnerf w/o affinity|full|--method spnerf --ablation no-affinity"
+      "spnerf w/o consistency|nocons|--method spnerf --ablation no-consistency"
+      "spnerf w/o both|nocons|--method spnerf --ablation no-both"
+      "lerf render-project|lerf|--method lerf-render-project" "lerf pointwise|lerf|--method lerf-pointwise"
+      "fusion2d|fusion|--method fusion2d" "fusion2d superpoints|fusion|--method fusion2d-superpoints")
 for scene in $SCENES; do
   gt_raw="$LABELS/semantic_labels_$scene.txt"
   [ -f "$gt_raw" ] || { echo "error: $gt_raw: not found" >&2; exit 2; }
@@ -100,10 +102,9 @@ done
 python3 - "$OUT" "$FEATURES" <<'PY' | tee "$OUT/tables.md"
 import json, sys, os
 out, feats = sys.argv[1], sys.argv[2]
-paper1 = {"LERF (pointwise)": (10.5, 25.8), "LERF (render-project, OpenNeRF's evaluation)": (10.5, 25.8),
-          "OpenScene-style 2D fusion": (15.9, 24.6), "spnerf": (17.25, 31.07)}
-paper2 = {"spnerf": (17.25, 31.07), "w/o affinity": (17.13, 30.77), "w/o consistency": (15.31, 26.82),
-          "w/o both": (13.78, 24.59)}
+paper1 = {"lerf render-project": (10.5, 25.8), "fusion2d": (15.9, 24.6), "spnerf": (17.25, 31.07)}
+paper2 = {"spnerf": (17.25, 31.07), "spnerf w/o affinity": (17.13, 30.77), "spnerf w/o consistency": (15.31, 26.82),
+          "spnerf w/o both": (13.78, 24.59)}
 def row(name, paper):
     m = json.load(open(os.path.join(out, "pred", name, "metrics.json")))
     p = paper.get(name)
@@ -111,10 +112,10 @@ def row(name, paper):
                                               "%.2f" % p[0] if p else "-", "%.2f" % p[1] if p else "-")
 print("Table 1 (features: %s; %s protocol, 51 classes, pooled over the scenes)\n" % (feats, os.environ.get("PROTOCOL", "opennerf")))
 print("| method | mIoU | mAcc | paper mIoU | paper mAcc |\n|---|---:|---:|---:|---:|")
-for n in ["LERF (pointwise)", "LERF (render-project, OpenNeRF's evaluation)", "OpenScene-style 2D fusion", "spnerf"]:
+for n in ["lerf render-project", "lerf pointwise", "fusion2d", "fusion2d superpoints", "spnerf"]:
     print(row(n, paper1))
 print("\nTable 2 (ablations)\n")
 print("| variant | mIoU | mAcc | paper mIoU | paper mAcc |\n|---|---:|---:|---:|---:|")
-for n in ["spnerf", "w/o affinity", "w/o consistency", "w/o both"]:
+for n in ["spnerf", "spnerf w/o affinity", "spnerf w/o consistency", "spnerf w/o both"]:
     print(row(n, paper2))
 PY

@@ -8,8 +8,8 @@
 #
 # Runs share training where the method allows it (the stage manifest of pcl_spnerf_segment
 # skips a training whose inputs and settings did not change): per layout and seed one field
-# with and one without the consistency loss. Expected run time on 2 cores: ~4 min per
-# training, ~50 min for the default 2 layouts x 3 seeds.
+# with and one without the consistency loss, and one trained with the LERF recipe. Expected
+# run time on 2 cores: ~4 min per training, ~75 min for the default 2 layouts x 3 seeds.
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 BUILD=${1:-$HERE/../build}
@@ -50,18 +50,19 @@ for layout in $LAYOUTS; do
     d="$OUT/${layout}_s$seed"
     run "$layout" "$seed" spnerf "$d/full" --method spnerf
     run "$layout" "$seed" "w/o affinity" "$d/full" --method spnerf --ablation no-affinity
-    run "$layout" "$seed" "pointwise (LERF-like)" "$d/full" --method pointwise
-    run "$layout" "$seed" "render-project (OpenNeRF eval of LERF)" "$d/full" --method render-project
     run "$layout" "$seed" "w/o consistency" "$d/nocons" --method spnerf --ablation no-consistency
     run "$layout" "$seed" "w/o both" "$d/nocons" --method spnerf --ablation no-both
+    run "$layout" "$seed" "lerf render-project" "$d/lerf" --method lerf-render-project
+    run "$layout" "$seed" "lerf pointwise" "$d/lerf" --method lerf-pointwise
     run "$layout" "$seed" "fusion2d (OpenScene-style)" "$d/fusion" --method fusion2d
+    run "$layout" "$seed" "fusion2d superpoints" "$d/fusion" --method fusion2d-superpoints
   done
 done
 python3 - "$RESULTS" <<'PY' | tee "$OUT/table.md"
 import json, sys, statistics as st
 rows = [json.loads(l) for l in open(sys.argv[1])]
-order = ["spnerf", "w/o affinity", "w/o consistency", "w/o both", "pointwise (LERF-like)",
-         "render-project (OpenNeRF eval of LERF)", "fusion2d (OpenScene-style)"]
+order = ["spnerf", "w/o affinity", "w/o consistency", "w/o both", "lerf render-project", "lerf pointwise",
+         "fusion2d (OpenScene-style)", "fusion2d superpoints"]
 layouts = sorted({r["layout"] for r in rows})
 def cell(vals):
     vals = [100 * v for v in vals if v is not None]

@@ -1,13 +1,17 @@
 // The Table 1 baselines (merging/baselines.h): fusion2d on hand-made two-plane scenes with a
 // stub extractor (left/right halves, occlusion in depth-image and z-buffer modes, unseen
 // points), render-project against a naive per-point reference, pointwise against relevancy()
-// of embed() rows, and fusion2d end to end on a small generated demo scene.
+// of embed() rows, the superpoint vote of fused features against hand-computed means (and
+// with the affinity block), and fusion2d / fusion2d-superpoints end to end on a small
+// generated demo scene.
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/eval/metrics.h>
 #include <pcl/spnerf/features/simulated_extractor.h>
 #include <pcl/spnerf/io/synthetic_scene.h>
 #include <pcl/spnerf/language/language_trainer.h>
 #include <pcl/spnerf/merging/baselines.h>
+#include <pcl/spnerf/superpoints/cloud_graph.h>
+#include <pcl/spnerf/superpoints/graph_cut.h>
 
 #include "util/language_test_util.h"
 
@@ -18,6 +22,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <map>
 #include <random>
 
 using namespace pcl::spnerf;
@@ -306,6 +311,96 @@ TEST (baselines, Fusion2DBadInput)
   const BaselineResult r = baselines::fusion2d (pts, PosedImageSet (), ex, queriesAB (), negativesStub (), {});
   for (int l : r.labels)
     ASSERT_EQ (l, -1);
+}
+
+TEST (baselines, SuperpointVoteMatchesHandComputedMeans)
+{
+  // D = 3; queries e0, e1; one negative e2.
+  EmbeddingMatrix q (2, 3), n (1, 3);
+  q << 1, 0, 0, 0, 1, 0;
+  n << 0, 0, 1;
+  // sp 0: three points towards e0 (norms 1, 5, 0.1) and one towards e1 of norm 100: every
+  // point counts once (unit features), so e0 wins; a sum of raw features would pick e1.
+  // sp 1: towards e1, plus a point without views (ignored) towards e0.
+  // sp 2: only points without views → −1. Point 9: no superpoint → −1.
+  EmbeddingMatrix f (10, 3);
+  f << 1, 0.2f, 0.1f, 5, 1, 0.5f, 0.1f, 0.02f, 0.01f, 0, 100, 1,   // sp 0
+      0.1f, 1, 0.2f, 0.3f, 2, 0.1f, 9, 0, 0,                          // sp 1 (the last: no views)
+      1, 0, 0, 0, 1, 0,                                                // sp 2 (no views)
+      1, 0, 0;                                                         // no superpoint
+  const std::vector<int> views = {1, 2, 3, 4, 1, 2, 0, 0, 0, 5};
+  const std::vector<int> sp = {0, 0, 0, 0, 1, 1, 1, 2, 2, -1};
+  baselines::SuperpointVoteParams p;
+  const BaselineResult r = baselines::superpointVote (f, views, sp, q, n, p);
+  ASSERT_EQ (r.labels.size (), 10u);
+  EXPECT_EQ (r.labels, (std::vector<int>{0, 0, 0, 0, 1, 1, 1, -1, -1, -1}));
+  EXPECT_EQ (r.views, (std::vector<int>{10, 10, 10, 10, 3, 3, 3, 0, 0, 0}));
+  // Reference: the normalised mean of the unit features, through relevancy().
+  auto unitMean = [&] (std::initializer_list<int> rows) {
+    Eigen::RowVectorXf m = Eigen::RowVectorXf::Zero (3);
+    for (int i : rows)
+      m += f.row (i) / f.row (i).norm ();
+    return Eigen::RowVectorXf (m / m.norm ());
+  };
+  const Eigen::RowVectorXf r0 = relevancyOf (unitMean ({0, 1, 2, 3}), q, n), r1 = relevancyOf (unitMean ({4, 5}), q, n);
+  for (int i = 0; i < 4; ++i)
+    EXPECT_LT ((r.relevancy.row (i) - r0).cwiseAbs ().maxCoeff (), 1e-6f) << i;
+  for (int i = 4; i < 7; ++i)
+    EXPECT_LT ((r.relevancy.row (i) - r1).cwiseAbs ().maxCoeff (), 1e-6f) << i;
+  for (int i = 7; i < 10; ++i)
+    EXPECT_EQ (r.relevancy.row (i).cwiseAbs ().maxCoeff (), 0.f) << i;
+  // The raw-sum alternative would label superpoint 0 as class 1: the test tells them apart.
+  EXPECT_EQ (baselines::argmaxLabels (relevancyOf (f.topRows (4).colwise ().sum (), q, n), {}), std::vector<int> (1, 1));
+
+  // With the affinity block: per class, merging::affinity over the two superpoints with evidence.
+  p.use_affinity = true;
+  p.affinity_count = 1;
+  p.affinity_weight = 2.f;
+  p.scaling = merging::AffinityScaling::Weighted;
+  const BaselineResult ra = baselines::superpointVote (f, views, sp, q, n, p);
+  EmbeddingMatrix e (2, 3);
+  e.row (0) = unitMean ({0, 1, 2, 3});
+  e.row (1) = unitMean ({4, 5});
+  for (int c = 0; c < 2; ++c) {
+    const Eigen::VectorXf rc = Eigen::Vector2f (r0[c], r1[c]);
+    const Eigen::VectorXf ref = merging::affinity (rc, e, 1, 2.f, 10.f, merging::AffinityScaling::Weighted).scaled;
+    EXPECT_NEAR (ra.relevancy (0, c), ref[0], 1e-6f) << c;
+    EXPECT_NEAR (ra.relevancy (5, c), ref[1], 1e-6f) << c;
+  }
+  EXPECT_EQ (ra.labels[9], -1);
+
+  // Bad input.
+  EXPECT_THROW (baselines::superpointVote (f, std::vector<int> (3, 1), sp, q, n, p), InputError);
+  EXPECT_THROW (baselines::superpointVote (f, views, sp, q.leftCols (2), n, p), InputError);
+}
+
+TEST (baselines, Fusion2DIsItsFeaturesScoredAndTheVoteUsesThem)
+{
+  // fusion2d() = relevancy of fusion2dFeatures() rows, bit for bit; fusion2dSuperpoints() =
+  // superpointVote() of the same features.
+  const auto pts = twoPlaneCloud ();
+  const PosedImageSet set = views ({poseAt ({0, 0, 0}), poseAt ({0.3f, 0, 0}, 10.f)}, true);
+  const StubExtractor ex ([] (std::size_t i, float u, float) { return u < kW * (i == 0 ? 0.5f : 0.3f) ? 0 : 1; });
+  const EmbeddingMatrix q = queriesAB (), n = negativesStub ();
+  baselines::Fusion2DParams p;
+  const BaselineResult a = baselines::fusion2d (pts, set, ex, q, n, p);
+  std::vector<int> v;
+  const EmbeddingMatrix sum = baselines::fusion2dFeatures (pts, set, ex, p, v);
+  EXPECT_EQ (v, a.views);
+  Eigen::MatrixXf rel = merging::relevancy (sum, q, n, p.temperature, true);
+  for (std::size_t i = 0; i < pts.size (); ++i)
+    if (v[i] == 0)
+      rel.row (Eigen::Index (i)).setZero ();
+  EXPECT_TRUE (rel == a.relevancy);
+  std::vector<int> sp (pts.size ());
+  for (std::size_t i = 0; i < pts.size (); ++i)
+    sp[i] = int (i % 7);
+  baselines::SuperpointVoteParams vp;
+  const BaselineResult b = baselines::fusion2dSuperpoints (pts, sp, set, ex, q, n, p, vp);
+  const BaselineResult c = baselines::superpointVote (sum, v, sp, q, n, vp);
+  EXPECT_EQ (b.labels, c.labels);
+  EXPECT_TRUE (b.relevancy == c.relevancy);
+  EXPECT_THROW (baselines::fusion2dSuperpoints (pts, std::vector<int> (3, 0), set, ex, q, n, p, vp), InputError);
 }
 
 TEST (baselines, LabelsForEvaluation)
@@ -631,6 +726,39 @@ TEST (baselines, Fusion2DOnDemoSceneBeatsChance)
   p.splat_radius = 1;
   const BaselineResult rz = baselines::fusion2d (scene.cloud.positions, set, ex, ex.textEmbeddings (),
                                                  ex.negativeEmbeddings (), p);
+  // fusion2d-superpoints: the same fused features (depth-image visibility) voted per superpoint.
+  std::vector<float> xyz, nrm;
+  for (std::size_t i = 0; i < scene.cloud.size (); ++i)
+    for (int k = 0; k < 3; ++k) {
+      xyz.push_back (scene.cloud.positions[i][k]);
+      nrm.push_back (scene.cloud.normals[i][k]);
+    }
+  const auto seg = superpoints::segmentCloud (xyz.data (), scene.cloud.size (), nrm.data (), {},
+                                              superpoints::CloudGraphOptions (), superpoints::GraphCutOptions ());
+  std::vector<std::int32_t> roots;
+  superpoints::relabelContiguous (seg.roots, roots);
+  const std::vector<int> spl (roots.begin (), roots.end ());
+  p.visibility = baselines::Visibility::DepthImage;
+  baselines::SuperpointVoteParams vote;
+  const BaselineResult rs = baselines::fusion2dSuperpoints (scene.cloud.positions, spl, set, ex, ex.textEmbeddings (),
+                                                            ex.negativeEmbeddings (), p, vote);
+  vote.use_affinity = true;
+  const BaselineResult ra = baselines::fusion2dSuperpoints (scene.cloud.positions, spl, set, ex, ex.textEmbeddings (),
+                                                            ex.negativeEmbeddings (), p, vote);
+  const double ms = miou (rs.labels), ma = miou (ra.labels);
+  int nsp = 0;
+  for (int s : spl)
+    nsp = std::max (nsp, s + 1);
+  std::printf ("fusion2d-superpoints (%d superpoints): mIoU %.4f, with affinity %.4f\n", nsp, ms, ma);
+  // One label per superpoint.
+  std::map<int, int> label_of;
+  for (std::size_t i = 0; i < spl.size (); ++i)
+    if (rs.labels[i] >= 0)
+      EXPECT_EQ (label_of.emplace (spl[i], rs.labels[i]).first->second, rs.labels[i]);
+  EXPECT_GT (ms, 0.30);
+  EXPECT_GT (ms, 5 * chance);
+  EXPECT_GT (ma, 5 * chance);
+
   int unseen_d = 0, unseen_z = 0;
   for (std::size_t i = 0; i < gt.size (); ++i) {
     unseen_d += rd.labels[i] < 0;

@@ -86,6 +86,15 @@ TEST (FieldAdam, Schedules)
   EXPECT_NEAR (s.factor (10), 0.1, 1e-12);
   EXPECT_NEAR (s.factor (25), 0.01, 1e-12);
   EXPECT_THROW (LrSchedule::fromJson ({{"type", "cosine"}}), InputError);
+  // hold_after: nerfstudio's exponential decay to lr_final over max_steps, then held (LERF's
+  // language-field schedule): 1e-2 → 1e-3 over 4000 steps.
+  LrSchedule h = LrSchedule::fromJson ({{"type", "exponential"}, {"rate", 0.1}, {"interval", 4000}, {"hold_after", 4000}});
+  EXPECT_NEAR (h.factor (2000), std::sqrt (0.1), 1e-12);
+  EXPECT_NEAR (h.factor (4000), 0.1, 1e-12);
+  EXPECT_NEAR (h.factor (30000), 0.1, 1e-12);
+  EXPECT_EQ (h.toJson ()["hold_after"], 4000);
+  EXPECT_FALSE (e.toJson ().contains ("hold_after")); // 0: not written, the old behaviour
+  EXPECT_THROW (LrSchedule::fromJson ({{"type", "exponential"}, {"hold_after", -1}}), InputError);
   std::vector<double> p{0.0}, g{1.0};
   Adam<double> opt;
   opt.addGroup ("x", {view (p, g, "x", false)}, 1.0, 0.0, 1e-15, e);

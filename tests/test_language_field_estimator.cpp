@@ -13,6 +13,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
+#include <map>
+
 using namespace pcl::spnerf;
 using Cloud = pcl::PointCloud<pcl::PointXYZRGBNormal>;
 
@@ -103,8 +107,26 @@ TEST (LanguageFieldEstimator, ComposesWithSuperpointsAndMerger)
   std::vector<int> labels;
   merger.segment (labels);
   ASSERT_EQ (labels.size (), t.cloud->size ());
-  for (int l : labels)
-    ASSERT_LT (l, int (t.scene.class_names.size ()));
+  // Against the ground truth: the share of points labelled with their true class must beat
+  // the best a constant answer gets (the most frequent class) by a wide margin.
+  const int C = int (t.scene.class_names.size ());
+  std::map<int, int> count;
+  int correct = 0, labelled = 0;
+  for (std::size_t i = 0; i < labels.size (); ++i) {
+    ASSERT_LT (labels[i], C);
+    ++count[t.scene.cloud.labels[i]];
+    labelled += labels[i] >= 0;
+    correct += labels[i] == t.scene.cloud.labels[i];
+  }
+  int majority = 0;
+  for (const auto& kv : count)
+    majority = std::max (majority, kv.second);
+  const double n = double (labels.size ());
+  std::printf ("merged labels: %.3f correct, %.3f labelled, majority class %.3f\n", correct / n, labelled / n,
+               majority / n);
+  EXPECT_GT (labelled / n, 0.95);
+  // Measured 2026-12-20 (40 steps): 0.477 correct, the most frequent class 0.393.
+  EXPECT_GT (correct / n, majority / n + 0.05);
 }
 
 TEST (LanguageFieldEstimator, EarlyStopCheckpointResumeAndBadInput)

@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <algorithm>
 #include <map>
 
 using namespace pcl::spnerf;
@@ -76,11 +77,10 @@ struct Fixture
   }
 
   /** Fraction of cloud points whose best text embedding is their class, and the mean
-    * within-superpoint variance of the embeddings. */
+    * within-superpoint variance of the embeddings (one row per cloud point). */
   std::pair<double, double>
-  evaluate (const LanguageField& f, float scale) const
+  evaluate (const merging::EmbeddingMatrix& e) const
   {
-    const auto e = f.embed (cloud, scale);
     const auto text = extractor->textEmbeddings ();
     int correct = 0;
     for (Eigen::Index i = 0; i < e.rows (); ++i) {
@@ -102,6 +102,24 @@ struct Fixture
       var += (e.row (i).transpose ().cast<double> () - m.first / m.second).squaredNorm ();
     }
     return {double (correct) / double (e.rows ()), var / double (e.rows ())};
+  }
+  std::pair<double, double>
+  evaluate (const LanguageField& f, float scale) const
+  {
+    return evaluate (f.embed (cloud, scale));
+  }
+  /** Share of the most frequent class among the cloud points: what one embedding for every
+    * point can reach at best. */
+  double
+  majorityShare () const
+  {
+    std::map<int, int> count;
+    for (int l : scene.cloud.labels)
+      ++count[l];
+    int best = 0;
+    for (const auto& kv : count)
+      best = std::max (best, kv.second);
+    return double (best) / double (scene.cloud.labels.size ());
   }
 };
 
@@ -149,8 +167,23 @@ TEST (LanguageTrainer, ConsistencyLossReducesVarianceInsideSuperpoints)
   const float s = with.queryScales ()[0];
   const auto a = fx.evaluate (with.result (), s);
   const auto b = fx.evaluate (without.result (), s);
-  std::printf ("with L_c: acc %.3f var %.4f; without: acc %.3f var %.4f\n", a.first, a.second, b.first, b.second);
+  std::printf ("with L_c: acc %.3f var %.4f; without: acc %.3f var %.4f; majority class %.3f\n", a.first, a.second,
+               b.first, b.second, fx.majorityShare ());
   EXPECT_LT (a.second, 0.8 * b.second);
+  // The variance must not be bought with accuracy: embeddings collapsed onto one vector have
+  // no variance at all, and the accuracy of one class at best (the most frequent: 0.399 here).
+  // The guard below rejects them (checked on the collapsed embeddings of the trained field
+  // itself). Measured 2026-12-20: accuracy 0.526 with L_c, 0.542 without.
+  const double floor = std::max (0.5, fx.majorityShare () + 0.06);
+  EXPECT_GT (a.first, floor);
+  EXPECT_GT (a.first, b.first - 0.1);
+  merging::EmbeddingMatrix collapsed = with.result ().embed (fx.cloud, s);
+  const Eigen::RowVectorXf centre = collapsed.colwise ().mean ();
+  collapsed.rowwise () = centre;
+  const auto c = fx.evaluate (collapsed);
+  EXPECT_LT (c.second, 1e-9);
+  EXPECT_LE (c.first, fx.majorityShare () + 1e-9);
+  EXPECT_LT (c.first, floor);
 }
 
 TEST (LanguageTrainer, SaveLoadEmbedIdenticalAndCheckpointResume)

@@ -1,8 +1,12 @@
 // Pieces of the segmentation pipeline that the app tests do not isolate: the output-folder
-// lock, the text-embedding file, the progress bar, method / ablation names.
+// lock, the text-embedding file, the progress bar, method / ablation names, and every row of
+// Tables 1-2 end to end on a tiny demo scene (recipes, ablations, shared trainings, the
+// affinity scaling).
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/directory_lock.h>
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/eval/label_io.h>
+#include <pcl/spnerf/io/synthetic_scene.h>
 #include <pcl/spnerf/pipeline/progress.h>
 #include <pcl/spnerf/pipeline/segment_pipeline.h>
 #include <pcl/spnerf/pipeline/text_embeddings.h>
@@ -11,7 +15,11 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 using namespace pcl::spnerf;
@@ -90,7 +98,8 @@ TEST (ProgressBar, NonTerminalPrintsEveryTenthAndAFinalLine)
 
 TEST (Pipeline, MethodAndAblationNames)
 {
-  for (const char* m : {"spnerf", "pointwise", "render-project", "fusion2d"})
+  for (const char* m : {"spnerf", "pointwise", "render-project", "fusion2d", "lerf-render-project", "lerf-pointwise",
+                        "fusion2d-superpoints"})
     EXPECT_EQ (pipeline::methodName (pipeline::parseMethod (m)), m);
   EXPECT_THROW (pipeline::parseMethod ("lerf"), InputError);
   for (const char* a : {"none", "no-affinity", "no-consistency", "no-both"})
@@ -98,6 +107,207 @@ TEST (Pipeline, MethodAndAblationNames)
   EXPECT_TRUE (pipeline::parseAblation ("no-both").no_affinity);
   EXPECT_TRUE (pipeline::parseAblation ("no-both").no_consistency);
   EXPECT_THROW (pipeline::parseAblation ("without"), InputError);
+
+  using pipeline::Method;
+  using pipeline::Recipe;
+  EXPECT_EQ (pipeline::trainingRecipe (Method::SPNeRF), Recipe::SPNeRF);
+  EXPECT_EQ (pipeline::trainingRecipe (Method::Pointwise), Recipe::SPNeRF);
+  EXPECT_EQ (pipeline::trainingRecipe (Method::RenderProject), Recipe::SPNeRF);
+  EXPECT_EQ (pipeline::trainingRecipe (Method::LerfPointwise), Recipe::LERF);
+  EXPECT_EQ (pipeline::trainingRecipe (Method::LerfRenderProject), Recipe::LERF);
+  EXPECT_EQ (pipeline::trainingRecipe (Method::Fusion2D), Recipe::None);
+  EXPECT_EQ (pipeline::trainingRecipe (Method::Fusion2DSuperpoints), Recipe::None);
+  // Ablations only where the method has the part they remove.
+  const auto none = pipeline::parseAblation ("none"), aff = pipeline::parseAblation ("no-affinity"),
+             cons = pipeline::parseAblation ("no-consistency"), both = pipeline::parseAblation ("no-both");
+  for (const auto& a : {none, aff, cons, both})
+    EXPECT_NO_THROW (pipeline::checkAblation (Method::SPNeRF, a));
+  EXPECT_NO_THROW (pipeline::checkAblation (Method::Pointwise, cons));
+  EXPECT_NO_THROW (pipeline::checkAblation (Method::RenderProject, cons));
+  EXPECT_THROW (pipeline::checkAblation (Method::Pointwise, aff), InputError);
+  EXPECT_THROW (pipeline::checkAblation (Method::RenderProject, both), InputError);
+  for (Method m : {Method::LerfPointwise, Method::LerfRenderProject, Method::Fusion2D, Method::Fusion2DSuperpoints}) {
+    EXPECT_NO_THROW (pipeline::checkAblation (m, none));
+    for (const auto& a : {aff, cons, both})
+      EXPECT_THROW (pipeline::checkAblation (m, a), InputError) << pipeline::methodName (m);
+  }
+}
+
+namespace
+{
+/** A tiny generated demo scene and the rows of doc/baselines.md run on it through
+  * runSegmentation (what pcl_spnerf_segment --demo calls), on a short schedule. */
+class Rows
+{
+public:
+  struct Run
+  {
+    std::vector<int> labels;
+    nlohmann::json report; ///< report.json as written
+  };
+
+  Rows () : root_ (test::makeTempDir ("pipeline_rows"))
+  {
+    io::SyntheticSceneConfig cfg;
+    cfg.width = 80;
+    cfg.height = 60;
+    cfg.views = 12;
+    cfg.points = 5000;
+    cfg.seed = 5;
+    io::writeSyntheticScene (io::generateSyntheticScene (cfg), root_ + "/scene");
+  }
+
+  Run
+  run (const std::string& out, pipeline::Method method, const std::string& ablation,
+       const nlohmann::json& extra = nlohmann::json::object ()) const
+  {
+    pipeline::SegmentOptions o;
+    o.scene_dir = root_ + "/scene";
+    o.format = io::DatasetFormat::Synthetic;
+    o.features = "simulated";
+    o.out_dir = root_ + "/" + out;
+    o.method = method;
+    o.ablation = pipeline::parseAblation (ablation);
+    o.renders = false;
+    o.checkpoint_every = 0;
+    o.seed = 3;
+    o.config = nlohmann::json::parse (R"({
+      "superpoints": {"k_threshold": 0.003},
+      "train": {"steps": 120, "language_start": 30, "consistency_start": 70, "consistency_weight": 1.0,
+                "language_rays_per_batch": 256, "consistency_pairs": 256,
+                "trainer": {"rays_per_batch": 256}, "radiance": {"encoding": {"n_levels": 8, "log2_hashmap_size": 14}}},
+      "simulated": {"dim": 16}})");
+    for (const auto& kv : extra.items ())
+      o.config[kv.key ()] = kv.value ();
+    std::ostringstream log;
+    Run r;
+    r.labels = pipeline::runSegmentation (o, log).labels;
+    r.report = nlohmann::json::parse (readFile (o.out_dir + "/report.json"));
+    EXPECT_EQ (eval::readLabelFile (o.out_dir + "/labels.txt"), r.labels);
+    return r;
+  }
+
+  std::string dir (const std::string& out) const { return root_ + "/" + out; }
+
+private:
+  std::string root_;
+};
+
+int
+differing (const std::vector<int>& a, const std::vector<int>& b)
+{
+  EXPECT_EQ (a.size (), b.size ());
+  int n = 0;
+  for (std::size_t i = 0; i < std::min (a.size (), b.size ()); ++i)
+    n += a[i] != b[i];
+  return n;
+}
+
+bool
+trainSkipped (const nlohmann::json& report)
+{
+  return report["stages"]["train"].value ("skipped", false);
+}
+} // namespace
+
+TEST (Pipeline, EveryRowEndToEndRecordsItsRecipeAndChangesTheLabels)
+{
+  const Rows rows;
+  using pipeline::Method;
+  // spnerf and w/o affinity: one field (the second run skips the training).
+  const auto full = rows.run ("full", Method::SPNeRF, "none");
+  const auto noaff = rows.run ("full", Method::SPNeRF, "no-affinity");
+  EXPECT_FALSE (trainSkipped (full.report));
+  EXPECT_TRUE (trainSkipped (noaff.report));
+  EXPECT_EQ (full.report["recipe"], "spnerf");
+  EXPECT_EQ (full.report["ablation"], "none");
+  EXPECT_EQ (full.report["merge_params"]["affinity"], true);
+  EXPECT_EQ (noaff.report["merge_params"]["affinity"], false);
+  EXPECT_EQ (noaff.report["ablation"], "no-affinity");
+  EXPECT_EQ (full.report["train_config"]["use_consistency"], true);
+  EXPECT_GT (full.report["train_config"]["consistency_weight"].get<double> (), 0.0);
+  EXPECT_GT (full.report["train_config"]["density_weight"].get<double> (), 0.0);
+  EXPECT_GT (differing (full.labels, noaff.labels), 0) << "the affinity refinement changed no label";
+
+  // w/o consistency and w/o both: another field, shared by the two.
+  const auto nocons = rows.run ("nocons", Method::SPNeRF, "no-consistency");
+  const auto noboth = rows.run ("nocons", Method::SPNeRF, "no-both");
+  EXPECT_FALSE (trainSkipped (nocons.report));
+  EXPECT_TRUE (trainSkipped (noboth.report));
+  EXPECT_EQ (nocons.report["train_config"]["use_consistency"], false);
+  EXPECT_EQ (noboth.report["train_config"]["use_consistency"], false);
+  EXPECT_EQ (nocons.report["merge_params"]["affinity"], true);
+  EXPECT_EQ (noboth.report["merge_params"]["affinity"], false);
+  EXPECT_GT (differing (full.labels, nocons.labels), 0) << "the consistency loss changed no label";
+  EXPECT_GT (differing (nocons.labels, noboth.labels), 0);
+
+  // The LERF recipe: language loss only, from step 0; both LERF rows share one training.
+  const auto lerf_pw = rows.run ("lerf", Method::LerfPointwise, "none");
+  const auto lerf_rp = rows.run ("lerf", Method::LerfRenderProject, "none");
+  EXPECT_FALSE (trainSkipped (lerf_pw.report));
+  EXPECT_TRUE (trainSkipped (lerf_rp.report));
+  for (const auto* r : {&lerf_pw, &lerf_rp}) {
+    const auto& tc = r->report["train_config"];
+    EXPECT_EQ (r->report["recipe"], "lerf");
+    EXPECT_EQ (tc["consistency_weight"].get<double> (), 0.0);
+    EXPECT_EQ (tc["density_weight"].get<double> (), 0.0);
+    EXPECT_EQ (tc["use_consistency"], false);
+    EXPECT_EQ (tc["language_start"], 0);
+    EXPECT_EQ (tc["consistency_start"], tc["steps"]);
+    EXPECT_EQ (tc["language_loss"], "huber");
+    EXPECT_NEAR (tc["language_weight"].get<double> (), 0.1, 1e-7);
+    EXPECT_EQ (tc["language_lr_decay_steps"], 16); // 120 steps x 4000 / 30000
+  }
+  // Per-stage timings: every step of the LERF training supervised the language field.
+  EXPECT_FALSE (lerf_pw.report["stages"]["train"]["per_stage"].contains ("rgb"));
+  EXPECT_EQ (lerf_pw.report["stages"]["train"]["per_stage"]["language"]["steps"], 120);
+  EXPECT_GT (differing (full.labels, lerf_pw.labels), 0);
+  EXPECT_GT (differing (full.labels, lerf_rp.labels), 0);
+  // The same readouts of the SPNeRF field differ from the LERF rows (another field).
+  const auto spnerf_pw = rows.run ("full", Method::Pointwise, "none");
+  EXPECT_TRUE (trainSkipped (spnerf_pw.report));
+  EXPECT_EQ (spnerf_pw.report["recipe"], "spnerf");
+  EXPECT_GT (differing (spnerf_pw.labels, lerf_pw.labels), 0);
+
+  // fusion2d superpoints: no training; the vote gives one label per superpoint.
+  const auto fsp = rows.run ("fusion", Method::Fusion2DSuperpoints, "none");
+  EXPECT_EQ (fsp.report["recipe"], "none");
+  EXPECT_FALSE (fsp.report["stages"].contains ("train"));
+  EXPECT_EQ (fsp.report["baseline_params"]["superpoint_affinity"], false);
+  const auto sp = eval::readLabelFile (rows.dir ("fusion") + "/cache/superpoints.txt");
+  std::map<int, int> label_of;
+  for (std::size_t i = 0; i < sp.size (); ++i)
+    if (sp[i] >= 0 && fsp.labels[i] >= 0) {
+      const auto it = label_of.emplace (sp[i], fsp.labels[i]).first;
+      EXPECT_EQ (it->second, fsp.labels[i]) << "superpoint " << sp[i];
+    }
+  EXPECT_GT (label_of.size (), 5u);
+  const auto fsp_aff = rows.run ("fusion", Method::Fusion2DSuperpoints, "none",
+                                 {{"baseline", {{"superpoint_affinity", true}}},
+                                  {"merge", {{"affinity_scaling", "weighted"}, {"affinity_weight", 4.0}}}});
+  EXPECT_EQ (fsp_aff.report["baseline_params"]["superpoint_affinity"], true);
+  EXPECT_GT (differing (fsp.labels, fsp_aff.labels), 0);
+
+  // merge.affinity_weight: no effect on labels in the paper's scaling (eq. 10 multiplies every
+  // class by w), an effect in the weighted one (w = 1 there is the paper's labels).
+  const auto paper_w3 = rows.run ("full", Method::SPNeRF, "none", {{"merge", {{"affinity_weight", 3.0}}}});
+  EXPECT_EQ (paper_w3.labels, full.labels);
+  const auto weighted_w1 =
+      rows.run ("full", Method::SPNeRF, "none", {{"merge", {{"affinity_weight", 1.0}, {"affinity_scaling", "weighted"}}}});
+  EXPECT_EQ (weighted_w1.labels, full.labels);
+  const auto weighted_w3 =
+      rows.run ("full", Method::SPNeRF, "none", {{"merge", {{"affinity_weight", 3.0}, {"affinity_scaling", "weighted"}}}});
+  EXPECT_EQ (weighted_w3.report["merge_params"]["affinity_scaling"], "weighted");
+  EXPECT_TRUE (trainSkipped (weighted_w3.report));
+  EXPECT_GT (differing (weighted_w3.labels, full.labels), 0) << "merge.affinity_weight changed no label";
+  std::printf ("labels changed (of %zu points): w/o affinity %d, w/o consistency %d, w/o both vs w/o consistency %d, "
+               "lerf pointwise %d, lerf render-project %d, affinity in the vote %d, weighted w = 3 %d\n",
+               full.labels.size (), differing (full.labels, noaff.labels), differing (full.labels, nocons.labels),
+               differing (nocons.labels, noboth.labels), differing (full.labels, lerf_pw.labels),
+               differing (full.labels, lerf_rp.labels), differing (fsp.labels, fsp_aff.labels),
+               differing (full.labels, weighted_w3.labels));
+  EXPECT_THROW (rows.run ("full", Method::SPNeRF, "none", {{"merge", {{"affinity_scaling", "odd"}}}}), InputError);
+  EXPECT_THROW (rows.run ("lerf", Method::LerfPointwise, "no-consistency"), InputError);
 }
 
 TEST (Pipeline, MissingInputsAreInputErrorsAndLeaveNoOutputs)

@@ -41,7 +41,7 @@ else
 fi
 grep -q "^Table 1" "$WORK/out/tables.md" && grep -q "^Table 2" "$WORK/out/tables.md" && echo "ok: both tables" \
   || { echo "FAIL: tables"; cat "$WORK/out/tables.md"; exit 1; }
-[ "$(grep -c '^| ' "$WORK/out/tables.md")" -eq 10 ] && echo "ok: 8 rows + 2 headers" || { echo "FAIL: rows"; exit 1; }
+[ "$(grep -c '^| ' "$WORK/out/tables.md")" -eq 11 ] && echo "ok: 9 rows + 2 headers" || { echo "FAIL: rows"; cat "$WORK/out/tables.md"; exit 1; }
 python3 - "$WORK/out/pred/spnerf/metrics.json" <<'PY' && echo "ok: pooled metrics" || { echo "FAIL: metrics"; exit 1; }
 import json, sys
 m = json.load(open(sys.argv[1]))

@@ -98,6 +98,10 @@ rc=$?; [ $rc -eq 2 ] && grep -q "clip-weights" "$WORK/e3.txt" && [ ! -e "$WORK/b
   || bad "no weights (rc=$rc: $(cat "$WORK/e3.txt"))"
 "$BIN/pcl_spnerf_segment" "$WORK/d/scene" --format synthetic --method nope --out "$WORK/b4" > /dev/null 2>&1
 [ $? -eq 2 ] && ok "unknown --method → exit 2" || bad "unknown method"
+"$BIN/pcl_spnerf_segment" "$WORK/d/scene" --format synthetic --features simulated --method lerf-pointwise \
+  --ablation no-consistency --out "$WORK/b6" > /dev/null 2> "$WORK/e6.txt"
+rc=$?; [ $rc -eq 2 ] && grep -q -- "--ablation" "$WORK/e6.txt" && [ ! -e "$WORK/b6/labels.txt" ] \
+  && ok "an ablation the method does not have → exit 2" || bad "lerf + ablation (rc=$rc: $(cat "$WORK/e6.txt"))"
 "$BIN/pcl_spnerf_segment" --demo "$WORK/b5" --max-memory 1 --config "$CFG" --views 12 --points 8000 > /dev/null 2> "$WORK/e5.txt"
 rc=$?; [ $rc -eq 2 ] && grep -q "MiB" "$WORK/e5.txt" && [ ! -e "$WORK/b5/labels.txt" ] && ok "--max-memory refuses with the estimate" \
   || bad "--max-memory (rc=$rc: $(cat "$WORK/e5.txt"))"

@@ -18,10 +18,11 @@ LrSchedule::factor (std::int64_t step) const
 {
   double f = 1.0;
   const double iv = double (std::max<std::int64_t> (1, interval));
+  const double t = double (hold_after > 0 ? std::min (step, hold_after) : step);
   switch (type)
   {
-  case Type::kExponential: f = std::pow (rate, double (step) / iv); break;
-  case Type::kStep: f = std::pow (rate, std::floor (double (step) / iv)); break;
+  case Type::kExponential: f = std::pow (rate, t / iv); break;
+  case Type::kStep: f = std::pow (rate, std::floor (t / iv)); break;
   case Type::kConstant: default: break;
   }
   if (warmup_steps > 0)
@@ -46,8 +47,10 @@ LrSchedule::fromJson (const nlohmann::json& j)
   s.rate = jsonGet (j, "rate", s.rate, ctx);
   s.interval = jsonGet (j, "interval", int (s.interval), ctx);
   s.warmup_steps = jsonGet (j, "warmup_steps", int (s.warmup_steps), ctx);
+  s.hold_after = jsonGet (j, "hold_after", int (s.hold_after), ctx);
   require (s.rate > 0 && s.rate <= 1.0, ctx, "rate must be in (0, 1]");
-  require (s.interval >= 1 && s.warmup_steps >= 0, ctx, "interval must be >= 1 and warmup_steps >= 0");
+  require (s.interval >= 1 && s.warmup_steps >= 0 && s.hold_after >= 0, ctx,
+           "interval must be >= 1, warmup_steps and hold_after >= 0");
   return s;
 }
 
@@ -55,7 +58,10 @@ nlohmann::json
 LrSchedule::toJson () const
 {
   const char* t = type == Type::kExponential ? "exponential" : type == Type::kStep ? "step" : "constant";
-  return {{"type", t}, {"rate", rate}, {"interval", interval}, {"warmup_steps", warmup_steps}};
+  nlohmann::json j = {{"type", t}, {"rate", rate}, {"interval", interval}, {"warmup_steps", warmup_steps}};
+  if (hold_after > 0)
+    j["hold_after"] = hold_after;
+  return j;
 }
 
 AdamConfig

@@ -44,6 +44,8 @@ LanguageTrainerConfig::fromJson (const nlohmann::json& j)
   c.consistency_start = field::jsonGet<std::uint64_t> (j, "consistency_start", std::uint64_t (c.consistency_start), ctx);
   c.language_rays_per_batch = field::jsonGet (j, "language_rays_per_batch", c.language_rays_per_batch, ctx);
   c.language_lr = field::jsonGet (j, "language_lr", c.language_lr, ctx);
+  c.language_lr_decay_steps =
+      field::jsonGet<std::uint64_t> (j, "language_lr_decay_steps", std::uint64_t (c.language_lr_decay_steps), ctx);
   const std::string lt = field::jsonGet<std::string> (j, "language_loss", "cosine", ctx);
   require (lt == "cosine" || lt == "huber", ctx, "language_loss must be \"cosine\" or \"huber\"");
   c.language_loss.type = lt == "huber" ? LanguageLossType::Huber : LanguageLossType::Cosine;
@@ -75,6 +77,7 @@ LanguageTrainerConfig::toJson () const
           {"consistency_start", consistency_start},
           {"language_rays_per_batch", language_rays_per_batch},
           {"language_lr", language_lr},
+          {"language_lr_decay_steps", language_lr_decay_steps},
           {"language_loss", language_loss.type == LanguageLossType::Huber ? "huber" : "cosine"},
           {"language_weight", language_loss.weight},
           {"language_huber_delta", language_loss.delta},
@@ -162,6 +165,10 @@ LanguageTrainer::LanguageTrainer (const PosedImageSet& images, const std::vector
   sched.type = field::LrSchedule::Type::kExponential;
   sched.rate = config.trainer.lr_decay_to;
   sched.interval = config.trainer.steps_for_decay;
+  if (config.language_lr_decay_steps > 0) {
+    sched.interval = config.language_lr_decay_steps;
+    sched.hold_after = config.language_lr_decay_steps;
+  }
   opt_->addGroup ("language.grids", std::vector<field::ParamView<float>> (views.begin (), views.begin () + ng),
                   config.language_lr, 0.0, 1e-15, sched);
   opt_->addGroup ("language.net", std::vector<field::ParamView<float>> (views.begin () + ng, views.end ()),

@@ -1,6 +1,7 @@
 /*
- * pcl_spnerf — Table 1 baselines: pointwise (LERF-like), render-project (OpenNeRF's
- * evaluation of LERF), fusion2d (OpenScene 2D fusion). See baselines.h / doc/baselines.md.
+ * pcl_spnerf — Table 1 readouts: pointwise (per-point queries of a field), render-project
+ * (OpenNeRF's evaluation of LERF), fusion2d (OpenScene 2D fusion) and its superpoint vote.
+ * See baselines.h / doc/baselines.md.
  */
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/merging/baselines.h>
@@ -259,19 +260,17 @@ renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& 
 // fusion2d
 // ---------------------------------------------------------------------------------------
 
-BaselineResult
-fusion2d (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& images, const FeatureExtractor& extractor,
-          const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const Fusion2DParams& params)
+EmbeddingMatrix
+fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& images,
+                  const FeatureExtractor& extractor, const Fusion2DParams& params, std::vector<int>& views)
 {
   const char* who = "baselines::fusion2d";
   const int D = extractor.dim ();
-  checkQueries (queries, negatives, D, who);
   require (params.splat_radius >= 0, who, "splat_radius must be >= 0");
   const std::size_t N = points.size ();
 
   EmbeddingMatrix sum = EmbeddingMatrix::Zero (Eigen::Index (N), D);
-  BaselineResult out;
-  out.views.assign (N, 0);
+  views.assign (N, 0);
   std::vector<Eigen::Vector3f> pc (N);
   std::vector<int> pix (N);
   std::vector<float> uu (N), vv (N);
@@ -336,10 +335,21 @@ fusion2d (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& image
           continue;
         feats->lookup (uu[k], vv[k], si, f.data ());
         sum.row (i) += Eigen::Map<const Eigen::RowVectorXf> (f.data (), D);
-        ++out.views[k];
+        ++views[k];
       }
     }
   }
+  return sum;
+}
+
+BaselineResult
+fusion2d (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& images, const FeatureExtractor& extractor,
+          const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const Fusion2DParams& params)
+{
+  checkQueries (queries, negatives, extractor.dim (), "baselines::fusion2d");
+  const std::size_t N = points.size ();
+  BaselineResult out;
+  const EmbeddingMatrix sum = fusion2dFeatures (points, images, extractor, params, out.views);
   // Mean feature per point, normalised (relevancy() normalises; the mean's norm does not matter).
   out.relevancy = merging::relevancy (sum, queries, negatives, params.temperature, true);
   for (std::size_t k = 0; k < N; ++k)
@@ -347,6 +357,87 @@ fusion2d (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& image
       out.relevancy.row (Eigen::Index (k)).setZero ();
   out.labels = argmaxLabels (out.relevancy, out.views);
   return out;
+}
+
+// ---------------------------------------------------------------------------------------
+// fusion2d-superpoints
+// ---------------------------------------------------------------------------------------
+
+BaselineResult
+superpointVote (const EmbeddingMatrix& point_features, const std::vector<int>& views, const std::vector<int>& superpoints,
+                const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const SuperpointVoteParams& params)
+{
+  const char* who = "baselines::superpointVote";
+  const std::size_t N = std::size_t (point_features.rows ());
+  const int D = int (point_features.cols ());
+  checkQueries (queries, negatives, D, who);
+  require (views.size () == N && superpoints.size () == N, who, "one view count and one superpoint per point are needed");
+  require (!params.use_affinity || params.affinity_count >= 1, who, "affinity_count must be >= 1");
+  int nsp = 0;
+  for (int s : superpoints)
+    nsp = std::max (nsp, s + 1);
+  // Sum of the unit point features per superpoint, and its evidence.
+  EmbeddingMatrix sp_sum = EmbeddingMatrix::Zero (nsp, D);
+  std::vector<int> sp_points (std::size_t (nsp), 0), sp_views (std::size_t (nsp), 0);
+  for (std::size_t i = 0; i < N; ++i) {
+    const int s = superpoints[i];
+    if (s < 0 || views[i] <= 0)
+      continue;
+    const float n = point_features.row (Eigen::Index (i)).norm ();
+    if (!(n > 1e-12f))
+      continue;
+    sp_sum.row (s) += point_features.row (Eigen::Index (i)) / n;
+    ++sp_points[std::size_t (s)];
+    sp_views[std::size_t (s)] += views[i];
+  }
+  // The superpoints with evidence, compacted (the affinity block ranks only those).
+  std::vector<int> live;
+  for (int s = 0; s < nsp; ++s)
+    if (sp_points[std::size_t (s)] > 0)
+      live.push_back (s);
+  const int L = int (live.size ());
+  EmbeddingMatrix emb (L, D);
+  for (int k = 0; k < L; ++k)
+    emb.row (k) = sp_sum.row (live[std::size_t (k)]);
+  merging::normalizeRows (emb);
+  const int C = int (queries.rows ());
+  Eigen::MatrixXf rel = L > 0 ? merging::relevancy (emb, queries, negatives, params.temperature, true)
+                              : Eigen::MatrixXf (0, C);
+  if (params.use_affinity && L > 0)
+    for (int c = 0; c < C; ++c)
+      rel.col (c) = merging::affinity (rel.col (c), emb, params.affinity_count, params.affinity_weight,
+                                       params.temperature, params.scaling)
+                        .scaled;
+  std::vector<int> row_of (std::size_t (nsp), -1);
+  for (int k = 0; k < L; ++k)
+    row_of[std::size_t (live[std::size_t (k)])] = k;
+
+  BaselineResult out;
+  out.relevancy = Eigen::MatrixXf::Zero (Eigen::Index (N), C);
+  out.views.assign (N, 0);
+  for (std::size_t i = 0; i < N; ++i) {
+    const int s = superpoints[i];
+    const int k = s >= 0 ? row_of[std::size_t (s)] : -1;
+    if (k < 0)
+      continue;
+    out.relevancy.row (Eigen::Index (i)) = rel.row (k);
+    out.views[i] = sp_views[std::size_t (s)];
+  }
+  out.labels = argmaxLabels (out.relevancy, out.views);
+  return out;
+}
+
+BaselineResult
+fusion2dSuperpoints (const std::vector<Eigen::Vector3f>& points, const std::vector<int>& superpoints,
+                     const PosedImageSet& images, const FeatureExtractor& extractor, const EmbeddingMatrix& queries,
+                     const EmbeddingMatrix& negatives, const Fusion2DParams& fusion, const SuperpointVoteParams& vote)
+{
+  const char* who = "baselines::fusion2dSuperpoints";
+  checkQueries (queries, negatives, extractor.dim (), who);
+  require (superpoints.size () == points.size (), who, "one superpoint label per point is needed");
+  std::vector<int> views;
+  const EmbeddingMatrix sum = fusion2dFeatures (points, images, extractor, fusion, views);
+  return superpointVote (sum, views, superpoints, queries, negatives, vote);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -38,6 +38,37 @@ makeClipExtractor (const std::string& name, std::shared_ptr<const clip::ClipMode
   throw InputError ("--features", "unknown CLIP extractor \"" + name + "\"");
 }
 
+merging::AffinityScaling
+parseAffinityScaling (const json& merge)
+{
+  const std::string sc = merge.value ("affinity_scaling", std::string ("paper"));
+  require (sc == "paper" || sc == "weighted", "config merge.affinity_scaling", "must be \"paper\" or \"weighted\"");
+  return sc == "weighted" ? merging::AffinityScaling::Weighted : merging::AffinityScaling::Paper;
+}
+
+namespace
+{
+baselines::Fusion2DParams
+fusion2dParams (const json& pj, float temperature)
+{
+  baselines::Fusion2DParams p;
+  p.scale_index = pj.value ("scale_index", p.scale_index);
+  p.view_stride = pj.value ("view_stride", p.view_stride);
+  p.depth_tol_abs = pj.value ("depth_tol_abs", p.depth_tol_abs);
+  p.depth_tol_rel = pj.value ("depth_tol_rel", p.depth_tol_rel);
+  p.temperature = temperature;
+  require (p.view_stride >= 1, "config baseline.view_stride", "must be >= 1");
+  return p;
+}
+
+json
+fusion2dParamsJson (const baselines::Fusion2DParams& p)
+{
+  return {{"scale_index", p.scale_index}, {"view_stride", p.view_stride}, {"depth_tol_abs", p.depth_tol_abs},
+          {"depth_tol_rel", p.depth_tol_rel}, {"temperature", p.temperature}};
+}
+} // namespace
+
 BaselineOutput
 runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
 {
@@ -46,7 +77,7 @@ runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
   BaselineOutput out;
   baselines::BaselineResult r;
   const float temperature = pj.value ("temperature", 10.f);
-  if (method == Method::Pointwise) {
+  if (method == Method::Pointwise || method == Method::LerfPointwise) {
     require (in.field != nullptr, "pointwise", "needs a trained field");
     baselines::PointwiseParams p;
     p.scales = in.query_scales;
@@ -57,7 +88,7 @@ runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
     r = baselines::pointwise (in.points, *in.field, in.queries, in.negatives, p);
     out.params = {{"scales", p.scales}, {"scale_selection", sel}, {"temperature", temperature}};
   }
-  else if (method == Method::RenderProject) {
+  else if (method == Method::RenderProject || method == Method::LerfRenderProject) {
     require (in.field != nullptr, "render-project", "needs a trained field");
     baselines::RenderProjectParams p;
     // ~20 views by default: OpenNeRF renders every view, the CPU budget of a demo does not.
@@ -75,16 +106,28 @@ runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
   }
   else if (method == Method::Fusion2D) {
     require (in.extractor != nullptr, "fusion2d", "needs a feature extractor");
-    baselines::Fusion2DParams p;
-    p.scale_index = pj.value ("scale_index", p.scale_index);
-    p.view_stride = pj.value ("view_stride", p.view_stride);
-    p.depth_tol_abs = pj.value ("depth_tol_abs", p.depth_tol_abs);
-    p.depth_tol_rel = pj.value ("depth_tol_rel", p.depth_tol_rel);
-    p.temperature = temperature;
-    require (p.view_stride >= 1, "config baseline.view_stride", "must be >= 1");
+    const baselines::Fusion2DParams p = fusion2dParams (pj, temperature);
     r = baselines::fusion2d (in.points, in.images, *in.extractor, in.queries, in.negatives, p);
-    out.params = {{"scale_index", p.scale_index}, {"view_stride", p.view_stride}, {"depth_tol_abs", p.depth_tol_abs},
-                  {"depth_tol_rel", p.depth_tol_rel}, {"temperature", temperature}};
+    out.params = fusion2dParamsJson (p);
+  }
+  else if (method == Method::Fusion2DSuperpoints) {
+    require (in.extractor != nullptr, "fusion2d-superpoints", "needs a feature extractor");
+    require (in.superpoints != nullptr, "fusion2d-superpoints", "needs the superpoints");
+    const baselines::Fusion2DParams p = fusion2dParams (pj, temperature);
+    baselines::SuperpointVoteParams v;
+    v.temperature = temperature;
+    v.use_affinity = pj.value ("superpoint_affinity", false);
+    v.affinity_count = in.merge.value ("affinity_count", v.affinity_count);
+    v.affinity_weight = in.merge.value ("affinity_weight", v.affinity_weight);
+    v.scaling = parseAffinityScaling (in.merge);
+    require (v.affinity_count >= 1, "config merge.affinity_count", "must be >= 1");
+    r = baselines::fusion2dSuperpoints (in.points, *in.superpoints, in.images, *in.extractor, in.queries, in.negatives,
+                                        p, v);
+    out.params = fusion2dParamsJson (p);
+    out.params["superpoint_affinity"] = v.use_affinity;
+    if (v.use_affinity)
+      out.params["affinity"] = {{"affinity_count", v.affinity_count}, {"affinity_weight", v.affinity_weight},
+                                {"affinity_scaling", v.scaling == merging::AffinityScaling::Weighted ? "weighted" : "paper"}};
   }
   else
     throw InputError ("--method", "not a baseline");

@@ -7,6 +7,7 @@
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/io/posed_image_set.h>
 #include <pcl/spnerf/language_field.h>
+#include <pcl/spnerf/merging/affinity.h>
 #include <pcl/spnerf/pipeline/segment_pipeline.h>
 #include <pcl/spnerf/pipeline/text_embeddings.h>
 
@@ -43,7 +44,14 @@ struct BaselineInputs
   const merging::EmbeddingMatrix& queries;
   const merging::EmbeddingMatrix& negatives;
   nlohmann::json params;             ///< config "baseline"
+  const std::vector<int>* superpoints = nullptr; ///< per point (−1 none); fusion2d-superpoints
+  nlohmann::json merge = nlohmann::json::object (); ///< config "merge" (affinity keys of fusion2d-superpoints)
 };
+
+/** config merge.affinity_scaling: "paper" (default; eq. 10 as printed, w changes no label) or
+  * "weighted" (w sets how strongly affinity re-ranks); InputError otherwise. */
+merging::AffinityScaling
+parseAffinityScaling (const nlohmann::json& merge);
 
 struct BaselineOutput
 {

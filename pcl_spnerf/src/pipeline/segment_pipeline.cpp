@@ -40,30 +40,58 @@ namespace spnerf
 {
 namespace pipeline
 {
+namespace
+{
+const std::pair<Method, const char*> kMethods[] = {
+    {Method::SPNeRF, "spnerf"},
+    {Method::Pointwise, "pointwise"},
+    {Method::RenderProject, "render-project"},
+    {Method::Fusion2D, "fusion2d"},
+    {Method::LerfRenderProject, "lerf-render-project"},
+    {Method::LerfPointwise, "lerf-pointwise"},
+    {Method::Fusion2DSuperpoints, "fusion2d-superpoints"}};
+} // namespace
+
 Method
 parseMethod (const std::string& name)
 {
-  if (name == "spnerf")
-    return Method::SPNeRF;
-  if (name == "pointwise")
-    return Method::Pointwise;
-  if (name == "render-project")
-    return Method::RenderProject;
-  if (name == "fusion2d")
-    return Method::Fusion2D;
-  throw InputError ("--method", "unknown method \"" + name + "\" (spnerf, pointwise, render-project, fusion2d)");
+  std::string all;
+  for (const auto& m : kMethods) {
+    if (name == m.second)
+      return m.first;
+    all += std::string (all.empty () ? "" : ", ") + m.second;
+  }
+  throw InputError ("--method", "unknown method \"" + name + "\" (" + all + ")");
 }
 
 std::string
 methodName (Method m)
 {
-  switch (m) {
-  case Method::SPNeRF: return "spnerf";
-  case Method::Pointwise: return "pointwise";
-  case Method::RenderProject: return "render-project";
-  case Method::Fusion2D: return "fusion2d";
-  }
+  for (const auto& e : kMethods)
+    if (e.first == m)
+      return e.second;
   return "?";
+}
+
+Recipe
+trainingRecipe (Method m)
+{
+  switch (m) {
+  case Method::SPNeRF:
+  case Method::Pointwise:
+  case Method::RenderProject: return Recipe::SPNeRF;
+  case Method::LerfRenderProject:
+  case Method::LerfPointwise: return Recipe::LERF;
+  case Method::Fusion2D:
+  case Method::Fusion2DSuperpoints: return Recipe::None;
+  }
+  return Recipe::None;
+}
+
+std::string
+recipeName (Recipe r)
+{
+  return r == Recipe::SPNeRF ? "spnerf" : r == Recipe::LERF ? "lerf" : "none";
 }
 
 Ablation
@@ -81,6 +109,24 @@ parseAblation (const std::string& name)
   else
     throw InputError ("--ablation", "unknown ablation \"" + name + "\" (none, no-affinity, no-consistency, no-both)");
   return a;
+}
+
+void
+checkAblation (Method m, const Ablation& a)
+{
+  if (!a.no_affinity && !a.no_consistency)
+    return;
+  const Recipe r = trainingRecipe (m);
+  if (r == Recipe::LERF)
+    throw InputError ("--ablation", ablationName (a) + " does not apply to --method " + methodName (m) +
+                                        ": the LERF recipe has no consistency loss and no affinity step");
+  if (r == Recipe::None)
+    throw InputError ("--ablation", ablationName (a) + " does not apply to --method " + methodName (m) +
+                                        " (no field is trained; the superpoint vote's affinity is the config key "
+                                        "baseline.superpoint_affinity)");
+  if (a.no_affinity && m != Method::SPNeRF)
+    throw InputError ("--ablation", ablationName (a) + " does not apply to --method " + methodName (m) +
+                                        ": it has no affinity step (no-consistency selects the field without L_c_batch)");
 }
 
 std::string
@@ -358,6 +404,25 @@ trainerConfig (const SegmentOptions& o, int dim)
     c.seed = o.seed;
   if (o.ablation.no_consistency)
     c.use_consistency = false;
+  if (trainingRecipe (o.method) == Recipe::LERF) {
+    // LERF's training (kerrj/lerf, doc/baselines.md): the radiance and language fields from
+    // step 0, the language loss only. These keys define the recipe and are forced.
+    c.language_start = 0;
+    c.consistency_start = c.steps;
+    c.use_consistency = false;
+    c.consistency_weight = 0.f;
+    c.density_weight = 0.f;
+    // LERF's loss and language-field schedule, unless "train" sets them: Huber (delta 1.25)
+    // weighted 0.1, the lr decaying x0.1 over the first 4000 of 30000 steps and then held.
+    if (!j.contains ("language_loss"))
+      c.language_loss.type = language::LanguageLossType::Huber;
+    if (!j.contains ("language_weight"))
+      c.language_loss.weight = 0.1f;
+    if (!j.contains ("language_huber_delta"))
+      c.language_loss.delta = 1.25f;
+    if (!j.contains ("language_lr_decay_steps"))
+      c.language_lr_decay_steps = std::max<std::int64_t> (1, (c.steps * 4000 + 15000) / 30000);
+  }
   return c;
 }
 
@@ -450,6 +515,7 @@ trainStage (const SegmentOptions& o, const Inputs& in, const Features& feats, co
     t.curve = e.value ("curve", json::array ());
     log << "[train] up to date (" << t.field.info ().steps << " steps)\n";
     report["stages"]["train"] = {{"seconds", since (t0)}, {"skipped", true}, {"steps", t.field.info ().steps}};
+    report["train_config"] = tc.toJson (); // the key covers it: the reused field was trained with it
     return t;
   }
 
@@ -465,9 +531,14 @@ trainStage (const SegmentOptions& o, const Inputs& in, const Features& feats, co
                                        (o.max_memory_mib > 0 ? "--max-memory " : "the available ") +
                                        std::to_string (int (limit)) + " MiB; use fewer frames (--stride / --max-frames)");
 
-  log << "[train] " << in.scene.images.size () << " views, " << tc.steps << " steps (RGB to " << tc.language_start
-      << ", + language to " << tc.consistency_start << ", then + consistency"
-      << (tc.use_consistency ? "" : " [off: ablation]") << " and density); features: " << feats.extractor->identity ()
+  log << "[train] " << in.scene.images.size () << " views, " << tc.steps << " steps, recipe "
+      << recipeName (trainingRecipe (o.method));
+  if (trainingRecipe (o.method) == Recipe::LERF)
+    log << " (RGB + language from step 0, no consistency, no density)";
+  else
+    log << " (RGB to " << tc.language_start << ", + language to " << tc.consistency_start << ", then + consistency"
+        << (tc.use_consistency ? "" : " [off: ablation]") << " and density)";
+  log << "; features: " << feats.extractor->identity ()
       << (feats.simulated ? "  [SIMULATED, not CLIP]" : "") << "; memory estimate " << int (estimate) << " MiB\n";
   const auto tf0 = Clock::now ();
   language::LanguageTrainer trainer (in.scene.images, in.cloud.positions, sp_labels, feats.extractor, tc);
@@ -568,6 +639,7 @@ mergeParams (const SegmentOptions& o, int& samples)
   p.affinity_count = mj.value ("affinity_count", p.affinity_count);
   p.affinity_weight = mj.value ("affinity_weight", p.affinity_weight);
   p.temperature = mj.value ("temperature", p.temperature);
+  p.scaling = parseAffinityScaling (mj);
   const std::string sel = mj.value ("scale_selection", std::string ("best"));
   require (sel == "best" || sel == "mean", "config merge.scale_selection", "must be \"best\" or \"mean\"");
   p.scale_selection = sel == "mean" ? merging::ScaleSelection::Mean : merging::ScaleSelection::BestPerQuery;
@@ -613,7 +685,9 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   report["tool"] = "pcl_spnerf_segment";
   report["scene"] = o.scene_dir;
   report["format"] = io::toString (o.format);
+  checkAblation (o.method, o.ablation);
   report["method"] = methodName (o.method);
+  report["recipe"] = recipeName (trainingRecipe (o.method));
   report["ablation"] = ablationName (o.ablation);
   report["features"] = o.features;
   report["seed"] = o.seed;
@@ -647,7 +721,7 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   SegmentResult result;
   result.class_names = in.class_names;
   Trained trained;
-  const bool needs_field = o.method != Method::Fusion2D;
+  const bool needs_field = trainingRecipe (o.method) != Recipe::None;
   if (needs_field)
     trained = trainStage (o, in, feats, sp_labels, sp_key, manifest, o.out_dir, report, log);
 
@@ -692,15 +766,20 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
                               {"affinity", mp.use_affinity},
                               {"affinity_count", mp.affinity_count},
                               {"affinity_weight", mp.affinity_weight},
+                              {"affinity_scaling", mp.scaling == merging::AffinityScaling::Weighted ? "weighted" : "paper"},
                               {"temperature", mp.temperature},
                               {"scale_selection", mp.scale_selection == merging::ScaleSelection::Mean ? "mean" : "best"},
                               {"query_scales", trained.query_scales}};
+    if (mp.use_affinity && mp.scaling == merging::AffinityScaling::Paper && mp.affinity_weight != 1.f)
+      log << "note: merge.affinity_weight multiplies every class alike in the paper's scaling and changes no label; "
+             "merge.affinity_scaling \"weighted\" makes it set how strongly affinity re-ranks\n";
     log << "[merge] " << clusters.size () << " superpoints x " << in.class_names.size () << " classes ("
         << (mp.use_affinity ? "with" : "without") << " affinity) in " << ProgressBar::formatDuration (since (t0)) << "\n";
   }
   else {
     BaselineInputs bi{in.cloud.positions, in.scene.images, feats.extractor.get (), needs_field ? &trained.field : nullptr,
-                      trained.query_scales, feats.text.classes, feats.text.negatives, o.config.value ("baseline", json::object ())};
+                      trained.query_scales, feats.text.classes, feats.text.negatives, o.config.value ("baseline", json::object ()),
+                      &sp_labels, o.config.value ("merge", json::object ())};
     const BaselineOutput bo = runBaseline (o.method, bi, log);
     result.labels = bo.labels;
     point_relevancy = bo.relevancy;

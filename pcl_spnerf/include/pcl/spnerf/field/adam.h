@@ -32,9 +32,13 @@ struct LrSchedule
   double rate = 1.0;         ///< decay factor per interval
   std::int64_t interval = 1; ///< steps per decay interval
   std::int64_t warmup_steps = 0;
+  /** \brief > 0: the decay stops at this step and the factor is held from then on (nerfstudio's
+    * ExponentialDecayScheduler clamps at its max_steps); 0: it goes on. */
+  std::int64_t hold_after = 0;
 
   double factor (std::int64_t step) const;
-  /** \brief {"type": "constant"|"exponential"|"step", "rate", "interval", "warmup_steps"}. */
+  /** \brief {"type": "constant"|"exponential"|"step", "rate", "interval", "warmup_steps",
+    * "hold_after"}. */
   static LrSchedule fromJson (const nlohmann::json& j);
   nlohmann::json toJson () const;
 };

@@ -39,6 +39,10 @@ struct LanguageTrainerConfig
   std::int64_t consistency_start = 1800;    ///< stage 3 starts (L_c_batch and L_density join)
   int language_rays_per_batch = 1024;
   double language_lr = 1e-2;
+  /** \brief 0: the language lr decays like the radiance field's (x trainer.lr_decay_to per
+    * trainer.steps_for_decay, on); > 0: it reaches language_lr x trainer.lr_decay_to after this
+    * many language steps and stays there (LERF's schedule, doc/baselines.md). */
+  std::int64_t language_lr_decay_steps = 0;
   LanguageLossParams language_loss;
   bool use_consistency = true;              ///< the "w/o consistency" ablation turns it off
   float consistency_weight = 0.1f;

@@ -1,9 +1,11 @@
 /*
- * pcl_spnerf — the baselines of SPNeRF's Table 1 as library functions: per-point queries of
- * the language field (LERF-like), rendered relevancy maps projected onto the cloud (how
- * OpenNeRF evaluated LERF), and 2D-feature fusion without a NeRF (OpenScene's 2D fusion).
+ * pcl_spnerf — the readouts of SPNeRF's Table 1 baselines as library functions: per-point
+ * queries of a language field, rendered relevancy maps projected onto the cloud (how OpenNeRF
+ * evaluated LERF), 2D-feature fusion without a NeRF (OpenScene's 2D fusion), and that fusion
+ * voted per superpoint. Over a field trained with LERF's recipe the first two are the LERF
+ * rows; over the SPNeRF-trained field they are not LERF (doc/baselines.md).
  *
- * All three score the same C text queries against the same K canonical negatives with
+ * All score the same C text queries against the same K canonical negatives with
  * merging::relevancy() (eq. 6-7, τ = 10 by default), so their numbers are comparable with
  * SPNeRF's merging block. See doc/baselines.md.
  */
@@ -46,7 +48,7 @@ struct BaselineResult
 };
 
 // ---------------------------------------------------------------------------------------
-// 1. pointwise: LERF-like per-point queries
+// 1. pointwise: per-point queries of a field
 // ---------------------------------------------------------------------------------------
 
 /** \brief Parameters of pointwise(). */
@@ -63,7 +65,8 @@ struct PointwiseParams
   int chunk = 65536;        ///< points per embed() call (bounds the memory of one batch)
 };
 
-/** \brief LERF-like baseline (Table 1 "LERF"): every cloud point x is queried on its own,
+/** \brief Per-point readout (over a LERF-trained field: the `lerf pointwise` row; over the
+  * SPNeRF-trained field: SPNeRF without its merging block): every cloud point x is queried on its own,
   * F_lang(x, s) at each scale s, relevancy per point per scale against the negatives, the
   * scale chosen per query as in SPNeRF (ScaleSelection), arg-max over the classes. No
   * superpoints, no median, no affinity: the per-point noise of the field is what SPNeRF's
@@ -103,7 +106,8 @@ struct RenderProjectParams
   float temperature = 10.f;     ///< τ
 };
 
-/** \brief OpenNeRF's evaluation of LERF (Table 1 "LERF" numbers of OpenNeRF / SPNeRF): for
+/** \brief OpenNeRF's evaluation of LERF (Table 1 "LERF" numbers of OpenNeRF / SPNeRF; over a
+  * LERF-trained field the `lerf render-project` row, over the SPNeRF-trained field not LERF): for
   * every view (every k-th, optionally at a lower resolution) the field's language feature
   * image is rendered and turned into one relevancy map per class; every cloud point is
   * projected (OpenCV pinhole, x_cam = Rᵀ (X − t) for the c2w pose [R | t], u = fx x/z + cx,
@@ -163,6 +167,51 @@ struct Fusion2DParams
 BaselineResult
 fusion2d (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& images, const FeatureExtractor& extractor,
           const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const Fusion2DParams& params);
+
+/** \brief The accumulation of fusion2d() alone: per point the sum of the features of the views
+  * that see it (N × D, not normalised; fusion2d() scores its rows) and, in `views`, how many
+  * views contributed. The same arithmetic as fusion2d(), so both give identical numbers. */
+EmbeddingMatrix
+fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& images,
+                  const FeatureExtractor& extractor, const Fusion2DParams& params, std::vector<int>& views);
+
+// ---------------------------------------------------------------------------------------
+// 4. fusion2d-superpoints: the fused features voted per superpoint (no NeRF; no paper has it)
+// ---------------------------------------------------------------------------------------
+
+/** \brief Parameters of superpointVote() / fusion2dSuperpoints(). */
+struct SuperpointVoteParams
+{
+  float temperature = 10.f;      ///< τ of the superpoint relevancy (eq. 6-7) and of eq. 8
+  bool use_affinity = false;     ///< SPNeRF's affinity refinement (eq. 8-10) over the superpoints
+  int affinity_count = 5;        ///< N_a
+  float affinity_weight = 1.f;   ///< w
+  merging::AffinityScaling scaling = merging::AffinityScaling::Paper;
+};
+
+/** \brief Superpoint vote of per-point features: every point with evidence (views[i] > 0)
+  * contributes its feature normalised to unit length (each point counts once, however many
+  * views saw it); a superpoint's embedding is the normalised mean of its points' unit
+  * features. The superpoint relevancies R_sp (eq. 6-7 against the negatives) — with
+  * use_affinity refined per class by merging::affinity() (eq. 8-10) over the superpoints that
+  * have evidence, the superpoint embeddings standing in for f_n — give one label per
+  * superpoint (arg-max), which every point of the superpoint takes.
+  * Result per point: relevancy = its superpoint's (scaled) row, views = the (point, view)
+  * observations of its superpoint, label −1 where the superpoint has no evidence or the
+  * point has none (superpoint −1).
+  * \param[in] point_features N × D (any norm; rows of points without evidence are ignored)
+  * \param[in] views per point, > 0 = has evidence \param[in] superpoints per point (−1 none)
+  * \param[in] queries C × D \param[in] negatives K × D */
+BaselineResult
+superpointVote (const EmbeddingMatrix& point_features, const std::vector<int>& views, const std::vector<int>& superpoints,
+                const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const SuperpointVoteParams& params);
+
+/** \brief fusion2dFeatures() then superpointVote(): the `fusion2d superpoints` row.
+  * params.temperature is taken from vote (fusion.temperature is not used). */
+BaselineResult
+fusion2dSuperpoints (const std::vector<Eigen::Vector3f>& points, const std::vector<int>& superpoints,
+                     const PosedImageSet& images, const FeatureExtractor& extractor, const EmbeddingMatrix& queries,
+                     const EmbeddingMatrix& negatives, const Fusion2DParams& fusion, const SuperpointVoteParams& vote);
 
 // ---------------------------------------------------------------------------------------
 // Helpers

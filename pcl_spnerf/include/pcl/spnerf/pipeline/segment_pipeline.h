@@ -26,16 +26,33 @@ namespace spnerf
 {
 namespace pipeline
 {
-/** \brief How labels are assigned (paper Table 1 rows). */
+/** \brief The rows of the paper's Tables 1-2 and the extra readouts (doc/baselines.md): which
+  * field is trained (trainingRecipe) and how labels come out of it. */
 enum class Method
 {
-  SPNeRF,        ///< superpoints + affinity merging over the trained field (the paper)
-  Pointwise,     ///< LERF-like: every point queried on its own, no superpoints
-  RenderProject, ///< OpenNeRF's LERF evaluation: rendered relevancy maps projected on the cloud
-  Fusion2D       ///< OpenScene-style 2D fusion of the image features, no NeRF
+  SPNeRF,             ///< superpoints + affinity merging over the SPNeRF-trained field (the paper)
+  Pointwise,          ///< readout of the SPNeRF-trained field: every point queried on its own (not LERF)
+  RenderProject,      ///< readout of the SPNeRF-trained field: rendered relevancy maps projected on the cloud (not LERF)
+  Fusion2D,           ///< OpenScene-style 2D fusion of the image features, no NeRF
+  LerfRenderProject,  ///< the paper's LERF row: LERF-trained field, rendered relevancy projected on the cloud (OpenNeRF's evaluation)
+  LerfPointwise,      ///< the LERF-trained field queried per point (LERF's scale search)
+  Fusion2DSuperpoints ///< the fusion2d point features averaged per superpoint (optionally the affinity refinement), no NeRF
 };
+/** \brief "spnerf", "pointwise", "render-project", "fusion2d", "lerf-render-project",
+  * "lerf-pointwise", "fusion2d-superpoints". */
 Method parseMethod (const std::string& name);
 std::string methodName (Method m);
+
+/** \brief How the language field of a method is trained. */
+enum class Recipe
+{
+  SPNeRF, ///< L_rgb, then + L_lang, then + L_c_batch and L_density (paper §3.1-3.2)
+  LERF,   ///< LERF's: L_rgb + L_lang jointly from step 0, no consistency, no density (doc/baselines.md)
+  None    ///< no field (the fusion rows)
+};
+Recipe trainingRecipe (Method m);
+/** \brief "spnerf", "lerf", "none". */
+std::string recipeName (Recipe r);
 
 /** \brief Paper Table 2 ablations of SPNeRF. */
 struct Ablation
@@ -46,6 +63,9 @@ struct Ablation
 /** \brief "none", "no-affinity", "no-consistency" or "no-both". */
 Ablation parseAblation (const std::string& name);
 std::string ablationName (const Ablation& a);
+/** \brief InputError ("--ablation") for an ablation the method does not have: any with the
+  * LERF recipe or the fusion rows, no-affinity / no-both with pointwise / render-project. */
+void checkAblation (Method m, const Ablation& a);
 
 struct SegmentOptions
 {
@@ -62,8 +82,8 @@ struct SegmentOptions
   Method method = Method::SPNeRF;
   Ablation ablation;
   /** \brief Overrides: {"superpoints": {k_threshold, min_segment_size}, "train": LanguageTrainerConfig
-    * JSON, "merge": {samples_per_superpoint, affinity_count, affinity_weight, temperature,
-    * scale_selection}, "simulated": {dim, seed, ...}, "renders": {views}}. */
+    * JSON, "merge": {samples_per_superpoint, affinity_count, affinity_weight, affinity_scaling,
+    * temperature, scale_selection}, "baseline": {...}, "simulated": {dim, seed, ...}, "renders": {views}}. */
   nlohmann::json config = nlohmann::json::object ();
   bool resume = false;                    ///< continue an interrupted training from its checkpoint
   bool force = false;                     ///< recompute every stage
