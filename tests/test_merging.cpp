@@ -136,6 +136,40 @@ naiveFPS (const std::vector<Eigen::Vector3f>& pts, const std::vector<int>& cand,
 }
 } // namespace
 
+TEST (Affinity, TemperatureChangesLabelsOnlyWithAffinity)
+{
+  // doc/parameters.md: the arg-max over classes of R = min_k sigma(tau (cos_pos - cos_neg_k))
+  // does not depend on tau, the affinity-scaled one (eq. 8-10) does; and in the paper's
+  // scaling the weight w changes no label.
+  std::mt19937 rng (4);
+  std::normal_distribution<float> g;
+  const int n = 60, C = 4, D = 8;
+  EmbeddingMatrix f (n, D), q (C, D), neg (2, D);
+  for (EmbeddingMatrix* m : {&f, &q, &neg})
+    for (Eigen::Index i = 0; i < m->size (); ++i)
+      m->data ()[i] = g (rng);
+  auto labels = [&] (float tau, bool aff, float w, merging::AffinityScaling sc) {
+    const Eigen::MatrixXf R = merging::relevancy (f, q, neg, tau, true);
+    Eigen::MatrixXf S = R;
+    if (aff)
+      for (int c = 0; c < C; ++c)
+        S.col (c) = merging::affinity (R.col (c), f, 5, w, tau, sc).scaled;
+    std::vector<int> l (n);
+    for (int i = 0; i < n; ++i) {
+      Eigen::Index a;
+      S.row (i).maxCoeff (&a);
+      l[std::size_t (i)] = int (a);
+    }
+    return l;
+  };
+  using merging::AffinityScaling;
+  EXPECT_EQ (labels (1.f, false, 1.f, AffinityScaling::Paper), labels (10.f, false, 1.f, AffinityScaling::Paper));
+  EXPECT_NE (labels (1.f, true, 1.f, AffinityScaling::Paper), labels (10.f, true, 1.f, AffinityScaling::Paper));
+  EXPECT_EQ (labels (10.f, true, 1.f, AffinityScaling::Paper), labels (10.f, true, 3.f, AffinityScaling::Paper));
+  EXPECT_EQ (labels (10.f, true, 1.f, AffinityScaling::Paper), labels (10.f, true, 1.f, AffinityScaling::Weighted));
+  EXPECT_NE (labels (10.f, true, 1.f, AffinityScaling::Paper), labels (10.f, true, 4.f, AffinityScaling::Weighted));
+}
+
 TEST (FarthestPointSampling, MatchesNaiveReference)
 {
   std::mt19937 rng (3);
