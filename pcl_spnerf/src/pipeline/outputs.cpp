@@ -154,7 +154,8 @@ writeReports (const OutputContext& ctx, const json& report)
           "These numbers measure the pipeline on a simulation; they are not CLIP results.\n\n";
   md << "| | |\n|---|---|\n";
   md << "| scene | `" << report.value ("scene", "") << "` (" << report.value ("format", "") << ") |\n";
-  md << "| method | " << report.value ("method", "") << " (ablation: " << report.value ("ablation", "") << ") |\n";
+  md << "| method | " << report.value ("method", "") << " (training recipe: " << report.value ("recipe", "")
+     << ", ablation: " << report.value ("ablation", "") << "; doc/baselines.md) |\n";
   md << "| features | " << report.value ("feature_identity", "") << " |\n";
   md << "| points / superpoints / views | " << report.value ("points", 0) << " / " << report.value ("superpoints", 0)
      << " / " << report.value ("frames", 0) << " |\n";
