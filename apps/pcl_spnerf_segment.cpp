@@ -157,6 +157,10 @@ main (int argc, char** argv)
     cli.add_option ("--estimate-memory", estimate_path,
                     "write the training's memory estimate (JSON {\"memory_estimate_mib\": N}) to this file after the "
                     "superpoints and the first frame's features, and stop (pcl_spnerf_batch slurm sizes tasks with it)");
+    cli.add_option ("--holdout-every", o.holdout_every,
+                    "hold out every K-th frame from every stage and report the radiance field's PSNR on them (0 = none)")
+        ->capture_default_str ()
+        ->check (CLI::Range (0, 100000));
     bool list_options = false;
     cli.add_flag ("--list-options", list_options, "print the long options as JSON (pcl_spnerf_batch checks manifests with it)")
         ->group ("");

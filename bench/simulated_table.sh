@@ -41,7 +41,7 @@ scene_args () { # preset layout seed
     hard) geo="--depth-noise 0.02 --depth-holes 0.1 --pose-jitter 0.02,1" ;;
     *)    geo="--depth-noise 0.01 --depth-holes 0.05 --pose-jitter 0.01,0.5" ;;
   esac
-  echo "--layout $2 --seed $3 --views 24 --points 20000 $geo --config bench/simulated_table/$1.json --no-renders --threads 1"
+  echo "--layout $2 --seed $3 --views 28 --points 20000 --holdout-every 7 $geo --config bench/simulated_table/$1.json --no-renders --threads 1"
 }
 
 run_row () { # preset layout seed row dir method-args...

@@ -227,6 +227,7 @@ struct Inputs
   std::vector<int> gt; ///< per point, empty when there is no ground truth
   std::string gt_source;
   Cloud::Ptr pcl_cloud{new Cloud};
+  PosedImageSet heldout; ///< --holdout-every: views no stage sees, for the radiance field's held-out PSNR
 };
 
 Inputs
@@ -504,6 +505,8 @@ trainStage (const SegmentOptions& o, const Inputs& in, const Features& feats, co
     t.curve = e.value ("curve", json::array ());
     log << "[train] up to date (" << t.field.info ().steps << " steps)\n";
     report["stages"]["train"] = {{"seconds", since (t0)}, {"skipped", true}, {"steps", t.field.info ().steps}};
+    if (e.contains ("heldout_psnr"))
+      report["heldout_psnr"] = e["heldout_psnr"];
     report["train_config"] = tc.toJson (); // the key covers it: the reused field was trained with it
     return t;
   }
@@ -598,6 +601,12 @@ trainStage (const SegmentOptions& o, const Inputs& in, const Features& feats, co
   t.curve = curve;
   t.field.save (field_path);
   m["train"] = {{"key", t.key}, {"query_scales", t.query_scales}, {"curve", curve}, {"steps", tc.steps}};
+  if (!in.heldout.empty ()) { // the radiance field on views no stage trained on
+    const double psnr = trainer.radianceTrainer ().evaluatePsnr (in.heldout);
+    m["train"]["heldout_psnr"] = psnr;
+    report["heldout_psnr"] = psnr;
+    log << "[train] held-out PSNR " << psnr << " dB over " << in.heldout.size () << " views\n";
+  }
   m.erase ("train_checkpoint");
   m.save ();
   std::error_code ec;
@@ -690,6 +699,17 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
 
   auto t0 = Clock::now ();
   Inputs in = loadInputs (o, log);
+  if (o.holdout_every > 0) { // as pcl_spnerf_train: frame i is held out when i % K == K / 2
+    std::vector<std::size_t> train_ids, test_ids;
+    for (std::size_t i = 0; i < in.scene.images.size (); ++i)
+      (i % std::size_t (o.holdout_every) == std::size_t (o.holdout_every / 2) ? test_ids : train_ids).push_back (i);
+    require (!train_ids.empty () && !test_ids.empty (), "--holdout-every",
+             "too few frames (" + std::to_string (in.scene.images.size ()) + ") to hold out every " +
+                 std::to_string (o.holdout_every) + "-th one");
+    in.heldout = in.scene.images.subset (test_ids);
+    in.scene.images = in.scene.images.subset (train_ids);
+    report["heldout_views"] = test_ids.size ();
+  }
   report["stages"]["load"] = {{"seconds", since (t0)}};
   report["points"] = in.cloud.size ();
   report["frames"] = in.scene.images.size ();

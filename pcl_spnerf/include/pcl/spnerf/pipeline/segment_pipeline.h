@@ -97,6 +97,9 @@ struct SegmentOptions
     * training's memory estimate in report["memory_estimate_mib"] (pcl_spnerf_segment
     * --estimate-memory; pcl_spnerf_batch sizes Slurm tasks with it). Nothing is trained. */
   bool estimate_only = false;
+  /** \brief Hold out every K-th frame (i % K == K / 2) from every stage and report the radiance
+    * field's PSNR on them (report["heldout_psnr"]); 0 = use every frame. */
+  int holdout_every = 0;
   nlohmann::json demo_scene;              ///< the demo scene's parameters (recorded in report.json as "demo_scene")
   /** \brief Called once the output folder is locked, before the scene is read (the demo
     * writes its generated scene here, so two runs never write it at once). */
