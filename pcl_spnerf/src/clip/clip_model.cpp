@@ -328,32 +328,39 @@ ClipModel::load (const std::string& weights_path, const std::string& config_path
 MatrixRM
 ClipModel::embedPatches (const float* nchw, int n) const
 {
+  return embedPatches (nchw, n, config_.vision.image_size, config_.vision.image_size);
+}
+
+MatrixRM
+ClipModel::embedPatches (const float* nchw, int n, int H, int W) const
+{
   const auto& vc = config_.vision;
-  const int S = vc.image_size, p = vc.patch_size, g = vc.grid (), T = vc.tokens ();
+  const int p = vc.patch_size, gr = H / p, gc = W / p, P = gr * gc, T = P + 1;
   const int k = 3 * p * p;
-  MatrixRM patches (static_cast<Index> (n) * g * g, k);
+  MatrixRM patches (static_cast<Index> (n) * P, k);
 #pragma omp parallel for schedule(static) if (par (patches.size ()))
   for (Index r = 0; r < patches.rows (); ++r)
   {
-    const Index b = r / (g * g), pi = (r % (g * g)) / g, pj = r % g;
+    const Index b = r / P, pi = (r % P) / gc, pj = r % gc;
     float* dst = patches.data () + r * k;
     for (int c = 0; c < 3; ++c)
       for (int y = 0; y < p; ++y)
       {
-        const float* src = nchw + ((b * 3 + c) * S + pi * p + y) * static_cast<Index> (S) + pj * p;
+        const float* src = nchw + ((b * 3 + c) * H + pi * p + y) * static_cast<Index> (W) + pj * p;
         std::copy (src, src + p, dst + (c * p + y) * p);
       }
   }
   MatrixRM e (patches.rows (), vc.width);
   gemm (patches, weights_.vision.patch_w.transpose (), e, false);
+  const MatrixRM pos_interp = (gr == vc.grid () && gc == vc.grid ()) ? MatrixRM () : positionalEmbedding (gr, gc);
+  const MatrixRM& pos = pos_interp.size () ? pos_interp : weights_.vision.pos_emb;
   MatrixRM x (static_cast<Index> (n) * T, vc.width);
   const auto& w = weights_.vision;
   for (int b = 0; b < n; ++b)
   {
-    x.row (static_cast<Index> (b) * T) = w.class_emb.transpose () + w.pos_emb.row (0);
-    x.block (static_cast<Index> (b) * T + 1, 0, T - 1, vc.width) =
-        e.block (static_cast<Index> (b) * (T - 1), 0, T - 1, vc.width) +
-        w.pos_emb.bottomRows (T - 1);
+    x.row (static_cast<Index> (b) * T) = w.class_emb.transpose () + pos.row (0);
+    x.block (static_cast<Index> (b) * T + 1, 0, P, vc.width) =
+        e.block (static_cast<Index> (b) * P, 0, P, vc.width) + pos.bottomRows (P);
   }
   return x;
 }
@@ -443,6 +450,249 @@ ClipModel::densePatchFeatures (const float* nchw, int n) const
   MatrixRM out (ln.rows (), config_.embed_dim);
   gemm (ln, w.proj, out, false);
   return out;
+}
+
+namespace
+{
+/// PyTorch's cubic convolution weights (A = -0.75) of the 4 taps around t in [0, 1).
+inline void
+cubicWeights (float t, float w[4])
+{
+  const float A = -0.75f;
+  auto c1 = [A] (float x) { return ((A + 2) * x - (A + 3)) * x * x + 1; };
+  auto c2 = [A] (float x) { return ((A * x - 5 * A) * x + 8 * A) * x - 4 * A; };
+  w[0] = c2 (t + 1.f);
+  w[1] = c1 (t);
+  w[2] = c1 (1.f - t);
+  w[3] = c2 (2.f - t);
+}
+
+/// Rows / columns of a row-major softmax, in place.
+inline void
+softmaxRows (MatrixRM& s)
+{
+  const Index L = s.cols ();
+  for (Index i = 0; i < s.rows (); ++i)
+  {
+    Eigen::Map<Eigen::ArrayXf> row (s.data () + i * L, L);
+    const float mx = row.maxCoeff ();
+    row = (row - mx).exp ();
+    row /= row.sum ();
+  }
+}
+
+/// The modified attention of a dense method on qkv (n·L, 3d) into out (n·L, d), heads merged
+/// (before out_proj).
+void
+denseAttention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int heads, DenseMethod m,
+                const MatrixRM* omega)
+{
+  const Index hd = d / heads;
+  const float scale = 1.f / std::sqrt (static_cast<float> (hd));
+  out.resize (static_cast<Index> (n) * L, d);
+  const Index ld = qkv.cols ();
+  if (m == DenseMethod::MaskClip)
+  {
+    out = qkv.middleCols (2 * d, d);
+    return;
+  }
+  const int jobs = n * heads;
+#pragma omp parallel if (par (static_cast<Index> (jobs) * L * L * hd))
+  {
+    MatrixRM a (L, hd), s (L, L), s2 (m == DenseMethod::Sclip ? L : 0, m == DenseMethod::Sclip ? L : 0);
+#pragma omp for schedule(dynamic, 1)
+    for (int job = 0; job < jobs; ++job)
+    {
+      const int b = job / heads, h = job % heads;
+      const float* base = qkv.data () + static_cast<Index> (b) * L * ld;
+      ConstStridedMap Q (base + h * hd, L, hd, Eigen::OuterStride<> (ld));
+      ConstStridedMap K (base + d + h * hd, L, hd, Eigen::OuterStride<> (ld));
+      ConstStridedMap V (base + 2 * d + h * hd, L, hd, Eigen::OuterStride<> (ld));
+      if (m == DenseMethod::Naclip)
+      {
+        a.noalias () = K * scale;
+        kernels::matmul (a, K.transpose (), s, false);
+        s += *omega;
+        softmaxRows (s);
+      }
+      else
+      {
+        a.noalias () = Q * scale;
+        kernels::matmul (a, Q.transpose (), s, false);
+        softmaxRows (s);
+        if (m == DenseMethod::Sclip)
+        {
+          a.noalias () = K * scale;
+          kernels::matmul (a, K.transpose (), s2, false);
+          softmaxRows (s2);
+          s += s2;
+        }
+      }
+      StridedMap O (out.data () + static_cast<Index> (b) * L * d + h * hd, L, hd, Eigen::OuterStride<> (d));
+      kernels::matmul (s, V, O, false);
+    }
+  }
+}
+} // namespace
+
+const char*
+denseMethodName (DenseMethod m)
+{
+  switch (m)
+  {
+  case DenseMethod::MaskClip:
+    return "maskclip";
+  case DenseMethod::ClearClip:
+    return "clearclip";
+  case DenseMethod::Sclip:
+    return "sclip";
+  case DenseMethod::Naclip:
+    return "naclip";
+  }
+  return "?";
+}
+
+DenseMethod
+parseDenseMethod (const std::string& name, const std::string& option)
+{
+  for (DenseMethod m : {DenseMethod::MaskClip, DenseMethod::ClearClip, DenseMethod::Sclip, DenseMethod::Naclip})
+    if (name == denseMethodName (m))
+      return m;
+  throw InputError (option, "unknown dense CLIP method \"" + name + "\" (maskclip, clearclip, sclip, naclip)");
+}
+
+MatrixRM
+naclipGaussianBias (int rows, int cols, float std)
+{
+  const Index P = static_cast<Index> (rows) * cols;
+  MatrixRM o = MatrixRM::Zero (P + 1, P + 1);
+  const float inv = 1.f / (2.f * std * std);
+  for (Index i = 0; i < P; ++i)
+    for (Index j = 0; j < P; ++j)
+    {
+      const float dr = static_cast<float> (i / cols - j / cols), dc = static_cast<float> (i % cols - j % cols);
+      o (i + 1, j + 1) = std::exp (-(dr * dr + dc * dc) * inv);
+    }
+  return o;
+}
+
+MatrixRM
+ClipModel::positionalEmbedding (int grid_rows, int grid_cols) const
+{
+  const auto& vc = config_.vision;
+  const int g = vc.grid (), C = vc.width;
+  const MatrixRM& pe = weights_.vision.pos_emb;
+  if (grid_rows == g && grid_cols == g)
+    return pe;
+  if (grid_rows < 1 || grid_cols < 1)
+    throw InputError ("image", "smaller than one patch");
+  // PyTorch: scale = 1 / scale_factor (double -> float), src = scale·(dst + 0.5) - 0.5 (no clamp
+  // for cubic), taps floor(src)-1 .. floor(src)+2 clamped to the input.
+  auto taps = [g] (int out, int i, int idx[4], float w[4]) {
+    const float scale = static_cast<float> (1.0 / ((out + 0.1) / g));
+    const float src = scale * (static_cast<float> (i) + 0.5f) - 0.5f;
+    const float f = std::floor (src);
+    cubicWeights (src - f, w);
+    for (int k = 0; k < 4; ++k)
+      idx[k] = std::clamp (static_cast<int> (f) - 1 + k, 0, g - 1);
+  };
+  MatrixRM out (1 + static_cast<Index> (grid_rows) * grid_cols, C);
+  out.row (0) = pe.row (0);
+  Eigen::VectorXf tmp (C);
+  for (int r = 0; r < grid_rows; ++r)
+  {
+    int ri[4];
+    float rw[4];
+    taps (grid_rows, r, ri, rw);
+    for (int c = 0; c < grid_cols; ++c)
+    {
+      int ci[4];
+      float cw[4];
+      taps (grid_cols, c, ci, cw);
+      Eigen::VectorXf acc = Eigen::VectorXf::Zero (C);
+      for (int a = 0; a < 4; ++a)
+      {
+        tmp.setZero ();
+        for (int b = 0; b < 4; ++b)
+          tmp += cw[b] * pe.row (1 + ri[a] * g + ci[b]).transpose ();
+        acc += rw[a] * tmp;
+      }
+      out.row (1 + static_cast<Index> (r) * grid_cols + c) = acc.transpose ();
+    }
+  }
+  return out;
+}
+
+MatrixRM
+ClipModel::denseLastBlock (const MatrixRM& x, int n, int grid_rows, int grid_cols, DenseMethod method,
+                           float gaussian_std, MatrixRM* attn_out) const
+{
+  const auto& vc = config_.vision;
+  const auto& w = weights_.vision;
+  const Index L = 1 + static_cast<Index> (grid_rows) * grid_cols;
+  if (x.rows () != n * L || x.cols () != vc.width)
+    throw std::invalid_argument ("ClipModel::denseLastBlock: token matrix does not match the grid");
+  const float eps = config_.layer_norm_eps;
+  const BlockWeights& last = w.blocks.back ();
+  MatrixRM y, qkv, att, a;
+  layerNorm (x, y, last.ln1_w, last.ln1_b, eps);
+  linear (y, last.in_proj_w, last.in_proj_b, qkv);
+  MatrixRM omega;
+  if (method == DenseMethod::Naclip)
+    omega = naclipGaussianBias (grid_rows, grid_cols, gaussian_std);
+  denseAttention (qkv, att, n, L, vc.width, vc.heads, method, &omega);
+  qkv.resize (0, 0);
+  linear (att, last.out_proj_w, last.out_proj_b, a);
+  if (attn_out)
+    *attn_out = a;
+  if (method == DenseMethod::Sclip)
+  {
+    a += x;
+    MatrixRM h;
+    layerNorm (a, y, last.ln2_w, last.ln2_b, eps);
+    linear (y, last.fc_w, last.fc_b, h);
+    activate (h, config_.activation);
+    linearAccumulate (h, last.proj_w, last.proj_b, a);
+  }
+  layerNorm (a, y, w.ln_post_w, w.ln_post_b, eps);
+  MatrixRM out (y.rows (), config_.embed_dim);
+  gemm (y, w.proj, out, false);
+  return out;
+}
+
+MatrixRM
+ClipModel::denseTokens (const float* nchw, int n, int height, int width, DenseMethod method, float gaussian_std,
+                        DenseTrace* trace) const
+{
+  const auto& vc = config_.vision;
+  const int p = vc.patch_size, gr = height / p, gc = width / p;
+  if (gr < 1 || gc < 1)
+    throw InputError ("image", "smaller than one " + std::to_string (p) + " x " + std::to_string (p) + " patch");
+  const Index L = 1 + static_cast<Index> (gr) * gc;
+  if (n <= 0)
+    return MatrixRM (0, config_.embed_dim);
+  if (!trace && batch_parallel_)
+  {
+    const std::size_t per = static_cast<std::size_t> (3) * height * width;
+    MatrixRM out (n * L, config_.embed_dim);
+    if (splitBatch (n, [&] (int b0, int b1) {
+          out.middleRows (b0 * L, (b1 - b0) * L) =
+              denseTokens (nchw + per * b0, b1 - b0, height, width, method, gaussian_std);
+        }))
+      return out;
+  }
+  const auto& w = weights_.vision;
+  const float eps = config_.layer_norm_eps;
+  MatrixRM x0 = embedPatches (nchw, n, height, width);
+  MatrixRM x;
+  layerNorm (x0, x, w.ln_pre_w, w.ln_pre_b, eps);
+  x0.resize (0, 0);
+  Workspace ws;
+  for (int l = 0; l + 1 < vc.layers; ++l)
+    residualBlock (x, w.blocks[l], n, L, vc.heads, false, config_.activation, eps, ws);
+  if (trace)
+    trace->last_block_in = x;
+  return denseLastBlock (x, n, gr, gc, method, gaussian_std, trace ? &trace->attn_out : nullptr);
 }
 
 MatrixRM

@@ -101,6 +101,43 @@ struct VisionTrace
   MatrixRM pooled;       ///< (n, width): ln_post(x)[:, 0]
 };
 
+/** \brief The training-free dense CLIP methods: how each changes the last vision block
+  * (doc/clip.md, ../shared/fixtures/clip_dense/METHODS.md). With y = ln_1(x), q, k, v = the
+  * in-projection of y per head, s = 1/sqrt(head width) and a = out_proj(concat_heads(A·v)):
+  *   MaskClip  A = I (a = out_proj(v)),             x_L = a
+  *   ClearClip A = softmax(s q qᵀ),                 x_L = a
+  *   Naclip    A = softmax(s k kᵀ + Ω) (Gaussian Ω), x_L = a
+  *   Sclip     A = softmax(s q qᵀ) + softmax(s k kᵀ), x_L = x + a, then x_L += MLP(ln_2(x_L))
+  * Dense tokens are ln_post(x_L)·proj for every token (class token included). */
+enum class DenseMethod
+{
+  MaskClip,
+  ClearClip,
+  Sclip,
+  Naclip
+};
+
+/** \brief "maskclip", "clearclip", "sclip", "naclip". */
+const char*
+denseMethodName (DenseMethod m);
+
+/** \brief Parses a method name; InputError naming `option` for anything else. */
+DenseMethod
+parseDenseMethod (const std::string& name, const std::string& option);
+
+/** \brief NACLIP's additive attention bias Ω for a rows x cols patch grid, (1+rows·cols)²:
+  * Ω[i,j] = exp(-((r_i-r_j)² + (c_i-c_j)²) / (2 std²)) between patch tokens (row-major after
+  * the class token), 0 in the class-token row and column. */
+MatrixRM
+naclipGaussianBias (int rows, int cols, float std);
+
+/** \brief Intermediates of a dense forward (tests). */
+struct DenseTrace
+{
+  MatrixRM last_block_in; ///< (n·tokens, width): tokens entering the last block
+  MatrixRM attn_out;      ///< (n·tokens, width): the modified attention after out_proj, before any residual
+};
+
 /** \brief Intermediates of the text tower. */
 struct TextTrace
 {
@@ -151,6 +188,36 @@ public:
   MatrixRM
   densePatchFeatures (const float* nchw, int n) const;
 
+  /** \brief The positional embedding for a grid_rows x grid_cols patch grid, (1+rows·cols, width):
+    * the native grid's embedding as is; otherwise its patch part resized like PyTorch's
+    * interpolate(mode='bicubic', align_corners=False, scale_factor=((rows+0.1)/g, (cols+0.1)/g))
+    * as the dense CLIP originals call it: source coordinate (i + 0.5)·g/(rows+0.1) - 0.5, Keys
+    * cubic A = -0.75, clamped border taps; the class-token row is kept. */
+  MatrixRM
+  positionalEmbedding (int grid_rows, int grid_cols) const;
+
+  /** \brief Dense tokens of a training-free dense CLIP method (see DenseMethod).
+    * \param[in] nchw n normalised images (n, 3, height, width); the patch grid is
+    *            (height / patch, width / patch): a remainder is dropped, as the stride-16 conv does
+    * \param[in] n number of images (e.g. the windows of one view: one batched pass)
+    * \param[in] height,width image size (at least one patch)
+    * \param[in] method the last-block variant
+    * \param[in] gaussian_std NACLIP's σ (ignored by the other methods)
+    * \param[out] trace optional intermediates
+    * \return (n·(1 + rows·cols), embed_dim) ln_post(x_L)·proj, class token first per image, not
+    *         normalised */
+  MatrixRM
+  denseTokens (const float* nchw, int n, int height, int width, DenseMethod method,
+               float gaussian_std = 5.f, DenseTrace* trace = nullptr) const;
+
+  /** \brief The last block of a dense method alone, on the tokens entering it.
+    * \param[in] x (n·(1 + rows·cols), width) tokens entering the last block
+    * \param[out] attn_out optional: the attention output after out_proj
+    * \return dense tokens (n·(1 + rows·cols), embed_dim), as denseTokens */
+  MatrixRM
+  denseLastBlock (const MatrixRM& x, int n, int grid_rows, int grid_cols, DenseMethod method,
+                  float gaussian_std = 5.f, MatrixRM* attn_out = nullptr) const;
+
   /** \brief Parallelisation strategy. true (default): a batch of several inputs is split
     * across the OpenMP threads, each running single-threaded GEMMs (no synchronisation inside
     * the network); false, or a single input: every GEMM and loop is parallelised. Results are
@@ -160,6 +227,8 @@ public:
 
 private:
   MatrixRM embedPatches (const float* nchw, int n) const;
+  /// Patch embedding + class token + positional embedding of (n, 3, H, W) images.
+  MatrixRM embedPatches (const float* nchw, int n, int height, int width) const;
   ClipConfig config_;
   ClipWeights weights_;
   bool batch_parallel_ = true;

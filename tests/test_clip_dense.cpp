@@ -1,0 +1,333 @@
+/*
+ * Training-free dense CLIP (maskclip, clearclip, sclip, naclip) against the originals' outputs
+ * on the tiny random-weight ViT-B/16 fixture model (../shared/fixtures/clip_dense/).
+ */
+#include <pcl/spnerf/clip/clip_model.h>
+#include <pcl/spnerf/clip/dense_clip.h>
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/io/image.h>
+#include <pcl/spnerf/io/npy.h>
+
+#include "util/test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cmath>
+#include <random>
+
+using namespace pcl::spnerf;
+using namespace pcl::spnerf::clip;
+
+namespace
+{
+constexpr float kTol = 5e-5f; // fixtures/clip_dense/README.md, Tolerances
+
+std::string
+dx (const std::string& f)
+{
+  return test::sharedPath ("fixtures/clip_dense/" + f);
+}
+
+std::string
+cx (const std::string& f)
+{
+  return test::sharedPath ("fixtures/clip/tiny_vit_b16/" + f);
+}
+
+const ClipModel&
+tinyModel ()
+{
+  static const ClipModel m = ClipModel::load (cx ("model.safetensors"), cx ("config.json"));
+  return m;
+}
+
+MatrixRM
+npyMatrix (const std::string& path)
+{
+  const NpyArray a = readNpy (path);
+  const std::vector<float> v = a.toFloat ();
+  const std::int64_t cols = a.shape.empty () ? 1 : a.shape.back ();
+  MatrixRM m (static_cast<Eigen::Index> (v.size () / cols), cols);
+  std::copy (v.begin (), v.end (), m.data ());
+  return m;
+}
+
+float
+maxAbs (const MatrixRM& a, const MatrixRM& b)
+{
+  EXPECT_EQ (a.rows (), b.rows ());
+  EXPECT_EQ (a.cols (), b.cols ());
+  if (a.rows () != b.rows () || a.cols () != b.cols ())
+    return 1e30f;
+  return (a - b).cwiseAbs ().maxCoeff ();
+}
+
+/// Row `row` of image_input.npy (the 224 inputs: A = row 3, B = row 2).
+std::vector<float>
+input224 (int row)
+{
+  const std::vector<float> all = readNpy (cx ("image_input.npy")).toFloat ();
+  const std::size_t per = 3 * 224 * 224;
+  return std::vector<float> (all.begin () + per * row, all.begin () + per * (row + 1));
+}
+
+struct Img
+{
+  const char* key;
+  int row;
+};
+const Img kImages[] = {{"A", 3}, {"B", 2}};
+const DenseMethod kMethods[] = {DenseMethod::MaskClip, DenseMethod::ClearClip, DenseMethod::Sclip, DenseMethod::Naclip};
+
+MatrixRM
+normalizeNoEps (const MatrixRM& x)
+{
+  MatrixRM y = x;
+  for (Eigen::Index r = 0; r < y.rows (); ++r)
+    y.row (r) /= y.row (r).norm ();
+  return y;
+}
+} // namespace
+
+TEST (ClipDense, PositionalEmbeddingInterpolation)
+{
+  const MatrixRM e59 = npyMatrix (dx ("pos_embed_interp_5x9.npy"));
+  const MatrixRM e1519 = npyMatrix (dx ("pos_embed_interp_15x19.npy"));
+  EXPECT_LE (maxAbs (tinyModel ().positionalEmbedding (5, 9), e59), 1e-5f);
+  EXPECT_LE (maxAbs (tinyModel ().positionalEmbedding (15, 19), e1519), 1e-5f);
+  // the native grid is kept as is
+  EXPECT_EQ (maxAbs (tinyModel ().positionalEmbedding (14, 14), tinyModel ().weights ().vision.pos_emb), 0.f);
+}
+
+TEST (ClipDense, NaclipGaussianBias)
+{
+  EXPECT_LE (maxAbs (naclipGaussianBias (3, 4, 5.f), npyMatrix (dx ("naclip_gaussian_addition_3x4_std5.npy"))), 1e-6f);
+  EXPECT_LE (maxAbs (naclipGaussianBias (5, 7, 5.f), npyMatrix (dx ("naclip_gaussian_addition_5x7_std5.npy"))), 1e-6f);
+  EXPECT_LE (maxAbs (naclipGaussianBias (3, 4, 1.f), npyMatrix (dx ("naclip_gaussian_addition_3x4_std1.npy"))), 1e-6f);
+}
+
+TEST (ClipDense, LastBlockAloneMatchesOriginals)
+{
+  for (const Img& im : kImages)
+  {
+    const MatrixRM x = npyMatrix (dx (std::string (im.key) + "_last_block_in224.npy"));
+    for (DenseMethod m : kMethods)
+    {
+      SCOPED_TRACE (std::string (im.key) + " " + denseMethodName (m));
+      const std::string dir = std::string (denseMethodName (m)) + "/" + im.key;
+      MatrixRM attn;
+      const MatrixRM tok = tinyModel ().denseLastBlock (x, 1, 14, 14, m, 5.f, &attn);
+      EXPECT_LE (maxAbs (attn, npyMatrix (dx (dir + "_attn_out224.npy"))), kTol);
+      EXPECT_LE (maxAbs (tok, npyMatrix (dx (dir + "_tokens224.npy"))), kTol);
+    }
+  }
+}
+
+TEST (ClipDense, FullEncoderTokensMatchOriginals)
+{
+  for (const Img& im : kImages)
+  {
+    const std::vector<float> in = input224 (im.row);
+    for (DenseMethod m : kMethods)
+    {
+      SCOPED_TRACE (std::string (im.key) + " " + denseMethodName (m));
+      const std::string dir = std::string (denseMethodName (m)) + "/" + im.key;
+      DenseTrace tr;
+      const MatrixRM tok = tinyModel ().denseTokens (in.data (), 1, 224, 224, m, 5.f, &tr);
+      EXPECT_LE (maxAbs (tr.last_block_in, npyMatrix (dx (std::string (im.key) + "_last_block_in224.npy"))), kTol);
+      EXPECT_LE (maxAbs (tr.attn_out, npyMatrix (dx (dir + "_attn_out224.npy"))), kTol);
+      EXPECT_LE (maxAbs (tok, npyMatrix (dx (dir + "_tokens224.npy"))), kTol);
+      EXPECT_LE (maxAbs (normalizeNoEps (tok), npyMatrix (dx (dir + "_tokens224_normalized.npy"))), kTol);
+    }
+  }
+}
+
+TEST (ClipDense, MaskclipEqualsTheValuePath)
+{
+  // densePatchFeatures (the project's earlier MaskCLIP) is the maskclip family member.
+  const std::vector<float> in = input224 (3);
+  const MatrixRM tok = tinyModel ().denseTokens (in.data (), 1, 224, 224, DenseMethod::MaskClip);
+  const MatrixRM old = tinyModel ().densePatchFeatures (in.data (), 1);
+  EXPECT_LE (maxAbs (tok.bottomRows (196), old), 1e-5f);
+}
+
+TEST (ClipDense, BatchedWindowsEqualSinglePasses)
+{
+  // Several windows of a non-native size in one pass (interpolated positional embedding),
+  // batch-parallel and GEMM-parallel, against one window at a time.
+  std::mt19937 rng (5);
+  std::normal_distribution<float> N;
+  const int n = 3, H = 80, W = 112;
+  std::vector<float> img (static_cast<std::size_t> (n) * 3 * H * W);
+  for (float& v : img)
+    v = N (rng);
+  ClipModel m = tinyModel ();
+  for (DenseMethod meth : kMethods)
+  {
+    SCOPED_TRACE (denseMethodName (meth));
+    m.setBatchParallel (true);
+    const MatrixRM all = m.denseTokens (img.data (), n, H, W, meth);
+    m.setBatchParallel (false);
+    const MatrixRM all2 = m.denseTokens (img.data (), n, H, W, meth);
+    ASSERT_EQ (all.rows (), n * (1 + 5 * 7));
+    EXPECT_LE (maxAbs (all, all2), 1e-5f);
+    for (int b = 0; b < n; ++b)
+    {
+      const MatrixRM one = m.denseTokens (img.data () + static_cast<std::size_t> (b) * 3 * H * W, 1, H, W, meth);
+      EXPECT_LE (maxAbs (all.middleRows (b * 36, 36), one), 1e-5f);
+    }
+  }
+}
+
+TEST (ClipDense, SlideWindowsMatchTheFixtureLists)
+{
+  // inputs.json: naclip/B on 336 x 507, maskclip/B on 448 x 676
+  const auto w = slideWindows (507, 336, 224, 112);
+  const std::vector<std::array<int, 4>> expect = {{0, 224, 0, 224},   {0, 224, 112, 336},   {112, 336, 0, 224},
+                                                  {112, 336, 112, 336}, {224, 448, 0, 224}, {224, 448, 112, 336},
+                                                  {283, 507, 0, 224}, {283, 507, 112, 336}};
+  EXPECT_EQ (w, expect);
+  const auto m = slideWindows (676, 448, 448, 224);
+  const std::vector<std::array<int, 4>> expect_m = {{0, 448, 0, 448}, {224, 672, 0, 448}, {228, 676, 0, 448}};
+  EXPECT_EQ (m, expect_m);
+  const auto a = slideWindows (448, 597, 448, 224);
+  const std::vector<std::array<int, 4>> expect_a = {{0, 448, 0, 448}, {0, 448, 149, 597}};
+  EXPECT_EQ (a, expect_a);
+  EXPECT_EQ (slideWindows (336, 448, 0, 112).size (), 1u);
+  // window counts of the issue: 640 x 480 -> 6, 1200 x 680 -> 10 (NACLIP defaults)
+  EXPECT_EQ (denseClipWindows (640, 480, DenseClipParams::defaults (DenseMethod::Naclip)), 6);
+  EXPECT_EQ (denseClipWindows (1200, 680, DenseClipParams::defaults (DenseMethod::Naclip)), 10);
+  int w0 = 0, h0 = 0;
+  mmsegResizeSize (160, 120, 336, 2048, w0, h0);
+  EXPECT_EQ (w0, 448);
+  EXPECT_EQ (h0, 336);
+  mmsegResizeSize (100, 151, 448, 2048, w0, h0);
+  EXPECT_EQ (w0, 448);
+  EXPECT_EQ (h0, 676);
+}
+
+namespace
+{
+struct Variant
+{
+  const char* folder;
+  DenseMethod method;
+  bool pamr;
+  bool whole;
+};
+const Variant kVariants[] = {{"maskclip", DenseMethod::MaskClip, false, false},
+                             {"clearclip", DenseMethod::ClearClip, false, false},
+                             {"naclip", DenseMethod::Naclip, true, false},
+                             {"naclip_nopamr", DenseMethod::Naclip, false, false},
+                             {"naclip_whole", DenseMethod::Naclip, true, true},
+                             {"sclip", DenseMethod::Sclip, false, false}};
+
+std::string
+resizedPng (const std::string& key, int short_side)
+{
+  if (key == "A")
+    return dx (short_side == 336 ? "resized/A_s336_448x336.png" : "resized/A_s448_597x448.png");
+  return dx (short_side == 336 ? "resized/B_s336_336x507.png" : "resized/B_s448_448x676.png");
+}
+
+DenseClipParams
+variantParams (const Variant& v)
+{
+  DenseClipParams p = DenseClipParams::defaults (v.method);
+  p.pamr = v.pamr;
+  if (v.whole)
+    p.window = 0;
+  return p;
+}
+} // namespace
+
+TEST (ClipDense, WholeImageMapsMatchOriginals)
+{
+  const MatrixRM Q = npyMatrix (dx ("queries.npy"));
+  for (const Variant& v : kVariants)
+    for (const char* key : {"A", "B"})
+    {
+      SCOPED_TRACE (std::string (v.folder) + "/" + key);
+      const DenseClipParams p = variantParams (v);
+      const ImageRGB8 orig = readImageRGB8 (dx (std::string ("images/") + (key[0] == 'A' ? "A_160x120.png" : "B_100x151.png")));
+      const ImageRGB8 net = readImageRGB8 (resizedPng (key, p.short_side));
+      const DenseWindows dw = runDenseClip (tinyModel (), net, orig.width, orig.height, p);
+      // logits (K, H, W)
+      const MatrixRM vals = dw.cells * Q.transpose ();
+      const std::vector<float> hwk = dw.map (vals);
+      const NpyArray ref = readNpy (dx (std::string (v.folder) + "/" + key + "_slide_logits.npy"));
+      ASSERT_EQ (ref.shape, (std::vector<std::int64_t>{4, orig.height, orig.width}));
+      const std::vector<float> r = ref.toFloat ();
+      float err = 0.f;
+      const std::size_t HW = orig.pixels ();
+      for (std::size_t pix = 0; pix < HW; ++pix)
+        for (int k = 0; k < 4; ++k)
+          err = std::max (err, std::fabs (hwk[pix * 4 + k] - r[k * HW + pix]));
+      EXPECT_LE (err, kTol);
+      std::printf ("%s/%s: logits max abs diff %.3g\n", v.folder, key, err);
+      // the 32-d map at the sample pixels
+      const std::vector<std::int64_t> yx = readNpy (dx (std::string (key) + "_sample_yx.npy")).toInt64 ();
+      const MatrixRM sref = npyMatrix (dx (std::string (v.folder) + "/" + key + "_slide_samples.npy"));
+      ASSERT_EQ (sref.rows (), static_cast<Eigen::Index> (yx.size () / 2));
+      MatrixRM s (sref.rows (), sref.cols ());
+      if (p.pamr)
+      {
+        const std::vector<float> full = dw.map (dw.cells);
+        for (Eigen::Index i = 0; i < s.rows (); ++i)
+          std::copy_n (full.data () + (yx[2 * i] * orig.width + yx[2 * i + 1]) * s.cols (), s.cols (), s.row (i).data ());
+      }
+      else
+      {
+        for (Eigen::Index i = 0; i < s.rows (); ++i)
+          dw.pixel (dw.cells, static_cast<int> (yx[2 * i]), static_cast<int> (yx[2 * i + 1]), s.row (i).data ());
+        // the exact per-pixel combination equals the materialised map
+        const std::vector<float> full = dw.map (dw.cells);
+        float e2 = 0.f;
+        for (Eigen::Index i = 0; i < s.rows (); ++i)
+          for (Eigen::Index c = 0; c < s.cols (); ++c)
+            e2 = std::max (e2, std::fabs (s (i, c) - full[(yx[2 * i] * orig.width + yx[2 * i + 1]) * s.cols () + c]));
+        EXPECT_LE (e2, 1e-6f);
+      }
+      const float es = maxAbs (s, sref);
+      EXPECT_LE (es, kTol);
+      std::printf ("%s/%s: samples max abs diff %.3g\n", v.folder, key, es);
+    }
+}
+
+TEST (ClipDense, BilinearResizeMatchesTheUpscaledPngs)
+{
+  // The port's own resize against the fixture's Pillow BILINEAR up-scaling (the same
+  // half-pixel interpolation as cv2's INTER_LINEAR, different rounding): at most 1 level off.
+  for (const auto& [orig, res] : {std::pair<std::string, std::string>{"images/A_160x120.png", "resized/A_s336_448x336.png"},
+                                  {"images/B_100x151.png", "resized/B_s448_448x676.png"}})
+  {
+    const ImageRGB8 a = readImageRGB8 (dx (orig)), b = readImageRGB8 (dx (res));
+    const ImageRGB8 r = resizeBilinear (a, b.width, b.height);
+    int worst = 0;
+    for (std::size_t i = 0; i < r.data.size (); ++i)
+      worst = std::max (worst, std::abs (int (r.data[i]) - int (b.data[i])));
+    EXPECT_LE (worst, 1) << orig;
+  }
+}
+
+TEST (ClipDense, BadParametersAreRefusedNamingTheOption)
+{
+  DenseClipParams p = DenseClipParams::defaults (DenseMethod::Naclip);
+  p.stride = 0;
+  try
+  {
+    p.validate ("--");
+    FAIL ();
+  }
+  catch (const InputError& e)
+  {
+    EXPECT_NE (std::string (e.what ()).find ("--stride"), std::string::npos) << e.what ();
+  }
+  p = DenseClipParams::defaults (DenseMethod::Naclip);
+  const ImageRGB8 small (200, 150);
+  EXPECT_THROW (runDenseClip (tinyModel (), small, 200, 150, p), InputError); // window 224 > 150
+  EXPECT_THROW (parseDenseMethod ("clip", "--dense"), InputError);
+  EXPECT_EQ (parseDenseMethod ("sclip", "--dense"), DenseMethod::Sclip);
+}
