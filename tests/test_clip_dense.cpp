@@ -15,7 +15,9 @@
 #include <algorithm>
 #include <cstdio>
 #include <cmath>
+#include <functional>
 #include <random>
+#include <set>
 
 using namespace pcl::spnerf;
 using namespace pcl::spnerf::clip;
@@ -330,4 +332,225 @@ TEST (ClipDense, BadParametersAreRefusedNamingTheOption)
   EXPECT_THROW (runDenseClip (tinyModel (), small, 200, 150, p), InputError); // window 224 > 150
   EXPECT_THROW (parseDenseMethod ("clip", "--dense"), InputError);
   EXPECT_EQ (parseDenseMethod ("sclip", "--dense"), DenseMethod::Sclip);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The dense extractors: pooled scales against brute-force pooling, exact lazy maps, cache keys
+// ---------------------------------------------------------------------------------------------
+#include <pcl/spnerf/clip/feature_extractor.h>
+#include <pcl/spnerf/common/binary_io.h>
+
+namespace
+{
+std::shared_ptr<const ClipModel>
+tinyShared ()
+{
+  return std::shared_ptr<const ClipModel> (&tinyModel (), [] (const ClipModel*) {});
+}
+
+/// Brute force: the average of the H x W x D map over each crop's in-image pixels, normalised.
+std::vector<float>
+naivePool (const std::vector<float>& hwc, int H, int W, int D, const CropLevel& l)
+{
+  std::vector<float> out (static_cast<std::size_t> (l.nx) * l.ny * D, 0.f);
+  for (int gy = 0; gy < l.ny; ++gy)
+    for (int gx = 0; gx < l.nx; ++gx)
+    {
+      std::vector<double> acc (D, 0.0);
+      int n = 0;
+      for (int y = gy * l.stride - l.padding; y < gy * l.stride - l.padding + l.kernel; ++y)
+        for (int x = gx * l.stride - l.padding; x < gx * l.stride - l.padding + l.kernel; ++x)
+        {
+          if (y < 0 || x < 0 || y >= H || x >= W)
+            continue;
+          ++n;
+          for (int k = 0; k < D; ++k)
+            acc[k] += hwc[(static_cast<std::size_t> (y) * W + x) * D + k];
+        }
+      double nrm = 0.0;
+      for (int k = 0; k < D; ++k)
+        nrm += (acc[k] / n) * (acc[k] / n);
+      nrm = std::sqrt (nrm);
+      for (int k = 0; k < D; ++k)
+        out[(static_cast<std::size_t> (gy) * l.nx + gx) * D + k] = static_cast<float> (acc[k] / n / nrm);
+    }
+  return out;
+}
+
+float
+maxAbsVec (const std::vector<float>& a, const std::vector<float>& b)
+{
+  EXPECT_EQ (a.size (), b.size ());
+  float e = 0.f;
+  for (std::size_t i = 0; i < std::min (a.size (), b.size ()); ++i)
+    e = std::max (e, std::fabs (a[i] - b[i]));
+  return a.size () == b.size () ? e : 1e30f;
+}
+
+ImageRGB8
+imageA ()
+{
+  return readImageRGB8 (dx ("images/A_160x120.png"));
+}
+} // namespace
+
+TEST (ClipDenseExtractor, PooledScalesEqualBruteForcePooling)
+{
+  for (DenseMethod m : {DenseMethod::Naclip, DenseMethod::ClearClip})
+  {
+    SCOPED_TRACE (denseMethodName (m));
+    DenseClipExtractorParams p = DenseClipExtractorParams::defaults (m);
+    const DenseClipFeatureExtractor ex (tinyShared (), "tiny", p);
+    const ImageRGB8 img = imageA ();
+    const DenseWindows v = ex.view (img);
+    const std::vector<float> full = v.map (v.cells);
+    const auto f = std::dynamic_pointer_cast<const GridImageFeatures> (ex.extractFeatures (img));
+    ASSERT_TRUE (f);
+    const auto levels = cropLevels (img.width, img.height, 7, 0.05f, 0.5f, 0.5f);
+    ASSERT_EQ (f->grids ().size (), levels.size ());
+    ASSERT_EQ (f->scales (), lerfScales ());
+    for (std::size_t s = 0; s < levels.size (); ++s)
+    {
+      const std::vector<float> ref = naivePool (full, img.height, img.width, 32, levels[s]);
+      EXPECT_LE (maxAbsVec (f->grids ()[s].data, ref), 2e-5f) << "scale " << s;
+      // the pooling over a materialised map (the PAMR path) agrees too
+      std::vector<float> sums (ref.size (), 0.f);
+      poolMapSums (full.data (), img.height, img.width, 32, levels[s], sums.data (), 32);
+      for (std::size_t c = 0; c < sums.size () / 32; ++c)
+      {
+        float n = 0.f;
+        for (int k = 0; k < 32; ++k)
+          n += sums[c * 32 + k] * sums[c * 32 + k];
+        for (int k = 0; k < 32; ++k)
+          sums[c * 32 + k] /= std::sqrt (n);
+      }
+      EXPECT_LE (maxAbsVec (sums, ref), 2e-5f) << "scale " << s;
+      // cell centres are the crop centres
+      EXPECT_FLOAT_EQ (f->grids ()[s].origin_x, (levels[s].kernel - 1) / 2.f - levels[s].padding);
+    }
+  }
+}
+
+TEST (ClipDenseExtractor, PamrPooledScalesEqualBruteForce)
+{
+  DenseClipExtractorParams p = DenseClipExtractorParams::defaults (DenseMethod::Naclip);
+  p.dense.pamr = true;
+  p.pamr_chunk = 7; // several chunks, one partial
+  const DenseClipFeatureExtractor ex (tinyShared (), "tiny", p);
+  const ImageRGB8 img = imageA ();
+  const DenseWindows v = ex.view (img);
+  const std::vector<float> full = v.map (v.cells); // with PAMR
+  const auto f = ex.extractImage (img);
+  const auto levels = cropLevels (img.width, img.height, 7, 0.05f, 0.5f, 0.5f);
+  for (std::size_t s = 0; s < levels.size (); ++s)
+    EXPECT_LE (maxAbsVec (f->grids ()[s].data, naivePool (full, img.height, img.width, 32, levels[s])), 2e-5f);
+  // single scale with PAMR: the refined map itself every pamr_stride pixels
+  p.scales = 0;
+  p.pamr_stride = 3;
+  const auto g = DenseClipFeatureExtractor (tinyShared (), "tiny", p).extractImage (img);
+  ASSERT_EQ (g->grids ().size (), 1u);
+  const auto& gr = g->grids ()[0];
+  EXPECT_EQ (gr.width, (img.width - 1) / 3 + 1);
+  float e = 0.f;
+  for (int y = 0; y < gr.height; ++y)
+    for (int x = 0; x < gr.width; ++x)
+    {
+      const float* ref = full.data () + (static_cast<std::size_t> (3 * y) * img.width + 3 * x) * 32;
+      float n = 0.f;
+      for (int k = 0; k < 32; ++k)
+        n += ref[k] * ref[k];
+      for (int k = 0; k < 32; ++k)
+        e = std::max (e, std::fabs (gr.cell (x, y, 32)[k] - ref[k] / std::sqrt (n)));
+    }
+  EXPECT_LE (e, 2e-5f);
+}
+
+TEST (ClipDenseExtractor, ExactMapLookupsAndSerialization)
+{
+  DenseClipExtractorParams p = DenseClipExtractorParams::defaults (DenseMethod::Sclip);
+  p.scales = 0;
+  const DenseClipFeatureExtractor ex (tinyShared (), "tiny", p);
+  const ImageRGB8 img = imageA ();
+  const DenseWindows v = ex.view (img);
+  const std::vector<float> full = v.map (v.cells);
+  const auto f = ex.extractFeatures (img);
+  ASSERT_TRUE (std::dynamic_pointer_cast<const DenseMapFeatures> (f));
+  EXPECT_EQ (f->scales ().size (), 1u);
+  EXPECT_THROW (ex.extractImage (img), std::logic_error);
+  auto ref = [&] (int x, int y, int k) { return full[(static_cast<std::size_t> (y) * img.width + x) * 32 + k]; };
+  std::vector<float> got (32), want (32);
+  float e = 0.f;
+  for (const auto& [u, vv] : {std::pair<float, float>{0.f, 0.f}, {159.f, 119.f}, {37.f, 81.f}, {37.5f, 81.25f}, {-3.f, 200.f}})
+  {
+    f->lookup (u, vv, 0.f, got.data ());
+    const float uc = std::clamp (u, 0.f, 159.f), vc = std::clamp (vv, 0.f, 119.f);
+    const int x0 = int (uc), y0 = int (vc), x1 = std::min (x0 + 1, 159), y1 = std::min (y0 + 1, 119);
+    const float ax = uc - x0, ay = vc - y0;
+    float n = 0.f;
+    for (int k = 0; k < 32; ++k)
+    {
+      want[k] = (1 - ay) * ((1 - ax) * ref (x0, y0, k) + ax * ref (x1, y0, k)) + ay * ((1 - ax) * ref (x0, y1, k) + ax * ref (x1, y1, k));
+      n += want[k] * want[k];
+    }
+    for (int k = 0; k < 32; ++k)
+      e = std::max (e, std::fabs (got[k] - want[k] / std::sqrt (n)));
+  }
+  EXPECT_LE (e, 1e-5f);
+  BinaryWriter w;
+  ASSERT_TRUE (f->serialize (w));
+  BinaryReader r (w.bytes (), "mem");
+  const auto back = ex.deserialize (r);
+  std::vector<float> a (32), b (32);
+  f->lookup (91.3f, 17.8f, 0.f, a.data ());
+  back->lookup (91.3f, 17.8f, 0.f, b.data ());
+  EXPECT_EQ (a, b);
+  // truncated data is refused
+  BinaryReader bad (w.bytes ().substr (0, w.bytes ().size () / 2), "mem");
+  EXPECT_THROW (ex.deserialize (bad), InputError);
+}
+
+TEST (ClipDenseExtractor, IdentityChangesWithEveryParameter)
+{
+  const DenseClipExtractorParams base = DenseClipExtractorParams::defaults (DenseMethod::Naclip);
+  const std::string id0 = DenseClipFeatureExtractor (tinyShared (), "tiny", base).identity ();
+  std::vector<std::function<void (DenseClipExtractorParams&)>> changes = {
+      [] (auto& p) { p.dense.method = DenseMethod::Sclip; },
+      [] (auto& p) { p.dense.short_side = 448; },
+      [] (auto& p) { p.dense.long_side = 1024; },
+      [] (auto& p) { p.dense.window = 0; },
+      [] (auto& p) { p.dense.stride = 100; },
+      [] (auto& p) { p.dense.pamr = true; },
+      [] (auto& p) { p.dense.gaussian_std = 3.f; },
+      [] (auto& p) { p.scales = 3; },
+      [] (auto& p) { p.scales = 0; },
+      [] (auto& p) { p.min_ratio = 0.1f; },
+      [] (auto& p) { p.max_ratio = 0.4f; },
+      [] (auto& p) { p.stride_ratio = 0.25f; }};
+  std::set<std::string> ids {id0};
+  for (const auto& c : changes)
+  {
+    DenseClipExtractorParams p = base;
+    c (p);
+    ids.insert (DenseClipFeatureExtractor (tinyShared (), "tiny", p).identity ());
+  }
+  EXPECT_EQ (ids.size (), changes.size () + 1);
+  // PAMR parameters and the single-scale PAMR stride
+  DenseClipExtractorParams q = base;
+  q.dense.pamr = true;
+  const std::string a = DenseClipFeatureExtractor (tinyShared (), "tiny", q).identity ();
+  q.dense.pamr_steps = 5;
+  const std::string b = DenseClipFeatureExtractor (tinyShared (), "tiny", q).identity ();
+  q.dense.pamr_dilations = {8};
+  const std::string c = DenseClipFeatureExtractor (tinyShared (), "tiny", q).identity ();
+  q.scales = 0;
+  const std::string d = DenseClipFeatureExtractor (tinyShared (), "tiny", q).identity ();
+  q.pamr_stride = 2;
+  const std::string e = DenseClipFeatureExtractor (tinyShared (), "tiny", q).identity ();
+  EXPECT_EQ ((std::set<std::string>{a, b, c, d, e}).size (), 5u);
+  EXPECT_NE (id0, DenseClipFeatureExtractor (tinyShared (), "other weights", base).identity ());
+  EXPECT_EQ (DenseClipFeatureExtractor (tinyShared (), "tiny", base).name (), "naclip");
+  EXPECT_EQ (DenseClipFeatureExtractor (tinyShared (), "tiny", base).forwards (640, 480), 6);
+  DenseClipExtractorParams bad = base;
+  bad.dense.stride = 0;
+  EXPECT_THROW (DenseClipFeatureExtractor (tinyShared (), "tiny", bad), InputError);
 }

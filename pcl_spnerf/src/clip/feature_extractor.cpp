@@ -180,26 +180,18 @@ DenseFeatureExtractor::extractImage (const ImageRGB8& image) const
 // ---------------------------------------------------------------------------------------------
 // Pyramid (LERF)
 // ---------------------------------------------------------------------------------------------
-namespace
+std::vector<CropLevel>
+cropLevels (int width, int height, int scales, float min_ratio, float max_ratio, float stride_ratio)
 {
-struct Level
-{
-  float ratio = 0.f;
-  int kernel = 0, stride = 0, padding = 0, nx = 0, ny = 0;
-};
-
-std::vector<Level>
-pyramidLevels (int width, int height, const PyramidExtractorParams& p)
-{
-  std::vector<Level> out;
-  for (float r : lerfScales (p.scales, p.min_ratio, p.max_ratio))
+  std::vector<CropLevel> out;
+  for (float r : lerfScales (scales, min_ratio, max_ratio))
   {
-    Level l;
+    CropLevel l;
     l.ratio = r;
     // LERF: stride ratio interpolated from 1 at 0.05 to stride_ratio at 0.15 and above.
     const float sr = l.ratio <= 0.05f ? 1.f
-                     : l.ratio >= 0.15f ? p.stride_ratio
-                                        : 1.f + (p.stride_ratio - 1.f) * (l.ratio - 0.05f) / 0.1f;
+                     : l.ratio >= 0.15f ? stride_ratio
+                                        : 1.f + (stride_ratio - 1.f) * (l.ratio - 0.05f) / 0.1f;
     l.kernel = std::max (1, static_cast<int> (height * l.ratio));
     l.stride = std::max (1, static_cast<int> (l.kernel * sr));
     l.padding = l.kernel / 2;
@@ -208,6 +200,14 @@ pyramidLevels (int width, int height, const PyramidExtractorParams& p)
     out.push_back (l);
   }
   return out;
+}
+
+namespace
+{
+std::vector<CropLevel>
+pyramidLevels (int width, int height, const PyramidExtractorParams& p)
+{
+  return cropLevels (width, height, p.scales, p.min_ratio, p.max_ratio, p.stride_ratio);
 }
 } // namespace
 
@@ -261,7 +261,7 @@ PyramidFeatureExtractor::extractImage (const ImageRGB8& image) const
   const std::size_t per = static_cast<std::size_t> (3) * S * S;
   std::vector<float> ratios;
   std::vector<GridImageFeatures::Grid> grids;
-  for (const Level& l : pyramidLevels (image.width, image.height, params_))
+  for (const CropLevel& l : pyramidLevels (image.width, image.height, params_))
   {
     GridImageFeatures::Grid g;
     g.width = l.nx;
