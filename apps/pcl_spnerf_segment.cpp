@@ -98,9 +98,13 @@ main (int argc, char** argv)
     cli.add_option ("--gt", o.gt_path, "per-point ground-truth labels, one id per line, for evaluation");
     cli.add_option ("--clip-weights", o.clip_weights, "OpenCLIP weights, open_clip_model.safetensors (doc/clip.md)");
     cli.add_option ("--clip-config", o.clip_config, "OpenCLIP model config JSON (default: beside the weights)");
-    cli.add_option ("--features", o.features, "pyramid | dense | simulated (simulated = NOT CLIP; the demo's default)")
+    cli.add_option ("--features", o.features,
+                    "pyramid | maskclip | clearclip | sclip | naclip | simulated: image features (naclip, the default "
+                    "with --clip-weights, is the best published training-free dense CLIP that fits the CPU budget; "
+                    "pyramid = LERF's crops, ~1148 forwards per 640x480 view; dense = alias of maskclip; "
+                    "simulated = NOT CLIP, the demo's default; doc/clip.md)")
         ->capture_default_str ()
-        ->check (CLI::IsMember ({"pyramid", "dense", "simulated"}));
+        ->check (CLI::IsMember ({"pyramid", "maskclip", "clearclip", "sclip", "naclip", "dense", "simulated"}));
     cli.add_option ("--feature-cache", o.feature_cache, "CLIP feature cache folder (default OUT_DIR/cache/features)");
     cli.add_option ("--method", method, "spnerf | pointwise | render-project | fusion2d")
         ->capture_default_str ()
@@ -157,8 +161,8 @@ main (int argc, char** argv)
       o.out_dir = demo_out;
       o.scene_dir = (fs::path (demo_out) / "scene").string ();
       o.format = io::DatasetFormat::Synthetic;
-      if (cli.count ("--features") == 0)
-        o.features = "simulated";
+      if (cli.count ("--features") == 0 && o.clip_weights.empty ())
+        o.features = "simulated"; // with --clip-weights: the default dense CLIP method
       o.demo = true;
       o.config = mergeJson (demoConfig (), user);
       if (scene_only) {

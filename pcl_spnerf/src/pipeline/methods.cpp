@@ -29,13 +29,27 @@ makeClipExtractor (const std::string& name, std::shared_ptr<const clip::ClipMode
     p.batch = params.value ("batch", p.batch);
     return std::make_shared<clip::PyramidFeatureExtractor> (std::move (model), model_id, p);
   }
-  if (name == "dense") {
-    clip::DenseExtractorParams p;
-    p.short_side = params.value ("short_side", p.short_side);
-    p.tile_overlap = params.value ("tile_overlap", p.tile_overlap);
-    return std::make_shared<clip::DenseFeatureExtractor> (std::move (model), model_id, p);
+  if (name == "maskclip" || name == "clearclip" || name == "sclip" || name == "naclip") {
+    // The training-free dense family: each original's procedure, PAMR off unless asked for
+    // (doc/clip.md), LERF's crop scales pooled from the dense map.
+    clip::DenseClipExtractorParams p = clip::DenseClipExtractorParams::defaults (clip::parseDenseMethod (name, "--features"));
+    p.dense.short_side = params.value ("short_side", p.dense.short_side);
+    p.dense.long_side = params.value ("long_side", p.dense.long_side);
+    p.dense.window = params.value ("window", p.dense.window);
+    p.dense.stride = params.value ("stride", p.dense.stride);
+    p.dense.pamr = params.value ("pamr", p.dense.pamr);
+    p.dense.pamr_steps = params.value ("pamr_steps", p.dense.pamr_steps);
+    p.dense.pamr_dilations = params.value ("pamr_dilations", p.dense.pamr_dilations);
+    p.dense.gaussian_std = params.value ("gaussian_std", p.dense.gaussian_std);
+    p.scales = params.value ("scales", p.scales);
+    p.min_ratio = params.value ("min_ratio", p.min_ratio);
+    p.max_ratio = params.value ("max_ratio", p.max_ratio);
+    p.stride_ratio = params.value ("stride_ratio", p.stride_ratio);
+    p.pamr_stride = params.value ("pamr_stride", p.pamr_stride);
+    p.pamr_chunk = params.value ("pamr_chunk", p.pamr_chunk);
+    return std::make_shared<clip::DenseClipFeatureExtractor> (std::move (model), model_id, p);
   }
-  throw InputError ("--features", "unknown CLIP extractor \"" + name + "\"");
+  throw InputError ("--features", "unknown CLIP extractor \"" + name + "\" (pyramid, maskclip, clearclip, sclip, naclip)");
 }
 
 BaselineOutput

@@ -27,7 +27,7 @@ class ClipModel;
 }
 namespace pipeline
 {
-/** The CLIP extractor of a name ("pyramid" or "dense"), parameters from config "clip". */
+/** The CLIP extractor of a name ("pyramid", "maskclip", "clearclip", "sclip", "naclip"), parameters from config "clip". */
 FeatureExtractor::ConstPtr
 makeClipExtractor (const std::string& name, std::shared_ptr<const clip::ClipModel> model, const std::string& model_id,
                    const nlohmann::json& params);

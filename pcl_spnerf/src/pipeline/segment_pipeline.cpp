@@ -3,6 +3,7 @@
 #include <pcl/point_types.h>
 #include <pcl/spnerf/affinity_merger.h>
 #include <pcl/spnerf/clip/clip_model.h>
+#include <pcl/spnerf/clip/feature_extractor.h>
 #include <pcl/spnerf/clip/tokenizer.h>
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/binary_io.h>
@@ -28,6 +29,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iomanip>
 #include <map>
 #include <ostream>
 #include <sstream>
@@ -290,8 +292,33 @@ struct Features
   bool simulated = false;
 };
 
+/** Prints the estimated feature time of the scene from one measured 224 x 224 forward. */
+void
+printFeatureEstimate (const std::string& name, const clip::ClipModel& model, const FeatureExtractor& ex,
+                      const Inputs& in, std::ostream& log)
+{
+  const auto* ce = dynamic_cast<const clip::ClipFeatureExtractor*> (&ex);
+  if (!ce || in.scene.images.size () == 0)
+    return;
+  const int S = model.config ().vision.image_size;
+  const std::vector<float> img (std::size_t (3) * S * S, 0.1f);
+  const auto t0 = Clock::now ();
+  model.encodeImage (img.data (), 1);
+  const double fwd = since (t0);
+  const PinholeCamera& cam = in.scene.images.frame (0).camera;
+  const int n = ce->forwards (cam.width, cam.height);
+  const double total = fwd * n * double (in.scene.images.size ());
+  const auto* dense = dynamic_cast<const clip::DenseClipFeatureExtractor*> (&ex);
+  log << "[features] " << name << ": " << n << " ViT forwards per " << cam.width << "x" << cam.height
+      << " view; one " << S << "x" << S << " forward measured " << std::fixed << std::setprecision (3) << fwd
+      << std::defaultfloat << " s -> about "
+      << ProgressBar::formatDuration (total) << " for " << in.scene.images.size ()
+      << " views (cached frames cost nothing)"
+      << (dense && dense->params ().dense.pamr ? "; plus PAMR, not in the estimate (doc/clip.md)" : "") << "\n";
+}
+
 Features
-makeFeatures (const SegmentOptions& o, const Inputs& in)
+makeFeatures (const SegmentOptions& o, const Inputs& in, std::ostream& log)
 {
   Features f;
   if (o.features == "simulated") {
@@ -320,7 +347,13 @@ makeFeatures (const SegmentOptions& o, const Inputs& in)
     f.simulated = true;
     return f;
   }
-  if (o.features == "pyramid" || o.features == "dense") {
+  std::string name = o.features;
+  if (name == "dense") {
+    name = "maskclip";
+    log << "[features] --features dense is an alias of maskclip (MaskCLIP's value path with ClearCLIP's sliding "
+           "windows; doc/clip.md)\n";
+  }
+  if (name == "pyramid" || name == "maskclip" || name == "clearclip" || name == "sclip" || name == "naclip") {
     require (!o.clip_weights.empty (), "--clip-weights",
              "--features " + o.features + " needs the OpenCLIP weights (open_clip_model.safetensors, see doc/clip.md); "
              "--features simulated runs without them (simulation, not CLIP)");
@@ -331,17 +364,19 @@ makeFeatures (const SegmentOptions& o, const Inputs& in)
     f.text.classes = encodeTexts (*model, tok, in.class_names);
     f.text.negative_names = canonicalNegatives ();
     f.text.negatives = encodeTexts (*model, tok, canonicalNegatives ());
-    const auto inner = makeClipExtractor (o.features, model,
+    const auto inner = makeClipExtractor (name, model,
                                           fs::path (o.clip_weights).filename ().string () + ":" +
                                               std::to_string (fileSize (o.clip_weights)),
                                           o.config.value ("clip", json::object ()));
     const std::string cache =
         !o.feature_cache.empty () ? o.feature_cache : (fs::path (o.out_dir) / "cache" / "features").string ();
     fs::create_directories (cache);
+    printFeatureEstimate (name, *model, *inner, in, log);
     f.extractor = std::make_shared<CachedFeatureExtractor> (inner, cache);
     return f;
   }
-  throw InputError ("--features", "unknown feature extractor \"" + o.features + "\" (pyramid, dense, simulated)");
+  throw InputError ("--features", "unknown feature extractor \"" + o.features +
+                                      "\" (pyramid, maskclip, clearclip, sclip, naclip, simulated; dense = maskclip)");
 }
 
 /** The demo / default training schedule with the user's "train" overrides on top. */
@@ -639,7 +674,7 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   report["superpoints"] = clusters.size ();
 
   t0 = Clock::now ();
-  const Features feats = makeFeatures (o, in);
+  const Features feats = makeFeatures (o, in, log);
   feats.text.save ((fs::path (o.out_dir) / OutputLayout::kText).string ());
   report["stages"]["text"] = {{"seconds", since (t0)}};
   report["feature_identity"] = feats.extractor->identity ();

@@ -57,7 +57,7 @@ struct SegmentOptions
   std::string cloud_path;                 ///< point cloud or mesh (default: the scene's cloud, else its mesh)
   std::string gt_path;                    ///< per-point labels for evaluation (default: the cloud's `label`, else the scene's label file)
   std::string clip_weights, clip_config;  ///< open_clip .safetensors and its config (pyramid / dense)
-  std::string features = "pyramid";       ///< pyramid | dense | simulated
+  std::string features = "naclip";        ///< pyramid | maskclip | clearclip | sclip | naclip | simulated (dense = maskclip); default: clip::kDefaultDenseMethod
   std::string feature_cache;              ///< CLIP feature cache folder (default OUT_DIR/cache/features; share it between runs of a scene)
   Method method = Method::SPNeRF;
   Ablation ablation;
