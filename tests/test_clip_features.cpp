@@ -1,6 +1,6 @@
 /*
- * CLIP feature extractors: dense (MaskCLIP value path) tiles, LERF pyramid, lookup, and both
- * through the on-disk cache (CachedFeatureExtractor).
+ * CLIP feature extractors: LERF pyramid, lookup, and the dense family through the on-disk cache
+ * (CachedFeatureExtractor); the dense family against the originals is in test_clip_dense.cpp.
  */
 #include <pcl/spnerf/clip/feature_extractor.h>
 #include <pcl/spnerf/clip/preprocess.h>
@@ -83,99 +83,61 @@ countFiles (const std::string& dir, const std::string& ext)
 }
 } // namespace
 
-TEST (ClipDenseExtractor, SingleTileEqualsPatchFeatures)
-{
-  const DenseFeatureExtractor ex (tiny (), "tiny");
-  const ImageRGB8 img = synthetic (224, 224);
-  EXPECT_EQ (ex.forwards (224, 224), 1);
-  EXPECT_EQ (ex.name (), "dense");
-  EXPECT_EQ (ex.dim (), 32);
-  EXPECT_EQ (ex.scales (), std::vector<float> ({1.f})); // one scale: a tile is the short side
-  const auto fp = ex.extractImage (img);
-  const GridImageFeatures& f = *fp;
-  ASSERT_EQ (f.grids ().size (), 1u);
-  EXPECT_EQ (f.scales (), ex.scales ());
-  const GridImageFeatures::Grid& g = f.grids ()[0];
-  ASSERT_EQ (g.width, 14);
-  ASSERT_EQ (g.height, 14);
-  ASSERT_EQ (f.dim (), 32);
-  EXPECT_FLOAT_EQ (g.stride, 16.f);
-  EXPECT_FLOAT_EQ (g.strideY (), 16.f);
-  EXPECT_FLOAT_EQ (g.origin_x, 7.5f);
-  std::vector<float> x (3 * 224 * 224);
-  toNormalizedCHW (img, x.data ());
-  const MatrixRM ref = normalizeRows (tiny ()->densePatchFeatures (x.data (), 1));
-  float err = 0.f;
-  for (int c = 0; c < 196; ++c)
-    for (int k = 0; k < 32; ++k)
-      err = std::max (err, std::abs (g.data[c * 32 + k] - ref (c, k)));
-  EXPECT_LE (err, 1e-5f);
-  // Lookup at a cell centre returns the cell, whatever the scale index (a single scale).
-  std::vector<float> v (32);
-  for (float si : {0.f, 0.3f, 5.f})
-  {
-    f.lookup (5 * 16 + 7.5f, 3 * 16 + 7.5f, si, v.data ());
-    for (int k = 0; k < 32; ++k)
-      EXPECT_NEAR (v[k], g.cell (5, 3, 32)[k], 1e-6f);
-  }
-}
-
-TEST (ClipDenseExtractor, TilesA640x480Image)
-{
-  const DenseFeatureExtractor ex (tiny (), "tiny");
-  const ImageRGB8 img = synthetic (640, 480);
-  EXPECT_EQ (ex.forwards (640, 480), 2); // resized to 298 x 224: two 224² tiles
-  const auto fp = ex.extractImage (img);
-  const GridImageFeatures::Grid& g = fp->grids ()[0];
-  const int D = fp->dim ();
-  EXPECT_EQ (g.width, 18);
-  EXPECT_EQ (g.height, 14);
-  EXPECT_NEAR (g.stride, 16.f * 640 / 298, 1e-4f); // non-square cells
-  EXPECT_NEAR (g.strideY (), 16.f * 480 / 224, 1e-4f);
-  for (int c = 0; c < g.width * g.height; ++c)
-  {
-    float n = 0.f;
-    for (int k = 0; k < D; ++k)
-      n += g.data[c * D + k] * g.data[c * D + k];
-    EXPECT_NEAR (n, 1.f, 1e-4f);
-  }
-  std::vector<float> v (32);
-  fp->lookup (639.f, 479.f, 0.f, v.data ()); // clamped at the border
-  for (int k = 0; k < 32; ++k)
-    EXPECT_NEAR (v[k], g.cell (17, 13, D)[k], 1e-6f);
-  EXPECT_FLOAT_EQ (DenseFeatureExtractor (tiny (), "tiny", {448, 0, true}).scales ()[0], 0.5f);
-  EXPECT_EQ (DenseFeatureExtractor (tiny (), "tiny", {224, 7, true}).forwards (640, 480), 2);
-  EXPECT_EQ (DenseFeatureExtractor (tiny (), "tiny", {448, 7, true}).forwards (640, 480), 15); // 597 x 448: 5 x 3 tiles
-  EXPECT_THROW (DenseFeatureExtractor (tiny (), "tiny", {100, 0, true}), InputError);
-}
-
-TEST (ClipDenseExtractor, CacheIsKeyedOnModelParametersAndImage)
+TEST (ClipDenseExtractor, ThroughTheCacheKeyedOnModelParametersAndImage)
 {
   const std::string dir = test::makeTempDir ("clip_cache");
   const std::string cache = dir + "/cache";
   const PosedImageSet set = fileSet (dir, synthetic (300, 240));
-  const auto a = std::make_shared<const DenseFeatureExtractor> (tiny (), "tiny");
+  const auto a = std::make_shared<const DenseClipFeatureExtractor> (
+      tiny (), "tiny", DenseClipExtractorParams::defaults (DenseMethod::Sclip));
   const CachedFeatureExtractor ca (a, cache);
-  EXPECT_EQ (ca.name (), "dense");
+  EXPECT_EQ (ca.name (), "sclip");
   EXPECT_EQ (ca.identity (), a->identity ());
+  EXPECT_EQ (a->scales (), lerfScales ());
   // The PosedImageSet path gives the same features as the image itself.
   const auto fresh = a->extractImage (set.loadRGB (0));
+  ASSERT_EQ (fresh->grids ().size (), 7u);
   const auto g1 = ca.extract (set, 0);
   EXPECT_EQ (grid (g1).grids ()[0].data, fresh->grids ()[0].data);
   EXPECT_EQ (countFiles (cache, ".feat"), 1);
   const auto g2 = ca.extract (set, 0);
   EXPECT_EQ (ca.stats ().hits, 1u);
   EXPECT_EQ (ca.stats ().computed, 1u);
-  EXPECT_EQ (grid (g2).grids ()[0].data, fresh->grids ()[0].data); // bit-exact
-  EXPECT_EQ (grid (g2).grids ()[0].width, fresh->grids ()[0].width);
-  EXPECT_EQ (grid (g2).grids ()[0].strideY (), fresh->grids ()[0].strideY ());
+  for (std::size_t s = 0; s < 7; ++s)
+    EXPECT_EQ (grid (g2).grids ()[s].data, fresh->grids ()[s].data); // bit-exact
+  // Unit-length cells.
+  for (const auto& g : fresh->grids ())
+    for (int c = 0; c < g.width * g.height; ++c)
+    {
+      float n = 0.f;
+      for (int k = 0; k < 32; ++k)
+        n += g.data[c * 32 + k] * g.data[c * 32 + k];
+      EXPECT_NEAR (n, 1.f, 1e-4f);
+    }
   // A changed setting or model identity never reuses the entry.
-  const CachedFeatureExtractor cb (std::make_shared<const DenseFeatureExtractor> (tiny (), "tiny", DenseExtractorParams{224, 0, false}), cache);
+  DenseClipExtractorParams other = DenseClipExtractorParams::defaults (DenseMethod::Sclip);
+  other.dense.stride = 56;
+  const CachedFeatureExtractor cb (std::make_shared<const DenseClipFeatureExtractor> (tiny (), "tiny", other), cache);
   const auto g3 = cb.extract (set, 0);
   EXPECT_EQ (cb.stats ().computed, 1u);
   EXPECT_NE (grid (g1).grids ()[0].data, grid (g3).grids ()[0].data);
-  EXPECT_NE (a->identity (), DenseFeatureExtractor (tiny (), "other weights").identity ());
+  EXPECT_NE (a->identity (), DenseClipFeatureExtractor (tiny (), "other weights",
+                                                        DenseClipExtractorParams::defaults (DenseMethod::Sclip))
+                                 .identity ());
   EXPECT_EQ (countFiles (cache, ".feat"), 2);
+  // The exact single-scale map (DenseMapFeatures) goes through the cache too.
+  DenseClipExtractorParams single = DenseClipExtractorParams::defaults (DenseMethod::Naclip);
+  single.scales = 0;
+  const auto se = std::make_shared<const DenseClipFeatureExtractor> (tiny (), "tiny", single);
+  const CachedFeatureExtractor cs (se, cache);
+  const auto m1 = cs.extract (set, 0);
+  const auto m2 = CachedFeatureExtractor (se, cache).extract (set, 0);
+  ASSERT_TRUE (std::dynamic_pointer_cast<const DenseMapFeatures> (m2));
+  std::vector<float> va (32), vb (32);
+  m1->lookup (123.4f, 56.7f, 0.f, va.data ());
+  m2->lookup (123.4f, 56.7f, 0.f, vb.data ());
+  EXPECT_EQ (va, vb);
+  EXPECT_EQ (countFiles (cache, ".feat"), 3);
   // A corrupt entry is recomputed (and overwritten).
   writeTextFileAtomic (ca.cachePath (set, 0), "garbage");
   const CachedFeatureExtractor ca2 (a, cache);

@@ -409,46 +409,12 @@ ClipModel::encodeImage (const float* nchw, int n, VisionTrace* trace) const
 MatrixRM
 ClipModel::densePatchFeatures (const float* nchw, int n) const
 {
-  if (n <= 0)
-    return MatrixRM (0, config_.embed_dim);
   const auto& vc = config_.vision;
-  const int T = vc.tokens (), d = vc.width;
-  if (batch_parallel_)
-  {
-    const std::size_t per = static_cast<std::size_t> (3) * vc.image_size * vc.image_size;
-    MatrixRM out (static_cast<Index> (n) * (T - 1), config_.embed_dim);
-    if (splitBatch (n, [&] (int b0, int b1) {
-          out.middleRows (static_cast<Index> (b0) * (T - 1), static_cast<Index> (b1 - b0) * (T - 1)) =
-              densePatchFeatures (nchw + per * b0, b1 - b0);
-        }))
-      return out;
-  }
-  const auto& w = weights_.vision;
-  const float eps = config_.layer_norm_eps;
-  MatrixRM x0 = embedPatches (nchw, n);
-  MatrixRM x;
-  layerNorm (x0, x, w.ln_pre_w, w.ln_pre_b, eps);
-  x0.resize (0, 0);
-  Workspace ws;
-  for (int l = 0; l + 1 < vc.layers; ++l)
-    residualBlock (x, w.blocks[l], n, T, vc.heads, false, config_.activation, eps, ws);
-  const BlockWeights& last = w.blocks.back ();
-  MatrixRM y;
-  layerNorm (x, y, last.ln1_w, last.ln1_b, eps);
-  const MatrixRM wv = last.in_proj_w.bottomRows (d);
-  const Eigen::VectorXf bv = last.in_proj_b.tail (d);
-  MatrixRM v, o;
-  linear (y, wv, bv, v);
-  linear (v, last.out_proj_w, last.out_proj_b, o);
-  // Patch tokens only (drop the class token of each image).
-  const int P = T - 1;
-  MatrixRM patches (static_cast<Index> (n) * P, d);
+  const Index P = static_cast<Index> (vc.grid ()) * vc.grid ();
+  const MatrixRM tok = denseTokens (nchw, n, vc.image_size, vc.image_size, DenseMethod::MaskClip);
+  MatrixRM out (static_cast<Index> (n) * P, tok.cols ());
   for (int b = 0; b < n; ++b)
-    patches.block (static_cast<Index> (b) * P, 0, P, d) = o.block (static_cast<Index> (b) * T + 1, 0, P, d);
-  MatrixRM ln;
-  layerNorm (patches, ln, w.ln_post_w, w.ln_post_b, eps);
-  MatrixRM out (ln.rows (), config_.embed_dim);
-  gemm (ln, w.proj, out, false);
+    out.middleRows (b * P, P) = tok.middleRows (b * (P + 1) + 1, P);
   return out;
 }
 

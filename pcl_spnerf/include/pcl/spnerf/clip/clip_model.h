@@ -182,9 +182,10 @@ public:
   MatrixRM
   encodeText (const std::int64_t* tokens, int n, TextTrace* trace = nullptr) const;
 
-  /** \brief MaskCLIP-style dense features: the value path of the last block
-    * (ln_1 → v projection → out_proj, no residual, no MLP) of every patch token, then ln_post
-    * and the projection. Returns (n·grid·grid, embed_dim), patches row-major per image. */
+  /** \brief MaskCLIP dense features of native-size images: the patch rows of
+    * denseTokens(..., DenseMethod::MaskClip) (the last block's value path: ln_1 → v projection →
+    * out_proj, no residual, no MLP, then ln_post and the projection). Returns
+    * (n·grid·grid, embed_dim), patches row-major per image, not normalised. */
   MatrixRM
   densePatchFeatures (const float* nchw, int n) const;
 

@@ -1,5 +1,6 @@
 /*
- * pcl_spnerf — CLIP feature extractors (LERF crop pyramid, MaskCLIP-style dense tiles).
+ * pcl_spnerf — CLIP feature extractors: LERF's crop pyramid and the training-free dense CLIP
+ * family (maskclip, clearclip, sclip, naclip; clip/dense_clip.h) with pooled crop scales.
  *
  * Both implement the project's single feature interface, pcl::spnerf::FeatureExtractor
  * (features/feature_extractor.h), and return GridImageFeatures of unit-length features.
@@ -43,40 +44,6 @@ protected:
   ClipFeatureExtractor (std::shared_ptr<const ClipModel> model, std::string model_id, const char* who);
   std::shared_ptr<const ClipModel> model_;
   std::string model_id_;
-};
-
-/** \brief Parameters of the dense extractor. */
-struct DenseExtractorParams
-{
-  int short_side = 224;  ///< the image is resized (bicubic) so that its short side is this
-  int tile_overlap = 0;  ///< minimum overlap of neighbouring 224² tiles along the long side, in patches
-  bool normalize = true; ///< L2-normalise each cell (else cells keep their norm; lookups are normalised anyway)
-};
-
-/** \brief MaskCLIP-style dense features: the image is resized (short side 224), covered by
-  * 224 x 224 tiles along the long side, and each tile gives 14 x 14 patch features in CLIP's
-  * joint space (ClipModel::densePatchFeatures); overlapping cells are averaged. One ViT forward
-  * per tile (2 for a 640 x 480 image).
-  *
-  * It has a single scale: scales() is { image_size / short_side }, the side of one tile as a
-  * fraction of the image's short side (1 by default), and lookups ignore the scale index. */
-class DenseFeatureExtractor : public ClipFeatureExtractor
-{
-public:
-  /** \param[in] model the CLIP model (kept alive by the extractor)
-    * \param[in] model_id identity of the weights for cache keys (e.g. file name + size)
-    * \param[in] params extractor parameters */
-  DenseFeatureExtractor (std::shared_ptr<const ClipModel> model, std::string model_id,
-                         DenseExtractorParams params = {});
-  std::string name () const override { return "dense"; }
-  std::string identity () const override;
-  std::vector<float> scales () const override;
-  std::shared_ptr<const GridImageFeatures> extractImage (const ImageRGB8& image) const override;
-  int forwards (int width, int height) const override;
-  const DenseExtractorParams& params () const { return params_; }
-
-private:
-  DenseExtractorParams params_;
 };
 
 /** \brief Parameters of LERF's crop pyramid. */
