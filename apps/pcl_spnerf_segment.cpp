@@ -105,6 +105,11 @@ main (int argc, char** argv)
                     "simulated = NOT CLIP, the demo's default; doc/clip.md)")
         ->capture_default_str ()
         ->check (CLI::IsMember ({"pyramid", "maskclip", "clearclip", "sclip", "naclip", "dense", "simulated"}));
+    cli.add_option ("--feature-views", o.feature_views,
+                    "extract features of K evenly spaced views only and supervise the language field with them "
+                    "(0 = all; the RGB field still uses every view; doc/clip.md: cost / quality)")
+        ->capture_default_str ()
+        ->check (CLI::Range (0, 1000000));
     cli.add_option ("--feature-cache", o.feature_cache, "CLIP feature cache folder (default OUT_DIR/cache/features)");
     cli.add_option ("--method", method, "spnerf | pointwise | render-project | fusion2d")
         ->capture_default_str ()

@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <mutex>
 #include <map>
 
 using namespace pcl::spnerf;
@@ -182,4 +183,55 @@ TEST (LanguageTrainer, SaveLoadEmbedIdenticalAndCheckpointResume)
   bytes[bytes.size () / 2] ^= 0x5a;
   writeTextFileAtomic (dir + "/bad.bin", bytes);
   EXPECT_THROW (LanguageField::load (dir + "/bad.bin"), InputError);
+}
+
+namespace
+{
+/// Counts the frames it is asked for (the simulated extractor underneath).
+class CountingExtractor : public FeatureExtractor
+{
+public:
+  explicit CountingExtractor (FeatureExtractor::ConstPtr inner) : inner_ (std::move (inner)) {}
+  std::string identity () const override { return inner_->identity (); }
+  int dim () const override { return inner_->dim (); }
+  std::vector<float> scales () const override { return inner_->scales (); }
+  ImageFeatures::ConstPtr
+  extract (const PosedImageSet& images, std::size_t i) const override
+  {
+    std::lock_guard<std::mutex> lock (m_);
+    asked_.push_back (i);
+    return inner_->extract (images, i);
+  }
+  std::vector<std::size_t> asked () const { return asked_; }
+
+private:
+  FeatureExtractor::ConstPtr inner_;
+  mutable std::mutex m_;
+  mutable std::vector<std::size_t> asked_;
+};
+} // namespace
+
+TEST (LanguageTrainer, FeatureViewsExtractOnlyKeyframes)
+{
+  EXPECT_EQ (language::featureViews (10, 4), (std::vector<std::size_t>{0, 3, 6, 9}));
+  EXPECT_EQ (language::featureViews (12, 5), (std::vector<std::size_t>{0, 3, 6, 8, 11}));
+  EXPECT_EQ (language::featureViews (3, 0).size (), 3u);
+  EXPECT_EQ (language::featureViews (3, 7).size (), 3u);
+  EXPECT_EQ (language::featureViews (5, 1), (std::vector<std::size_t>{0}));
+  Fixture& fx = fixture ();
+  auto counting = std::make_shared<CountingExtractor> (fx.extractor);
+  language::LanguageTrainerConfig c = fx.config (false);
+  c.feature_views = 4;
+  c.steps = 40;
+  c.language_start = 5;
+  c.consistency_start = 40;
+  language::LanguageTrainer t (fx.images, fx.cloud, fx.superpoints, counting, c);
+  EXPECT_EQ (counting->asked (), (std::vector<std::size_t>{0, 4, 7, 11}));
+  for (int s = 0; s < 10; ++s)
+    t.step (); // language rays only from the feature views (a null lookup would crash)
+  EXPECT_EQ (counting->asked ().size (), 4u);
+  EXPECT_EQ (language::LanguageTrainerConfig::fromJson (c.toJson ()).feature_views, 4);
+  nlohmann::json bad = c.toJson ();
+  bad["feature_views"] = -1;
+  EXPECT_THROW (language::LanguageTrainerConfig::fromJson (bad), InputError);
 }

@@ -55,7 +55,9 @@ LanguageTrainerConfig::fromJson (const nlohmann::json& j)
   c.consistency_pairs = field::jsonGet (j, "consistency_pairs", c.consistency_pairs, ctx);
   c.consistency_scales = field::jsonGet (j, "consistency_scales", c.consistency_scales, ctx);
   c.density_weight = field::jsonGet (j, "density_weight", c.density_weight, ctx);
+  c.feature_views = field::jsonGet (j, "feature_views", c.feature_views, ctx);
   c.seed = field::jsonGet (j, "seed", c.seed, ctx);
+  require (c.feature_views >= 0, ctx, "feature_views must be >= 0 (0 = every view)");
   require (c.language_start <= c.consistency_start && c.consistency_start <= c.steps, ctx,
            "need language_start <= consistency_start <= steps");
   require (c.language_rays_per_batch >= 1 && c.consistency_pairs >= 1 && c.consistency_scales >= 1 &&
@@ -84,7 +86,22 @@ LanguageTrainerConfig::toJson () const
           {"consistency_pairs", consistency_pairs},
           {"consistency_scales", consistency_scales},
           {"density_weight", density_weight},
+          {"feature_views", feature_views},
           {"seed", seed}};
+}
+
+std::vector<std::size_t>
+featureViews (std::size_t n, int k)
+{
+  std::vector<std::size_t> v;
+  if (k <= 0 || std::size_t (k) >= n) {
+    for (std::size_t i = 0; i < n; ++i)
+      v.push_back (i);
+    return v;
+  }
+  for (int j = 0; j < k; ++j)
+    v.push_back (k == 1 ? 0 : std::size_t (std::llround (double (j) * double (n - 1) / double (k - 1))));
+  return v;
 }
 
 field::UnitCubeTransform
@@ -129,8 +146,10 @@ LanguageTrainer::LanguageTrainer (const PosedImageSet& images, const std::vector
     cloud_unit_.col (Eigen::Index (i)) = tf_.toUnit (cloud[i]);
 
   crop_scales_ = extractor_->scales ();
-  for (std::size_t i = 0; i < images.size (); ++i)
-    features_.push_back (extractor_->extract (images, i));
+  feature_frames_ = featureViews (images.size (), config.feature_views);
+  features_.assign (images.size (), nullptr);
+  for (std::size_t i : feature_frames_)
+    features_[i] = extractor_->extract (images, i);
 
   // World scales for the consistency loss and for queries: crop sizes at the typical
   // camera-to-surface distance (median over cameras of the distance to the cloud centroid).
@@ -196,7 +215,7 @@ LanguageTrainer::step ()
     field::MatX<float> targets (D, R);
     std::vector<float> jitter (R), crop (R), hfy (R);
     for (int r = 0; r < R; ++r) {
-      const std::size_t i = std::size_t (rng_ () % images_.size ());
+      const std::size_t i = feature_frames_[std::size_t (rng_ () % feature_frames_.size ())];
       const PinholeCamera& cam = images_.frame (i).camera;
       const float u = uniform01 (rng_) * float (cam.width) - 0.5f;
       const float v = uniform01 (rng_) * float (cam.height) - 0.5f;

@@ -295,7 +295,7 @@ struct Features
 /** Prints the estimated feature time of the scene from one measured 224 x 224 forward. */
 void
 printFeatureEstimate (const std::string& name, const clip::ClipModel& model, const FeatureExtractor& ex,
-                      const Inputs& in, std::ostream& log)
+                      const Inputs& in, int feature_views, std::ostream& log)
 {
   const auto* ce = dynamic_cast<const clip::ClipFeatureExtractor*> (&ex);
   if (!ce || in.scene.images.size () == 0)
@@ -307,13 +307,15 @@ printFeatureEstimate (const std::string& name, const clip::ClipModel& model, con
   const double fwd = since (t0);
   const PinholeCamera& cam = in.scene.images.frame (0).camera;
   const int n = ce->forwards (cam.width, cam.height);
-  const double total = fwd * n * double (in.scene.images.size ());
+  const std::size_t views = language::featureViews (in.scene.images.size (), feature_views).size ();
+  const double total = fwd * n * double (views);
   const auto* dense = dynamic_cast<const clip::DenseClipFeatureExtractor*> (&ex);
   log << "[features] " << name << ": " << n << " ViT forwards per " << cam.width << "x" << cam.height
       << " view; one " << S << "x" << S << " forward measured " << std::fixed << std::setprecision (3) << fwd
       << std::defaultfloat << " s -> about "
-      << ProgressBar::formatDuration (total) << " for " << in.scene.images.size ()
-      << " views (cached frames cost nothing)"
+      << ProgressBar::formatDuration (total) << " for " << views
+      << (views < in.scene.images.size () ? " feature views of " + std::to_string (in.scene.images.size ()) : std::string (" views"))
+      << " (cached frames cost nothing)"
       << (dense && dense->params ().dense.pamr ? "; plus PAMR, not in the estimate (doc/clip.md)" : "") << "\n";
 }
 
@@ -371,7 +373,9 @@ makeFeatures (const SegmentOptions& o, const Inputs& in, std::ostream& log)
     const std::string cache =
         !o.feature_cache.empty () ? o.feature_cache : (fs::path (o.out_dir) / "cache" / "features").string ();
     fs::create_directories (cache);
-    printFeatureEstimate (name, *model, *inner, in, log);
+    const int fv = o.feature_views > 0 ? o.feature_views
+                                       : o.config.value ("train", json::object ()).value ("feature_views", 0);
+    printFeatureEstimate (name, *model, *inner, in, fv, log);
     f.extractor = std::make_shared<CachedFeatureExtractor> (inner, cache);
     return f;
   }
@@ -393,6 +397,8 @@ trainerConfig (const SegmentOptions& o, int dim)
     c.seed = o.seed;
   if (o.ablation.no_consistency)
     c.use_consistency = false;
+  if (o.feature_views > 0)
+    c.feature_views = o.feature_views;
   return c;
 }
 

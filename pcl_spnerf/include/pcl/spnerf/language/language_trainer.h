@@ -46,6 +46,7 @@ struct LanguageTrainerConfig
   int consistency_pairs = 1024;
   int consistency_scales = 3;               ///< S of eq. 4: crop scales spread over the training range
   float density_weight = 0.01f;             ///< λ of eq. 5 (0 disables it)
+  int feature_views = 0;                    ///< language rays from this many evenly spaced views only (featureViews; 0 = all): the feature cost scales with it, the RGB field still sees every view
   std::uint64_t seed = 0;
 
   static LanguageTrainerConfig fromJson (const nlohmann::json& j);
@@ -102,7 +103,8 @@ private:
   PosedImageSet images_;
   field::UnitCubeTransform tf_;
   FeatureExtractor::ConstPtr extractor_;
-  std::vector<ImageFeatures::ConstPtr> features_;
+  std::vector<ImageFeatures::ConstPtr> features_; ///< null for views without features (feature_views)
+  std::vector<std::size_t> feature_frames_;       ///< the views that have features
   std::unique_ptr<field::RadianceFieldTrainer> rgb_;
   field::LanguageNetwork<float> net_;
   std::unique_ptr<field::Adam<float>> opt_;
@@ -114,6 +116,11 @@ private:
   std::mt19937_64 rng_;
   std::int64_t step_ = 0;
 };
+
+/** \brief The views that supervise the language field: k evenly spaced of n
+  * (round(j·(n-1)/(k-1)), the first and the last included), all n when k <= 0 or k >= n. */
+std::vector<std::size_t>
+featureViews (std::size_t n, int k);
 
 /** \brief The unit-cube transform SPNeRF uses: the cloud's bounds with a 5 % margin, grown to
   * include the camera centres (rays start inside the cube). */

@@ -58,6 +58,7 @@ struct SegmentOptions
   std::string gt_path;                    ///< per-point labels for evaluation (default: the cloud's `label`, else the scene's label file)
   std::string clip_weights, clip_config;  ///< open_clip .safetensors and its config (pyramid / dense)
   std::string features = "naclip";        ///< pyramid | maskclip | clearclip | sclip | naclip | simulated (dense = maskclip); default: clip::kDefaultDenseMethod
+  int feature_views = 0;                  ///< features (and language supervision) from this many evenly spaced views only; 0 = all (train.feature_views)
   std::string feature_cache;              ///< CLIP feature cache folder (default OUT_DIR/cache/features; share it between runs of a scene)
   Method method = Method::SPNeRF;
   Ablation ablation;
