@@ -30,6 +30,9 @@ rc=$?; [ $rc -eq 2 ] && grep -q "dense is an alias of maskclip" "$WORK/log2.txt"
 "${RUN[@]}" --demo "$WORK/p" --features pyramid --max-memory 1 > "$WORK/log3.txt" 2>&1
 grep -q "^\[features\] pyramid: [0-9]* ViT forwards per 320x240" "$WORK/log3.txt" && ok "pyramid available, with its estimate" \
   || bad "pyramid: $(grep -i "features\|error" "$WORK/log3.txt")"
+"${RUN[@]}" --demo "$WORK/k" --features pyramid --feature-views 2 --max-memory 1 > "$WORK/log5.txt" 2>&1
+grep -q "^\[features\] pyramid: .* for 2 feature views of 6 " "$WORK/log5.txt" && ok "--feature-views: the estimate counts K views" \
+  || bad "feature views: $(grep -i "features\|error" "$WORK/log5.txt")"
 echo '{"clip": {"stride": 0}}' > "$WORK/bad.json"
 "$BIN/pcl_spnerf_segment" --demo "$WORK/b" --views 6 --points 3000 --threads 2 --clip-weights "$W" --features sclip \
   --config "$WORK/bad.json" > "$WORK/log4.txt" 2>&1
