@@ -155,7 +155,7 @@ noiseImage (int w, int h)
 }
 
 /// One view through a training-free dense CLIP extractor (the pipeline's: pooled LERF scales),
-/// next to one 224 encode measured just before it. Args: method (0 maskclip, 1 clearclip,
+/// next to one 224 encode (the mean of one just before and one just after it). Args: method (0 maskclip, 1 clearclip,
 /// 2 sclip, 3 naclip), PAMR (0 off = the pipeline's default, 1 on = NACLIP's original), width,
 /// height. Counters: s_view, s_224, fwd_equiv = s_view / s_224 (the budget: <= 8 per
 /// 640x480 view, <= 14 per 1200x680 for the default method), windows.
@@ -174,8 +174,10 @@ BM_DenseClipView (benchmark::State& state)
   int n = 0;
   for (auto _ : state)
   {
-    s224 += oneEncodeSeconds ();
+    // the reference encode before and after the view (the load of a shared machine drifts)
+    s224 += 0.5 * oneEncodeSeconds ();
     sview += secondsOf ([&] { benchmark::DoNotOptimize (ex.extractFeatures (img).get ()); });
+    s224 += 0.5 * oneEncodeSeconds ();
     ++n;
   }
   state.SetLabel (std::string (denseMethodName (p.dense.method)) + (p.dense.pamr ? "+pamr" : "") + " " +
