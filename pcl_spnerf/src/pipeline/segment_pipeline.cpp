@@ -373,8 +373,11 @@ makeFeatures (const SegmentOptions& o, const Inputs& in, std::ostream& log)
     const std::string cache =
         !o.feature_cache.empty () ? o.feature_cache : (fs::path (o.out_dir) / "cache" / "features").string ();
     fs::create_directories (cache);
+    const json train = o.config.value ("train", json::object ());
     const int fv = o.feature_views > 0 ? o.feature_views
-                                       : o.config.value ("train", json::object ()).value ("feature_views", 0);
+                   : train.is_object () && train.contains ("feature_views") && train["feature_views"].is_number_integer ()
+                       ? train["feature_views"].get<int> ()
+                       : 0; // (validated with the training config)
     printFeatureEstimate (name, *model, *inner, in, fv, log);
     f.extractor = std::make_shared<CachedFeatureExtractor> (inner, cache);
     return f;
