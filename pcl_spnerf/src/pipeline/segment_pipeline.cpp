@@ -336,6 +336,7 @@ makeFeatures (const SegmentOptions& o, const Inputs& in, std::ostream& log)
     p.text_modality = sim.value ("text_modality", p.text_modality);
     p.text_noise = sim.value ("text_noise", p.text_noise);
     p.grid_stride = sim.value ("grid_stride", p.grid_stride);
+    p.scales = sim.value ("scales", p.scales); // one scale vs LERF's seven: doc/clip.md
     require (p.dim >= 4 && p.dim <= 4096, "config simulated.dim", "must be in 4..4096");
     require (in.scene.images.hasLabels (), o.scene_dir,
              "--features simulated needs per-pixel label images (the demo scene has them)");
