@@ -1,5 +1,5 @@
 /*
- * pcl_spnerf — CLIP feature extractors (dense MaskCLIP-style tiles, LERF crop pyramid).
+ * pcl_spnerf — CLIP feature extractors (LERF crop pyramid; the dense family is in dense_extractor.cpp).
  */
 #include <pcl/spnerf/clip/feature_extractor.h>
 #include <pcl/spnerf/clip/preprocess.h>
@@ -32,174 +32,21 @@ ClipFeatureExtractor::extract (const PosedImageSet& images, std::size_t i) const
   return extractImage (images.loadRGB (i));
 }
 
-DenseFeatureExtractor::DenseFeatureExtractor (std::shared_ptr<const ClipModel> model,
-                                              std::string model_id, DenseExtractorParams params)
-  : ClipFeatureExtractor (std::move (model), std::move (model_id), "DenseFeatureExtractor"), params_ (params)
-{
-  if (params_.short_side < model_->config ().vision.image_size)
-    throw InputError ("short_side", "must be at least the model's image size");
-  if (params_.tile_overlap < 0 || params_.tile_overlap >= model_->config ().vision.grid ())
-    throw InputError ("tile_overlap", "must be in [0, grid size)");
-}
-
-std::string
-DenseFeatureExtractor::identity () const
-{
-  std::ostringstream os;
-  os << "clip features v1; extractor dense (maskclip value path)"
-     << "; model " << model_id_ << " [" << model_->config ().describe () << "]; short_side "
-     << params_.short_side << "; tile_overlap " << params_.tile_overlap << "; normalize "
-     << params_.normalize;
-  return os.str ();
-}
-
-namespace
-{
-/// Resized size, grid size and tile offsets (in cells) along each axis.
-struct Layout
-{
-  int rw = 0, rh = 0, gw = 0, gh = 0;
-  std::vector<int> ox, oy;
-};
-
-std::vector<int>
-offsets (int cells, int tile, int overlap)
-{
-  if (cells <= tile)
-    return {0};
-  const int stride = tile - overlap;
-  const int n = (cells - tile + stride - 1) / stride + 1;
-  std::vector<int> o (n);
-  for (int i = 0; i < n; ++i)
-    o[i] = static_cast<int> (std::lround (static_cast<double> (i) * (cells - tile) / (n - 1)));
-  return o;
-}
-
-Layout
-layout (int w, int h, int short_side, int patch, int tile_cells, int overlap)
-{
-  Layout L;
-  shortestSideSize (w, h, short_side, L.rw, L.rh);
-  L.gw = std::max (tile_cells, L.rw / patch);
-  L.gh = std::max (tile_cells, L.rh / patch);
-  L.ox = offsets (L.gw, tile_cells, overlap);
-  L.oy = offsets (L.gh, tile_cells, overlap);
-  return L;
-}
-} // namespace
-
-std::vector<float>
-DenseFeatureExtractor::scales () const
-{
-  return {static_cast<float> (model_->config ().vision.image_size) / static_cast<float> (params_.short_side)};
-}
-
-int
-DenseFeatureExtractor::forwards (int width, int height) const
-{
-  const auto& vc = model_->config ().vision;
-  const Layout L = layout (width, height, params_.short_side, vc.patch_size, vc.grid (), params_.tile_overlap);
-  return static_cast<int> (L.ox.size () * L.oy.size ());
-}
-
-std::shared_ptr<const GridImageFeatures>
-DenseFeatureExtractor::extractImage (const ImageRGB8& image) const
-{
-  if (image.width <= 0 || image.height <= 0)
-    throw InputError ("image", "empty image");
-  const auto& vc = model_->config ().vision;
-  const int S = vc.image_size, p = vc.patch_size, g = vc.grid ();
-  const Layout L = layout (image.width, image.height, params_.short_side, p, g, params_.tile_overlap);
-  const ImageRGB8 resized = resizeBicubic (image, std::max (L.rw, S), std::max (L.rh, S));
-  const int ntiles = static_cast<int> (L.ox.size () * L.oy.size ());
-  const std::size_t per = static_cast<std::size_t> (3) * S * S;
-  std::vector<float> batch (per * ntiles);
-  int t = 0;
-  for (int oy : L.oy)
-    for (int ox : L.ox)
-    {
-      ImageRGB8 tile (S, S);
-      for (int y = 0; y < S; ++y)
-        for (int x = 0; x < S; ++x)
-          for (int c = 0; c < 3; ++c)
-            tile.at (x, y, c) = resized.at (std::min (ox * p + x, resized.width - 1),
-                                            std::min (oy * p + y, resized.height - 1), c);
-      toNormalizedCHW (tile, batch.data () + per * t++);
-    }
-  const MatrixRM f = model_->densePatchFeatures (batch.data (), ntiles);
-  const int dim = static_cast<int> (f.cols ());
-  GridImageFeatures::Grid out;
-  out.width = L.gw;
-  out.height = L.gh;
-  out.stride = static_cast<float> (p) * image.width / std::max (L.rw, S);
-  out.stride_y = static_cast<float> (p) * image.height / std::max (L.rh, S);
-  out.origin_x = 0.5f * out.stride - 0.5f;
-  out.origin_y = 0.5f * out.stride_y - 0.5f;
-  out.data.assign (static_cast<std::size_t> (L.gw) * L.gh * dim, 0.f);
-  std::vector<int> count (static_cast<std::size_t> (L.gw) * L.gh, 0);
-  t = 0;
-  for (int oy : L.oy)
-    for (int ox : L.ox)
-    {
-      for (int i = 0; i < g; ++i)
-        for (int j = 0; j < g; ++j)
-        {
-          const int gi = oy + i, gj = ox + j;
-          if (gi >= L.gh || gj >= L.gw)
-            continue;
-          float* dst = out.data.data () + (static_cast<std::size_t> (gi) * L.gw + gj) * dim;
-          const float* src = f.data () + (static_cast<std::size_t> (t) * g * g + i * g + j) * dim;
-          for (int k = 0; k < dim; ++k)
-            dst[k] += src[k];
-          ++count[static_cast<std::size_t> (gi) * L.gw + gj];
-        }
-      ++t;
-    }
-  for (std::size_t c = 0; c < count.size (); ++c)
-  {
-    float* v = out.data.data () + c * dim;
-    const float inv = count[c] ? 1.f / static_cast<float> (count[c]) : 0.f;
-    float nrm = 0.f;
-    for (int k = 0; k < dim; ++k)
-    {
-      v[k] *= inv;
-      nrm += v[k] * v[k];
-    }
-    if (params_.normalize)
-    {
-      const float s = 1.f / std::max (std::sqrt (nrm), 1e-12f);
-      for (int k = 0; k < dim; ++k)
-        v[k] *= s;
-    }
-  }
-  std::vector<GridImageFeatures::Grid> grids;
-  grids.push_back (std::move (out));
-  return std::make_shared<const GridImageFeatures> (dim, scales (), std::move (grids));
-}
-
 // ---------------------------------------------------------------------------------------------
 // Pyramid (LERF)
 // ---------------------------------------------------------------------------------------------
-namespace
+std::vector<CropLevel>
+cropLevels (int width, int height, int scales, float min_ratio, float max_ratio, float stride_ratio)
 {
-struct Level
-{
-  float ratio = 0.f;
-  int kernel = 0, stride = 0, padding = 0, nx = 0, ny = 0;
-};
-
-std::vector<Level>
-pyramidLevels (int width, int height, const PyramidExtractorParams& p)
-{
-  std::vector<Level> out;
-  for (float r : lerfScales (p.scales, p.min_ratio, p.max_ratio))
+  std::vector<CropLevel> out;
+  for (float r : lerfScales (scales, min_ratio, max_ratio))
   {
-    Level l;
+    CropLevel l;
     l.ratio = r;
     // LERF: stride ratio interpolated from 1 at 0.05 to stride_ratio at 0.15 and above.
     const float sr = l.ratio <= 0.05f ? 1.f
-                     : l.ratio >= 0.15f ? p.stride_ratio
-                                        : 1.f + (p.stride_ratio - 1.f) * (l.ratio - 0.05f) / 0.1f;
+                     : l.ratio >= 0.15f ? stride_ratio
+                                        : 1.f + (stride_ratio - 1.f) * (l.ratio - 0.05f) / 0.1f;
     l.kernel = std::max (1, static_cast<int> (height * l.ratio));
     l.stride = std::max (1, static_cast<int> (l.kernel * sr));
     l.padding = l.kernel / 2;
@@ -208,6 +55,14 @@ pyramidLevels (int width, int height, const PyramidExtractorParams& p)
     out.push_back (l);
   }
   return out;
+}
+
+namespace
+{
+std::vector<CropLevel>
+pyramidLevels (int width, int height, const PyramidExtractorParams& p)
+{
+  return cropLevels (width, height, p.scales, p.min_ratio, p.max_ratio, p.stride_ratio);
 }
 } // namespace
 
@@ -261,7 +116,7 @@ PyramidFeatureExtractor::extractImage (const ImageRGB8& image) const
   const std::size_t per = static_cast<std::size_t> (3) * S * S;
   std::vector<float> ratios;
   std::vector<GridImageFeatures::Grid> grids;
-  for (const Level& l : pyramidLevels (image.width, image.height, params_))
+  for (const CropLevel& l : pyramidLevels (image.width, image.height, params_))
   {
     GridImageFeatures::Grid g;
     g.width = l.nx;
