@@ -75,8 +75,11 @@ install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # CLIP's BPE vocabulary (MIT, OpenAI CLIP), found by the tokenizer at its installed path, else
 # in the source tree (or $PCL_SPNERF_CLIP_VOCAB).
 install(FILES data/bpe_simple_vocab_16e6.txt.gz DESTINATION ${CMAKE_INSTALL_DATADIR}/pcl_spnerf)
-target_compile_definitions(pcl_spnerf PRIVATE
-  PCL_SPNERF_CLIP_VOCAB_PATH="${CMAKE_INSTALL_FULL_DATADIR}/pcl_spnerf/bpe_simple_vocab_16e6.txt.gz")
+# The source-tree copy is named by an absolute path (not __FILE__, which a compiler launcher such
+# as ccache with CCACHE_BASEDIR makes relative).
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/clip/tokenizer.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  PCL_SPNERF_CLIP_VOCAB_PATH="${CMAKE_INSTALL_FULL_DATADIR}/pcl_spnerf/bpe_simple_vocab_16e6.txt.gz"
+  PCL_SPNERF_CLIP_VOCAB_SOURCE_PATH="${CMAKE_CURRENT_SOURCE_DIR}/data/bpe_simple_vocab_16e6.txt.gz")
 
 # Sanitizer builds (the asan preset, PCL_SPNERF_BUILD_FUZZERS): stb_image_write's JPEG encoder,
 # compiled into src/io/image.cpp, left-shifts negative ints (undefined before C++20, what every

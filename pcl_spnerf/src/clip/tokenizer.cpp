@@ -771,6 +771,10 @@ ClipTokenizer::defaultVocabPath ()
   if (isRegularFile (PCL_SPNERF_CLIP_VOCAB_PATH))
     return PCL_SPNERF_CLIP_VOCAB_PATH;
 #endif
+#ifdef PCL_SPNERF_CLIP_VOCAB_SOURCE_PATH
+  // The source tree's pcl_spnerf/data folder (an absolute path from the build system).
+  return PCL_SPNERF_CLIP_VOCAB_SOURCE_PATH;
+#else
   // src/clip/tokenizer.cpp -> ../../data/ (the source tree's pcl_spnerf/data folder).
   std::string f = __FILE__;
   for (int k = 0; k < 3; ++k)
@@ -779,6 +783,7 @@ ClipTokenizer::defaultVocabPath ()
     f = s == std::string::npos ? std::string (".") : f.substr (0, s);
   }
   return f + "/data/bpe_simple_vocab_16e6.txt.gz";
+#endif
 }
 
 std::vector<int>
