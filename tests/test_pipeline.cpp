@@ -176,7 +176,7 @@ public:
       "train": {"steps": 120, "language_start": 30, "consistency_start": 70, "consistency_weight": 1.0,
                 "language_rays_per_batch": 256, "consistency_pairs": 256,
                 "trainer": {"rays_per_batch": 256}, "radiance": {"encoding": {"n_levels": 8, "log2_hashmap_size": 14}}},
-      "simulated": {"dim": 16}})");
+      "simulated": {"preset": "v1", "dim": 16}})"); // the features the label counts below were measured with
     for (const auto& kv : extra.items ())
       o.config[kv.key ()] = kv.value ();
     std::ostringstream log;

@@ -150,20 +150,22 @@ t0=$(date +%s)
 [ "$(grep -c 'skipped, already finished' "$WORK/local2.log")" -eq 2 ] && ok "rerun skips the 2 finished scenes ($(( $(date +%s) - t0 )) s)" \
   || bad "rerun: $(cat "$WORK/local2.log")"
 
-# A scene killed during its training is recorded as such; the next run finishes it.
-"$B" exec "$WORK/local.json" --name living_s4 --force --resume > "$WORK/kill.log" 2>&1 &
+# A scene killed during its training is recorded as such; the next run finishes it (a longer
+# schedule with checkpoints, so that the kill lands inside the training).
+python3 -c 'import json, sys; c = json.load(open(sys.argv[1])); c["train"].update({"steps": 600, "language_start": 150, "consistency_start": 350}); json.dump(c, open(sys.argv[2], "w"))' \
+  "$WORK/tiny.json" "$WORK/long.json"
+printf '%s\n' '{"output_root": "runs/kill", "options": {"config": "long.json", "views": 10, "points": 6000, "no_renders": true,' \
+  ' "checkpoint_every": 100}, "scenes": [{"name": "k", "demo": true, "layout": "office", "seed": 6}]}' > "$WORK/kill.json"
+K="$WORK/runs/kill"
+"$B" exec "$WORK/kill.json" --name k --resume > "$WORK/kill.log" 2>&1 &
 epid=$!
-for _ in $(seq 300); do grep -q '^\[train\]' "$L/batch/logs/living_s4.log" 2> /dev/null && break; sleep 0.1; done
-sleep 1
-pkill -KILL -f "pcl_spnerf_segment --demo $L/living_s4" ; wait $epid
-python3 - "$L/batch/status/living_s4.json" <<'PY' && ok "a killed scene is recorded (signal 9)" || bad "killed scene status: $(cat "$L/batch/status/living_s4.json")"
-import json, sys
-s = json.load(open(sys.argv[1]))
-assert s["status"] == "failed" and s["exit_code"] == 137 and "signal 9" in s["error"], s
-PY
-"$B" run "$WORK/local.json" --sequential > "$WORK/local3.log" 2>&1
-grep -q "^living_s4: done" "$WORK/local3.log" && [ "$(grep -c 'skipped, already finished' "$WORK/local3.log")" -eq 1 ] \
-  && ok "the next run finishes the killed scene" || bad "after the kill: $(cat "$WORK/local3.log")"
+for _ in $(seq 600); do grep -q '^\[train\] \[' "$K/batch/logs/k.log" 2> /dev/null && break; sleep 0.1; done
+pkill -KILL -f "pcl_spnerf_segment --demo $K/k " ; wait $epid
+if python3 -c 'import json, sys; s = json.load(open(sys.argv[1])); assert s["status"] == "failed" and s["exit_code"] == 137 and "signal 9" in s["error"], s' \
+  "$K/batch/status/k.json"; then ok "a killed scene is recorded (signal 9)"; else bad "killed scene status: $(cat "$K/batch/status/k.json")"; fi
+"$B" run "$WORK/kill.json" --sequential > "$WORK/kill2.log" 2>&1
+grep -q "^k: done" "$WORK/kill2.log" && [ -s "$K/k/labels.txt" ] && ok "the next run finishes the killed scene" \
+  || bad "after the kill: $(cat "$WORK/kill2.log")"
 
 # --- Slurm engine: a single-node cluster on localhost ------------------------------------------
 if ! command -v slurmctld > /dev/null || ! command -v munged > /dev/null; then

@@ -112,8 +112,8 @@ rc=$?; [ $rc -eq 2 ] && grep -q -- "--ablation" "$WORK/e6.txt" && [ ! -e "$WORK/
 rc=$?; [ $rc -eq 2 ] && grep -q "MiB" "$WORK/e5.txt" && [ ! -e "$WORK/b5/labels.txt" ] && ok "--max-memory refuses with the estimate" \
   || bad "--max-memory (rc=$rc: $(cat "$WORK/e5.txt"))"
 echo '{"simulated": {"preset": "hard", "part_nosie": 0.1}}' > "$WORK/badsim.json"
-"$BIN/pcl_spnerf_segment" --demo "$WORK/b6" --config "$WORK/badsim.json" --views 12 --points 8000 > /dev/null 2> "$WORK/e6.txt"
-rc=$?; [ $rc -eq 2 ] && grep -q "simulated.part_nosie: unknown key" "$WORK/e6.txt" && [ ! -e "$WORK/b6" ] \
+"$BIN/pcl_spnerf_segment" --demo "$WORK/b6s" --config "$WORK/badsim.json" --views 12 --points 8000 > /dev/null 2> "$WORK/e6.txt"
+rc=$?; [ $rc -eq 2 ] && grep -q "simulated.part_nosie: unknown key" "$WORK/e6.txt" && [ ! -e "$WORK/b6s" ] \
   && ok "unknown simulated key → exit 2, nothing written" || bad "unknown simulated key (rc=$rc: $(cat "$WORK/e6.txt"))"
 echo '{"simulated": {"confusion_rate": "high"}}' > "$WORK/badsim2.json"
 "$BIN/pcl_spnerf_segment" --demo "$WORK/b7" --config "$WORK/badsim2.json" --views 12 --points 8000 > /dev/null 2> "$WORK/e7.txt"

@@ -499,6 +499,8 @@ superpointStage (const SegmentOptions& o, Inputs& in, Manifest& m, const std::st
     cut.setKThreshold (sp["k_threshold"].get<float> ());
   if (sp.contains ("min_segment_size"))
     cut.setMinSegmentSize (sp["min_segment_size"].get<int> ());
+  if (sp.contains ("max_segment_size")) // 0 = no cap (the Segmentator); the granularity knob of doc/superpoints.md
+    cut.setMaxSegmentSize (sp["max_segment_size"].get<int> ());
   std::vector<pcl::PointIndices> clusters;
   cut.segment (clusters);
   labels.assign (in.cloud.size (), -1);
