@@ -21,6 +21,10 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/pcl_spnerf/src/features/cached_extractor.cpp)
 endif()
 list(TRANSFORM PCL_SPNERF_FUZZCORE_SOURCES PREPEND ${PROJECT_SOURCE_DIR}/pcl_spnerf/src/)
 add_library(pcl_spnerf_fuzzcore STATIC ${PCL_SPNERF_FUZZCORE_SOURCES})
+# As in pcl_spnerf/CMakeLists.txt: the tokenizer finds the source tree's vocabulary by an
+# absolute path (source properties are per directory, so it is set here again).
+set_property(SOURCE ${PROJECT_SOURCE_DIR}/pcl_spnerf/src/clip/tokenizer.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  PCL_SPNERF_CLIP_VOCAB_SOURCE_PATH="${PROJECT_SOURCE_DIR}/pcl_spnerf/data/bpe_simple_vocab_16e6.txt.gz")
 # As in pcl_spnerf/CMakeLists.txt: stb_image_write (in image.cpp) left-shifts negative ints.
 set_property(SOURCE ${PROJECT_SOURCE_DIR}/pcl_spnerf/src/io/image.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-sanitize=shift-base)
 target_include_directories(pcl_spnerf_fuzzcore PUBLIC $<TARGET_PROPERTY:pcl_spnerf,INCLUDE_DIRECTORIES>)
