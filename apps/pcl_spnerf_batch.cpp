@@ -106,6 +106,15 @@ estimateMemory (const pipeline::BatchManifest& m, const std::string& segment)
   return worst;
 }
 
+/** One line per scene run: what exec prints (GNU parallel collects it) and the sequential run. */
+std::string
+statusLine (const pipeline::SceneStatus& s)
+{
+  return s.name + ": " + (s.skipped ? std::string ("done (skipped, already finished)") : s.status) + " (exit " +
+         std::to_string (s.exit_code) + ", " + std::to_string (std::lround (s.seconds)) + " s, log " + s.log + ")" +
+         (s.error.empty () ? "" : " " + s.error) + "\n";
+}
+
 std::string
 sbatchSubmit (const std::vector<std::string>& argv)
 {
@@ -172,9 +181,7 @@ main (int argc, char** argv)
       require (i < m.scenes.size (), "--index",
                std::to_string (i) + " is past the last scene (" + std::to_string (m.scenes.size ()) + " scenes)");
       const pipeline::SceneStatus s = pipeline::runScene (m, i, segment, resume, force);
-      std::cout << s.name << ": " << (s.skipped ? "done (skipped, already finished)" : s.status) << " (exit " << s.exit_code
-                << ", " << int (std::lround (s.seconds)) << " s, log " << s.log << ")"
-                << (s.error.empty () ? "" : " " + s.error) << "\n";
+      std::cout << statusLine (s) << std::flush;
       return s.exit_code;
     }
     if (*report) {
@@ -247,10 +254,7 @@ main (int argc, char** argv)
     }
     else
       for (std::size_t i = 0; i < m.scenes.size (); ++i) {
-        const pipeline::SceneStatus s = pipeline::runScene (m, i, segment, true, force);
-        std::cout << s.name << ": " << (s.skipped ? "done (skipped, already finished)" : s.status) << " (exit "
-                  << s.exit_code << ")" << (s.error.empty () ? "" : " " + s.error) << "\n"
-                  << std::flush;
+        std::cout << statusLine (pipeline::runScene (m, i, segment, true, force)) << std::flush;
       }
     const json r = pipeline::writeBatchReport (m, pipeline::BatchReportOptions ());
     std::cout << pipeline::formatBatchTable (r) << "report: " << (fs::path (m.output_root) / "report.md").string ()

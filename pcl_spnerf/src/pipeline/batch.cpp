@@ -133,7 +133,7 @@ lastErrorLine (const std::string& log_path)
   std::ifstream in (log_path);
   std::string line, last;
   while (std::getline (in, line))
-    if (line.rfind ("error:", 0) == 0 || line.find ("error:") != std::string::npos)
+    if (line.find ("error:") != std::string::npos)
       last = line;
   return last;
 }

@@ -339,6 +339,14 @@ struct Features
   bool simulated = false;
 };
 
+/** The training's memory estimate, from the size of the first frame's features (the training
+  * stage's check and pcl_spnerf_segment --estimate-memory). */
+double
+trainingMemoryMiB (const Inputs& in, const Features& feats, const language::LanguageTrainerConfig& tc)
+{
+  return estimateMemoryMiB (in, featureBytes (*feats.extractor->extract (in.scene.images, 0)), tc);
+}
+
 /** Prints the estimated feature time of the scene from one measured 224 x 224 forward. */
 void
 printFeatureEstimate (const std::string& name, const clip::ClipModel& model, const FeatureExtractor& ex,
@@ -558,8 +566,7 @@ trainStage (const SegmentOptions& o, const Inputs& in, const Features& feats, co
   }
 
   // Memory check before the feature maps of every frame are loaded.
-  const auto f0 = feats.extractor->extract (in.scene.images, 0);
-  const double estimate = estimateMemoryMiB (in, featureBytes (*f0), tc);
+  const double estimate = trainingMemoryMiB (in, feats, tc);
   const double avail = availableMemoryMiB ();
   const double limit = o.max_memory_mib > 0 ? o.max_memory_mib : avail;
   report["memory_estimate_mib"] = estimate;
@@ -785,8 +792,7 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   SegmentResult result;
   result.class_names = in.class_names;
   if (o.estimate_only) { // pcl_spnerf_segment --estimate-memory: the training's estimate, nothing trained
-    const auto f0 = feats.extractor->extract (in.scene.images, 0);
-    report["memory_estimate_mib"] = estimateMemoryMiB (in, featureBytes (*f0), trainerConfig (o, feats.extractor->dim ()));
+    report["memory_estimate_mib"] = trainingMemoryMiB (in, feats, trainerConfig (o, feats.extractor->dim ()));
     result.report = report;
     return result;
   }
