@@ -474,6 +474,26 @@ superpointParamsKey (const json& sp)
   return sp.dump ();
 }
 
+/** The cap on a superpoint's size: `max_segment_size` when the config sets it (points; 0 = none),
+  * else on a point cloud `max_segment_fraction` (default kDefaultMaxSegmentFraction) of its points;
+  * none on a mesh (the Segmentator's behaviour). doc/superpoints.md, "Granularity", says why. */
+int
+effectiveMaxSegmentSize (const json& sp, std::size_t points, bool mesh)
+{
+  const double fraction = sp.value ("max_segment_fraction", double (kDefaultMaxSegmentFraction));
+  if (!(fraction >= 0.0 && fraction <= 1.0))
+    throw InputError ("superpoints.max_segment_fraction", "must be in [0, 1] (0 = no cap)");
+  if (sp.contains ("max_segment_size")) {
+    const int size = sp["max_segment_size"].get<int> ();
+    if (size < 0)
+      throw InputError ("superpoints.max_segment_size", "must be >= 0 (0 = no cap)");
+    return size;
+  }
+  if (mesh || fraction == 0.0)
+    return 0;
+  return std::max (1, int (std::lround (fraction * double (points))));
+}
+
 /** Runs or reloads the superpoints; per-point superpoint id (−1 for skipped points). */
 std::vector<int>
 superpointStage (const SegmentOptions& o, Inputs& in, Manifest& m, const std::string& out, std::string& key,
@@ -481,15 +501,16 @@ superpointStage (const SegmentOptions& o, Inputs& in, Manifest& m, const std::st
 {
   const auto t0 = Clock::now ();
   const json sp = o.config.value ("superpoints", json::object ());
+  const int max_size = effectiveMaxSegmentSize (sp, in.cloud.size (), in.cloud.hasFaces ());
   key = hashKey (fileIdentity (in.cloud_path) + "|" + superpointParamsKey (sp) + "|mesh=" +
-                 std::to_string (in.cloud.hasFaces ()));
+                 std::to_string (in.cloud.hasFaces ()) + "|max=" + std::to_string (max_size));
   const std::string cache = (fs::path (out) / "cache" / "superpoints.txt").string ();
   std::vector<int> labels;
   if (!o.force && m.upToDate ("superpoints", key, {cache})) {
     labels = eval::readLabelFile (cache);
     if (labels.size () == in.cloud.size ()) {
       log << "[superpoints] up to date (" << m.get ("superpoints").value ("count", 0) << " superpoints)\n";
-      report["stages"]["superpoints"] = {{"seconds", since (t0)}, {"skipped", true}};
+      report["stages"]["superpoints"] = {{"seconds", since (t0)}, {"skipped", true}, {"max_segment_size", max_size}};
       return labels;
     }
   }
@@ -507,8 +528,7 @@ superpointStage (const SegmentOptions& o, Inputs& in, Manifest& m, const std::st
     cut.setKThreshold (sp["k_threshold"].get<float> ());
   if (sp.contains ("min_segment_size"))
     cut.setMinSegmentSize (sp["min_segment_size"].get<int> ());
-  if (sp.contains ("max_segment_size")) // 0 = no cap (the Segmentator); the granularity knob of doc/superpoints.md
-    cut.setMaxSegmentSize (sp["max_segment_size"].get<int> ());
+  cut.setMaxSegmentSize (max_size); // the granularity knob of doc/superpoints.md
   std::vector<pcl::PointIndices> clusters;
   cut.segment (clusters);
   labels.assign (in.cloud.size (), -1);
@@ -520,11 +540,12 @@ superpointStage (const SegmentOptions& o, Inputs& in, Manifest& m, const std::st
     os << l << "\n";
   fs::create_directories (fs::path (cache).parent_path ());
   writeTextFileAtomic (cache, os.str ());
-  m["superpoints"] = {{"key", key}, {"count", clusters.size ()}};
+  m["superpoints"] = {{"key", key}, {"count", clusters.size ()}, {"max_segment_size", max_size}};
   m.save ();
   log << "[superpoints] " << clusters.size () << " superpoints over " << in.cloud.size () << " points ("
-      << (in.cloud.hasFaces () ? "mesh graph" : "k-NN graph") << ") in " << ProgressBar::formatDuration (since (t0)) << "\n";
-  report["stages"]["superpoints"] = {{"seconds", since (t0)}, {"skipped", false}};
+      << (in.cloud.hasFaces () ? "mesh graph" : "k-NN graph")
+      << (max_size > 0 ? ", at most " + std::to_string (max_size) + " points each" : std::string ()) << ") in " << ProgressBar::formatDuration (since (t0)) << "\n";
+  report["stages"]["superpoints"] = {{"seconds", since (t0)}, {"skipped", false}, {"max_segment_size", max_size}};
   return labels;
 }
 

@@ -26,6 +26,11 @@ namespace spnerf
 {
 namespace pipeline
 {
+/** \brief Default `superpoints.max_segment_fraction`: on a point cloud no superpoint may grow past
+  * this fraction of the points (on a mesh there is no cap, the Segmentator's behaviour). Chosen
+  * from the granularity sweep of doc/superpoints.md (SPNeRF's best measured cap: 600 of 20 000). */
+constexpr double kDefaultMaxSegmentFraction = 0.03;
+
 /** \brief The rows of the paper's Tables 1-2 and the extra readouts (doc/baselines.md): which
   * field is trained (trainingRecipe) and how labels come out of it. */
 enum class Method
