@@ -11,7 +11,7 @@ option(PCL_SPNERF_BUILD_BENCHMARKS "Build the Google Benchmark targets"       ON
 option(PCL_SPNERF_BUILD_EXAMPLES   "Build the examples in-tree"               ON)
 option(PCL_SPNERF_WITH_CUDA        "Build the optional CUDA backend"          OFF)
 option(PCL_SPNERF_NATIVE           "Compile the float GEMM kernel for the build machine (-march=native); OFF for a binary that must run on other CPUs" ON)
-option(BUILD_SHARED_LIBS           "Build libpcl_spnerf as a shared library"  ON)
+option(BUILD_SHARED_LIBS           "Build the libpcl_spnerf_<module> libraries as shared libraries" ON)
 option(PCL_SPNERF_BUILD_FUZZERS    "Build the libFuzzer targets of fuzz/ (clang only; instruments everything with ASan+UBSan)" OFF)
 set(PCL_SPNERF_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
     "Folder holding the shared real data and oracle fixtures (data/, fixtures/)")
@@ -25,7 +25,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
-# Installed apps find libpcl_spnerf in ../lib.
+# Installed apps (and the modules, for each other) find the libpcl_spnerf_<module> libraries in ../lib.
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
@@ -54,11 +54,13 @@ if(PCL_SPNERF_BUILD_FUZZERS)
 endif()
 
 # ---------------------------------------------------------------------------
-# Install + package config: find_package(pcl_spnerf) / pcl_spnerf::pcl_spnerf
+# Install + package config: find_package(pcl_spnerf [COMPONENTS superpoints ...]) /
+# pcl_spnerf::<module>, pcl_spnerf::pcl_spnerf
 # ---------------------------------------------------------------------------
 include(CMakePackageConfigHelpers)
-install(EXPORT pcl_spnerfTargets NAMESPACE pcl_spnerf::
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_spnerf)
+# (the per-module export sets pcl_spnerf_<module>Targets and the everything target's
+# pcl_spnerfTargets are installed by pcl_spnerf/CMakeLists.txt)
+string(REPLACE ";" " " PCL_SPNERF_MODULES "${PCL_SPNERF_MODULES}")
 configure_package_config_file(cmake/pcl_spnerfConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/pcl_spnerfConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_spnerf)

@@ -6,7 +6,7 @@ find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(RE2 REQUIRED IMPORTED_TARGET re2)
-# OpenBLAS behind the float GEMM kernel (src/common/sgemm_kernel.cpp); without it the kernel
+# OpenBLAS behind the float GEMM kernel (src/kernels/sgemm_kernel.cpp); without it the kernel
 # falls back to a private Eigen build (PCL_SPNERF_NATIVE decides its instruction set).
 option(PCL_SPNERF_USE_OPENBLAS "Use OpenBLAS (if found) for the float GEMMs" ON)
 if(PCL_SPNERF_USE_OPENBLAS)

@@ -7,7 +7,7 @@
 # model -- are not needed and would triple the build time of this configuration).
 set(PCL_SPNERF_FUZZCORE_SOURCES
   clip/safetensors.cpp clip/tokenizer.cpp clip/clip_config.cpp
-  common/atomic_file.cpp common/binary_io.cpp common/resources.cpp common/sgemm_kernel.cpp
+  common/atomic_file.cpp common/binary_io.cpp common/resources.cpp kernels/sgemm_kernel.cpp
   eval/label_io.cpp eval/metrics.cpp
   io/camera.cpp io/dataset.cpp io/dataset_formats.cpp io/image.cpp io/npy.cpp io/ply.cpp io/posed_image_set.cpp
   field/adam.cpp field/field_common.cpp field/hash_grid.cpp field/language_network.cpp field/losses.cpp
@@ -27,9 +27,10 @@ set_property(SOURCE ${PROJECT_SOURCE_DIR}/pcl_spnerf/src/clip/tokenizer.cpp APPE
   PCL_SPNERF_CLIP_VOCAB_SOURCE_PATH="${PROJECT_SOURCE_DIR}/pcl_spnerf/data/bpe_simple_vocab_16e6.txt.gz")
 # As in pcl_spnerf/CMakeLists.txt: stb_image_write (in image.cpp) left-shifts negative ints.
 set_property(SOURCE ${PROJECT_SOURCE_DIR}/pcl_spnerf/src/io/image.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-sanitize=shift-base)
-target_include_directories(pcl_spnerf_fuzzcore PUBLIC $<TARGET_PROPERTY:pcl_spnerf,INCLUDE_DIRECTORIES>)
-target_compile_definitions(pcl_spnerf_fuzzcore PUBLIC $<TARGET_PROPERTY:pcl_spnerf,COMPILE_DEFINITIONS>)
-target_link_libraries(pcl_spnerf_fuzzcore PUBLIC ${PCL_LIBRARIES} Eigen3::Eigen OpenMP::OpenMP_CXX
+target_include_directories(pcl_spnerf_fuzzcore PUBLIC ${PROJECT_SOURCE_DIR}/pcl_spnerf/include)
+target_include_directories(pcl_spnerf_fuzzcore SYSTEM PRIVATE ${STB_INCLUDE_DIR})
+target_compile_definitions(pcl_spnerf_fuzzcore PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
+target_link_libraries(pcl_spnerf_fuzzcore PUBLIC pcl_common Eigen3::Eigen OpenMP::OpenMP_CXX
   nlohmann_json::nlohmann_json Threads::Threads ZLIB::ZLIB PkgConfig::RE2)
 
 file(GLOB PCL_SPNERF_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)

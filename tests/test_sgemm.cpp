@@ -1,7 +1,7 @@
-// The native-ISA float GEMM (src/common/sgemm_kernel.cpp) against a naive double-precision
+// The native-ISA float GEMM (src/kernels/sgemm_kernel.cpp) against a naive double-precision
 // triple loop, in every storage order of A, B and C, with leading dimensions larger than the
 // matrix (blocks), transposed views, accumulate and the degenerate shapes.
-#include "../pcl_spnerf/src/common/sgemm.h"
+#include "../pcl_spnerf/src/kernels/sgemm.h"
 
 #include <gtest/gtest.h>
 

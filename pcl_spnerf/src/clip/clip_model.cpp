@@ -6,7 +6,7 @@
 
 #include <pcl/spnerf/common/error.h>
 
-#include "../common/sgemm.h"
+#include "../kernels/sgemm.h"
 
 #include <unsupported/Eigen/SpecialFunctions>
 

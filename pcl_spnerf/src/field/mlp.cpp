@@ -4,7 +4,7 @@
 #include <pcl/spnerf/field/mlp.h>
 #include <pcl/spnerf/common/error.h>
 
-#include "../common/sgemm.h"
+#include "../kernels/sgemm.h"
 
 #include <algorithm>
 #include <cctype>
