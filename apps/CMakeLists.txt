@@ -37,8 +37,11 @@ if(TARGET pcl_spnerf_view)
   find_library(PCL_SPNERF_PCL_VISUALIZATION_LIBRARY NAMES pcl_visualization
                HINTS ${PCL_LIBRARY_DIRS} REQUIRED)
   find_package(VTK 9 REQUIRED COMPONENTS RenderingLOD InteractionWidgets)
+  # pcl_visualization's own PCL dependencies: common io kdtree search octree (pcl_io, octree,
+  # kdtree come with pcl_search / pcl_io)
+  target_include_directories(pcl_spnerf_view SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_link_libraries(pcl_spnerf_view PRIVATE ${PCL_SPNERF_PCL_VISUALIZATION_LIBRARY}
-    ${PCL_SPNERF_VTK_TARGETS} VTK::RenderingLOD VTK::InteractionWidgets)
+    pcl_common pcl_io pcl_search ${PCL_SPNERF_VTK_TARGETS} VTK::RenderingLOD VTK::InteractionWidgets)
   vtk_module_autoinit(TARGETS pcl_spnerf_view MODULES ${PCL_SPNERF_VTK_TARGETS}
                       VTK::RenderingLOD VTK::InteractionWidgets)
 endif()

@@ -4,7 +4,8 @@ include(GoogleTest)
 file(GLOB PCL_SPNERF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_library(pcl_spnerf_test_util STATIC ${CMAKE_CURRENT_SOURCE_DIR}/util/test_util.cpp)
 target_include_directories(pcl_spnerf_test_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(pcl_spnerf_test_util PUBLIC pcl_spnerf GTest::gtest)
+# the everything target; pcl_io for the tests that write PCD files with PCL (test_io_ply)
+target_link_libraries(pcl_spnerf_test_util PUBLIC pcl_spnerf::pcl_spnerf pcl_io GTest::gtest)
 target_compile_definitions(pcl_spnerf_test_util PUBLIC
   PCL_SPNERF_SHARED_DIR="${PCL_SPNERF_SHARED_DIR}"
   PCL_SPNERF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -3,6 +3,8 @@
 cmake_minimum_required(VERSION 3.16)
 project(pcl_spnerf_example_full_pipeline CXX)
 set(CMAKE_CXX_STANDARD 17)
-find_package(pcl_spnerf REQUIRED)
+# only the modules this program uses (each brings the modules it links)
+find_package(pcl_spnerf REQUIRED COMPONENTS superpoints features language merging eval pipeline io)
 add_executable(full_pipeline main.cpp)
-target_link_libraries(full_pipeline PRIVATE pcl_spnerf::pcl_spnerf)
+target_link_libraries(full_pipeline PRIVATE pcl_spnerf::superpoints pcl_spnerf::features pcl_spnerf::language
+  pcl_spnerf::merging pcl_spnerf::eval pcl_spnerf::pipeline pcl_spnerf::io)
