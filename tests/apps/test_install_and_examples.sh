@@ -33,9 +33,14 @@ done
 
 # Installed apps find their libraries through RUNPATH $ORIGIN/../lib (not the build tree).
 "$WORK/prefix/bin/pcl_spnerf_superpoints" --help > /dev/null || { echo "FAIL: installed pcl_spnerf_superpoints --help"; exit 1; }
-if ldd "$WORK/prefix/bin/pcl_spnerf_superpoints" | grep 'libpcl_spnerf' | grep -v "$WORK/prefix/lib/" ; then
-  echo "FAIL: installed app resolves a libpcl_spnerf_* outside the prefix"; exit 1
-fi
+PREFIX_LIB=$(realpath "$WORK/prefix/lib")
+for lib in $(ldd "$WORK/prefix/bin/pcl_spnerf_superpoints" | awk '/libpcl_spnerf/ {print $3}'); do
+  case "$(realpath "$lib")" in
+    "$PREFIX_LIB"/*) ;;
+    *) echo "FAIL: installed app resolves $lib outside the prefix"; exit 1 ;;
+  esac
+done
+ldd "$WORK/prefix/bin/pcl_spnerf_superpoints" | grep -q 'libpcl_spnerf_superpoints' || { echo "FAIL: installed app does not load libpcl_spnerf_superpoints"; exit 1; }
 
 # A PCL user who wants only SupervoxelGraphCut: find_package(pcl_spnerf COMPONENTS superpoints)
 # defines pcl_spnerf::superpoints (and what it links), not the other modules, and the program
