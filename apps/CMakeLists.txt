@@ -3,11 +3,27 @@ file(GLOB PCL_SPNERF_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/p
 file(GLOB PCL_SPNERF_APP_COMMON CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/common/*.cpp)
 add_library(pcl_spnerf_app_common STATIC ${PCL_SPNERF_APP_COMMON})
 target_include_directories(pcl_spnerf_app_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(pcl_spnerf_app_common PUBLIC pcl_spnerf PRIVATE pcl_spnerf_warnings)
+# (app_main.cpp sets the OpenMP thread count of --threads)
+target_link_libraries(pcl_spnerf_app_common PUBLIC pcl_spnerf::common OpenMP::OpenMP_CXX PRIVATE pcl_spnerf_warnings)
+# The modules each app links (only those: pcl_spnerf_superpoints --help starts without VTK,
+# RE2, OpenBLAS or the CLIP code; README "Start-up and linking").
+set(PCL_SPNERF_APP_MODULES_pcl_spnerf_batch      pipeline)
+set(PCL_SPNERF_APP_MODULES_pcl_spnerf_clip       clip io)
+set(PCL_SPNERF_APP_MODULES_pcl_spnerf_eval       eval)
+set(PCL_SPNERF_APP_MODULES_pcl_spnerf_info       io)
+set(PCL_SPNERF_APP_MODULES_pcl_spnerf_query      pipeline merging superpoints clip viz io)
+set(PCL_SPNERF_APP_MODULES_pcl_spnerf_segment    pipeline io)
+set(PCL_SPNERF_APP_MODULES_pcl_spnerf_superpoints superpoints io)
+set(PCL_SPNERF_APP_MODULES_pcl_spnerf_train      language field io_pcd io)
+set(PCL_SPNERF_APP_MODULES_pcl_spnerf_view       viz io)
 foreach(src ${PCL_SPNERF_APP_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE pcl_spnerf pcl_spnerf_app_common pcl_spnerf_warnings)
+  if(NOT DEFINED PCL_SPNERF_APP_MODULES_${name})
+    message(FATAL_ERROR "apps/CMakeLists.txt: list the modules ${name} links (PCL_SPNERF_APP_MODULES_${name})")
+  endif()
+  list(TRANSFORM PCL_SPNERF_APP_MODULES_${name} PREPEND pcl_spnerf:: OUTPUT_VARIABLE _modules)
+  target_link_libraries(${name} PRIVATE ${_modules} pcl_spnerf_app_common pcl_spnerf_warnings)
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endforeach()
 
@@ -21,8 +37,11 @@ if(TARGET pcl_spnerf_view)
   find_library(PCL_SPNERF_PCL_VISUALIZATION_LIBRARY NAMES pcl_visualization
                HINTS ${PCL_LIBRARY_DIRS} REQUIRED)
   find_package(VTK 9 REQUIRED COMPONENTS RenderingLOD InteractionWidgets)
+  # pcl_visualization's own PCL dependencies: common io kdtree search octree (pcl_io, octree,
+  # kdtree come with pcl_search / pcl_io)
+  target_include_directories(pcl_spnerf_view SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_link_libraries(pcl_spnerf_view PRIVATE ${PCL_SPNERF_PCL_VISUALIZATION_LIBRARY}
-    ${PCL_SPNERF_VTK_TARGETS} VTK::RenderingLOD VTK::InteractionWidgets)
+    pcl_common pcl_io pcl_search ${PCL_SPNERF_VTK_TARGETS} VTK::RenderingLOD VTK::InteractionWidgets)
   vtk_module_autoinit(TARGETS pcl_spnerf_view MODULES ${PCL_SPNERF_VTK_TARGETS}
                       VTK::RenderingLOD VTK::InteractionWidgets)
 endif()
