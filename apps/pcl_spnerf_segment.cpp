@@ -252,6 +252,7 @@ main (int argc, char** argv)
       o.format = io::parseDatasetFormat (format);
       o.config = user;
     }
+    o.config_source = config_path.empty () ? "config" : config_path;
     const pipeline::SegmentResult r = pipeline::runSegmentation (o, std::cout);
     if (o.estimate_only) {
       writeTextFileAtomic (estimate_path, json ({{"memory_estimate_mib", r.report.at ("memory_estimate_mib")},

@@ -119,6 +119,16 @@ echo '{"simulated": {"confusion_rate": "high"}}' > "$WORK/badsim2.json"
 "$BIN/pcl_spnerf_segment" --demo "$WORK/b7" --config "$WORK/badsim2.json" --views 12 --points 8000 > /dev/null 2> "$WORK/e7.txt"
 rc=$?; [ $rc -eq 2 ] && grep -q "simulated.confusion_rate" "$WORK/e7.txt" && [ ! -e "$WORK/b7" ] \
   && ok "wrongly typed simulated key → exit 2" || bad "wrongly typed simulated key (rc=$rc: $(cat "$WORK/e7.txt"))"
+# The typed config (pipeline/segment_config.h): a near miss names the file, the key path and the closest key.
+echo '{"train": {"languag_start": 10}}' > "$WORK/typo.json"
+"$BIN/pcl_spnerf_segment" --demo "$WORK/b9" --config "$WORK/typo.json" --views 12 --points 8000 > /dev/null 2> "$WORK/e9.txt"
+rc=$?; [ $rc -eq 2 ] && grep -qF "typo.json: train.languag_start: unknown key, did you mean train.language_start?" "$WORK/e9.txt" \
+  && [ ! -e "$WORK/b9" ] && ok "config typo → exit 2 with did-you-mean, nothing written" || bad "config typo (rc=$rc: $(cat "$WORK/e9.txt"))"
+echo '{"merge": {"temperature": "hot"}, "superpoints": {"k_threshold": 0.02}}' > "$WORK/badtype.json"
+"$BIN/pcl_spnerf_segment" "$WORK/d/scene" --format synthetic --features simulated --out "$WORK/b10" --config "$WORK/badtype.json" \
+  > /dev/null 2> "$WORK/e10.txt"
+rc=$?; [ $rc -eq 2 ] && grep -qF "badtype.json: merge.temperature: must be a number" "$WORK/e10.txt" && [ ! -e "$WORK/b10" ] \
+  && ok "wrongly typed config key → exit 2" || bad "wrongly typed config key (rc=$rc: $(cat "$WORK/e10.txt"))"
 # Imperfect geometry: the written depth and poses differ from a clean scene, colour does not.
 "$BIN/pcl_spnerf_segment" --demo "$WORK/g" --scene-only --views 6 --points 2000 --depth-noise 0.01 --depth-holes 0.05 \
   --pose-jitter 0.02,1 > /dev/null 2>&1 && "$BIN/pcl_spnerf_segment" --demo "$WORK/g0" --scene-only --views 6 --points 2000 > /dev/null 2>&1

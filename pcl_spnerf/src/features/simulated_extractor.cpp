@@ -1,4 +1,5 @@
 #include <pcl/spnerf/common/binary_io.h>
+#include <pcl/spnerf/common/config_table.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/features/simulated_extractor.h>
 
@@ -145,108 +146,58 @@ SimulatedFeatureParams::fromPreset (const std::string& name, const std::string& 
   throw InputError (context, "unknown preset \"" + name + "\" (v1, realistic, hard)");
 }
 
-namespace
+const config::Table<SimulatedFeatureParams>&
+SimulatedFeatureParams::table ()
 {
-template <typename T>
-T
-strictGet (const nlohmann::json& v, const std::string& where)
-{
-  if constexpr (std::is_same<T, std::string>::value) {
-    if (!v.is_string ())
-      throw InputError (where, "must be a string, got " + v.dump ());
-    return v.get<std::string> ();
-  }
-  else if constexpr (std::is_integral<T>::value) {
-    if (!v.is_number_integer ())
-      throw InputError (where, "must be an integer, got " + v.dump ());
-    if (v.is_number_unsigned ()) {
-      const std::uint64_t u = v.get<std::uint64_t> ();
-      if (u > std::uint64_t (std::numeric_limits<T>::max ()))
-        throw InputError (where, "out of range: " + v.dump ());
-      return T (u);
-    }
-    const std::int64_t x = v.get<std::int64_t> ();
-    if (x < 0 && std::is_unsigned<T>::value)
-      throw InputError (where, "must be a non-negative integer, got " + v.dump ());
-    if (!std::is_unsigned<T>::value &&
-        (x < std::int64_t (std::numeric_limits<T>::min ()) || x > std::int64_t (std::numeric_limits<T>::max ())))
-      throw InputError (where, "out of range: " + v.dump ());
-    return T (x);
-  }
-  else {
-    if (!v.is_number ())
-      throw InputError (where, "must be a number, got " + v.dump ());
-    const double d = v.get<double> ();
-    if (!std::isfinite (d) || std::abs (d) > 1e30)
-      throw InputError (where, "must be a finite number, got " + v.dump ());
-    return T (d);
-  }
+  using P = SimulatedFeatureParams;
+  using config::field;
+  static const config::Table<P> t ({
+      field ("preset", &P::preset, "v1, realistic (default) or hard; applied first, every other key overrides it",
+             config::oneOf ({"v1", "realistic", "hard"})),
+      field ("dim", &P::dim, "feature dimension D"),
+      field ("seed", &P::seed, "every random draw of the simulator (default --seed + 1)"),
+      field ("generic_share", &P::generic_share, "cosine of each class image embedding with the generic direction"),
+      field ("center_weight", &P::center_weight, "the central half of a crop counts 1 + this"),
+      field ("view_noise", &P::view_noise, "per (view, class) random perturbation (norm ratio)"),
+      field ("pixel_noise", &P::pixel_noise, "per grid cell noise (norm ratio)"),
+      field ("text_alignment", &P::text_alignment, "text embeddings: alignment with the class direction"),
+      field ("text_modality", &P::text_modality, "text embeddings: modality gap"),
+      field ("text_noise", &P::text_noise, "text embeddings: noise"),
+      field ("grid_stride", &P::grid_stride, "pixels between stored cells"),
+      field ("scales", &P::scales, "crop sizes, fractions of the image height",
+             config::Check<std::vector<float>> ([] (const std::vector<float>& v) {
+               return v.empty () ? std::string ("must be a non-empty array of crop sizes") : std::string ();
+             })),
+      field ("instance_noise", &P::instance_noise, "per-class world field: std of its weight on each class direction"),
+      field ("instance_length", &P::instance_length, "per-class world field: correlation length (m)"),
+      field ("part_noise", &P::part_noise, "part field: std"),
+      field ("part_length", &P::part_length, "part field: correlation length (m)"),
+      field ("confusion_rate", &P::confusion_rate, "probability that a (class, view) is pulled towards a near class"),
+      field ("confusion_strength", &P::confusion_strength, "how far a confused (class, view) is pulled"),
+      field ("small_crop_generic", &P::small_crop_generic, "extra generic weight at the smallest crops"),
+      field ("small_crop_scale", &P::small_crop_scale, "crop size at which the extra generic weight vanishes"),
+  });
+  return t;
 }
-} // namespace
 
 SimulatedFeatureParams
 SimulatedFeatureParams::fromJson (const nlohmann::json& j, std::uint64_t default_seed, const std::string& context)
 {
+  return fromJson (j, default_seed, config::Where{"", context});
+}
+
+SimulatedFeatureParams
+SimulatedFeatureParams::fromJson (const nlohmann::json& j, std::uint64_t default_seed, const config::Where& where)
+{
   if (!j.is_object ())
-    throw InputError (context, "must be a JSON object, got " + j.dump ());
-  const std::string preset = j.contains ("preset") ? strictGet<std::string> (j.at ("preset"), context + ".preset") : "realistic";
+    where.fail ("must be a JSON object, got " + j.dump ());
+  const std::string context = where.source.empty () ? where.path : where.source + ": " + where.path;
+  std::string preset = "realistic";
+  if (j.contains ("preset"))
+    preset = config::Value<std::string>::read (j.at ("preset"), where.key ("preset"));
   SimulatedFeatureParams p = fromPreset (preset, context + ".preset");
   p.seed = default_seed;
-  for (const auto& kv : j.items ()) {
-    const std::string& k = kv.key ();
-    const nlohmann::json& v = kv.value ();
-    const std::string where = context + "." + k;
-    if (k == "preset")
-      continue;
-    else if (k == "dim")
-      p.dim = strictGet<int> (v, where);
-    else if (k == "seed")
-      p.seed = strictGet<std::uint64_t> (v, where);
-    else if (k == "generic_share")
-      p.generic_share = strictGet<float> (v, where);
-    else if (k == "center_weight")
-      p.center_weight = strictGet<float> (v, where);
-    else if (k == "view_noise")
-      p.view_noise = strictGet<float> (v, where);
-    else if (k == "pixel_noise")
-      p.pixel_noise = strictGet<float> (v, where);
-    else if (k == "text_alignment")
-      p.text_alignment = strictGet<float> (v, where);
-    else if (k == "text_modality")
-      p.text_modality = strictGet<float> (v, where);
-    else if (k == "text_noise")
-      p.text_noise = strictGet<float> (v, where);
-    else if (k == "grid_stride")
-      p.grid_stride = strictGet<float> (v, where);
-    else if (k == "scales") {
-      if (!v.is_array () || v.empty ())
-        throw InputError (where, "must be a non-empty array of crop sizes, got " + v.dump ());
-      p.scales.clear ();
-      for (std::size_t n = 0; n < v.size (); ++n)
-        p.scales.push_back (strictGet<float> (v[n], where + "[" + std::to_string (n) + "]"));
-    }
-    else if (k == "instance_noise")
-      p.instance_noise = strictGet<float> (v, where);
-    else if (k == "instance_length")
-      p.instance_length = strictGet<float> (v, where);
-    else if (k == "part_noise")
-      p.part_noise = strictGet<float> (v, where);
-    else if (k == "part_length")
-      p.part_length = strictGet<float> (v, where);
-    else if (k == "confusion_rate")
-      p.confusion_rate = strictGet<float> (v, where);
-    else if (k == "confusion_strength")
-      p.confusion_strength = strictGet<float> (v, where);
-    else if (k == "small_crop_generic")
-      p.small_crop_generic = strictGet<float> (v, where);
-    else if (k == "small_crop_scale")
-      p.small_crop_scale = strictGet<float> (v, where);
-    else
-      throw InputError (where, "unknown key (keys: preset, dim, seed, generic_share, center_weight, view_noise, "
-                               "pixel_noise, text_alignment, text_modality, text_noise, grid_stride, scales, "
-                               "instance_noise, instance_length, part_noise, part_length, confusion_rate, "
-                               "confusion_strength, small_crop_generic, small_crop_scale)");
-  }
+  table ().read (p, j, where);
   p.validate (context);
   return p;
 }
@@ -254,26 +205,7 @@ SimulatedFeatureParams::fromJson (const nlohmann::json& j, std::uint64_t default
 nlohmann::json
 SimulatedFeatureParams::toJson () const
 {
-  return {{"preset", preset},
-          {"dim", dim},
-          {"seed", seed},
-          {"generic_share", generic_share},
-          {"center_weight", center_weight},
-          {"view_noise", view_noise},
-          {"pixel_noise", pixel_noise},
-          {"text_alignment", text_alignment},
-          {"text_modality", text_modality},
-          {"text_noise", text_noise},
-          {"grid_stride", grid_stride},
-          {"scales", scales},
-          {"instance_noise", instance_noise},
-          {"instance_length", instance_length},
-          {"part_noise", part_noise},
-          {"part_length", part_length},
-          {"confusion_rate", confusion_rate},
-          {"confusion_strength", confusion_strength},
-          {"small_crop_generic", small_crop_generic},
-          {"small_crop_scale", small_crop_scale}};
+  return table ().write (*this);
 }
 
 bool

@@ -3,6 +3,8 @@
  */
 #include <pcl/spnerf/pipeline/batch.h>
 
+#include <pcl/spnerf/common/config_table.h>
+
 #include "pipeline_internal.h"
 
 #include <pcl/spnerf/common/atomic_file.h>
@@ -175,24 +177,7 @@ BatchManifest::indexOf (const std::string& name) const
 std::string
 closestName (const std::string& name, const std::vector<std::string>& candidates)
 {
-  std::string best;
-  std::size_t best_d = 3;
-  for (const std::string& c : candidates) {
-    std::vector<std::size_t> prev (c.size () + 1), cur (c.size () + 1);
-    for (std::size_t j = 0; j <= c.size (); ++j)
-      prev[j] = j;
-    for (std::size_t i = 1; i <= name.size (); ++i) {
-      cur[0] = i;
-      for (std::size_t j = 1; j <= c.size (); ++j)
-        cur[j] = std::min ({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (name[i - 1] == c[j - 1] ? 0 : 1)});
-      std::swap (prev, cur);
-    }
-    if (prev[c.size ()] < best_d) {
-      best_d = prev[c.size ()];
-      best = c;
-    }
-  }
-  return best;
+  return config::closestName (name, candidates);
 }
 
 std::string

@@ -15,47 +15,56 @@ namespace pipeline
 {
 using json = nlohmann::json;
 
+namespace
+{
+template <typename T>
+void
+setIf (T& x, const std::optional<T>& v)
+{
+  if (v)
+    x = *v;
+}
+} // namespace
+
 FeatureExtractor::ConstPtr
 makeClipExtractor (const std::string& name, std::shared_ptr<const clip::ClipModel> model, const std::string& model_id,
-                   const json& params)
+                   const ClipConfig& c)
 {
-  require (params.is_object (), "config clip", "expected a JSON object");
   if (name == "pyramid") {
     clip::PyramidExtractorParams p;
-    p.scales = params.value ("scales", p.scales);
-    p.min_ratio = params.value ("min_ratio", p.min_ratio);
-    p.max_ratio = params.value ("max_ratio", p.max_ratio);
-    p.stride_ratio = params.value ("stride_ratio", p.stride_ratio);
-    p.batch = params.value ("batch", p.batch);
+    setIf (p.scales, c.scales);
+    setIf (p.min_ratio, c.min_ratio);
+    setIf (p.max_ratio, c.max_ratio);
+    setIf (p.stride_ratio, c.stride_ratio);
+    setIf (p.batch, c.batch);
     return std::make_shared<clip::PyramidFeatureExtractor> (std::move (model), model_id, p);
   }
   if (name == "maskclip" || name == "clearclip" || name == "sclip" || name == "naclip") {
     // The training-free dense family: each original's procedure, PAMR off unless asked for
     // (doc/clip.md), LERF's crop scales pooled from the dense map.
     clip::DenseClipExtractorParams p = clip::DenseClipExtractorParams::defaults (clip::parseDenseMethod (name, "--features"));
-    p.dense.short_side = params.value ("short_side", p.dense.short_side);
-    p.dense.long_side = params.value ("long_side", p.dense.long_side);
-    p.dense.window = params.value ("window", p.dense.window);
-    p.dense.stride = params.value ("stride", p.dense.stride);
-    p.dense.pamr = params.value ("pamr", p.dense.pamr);
-    p.dense.pamr_steps = params.value ("pamr_steps", p.dense.pamr_steps);
-    p.dense.pamr_dilations = params.value ("pamr_dilations", p.dense.pamr_dilations);
-    p.dense.gaussian_std = params.value ("gaussian_std", p.dense.gaussian_std);
-    p.scales = params.value ("scales", p.scales);
-    p.min_ratio = params.value ("min_ratio", p.min_ratio);
-    p.max_ratio = params.value ("max_ratio", p.max_ratio);
-    p.stride_ratio = params.value ("stride_ratio", p.stride_ratio);
-    p.pamr_stride = params.value ("pamr_stride", p.pamr_stride);
-    p.pamr_chunk = params.value ("pamr_chunk", p.pamr_chunk);
+    setIf (p.dense.short_side, c.short_side);
+    setIf (p.dense.long_side, c.long_side);
+    setIf (p.dense.window, c.window);
+    setIf (p.dense.stride, c.stride);
+    setIf (p.dense.pamr, c.pamr);
+    setIf (p.dense.pamr_steps, c.pamr_steps);
+    setIf (p.dense.pamr_dilations, c.pamr_dilations);
+    setIf (p.dense.gaussian_std, c.gaussian_std);
+    setIf (p.scales, c.scales);
+    setIf (p.min_ratio, c.min_ratio);
+    setIf (p.max_ratio, c.max_ratio);
+    setIf (p.stride_ratio, c.stride_ratio);
+    setIf (p.pamr_stride, c.pamr_stride);
+    setIf (p.pamr_chunk, c.pamr_chunk);
     return std::make_shared<clip::DenseClipFeatureExtractor> (std::move (model), model_id, p);
   }
   throw InputError ("--features", "unknown CLIP extractor \"" + name + "\" (pyramid, maskclip, clearclip, sclip, naclip)");
 }
 
 merging::AffinityScaling
-parseAffinityScaling (const json& merge)
+parseAffinityScaling (const std::string& sc)
 {
-  const std::string sc = merge.value ("affinity_scaling", std::string ("paper"));
   require (sc == "paper" || sc == "weighted", "config merge.affinity_scaling", "must be \"paper\" or \"weighted\"");
   return sc == "weighted" ? merging::AffinityScaling::Weighted : merging::AffinityScaling::Paper;
 }
@@ -63,13 +72,13 @@ parseAffinityScaling (const json& merge)
 namespace
 {
 baselines::Fusion2DParams
-fusion2dParams (const json& pj, float temperature)
+fusion2dParams (const BaselineConfig& pj, float temperature)
 {
   baselines::Fusion2DParams p;
-  p.scale_index = pj.value ("scale_index", p.scale_index);
-  p.view_stride = pj.value ("view_stride", p.view_stride);
-  p.depth_tol_abs = pj.value ("depth_tol_abs", p.depth_tol_abs);
-  p.depth_tol_rel = pj.value ("depth_tol_rel", p.depth_tol_rel);
+  setIf (p.scale_index, pj.scale_index);
+  setIf (p.view_stride, pj.view_stride);
+  setIf (p.depth_tol_abs, pj.depth_tol_abs);
+  setIf (p.depth_tol_rel, pj.depth_tol_rel);
   p.temperature = temperature;
   require (p.view_stride >= 1, "config baseline.view_stride", "must be >= 1");
   return p;
@@ -86,17 +95,16 @@ fusion2dParamsJson (const baselines::Fusion2DParams& p)
 BaselineOutput
 runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
 {
-  const json& pj = in.params;
-  require (pj.is_object (), "config baseline", "expected a JSON object");
+  const BaselineConfig& pj = in.params;
   BaselineOutput out;
   baselines::BaselineResult r;
-  const float temperature = pj.value ("temperature", 10.f);
+  const float temperature = pj.temperature;
   if (method == Method::Pointwise || method == Method::LerfPointwise) {
     require (in.field != nullptr, "pointwise", "needs a trained field");
     baselines::PointwiseParams p;
     p.scales = in.query_scales;
     p.temperature = temperature;
-    const std::string sel = pj.value ("scale_selection", std::string ("best"));
+    const std::string sel = pj.scale_selection;
     require (sel == "best" || sel == "mean", "config baseline.scale_selection", "must be \"best\" or \"mean\"");
     p.scale_selection = sel == "mean" ? merging::ScaleSelection::Mean : merging::ScaleSelection::BestPerQuery;
     r = baselines::pointwise (in.points, *in.field, in.queries, in.negatives, p);
@@ -106,11 +114,11 @@ runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
     require (in.field != nullptr, "render-project", "needs a trained field");
     baselines::RenderProjectParams p;
     // ~20 views by default: OpenNeRF renders every view, the CPU budget of a demo does not.
-    p.view_stride = pj.value ("view_stride", std::max (1, int (in.images.size ()) / 20));
-    p.resolution = pj.value ("resolution", 0.5f);
-    p.crop = pj.value ("crop", p.crop);
-    p.depth_tol_abs = pj.value ("depth_tol_abs", p.depth_tol_abs);
-    p.depth_tol_rel = pj.value ("depth_tol_rel", p.depth_tol_rel);
+    p.view_stride = pj.view_stride.value_or (std::max (1, int (in.images.size ()) / 20));
+    p.resolution = pj.resolution;
+    setIf (p.crop, pj.crop);
+    setIf (p.depth_tol_abs, pj.depth_tol_abs);
+    setIf (p.depth_tol_rel, pj.depth_tol_rel);
     p.temperature = temperature;
     require (p.view_stride >= 1 && p.resolution > 0 && p.resolution <= 1, "config baseline",
              "view_stride must be >= 1 and resolution in (0, 1]");
@@ -130,10 +138,10 @@ runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
     const baselines::Fusion2DParams p = fusion2dParams (pj, temperature);
     baselines::SuperpointVoteParams v;
     v.temperature = temperature;
-    v.use_affinity = pj.value ("superpoint_affinity", false);
-    v.affinity_count = in.merge.value ("affinity_count", v.affinity_count);
-    v.affinity_weight = in.merge.value ("affinity_weight", v.affinity_weight);
-    v.scaling = parseAffinityScaling (in.merge);
+    v.use_affinity = pj.superpoint_affinity;
+    v.affinity_count = in.merge.affinity_count;
+    v.affinity_weight = in.merge.affinity_weight;
+    v.scaling = parseAffinityScaling (in.merge.affinity_scaling);
     require (v.affinity_count >= 1, "config merge.affinity_count", "must be >= 1");
     r = baselines::fusion2dSuperpoints (in.points, *in.superpoints, in.images, *in.extractor, in.queries, in.negatives,
                                         p, v);

@@ -8,6 +8,7 @@
 #include <pcl/spnerf/io/posed_image_set.h>
 #include <pcl/spnerf/language_field.h>
 #include <pcl/spnerf/merging/affinity.h>
+#include <pcl/spnerf/pipeline/segment_config.h>
 #include <pcl/spnerf/pipeline/segment_pipeline.h>
 #include <pcl/spnerf/pipeline/text_embeddings.h>
 
@@ -28,10 +29,11 @@ class ClipModel;
 }
 namespace pipeline
 {
-/** The CLIP extractor of a name ("pyramid", "maskclip", "clearclip", "sclip", "naclip"), parameters from config "clip". */
+/** The CLIP extractor of a name ("pyramid", "maskclip", "clearclip", "sclip", "naclip"), parameters from config "clip"
+  * (unset ones: the extractor's defaults). */
 FeatureExtractor::ConstPtr
 makeClipExtractor (const std::string& name, std::shared_ptr<const clip::ClipModel> model, const std::string& model_id,
-                   const nlohmann::json& params);
+                   const ClipConfig& params);
 
 /** What a baseline needs. */
 struct BaselineInputs
@@ -43,15 +45,15 @@ struct BaselineInputs
   const std::vector<float>& query_scales;
   const merging::EmbeddingMatrix& queries;
   const merging::EmbeddingMatrix& negatives;
-  nlohmann::json params;             ///< config "baseline"
-  const std::vector<int>* superpoints = nullptr; ///< per point (−1 none); fusion2d-superpoints
-  nlohmann::json merge = nlohmann::json::object (); ///< config "merge" (affinity keys of fusion2d-superpoints)
+  const BaselineConfig& params;      ///< config "baseline"
+  const std::vector<int>* superpoints; ///< per point (−1 none); fusion2d-superpoints
+  const MergeConfig& merge;          ///< config "merge" (affinity keys of fusion2d-superpoints)
 };
 
-/** config merge.affinity_scaling: "paper" (default; eq. 10 as printed, w changes no label) or
-  * "weighted" (w sets how strongly affinity re-ranks); InputError otherwise. */
+/** config merge.affinity_scaling: "paper" (eq. 10 as printed, w changes no label) or
+  * "weighted" (w sets how strongly affinity re-ranks); the table checked the name. */
 merging::AffinityScaling
-parseAffinityScaling (const nlohmann::json& merge);
+parseAffinityScaling (const std::string& name);
 
 struct BaselineOutput
 {
@@ -84,6 +86,7 @@ formatMetricsTable (const eval::Metrics& m, const std::vector<std::string>& name
 struct OutputContext
 {
   const SegmentOptions& options;
+  const SegmentConfig& config;
   const io::PlyMesh& cloud;
   const std::vector<std::string>& class_names;
   const std::vector<int>& gt;          ///< empty without ground truth

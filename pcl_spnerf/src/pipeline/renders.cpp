@@ -30,10 +30,9 @@ using json = nlohmann::json;
 int
 pictureQuery (const OutputContext& ctx)
 {
-  const json r = ctx.options.config.value ("renders", json::object ());
-  if (r.contains ("query")) {
-    const int c = ctx.text.find (r["query"].get<std::string> ());
-    require (c >= 0, "config renders.query", "\"" + r["query"].get<std::string> () + "\" is not one of the classes");
+  if (const auto& q = ctx.config.renders.query) {
+    const int c = ctx.text.find (*q);
+    require (c >= 0, "config renders.query", "\"" + *q + "\" is not one of the classes");
     return c;
   }
   std::map<int, std::size_t> count;
@@ -115,7 +114,7 @@ writeRenders (const OutputContext& ctx, std::ostream& log)
   // The 3D pictures look from above into the room: the top `clip_top` of its height along z
   // (the up axis of the demo, Replica and ScanNet) is cut away, the ceiling.
   viz::RenderOptions ro;
-  const float clip_top = ctx.options.config.value ("renders", json::object ()).value ("clip_top", 0.12f);
+  const float clip_top = ctx.config.renders.clip_top;
   const std::vector<std::size_t> shown = viz::cutawayIndices (ctx.cloud.positions, {}, {}, {}, ro, 0.2f, clip_top);
   const std::vector<Eigen::Vector3f> pts = pick (ctx.cloud.positions, shown);
   const std::vector<int> labels = pick (ctx.labels, shown);

@@ -19,6 +19,7 @@
 #include <pcl/spnerf/language_field.h>
 #include <pcl/spnerf/merging/baselines.h>
 #include "pipeline_internal.h"
+#include <pcl/spnerf/pipeline/segment_config.h>
 #include <pcl/spnerf/pipeline/progress.h>
 #include <pcl/spnerf/pipeline/text_embeddings.h>
 #include <pcl/spnerf/superpoints/labels.h>
@@ -375,12 +376,11 @@ printFeatureEstimate (const std::string& name, const clip::ClipModel& model, con
 }
 
 Features
-makeFeatures (const SegmentOptions& o, const Inputs& in, std::ostream& log)
+makeFeatures (const SegmentOptions& o, const SegmentConfig& cfg, const Inputs& in, std::ostream& log)
 {
   Features f;
   if (o.features == "simulated") {
-    const SimulatedFeatureParams p =
-        SimulatedFeatureParams::fromJson (o.config.value ("simulated", json::object ()), std::uint64_t (o.seed + 1));
+    const SimulatedFeatureParams& p = cfg.simulated;
     require (in.scene.images.hasLabels (), o.scene_dir,
              "--features simulated needs per-pixel label images (the demo scene has them)");
     auto sim_ex = std::make_shared<SimulatedFeatureExtractor> (in.class_names, p);
@@ -413,15 +413,11 @@ makeFeatures (const SegmentOptions& o, const Inputs& in, std::ostream& log)
     const auto inner = makeClipExtractor (name, model,
                                           fs::path (o.clip_weights).filename ().string () + ":" +
                                               std::to_string (fileSize (o.clip_weights)),
-                                          o.config.value ("clip", json::object ()));
+                                          cfg.clip);
     const std::string cache =
         !o.feature_cache.empty () ? o.feature_cache : (fs::path (o.out_dir) / "cache" / "features").string ();
     fs::create_directories (cache);
-    const json train = o.config.value ("train", json::object ());
-    const int fv = o.feature_views > 0 ? o.feature_views
-                   : train.is_object () && train.contains ("feature_views") && train["feature_views"].is_number_integer ()
-                       ? train["feature_views"].get<int> ()
-                       : 0; // (validated with the training config)
+    const int fv = o.feature_views > 0 ? o.feature_views : cfg.train.feature_views;
     printFeatureEstimate (name, *model, *inner, in, fv, log);
     f.extractor = std::make_shared<CachedFeatureExtractor> (inner, cache);
     return f;
@@ -432,15 +428,14 @@ makeFeatures (const SegmentOptions& o, const Inputs& in, std::ostream& log)
 
 /** The demo / default training schedule with the user's "train" overrides on top. */
 language::LanguageTrainerConfig
-trainerConfig (const SegmentOptions& o, int dim)
+trainerConfig (const SegmentOptions& o, const SegmentConfig& cfg, int dim)
 {
-  json j = o.config.value ("train", json::object ());
-  language::LanguageTrainerConfig c = language::LanguageTrainerConfig::fromJson (j);
-  if (!j.contains ("language") || !j["language"].contains ("out_dim"))
+  language::LanguageTrainerConfig c = cfg.train;
+  if (!cfg.isSet ("train.language.out_dim"))
     c.language.out_dim = dim;
   require (c.language.out_dim == dim, "config train.language.out_dim",
            "must equal the feature dimension " + std::to_string (dim));
-  if (!j.contains ("seed"))
+  if (!cfg.isSet ("train.seed"))
     c.seed = o.seed;
   if (o.ablation.no_consistency)
     c.use_consistency = false;
@@ -454,13 +449,13 @@ trainerConfig (const SegmentOptions& o, int dim)
     c.density_weight = 0.f;
     // LERF's loss and language-field schedule, unless "train" sets them: Huber (delta 1.25)
     // weighted 0.1, the lr decaying x0.1 over the first 4000 of 30000 steps and then held.
-    if (!j.contains ("language_loss"))
+    if (!cfg.isSet ("train.language_loss"))
       c.language_loss.type = language::LanguageLossType::Huber;
-    if (!j.contains ("language_weight"))
+    if (!cfg.isSet ("train.language_weight"))
       c.language_loss.weight = 0.1f;
-    if (!j.contains ("language_huber_delta"))
+    if (!cfg.isSet ("train.language_huber_delta"))
       c.language_loss.delta = 1.25f;
-    if (!j.contains ("language_lr_decay_steps"))
+    if (!cfg.isSet ("train.language_lr_decay_steps"))
       c.language_lr_decay_steps = std::max<std::int64_t> (1, (c.steps * 4000 + 15000) / 30000);
   }
   if (o.feature_views > 0)
@@ -468,20 +463,22 @@ trainerConfig (const SegmentOptions& o, int dim)
   return c;
 }
 
+/** The superpoint stage's parameters in its key: the "superpoints" section as written (so the
+  * keys of existing runs stay valid; an unset parameter is the library default). */
 std::string
-superpointParamsKey (const json& sp)
+superpointParamsKey (const SegmentConfig& cfg)
 {
-  return sp.dump ();
+  return cfg.raw.contains ("superpoints") ? cfg.raw["superpoints"].dump () : json::object ().dump ();
 }
 
 /** Runs or reloads the superpoints; per-point superpoint id (−1 for skipped points). */
 std::vector<int>
-superpointStage (const SegmentOptions& o, Inputs& in, Manifest& m, const std::string& out, std::string& key,
-                 json& report, std::ostream& log)
+superpointStage (const SegmentOptions& o, const SegmentConfig& cfg, Inputs& in, Manifest& m, const std::string& out,
+                 std::string& key, json& report, std::ostream& log)
 {
   const auto t0 = Clock::now ();
-  const json sp = o.config.value ("superpoints", json::object ());
-  key = hashKey (fileIdentity (in.cloud_path) + "|" + superpointParamsKey (sp) + "|mesh=" +
+  const SuperpointsConfig& sp = cfg.superpoints;
+  key = hashKey (fileIdentity (in.cloud_path) + "|" + superpointParamsKey (cfg) + "|mesh=" +
                  std::to_string (in.cloud.hasFaces ()));
   const std::string cache = (fs::path (out) / "cache" / "superpoints.txt").string ();
   std::vector<int> labels;
@@ -503,12 +500,12 @@ superpointStage (const SegmentOptions& o, Inputs& in, Manifest& m, const std::st
       polys[i].vertices.assign (in.cloud.triangles[i].begin (), in.cloud.triangles[i].end ());
     cut.setPolygons (polys);
   }
-  if (sp.contains ("k_threshold"))
-    cut.setKThreshold (sp["k_threshold"].get<float> ());
-  if (sp.contains ("min_segment_size"))
-    cut.setMinSegmentSize (sp["min_segment_size"].get<int> ());
-  if (sp.contains ("max_segment_size")) // 0 = no cap (the Segmentator); the granularity knob of doc/superpoints.md
-    cut.setMaxSegmentSize (sp["max_segment_size"].get<int> ());
+  if (sp.k_threshold)
+    cut.setKThreshold (*sp.k_threshold);
+  if (sp.min_segment_size)
+    cut.setMinSegmentSize (*sp.min_segment_size);
+  if (sp.max_segment_size) // 0 = no cap (the Segmentator); the granularity knob of doc/superpoints.md
+    cut.setMaxSegmentSize (*sp.max_segment_size);
   std::vector<pcl::PointIndices> clusters;
   cut.segment (clusters);
   labels.assign (in.cloud.size (), -1);
@@ -537,11 +534,12 @@ struct Trained
 };
 
 Trained
-trainStage (const SegmentOptions& o, const Inputs& in, const Features& feats, const std::vector<int>& sp_labels,
-            const std::string& sp_key, Manifest& m, const std::string& out, json& report, std::ostream& log)
+trainStage (const SegmentOptions& o, const SegmentConfig& cfg, const Inputs& in, const Features& feats,
+            const std::vector<int>& sp_labels, const std::string& sp_key, Manifest& m, const std::string& out,
+            json& report, std::ostream& log)
 {
   const auto t0 = Clock::now ();
-  const language::LanguageTrainerConfig tc = trainerConfig (o, feats.extractor->dim ());
+  const language::LanguageTrainerConfig tc = trainerConfig (o, cfg, feats.extractor->dim ());
   std::string frames;
   for (const auto& f : in.scene.images.frames ()) {
     frames += fileIdentity (f.rgb_path) + fileIdentity (f.label_path);
@@ -682,21 +680,16 @@ trainStage (const SegmentOptions& o, const Inputs& in, const Features& feats, co
 }
 
 merging::MergeParams
-mergeParams (const SegmentOptions& o, int& samples)
+mergeParams (const SegmentOptions& o, const MergeConfig& mc, int& samples)
 {
-  const json mj = o.config.value ("merge", json::object ());
   merging::MergeParams p;
-  samples = mj.value ("samples_per_superpoint", 32);
-  p.affinity_count = mj.value ("affinity_count", p.affinity_count);
-  p.affinity_weight = mj.value ("affinity_weight", p.affinity_weight);
-  p.temperature = mj.value ("temperature", p.temperature);
-  p.scaling = parseAffinityScaling (mj);
-  const std::string sel = mj.value ("scale_selection", std::string ("best"));
-  require (sel == "best" || sel == "mean", "config merge.scale_selection", "must be \"best\" or \"mean\"");
-  p.scale_selection = sel == "mean" ? merging::ScaleSelection::Mean : merging::ScaleSelection::BestPerQuery;
+  samples = mc.samples_per_superpoint;
+  p.affinity_count = mc.affinity_count;
+  p.affinity_weight = mc.affinity_weight;
+  p.temperature = mc.temperature;
+  p.scaling = parseAffinityScaling (mc.affinity_scaling);
+  p.scale_selection = mc.scale_selection == "mean" ? merging::ScaleSelection::Mean : merging::ScaleSelection::BestPerQuery;
   p.use_affinity = !o.ablation.no_affinity;
-  require (samples >= 1 && p.affinity_count >= 1 && p.temperature > 0, "config merge",
-           "samples_per_superpoint, affinity_count and temperature must be positive");
   return p;
 }
 
@@ -725,8 +718,9 @@ SegmentResult
 runSegmentation (const SegmentOptions& o, std::ostream& log)
 {
   require (!o.out_dir.empty (), "--out", "an output folder is required");
-  if (o.features == "simulated") // a bad "simulated" object fails before anything is written
-    SimulatedFeatureParams::fromJson (o.config.value ("simulated", json::object ()), std::uint64_t (o.seed + 1));
+  // Parsed once, strictly: a bad config fails before anything is written.
+  const SegmentConfig cfg =
+      SegmentConfig::fromJson (o.config, o.config_source.empty () ? "config" : o.config_source, o.seed);
   const auto t_all = Clock::now ();
   DirectoryLock lock (o.out_dir);
   removeStaleTemporaries (o.out_dir, log);
@@ -774,12 +768,12 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
       << (in.gt.empty () ? ", no ground truth" : ", ground truth from " + in.gt_source) << "\n";
 
   std::string sp_key;
-  const std::vector<int> sp_labels = superpointStage (o, in, manifest, o.out_dir, sp_key, report, log);
+  const std::vector<int> sp_labels = superpointStage (o, cfg, in, manifest, o.out_dir, sp_key, report, log);
   const std::vector<pcl::PointIndices> clusters = superpoints::labelsToClusters (sp_labels);
   report["superpoints"] = clusters.size ();
 
   t0 = Clock::now ();
-  const Features feats = makeFeatures (o, in, log);
+  const Features feats = makeFeatures (o, cfg, in, log);
   feats.text.save ((fs::path (o.out_dir) / OutputLayout::kText).string ());
   report["stages"]["text"] = {{"seconds", since (t0)}};
   report["feature_identity"] = feats.extractor->identity ();
@@ -792,20 +786,20 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   SegmentResult result;
   result.class_names = in.class_names;
   if (o.estimate_only) { // pcl_spnerf_segment --estimate-memory: the training's estimate, nothing trained
-    report["memory_estimate_mib"] = trainingMemoryMiB (in, feats, trainerConfig (o, feats.extractor->dim ()));
+    report["memory_estimate_mib"] = trainingMemoryMiB (in, feats, trainerConfig (o, cfg, feats.extractor->dim ()));
     result.report = report;
     return result;
   }
   Trained trained;
   const bool needs_field = trainingRecipe (o.method) != Recipe::None;
   if (needs_field)
-    trained = trainStage (o, in, feats, sp_labels, sp_key, manifest, o.out_dir, report, log);
+    trained = trainStage (o, cfg, in, feats, sp_labels, sp_key, manifest, o.out_dir, report, log);
 
   t0 = Clock::now ();
   Eigen::MatrixXf point_relevancy; // N × C where the method has it
   if (o.method == Method::SPNeRF) {
     int samples = 32;
-    const merging::MergeParams mp = mergeParams (o, samples);
+    const merging::MergeParams mp = mergeParams (o, cfg.merge, samples);
     AffinityMerger<PointT> merger;
     merger.setInputCloud (in.pcl_cloud);
     merger.setSuperpoints (clusters);
@@ -854,8 +848,7 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   }
   else {
     BaselineInputs bi{in.cloud.positions, in.scene.images, feats.extractor.get (), needs_field ? &trained.field : nullptr,
-                      trained.query_scales, feats.text.classes, feats.text.negatives, o.config.value ("baseline", json::object ()),
-                      &sp_labels, o.config.value ("merge", json::object ())};
+                      trained.query_scales, feats.text.classes, feats.text.negatives, cfg.baseline, &sp_labels, cfg.merge};
     const BaselineOutput bo = runBaseline (o.method, bi, log);
     result.labels = bo.labels;
     point_relevancy = bo.relevancy;
@@ -885,10 +878,15 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   }
 
   t0 = Clock::now ();
-  OutputContext ctx{o, in.cloud, in.class_names, in.gt, sp_labels, result.labels, feats.text, needs_field ? &trained.field : nullptr,
+  OutputContext ctx{o, cfg, in.cloud, in.class_names, in.gt, sp_labels, result.labels, feats.text, needs_field ? &trained.field : nullptr,
                     &in.scene.images, trained.curve, point_relevancy};
   writeOutputs (ctx, report, log);
   report["stages"]["outputs"] = {{"seconds", since (t0)}};
+  // Every key with the value this run used (the training's as trained: the recipe's and the
+  // feature dimension's settings applied).
+  report["effective_config"] = cfg.toJson ();
+  if (report.contains ("train_config"))
+    report["effective_config"]["train"] = report["train_config"];
   report["seconds_total"] = since (t_all);
   report["peak_memory_mib"] = peakMemoryMiB ();
   writeReports (ctx, report);

@@ -7,6 +7,7 @@
  */
 #pragma once
 
+#include <pcl/spnerf/common/config_table.h>
 #include <pcl/spnerf/features/feature_extractor.h>
 
 #include <Eigen/Core>
@@ -61,8 +62,14 @@ struct SimulatedFeatureParams
     * is an InputError naming "<context>.<key>". `seed` falls back to default_seed. */
   static SimulatedFeatureParams fromJson (const nlohmann::json& j, std::uint64_t default_seed,
                                           const std::string& context = "config simulated");
+  /** \brief The same, errors naming where.source and the key path below where.path
+    * ("run.json: simulated.part_nosie: unknown key, did you mean simulated.part_noise?"). */
+  static SimulatedFeatureParams fromJson (const nlohmann::json& j, std::uint64_t default_seed,
+                                          const config::Where& where);
   /** \brief Every parameter (what report.json records as "simulated_params"). */
   nlohmann::json toJson () const;
+  /** \brief The fields, listed once (fromJson, toJson and the documented keys). */
+  static const config::Table<SimulatedFeatureParams>& table ();
   /** \brief True when none of the v2 error modes is on (the features are v1's). */
   bool isV1Model () const;
   /** \brief InputError(context) for a value out of range. */

@@ -82,11 +82,12 @@ struct SegmentOptions
   std::string feature_cache;              ///< CLIP feature cache folder (default OUT_DIR/cache/features; share it between runs of a scene)
   Method method = Method::SPNeRF;
   Ablation ablation;
-  /** \brief Overrides: {"superpoints": {k_threshold, min_segment_size}, "train": LanguageTrainerConfig
-    * JSON, "merge": {samples_per_superpoint, affinity_count, affinity_weight, affinity_scaling,
-    * temperature, scale_selection}, "baseline": {...}, "simulated": SimulatedFeatureParams::fromJson
-    * keys (preset, dim, seed, ...), "renders": {views}}. */
+  /** \brief The run configuration JSON (doc/parameters.md; the keys of SegmentConfig:
+    * "superpoints", "train", "merge", "baseline", "simulated", "clip", "renders"). */
   nlohmann::json config = nlohmann::json::object ();
+  /** \brief The file config came from (named in its errors; "config" when empty). runSegmentation
+    * parses config once, strictly, into a SegmentConfig (pipeline/segment_config.h). */
+  std::string config_source;
   bool resume = false;                    ///< continue an interrupted training from its checkpoint
   bool force = false;                     ///< recompute every stage
   std::uint64_t seed = 0;                 ///< training / sampling seed

@@ -1,0 +1,341 @@
+/*
+ * pcl_spnerf — strict, table-driven configuration structs.
+ *
+ * A configuration struct lists its fields once, in a Table: name, member pointer, doc string
+ * and an optional constraint. The table reads the struct from JSON (strictly: an unknown key is
+ * an InputError naming the file, the key path and the closest known key; a value of the wrong
+ * type is one naming the key and the value), writes it back (every field, defaults filled in),
+ * and lists the key paths for the documentation check (tests/test_segment_config.cpp checks
+ * doc/parameters.md against them).
+ *
+ *   Table<MergeConfig> t ({field ("temperature", &MergeConfig::temperature, "tau of eq. 6", positive<float> ()), ...});
+ *   t.read (cfg, json, Where{"run.json", "merge"});   // InputError("run.json", "merge.temperatur: unknown key, did you mean merge.temperature?")
+ *
+ * Value types: bool, int, std::int64_t, std::uint64_t, float, double, std::string, std::vector
+ * of those, std::optional of those (unset = "the stage's default", written as null), and nested
+ * structs with their own Table (section ()).
+ */
+#pragma once
+
+#include <pcl/spnerf/common/error.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <set>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace config
+{
+/** \brief Levenshtein distance between a and b. */
+std::size_t
+editDistance (const std::string& a, const std::string& b);
+
+/** \brief The candidate closest to name when it is a near miss (edit distance <= 2), else "". */
+std::string
+closestName (const std::string& name, const std::vector<std::string>& candidates);
+
+/** \brief Where a value sits: the file ("run.json"; may be empty) and the key path
+  * ("train.language_start"). Errors read "<source>: <path>: <problem>". */
+struct Where
+{
+  std::string source;
+  std::string path;
+
+  Where key (const std::string& k) const { return {source, path.empty () ? k : path + "." + k}; }
+  Where index (std::size_t i) const { return {source, path + "[" + std::to_string (i) + "]"}; }
+  [[noreturn]] void fail (const std::string& problem) const
+  {
+    throw InputError (source, path.empty () ? problem : path + ": " + problem);
+  }
+};
+
+/** \brief Reading and writing one value type strictly. */
+template <typename T, typename Enable = void>
+struct Value;
+
+template <>
+struct Value<bool>
+{
+  static bool read (const nlohmann::json& v, const Where& w)
+  {
+    if (!v.is_boolean ())
+      w.fail ("must be true or false, got " + v.dump ());
+    return v.get<bool> ();
+  }
+  static nlohmann::json write (bool b) { return b; }
+};
+
+template <typename T>
+struct Value<T, std::enable_if_t<std::is_integral<T>::value && !std::is_same<T, bool>::value>>
+{
+  static T read (const nlohmann::json& v, const Where& w)
+  {
+    if (!v.is_number_integer ())
+      w.fail ("must be an integer, got " + v.dump ());
+    if (v.is_number_unsigned ()) {
+      const std::uint64_t u = v.get<std::uint64_t> ();
+      if (u > std::uint64_t (std::numeric_limits<T>::max ()))
+        w.fail ("out of range: " + v.dump ());
+      return T (u);
+    }
+    const std::int64_t x = v.get<std::int64_t> ();
+    if (x < 0 && std::is_unsigned<T>::value)
+      w.fail ("must be a non-negative integer, got " + v.dump ());
+    if (!std::is_unsigned<T>::value &&
+        (x < std::int64_t (std::numeric_limits<T>::min ()) || x > std::int64_t (std::numeric_limits<T>::max ())))
+      w.fail ("out of range: " + v.dump ());
+    return T (x);
+  }
+  static nlohmann::json write (T x) { return x; }
+};
+
+template <typename T>
+struct Value<T, std::enable_if_t<std::is_floating_point<T>::value>>
+{
+  static T read (const nlohmann::json& v, const Where& w)
+  {
+    if (!v.is_number ())
+      w.fail ("must be a number, got " + v.dump ());
+    const double d = v.get<double> ();
+    if (!std::isfinite (d) || std::abs (d) > 1e30)
+      w.fail ("must be a finite number, got " + v.dump ());
+    return T (d);
+  }
+  static nlohmann::json write (T x) { return x; }
+};
+
+template <>
+struct Value<std::string>
+{
+  static std::string read (const nlohmann::json& v, const Where& w)
+  {
+    if (!v.is_string ())
+      w.fail ("must be a string, got " + v.dump ());
+    return v.get<std::string> ();
+  }
+  static nlohmann::json write (const std::string& s) { return s; }
+};
+
+template <typename T>
+struct Value<std::vector<T>>
+{
+  static std::vector<T> read (const nlohmann::json& v, const Where& w)
+  {
+    if (!v.is_array ())
+      w.fail ("must be an array, got " + v.dump ());
+    std::vector<T> out;
+    for (std::size_t i = 0; i < v.size (); ++i)
+      out.push_back (Value<T>::read (v[i], w.index (i)));
+    return out;
+  }
+  static nlohmann::json write (const std::vector<T>& x)
+  {
+    nlohmann::json a = nlohmann::json::array ();
+    for (const T& e : x)
+      a.push_back (Value<T>::write (e));
+    return a;
+  }
+};
+
+/** \brief Unset = the stage's own default (which may depend on the method or the scene); JSON null. */
+template <typename T>
+struct Value<std::optional<T>>
+{
+  static std::optional<T> read (const nlohmann::json& v, const Where& w)
+  {
+    if (v.is_null ())
+      return std::nullopt;
+    return Value<T>::read (v, w);
+  }
+  static nlohmann::json write (const std::optional<T>& x) { return x ? Value<T>::write (*x) : nlohmann::json (); }
+};
+
+/** \brief One field of a struct S: how it is read, written and documented. */
+template <typename S>
+struct Field
+{
+  std::string name;
+  std::string doc;
+  std::function<void (S&, const nlohmann::json&, const Where&, std::set<std::string>*)> read;
+  std::function<nlohmann::json (const S&)> write;
+  std::function<std::vector<std::string> ()> subkeys; ///< key paths below this field (sections); empty for a value
+};
+
+/** \brief A constraint: "" when x is fine, else the problem ("must be >= 1"). */
+template <typename T>
+using Check = std::function<std::string (const T&)>;
+
+template <typename T>
+Check<T>
+atLeast (T lo)
+{
+  return [lo] (const T& x) { return x >= lo ? std::string () : "must be >= " + nlohmann::json (lo).dump (); };
+}
+
+template <typename T>
+Check<T>
+positive ()
+{
+  return [] (const T& x) { return x > T (0) ? std::string () : std::string ("must be > 0"); };
+}
+
+/** \brief One of the given strings. */
+inline Check<std::string>
+oneOf (std::vector<std::string> names)
+{
+  return [names] (const std::string& s) {
+    std::string all;
+    for (const auto& n : names) {
+      if (s == n)
+        return std::string ();
+      all += (all.empty () ? "\"" : ", \"") + n + "\"";
+    }
+    return "must be one of " + all + ", got \"" + s + "\"";
+  };
+}
+
+/** \brief A constraint on std::optional<T>: applies to a set value. */
+template <typename T>
+Check<std::optional<T>>
+ifSet (Check<T> c)
+{
+  return [c] (const std::optional<T>& x) { return x ? c (*x) : std::string (); };
+}
+
+/** \brief A value field: S::*member of type T. */
+template <typename S, typename T>
+Field<S>
+field (std::string name, T S::*member, std::string doc, Check<T> check = {})
+{
+  Field<S> f;
+  f.name = std::move (name);
+  f.doc = std::move (doc);
+  f.read = [member, check] (S& s, const nlohmann::json& v, const Where& w, std::set<std::string>* given) {
+    T x = Value<T>::read (v, w);
+    if (check) {
+      const std::string problem = check (x);
+      if (!problem.empty ())
+        w.fail (problem);
+    }
+    s.*member = std::move (x);
+    if (given)
+      given->insert (w.path);
+  };
+  f.write = [member] (const S& s) { return Value<T>::write (s.*member); };
+  return f;
+}
+
+/** \brief The fields of a struct S, listed once. */
+template <typename S>
+class Table
+{
+public:
+  explicit Table (std::vector<Field<S>> fields) : fields_ (std::move (fields)) {}
+
+  /** \brief Sets the fields j names (an object; null = nothing); the others keep their value.
+    * Every key read is added to given (its full path) when given is not null. */
+  void read (S& s, const nlohmann::json& j, const Where& w, std::set<std::string>* given = nullptr) const
+  {
+    if (j.is_null ())
+      return;
+    if (!j.is_object ())
+      w.fail ("must be a JSON object, got " + j.dump ());
+    for (const auto& kv : j.items ()) {
+      const Field<S>* f = find (kv.key ());
+      if (!f) {
+        const std::string hint = closestName (kv.key (), names ());
+        w.key (kv.key ()).fail ("unknown key" + (hint.empty () ? std::string () : ", did you mean " + w.key (hint).path + "?"));
+      }
+      f->read (s, kv.value (), w.key (kv.key ()), given);
+    }
+  }
+
+  /** \brief Every field (defaults filled in). */
+  nlohmann::json write (const S& s) const
+  {
+    nlohmann::json j = nlohmann::json::object ();
+    for (const auto& f : fields_)
+      j[f.name] = f.write (s);
+    return j;
+  }
+
+  /** \brief Every key path below the struct ("a", "b.c", ...). */
+  std::vector<std::string> keys () const
+  {
+    std::vector<std::string> out;
+    for (const auto& f : fields_) {
+      const std::vector<std::string> sub = f.subkeys ? f.subkeys () : std::vector<std::string>{};
+      if (sub.empty ())
+        out.push_back (f.name);
+      for (const auto& k : sub)
+        out.push_back (f.name + "." + k);
+    }
+    return out;
+  }
+
+  std::vector<std::string> names () const
+  {
+    std::vector<std::string> out;
+    for (const auto& f : fields_)
+      out.push_back (f.name);
+    return out;
+  }
+
+  const std::vector<Field<S>>& fields () const { return fields_; }
+
+private:
+  const Field<S>* find (const std::string& name) const
+  {
+    for (const auto& f : fields_)
+      if (f.name == name)
+        return &f;
+    return nullptr;
+  }
+  std::vector<Field<S>> fields_;
+};
+
+/** \brief A nested struct member S::*member with its own table. */
+template <typename S, typename T>
+Field<S>
+section (std::string name, T S::*member, const Table<T>& table, std::string doc)
+{
+  Field<S> f;
+  f.name = std::move (name);
+  f.doc = std::move (doc);
+  const Table<T>* t = &table; // tables are function-local statics
+  f.read = [member, t] (S& s, const nlohmann::json& v, const Where& w, std::set<std::string>* given) {
+    t->read (s.*member, v, w, given);
+  };
+  f.write = [member, t] (const S& s) { return t->write (s.*member); };
+  f.subkeys = [t] { return t->keys (); };
+  return f;
+}
+
+/** \brief Key paths of the leaves of a JSON value (objects recursed; an array of objects as
+  * "name[]" with its first element's keys; anything else is a leaf). */
+std::vector<std::string>
+leafKeys (const nlohmann::json& j);
+
+/** \brief Checks that user has the shape of reference (the defaults of a struct whose JSON
+  * form is its toJson): every key of user is a key of reference (else "unknown key, did you
+  * mean ..."), and each value has the kind of the reference's (object, array, string, boolean,
+  * integer, number). Arrays of objects are checked element-wise against the reference's first
+  * element. Every leaf path read is added to given. */
+void
+checkShape (const nlohmann::json& user, const nlohmann::json& reference, const Where& w,
+            std::set<std::string>* given = nullptr);
+
+} // namespace config
+} // namespace spnerf
+} // namespace pcl
