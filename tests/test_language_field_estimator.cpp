@@ -3,6 +3,7 @@
 // simulated extractor; progress reporting, early stop, checkpoint resume and bad inputs.
 #include <pcl/point_types.h>
 #include <pcl/spnerf/affinity_merger.h>
+#include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/features/simulated_extractor.h>
 #include <pcl/spnerf/io/synthetic_scene.h>
@@ -169,4 +170,98 @@ TEST (LanguageFieldEstimator, EarlyStopCheckpointResumeAndBadInput)
   bad.setFeatureExtractor (t.extractor);
   bad.setSuperpoints (broken);
   EXPECT_THROW (bad.compute (f), InputError); // index outside the cloud
+}
+
+TEST (LanguageFieldEstimator, CheckpointOfOtherSettingsIsRefusedAndTheCurveSurvivesAResume)
+{
+  Tiny& t = tiny ();
+  const std::string dir = test::makeTempDir ("estimator_key");
+  const std::string ckpt = dir + "/ckpt.bin";
+  using Est = LanguageFieldEstimator<pcl::PointXYZRGBNormal>;
+  auto make = [&] (const language::LanguageTrainerConfig& c) {
+    Est e;
+    e.setInputCloud (t.cloud);
+    e.setSuperpoints (t.superpoints);
+    e.setPosedImages (io::toPosedImageSet (t.scene));
+    e.setFeatureExtractor (t.extractor);
+    e.setConfig (c);
+    return e;
+  };
+  std::vector<Eigen::Vector3f> pts;
+  for (std::size_t i = 0; i < t.cloud->size (); i += 37)
+    pts.push_back ((*t.cloud)[i].getVector3fMap ());
+
+  // The uninterrupted run: its curve (one entry per step here: 40 / 200 < 1) and stage stats.
+  Est ref = make (t.config);
+  LanguageField full;
+  ref.compute (full);
+  EXPECT_EQ (ref.getCheckpointState (), Est::CheckpointState::None);
+  ASSERT_EQ (ref.getTrainingCurve ().size (), 40u);
+  EXPECT_EQ (ref.getTrainingCurve ().back ().step, 40);
+  EXPECT_EQ (ref.getTrainingCurve ().back ().stage, 3);
+  std::int64_t steps = 0;
+  for (const auto& s : ref.getStageStats ())
+    steps += s.steps;
+  EXPECT_EQ (steps, 40);
+  EXPECT_EQ (ref.getStageStats ()[0].steps, 10); // RGB only until language_start
+  EXPECT_GT (ref.getStageStats ()[2].steps, 0);
+
+  // Stopped at step 20 with a checkpoint there.
+  Est a = make (t.config);
+  a.setCheckpoint (ckpt, 10);
+  a.setProgressCallback ([] (const language::LanguageTrainStats& s) { return s.step < 20; });
+  LanguageField partial;
+  a.compute (partial);
+  ASSERT_TRUE (isRegularFile (ckpt) && isRegularFile (ckpt + ".json"));
+
+  // Other settings: the key differs, the checkpoint is not loaded, training restarts at step 0
+  // and equals an uninterrupted run with those settings.
+  language::LanguageTrainerConfig other = t.config;
+  other.consistency_weight *= 2.f;
+  Est b = make (other);
+  EXPECT_NE (b.getCheckpointKey (), a.getCheckpointKey ());
+  b.setCheckpoint (ckpt, 0);
+  LanguageField restarted;
+  b.compute (restarted);
+  EXPECT_EQ (b.getCheckpointState (), Est::CheckpointState::Mismatched);
+  EXPECT_EQ (b.getResumedFrom (), 0);
+  Est b_ref = make (other);
+  LanguageField other_full;
+  b_ref.compute (other_full);
+  EXPECT_TRUE (restarted.embed (pts, 0.3f) == other_full.embed (pts, 0.3f));
+  // Other inputs (a different identity) are refused as well.
+  Est c = make (t.config);
+  c.setInputIdentity ("another scene");
+  EXPECT_NE (c.getCheckpointKey (), a.getCheckpointKey ());
+
+  // The same settings resume at 20; the field and the whole curve equal the uninterrupted run's.
+  Est d = make (t.config);
+  EXPECT_EQ (d.getCheckpointKey (), a.getCheckpointKey ());
+  d.setCheckpoint (ckpt, 10);
+  LanguageField resumed;
+  d.compute (resumed);
+  EXPECT_EQ (d.getCheckpointState (), Est::CheckpointState::Resumed);
+  EXPECT_EQ (d.getResumedFrom (), 20);
+  EXPECT_TRUE (resumed.embed (pts, 0.3f) == full.embed (pts, 0.3f));
+  ASSERT_EQ (d.getTrainingCurve ().size (), ref.getTrainingCurve ().size ());
+  for (std::size_t i = 0; i < ref.getTrainingCurve ().size (); ++i) {
+    EXPECT_EQ (d.getTrainingCurve ()[i].step, ref.getTrainingCurve ()[i].step);
+    EXPECT_EQ (d.getTrainingCurve ()[i].psnr, ref.getTrainingCurve ()[i].psnr) << i;
+    EXPECT_EQ (d.getTrainingCurve ()[i].loss_language, ref.getTrainingCurve ()[i].loss_language) << i;
+  }
+  steps = 0;
+  for (const auto& s : d.getStageStats ())
+    steps += s.steps;
+  EXPECT_EQ (steps, 20); // this run's steps only
+
+  // setResume (false): the checkpoint is left alone and training starts over.
+  Est e = make (t.config);
+  e.setCheckpoint (ckpt, 0);
+  e.setResume (false);
+  LanguageField fresh;
+  e.compute (fresh);
+  EXPECT_EQ (e.getCheckpointState (), Est::CheckpointState::None);
+  EXPECT_TRUE (fresh.embed (pts, 0.3f) == full.embed (pts, 0.3f));
+  e.removeCheckpoint ();
+  EXPECT_FALSE (isRegularFile (ckpt) || isRegularFile (ckpt + ".json"));
 }

@@ -1,20 +1,34 @@
 // The SPNeRF pipeline composed from its PCL-style stages over
 // pcl::PointCloud<pcl::PointXYZRGBNormal>:
-//   SupervoxelGraphCut → LanguageFieldEstimator → AffinityMerger
-// on a small generated demo scene with the SIMULATED feature extractor (real CLIP features
-// come from clip::PyramidFeatureExtractor and open_clip weights, see doc/clip.md).
-// Writes OUT/field.bin, OUT/text_embeddings.bin and OUT/points.ply for examples/query_field.
+//   SupervoxelGraphCut → LanguageFieldEstimator → LanguageField → AffinityMerger
+// with the SIMULATED feature extractor (real CLIP features come from the clip:: extractors and
+// open_clip weights, see doc/clip.md). These are the calls pcl_spnerf_segment makes (without its
+// stage cache, checkpoints and reports): on the same scene, config and seed both write the same
+// labels.txt (tests/apps/test_segment_app.sh compares them byte for byte).
+//
+//   full_pipeline OUT_DIR                                    a small scene generated in memory
+//   full_pipeline OUT_DIR SCENE_DIR [CONFIG.json [SEED]]     a synthetic-format scene folder
+//                                                            (pcl_spnerf_segment --demo D --scene-only)
+// Writes OUT/labels.txt, OUT/field.bin, OUT/text_embeddings.bin and OUT/points.ply (for
+// examples/query_field).
+#include <pcl/Vertices.h>
 #include <pcl/point_types.h>
 #include <pcl/spnerf/affinity_merger.h>
+#include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/eval/metrics.h>
 #include <pcl/spnerf/features/simulated_extractor.h>
+#include <pcl/spnerf/io/dataset.h>
+#include <pcl/spnerf/io/pcl_conversion.h>
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/io/synthetic_scene.h>
 #include <pcl/spnerf/language_field_estimator.h>
+#include <pcl/spnerf/pipeline/segment_config.h>
 #include <pcl/spnerf/pipeline/text_embeddings.h>
 #include <pcl/spnerf/supervoxel_graph_cut.h>
 
 #include <cstdio>
+#include <exception>
+#include <sstream>
 #include <string>
 
 using namespace pcl::spnerf;
@@ -22,57 +36,74 @@ using PointT = pcl::PointXYZRGBNormal;
 
 int
 main (int argc, char** argv)
-{
-  if (argc != 2) {
-    std::fprintf (stderr, "usage: %s OUT_DIR\n", argv[0]);
+try {
+  if (argc < 2 || argc > 5) {
+    std::fprintf (stderr, "usage: %s OUT_DIR [SCENE_DIR [CONFIG.json [SEED]]]\n", argv[0]);
     return 2;
   }
   const std::string out = argv[1];
+  const std::uint64_t seed = argc > 4 ? std::stoull (argv[4]) : 0;
 
-  // A small scene: posed RGB + label images and a labelled cloud with normals.
-  io::SyntheticSceneConfig sc;
-  sc.width = 64;
-  sc.height = 48;
-  sc.views = 12;
-  sc.points = 6000;
-  const io::SyntheticScene scene = io::generateSyntheticScene (sc);
-  pcl::PointCloud<PointT>::Ptr cloud (new pcl::PointCloud<PointT>);
-  for (std::size_t i = 0; i < scene.cloud.size (); ++i) {
-    PointT p;
-    p.getVector3fMap () = scene.cloud.positions[i];
-    p.getNormalVector3fMap () = scene.cloud.normals[i];
-    p.r = scene.cloud.colors[i][0], p.g = scene.cloud.colors[i][1], p.b = scene.cloud.colors[i][2];
-    cloud->push_back (p);
+  // The scene: posed RGB + label images and a labelled cloud with normals.
+  io::PlyMesh mesh;
+  PosedImageSet images;
+  std::vector<std::string> class_names;
+  nlohmann::json config_json;
+  if (argc > 2) {
+    const io::Scene scene = io::loadScene (argv[2], io::DatasetFormat::Synthetic);
+    mesh = io::readPointCloud (scene.cloud_path);
+    images = scene.images;
+    class_names = io::readClassNames (scene.class_names_path);
+    config_json = argc > 3 ? nlohmann::json::parse (readFile (argv[3], 1 << 24)) : nlohmann::json::object ();
   }
+  else {
+    io::SyntheticSceneConfig sc;
+    sc.width = 64;
+    sc.height = 48;
+    sc.views = 12;
+    sc.points = 6000;
+    const io::SyntheticScene scene = io::generateSyntheticScene (sc);
+    mesh = scene.cloud;
+    images = io::toPosedImageSet (scene);
+    class_names = scene.class_names;
+    // a short schedule and small features (a real scene wants thousands of steps, doc/parameters.md)
+    config_json = nlohmann::json::parse (R"({"simulated": {"dim": 64},
+      "train": {"steps": 60, "language_start": 15, "consistency_start": 35, "language_rays_per_batch": 256,
+                "trainer": {"rays_per_batch": 512}, "radiance": {"encoding": {"log2_hashmap_size": 15}},
+                "language": {"grids": [{"log2_hashmap_size": 14}, {"log2_hashmap_size": 14}]}}})");
+  }
+  // The settings, parsed as pcl_spnerf_segment --config parses them (doc/parameters.md).
+  const pipeline::SegmentConfig cfg =
+      pipeline::SegmentConfig::fromJson (config_json, argc > 3 ? argv[3] : "config", seed);
+  const pcl::PointCloud<PointT>::Ptr cloud = io::toPointCloud (mesh);
 
   // 1. Superpoints.
   SupervoxelGraphCut<PointT, PointT> cut;
   cut.setInputCloud (cloud);
-  cut.setInputNormals (cloud);
+  if (!mesh.normals.empty ())
+    cut.setInputNormals (cloud);
+  if (mesh.hasFaces ()) { // a mesh: its graph instead of the k-NN one
+    std::vector<pcl::Vertices> polys (mesh.triangles.size ());
+    for (std::size_t i = 0; i < polys.size (); ++i)
+      polys[i].vertices.assign (mesh.triangles[i].begin (), mesh.triangles[i].end ());
+    cut.setPolygons (polys);
+  }
+  cfg.superpoints.applyTo (cut);
   std::vector<pcl::PointIndices> superpoints;
   cut.segment (superpoints);
 
   // 2. The language field, supervised by (simulated) CLIP features of the views.
-  SimulatedFeatureParams fp;
-  fp.dim = 64;
-  auto features = std::make_shared<SimulatedFeatureExtractor> (int (scene.class_names.size ()), fp);
-  language::LanguageTrainerConfig tc;
-  tc.language.out_dim = fp.dim;
-  tc.steps = 60; // a real scene wants thousands (doc/parameters.md)
-  tc.language_start = 15;
-  tc.consistency_start = 35;
-  tc.trainer.rays_per_batch = 512;
-  tc.language_rays_per_batch = 256;
-  tc.radiance.encoding.log2_hashmap_size = 15;
-  for (auto& g : tc.language.grids)
-    g.log2_hashmap_size = 14;
+  auto features = std::make_shared<SimulatedFeatureExtractor> (class_names, cfg.simulated);
+  language::LanguageTrainerConfig tc = cfg.train;
+  if (!cfg.isSet ("train.language.out_dim"))
+    tc.language.out_dim = features->dim ();
   LanguageFieldEstimator<PointT> estimator;
   estimator.setInputCloud (cloud);
   estimator.setSuperpoints (superpoints);
-  estimator.setPosedImages (io::toPosedImageSet (scene));
+  estimator.setPosedImages (images);
   estimator.setFeatureExtractor (features);
   estimator.setConfig (tc);
-  estimator.setProgressCallback ([] (const language::LanguageTrainStats& s) {
+  estimator.setProgressCallback ([&] (const language::LanguageTrainStats& s) {
     if (s.step % 20 == 0)
       std::printf ("step %lld  stage %d  psnr %.1f\n", static_cast<long long> (s.step), s.stage, s.psnr);
     return true;
@@ -85,28 +116,40 @@ main (int argc, char** argv)
   merger.setInputCloud (cloud);
   merger.setSuperpoints (superpoints);
   merger.setEmbeddingFunction (field.embedFunction ());
+  merger.setSamplesPerSuperpoint (cfg.merge.samples_per_superpoint);
   merger.setScales (estimator.getQueryScales ());
+  merger.setParams (cfg.merge.toParams ());
   merger.setQueries (features->textEmbeddings ());
-  merger.setNegatives (features->negativeEmbeddings ());
+  merger.setNegatives (features->negativeEmbeddings (int (pipeline::canonicalNegatives ().size ())));
   std::vector<int> labels;
   merger.segment (labels);
 
-  eval::ConfusionMatrix cm (int (scene.class_names.size ()));
-  cm.setNoFeatureLabels ({-1});
-  cm.add (std::vector<int> (scene.cloud.labels.begin (), scene.cloud.labels.end ()), labels);
-  const eval::Metrics m = eval::computeMetrics (cm, eval::Protocol::OpenNeRF);
-  std::printf ("%zu superpoints, mIoU %.1f%%, mAcc %.1f%% (simulated features)\n", superpoints.size (), 100 * m.miou,
-               100 * m.macc);
+  if (!mesh.labels.empty ()) {
+    eval::ConfusionMatrix cm (int (class_names.size ()));
+    cm.setNoFeatureLabels ({-1});
+    cm.add (std::vector<int> (mesh.labels.begin (), mesh.labels.end ()), labels);
+    const eval::Metrics m = eval::computeMetrics (cm, eval::Protocol::OpenNeRF);
+    std::printf ("%zu superpoints, mIoU %.1f%%, mAcc %.1f%% (simulated features)\n", superpoints.size (), 100 * m.miou,
+                 100 * m.macc);
+  }
 
-  // Save what a later query needs.
+  // Save the labels and what a later query needs.
+  std::ostringstream os;
+  for (int l : labels)
+    os << l << "\n";
+  writeTextFileAtomic (out + "/labels.txt", os.str ());
   field.save (out + "/field.bin");
   pipeline::TextEmbeddings text;
   text.model = "simulated:" + features->identity ();
-  text.names = scene.class_names;
+  text.names = class_names;
   text.classes = features->textEmbeddings ();
   text.negative_names = pipeline::canonicalNegatives ();
-  text.negatives = features->negativeEmbeddings ();
+  text.negatives = features->negativeEmbeddings (int (pipeline::canonicalNegatives ().size ()));
   text.save (out + "/text_embeddings.bin");
-  io::writePly (out + "/points.ply", scene.cloud);
+  io::writePly (out + "/points.ply", mesh);
   return 0;
+}
+catch (const std::exception& e) {
+  std::fprintf (stderr, "error: %s\n", e.what ());
+  return 2;
 }

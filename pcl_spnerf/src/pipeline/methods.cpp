@@ -62,13 +62,6 @@ makeClipExtractor (const std::string& name, std::shared_ptr<const clip::ClipMode
   throw InputError ("--features", "unknown CLIP extractor \"" + name + "\" (pyramid, maskclip, clearclip, sclip, naclip)");
 }
 
-merging::AffinityScaling
-parseAffinityScaling (const std::string& sc)
-{
-  require (sc == "paper" || sc == "weighted", "config merge.affinity_scaling", "must be \"paper\" or \"weighted\"");
-  return sc == "weighted" ? merging::AffinityScaling::Weighted : merging::AffinityScaling::Paper;
-}
-
 namespace
 {
 baselines::Fusion2DParams
@@ -141,7 +134,7 @@ runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
     v.use_affinity = pj.superpoint_affinity;
     v.affinity_count = in.merge.affinity_count;
     v.affinity_weight = in.merge.affinity_weight;
-    v.scaling = parseAffinityScaling (in.merge.affinity_scaling);
+    v.scaling = in.merge.toParams ().scaling;
     require (v.affinity_count >= 1, "config merge.affinity_count", "must be >= 1");
     r = baselines::fusion2dSuperpoints (in.points, *in.superpoints, in.images, *in.extractor, in.queries, in.negatives,
                                         p, v);

@@ -50,11 +50,6 @@ struct BaselineInputs
   const MergeConfig& merge;          ///< config "merge" (affinity keys of fusion2d-superpoints)
 };
 
-/** config merge.affinity_scaling: "paper" (eq. 10 as printed, w changes no label) or
-  * "weighted" (w sets how strongly affinity re-ranks); the table checked the name. */
-merging::AffinityScaling
-parseAffinityScaling (const std::string& name);
-
 struct BaselineOutput
 {
   std::vector<int> labels;    ///< per point, −1 = no evidence

@@ -45,6 +45,19 @@ MergeConfig::table ()
   return t;
 }
 
+merging::MergeParams
+MergeConfig::toParams (bool use_affinity) const
+{
+  merging::MergeParams p;
+  p.affinity_count = affinity_count;
+  p.affinity_weight = affinity_weight;
+  p.temperature = temperature;
+  p.scaling = affinity_scaling == "weighted" ? merging::AffinityScaling::Weighted : merging::AffinityScaling::Paper;
+  p.scale_selection = scale_selection == "mean" ? merging::ScaleSelection::Mean : merging::ScaleSelection::BestPerQuery;
+  p.use_affinity = use_affinity;
+  return p;
+}
+
 const config::Table<BaselineConfig>&
 BaselineConfig::table ()
 {

@@ -12,7 +12,10 @@
 #include <pcl/spnerf/language/language_trainer.h>
 #include <pcl/spnerf/language_field.h>
 
+#include <array>
+#include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,10 +35,21 @@ namespace spnerf
   * est.setSuperpoints (superpoints);            // from SupervoxelGraphCut::segment
   * est.setPosedImages (scene.images);
   * est.setFeatureExtractor (extractor);
+  * est.setCheckpoint ("train_checkpoint.bin", 200); // resumable
   * est.setProgressCallback ([] (const pcl::spnerf::language::LanguageTrainStats& s) { ...; return true; });
   * pcl::spnerf::LanguageField field;
-  * est.compute (field);
+  * est.compute (field);                           // est.getTrainingCurve (), getStageStats (), ...
   * \endcode
+  *
+  * Checkpoints: every `every` steps the whole training state is written to the checkpoint
+  * file and, beside it, `<file>.json` = {"key", "step", "curve"}. The key (getCheckpointKey)
+  * hashes the inputs (setInputIdentity, or by default the points, the superpoint labels and the
+  * frames' files, intrinsics and poses), the extractor's identity and the configuration. At
+  * compute() with setResume (true) (the default) an existing checkpoint is resumed only when
+  * its side file's key matches; otherwise (other inputs or settings, no or a damaged side
+  * file) it is not loaded and training restarts from step 0 (getCheckpointState () says which;
+  * the stale file is overwritten at the next checkpoint). The files stay after compute();
+  * removeCheckpoint () deletes them.
   */
 template <typename PointT>
 class LanguageFieldEstimator : public pcl::PCLBase<PointT>
@@ -45,10 +59,35 @@ public:
   using ConstPtr = std::shared_ptr<const LanguageFieldEstimator<PointT>>;
   using ProgressCallback = std::function<bool (const language::LanguageTrainStats&)>;
 
+  /** \brief One entry of the training curve: the means over the steps since the previous
+    * entry. Entries are taken every max(1, steps / 200) steps and at the last step. */
+  struct CurvePoint
+  {
+    std::int64_t step = 0;
+    int stage = 0;
+    double loss_rgb = 0, psnr = 0, loss_language = 0, loss_consistency = 0;
+  };
+  /** \brief Steps and seconds of one schedule stage (1 RGB, 2 + language, 3 + consistency and
+    * density) in the last compute() (a resumed run counts only its own steps). */
+  struct StageStats
+  {
+    std::int64_t steps = 0;
+    double seconds = 0;
+  };
+  enum class CheckpointState
+  {
+    None,      ///< no checkpoint file (or checkpoints off, or setResume (false))
+    Resumed,   ///< resumed from it (getResumedFrom)
+    Mismatched ///< a file of other inputs or settings (or without its side file): restarted from step 0
+  };
+
   /** \brief Superpoints of the input cloud (indices into it). */
   void setSuperpoints (const std::vector<pcl::PointIndices>& sp) { superpoints_ = sp; }
   /** \brief The training views. */
   void setPosedImages (const PosedImageSet& images) { images_ = images; }
+  /** \brief Views no loss sees: after training the radiance field's PSNR on them is
+    * getHeldoutPsnr (). */
+  void setHeldoutImages (const PosedImageSet& images) { heldout_ = images; }
   /** \brief The supervision (pyramid, dense or simulated). */
   void setFeatureExtractor (FeatureExtractor::ConstPtr e) { extractor_ = std::move (e); }
   /** \brief The schedule and architectures (default: the paper's structure). */
@@ -56,15 +95,34 @@ public:
   const language::LanguageTrainerConfig& getConfig () const { return config_; }
   /** \brief Called after every step; returning false stops training early. */
   void setProgressCallback (ProgressCallback cb) { progress_ = std::move (cb); }
-  /** \brief Checkpoint file: written every `every` steps (0 = never) and, when it exists at
-    * compute(), resumed from. */
+  /** \brief Checkpoint file, written every `every` steps before the last (0 = never); see the
+    * class comment for when an existing one is resumed. */
   void setCheckpoint (const std::string& path, int every) { checkpoint_ = path; checkpoint_every_ = every; }
+  /** \brief Whether compute() resumes a matching checkpoint (default true). */
+  void setResume (bool resume) { resume_ = resume; }
+  /** \brief What identifies the inputs in the checkpoint key in place of the default content
+    * description (a pipeline passes its file identities). */
+  void setInputIdentity (const std::string& id) { input_identity_ = id; }
 
   /** \brief Trains and returns the field. Throws InputError for missing or inconsistent inputs. */
   void compute (LanguageField& field);
 
   /** \brief World scales (metres) the consistency loss used; good query scales for AffinityMerger. */
   const std::vector<float>& getQueryScales () const { return query_scales_; }
+  /** \brief Hex key over the inputs, the extractor and the configuration (needs the inputs set). */
+  std::string getCheckpointKey ();
+  const std::vector<CurvePoint>& getTrainingCurve () const { return curve_; }
+  /** \brief Indexed by stage − 1. */
+  const std::array<StageStats, 3>& getStageStats () const { return stage_stats_; }
+  CheckpointState getCheckpointState () const { return checkpoint_state_; }
+  /** \brief The step compute() resumed from (0 when it started over). */
+  std::int64_t getResumedFrom () const { return resumed_from_; }
+  /** \brief Seconds spent on the features of every view (the trainer's construction). */
+  double getFeatureSeconds () const { return feature_seconds_; }
+  /** \brief PSNR (dB) of the radiance field on setHeldoutImages; NaN without them. */
+  double getHeldoutPsnr () const { return heldout_psnr_; }
+  /** \brief Deletes the checkpoint file and its side file. */
+  void removeCheckpoint () const;
 
 protected:
   using pcl::PCLBase<PointT>::input_;
@@ -72,15 +130,36 @@ protected:
   using pcl::PCLBase<PointT>::initCompute;
   using pcl::PCLBase<PointT>::deinitCompute;
 
+  /** The points used (finite ones of indices_) and a superpoint label for each. */
+  void trainingPoints (std::vector<Eigen::Vector3f>& pts, std::vector<int>& labels) const;
+
   std::vector<pcl::PointIndices> superpoints_;
   PosedImageSet images_;
+  PosedImageSet heldout_;
   FeatureExtractor::ConstPtr extractor_;
   language::LanguageTrainerConfig config_;
   ProgressCallback progress_;
   std::string checkpoint_;
   int checkpoint_every_ = 0;
+  bool resume_ = true;
+  std::string input_identity_;
   std::vector<float> query_scales_;
+  std::vector<CurvePoint> curve_;
+  std::array<StageStats, 3> stage_stats_{};
+  CheckpointState checkpoint_state_ = CheckpointState::None;
+  std::int64_t resumed_from_ = 0;
+  double feature_seconds_ = 0;
+  double heldout_psnr_ = std::numeric_limits<double>::quiet_NaN ();
 };
+
+namespace language
+{
+/** \brief The default input description of LanguageFieldEstimator's checkpoint key: points,
+  * superpoint labels, and per frame its files (path, size, time), intrinsics and pose. */
+std::string
+describeTrainingInputs (const std::vector<Eigen::Vector3f>& points, const std::vector<int>& labels,
+                        const PosedImageSet& images);
+} // namespace language
 
 } // namespace spnerf
 } // namespace pcl

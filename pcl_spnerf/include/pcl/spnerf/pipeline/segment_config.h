@@ -13,6 +13,7 @@
 #include <pcl/spnerf/common/config_table.h>
 #include <pcl/spnerf/features/simulated_extractor.h>
 #include <pcl/spnerf/language/language_trainer.h>
+#include <pcl/spnerf/merging/affinity.h>
 
 #include <nlohmann/json.hpp>
 
@@ -34,6 +35,17 @@ struct SuperpointsConfig
   std::optional<float> k_threshold;
   std::optional<int> min_segment_size;
   std::optional<int> max_segment_size;
+  /** \brief Sets the given parameters on a SupervoxelGraphCut (the others keep its defaults). */
+  template <typename Cut>
+  void applyTo (Cut& cut) const
+  {
+    if (k_threshold)
+      cut.setKThreshold (*k_threshold);
+    if (min_segment_size)
+      cut.setMinSegmentSize (*min_segment_size);
+    if (max_segment_size) // 0 = no cap (the Segmentator); the granularity knob of doc/superpoints.md
+      cut.setMaxSegmentSize (*max_segment_size);
+  }
   static const config::Table<SuperpointsConfig>& table ();
 };
 
@@ -46,6 +58,8 @@ struct MergeConfig
   std::string affinity_scaling = "paper"; ///< "paper" | "weighted"
   float temperature = 10.f;
   std::string scale_selection = "best";   ///< "best" | "mean"
+  /** \brief AffinityMerger's parameters (samples_per_superpoint is set apart, setSamplesPerSuperpoint). */
+  merging::MergeParams toParams (bool use_affinity = true) const;
   static const config::Table<MergeConfig>& table ();
 };
 

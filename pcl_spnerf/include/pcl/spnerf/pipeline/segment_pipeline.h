@@ -2,11 +2,14 @@
  * pcl_spnerf — the whole SPNeRF job over a scene folder, as pcl_spnerf_segment runs it:
  * superpoints → features (cached) → training (resumable) → merging → outputs and evaluation.
  *
- * This is a composition of the PCL-style stages (SupervoxelGraphCut, LanguageFieldEstimator's
- * trainer, AffinityMerger) plus the bookkeeping a long job needs: an output folder lock, a
- * manifest of stage keys so finished stages are skipped when their inputs did not change,
- * atomic outputs, a checkpoint for --resume and a memory estimate before loading. A user
- * composing their own pipeline does not need it (see examples/full_pipeline).
+ * runSegmentation composes the PCL-style stages — SupervoxelGraphCut → LanguageFieldEstimator
+ * → LanguageField → AffinityMerger (or a baseline) — in one short function
+ * (src/pipeline/segment_pipeline.cpp; one file per stage beside it), plus the bookkeeping a
+ * long job needs: an output folder lock, a manifest of stage keys so finished stages are
+ * skipped when their inputs did not change (src/pipeline/stage.h), atomic outputs, the
+ * estimator's checkpoint for --resume and a memory estimate before loading. The configuration
+ * is SegmentConfig (segment_config.h). examples/full_pipeline makes the same stage calls without
+ * the bookkeeping and writes the same labels.txt.
  */
 #pragma once
 

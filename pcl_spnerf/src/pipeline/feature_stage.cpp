@@ -1,0 +1,187 @@
+// Stage 2: the image features (a CLIP extractor with its cache, or the simulated one) and the
+// text embeddings of the classes; the training's memory estimate.
+#include "pipeline_internal.h"
+#include "stages.h"
+
+#include <pcl/spnerf/clip/clip_model.h>
+#include <pcl/spnerf/clip/feature_extractor.h>
+#include <pcl/spnerf/clip/tokenizer.h>
+#include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/binary_io.h>
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/features/cached_extractor.h>
+#include <pcl/spnerf/features/simulated_extractor.h>
+#include <pcl/spnerf/pipeline/progress.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+
+namespace fs = std::filesystem;
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace pipeline
+{
+using json = nlohmann::json;
+
+namespace
+{
+/** Rough peak of the training stage: the images as the trainer keeps them (float RGB, float
+  * depth only when a depth loss or depth-guided sampling uses it), the feature maps of every
+  * frame, both fields with their Adam moments, the cloud, one step's batch buffers (rays x ~48
+  * marched samples x ~3 KiB of forward context and backward temporaries per sample) and a
+  * checkpoint's payload (one copy of the parameters and Adam moments). Matches the default
+  * schedule (ICL-NUIM, demo scene) but errs ~25 % low on the demo's small one, whose peak hardly
+  * depends on the batch: the per-ray term stands in for a fixed part not yet found
+  * (doc/benchmarks.md). */
+double
+estimateMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const language::LanguageTrainerConfig& tc)
+{
+  const auto& cam = in.scene.images.frame (0).camera;
+  const double frames = double (in.scene.images.size ());
+  const double pixels = double (cam.width) * double (cam.height);
+  const bool keeps_depth =
+      in.scene.images.hasDepth () && (tc.trainer.depth_weight > 0.f || tc.trainer.depth_guided);
+  const double images = frames * pixels * (12.0 + (keeps_depth ? 4.0 : 0.0));
+  const double features = frames * double (feature_bytes_per_frame);
+  auto gridBytes = [] (const field::HashGridConfig& g) {
+    double entries = 0;
+    for (int l = 0; l < g.n_levels; ++l) {
+      const double res = g.base_resolution * std::pow (g.growthFactor (), l) + 1;
+      entries += std::min (res * res * res, std::ldexp (1.0, g.log2_hashmap_size));
+    }
+    return entries * g.n_features_per_level * 4.0 * 4.0; // params, grads, Adam m and v
+  };
+  double fields = gridBytes (tc.radiance.encoding);
+  for (const auto& g : tc.language.grids)
+    fields += gridBytes (g);
+  const double cloud = double (in.cloud.size ()) * 64.0;
+  const double batch = double (tc.trainer.rays_per_batch) * 48.0 * 3072.0;
+  const double checkpoint = 0.75 * fields; // params, m, v (not the gradients)
+  return (images + features + fields + cloud + batch + checkpoint) / (1024.0 * 1024.0) + 150.0; // + code, PCL
+}
+
+/** Memory of one frame's features: the size of their serialized form (grid and simulated
+  * features serialize for the cache; 0 for a type that does not). */
+std::size_t
+featureBytes (const ImageFeatures& f)
+{
+  BinaryWriter w;
+  return f.serialize (w) ? w.bytes ().size () : 0;
+}
+
+} // namespace
+
+/** The training's memory estimate, from the size of the first frame's features (the training
+  * stage's check and pcl_spnerf_segment --estimate-memory). */
+double
+trainingMemoryMiB (const Inputs& in, const Features& feats, const language::LanguageTrainerConfig& tc)
+{
+  return estimateMemoryMiB (in, featureBytes (*feats.extractor->extract (in.scene.images, 0)), tc);
+}
+
+namespace
+{
+/** Prints the estimated feature time of the scene from one measured 224 x 224 forward. */
+void
+printFeatureEstimate (const std::string& name, const clip::ClipModel& model, const FeatureExtractor& ex,
+                      const Inputs& in, int feature_views, std::ostream& log)
+{
+  const auto* ce = dynamic_cast<const clip::ClipFeatureExtractor*> (&ex);
+  if (!ce || in.scene.images.size () == 0)
+    return;
+  const int S = model.config ().vision.image_size;
+  const std::vector<float> img (std::size_t (3) * S * S, 0.1f);
+  const auto t0 = Clock::now ();
+  model.encodeImage (img.data (), 1);
+  const double fwd = since (t0);
+  const PinholeCamera& cam = in.scene.images.frame (0).camera;
+  const int n = ce->forwards (cam.width, cam.height);
+  const std::size_t views = language::featureViews (in.scene.images.size (), feature_views).size ();
+  const double total = fwd * n * double (views);
+  const auto* dense = dynamic_cast<const clip::DenseClipFeatureExtractor*> (&ex);
+  log << "[features] " << name << ": " << n << " ViT forwards per " << cam.width << "x" << cam.height
+      << " view; one " << S << "x" << S << " forward measured " << std::fixed << std::setprecision (3) << fwd
+      << std::defaultfloat << " s -> about "
+      << ProgressBar::formatDuration (total) << " for " << views
+      << (views < in.scene.images.size () ? " feature views of " + std::to_string (in.scene.images.size ()) : std::string (" views"))
+      << " (cached frames cost nothing)"
+      << (dense && dense->params ().dense.pamr ? "; plus PAMR, not in the estimate (doc/clip.md)" : "") << "\n";
+}
+
+Features
+makeFeatures (const SegmentOptions& o, const SegmentConfig& cfg, const Inputs& in, std::ostream& log)
+{
+  Features f;
+  if (o.features == "simulated") {
+    const SimulatedFeatureParams& p = cfg.simulated;
+    require (in.scene.images.hasLabels (), o.scene_dir,
+             "--features simulated needs per-pixel label images (the demo scene has them)");
+    auto sim_ex = std::make_shared<SimulatedFeatureExtractor> (in.class_names, p);
+    f.text.model = "simulated:" + sim_ex->identity ();
+    f.text.names = in.class_names;
+    f.text.classes = sim_ex->textEmbeddings ();
+    f.text.negative_names = canonicalNegatives ();
+    f.text.negatives = sim_ex->negativeEmbeddings (int (canonicalNegatives ().size ()));
+    f.extractor = sim_ex;
+    f.simulated = true;
+    return f;
+  }
+  std::string name = o.features;
+  if (name == "dense") {
+    name = "maskclip";
+    log << "[features] --features dense is an alias of maskclip (MaskCLIP's value path with ClearCLIP's sliding "
+           "windows; doc/clip.md)\n";
+  }
+  if (name == "pyramid" || name == "maskclip" || name == "clearclip" || name == "sclip" || name == "naclip") {
+    require (!o.clip_weights.empty (), "--clip-weights",
+             "--features " + o.features + " needs the OpenCLIP weights (open_clip_model.safetensors, see doc/clip.md); "
+             "--features simulated runs without them (simulation, not CLIP)");
+    auto model = std::make_shared<clip::ClipModel> (clip::ClipModel::load (o.clip_weights, o.clip_config));
+    clip::ClipTokenizer tok;
+    f.text.model = "clip:" + fileIdentity (o.clip_weights);
+    f.text.names = in.class_names;
+    f.text.classes = encodeTexts (*model, tok, in.class_names);
+    f.text.negative_names = canonicalNegatives ();
+    f.text.negatives = encodeTexts (*model, tok, canonicalNegatives ());
+    const auto inner = makeClipExtractor (name, model,
+                                          fs::path (o.clip_weights).filename ().string () + ":" +
+                                              std::to_string (fileSize (o.clip_weights)),
+                                          cfg.clip);
+    const std::string cache =
+        !o.feature_cache.empty () ? o.feature_cache : (fs::path (o.out_dir) / "cache" / "features").string ();
+    fs::create_directories (cache);
+    const int fv = o.feature_views > 0 ? o.feature_views : cfg.train.feature_views;
+    printFeatureEstimate (name, *model, *inner, in, fv, log);
+    f.extractor = std::make_shared<CachedFeatureExtractor> (inner, cache);
+    return f;
+  }
+  throw InputError ("--features", "unknown feature extractor \"" + o.features +
+                                      "\" (pyramid, maskclip, clearclip, sclip, naclip, simulated; dense = maskclip)");
+}
+
+} // namespace
+
+Features
+featureStage (Job& job, const Inputs& in)
+{
+  const auto t0 = Clock::now ();
+  Features feats = makeFeatures (job.options, job.config, in, job.log);
+  feats.text.save (job.path (OutputLayout::kText));
+  job.report["stages"]["text"] = {{"seconds", since (t0)}};
+  job.report["feature_identity"] = feats.extractor->identity ();
+  if (feats.simulated) {
+    const auto& sp = std::static_pointer_cast<const SimulatedFeatureExtractor> (feats.extractor)->params ();
+    job.report["simulated_preset"] = sp.preset;
+    job.report["simulated_params"] = sp.toJson ();
+  }
+  return feats;
+}
+
+} // namespace pipeline
+} // namespace spnerf
+} // namespace pcl

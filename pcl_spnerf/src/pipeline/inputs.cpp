@@ -1,0 +1,103 @@
+// The scene: its frames, cloud, class names and ground truth (first stage of the job).
+#include "stages.h"
+
+#include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/eval/label_io.h>
+#include <pcl/spnerf/io/pcl_conversion.h>
+#include <pcl/spnerf/io/ply.h>
+
+#include <filesystem>
+#include <limits>
+
+namespace fs = std::filesystem;
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace pipeline
+{
+using json = nlohmann::json;
+
+namespace
+{
+Inputs
+readInputs (const SegmentOptions& o, std::ostream& log)
+{
+  Inputs in;
+  in.scene = io::loadScene (o.scene_dir, o.format, o.load);
+  require (!in.scene.images.empty (), o.scene_dir, "the scene has no frames");
+  in.cloud_path = !o.cloud_path.empty () ? o.cloud_path : !in.scene.cloud_path.empty () ? in.scene.cloud_path : in.scene.mesh_path;
+  require (!in.cloud_path.empty (), o.scene_dir, "no point cloud or mesh found in the scene; pass --cloud");
+  require (isRegularFile (in.cloud_path), in.cloud_path, "point cloud file not found");
+  in.cloud = io::readPointCloud (in.cloud_path);
+  require (in.cloud.size () >= 2, in.cloud_path, "the cloud has fewer than 2 points");
+  const std::string classes = !o.classes_path.empty () ? o.classes_path : in.scene.class_names_path;
+  require (!classes.empty (), o.scene_dir, "no class names: pass --classes names.txt (one name per line)");
+  in.class_names = io::readClassNames (classes);
+  require (!in.class_names.empty (), classes, "no class names in the file");
+
+  // Ground truth: an explicit file, else the cloud's own labels, else the scene's label file.
+  const int n = int (in.cloud.size ());
+  if (!o.gt_path.empty ()) {
+    in.gt = eval::readLabelFile (o.gt_path);
+    in.gt_source = o.gt_path;
+  }
+  else if (!in.cloud.labels.empty ()) {
+    in.gt.assign (in.cloud.labels.begin (), in.cloud.labels.end ());
+    in.gt_source = in.cloud_path + " (label)";
+  }
+  else if (!in.scene.point_labels_path.empty () && fs::path (in.scene.point_labels_path).extension () == ".txt") {
+    std::vector<int> g = eval::readLabelFile (in.scene.point_labels_path);
+    if (int (g.size ()) == n) {
+      in.gt = std::move (g);
+      in.gt_source = in.scene.point_labels_path;
+    }
+    else
+      log << "note: " << in.scene.point_labels_path << " has " << g.size () << " labels for " << n
+          << " points; not evaluating\n";
+  }
+  if (!in.gt.empty ())
+    require (int (in.gt.size ()) == n, in.gt_source,
+             "has " + std::to_string (in.gt.size ()) + " labels for a cloud of " + std::to_string (n) + " points");
+
+  in.pcl_cloud = io::toPointCloud (in.cloud);
+  return in;
+}
+} // namespace
+
+Inputs
+loadInputs (Job& job)
+{
+  const SegmentOptions& o = job.options;
+  std::ostream& log = job.log;
+  json& report = job.report;
+  const auto t0 = Clock::now ();
+  Inputs in = readInputs (o, log);
+  if (o.holdout_every > 0) { // as pcl_spnerf_train: frame i is held out when i % K == K / 2
+    std::vector<std::size_t> train_ids, test_ids;
+    for (std::size_t i = 0; i < in.scene.images.size (); ++i)
+      (i % std::size_t (o.holdout_every) == std::size_t (o.holdout_every / 2) ? test_ids : train_ids).push_back (i);
+    require (!train_ids.empty () && !test_ids.empty (), "--holdout-every",
+             "too few frames (" + std::to_string (in.scene.images.size ()) + ") to hold out every " +
+                 std::to_string (o.holdout_every) + "-th one");
+    in.heldout = in.scene.images.subset (test_ids);
+    in.scene.images = in.scene.images.subset (train_ids);
+    report["heldout_views"] = test_ids.size ();
+  }
+  report["stages"]["load"] = {{"seconds", since (t0)}};
+  report["points"] = in.cloud.size ();
+  report["frames"] = in.scene.images.size ();
+  report["cloud"] = in.cloud_path;
+  report["classes"] = in.class_names;
+  log << "[load] " << in.scene.images.size () << " views " << in.scene.images.frame (0).camera.width << "x"
+      << in.scene.images.frame (0).camera.height << ", " << in.cloud.size () << " points ("
+      << fs::path (in.cloud_path).filename ().string () << "), " << in.class_names.size () << " classes"
+      << (in.gt.empty () ? ", no ground truth" : ", ground truth from " + in.gt_source) << "\n";
+  return in;
+}
+
+} // namespace pipeline
+} // namespace spnerf
+} // namespace pcl

@@ -1,0 +1,116 @@
+// The resumable stages of pcl_spnerf_segment: the stage manifest (OUT_DIR/stages.json) and a
+// Stage (name, key, outputs, run, load) that is skipped when its key and outputs are there.
+// Not installed.
+#pragma once
+
+#include <pcl/spnerf/common/hash_key.h>
+#include <pcl/spnerf/pipeline/segment_config.h>
+#include <pcl/spnerf/pipeline/segment_pipeline.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <functional>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace pipeline
+{
+using Clock = std::chrono::steady_clock;
+
+inline double
+since (Clock::time_point t0)
+{
+  return std::chrono::duration<double> (Clock::now () - t0).count ();
+}
+
+/** Path, size and modification time: a changed file changes every key that depends on it. */
+std::string
+fileIdentity (const std::string& path);
+
+/** The stage manifest: stage → {key, ...}; written atomically after each stage. A missing or
+  * damaged file is an empty manifest (it only costs recomputation). */
+class Manifest
+{
+public:
+  explicit Manifest (std::string path);
+  /** The stage's entry has this key and every file exists. */
+  bool upToDate (const std::string& stage, const std::string& key, const std::vector<std::string>& files) const;
+  nlohmann::json& operator[] (const std::string& stage) { return j_[stage]; }
+  const nlohmann::json& get (const std::string& stage) const { return j_.at (stage); }
+  void erase (const std::string& stage) { j_.erase (stage); }
+  void save () const;
+
+private:
+  std::string path_;
+  nlohmann::json j_ = nlohmann::json::object ();
+};
+
+/** What every stage of one run shares: the options, the parsed configuration, the manifest,
+  * the report being built and the log. */
+struct Job
+{
+  const SegmentOptions& options;
+  const SegmentConfig& config;
+  Manifest manifest;
+  nlohmann::json report;
+  std::ostream& log;
+
+  /** OUT_DIR / name. */
+  std::string path (const std::string& name) const;
+};
+
+/** A stage of the job: skipped when the manifest holds its key and its outputs exist (and load
+  * can read them), else run; either way report["stages"][name] gets seconds and skipped. */
+template <typename T>
+struct Stage
+{
+  std::string name;                 ///< manifest entry and report["stages"] name
+  std::string key;                  ///< over every input and setting the outputs depend on
+  std::vector<std::string> outputs; ///< the files it writes
+  /** Computes and writes the outputs; may add to its manifest entry (which holds "key"). */
+  std::function<T (nlohmann::json& entry)> run;
+  /** Reads the outputs of a finished run back (entry: its manifest entry); nullopt when they
+    * cannot be used, and the stage runs. */
+  std::function<std::optional<T> (const nlohmann::json& entry)> load;
+};
+
+/** Runs or loads the stage (--force: always runs); skipped (optional) tells which. */
+template <typename T>
+T
+runStage (Job& job, const Stage<T>& s, bool* skipped = nullptr)
+{
+  const auto t0 = Clock::now ();
+  if (!job.options.force && job.manifest.upToDate (s.name, s.key, s.outputs))
+    if (std::optional<T> r = s.load (job.manifest.get (s.name))) {
+      job.report["stages"][s.name]["seconds"] = since (t0);
+      job.report["stages"][s.name]["skipped"] = true;
+      if (skipped)
+        *skipped = true;
+      return std::move (*r);
+    }
+  nlohmann::json entry = {{"key", s.key}};
+  T r = s.run (entry);
+  job.manifest[s.name] = entry;
+  job.manifest.save ();
+  job.report["stages"][s.name]["seconds"] = since (t0);
+  job.report["stages"][s.name]["skipped"] = false;
+  if (skipped)
+    *skipped = false;
+  return r;
+}
+
+/** Temporary files of atomic writes (".name.tmp.PID.N") left by a killed run; safe to delete
+  * while holding the folder's lock. */
+void
+removeStaleTemporaries (const std::string& dir, std::ostream& log);
+
+} // namespace pipeline
+} // namespace spnerf
+} // namespace pcl

@@ -1,0 +1,234 @@
+// Stage 3: the language field (LanguageFieldEstimator) → field.bin, resumable from its checkpoint.
+#include "stages.h"
+
+#include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/common/resources.h>
+#include <pcl/spnerf/language_field_estimator.h>
+#include <pcl/spnerf/pipeline/progress.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <optional>
+
+namespace pcl
+{
+namespace spnerf
+{
+namespace pipeline
+{
+using json = nlohmann::json;
+
+language::LanguageTrainerConfig
+trainerConfig (const Job& job, int dim)
+{
+  const SegmentOptions& o = job.options;
+  const SegmentConfig& cfg = job.config;
+  language::LanguageTrainerConfig c = cfg.train;
+  if (!cfg.isSet ("train.language.out_dim"))
+    c.language.out_dim = dim;
+  require (c.language.out_dim == dim, "config train.language.out_dim",
+           "must equal the feature dimension " + std::to_string (dim));
+  if (!cfg.isSet ("train.seed"))
+    c.seed = o.seed;
+  if (o.ablation.no_consistency)
+    c.use_consistency = false;
+  if (trainingRecipe (o.method) == Recipe::LERF) {
+    // LERF's training (kerrj/lerf, doc/baselines.md): the radiance and language fields from
+    // step 0, the language loss only. These keys define the recipe and are forced.
+    c.language_start = 0;
+    c.consistency_start = c.steps;
+    c.use_consistency = false;
+    c.consistency_weight = 0.f;
+    c.density_weight = 0.f;
+    // LERF's loss and language-field schedule, unless "train" sets them: Huber (delta 1.25)
+    // weighted 0.1, the lr decaying x0.1 over the first 4000 of 30000 steps and then held.
+    if (!cfg.isSet ("train.language_loss"))
+      c.language_loss.type = language::LanguageLossType::Huber;
+    if (!cfg.isSet ("train.language_weight"))
+      c.language_loss.weight = 0.1f;
+    if (!cfg.isSet ("train.language_huber_delta"))
+      c.language_loss.delta = 1.25f;
+    if (!cfg.isSet ("train.language_lr_decay_steps"))
+      c.language_lr_decay_steps = std::max<std::int64_t> (1, (c.steps * 4000 + 15000) / 30000);
+  }
+  if (o.feature_views > 0)
+    c.feature_views = o.feature_views;
+  return c;
+}
+
+
+namespace
+{
+/** The frames as the training key sees them: their files and poses. */
+std::string
+framesIdentity (const PosedImageSet& images)
+{
+  std::string frames;
+  for (const auto& f : images.frames ()) {
+    frames += fileIdentity (f.rgb_path) + fileIdentity (f.label_path);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c)
+        frames += std::to_string (f.c2w.matrix () (r, c)) + ",";
+  }
+  return frames;
+}
+
+using Estimator = LanguageFieldEstimator<PointT>;
+
+json
+curveJson (const std::vector<Estimator::CurvePoint>& curve)
+{
+  json a = json::array ();
+  for (const auto& c : curve)
+    a.push_back ({{"step", c.step}, {"stage", c.stage}, {"loss_rgb", c.loss_rgb}, {"psnr", c.psnr},
+                  {"loss_language", c.loss_language}, {"loss_consistency", c.loss_consistency}});
+  return a;
+}
+
+/** The memory check before the feature maps of every frame are loaded. */
+void
+checkMemory (Job& job, const Inputs& in, const Features& feats, const language::LanguageTrainerConfig& tc, double& estimate)
+{
+  const SegmentOptions& o = job.options;
+  estimate = trainingMemoryMiB (in, feats, tc);
+  const double avail = availableMemoryMiB ();
+  const double limit = o.max_memory_mib > 0 ? o.max_memory_mib : avail;
+  job.report["memory_estimate_mib"] = estimate;
+  if (limit > 0 && estimate > limit)
+    throw InputError (o.scene_dir, "training needs about " + std::to_string (int (estimate)) + " MiB (" +
+                                       std::to_string (in.scene.images.size ()) + " frames of features), more than " +
+                                       (o.max_memory_mib > 0 ? "--max-memory " : "the available ") +
+                                       std::to_string (int (limit)) + " MiB; use fewer frames (--stride / --max-frames)");
+}
+
+/** Trains with the estimator: a progress bar, the checkpoint's fate in the log. */
+Trained
+train (Job& job, const Inputs& in, const Features& feats, Estimator& est, json& entry)
+{
+  const SegmentOptions& o = job.options;
+  std::ostream& log = job.log;
+  const language::LanguageTrainerConfig& tc = est.getConfig ();
+  double estimate = 0;
+  checkMemory (job, in, feats, tc, estimate);
+  log << "[train] " << in.scene.images.size () << " views, " << tc.steps << " steps, recipe "
+      << recipeName (trainingRecipe (o.method));
+  if (trainingRecipe (o.method) == Recipe::LERF)
+    log << " (RGB + language from step 0, no consistency, no density)";
+  else
+    log << " (RGB to " << tc.language_start << ", + language to " << tc.consistency_start << ", then + consistency"
+        << (tc.use_consistency ? "" : " [off: ablation]") << " and density)";
+  log << "; features: " << feats.extractor->identity ()
+      << (feats.simulated ? "  [SIMULATED, not CLIP]" : "") << "; memory estimate " << int (estimate) << " MiB\n";
+
+  const std::string ckpt = job.path ("cache/train_checkpoint.bin");
+  est.setCheckpoint (ckpt, o.checkpoint_every);
+  est.setResume (o.resume);
+  if (!o.resume && isRegularFile (ckpt))
+    log << "[train] a checkpoint exists; starting over (pass --resume to continue it)\n";
+  std::optional<ProgressBar> bar;
+  std::size_t shown = 0;
+  double acc_sec = 0;
+  std::int64_t acc_rays = 0;
+  est.setProgressCallback ([&] (const language::LanguageTrainStats& s) {
+    if (!bar) { // the features are ready and the checkpoint is resumed or not
+      log << "[train] features of " << in.scene.images.size () << " views ready in "
+          << ProgressBar::formatDuration (est.getFeatureSeconds ()) << "\n";
+      if (est.getCheckpointState () == Estimator::CheckpointState::Resumed)
+        log << "[train] resumed from " << ckpt << " at step " << est.getResumedFrom () << "\n";
+      else if (est.getCheckpointState () == Estimator::CheckpointState::Mismatched)
+        log << "[train] the checkpoint belongs to other inputs or settings; starting over\n";
+      bar.emplace (log, "[train]", tc.steps, isTerminal (2));
+      shown = est.getTrainingCurve ().size ();
+    }
+    acc_sec += s.seconds;
+    acc_rays += s.rays;
+    const auto& curve = est.getTrainingCurve ();
+    if (curve.size () > shown) {
+      const auto& c = curve.back ();
+      char info[160];
+      std::snprintf (info, sizeof info, "stage %d  psnr %.1f  lang %.3f  cons %.4f  %.0fk rays/s", c.stage, c.psnr,
+                     c.loss_language, c.loss_consistency, acc_rays / std::max (acc_sec, 1e-9) / 1000.0);
+      bar->update (s.step, info);
+      shown = curve.size ();
+      acc_sec = 0;
+      acc_rays = 0;
+    }
+    return true;
+  });
+  Trained t;
+  est.compute (t.field);
+  if (bar)
+    bar->finish ();
+  t.query_scales = est.getQueryScales ();
+  t.curve = curveJson (est.getTrainingCurve ());
+  t.field.save (job.path (OutputLayout::kField));
+  entry["query_scales"] = t.query_scales;
+  entry["curve"] = t.curve;
+  entry["steps"] = tc.steps;
+  json& stage = job.report["stages"]["train"];
+  if (!in.heldout.empty ()) { // the radiance field on views no stage trained on
+    entry["heldout_psnr"] = est.getHeldoutPsnr ();
+    job.report["heldout_psnr"] = est.getHeldoutPsnr ();
+    log << "[train] held-out PSNR " << est.getHeldoutPsnr () << " dB over " << in.heldout.size () << " views\n";
+  }
+  stage["feature_seconds"] = est.getFeatureSeconds ();
+  stage["steps"] = tc.steps;
+  stage["steps_this_run"] = std::int64_t (tc.steps) - est.getResumedFrom ();
+  stage["resumed_from"] = est.getResumedFrom ();
+  json per_step = json::object ();
+  const char* stage_names[3] = {"rgb", "language", "consistency_density"};
+  for (int k = 0; k < 3; ++k) {
+    const auto& st = est.getStageStats ()[std::size_t (k)];
+    if (st.steps > 0)
+      per_step[stage_names[k]] = {{"steps", st.steps}, {"seconds_per_step", st.seconds / double (st.steps)}};
+  }
+  stage["per_stage"] = per_step;
+  return t;
+}
+} // namespace
+
+Trained
+trainStage (Job& job, const Inputs& in, const Features& feats, const Superpoints& sp)
+{
+  const language::LanguageTrainerConfig tc = trainerConfig (job, feats.extractor->dim ());
+  Estimator est;
+  est.setInputCloud (in.pcl_cloud);
+  est.setSuperpoints (sp.clusters);
+  est.setPosedImages (in.scene.images);
+  est.setHeldoutImages (in.heldout);
+  est.setFeatureExtractor (feats.extractor);
+  est.setConfig (tc);
+  est.setInputIdentity (sp.key + "|" + hashKey (framesIdentity (in.scene.images)));
+
+  Stage<Trained> stage;
+  stage.name = "train";
+  stage.key = est.getCheckpointKey (); // inputs, extractor and configuration
+  stage.outputs = {job.path (OutputLayout::kField)};
+  stage.load = [&] (const json& e) -> std::optional<Trained> {
+    Trained t;
+    t.field = LanguageField::load (job.path (OutputLayout::kField));
+    t.query_scales = e.value ("query_scales", std::vector<float>{});
+    t.curve = e.value ("curve", json::array ());
+    job.log << "[train] up to date (" << t.field.info ().steps << " steps)\n";
+    job.report["stages"]["train"]["steps"] = t.field.info ().steps;
+    if (e.contains ("heldout_psnr"))
+      job.report["heldout_psnr"] = e["heldout_psnr"];
+    return t;
+  };
+  stage.run = [&] (json& entry) { return train (job, in, feats, est, entry); };
+  bool skipped = false;
+  Trained t = runStage (job, stage, &skipped);
+  t.key = stage.key;
+  job.report["train_config"] = tc.toJson (); // the key covers it: a reused field was trained with it
+  if (!skipped) {
+    job.manifest.erase ("train_checkpoint"); // the entry of older versions
+    job.manifest.save ();
+    est.removeCheckpoint ();
+  }
+  return t;
+}
+
+} // namespace pipeline
+} // namespace spnerf
+} // namespace pcl
