@@ -88,7 +88,7 @@ try {
       polys[i].vertices.assign (mesh.triangles[i].begin (), mesh.triangles[i].end ());
     cut.setPolygons (polys);
   }
-  cfg.superpoints.applyTo (cut);
+  cfg.superpoints.applyTo (cut, mesh.size (), mesh.hasFaces ());
   std::vector<pcl::PointIndices> superpoints;
   cut.segment (superpoints);
 

@@ -2,6 +2,9 @@
 
 #include <pcl/spnerf/common/error.h>
 
+#include <algorithm>
+#include <cmath>
+
 namespace pcl
 {
 namespace spnerf
@@ -23,8 +26,22 @@ SuperpointsConfig::table ()
              ifSet (config::atLeast (0))),
       field ("max_segment_size", &S::max_segment_size, "no join may make a segment larger than this (0 = no cap)",
              ifSet (config::atLeast (0))),
+      field ("max_segment_fraction", &S::max_segment_fraction,
+             "point clouds: the cap as a fraction of the points when max_segment_size is unset (0 = no cap)",
+             ifSet (config::Check<double> ([] (const double& f) { return f >= 0.0 && f <= 1.0 ? "" : "must be in [0, 1] (0 = no cap)"; }))),
   });
   return t;
+}
+
+int
+SuperpointsConfig::effectiveMaxSegmentSize (std::size_t points, bool mesh) const
+{
+  if (max_segment_size)
+    return *max_segment_size;
+  const double fraction = max_segment_fraction.value_or (kDefaultMaxSegmentFraction);
+  if (mesh || fraction == 0.0)
+    return 0;
+  return std::max (1, int (std::lround (fraction * double (points))));
 }
 
 const config::Table<MergeConfig>&

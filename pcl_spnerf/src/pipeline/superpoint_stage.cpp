@@ -44,7 +44,7 @@ computeSuperpoints (const SuperpointsConfig& sp, const Inputs& in)
       polys[i].vertices.assign (in.cloud.triangles[i].begin (), in.cloud.triangles[i].end ());
     cut.setPolygons (polys);
   }
-  sp.applyTo (cut);
+  sp.applyTo (cut, in.cloud.size (), in.cloud.hasFaces ());
   std::vector<pcl::PointIndices> clusters;
   cut.segment (clusters);
   std::vector<int> labels (in.cloud.size (), -1);
@@ -62,8 +62,9 @@ superpointStage (Job& job, const Inputs& in)
   const std::string cache = job.path ("cache/superpoints.txt");
   Stage<std::vector<int>> stage;
   stage.name = "superpoints";
+  const int max_size = job.config.superpoints.effectiveMaxSegmentSize (in.cloud.size (), in.cloud.hasFaces ());
   stage.key = hashKey (fileIdentity (in.cloud_path) + "|" + superpointParamsKey (job.config) + "|mesh=" +
-                       std::to_string (in.cloud.hasFaces ()));
+                       std::to_string (in.cloud.hasFaces ()) + "|max=" + std::to_string (max_size));
   stage.outputs = {cache};
   stage.load = [&] (const json& entry) -> std::optional<std::vector<int>> {
     std::vector<int> labels = eval::readLabelFile (cache);
@@ -81,8 +82,10 @@ superpointStage (Job& job, const Inputs& in)
     writeTextFileAtomic (cache, os.str ());
     const std::size_t count = superpoints::labelsToClusters (labels).size ();
     entry["count"] = count;
+    entry["max_segment_size"] = max_size;
     job.log << "[superpoints] " << count << " superpoints over " << in.cloud.size () << " points ("
-            << (in.cloud.hasFaces () ? "mesh graph" : "k-NN graph") << ") in "
+            << (in.cloud.hasFaces () ? "mesh graph" : "k-NN graph")
+            << (max_size > 0 ? ", at most " + std::to_string (max_size) + " points each" : std::string ()) << ") in "
             << ProgressBar::formatDuration (since (t0)) << "\n";
     return labels;
   };
@@ -90,6 +93,7 @@ superpointStage (Job& job, const Inputs& in)
   sp.labels = runStage (job, stage);
   sp.clusters = superpoints::labelsToClusters (sp.labels);
   sp.key = stage.key;
+  job.report["stages"]["superpoints"]["max_segment_size"] = max_size;
   job.report["superpoints"] = sp.clusters.size ();
   return sp;
 }

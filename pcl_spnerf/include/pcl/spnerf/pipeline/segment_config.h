@@ -14,6 +14,7 @@
 #include <pcl/spnerf/features/simulated_extractor.h>
 #include <pcl/spnerf/language/language_trainer.h>
 #include <pcl/spnerf/merging/affinity.h>
+#include <pcl/spnerf/pipeline/segment_pipeline.h>
 
 #include <nlohmann/json.hpp>
 
@@ -29,22 +30,28 @@ namespace spnerf
 {
 namespace pipeline
 {
-/** \brief "superpoints": SupervoxelGraphCut's parameters; unset = the library default. */
+/** \brief "superpoints": SupervoxelGraphCut's parameters; unset = the library default, except
+  * the size cap (effectiveMaxSegmentSize). */
 struct SuperpointsConfig
 {
   std::optional<float> k_threshold;
   std::optional<int> min_segment_size;
-  std::optional<int> max_segment_size;
-  /** \brief Sets the given parameters on a SupervoxelGraphCut (the others keep its defaults). */
+  std::optional<int> max_segment_size;        ///< points; 0 = no cap; when set it wins over the fraction
+  std::optional<double> max_segment_fraction; ///< point clouds: cap as a fraction of the points (unset: kDefaultMaxSegmentFraction)
+  /** \brief The cap on a superpoint's size: max_segment_size when set (0 = none), else on a
+    * point cloud max_segment_fraction (default kDefaultMaxSegmentFraction) of its points, at
+    * least 1; none on a mesh (the Segmentator's behaviour). doc/superpoints.md, "Granularity". */
+  int effectiveMaxSegmentSize (std::size_t points, bool mesh) const;
+  /** \brief Sets the parameters on a SupervoxelGraphCut: the given ones and the effective cap
+    * (the others keep the library defaults). */
   template <typename Cut>
-  void applyTo (Cut& cut) const
+  void applyTo (Cut& cut, std::size_t points, bool mesh) const
   {
     if (k_threshold)
       cut.setKThreshold (*k_threshold);
     if (min_segment_size)
       cut.setMinSegmentSize (*min_segment_size);
-    if (max_segment_size) // 0 = no cap (the Segmentator); the granularity knob of doc/superpoints.md
-      cut.setMaxSegmentSize (*max_segment_size);
+    cut.setMaxSegmentSize (effectiveMaxSegmentSize (points, mesh)); // the granularity knob of doc/superpoints.md
   }
   static const config::Table<SuperpointsConfig>& table ();
 };
