@@ -2,11 +2,14 @@
  * pcl_spnerf — the whole SPNeRF job over a scene folder, as pcl_spnerf_segment runs it:
  * superpoints → features (cached) → training (resumable) → merging → outputs and evaluation.
  *
- * This is a composition of the PCL-style stages (SupervoxelGraphCut, LanguageFieldEstimator's
- * trainer, AffinityMerger) plus the bookkeeping a long job needs: an output folder lock, a
- * manifest of stage keys so finished stages are skipped when their inputs did not change,
- * atomic outputs, a checkpoint for --resume and a memory estimate before loading. A user
- * composing their own pipeline does not need it (see examples/full_pipeline).
+ * runSegmentation composes the PCL-style stages — SupervoxelGraphCut → LanguageFieldEstimator
+ * → LanguageField → AffinityMerger (or a baseline) — in one short function
+ * (src/pipeline/segment_pipeline.cpp; one file per stage beside it), plus the bookkeeping a
+ * long job needs: an output folder lock, a manifest of stage keys so finished stages are
+ * skipped when their inputs did not change (src/pipeline/stage.h), atomic outputs, the
+ * estimator's checkpoint for --resume and a memory estimate before loading. The configuration
+ * is SegmentConfig (segment_config.h). examples/full_pipeline makes the same stage calls without
+ * the bookkeeping and writes the same labels.txt.
  */
 #pragma once
 
@@ -87,11 +90,12 @@ struct SegmentOptions
   std::string feature_cache;              ///< CLIP feature cache folder (default OUT_DIR/cache/features; share it between runs of a scene)
   Method method = Method::SPNeRF;
   Ablation ablation;
-  /** \brief Overrides: {"superpoints": {k_threshold, min_segment_size}, "train": LanguageTrainerConfig
-    * JSON, "merge": {samples_per_superpoint, affinity_count, affinity_weight, affinity_scaling,
-    * temperature, scale_selection}, "baseline": {...}, "simulated": SimulatedFeatureParams::fromJson
-    * keys (preset, dim, seed, ...), "renders": {views}}. */
+  /** \brief The run configuration JSON (doc/parameters.md; the keys of SegmentConfig:
+    * "superpoints", "train", "merge", "baseline", "simulated", "clip", "renders"). */
   nlohmann::json config = nlohmann::json::object ();
+  /** \brief The file config came from (named in its errors; "config" when empty). runSegmentation
+    * parses config once, strictly, into a SegmentConfig (pipeline/segment_config.h). */
+  std::string config_source;
   bool resume = false;                    ///< continue an interrupted training from its checkpoint
   bool force = false;                     ///< recompute every stage
   std::uint64_t seed = 0;                 ///< training / sampling seed
