@@ -259,15 +259,94 @@ TEST (AffinityMerger, LabelsFollowTheFieldAndQueriesUseTheCache)
   EXPECT_FLOAT_EQ (rel[15], rel[19]); // same superpoint, same relevancy
 }
 
+TEST (AffinityMerger, NewCloudIndicesOrFieldDropTheCachedEmbeddings)
+{
+  TinyScene s;
+  int calls = 0;
+  auto counting = [&] (const std::vector<Eigen::Vector3f>& p, float sc) {
+    ++calls;
+    return s.embed (p, sc);
+  };
+  AffinityMerger<pcl::PointXYZ> m;
+  m.setInputCloud (s.cloud);
+  m.setSuperpoints (s.sps);
+  m.setEmbeddingFunction (counting);
+  m.setSamplesPerSuperpoint (4);
+  m.setAffinityCount (1);
+  m.setQueries (rows ({{0.05f, 0.05f, 1.f, 0.3f}, {1.f, 0.05f, 0.05f, 0.3f}}));
+  m.setNegatives (rows ({{0.f, 0.f, 0.f, 1.f}}));
+  EXPECT_FALSE (m.hasEmbeddings ());
+  EXPECT_THROW (m.getEmbeddings (), std::logic_error); // a getter does not query the field
+  std::vector<int> labels;
+  m.segment (labels);
+  EXPECT_EQ (calls, 1);
+  EXPECT_TRUE (m.hasEmbeddings ());
+  EXPECT_EQ (labels[0], 1);
+  EXPECT_EQ (labels[25], 0);
+
+  // Same superpoints (same count, same indices), another cloud: superpoints 0 and 2 swap places.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr swapped (new pcl::PointCloud<pcl::PointXYZ> (*s.cloud));
+  for (int j = 0; j < 10; ++j)
+    std::swap ((*swapped)[j], (*swapped)[20 + j]);
+  m.setInputCloud (swapped);
+  EXPECT_FALSE (m.hasEmbeddings ());
+  m.segment (labels);
+  EXPECT_EQ (calls, 2);
+  EXPECT_EQ (labels[0], 0);
+  EXPECT_EQ (labels[25], 1);
+  // The same cloud, edited in place and handed in again.
+  for (int j = 0; j < 10; ++j)
+    std::swap ((*swapped)[j], (*swapped)[20 + j]);
+  m.setInputCloud (swapped);
+  m.segment (labels);
+  EXPECT_EQ (calls, 3);
+  EXPECT_EQ (labels[0], 1);
+  EXPECT_EQ (labels[25], 0);
+  // New indices: the field is queried for the selected points only.
+  pcl::IndicesPtr idx (new pcl::Indices);
+  for (int i = 10; i < 30; ++i)
+    idx->push_back (i);
+  m.setIndices (idx);
+  m.segment (labels);
+  EXPECT_EQ (calls, 4);
+  EXPECT_EQ (labels[0], -1);
+  EXPECT_EQ (labels[25], 0);
+  // A new field: superpoint 2 now embeds like superpoint 0.
+  m.setEmbeddingFunction ([&] (const std::vector<Eigen::Vector3f>& p, float sc) {
+    ++calls;
+    std::vector<Eigen::Vector3f> q = p;
+    for (auto& x : q)
+      if (x.x () >= 2.f)
+        x.x () -= 2.f;
+    return s.embed (q, sc);
+  });
+  m.segment (labels);
+  EXPECT_EQ (calls, 5);
+  EXPECT_EQ (labels[25], 1);
+  // Embeddings handed in for the current input are used as they are (no field query) ...
+  const merging::SuperpointEmbeddings kept = m.getEmbeddings ();
+  m.setInputCloud (s.cloud);
+  m.setEmbeddings (kept);
+  m.segment (labels);
+  EXPECT_EQ (calls, 5);
+  EXPECT_EQ (labels[25], 1);
+  // ... until the input changes again.
+  m.setInputCloud (swapped);
+  m.computeEmbeddings ();
+  EXPECT_EQ (calls, 6);
+  m.computeEmbeddings (); // current: nothing to do
+  EXPECT_EQ (calls, 6);
+}
+
 TEST (AffinityMerger, IndicesExcludePointsAndMissingInputsThrow)
 {
   TinyScene s;
   AffinityMerger<pcl::PointXYZ> m;
   std::vector<int> labels;
-  EXPECT_THROW (m.segment (labels), std::invalid_argument);
+  EXPECT_THROW (m.segment (labels), InputError);
   m.setInputCloud (s.cloud);
   m.setSuperpoints (s.sps);
-  EXPECT_THROW (m.segment (labels), std::invalid_argument); // no field / queries
+  EXPECT_THROW (m.segment (labels), InputError); // no field / queries
   m.setEmbeddingFunction (s.embed);
   m.setQueries (rows ({{1.f, 0.f, 0.f, 0.f}}));
   m.setNegatives (rows ({{0.f, 0.f, 0.f, 1.f}}));
@@ -278,6 +357,14 @@ TEST (AffinityMerger, IndicesExcludePointsAndMissingInputsThrow)
   m.segment (labels);
   EXPECT_EQ (labels[5], 0);
   EXPECT_EQ (labels[25], -1);
+  // Queries of another dimension than the field's, a superpoint index outside the cloud.
+  m.setQueries (rows ({{1.f, 0.f, 0.f}}));
+  EXPECT_THROW (m.segment (labels), InputError);
+  m.setQueries (rows ({{1.f, 0.f, 0.f, 0.f}}));
+  auto bad = s.sps;
+  bad[1].indices.push_back (30);
+  m.setSuperpoints (bad);
+  EXPECT_THROW (m.segment (labels), InputError);
 }
 
 TEST (SuperpointEmbeddings, SaveLoadRoundTripAndCorruption)

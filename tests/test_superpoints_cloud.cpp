@@ -15,7 +15,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <pcl/search/kdtree.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -297,6 +300,70 @@ TEST (SuperpointsCloud, IndicesAndNaNPointsGetMinusOne)
   }
   EXPECT_EQ (maxl + 1, sp.getSegmentCount ());
   EXPECT_EQ (static_cast<int> (seg.size ()), sp.getSegmentCount ());
+}
+
+namespace
+{
+// pcl::search::KdTree that counts its queries (to see that the user's search is the one used).
+class CountingKdTree : public pcl::search::KdTree<pcl::PointXYZ>
+{
+public:
+  CountingKdTree () : pcl::search::KdTree<pcl::PointXYZ> (true) {}
+  int
+  nearestKSearch (const pcl::PointXYZ& p, int k, pcl::Indices& idx, std::vector<float>& d) const override
+  {
+    ++queries;
+    return pcl::search::KdTree<pcl::PointXYZ>::nearestKSearch (p, k, idx, d);
+  }
+  int
+  radiusSearch (const pcl::PointXYZ& p, double r, pcl::Indices& idx, std::vector<float>& d,
+                unsigned int max_nn) const override
+  {
+    ++queries;
+    return pcl::search::KdTree<pcl::PointXYZ>::radiusSearch (p, r, idx, d, max_nn);
+  }
+  mutable std::atomic<long> queries{0};
+};
+} // namespace
+
+TEST (SuperpointsCloud, UserSearchMethodGivesTheDefaultLabels)
+{
+  const std::vector<Sample> s = boxesScene ();
+  auto cloud = toCloud (s);
+  (*cloud)[7].y = std::numeric_limits<float>::quiet_NaN ();  // skipped: the search sees indices
+  pcl::IndicesPtr idx (new pcl::Indices);
+  for (std::size_t i = 0; i < cloud->size (); ++i)
+    if (i % 7 != 2)
+      idx->push_back (static_cast<pcl::index_t> (i));
+  for (auto graph : {GraphType::KNN, GraphType::Radius}) {
+    auto run = [&] (const std::shared_ptr<CountingKdTree>& search, int threads) {
+      SupervoxelGraphCut<pcl::PointXYZ> sp;
+      sp.setInputCloud (cloud);
+      sp.setIndices (idx);
+      sp.setGraph (graph);
+      sp.setRadius (0.05f);
+      sp.setNumberOfThreads (threads);
+      if (search)
+        sp.setSearchMethod (search);
+      EXPECT_EQ (sp.getSearchMethod (), search);
+      std::vector<pcl::PointIndices> seg;
+      sp.segment (seg);
+      return sp.getLabels ();
+    };
+    const std::vector<int> def = run (nullptr, 1);
+    for (int threads : {1, 2}) {
+      auto tree = std::make_shared<CountingKdTree> ();
+      const std::vector<int> user = run (tree, threads);
+      EXPECT_EQ (tree->queries.load (), static_cast<long> (idx->size ()) - 1);  // once per valid point
+      ASSERT_EQ (user.size (), def.size ());
+      std::size_t differ = 0;
+      for (std::size_t i = 0; i < def.size (); ++i)
+        differ += user[i] != def[i];
+      EXPECT_EQ (differ, 0u) << (graph == GraphType::KNN ? "knn" : "radius") << ", " << threads << " thread(s)";
+    }
+    EXPECT_EQ (def[7], -1);
+    EXPECT_EQ (def[2], -1);
+  }
 }
 
 TEST (SuperpointsCloud, MeshModeThroughThePclApiMatchesTheOracle)

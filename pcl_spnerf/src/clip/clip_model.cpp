@@ -283,7 +283,7 @@ checkBlock (const BlockWeights& b, int d, int mlp, const char* what)
       b.ln2_b.size () != d || b.fc_w.rows () != mlp || b.fc_w.cols () != d ||
       b.fc_b.size () != mlp || b.proj_w.rows () != d || b.proj_w.cols () != mlp ||
       b.proj_b.size () != d)
-    throw std::invalid_argument (std::string ("ClipModel: ") + what + " block weights do not match the config");
+    throw InputError ("CLIP weights", std::string (what) + " block weights do not match the config");
 }
 } // namespace
 
@@ -301,7 +301,7 @@ ClipModel::ClipModel (ClipConfig config, ClipWeights weights)
       t.token_emb.rows () != c.text.vocab_size || t.token_emb.cols () != c.text.width ||
       t.pos_emb.rows () != c.text.context_length || t.proj.rows () != c.text.width ||
       t.proj.cols () != c.embed_dim || static_cast<int> (t.blocks.size ()) != c.text.layers)
-    throw std::invalid_argument ("ClipModel: weights do not match the config");
+    throw InputError ("CLIP weights", "weights do not match the config");
   for (const auto& b : v.blocks)
     checkBlock (b, c.vision.width, c.vision.mlp_dim, "vision");
   for (const auto& b : t.blocks)

@@ -156,12 +156,12 @@ DenseMapFeatures::DenseMapFeatures (MatrixRM cells, int grid_rows, int grid_cols
   if (cells_.cols () < 1 || grid_rows_ < 1 || grid_cols_ < 1 || window_cols_ < 1 || rows_.taps.empty () ||
       cols_.taps.empty () || rows_.cells % grid_rows_ != 0 || cols_.cells != window_cols_ * grid_cols_ ||
       cells_.rows () != static_cast<Index> (rows_.cells) * cols_.cells)
-    throw std::invalid_argument ("DenseMapFeatures: inconsistent cells and weights");
+    throw InputError ("DenseMapFeatures", "inconsistent cells and weights");
   for (const auto* aw : {&rows_, &cols_})
     for (const auto& t : aw->taps)
       for (const auto& [k, w] : t)
         if (k < 0 || k >= aw->cells || !std::isfinite (w))
-          throw std::invalid_argument ("DenseMapFeatures: weight outside the cells");
+          throw InputError ("DenseMapFeatures", "weight outside the cells");
 }
 
 DenseMapFeatures::DenseMapFeatures (const DenseWindows& v, float scale)
@@ -297,7 +297,7 @@ DenseMapFeatures::deserialize (BinaryReader& in)
     return std::make_shared<const DenseMapFeatures> (std::move (cells), gr, gc, wc, std::move (rows), std::move (cols),
                                                      scale);
   }
-  catch (const std::invalid_argument& e)
+  catch (const InputError& e)
   {
     in.fail (e.what ());
   }

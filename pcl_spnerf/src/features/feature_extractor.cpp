@@ -47,20 +47,20 @@ GridImageFeatures::GridImageFeatures (int dim, std::vector<float> scales, std::v
   : dim_ (dim), scales_ (std::move (scales)), grids_ (std::move (grids))
 {
   if (dim_ <= 0)
-    throw std::invalid_argument ("GridImageFeatures: the feature dimension must be positive");
+    throw InputError ("GridImageFeatures", "the feature dimension must be positive");
   if (scales_.empty () || scales_.size () != grids_.size ())
-    throw std::invalid_argument ("GridImageFeatures: one grid per scale is needed");
+    throw InputError ("GridImageFeatures", "one grid per scale is needed");
   for (const auto& g : grids_)
   {
     // width x height x dim can exceed 2^64 for corrupt (cached) grids and wrap around to the
     // data size: compare cells, which cannot overflow (< 2^62).
     if (g.width <= 0 || g.height <= 0 || g.data.size () % std::size_t (dim_) != 0 ||
         g.data.size () / std::size_t (dim_) != std::uint64_t (g.width) * std::uint64_t (g.height))
-      throw std::invalid_argument ("GridImageFeatures: grid size does not match its data");
+      throw InputError ("GridImageFeatures", "grid size does not match its data");
     if (!(g.stride > 0.f) || g.stride_y < 0.f || !std::isfinite (g.stride) || !std::isfinite (g.stride_y))
-      throw std::invalid_argument ("GridImageFeatures: strides must be positive and finite");
+      throw InputError ("GridImageFeatures", "strides must be positive and finite");
     if (!std::isfinite (g.origin_x) || !std::isfinite (g.origin_y))
-      throw std::invalid_argument ("GridImageFeatures: the grid origin must be finite");
+      throw InputError ("GridImageFeatures", "the grid origin must be finite");
   }
 }
 
@@ -147,7 +147,7 @@ GridImageFeatures::deserialize (BinaryReader& in)
   try {
     return std::make_shared<const GridImageFeatures> (dim, std::move (scales), std::move (grids));
   }
-  catch (const std::invalid_argument& e) {
+  catch (const InputError& e) {
     in.fail (e.what ());
   }
 }

@@ -453,7 +453,7 @@ writePly (const std::string& path, const PlyMesh& mesh, const PlyWriteOptions& o
   for (const auto& t : mesh.triangles)
     for (int k = 0; k < 3; ++k)
       if (t[k] < 0 || std::size_t (t[k]) >= n)
-        throw std::invalid_argument (path + ": writePly: face index out of range");
+        throw InputError (path, "writePly: face index out of range");
 
   std::ostringstream h;
   h << "ply\nformat " << (o.binary ? "binary_little_endian" : "ascii") << " 1.0\n";

@@ -1,8 +1,6 @@
-// Explicit instantiations of LanguageFieldEstimator for the common point types.
-#include <pcl/point_types.h>
+// Explicit instantiations of LanguageFieldEstimator for PCL_SPNERF_POINT_TYPES (common/instantiate.h).
+#include <pcl/impl/instantiate.hpp>
+#include <pcl/spnerf/common/instantiate.h>
 #include <pcl/spnerf/impl/language_field_estimator.hpp>
 
-template class pcl::spnerf::LanguageFieldEstimator<pcl::PointXYZ>;
-template class pcl::spnerf::LanguageFieldEstimator<pcl::PointXYZRGB>;
-template class pcl::spnerf::LanguageFieldEstimator<pcl::PointNormal>;
-template class pcl::spnerf::LanguageFieldEstimator<pcl::PointXYZRGBNormal>;
+PCL_INSTANTIATE (LanguageFieldEstimator, PCL_SPNERF_POINT_TYPES)

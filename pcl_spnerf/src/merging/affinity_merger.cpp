@@ -1,8 +1,6 @@
-// Explicit instantiations of AffinityMerger for the common point types.
-#include <pcl/point_types.h>
+// Explicit instantiations of AffinityMerger for PCL_SPNERF_POINT_TYPES (common/instantiate.h).
+#include <pcl/impl/instantiate.hpp>
+#include <pcl/spnerf/common/instantiate.h>
 #include <pcl/spnerf/impl/affinity_merger.hpp>
 
-template class pcl::spnerf::AffinityMerger<pcl::PointXYZ>;
-template class pcl::spnerf::AffinityMerger<pcl::PointXYZRGB>;
-template class pcl::spnerf::AffinityMerger<pcl::PointNormal>;
-template class pcl::spnerf::AffinityMerger<pcl::PointXYZRGBNormal>;
+PCL_INSTANTIATE (AffinityMerger, PCL_SPNERF_POINT_TYPES)

@@ -1,3 +1,4 @@
+#include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/merging/affinity.h>
 #include <pcl/spnerf/merging/farthest_point_sampling.h>
 #include <pcl/spnerf/merging/relevancy.h>
@@ -30,9 +31,9 @@ Eigen::MatrixXf
 relevancyFromSimilarities (const Eigen::MatrixXf& sim_pos, const Eigen::MatrixXf& sim_neg, float temperature)
 {
   if (sim_neg.cols () < 1)
-    throw std::invalid_argument ("relevancy: at least one negative embedding is needed");
+    throw InputError ("relevancy", "at least one negative embedding is needed");
   if (sim_pos.rows () != sim_neg.rows ())
-    throw std::invalid_argument ("relevancy: similarity matrices disagree in rows");
+    throw InputError ("relevancy", "similarity matrices disagree in rows");
   Eigen::MatrixXf R (sim_pos.rows (), sim_pos.cols ());
   for (Eigen::Index c = 0; c < sim_pos.cols (); ++c)
     for (Eigen::Index i = 0; i < sim_pos.rows (); ++i) {
@@ -48,7 +49,7 @@ relevancy (const EmbeddingMatrix& feats, const EmbeddingMatrix& positives, const
            float temperature, bool normalize)
 {
   if (feats.cols () != positives.cols () || feats.cols () != negatives.cols ())
-    throw std::invalid_argument ("relevancy: embedding dimensions differ");
+    throw InputError ("relevancy", "embedding dimensions differ");
   EmbeddingMatrix f = feats, p = positives, n = negatives;
   if (normalize) {
     normalizeRows (f);
@@ -79,7 +80,7 @@ affinity (const Eigen::VectorXf& relevancy, const EmbeddingMatrix& embeddings, i
 {
   const int n = int (relevancy.size ());
   if (embeddings.rows () != n)
-    throw std::invalid_argument ("affinity: one embedding per superpoint is needed");
+    throw InputError ("affinity", "one embedding per superpoint is needed");
   AffinityResult r;
   r.affinity = Eigen::VectorXf::Zero (n);
   r.scaled = relevancy;

@@ -23,9 +23,9 @@ computeSuperpointEmbeddings (const std::vector<Eigen::Vector3f>& points, const s
                              int samples_per_superpoint, const std::vector<float>& scales, const EmbedFunction& embed)
 {
   if (scales.empty ())
-    throw std::invalid_argument ("computeSuperpointEmbeddings: no scales");
+    throw InputError ("computeSuperpointEmbeddings", "no scales");
   if (samples_per_superpoint < 1)
-    throw std::invalid_argument ("computeSuperpointEmbeddings: samples per superpoint must be >= 1");
+    throw InputError ("samples_per_superpoint", "must be >= 1");
   SuperpointEmbeddings c;
   c.scales = scales;
   c.offsets.push_back (0);
@@ -40,7 +40,7 @@ computeSuperpointEmbeddings (const std::vector<Eigen::Vector3f>& points, const s
   for (float s : scales) {
     EmbeddingMatrix e = embed (pos, s);
     if (e.rows () != Eigen::Index (pos.size ()))
-      throw std::runtime_error ("computeSuperpointEmbeddings: the field returned a wrong number of embeddings");
+      throw InputError ("embedding function", "returned a wrong number of embeddings");
     normalizeRows (e);
     c.per_scale.push_back (std::move (e));
   }
@@ -109,10 +109,10 @@ mergeSuperpoints (const SuperpointEmbeddings& cache, const EmbeddingMatrix& quer
   const int C = int (queries.rows ());
   const int S = int (cache.per_scale.size ());
   if (S == 0 || C == 0)
-    throw std::invalid_argument ("mergeSuperpoints: no scales or no queries");
+    throw InputError ("mergeSuperpoints", "no scales or no queries");
   if (queries.cols () != cache.dim () || negatives.cols () != cache.dim ())
-    throw std::invalid_argument ("mergeSuperpoints: query / negative dimension differs from the field's (" +
-                                 std::to_string (cache.dim ()) + ")");
+    throw InputError ("mergeSuperpoints", "query / negative dimension differs from the field's (" +
+                                               std::to_string (cache.dim ()) + ")");
   EmbeddingMatrix q = queries, neg = negatives;
   normalizeRows (q);
   normalizeRows (neg);

@@ -826,6 +826,7 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
       emb_skipped = true;
     }
     else {
+      merger.computeEmbeddings ();
       merger.getEmbeddings ().save (emb_path);
       manifest["embeddings"] = {{"key", emb_key}};
       manifest.save ();

@@ -65,6 +65,25 @@ searchNeighbours (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
   nb.count.assign (n, 0);
   const bool radius = opt.graph == GraphType::Radius;
   const double r = opt.radius;
+  if (opt.search) {  // the caller's search (setSearchMethod)
+#pragma omp parallel num_threads(nt)
+    {
+      std::vector<std::int32_t> found;
+#pragma omp for schedule(dynamic, 2048)
+      for (std::int64_t i = 0; i < static_cast<std::int64_t> (n); ++i) {
+        found.clear ();
+        opt.search (static_cast<std::size_t> (i), want + 1, found);
+        std::int32_t* out = nb.idx.data () + static_cast<std::size_t> (i) * want;
+        int c = 0;
+        for (std::size_t j = 0; j < found.size () && c < want; ++j)
+          if (found[j] != static_cast<std::int32_t> (i) && found[j] >= 0 &&
+              static_cast<std::size_t> (found[j]) < n)
+            out[c++] = found[j];
+        nb.count[i] = c;
+      }
+    }
+    return nb;
+  }
 #pragma omp parallel num_threads(nt)
   {
     pcl::Indices idx;
@@ -312,7 +331,8 @@ segmentCloud (const float* xyz, std::size_t n, const float* normals,
   for (std::size_t i = 0; i < n; ++i)
     (*cloud)[i] = pcl::PointXYZ (xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
   pcl::search::KdTree<pcl::PointXYZ> tree (true);
-  tree.setInputCloud (cloud);
+  if (!graph.search)
+    tree.setInputCloud (cloud);
   const int normal_k = graph.normal_k > 0 ? graph.normal_k : graph.k;
   const int want = normals ? graph.k : std::max (graph.k, normal_k);
   const Neighbours nb = searchNeighbours (cloud, tree, graph, want, nt);

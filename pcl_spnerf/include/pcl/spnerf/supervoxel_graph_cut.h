@@ -12,6 +12,7 @@
 #include <pcl/pcl_base.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+#include <pcl/search/search.h>
 
 #include <Eigen/Core>
 
@@ -31,7 +32,8 @@ namespace spnerf
   * (squared on convex edges), float32, libstdc++ std::sort, merge when w <= Int(C) + k/|C| on
   * both sides, then a pass joining segments smaller than the minimum size.
   *
-  * Point-cloud mode (no polygons): a kNN or radius graph through PCL's FLANN kd-tree, normals
+  * Point-cloud mode (no polygons): a kNN or radius graph through PCL's FLANN kd-tree (or the
+  * search given with setSearchMethod), normals
   * from the input or estimated by PCA over the same neighbourhood, oriented towards the nearest
   * viewpoint (setViewpoints) or else by propagation over the graph; see
   * superpoints::segmentCloud and doc/superpoints.md.
@@ -49,9 +51,11 @@ namespace spnerf
   * const std::vector<int>& labels = sp.getLabels ();
   * \endcode
   *
-  * Instantiated in the library for PointXYZ, PointXYZRGB, PointXYZRGBNormal, PointNormal
-  * (with NormalT = pcl::Normal, and PointXYZRGBNormal / PointNormal as their own NormalT);
-  * define PCL_NO_PRECOMPILE or include impl/supervoxel_graph_cut.hpp for other types.
+  * Instantiated in the library for PCL_SPNERF_POINT_TYPES (PointXYZ, PointXYZRGB, PointXYZRGBA,
+  * PointNormal, PointXYZRGBNormal) with NormalT = pcl::Normal, and for
+  * PCL_SPNERF_POINT_NORMAL_TYPES (PointNormal, PointXYZRGBNormal) as their own NormalT
+  * (common/instantiate.h); define PCL_NO_PRECOMPILE or include impl/supervoxel_graph_cut.hpp
+  * for other types.
   */
 template <typename PointT, typename NormalT = pcl::Normal>
 class SupervoxelGraphCut : public pcl::PCLBase<PointT>
@@ -66,6 +70,8 @@ public:
   using Ptr = std::shared_ptr<SupervoxelGraphCut<PointT, NormalT>>;
   using ConstPtr = std::shared_ptr<const SupervoxelGraphCut<PointT, NormalT>>;
   using GraphType = superpoints::GraphType;
+  using Search = pcl::search::Search<PointT>;
+  using SearchPtr = typename Search::Ptr;
 
   using BasePCLBase::setInputCloud;
   using BasePCLBase::setIndices;
@@ -143,6 +149,18 @@ public:
   /** \brief Neighbours for normals. */
   int getNormalK () const { return graph_.normal_k; }
 
+  /** \brief The neighbour search of the point-cloud graph (kNN or radius), as PCL's segmenters
+    * take it. segment() gives it the input cloud with the selected, finite points as indices
+    * and queries it from setNumberOfThreads threads at once; it should return its results
+    * sorted, nearest first (pcl::search::KdTree does by default). Default (null): a FLANN
+    * kd-tree over the same points, which gives the same graph as a pcl::search::KdTree<PointT>.
+    * Not used in mesh mode.
+    * \param[in] search the search object (null = the built-in kd-tree)
+    */
+  void setSearchMethod (const SearchPtr& search) { search_ = search; }
+  /** \brief The search set with setSearchMethod (null = the built-in kd-tree). */
+  SearchPtr getSearchMethod () const { return search_; }
+
   /** \brief Capture positions (camera centres): estimated normals are oriented towards the
     * nearest one. Without viewpoints the orientation is propagated over the graph.
     * \param[in] viewpoints camera centres in the cloud's frame
@@ -195,6 +213,7 @@ protected:
   using BasePCLBase::input_;
 
   NormalsConstPtr normals_;
+  SearchPtr search_;
   std::vector<pcl::Vertices> polygons_;
   std::vector<Eigen::Vector3f> viewpoints_;
   superpoints::GraphCutOptions options_;

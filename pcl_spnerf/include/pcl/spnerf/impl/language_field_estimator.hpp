@@ -56,3 +56,7 @@ LanguageFieldEstimator<PointT>::compute (LanguageField& field)
 
 } // namespace spnerf
 } // namespace pcl
+
+/** \brief Instantiates LanguageFieldEstimator<T> (src/language/language_field_estimator.cpp
+  * expands it over PCL_SPNERF_POINT_TYPES). */
+#define PCL_INSTANTIATE_LanguageFieldEstimator(T) template class pcl::spnerf::LanguageFieldEstimator<T>;

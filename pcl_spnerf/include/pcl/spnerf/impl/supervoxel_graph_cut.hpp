@@ -164,6 +164,27 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
       vp.push_back ({v.x (), v.y (), v.z ()});
     superpoints::CloudGraphOptions g = graph_;
     g.graph = graph;
+    std::vector<std::int32_t> compact;
+    if (search_) {  // the user's search over the selected, finite points of the input
+      search_->setInputCloud (input_, pcl::IndicesPtr (new pcl::Indices (map.begin (), map.end ())));
+      compact.assign (n, -1);
+      for (std::size_t j = 0; j < map.size (); ++j)
+        compact[map[j]] = static_cast<std::int32_t> (j);
+      const bool radius = graph == GraphType::Radius;
+      const double r = graph_.radius;
+      g.search = [this, &map, &compact, radius, r, n] (std::size_t j, int k, std::vector<std::int32_t>& out) {
+        thread_local pcl::Indices idx;
+        thread_local std::vector<float> dist;
+        const PointT& p = (*input_)[map[j]];
+        if (radius)
+          search_->radiusSearch (p, r, idx, dist, static_cast<unsigned int> (k));
+        else
+          search_->nearestKSearch (p, k, idx, dist);
+        for (const auto q : idx)
+          if (q >= 0 && static_cast<std::size_t> (q) < n && compact[q] >= 0)
+            out.push_back (compact[q]);
+      };
+    }
     superpoints::CloudSegmentation res;
     try {
       res = superpoints::segmentCloud (xyz.data (), map.size (), normals_ ? nrm.data () : nullptr,
@@ -197,5 +218,6 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
 } // namespace spnerf
 } // namespace pcl
 
-
-
+/** \brief Instantiates SupervoxelGraphCut<T, N> (src/superpoints/supervoxel_graph_cut.cpp expands
+  * it over PCL_SPNERF_POINT_TYPES × pcl::Normal and PCL_SPNERF_POINT_NORMAL_TYPES as their own N). */
+#define PCL_INSTANTIATE_SupervoxelGraphCut(T, N) template class pcl::spnerf::SupervoxelGraphCut<T, N>;

@@ -11,6 +11,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace pcl
@@ -35,6 +36,11 @@ struct CloudGraphOptions
   int k = 16;             ///< kNN graph size; in Radius mode the cap on neighbours per point
   float radius = 0.0f;    ///< Radius mode search radius (same unit as the points)
   int normal_k = 0;       ///< neighbours for PCA normals; 0 = the graph's neighbourhood
+  /** \brief Neighbour search of the caller (SupervoxelGraphCut::setSearchMethod); empty: a FLANN
+    * kd-tree over the points (sorted results). It fills `out` with the indices (0..n-1) of point
+    * i's `k` nearest points, nearest first (Radius graph: those within `radius`, at most k), and
+    * may include i itself. It is called from several threads at once. */
+  std::function<void (std::size_t i, int k, std::vector<std::int32_t>& out)> search;
 };
 
 /** \brief Result of segmentCloud. */
