@@ -35,7 +35,7 @@ main (int argc, char** argv)
     o.scene = scene;
     const io::Scene s = io::loadScene (scene_dir, io::parseDatasetFormat (format), o);
     const Frame& f0 = s.images.frame (0);
-    const std::string cloud_path = !cloud.empty () ? cloud : !s.cloud_path.empty () ? s.cloud_path : s.mesh_path;
+    const std::string cloud_path = s.geometryPath (cloud);
     long long points = -1;
     if (!cloud_path.empty ()) {
       io::PlyReadOptions ro;

@@ -8,6 +8,7 @@
 #include <pcl/spnerf/clip/tokenizer.h>
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/io/pcl_cloud.h>
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/pipeline/segment_pipeline.h>
 #include <pcl/spnerf/pipeline/text_embeddings.h>
@@ -100,13 +101,10 @@ main (int argc, char** argv)
     // Superpoint relevancy through the merger's cached embeddings (eq. 6-7, median per superpoint).
     const auto t_query = Clock::now ();
     using PointT = pcl::PointXYZ;
-    pcl::PointCloud<PointT>::Ptr cloud (new pcl::PointCloud<PointT>);
-    cloud->resize (sp.size ());
+    const pcl::PointCloud<PointT>::Ptr cloud = io::toPointCloud<PointT> (sp);
     int nsp = 0;
-    for (std::size_t i = 0; i < sp.size (); ++i) {
-      (*cloud)[i].getVector3fMap () = sp.positions[i];
+    for (std::size_t i = 0; i < sp.size (); ++i)
       nsp = std::max (nsp, sp.labels[i] + 1);
-    }
     require (nsp == emb.superpoints (), emb_path,
              "has " + std::to_string (emb.superpoints ()) + " superpoints, " + sp_path + " has " + std::to_string (nsp));
     const std::vector<pcl::PointIndices> clusters = superpoints::labelsToClusters (sp.labels);

@@ -10,6 +10,7 @@
 
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/io/pcl_cloud.h>
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/supervoxel_graph_cut.h>
 
@@ -124,12 +125,8 @@ body (CLI::App& cli, int argc, char** argv)
   if (graph == GT::Mesh)
     require (mesh.hasFaces (), input, "has no faces; use --graph knn or --graph radius");
 
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
-  cloud->resize (mesh.size ());
-  for (std::size_t i = 0; i < mesh.size (); ++i)
-    (*cloud)[i] = pcl::PointXYZ (mesh.positions[i].x (), mesh.positions[i].y (), mesh.positions[i].z ());
   SupervoxelGraphCut<pcl::PointXYZ> sp;
-  sp.setInputCloud (cloud);
+  sp.setInputCloud (io::toPointCloud<pcl::PointXYZ> (mesh));
   sp.setGraph (graph);
   sp.setKThreshold (static_cast<float> (k_thresh));
   sp.setMinSegmentSize (min_verts);
@@ -139,19 +136,10 @@ body (CLI::App& cli, int argc, char** argv)
   sp.setNormalK (normal_k);
   sp.setNumberOfThreads (threads);
   sp.setSortMode (stable_sort ? superpoints::SortMode::Stable : superpoints::SortMode::Exact);
-  if (graph == GT::Mesh) {
-    std::vector<pcl::Vertices> polys (mesh.triangles.size ());
-    for (std::size_t f = 0; f < polys.size (); ++f)
-      polys[f].vertices = {mesh.triangles[f][0], mesh.triangles[f][1], mesh.triangles[f][2]};
-    sp.setPolygons (polys);
-  }
-  else if (!mesh.normals.empty () && !estimate_normals) {
-    pcl::PointCloud<pcl::Normal>::Ptr normals (new pcl::PointCloud<pcl::Normal>);
-    normals->resize (mesh.size ());
-    for (std::size_t i = 0; i < mesh.size (); ++i)
-      (*normals)[i] = pcl::Normal (mesh.normals[i].x (), mesh.normals[i].y (), mesh.normals[i].z ());
-    sp.setInputNormals (normals);
-  }
+  if (graph == GT::Mesh)
+    sp.setPolygons (io::toPolygons (mesh));
+  else if (!mesh.normals.empty () && !estimate_normals)
+    sp.setInputNormals (io::toPointCloud<pcl::Normal> (mesh));
   std::vector<pcl::PointIndices> segments;
   t0 = Clock::now ();
   sp.segment (segments);

@@ -10,6 +10,7 @@
 #include <pcl/spnerf/io/image.h>
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/language/language_trainer.h>
+#include <pcl/spnerf/pipeline/progress.h>
 
 #include <nlohmann/json.hpp>
 
@@ -17,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iostream>
 
 using namespace pcl::spnerf;
 namespace fs = std::filesystem;
@@ -88,14 +90,10 @@ main (int argc, char** argv)
     }
     field::TrainerConfig tc = lc.trainer;
     tc.seed = seed;
-    std::vector<std::size_t> train_ids, test_ids;
-    for (std::size_t i = 0; i < s.images.size (); ++i)
-      (i % std::size_t (holdout_every) == std::size_t (holdout_every / 2) ? test_ids : train_ids).push_back (i);
-    if (train_ids.empty () || test_ids.empty ())
-      throw InputError (scene_dir, "too few frames to hold out every " + std::to_string (holdout_every) + "-th one");
-    const PosedImageSet train = s.images.subset (train_ids), test = s.images.subset (test_ids);
+    const PosedImageSet::HoldoutSplit split = s.images.splitHoldout (holdout_every, scene_dir);
+    const PosedImageSet &train = split.train, &test = split.heldout;
     std::vector<Eigen::Vector3f> cloud;
-    const std::string cp = !cloud_path.empty () ? cloud_path : !s.cloud_path.empty () ? s.cloud_path : s.mesh_path;
+    const std::string cp = s.geometryPath (cloud_path);
     if (!cp.empty ()) {
       io::PlyReadOptions ro;
       ro.read_faces = false;
@@ -116,9 +114,8 @@ main (int argc, char** argv)
     const auto since = [] (Clock::time_point t) { return std::chrono::duration<double> (Clock::now () - t).count (); };
     double eval_seconds = 0;
     const auto trainSeconds = [&] { return since (t0) - eval_seconds; };
-    const std::int64_t start = trainer.stepCount ();
     std::int64_t rays = 0, samples = 0, samples_used = 0, win_rays = 0, win_samples = 0, win_used = 0;
-    double last_print = -1;
+    pipeline::ProgressBar bar (std::cerr, "[train]", steps, pipeline::isTerminal (2));
     nlohmann::json curve = nlohmann::json::array ();
     nlohmann::json to_psnr = {{"25", nullptr}, {"30", nullptr}};
     trainer.train (steps, 0.0, [&] (const field::TrainStats& st) {
@@ -128,13 +125,11 @@ main (int argc, char** argv)
       win_rays += tc.rays_per_batch;
       win_samples += st.samples;
       win_used += st.samples_used;
-      const double el = trainSeconds ();
-      if (el - last_print > 1.0 || st.step == steps) {
-        const double rate = double (st.step - start) / std::max (el, 1e-9);
-        std::fprintf (stderr, "\rstep %lld/%lld  loss %.5f  psnr %.2f dB  %.0f rays/s  eta %.0f s   ",
-                      static_cast<long long> (st.step), steps, st.loss, st.psnr, double (rays) / std::max (el, 1e-9),
-                      rate > 0 ? double (steps - st.step) / rate : 0.0);
-        last_print = el;
+      {
+        char info[128];
+        std::snprintf (info, sizeof info, "loss %.5f  psnr %.2f dB  %.0f rays/s", st.loss, st.psnr,
+                       double (rays) / std::max (trainSeconds (), 1e-9));
+        bar.update (st.step, info);
       }
       if (st.step % 500 == 0)
         trainer.saveCheckpoint (ckpt);
@@ -154,12 +149,14 @@ main (int argc, char** argv)
         for (const char* level : {"25", "30"})
           if (to_psnr[level].is_null () && p >= std::stod (level))
             to_psnr[level] = ts;
-        std::fprintf (stderr, "\n[eval] step %lld: held-out PSNR %.2f dB after %.1f s of training\n",
-                      static_cast<long long> (st.step), p, ts);
+        char line[128];
+        std::snprintf (line, sizeof line, "[eval] step %lld: held-out PSNR %.2f dB after %.1f s of training",
+                       static_cast<long long> (st.step), p, ts);
+        bar.message (line);
       }
       return !(max_seconds > 0 && trainSeconds () >= max_seconds);
     });
-    std::fprintf (stderr, "\n");
+    bar.finish ();
     const double seconds = trainSeconds ();
     trainer.saveCheckpoint (ckpt);
     trainer.field ().saveFile ((fs::path (out_dir) / "field.bin").string ());

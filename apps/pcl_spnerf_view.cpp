@@ -15,6 +15,7 @@
 
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/io/dataset.h>
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/viz/render.h>
 
@@ -52,28 +53,6 @@ struct Scene
   std::vector<float> relevancy;
 };
 
-std::vector<std::string>
-readClasses (const std::string& path)
-{
-  require (isRegularFile (path), path, "missing (one class name per line)");
-  std::istringstream in (readFile (path, std::size_t (1) << 24));
-  std::vector<std::string> names;
-  std::string line;
-  while (std::getline (in, line))
-  {
-    while (!line.empty () && (line.back () == '\r' || line.back () == ' ' || line.back () == '\t'))
-      line.pop_back ();
-    names.push_back (line);
-  }
-  while (!names.empty () && names.back ().empty ())
-    names.pop_back ();
-  require (!names.empty (), path, "no class names");
-  for (std::size_t i = 0; i < names.size (); ++i)
-    if (names[i].empty ())
-      names[i] = "class " + std::to_string (i);
-  return names;
-}
-
 std::vector<float>
 extraProperty (const io::PlyMesh& m, const std::string& path, std::initializer_list<const char*> names)
 {
@@ -105,7 +84,9 @@ loadScene (const std::string& dir)
   s.points = std::move (lm.positions);
   s.labels.assign (lm.labels.begin (), lm.labels.end ());
   s.rgb = lm.colors.size () == s.points.size () ? lm.colors : std::vector<Color> (s.points.size (), Color{{128, 128, 128}});
-  s.classes = readClasses ((fs::path (dir) / "classes.txt").string ());
+  const std::string classes = (fs::path (dir) / "classes.txt").string ();
+  require (isRegularFile (classes), classes, "missing (one class name per line)");
+  s.classes = io::readClassNames (classes);
 
   const std::string sp = (fs::path (dir) / "superpoints.ply").string ();
   if (isRegularFile (sp))

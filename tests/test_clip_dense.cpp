@@ -8,6 +8,7 @@
 #include <pcl/spnerf/io/image.h>
 #include <pcl/spnerf/io/npy.h>
 
+#include "util/clip_test_util.h"
 #include "util/test_util.h"
 
 #include <gtest/gtest.h>
@@ -35,36 +36,17 @@ dx (const std::string& f)
 std::string
 cx (const std::string& f)
 {
-  return test::sharedPath ("fixtures/clip/tiny_vit_b16/" + f);
+  return test::tinyClipPath (f);
 }
 
 const ClipModel&
 tinyModel ()
 {
-  static const ClipModel m = ClipModel::load (cx ("model.safetensors"), cx ("config.json"));
-  return m;
+  return test::tinyClipModel ();
 }
 
-MatrixRM
-npyMatrix (const std::string& path)
-{
-  const NpyArray a = readNpy (path);
-  const std::vector<float> v = a.toFloat ();
-  const std::int64_t cols = a.shape.empty () ? 1 : a.shape.back ();
-  MatrixRM m (static_cast<Eigen::Index> (v.size () / cols), cols);
-  std::copy (v.begin (), v.end (), m.data ());
-  return m;
-}
-
-float
-maxAbs (const MatrixRM& a, const MatrixRM& b)
-{
-  EXPECT_EQ (a.rows (), b.rows ());
-  EXPECT_EQ (a.cols (), b.cols ());
-  if (a.rows () != b.rows () || a.cols () != b.cols ())
-    return 1e30f;
-  return (a - b).cwiseAbs ().maxCoeff ();
-}
+using test::maxAbs;
+using test::npyMatrix;
 
 /// Row `row` of image_input.npy (the 224 inputs: A = row 3, B = row 2).
 std::vector<float>

@@ -10,6 +10,7 @@
 #include <pcl/spnerf/io/image.h>
 #include <pcl/spnerf/io/npy.h>
 
+#include "util/clip_test_util.h"
 #include "util/test_util.h"
 
 #include <gtest/gtest.h>
@@ -27,35 +28,22 @@ namespace
 std::string
 fx (const std::string& f)
 {
-  return test::sharedPath ("fixtures/clip/tiny_vit_b16/" + f);
+  return test::tinyClipPath (f);
 }
 
 const ClipModel&
 tinyModel ()
 {
-  static const ClipModel m = ClipModel::load (fx ("model.safetensors"), fx ("config.json"));
-  return m;
+  return test::tinyClipModel ();
 }
 
 MatrixRM
 npyMatrix (const std::string& f, std::int64_t cols)
 {
-  const NpyArray a = readNpy (fx (f));
-  const std::vector<float> v = a.toFloat ();
-  MatrixRM m (static_cast<Eigen::Index> (v.size () / cols), cols);
-  std::copy (v.begin (), v.end (), m.data ());
-  return m;
+  return test::npyMatrix (fx (f), cols);
 }
 
-float
-maxAbs (const MatrixRM& a, const MatrixRM& b)
-{
-  EXPECT_EQ (a.rows (), b.rows ());
-  EXPECT_EQ (a.cols (), b.cols ());
-  if (a.rows () != b.rows () || a.cols () != b.cols ())
-    return 1e30f;
-  return (a - b).cwiseAbs ().maxCoeff ();
-}
+using test::maxAbs;
 
 float
 minCosine (const MatrixRM& a, const MatrixRM& b)

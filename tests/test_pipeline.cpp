@@ -96,6 +96,36 @@ TEST (ProgressBar, NonTerminalPrintsEveryTenthAndAFinalLine)
   EXPECT_EQ (pipeline::ProgressBar::formatDuration (3720), "1h02m");
 }
 
+TEST (ProgressBar, MessagesKeepTheBarAndOnlyTheTerminalGetsCarriageReturns)
+{
+  for (bool terminal : {false, true}) {
+    std::ostringstream os;
+    pipeline::ProgressBar bar (os, "[train]", 50, terminal);
+    for (int i = 1; i <= 50; ++i) {
+      bar.update (i, "loss 0.1");
+      if (i == 25)
+        bar.message ("[eval] step 25: held-out PSNR 20.00 dB");
+    }
+    bar.finish ();
+    const std::string out = os.str ();
+    EXPECT_EQ (out.find ('\r') != std::string::npos, terminal) << out;
+    EXPECT_NE (out.find ("[eval] step 25: held-out PSNR 20.00 dB\n"), std::string::npos) << out;
+    if (terminal) {
+      // The message clears the bar line first; the final bar line ends the output.
+      EXPECT_NE (out.find ("\r\033[K[eval]"), std::string::npos);
+      EXPECT_EQ (out.back (), '\n');
+    }
+    else {
+      std::istringstream is (out);
+      std::string line;
+      int bars = 0;
+      while (std::getline (is, line))
+        bars += line.rfind ("[train] [", 0) == 0;
+      EXPECT_EQ (bars, 11 + 1);
+    }
+  }
+}
+
 TEST (Pipeline, MethodAndAblationNames)
 {
   for (const char* m : {"spnerf", "pointwise", "render-project", "fusion2d", "lerf-render-project", "lerf-pointwise",

@@ -8,46 +8,14 @@ SHARED=${SHARED:?SHARED not set}
 APP="$BIN/pcl_spnerf_clip"
 FIX="$SHARED/fixtures/clip/tiny_vit_b16"
 VOCAB="$SHARED/fixtures/clip/bpe_simple_vocab_16e6.txt.gz"
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/test_clip_app.XXXXXX")
-trap 'rm -rf "$TMP"' EXIT
-fail=0
-check() { # name, status
-  if [ "$2" -eq 0 ]; then echo "ok   $1"; else echo "FAIL $1"; fail=1; fi
-}
-# compare OUT.npy EXPECTED.npy TOL [normalize]: max abs difference of two float32 .npy files
-compare() {
-  python3 - "$@" <<'PY'
-import ast, math, struct, sys
-def load(p):
-    b = open(p, 'rb').read()
-    assert b[:6] == b'\x93NUMPY', p
-    if b[6] == 1:
-        hl = struct.unpack('<H', b[8:10])[0]; st = 10
-    else:
-        hl = struct.unpack('<I', b[8:12])[0]; st = 12
-    h = ast.literal_eval(b[st:st + hl].decode('latin1'))
-    assert h['descr'] == '<f4' and not h['fortran_order'], h
-    n = 1
-    for d in h['shape']: n *= d
-    return h['shape'], struct.unpack('<%df' % n, b[st + hl:st + hl + 4 * n])
-sa, a = load(sys.argv[1]); sb, b = load(sys.argv[2])
-assert tuple(sa) == tuple(sb), (sa, sb)
-if len(sys.argv) > 4:
-    cols = sb[1]; nb = []
-    for r in range(sb[0]):
-        row = b[r * cols:(r + 1) * cols]; s = max(math.sqrt(sum(x * x for x in row)), 1e-12)
-        nb += [x / s for x in row]
-    b = nb
-err = max(abs(x - y) for x, y in zip(a, b))
-assert err <= float(sys.argv[3]), err
-PY
-}
+. "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+scratch_dir TMP test_clip_app
 
 IMGS=$(ls "$FIX"/images/*.png | sort)
 # 1. images, config beside the weights
 "$APP" --weights "$FIX/model.safetensors" --image $IMGS --out "$TMP/img.npy" --threads 2
 check "images exit 0" $?
-compare "$TMP/img.npy" "$FIX/image_features_from_raw.npy" 5e-5; check "image features match open_clip" $?
+compare_npy "$TMP/img.npy" "$FIX/image_features_from_raw.npy" 5e-5; check "image features match open_clip" $?
 # 2. texts from a file, explicit config, normalised
 python3 -c "import json,sys; print('\n'.join(json.load(open(sys.argv[1]))[:5]))" "$FIX/texts.json" > "$TMP/texts.txt"
 "$APP" --weights "$FIX/model.safetensors" --config "$FIX/config.json" --vocab "$VOCAB" \
@@ -60,7 +28,7 @@ h = b[10:10 + hl].decode('latin1').rstrip().replace('(40, 32)', '(5, 32)')
 h = h + ' ' * (hl - 1 - len(h)) + '\n'
 open(sys.argv[2], 'wb').write(b[:10] + h.encode('latin1') + b[10 + hl:10 + hl + 5 * 32 * 4])
 PY
-compare "$TMP/txt.npy" "$TMP/txt5.npy" 5e-5 normalize; check "normalised text features match open_clip" $?
+compare_npy "$TMP/txt.npy" "$TMP/txt5.npy" 5e-5 normalize; check "normalised text features match open_clip" $?
 # 3. --tokens
 "$APP" --tokens --text "a photo of a chair" --vocab "$VOCAB" > "$TMP/tok.txt"
 check "tokens exit 0" $?
@@ -83,5 +51,5 @@ cp "$FIX/config.json" "$TMP/config.json"
 printf 'not an image' > "$TMP/fake.png"
 "$APP" --weights "$FIX/model.safetensors" --image "$TMP/fake.png" --out "$TMP/bad6.npy" 2> /dev/null
 [ $? -eq 2 ] && [ ! -e "$TMP/bad6.npy" ]; check "corrupt image -> 2" $?
-ls -A "$TMP" | grep -q '\.tmp\.' && { echo "FAIL temporary files left"; fail=1; }
+no_temporaries "$TMP"
 exit $fail

@@ -9,32 +9,8 @@ SHARED=${SHARED:?SHARED not set}
 APP="$BIN/pcl_spnerf_clip"
 W="$SHARED/fixtures/clip/tiny_vit_b16/model.safetensors"
 D="$SHARED/fixtures/clip_dense"
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/test_clip_dense_app.XXXXXX")
-trap 'rm -rf "$TMP"' EXIT
-fail=0
-check() { # name, status
-  if [ "$2" -eq 0 ]; then echo "ok   $1"; else echo "FAIL $1"; fail=1; fi
-}
-# compare OUT.npy EXPECTED.npy TOL: same shape, max abs difference <= TOL
-compare() {
-  python3 - "$@" <<'PY'
-import ast, struct, sys
-def load(p):
-    b = open(p, 'rb').read()
-    assert b[:6] == b'\x93NUMPY', p
-    hl = struct.unpack('<H', b[8:10])[0]; st = 10
-    h = ast.literal_eval(b[st:st + hl].decode('latin1'))
-    assert h['descr'] == '<f4' and not h['fortran_order'], h
-    n = 1
-    for d in h['shape']: n *= d
-    return tuple(h['shape']), struct.unpack('<%df' % n, b[st + hl:st + hl + 4 * n])
-sa, a = load(sys.argv[1]); sb, b = load(sys.argv[2])
-assert sa == sb, (sa, sb)
-err = max(abs(x - y) for x, y in zip(a, b))
-print("   max abs diff %.3g" % err)
-assert err <= float(sys.argv[3]), err
-PY
-}
+. "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+scratch_dir TMP test_clip_dense_app
 img() { [ "$1" = A ] && echo "$D/images/A_160x120.png" || echo "$D/images/B_100x151.png"; }
 net() { # key short_side
   case "$1$2" in
@@ -56,22 +32,22 @@ for v in maskclip clearclip naclip naclip_nopamr naclip_whole sclip; do
     "$APP" --weights "$W" --dense $m $extra --image "$(img $k)" --network-input "$(net $k $s)" \
            --queries "$D/queries.npy" --out "$TMP/$v-$k-logits.npy" --threads 2
     check "$v/$k logits exit 0" $?
-    compare "$TMP/$v-$k-logits.npy" "$D/$v/${k}_slide_logits.npy" 5e-5; check "$v/$k logits match the original" $?
+    compare_npy "$TMP/$v-$k-logits.npy" "$D/$v/${k}_slide_logits.npy" 5e-5; check "$v/$k logits match the original" $?
     "$APP" --weights "$W" --dense $m $extra --image "$(img $k)" --network-input "$(net $k $s)" \
            --samples "$D/${k}_sample_yx.npy" --out "$TMP/$v-$k-samples.npy" --threads 2
     check "$v/$k samples exit 0" $?
-    compare "$TMP/$v-$k-samples.npy" "$D/$v/${k}_slide_samples.npy" 5e-5; check "$v/$k samples match the original" $?
+    compare_npy "$TMP/$v-$k-samples.npy" "$D/$v/${k}_slide_samples.npy" 5e-5; check "$v/$k samples match the original" $?
   done
 done
 # explicit parameters equal to the defaults give the same map; the app's own resize is close
 "$APP" --weights "$W" --dense naclip --short-side 336 --window 224 --stride 112 --pamr on --image "$(img A)" \
        --network-input "$(net A 336)" --queries "$D/queries.npy" --out "$TMP/explicit.npy"
-compare "$TMP/explicit.npy" "$D/naclip/A_slide_logits.npy" 5e-5; check "explicit defaults" $?
+compare_npy "$TMP/explicit.npy" "$D/naclip/A_slide_logits.npy" 5e-5; check "explicit defaults" $?
 "$APP" --weights "$W" --dense default --image "$(img A)" --network-input "$(net A 336)" \
        --queries "$D/queries.npy" --out "$TMP/default.npy"
-compare "$TMP/default.npy" "$D/naclip_nopamr/A_slide_logits.npy" 5e-5; check "default = naclip without PAMR (the pipeline's)" $?
+compare_npy "$TMP/default.npy" "$D/naclip_nopamr/A_slide_logits.npy" 5e-5; check "default = naclip without PAMR (the pipeline's)" $?
 "$APP" --weights "$W" --dense sclip --image "$(img A)" --queries "$D/queries.npy" --out "$TMP/ownresize.npy"
-compare "$TMP/ownresize.npy" "$D/sclip/A_slide_logits.npy" 0.02; check "own resize (up-scaling) close to the original" $?
+compare_npy "$TMP/ownresize.npy" "$D/sclip/A_slide_logits.npy" 0.02; check "own resize (up-scaling) close to the original" $?
 
 # bad inputs: exit 2, the option named, no output file
 bad() { # name option args...
@@ -103,5 +79,5 @@ bad "float samples" --samples --dense naclip --image "$(img A)" --samples "$TMP/
 bad "sample outside the image" --samples --dense naclip --image "$(img A)" --samples "$TMP/yxout.npy"
 bad "queries and samples together" --queries --dense naclip --image "$(img A)" $Q --samples "$D/A_sample_yx.npy"
 bad "dense option without --dense" --window --image "$(img A)" --window 3
-ls -A "$TMP" | grep -q '\.tmp\.' && { echo "FAIL temporary files left"; fail=1; }
+no_temporaries "$TMP"
 exit $fail

@@ -4,11 +4,8 @@
 # pcl_spnerf_query on the result.
 set -u
 : "${BIN:?}" "${DATA:?}" "${SRC:?}"
-WORK=$(mktemp -d "${TMPDIR:-/tmp}/spnerf_segment.XXXXXX")
-trap 'rm -rf "$WORK"' EXIT
-fail=0
-ok () { echo "ok: $1"; }
-bad () { echo "FAIL: $1"; fail=1; }
+. "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+scratch_dir WORK spnerf_segment
 CFG="$DATA/configs/tiny_demo.json"
 RUN=("$BIN/pcl_spnerf_segment" --demo "$WORK/d" --views 12 --points 8000 --config "$CFG" --threads 2)
 

@@ -5,11 +5,8 @@
 # bad dense parameter is refused (exit 2 naming the config key).
 set -u
 : "${BIN:?}" "${DATA:?}" "${SHARED:?}"
-WORK=$(mktemp -d "${TMPDIR:-/tmp}/spnerf_segment_clip.XXXXXX")
-trap 'rm -rf "$WORK"' EXIT
-fail=0
-ok () { echo "ok: $1"; }
-bad () { echo "FAIL: $1"; fail=1; }
+. "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+scratch_dir WORK spnerf_segment_clip
 export PCL_SPNERF_CLIP_VOCAB="$SHARED/fixtures/clip/bpe_simple_vocab_16e6.txt.gz"
 W="$SHARED/fixtures/clip/tiny_vit_b16/model.safetensors"
 RUN=("$BIN/pcl_spnerf_segment" --views 6 --points 3000 --config "$DATA/configs/tiny_demo.json" --threads 2 --clip-weights "$W")

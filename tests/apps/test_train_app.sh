@@ -12,6 +12,11 @@ bad () { echo "FAIL: $1"; fail=1; }
 echo '{"trainer": {"rays_per_batch": 512}, "radiance": {"encoding": {"log2_hashmap_size": 15}}}' > "$WORK/cfg.json"
 if "$BIN/pcl_spnerf_train" "$WORK/demo/scene" --format synthetic --out "$WORK/t" --steps 20 --holdout-every 10 --eval-every 10 \
      --config "$WORK/cfg.json" > "$WORK/log.txt" 2>&1; then ok "trains"; else bad "trains: $(tail -3 "$WORK/log.txt")"; fi
+# A log gets one progress line per ~10 % and no carriage returns (a terminal gets one updating line).
+if ! grep -q $'\r' "$WORK/log.txt" && n=$(grep -c '^\[train\] \[' "$WORK/log.txt") && [ "$n" -ge 2 ] && [ "$n" -le 12 ] \
+   && grep -q '^\[eval\] step 10: held-out PSNR' "$WORK/log.txt"; then
+  ok "progress in a log: $n lines, no carriage return"
+else bad "progress in a log: $(od -c "$WORK/log.txt" | head -5)"; fi
 [ -s "$WORK/t/field.bin" ] && ok "field.bin" || bad "field.bin"
 [ "$(ls "$WORK/t/renders" | grep -c '^heldout_.*\.png$')" -eq 2 ] && ok "held-out renders" || bad "held-out renders"
 python3 - "$WORK/t/report.json" <<'PY' && ok "report.json" || bad "report.json"

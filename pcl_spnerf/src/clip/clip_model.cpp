@@ -209,9 +209,31 @@ activate (MatrixRM& h, Activation act)
   }
 }
 
-/// Multi-head self-attention on qkv (n·L, 3d) into out (n·L, d).
+/// Softmax of each row of the square score matrix s, in place; causal: row i over its first
+/// i + 1 entries, the others set to 0.
+inline void
+softmaxRows (MatrixRM& s, bool causal = false)
+{
+  const Index L = s.cols ();
+  for (Index i = 0; i < s.rows (); ++i)
+  {
+    const Index m = causal ? i + 1 : L;
+    Eigen::Map<Eigen::ArrayXf> row (s.data () + i * L, m);
+    const float mx = row.maxCoeff ();
+    row = (row - mx).exp ();
+    row /= row.sum ();
+    if (m < L)
+      s.row (i).tail (L - m).setZero ();
+  }
+}
+
+/// Multi-head attention on qkv (n·L, 3d) into out (n·L, d), heads merged (before out_proj). For
+/// each (batch, head), scores (Q, K, scale, a, s, s2) fills the L×L weights s from the head's
+/// strided Q and K (scale = 1/√head_dim; a: L×head_dim scratch, s2: spare L×L scratch), then the
+/// head's output is s·V. The standard attention and the dense methods' differ only in `scores`.
+template <typename Scores>
 void
-attention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int heads, bool causal)
+multiHeadAttention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int heads, Scores scores)
 {
   const Index hd = d / heads;
   const float scale = 1.f / std::sqrt (static_cast<float> (hd));
@@ -220,7 +242,7 @@ attention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int heads,
   const int jobs = n * heads;
 #pragma omp parallel if (par (static_cast<Index> (jobs) * L * L * hd))
   {
-    MatrixRM q (L, hd), s (L, L);
+    MatrixRM a (L, hd), s (L, L), s2;
 #pragma omp for schedule(dynamic, 1)
     for (int job = 0; job < jobs; ++job)
     {
@@ -229,23 +251,24 @@ attention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int heads,
       ConstStridedMap Q (base + h * hd, L, hd, Eigen::OuterStride<> (ld));
       ConstStridedMap K (base + d + h * hd, L, hd, Eigen::OuterStride<> (ld));
       ConstStridedMap V (base + 2 * d + h * hd, L, hd, Eigen::OuterStride<> (ld));
-      q.noalias () = Q * scale;
-      kernels::matmul (q, K.transpose (), s, false);
-      for (Index i = 0; i < L; ++i)
-      {
-        const Index m = causal ? i + 1 : L;
-        Eigen::Map<Eigen::ArrayXf> row (s.data () + i * L, m);
-        const float mx = row.maxCoeff ();
-        row = (row - mx).exp ();
-        row /= row.sum ();
-        if (m < L)
-          s.row (i).tail (L - m).setZero ();
-      }
-      StridedMap O (out.data () + static_cast<Index> (b) * L * d + h * hd, L, hd,
-                    Eigen::OuterStride<> (d));
+      scores (Q, K, scale, a, s, s2);
+      StridedMap O (out.data () + static_cast<Index> (b) * L * d + h * hd, L, hd, Eigen::OuterStride<> (d));
       kernels::matmul (s, V, O, false);
     }
   }
+}
+
+/// Multi-head self-attention on qkv (n·L, 3d) into out (n·L, d): softmax(Q Kᵀ / √head_dim) V.
+void
+attention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int heads, bool causal)
+{
+  multiHeadAttention (qkv, out, n, L, d, heads,
+                      [causal] (const ConstStridedMap& Q, const ConstStridedMap& K, float scale, MatrixRM& a,
+                                MatrixRM& s, MatrixRM&) {
+                        a.noalias () = Q * scale;
+                        kernels::matmul (a, K.transpose (), s, false);
+                        softmaxRows (s, causal);
+                      });
 }
 
 /// Scratch buffers reused by consecutive blocks (no reallocation, no page faults).
@@ -433,71 +456,43 @@ cubicWeights (float t, float w[4])
   w[3] = c2 (2.f - t);
 }
 
-/// Rows / columns of a row-major softmax, in place.
-inline void
-softmaxRows (MatrixRM& s)
-{
-  const Index L = s.cols ();
-  for (Index i = 0; i < s.rows (); ++i)
-  {
-    Eigen::Map<Eigen::ArrayXf> row (s.data () + i * L, L);
-    const float mx = row.maxCoeff ();
-    row = (row - mx).exp ();
-    row /= row.sum ();
-  }
-}
-
 /// The modified attention of a dense method on qkv (n·L, 3d) into out (n·L, d), heads merged
 /// (before out_proj).
 void
 denseAttention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int heads, DenseMethod m,
                 const MatrixRM* omega)
 {
-  const Index hd = d / heads;
-  const float scale = 1.f / std::sqrt (static_cast<float> (hd));
-  out.resize (static_cast<Index> (n) * L, d);
-  const Index ld = qkv.cols ();
   if (m == DenseMethod::MaskClip)
   {
+    out.resize (static_cast<Index> (n) * L, d);
     out = qkv.middleCols (2 * d, d);
     return;
   }
-  const int jobs = n * heads;
-#pragma omp parallel if (par (static_cast<Index> (jobs) * L * L * hd))
-  {
-    MatrixRM a (L, hd), s (L, L), s2 (m == DenseMethod::Sclip ? L : 0, m == DenseMethod::Sclip ? L : 0);
-#pragma omp for schedule(dynamic, 1)
-    for (int job = 0; job < jobs; ++job)
-    {
-      const int b = job / heads, h = job % heads;
-      const float* base = qkv.data () + static_cast<Index> (b) * L * ld;
-      ConstStridedMap Q (base + h * hd, L, hd, Eigen::OuterStride<> (ld));
-      ConstStridedMap K (base + d + h * hd, L, hd, Eigen::OuterStride<> (ld));
-      ConstStridedMap V (base + 2 * d + h * hd, L, hd, Eigen::OuterStride<> (ld));
-      if (m == DenseMethod::Naclip)
-      {
-        a.noalias () = K * scale;
-        kernels::matmul (a, K.transpose (), s, false);
-        s += *omega;
-        softmaxRows (s);
-      }
-      else
-      {
-        a.noalias () = Q * scale;
-        kernels::matmul (a, Q.transpose (), s, false);
-        softmaxRows (s);
-        if (m == DenseMethod::Sclip)
-        {
-          a.noalias () = K * scale;
-          kernels::matmul (a, K.transpose (), s2, false);
-          softmaxRows (s2);
-          s += s2;
-        }
-      }
-      StridedMap O (out.data () + static_cast<Index> (b) * L * d + h * hd, L, hd, Eigen::OuterStride<> (d));
-      kernels::matmul (s, V, O, false);
-    }
-  }
+  multiHeadAttention (qkv, out, n, L, d, heads,
+                      [m, omega, L] (const ConstStridedMap& Q, const ConstStridedMap& K, float scale, MatrixRM& a,
+                                     MatrixRM& s, MatrixRM& s2) {
+                        if (m == DenseMethod::Naclip)
+                        {
+                          a.noalias () = K * scale;
+                          kernels::matmul (a, K.transpose (), s, false);
+                          s += *omega;
+                          softmaxRows (s);
+                        }
+                        else
+                        {
+                          a.noalias () = Q * scale;
+                          kernels::matmul (a, Q.transpose (), s, false);
+                          softmaxRows (s);
+                          if (m == DenseMethod::Sclip)
+                          {
+                            s2.resize (L, L);
+                            a.noalias () = K * scale;
+                            kernels::matmul (a, K.transpose (), s2, false);
+                            softmaxRows (s2);
+                            s += s2;
+                          }
+                        }
+                      });
 }
 } // namespace
 

@@ -269,21 +269,15 @@ readIdNameFile (const std::string& path)
 std::vector<std::pair<int, std::string>>
 parseIdNames (const std::string& text, const std::string& path)
 {
-  const auto lines = splitLines (text);
+  // io::parseClassNames detects the "id name" format; here every line must have it.
+  const io::ClassNameList list = io::parseClassNames (text, path);
   std::vector<std::pair<int, std::string>> out;
-  for (std::size_t i = 0; i < lines.size (); ++i) {
-    const std::string_view line = trim (lines[i]);
-    if (line.empty ())
-      continue;
-    std::size_t sp = 0;
-    while (sp < line.size () && !isBlank (line[sp]))
-      ++sp;
-    int id = 0;
-    const std::string_view name = trim (line.substr (sp));
-    if (!parseInt (line.substr (0, sp), id) || name.empty ())
-      throw InputError (path, "line " + std::to_string (i + 1) + ": " + shown (line) +
-                        " is not '<integer id> <name>'");
-    out.emplace_back (id, std::string (name));
+  for (const auto& e : list.entries) {
+    if (!list.with_ids)
+      if (e.line == list.first_plain_line)
+        throw InputError (path, "line " + std::to_string (e.line) + ": " + shown (e.name) +
+                          " is not '<integer id> <name>'");
+    out.emplace_back (e.id, e.name);
   }
   return out;
 }

@@ -295,7 +295,7 @@ OccupancyGrid::save (std::ostream& os) const
   bin::writeU32 (os, kGridVersion);
   bin::writeU32 (os, static_cast<std::uint32_t> (res_));
   bin::writeFloats (os, values_.data (), values_.size ());
-  os.write (reinterpret_cast<const char*> (bits_.data ()), static_cast<std::streamsize> (bits_.size ()));
+  bin::writeBytes (os, bits_.data (), bits_.size ());
 }
 
 void
@@ -313,8 +313,7 @@ OccupancyGrid::load (std::istream& is, const std::string& source)
   values_.resize (std::size_t (r) * r * r);
   bits_.resize (values_.size ());
   bin::readFloats (is, values_.data (), values_.size (), source);
-  is.read (reinterpret_cast<char*> (bits_.data ()), static_cast<std::streamsize> (bits_.size ()));
-  require (static_cast<std::size_t> (is.gcount ()) == bits_.size (), source, "truncated occupancy grid");
+  bin::readBytes (is, bits_.data (), bits_.size (), source);
 }
 
 } // namespace field

@@ -239,8 +239,10 @@ parseClassNames (const std::string& text, const std::string& /*name*/)
     if (s.ok)
       s.rest = trim (l.substr (sp));
     with_ids = s.ok;
-    if (!with_ids)
+    if (!with_ids) {
+      out.first_plain_line = i + 1;
       break;
+    }
   }
   out.with_ids = with_ids;
   std::size_t index = 0;

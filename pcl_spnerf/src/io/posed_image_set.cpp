@@ -148,5 +148,19 @@ PosedImageSet::subset (const std::vector<std::size_t>& indices) const
   return s;
 }
 
+PosedImageSet::HoldoutSplit
+PosedImageSet::splitHoldout (int every, const std::string& source) const
+{
+  if (every < 1)
+    throw InputError (source, "holdout_every must be >= 1 (got " + std::to_string (every) + ")");
+  std::vector<std::size_t> train_ids, test_ids;
+  for (std::size_t i = 0; i < frames_.size (); ++i)
+    (i % std::size_t (every) == std::size_t (every / 2) ? test_ids : train_ids).push_back (i);
+  if (train_ids.empty () || test_ids.empty ())
+    throw InputError (source, "too few frames (" + std::to_string (frames_.size ()) + ") to hold out every " +
+                                  std::to_string (every) + "-th one");
+  return {subset (train_ids), subset (test_ids)};
+}
+
 } // namespace spnerf
 } // namespace pcl

@@ -156,12 +156,7 @@ LanguageField
 LanguageField::parsePayload (const std::string& payload, const std::string& path)
 {
   std::istringstream is (payload, std::ios::binary);
-  std::uint64_t n = 0;
-  is.read (reinterpret_cast<char*> (&n), 8);
-  if (!is || n > payload.size ())
-    throw InputError (path, "corrupt field file (metadata)");
-  std::string m (n, '\0');
-  is.read (&m[0], std::streamsize (n));
+  const std::string m = bin::readString (is, path, payload.size ()); // the metadata (putString)
   // Placeholder parts (the smallest valid ones), replaced by what the file holds.
   LanguageField f (field::UnitCubeTransform (), field::RadianceField<float> (field::RadianceFieldConfig::placeholder ()),
                    field::OccupancyGrid (1), field::LanguageNetwork<float> (field::LanguageNetworkConfig::placeholder ()),

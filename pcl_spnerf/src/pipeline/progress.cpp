@@ -60,6 +60,15 @@ ProgressBar::update (std::int64_t done, const std::string& info)
 }
 
 void
+ProgressBar::message (const std::string& line)
+{
+  if (terminal_)
+    os_ << "\r\033[K";
+  os_ << line << "\n" << std::flush;
+  last_draw_ = std::chrono::steady_clock::time_point (); // redraw the bar at the next update
+}
+
+void
 ProgressBar::finish (const std::string& info)
 {
   draw (last_done_, info, true);

@@ -19,6 +19,7 @@
 #include <pcl/spnerf/language_field.h>
 #include <pcl/spnerf/merging/baselines.h>
 #include "pipeline_internal.h"
+#include <pcl/spnerf/io/pcl_cloud.h>
 #include <pcl/spnerf/pipeline/progress.h>
 #include <pcl/spnerf/pipeline/text_embeddings.h>
 #include <pcl/spnerf/superpoints/labels.h>
@@ -238,7 +239,7 @@ loadInputs (const SegmentOptions& o, std::ostream& log)
   Inputs in;
   in.scene = io::loadScene (o.scene_dir, o.format, o.load);
   require (!in.scene.images.empty (), o.scene_dir, "the scene has no frames");
-  in.cloud_path = !o.cloud_path.empty () ? o.cloud_path : !in.scene.cloud_path.empty () ? in.scene.cloud_path : in.scene.mesh_path;
+  in.cloud_path = in.scene.geometryPath (o.cloud_path);
   require (!in.cloud_path.empty (), o.scene_dir, "no point cloud or mesh found in the scene; pass --cloud");
   require (isRegularFile (in.cloud_path), in.cloud_path, "point cloud file not found");
   in.cloud = io::readPointCloud (in.cloud_path);
@@ -272,19 +273,7 @@ loadInputs (const SegmentOptions& o, std::ostream& log)
     require (int (in.gt.size ()) == n, in.gt_source,
              "has " + std::to_string (in.gt.size ()) + " labels for a cloud of " + std::to_string (n) + " points");
 
-  in.pcl_cloud->resize (std::size_t (n));
-  for (int i = 0; i < n; ++i) {
-    PointT& p = (*in.pcl_cloud)[std::size_t (i)];
-    p.getVector3fMap () = in.cloud.positions[std::size_t (i)];
-    if (!in.cloud.normals.empty ())
-      p.getNormalVector3fMap () = in.cloud.normals[std::size_t (i)];
-    else
-      p.normal_x = p.normal_y = p.normal_z = std::numeric_limits<float>::quiet_NaN ();
-    const auto c = in.cloud.colors.empty () ? std::array<std::uint8_t, 3>{{128, 128, 128}} : in.cloud.colors[std::size_t (i)];
-    p.r = c[0];
-    p.g = c[1];
-    p.b = c[2];
-  }
+  in.pcl_cloud = io::toPointCloud<PointT> (in.cloud);
   return in;
 }
 
@@ -497,12 +486,8 @@ superpointStage (const SegmentOptions& o, Inputs& in, Manifest& m, const std::st
   cut.setInputCloud (in.pcl_cloud);
   if (!in.cloud.normals.empty ())
     cut.setInputNormals (in.pcl_cloud);
-  if (in.cloud.hasFaces ()) {
-    std::vector<pcl::Vertices> polys (in.cloud.triangles.size ());
-    for (std::size_t i = 0; i < polys.size (); ++i)
-      polys[i].vertices.assign (in.cloud.triangles[i].begin (), in.cloud.triangles[i].end ());
-    cut.setPolygons (polys);
-  }
+  if (in.cloud.hasFaces ())
+    cut.setPolygons (io::toPolygons (in.cloud));
   if (sp.contains ("k_threshold"))
     cut.setKThreshold (sp["k_threshold"].get<float> ());
   if (sp.contains ("min_segment_size"))
@@ -752,16 +737,11 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
 
   auto t0 = Clock::now ();
   Inputs in = loadInputs (o, log);
-  if (o.holdout_every > 0) { // as pcl_spnerf_train: frame i is held out when i % K == K / 2
-    std::vector<std::size_t> train_ids, test_ids;
-    for (std::size_t i = 0; i < in.scene.images.size (); ++i)
-      (i % std::size_t (o.holdout_every) == std::size_t (o.holdout_every / 2) ? test_ids : train_ids).push_back (i);
-    require (!train_ids.empty () && !test_ids.empty (), "--holdout-every",
-             "too few frames (" + std::to_string (in.scene.images.size ()) + ") to hold out every " +
-                 std::to_string (o.holdout_every) + "-th one");
-    in.heldout = in.scene.images.subset (test_ids);
-    in.scene.images = in.scene.images.subset (train_ids);
-    report["heldout_views"] = test_ids.size ();
+  if (o.holdout_every > 0) { // as pcl_spnerf_train (PosedImageSet::splitHoldout)
+    auto split = in.scene.images.splitHoldout (o.holdout_every, "--holdout-every");
+    in.heldout = std::move (split.heldout);
+    in.scene.images = std::move (split.train);
+    report["heldout_views"] = in.heldout.size ();
   }
   report["stages"]["load"] = {{"seconds", since (t0)}};
   report["points"] = in.cloud.size ();

@@ -217,7 +217,7 @@ protected:
   std::vector<pcl::Vertices> polygons_;
   std::vector<Eigen::Vector3f> viewpoints_;
   superpoints::GraphCutOptions options_;
-  superpoints::CloudGraphOptions graph_{GraphType::Auto, 16, 0.0f, 0};
+  superpoints::CloudGraphOptions graph_{GraphType::Auto, 16, 0.0f, 0, {}};
   std::vector<int> labels_;
   std::vector<Eigen::Vector3f> used_normals_;
   int segment_count_ = 0;

@@ -1,5 +1,8 @@
 /*
- * pcl_spnerf — versioned, checksummed binary files (field.bin, caches, checkpoints).
+ * pcl_spnerf — the one binary I/O layer: versioned, checksummed files (field.bin,
+ * embeddings.bin, caches, checkpoints) built in memory with BinaryWriter / BinaryReader, and
+ * the stream form of the same little-endian layout (namespace bin) that the field classes'
+ * save/load sections use.
  *
  * Layout: 8-byte magic, uint32 version, uint64 payload size, payload, uint32 CRC-32 of the
  * payload. Readers check all of it before parsing the payload, so a file from another
@@ -147,6 +150,30 @@ readChecksummedFile (const std::string& path, const char magic[8], std::uint32_t
 std::string
 checksummedPayload (const std::string& bytes, const std::string& name, const char magic[8], std::uint32_t version,
                     const std::string& what);
+
+/** \brief The stream form of BinaryWriter / BinaryReader: host byte order (little-endian on
+  * every supported platform; the magic of each file detects a mismatch). writeString is
+  * laid out as BinaryWriter::putString (uint64 length, bytes); writeFloats / writeDoubles
+  * write raw values without a count. */
+namespace bin
+{
+void writeU32 (std::ostream& os, std::uint32_t v);
+void writeU64 (std::ostream& os, std::uint64_t v);
+void writeString (std::ostream& os, const std::string& s);
+void writeFloats (std::ostream& os, const float* data, std::size_t n);
+void writeDoubles (std::ostream& os, const double* data, std::size_t n);
+void writeBytes (std::ostream& os, const void* data, std::size_t n);
+/** \brief Readers throw InputError(source, "truncated ...") on a short read. */
+std::uint32_t readU32 (std::istream& is, const std::string& source);
+std::uint64_t readU64 (std::istream& is, const std::string& source);
+std::string readString (std::istream& is, const std::string& source, std::size_t max_len = 1u << 24);
+void readFloats (std::istream& is, float* data, std::size_t n, const std::string& source);
+void readDoubles (std::istream& is, double* data, std::size_t n, const std::string& source);
+void readBytes (std::istream& is, void* data, std::size_t n, const std::string& source);
+/** \brief Bytes left in a seekable stream (max of uint64 when it cannot tell). Readers check
+  * the sizes a header announces against it before allocating. */
+std::uint64_t remaining (std::istream& is);
+} // namespace bin
 
 /** \brief CRC-32 (zlib polynomial) of a byte range. */
 std::uint32_t

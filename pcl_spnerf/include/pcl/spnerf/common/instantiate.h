@@ -1,10 +1,10 @@
 /*
  * pcl_spnerf — the point types the library's PCL stages are compiled for.
  *
- * Each stage's impl/*.hpp defines one PCL_INSTANTIATE_<Class> macro; its .cpp expands it over
+ * Each stage's impl/NAME.hpp defines one PCL_INSTANTIATE_<Class> macro; its .cpp expands it over
  * these lists with PCL's PCL_INSTANTIATE / PCL_INSTANTIATE_PRODUCT (pcl/impl/instantiate.hpp).
  * Other point types: define PCL_NO_PRECOMPILE (the headers then include the template bodies)
- * or include the impl/*.hpp of the stage and expand its macro yourself, e.g.
+ * or include the impl/NAME.hpp of the stage and expand its macro yourself, e.g.
  * `PCL_INSTANTIATE_AffinityMerger (MyPoint)`. The list is documented in doc/tutorial.md
  * ("Point types").
  */

@@ -1,7 +1,10 @@
 /*
- * pcl_spnerf — neural field core: shared types (matrices, parallel helpers, binary I/O).
+ * pcl_spnerf — neural field core: shared types (matrices, parallel helpers); binary I/O is
+ * common/binary_io.h.
  */
 #pragma once
+
+#include <pcl/spnerf/common/binary_io.h>
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -48,26 +51,6 @@ struct ParamView
 template <typename T>
 T
 jsonGet (const nlohmann::json& j, const std::string& key, const T& def, const std::string& context);
-
-/** \brief Little helpers for versioned binary files (host byte order, which is little-endian on
-  * every supported platform; the magic detects a mismatch). */
-namespace bin
-{
-void writeU32 (std::ostream& os, std::uint32_t v);
-void writeU64 (std::ostream& os, std::uint64_t v);
-void writeString (std::ostream& os, const std::string& s);
-void writeFloats (std::ostream& os, const float* data, std::size_t n);
-void writeDoubles (std::ostream& os, const double* data, std::size_t n);
-/** \brief Readers throw InputError(source, "truncated ...") on a short read. */
-std::uint32_t readU32 (std::istream& is, const std::string& source);
-std::uint64_t readU64 (std::istream& is, const std::string& source);
-std::string readString (std::istream& is, const std::string& source, std::size_t max_len = 1u << 24);
-void readFloats (std::istream& is, float* data, std::size_t n, const std::string& source);
-void readDoubles (std::istream& is, double* data, std::size_t n, const std::string& source);
-/** \brief Bytes left in a seekable stream (max of uint64 when it cannot tell). Readers check
-  * the sizes a header announces against it before allocating. */
-std::uint64_t remaining (std::istream& is);
-} // namespace bin
 
 } // namespace field
 } // namespace spnerf

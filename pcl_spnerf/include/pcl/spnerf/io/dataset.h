@@ -60,6 +60,14 @@ struct Scene
   std::string class_names_path;   ///< class names, one per line (id = line index), "" when none
   std::vector<Eigen::Vector3f> sparse_points; ///< COLMAP points3D (world), empty otherwise
   std::vector<std::string> warnings;          ///< non-fatal oddities found while reading
+
+  /** \brief The scene geometry the apps read (the one cloud-path fallback of --cloud): `given`
+    * when not empty, else the scene's point cloud, else its mesh; "" when there is none. */
+  std::string
+  geometryPath (const std::string& given = "") const
+  {
+    return !given.empty () ? given : !cloud_path.empty () ? cloud_path : mesh_path;
+  }
 };
 
 /** \brief Loads a scene in the given format. Throws InputError naming the file and the
@@ -128,9 +136,11 @@ struct ClassNameList
   bool with_ids = false;                ///< every non-empty line is "<integer id><blanks><name>"
   std::vector<Entry> entries;           ///< the non-empty lines, in file order
   std::vector<std::size_t> empty_lines; ///< 1-based numbers of empty lines before the last entry
+  std::size_t first_plain_line = 0;     ///< 1-based line of the first entry that is not "<id> <name>" (0: none)
 };
 
-/** \brief The single parser of class-name files (io::readClassNames, eval::readClassNames):
+/** \brief The single parser of class-name files (io::readClassNames, eval::readClassNames,
+  * eval::parseIdNames, pcl_spnerf_view's classes.txt):
   * lines are trimmed (blanks, CR) and trailing empty lines dropped; the file is in "id name"
   * format (OpenNeRF's replica_class_id_to_names.txt) when every non-empty line starts with an
   * integer followed by blanks and a name, else one name per line.

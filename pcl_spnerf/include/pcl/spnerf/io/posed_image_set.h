@@ -71,8 +71,22 @@ public:
   /** \brief A subset of frames (e.g. training / held-out views). */
   PosedImageSet subset (const std::vector<std::size_t>& indices) const;
 
+  /** \brief Training and held-out views (defined below the class). */
+  struct HoldoutSplit;
+  /** \brief The held-out split of pcl_spnerf_train and pcl_spnerf_segment --holdout-every:
+    * frame i is held out when i % every == every / 2, the others train.
+    * \param[in] every K (>= 1)
+    * \param[in] source named in the InputError thrown when either part would be empty */
+  HoldoutSplit splitHoldout (int every, const std::string& source) const;
+
 private:
   std::vector<Frame> frames_;
+};
+
+struct PosedImageSet::HoldoutSplit
+{
+  PosedImageSet train;   ///< the other frames
+  PosedImageSet heldout; ///< frame i when i % every == every / 2
 };
 
 } // namespace spnerf

@@ -15,13 +15,18 @@ namespace spnerf
 namespace pipeline
 {
 /** \brief "label [#####.....] 41% 1234/3000 <info> ETA 1m23s". On a terminal the line is
-  * redrawn in place (at most 5 times a second); otherwise a line is printed every 10%. */
+  * redrawn in place (at most 5 times a second); otherwise (a log file, a pipe) a line is
+  * printed every 10% and no carriage return is ever written. The one progress display of
+  * the apps (pcl_spnerf_train, pcl_spnerf_segment); `terminal` is usually isTerminal (fd). */
 class ProgressBar
 {
 public:
   ProgressBar (std::ostream& os, std::string label, std::int64_t total, bool terminal);
   /** \brief done of total finished; info is shown after the counts. */
   void update (std::int64_t done, const std::string& info = "");
+  /** \brief Prints a line of its own (e.g. an evaluation result) without breaking the bar: on a
+    * terminal the bar line is cleared first and redrawn by the next update. */
+  void message (const std::string& line);
   /** \brief Final line (always printed). */
   void finish (const std::string& info = "");
 
