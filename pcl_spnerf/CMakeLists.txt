@@ -137,7 +137,7 @@ set_source_files_properties(${PCL_SPNERF_EXACT_SOURCES} PROPERTIES COMPILE_OPTIO
 pcl_spnerf_add_module(superpoints MODULES common
   HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/include/pcl/spnerf/supervoxel_graph_cut.h
           ${CMAKE_CURRENT_SOURCE_DIR}/include/pcl/spnerf/impl/supervoxel_graph_cut.hpp
-  PUBLIC pcl_common PRIVATE pcl_search OpenMP::OpenMP_CXX)
+  PUBLIC pcl_common pcl_search PRIVATE OpenMP::OpenMP_CXX)
 
 # ---- features: the FeatureExtractor interface, cached and simulated extractors.
 pcl_spnerf_add_module(features MODULES io common PUBLIC nlohmann_json::nlohmann_json)

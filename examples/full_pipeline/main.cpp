@@ -18,7 +18,7 @@
 #include <pcl/spnerf/eval/metrics.h>
 #include <pcl/spnerf/features/simulated_extractor.h>
 #include <pcl/spnerf/io/dataset.h>
-#include <pcl/spnerf/io/pcl_conversion.h>
+#include <pcl/spnerf/io/pcl_cloud.h>
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/io/synthetic_scene.h>
 #include <pcl/spnerf/language_field_estimator.h>
@@ -75,7 +75,7 @@ try {
   // The settings, parsed as pcl_spnerf_segment --config parses them (doc/parameters.md).
   const pipeline::SegmentConfig cfg =
       pipeline::SegmentConfig::fromJson (config_json, argc > 3 ? argv[3] : "config", seed);
-  const pcl::PointCloud<PointT>::Ptr cloud = io::toPointCloud (mesh);
+  const pcl::PointCloud<PointT>::Ptr cloud = io::toPointCloud<PointT> (mesh);
 
   // 1. Superpoints.
   SupervoxelGraphCut<PointT, PointT> cut;
@@ -83,10 +83,7 @@ try {
   if (!mesh.normals.empty ())
     cut.setInputNormals (cloud);
   if (mesh.hasFaces ()) { // a mesh: its graph instead of the k-NN one
-    std::vector<pcl::Vertices> polys (mesh.triangles.size ());
-    for (std::size_t i = 0; i < polys.size (); ++i)
-      polys[i].vertices.assign (mesh.triangles[i].begin (), mesh.triangles[i].end ());
-    cut.setPolygons (polys);
+    cut.setPolygons (io::toPolygons (mesh));
   }
   cfg.superpoints.applyTo (cut, mesh.size (), mesh.hasFaces ());
   std::vector<pcl::PointIndices> superpoints;

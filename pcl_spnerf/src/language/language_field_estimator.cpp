@@ -1,7 +1,9 @@
 // LanguageFieldEstimator: the default description of its inputs and the explicit
-// instantiations for the common point types.
+// instantiations for PCL_SPNERF_POINT_TYPES (common/instantiate.h).
+#include <pcl/impl/instantiate.hpp>
 #include <pcl/point_types.h>
 #include <pcl/spnerf/common/hash_key.h>
+#include <pcl/spnerf/common/instantiate.h>
 #include <pcl/spnerf/impl/language_field_estimator.hpp>
 
 #include <filesystem>
@@ -49,7 +51,4 @@ describeTrainingInputs (const std::vector<Eigen::Vector3f>& points, const std::v
 } // namespace spnerf
 } // namespace pcl
 
-template class pcl::spnerf::LanguageFieldEstimator<pcl::PointXYZ>;
-template class pcl::spnerf::LanguageFieldEstimator<pcl::PointXYZRGB>;
-template class pcl::spnerf::LanguageFieldEstimator<pcl::PointNormal>;
-template class pcl::spnerf::LanguageFieldEstimator<pcl::PointXYZRGBNormal>;
+PCL_INSTANTIATE (LanguageFieldEstimator, PCL_SPNERF_POINT_TYPES)

@@ -4,7 +4,7 @@
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/eval/label_io.h>
-#include <pcl/spnerf/io/pcl_conversion.h>
+#include <pcl/spnerf/io/pcl_cloud.h>
 #include <pcl/spnerf/io/ply.h>
 
 #include <filesystem>
@@ -28,7 +28,7 @@ readInputs (const SegmentOptions& o, std::ostream& log)
   Inputs in;
   in.scene = io::loadScene (o.scene_dir, o.format, o.load);
   require (!in.scene.images.empty (), o.scene_dir, "the scene has no frames");
-  in.cloud_path = !o.cloud_path.empty () ? o.cloud_path : !in.scene.cloud_path.empty () ? in.scene.cloud_path : in.scene.mesh_path;
+  in.cloud_path = in.scene.geometryPath (o.cloud_path);
   require (!in.cloud_path.empty (), o.scene_dir, "no point cloud or mesh found in the scene; pass --cloud");
   require (isRegularFile (in.cloud_path), in.cloud_path, "point cloud file not found");
   in.cloud = io::readPointCloud (in.cloud_path);
@@ -62,7 +62,7 @@ readInputs (const SegmentOptions& o, std::ostream& log)
     require (int (in.gt.size ()) == n, in.gt_source,
              "has " + std::to_string (in.gt.size ()) + " labels for a cloud of " + std::to_string (n) + " points");
 
-  in.pcl_cloud = io::toPointCloud (in.cloud);
+  in.pcl_cloud = io::toPointCloud<pcl::PointXYZRGBNormal> (in.cloud);
   return in;
 }
 } // namespace
@@ -75,16 +75,11 @@ loadInputs (Job& job)
   json& report = job.report;
   const auto t0 = Clock::now ();
   Inputs in = readInputs (o, log);
-  if (o.holdout_every > 0) { // as pcl_spnerf_train: frame i is held out when i % K == K / 2
-    std::vector<std::size_t> train_ids, test_ids;
-    for (std::size_t i = 0; i < in.scene.images.size (); ++i)
-      (i % std::size_t (o.holdout_every) == std::size_t (o.holdout_every / 2) ? test_ids : train_ids).push_back (i);
-    require (!train_ids.empty () && !test_ids.empty (), "--holdout-every",
-             "too few frames (" + std::to_string (in.scene.images.size ()) + ") to hold out every " +
-                 std::to_string (o.holdout_every) + "-th one");
-    in.heldout = in.scene.images.subset (test_ids);
-    in.scene.images = in.scene.images.subset (train_ids);
-    report["heldout_views"] = test_ids.size ();
+  if (o.holdout_every > 0) { // as pcl_spnerf_train (PosedImageSet::splitHoldout)
+    auto split = in.scene.images.splitHoldout (o.holdout_every, "--holdout-every");
+    in.heldout = std::move (split.heldout);
+    in.scene.images = std::move (split.train);
+    report["heldout_views"] = in.heldout.size ();
   }
   report["stages"]["load"] = {{"seconds", since (t0)}};
   report["points"] = in.cloud.size ();

@@ -47,6 +47,7 @@ mergeStage (Job& job, const Inputs& in, const Features& feats, const Superpoints
     return merging::SuperpointEmbeddings::load (job.path (OutputLayout::kEmbeddings));
   };
   embeddings.run = [&] (json&) {
+    merger.computeEmbeddings ();
     merging::SuperpointEmbeddings e = merger.getEmbeddings ();
     e.save (job.path (OutputLayout::kEmbeddings));
     return e;

@@ -4,6 +4,7 @@
 #include <pcl/Vertices.h>
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/eval/label_io.h>
+#include <pcl/spnerf/io/pcl_cloud.h>
 #include <pcl/spnerf/pipeline/progress.h>
 #include <pcl/spnerf/superpoints/labels.h>
 #include <pcl/spnerf/supervoxel_graph_cut.h>
@@ -39,10 +40,7 @@ computeSuperpoints (const SuperpointsConfig& sp, const Inputs& in)
   if (!in.cloud.normals.empty ())
     cut.setInputNormals (in.pcl_cloud);
   if (in.cloud.hasFaces ()) {
-    std::vector<pcl::Vertices> polys (in.cloud.triangles.size ());
-    for (std::size_t i = 0; i < polys.size (); ++i)
-      polys[i].vertices.assign (in.cloud.triangles[i].begin (), in.cloud.triangles[i].end ());
-    cut.setPolygons (polys);
+    cut.setPolygons (io::toPolygons (in.cloud));
   }
   sp.applyTo (cut, in.cloud.size (), in.cloud.hasFaces ());
   std::vector<pcl::PointIndices> clusters;

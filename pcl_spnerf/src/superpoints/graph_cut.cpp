@@ -43,11 +43,14 @@ using detail::Clock;
 using detail::secondsSince;
 using detail::threadCount;
 
-bool
-weightLess (const Edge& x, const Edge& y)
+/** The edge order (by weight). A function object, not a function: std::sort then inlines the
+  * comparison (through a function pointer it did not: ~17 % of the whole superpoints app's samples
+  * were the call); same order, so the same partition. */
+struct WeightLess
 {
-  return x.w < y.w;
-}
+  bool operator() (const Edge& x, const Edge& y) const { return x.w < y.w; }
+};
+constexpr WeightLess weightLess{};
 
 /** Union-find of the reference (Felzenszwalb's "universe"). */
 class Universe
