@@ -120,7 +120,8 @@ sbatchSubmit (const std::vector<std::string>& argv)
 {
   std::string id = capture (pipeline::shellJoin (argv), "sbatch");
   id = id.substr (0, id.find_first_of (";\n"));
-  require (!id.empty () && std::all_of (id.begin (), id.end (), ::isdigit), "sbatch", "unexpected job id \"" + id + "\"");
+  require (!id.empty () && std::all_of (id.begin (), id.end (), ::isdigit), "sbatch",
+           "unexpected job id \"" + id + "\"");
   return id;
 }
 } // namespace
@@ -129,12 +130,13 @@ int
 main (int argc, char** argv)
 {
   return app::run ("pcl_spnerf_batch", argc, argv, [] (CLI::App& cli, int argc, char** argv) {
-    cli.description ("Runs pcl_spnerf_segment over the scenes of a manifest (doc/datasets.md) and reports the dataset:\n"
-                     "  pcl_spnerf_batch run MANIFEST -j 2        locally (GNU parallel when installed)\n"
-                     "  pcl_spnerf_batch slurm MANIFEST --submit  a Slurm job array + a dependent report job\n"
-                     "  pcl_spnerf_batch report MANIFEST          OUTPUT_ROOT/report.{json,md}, per_class_iou.png\n"
-                     "Exit: 0 ok (run: every scene done), 1 a scene failed or runtime failure, 2 usage or bad input "
-                     "(a bad manifest is refused before anything runs).");
+    cli.description (
+        "Runs pcl_spnerf_segment over the scenes of a manifest (doc/datasets.md) and reports the dataset:\n"
+        "  pcl_spnerf_batch run MANIFEST -j 2        locally (GNU parallel when installed)\n"
+        "  pcl_spnerf_batch slurm MANIFEST --submit  a Slurm job array + a dependent report job\n"
+        "  pcl_spnerf_batch report MANIFEST          OUTPUT_ROOT/report.{json,md}, per_class_iou.png\n"
+        "Exit: 0 ok (run: every scene done), 1 a scene failed or runtime failure, 2 usage or bad input "
+        "(a bad manifest is refused before anything runs).");
     cli.require_subcommand (1);
     std::string manifest, segment, protocol = "opennerf", split, time_limit, partition, name;
     int jobs = 2, cpus = 2, max_parallel = 0, index = -1;
@@ -215,7 +217,8 @@ main (int argc, char** argv)
                 << " MiB each: " << scripts.first << "\n[slurm] report job: " << scripts.second << "\n";
       if (submit) {
         const std::string array = sbatchSubmit ({"sbatch", "--parsable", scripts.first});
-        const std::string rep = sbatchSubmit ({"sbatch", "--parsable", "--dependency=afterany:" + array, scripts.second});
+        const std::string rep =
+            sbatchSubmit ({"sbatch", "--parsable", "--dependency=afterany:" + array, scripts.second});
         const std::string jobs_file = (fs::path (m.batchDir ()) / "slurm" / "jobs.json").string ();
         writeTextFileAtomic (jobs_file, json ({{"array", array}, {"report", rep}}).dump (2) + "\n");
         std::cout << "[slurm] submitted array job " << array << " and report job " << rep << " (afterany:" << array
@@ -241,9 +244,23 @@ main (int argc, char** argv)
               << (use_parallel ? "GNU parallel -j " + std::to_string (jobs) : std::string ("one by one")) << ")\n"
               << std::flush;
     if (use_parallel) {
-      std::vector<std::string> a = {"parallel", "--will-cite", "--halt", "never", "-j", std::to_string (jobs), "--joblog",
-                                    (fs::path (m.batchDir ()) / "joblog.tsv").string (), "--line-buffer",
-                                    selfExe (), "exec", m.path, "--segment", segment, "--resume", "--index", "{}"};
+      std::vector<std::string> a = {"parallel",
+                                    "--will-cite",
+                                    "--halt",
+                                    "never",
+                                    "-j",
+                                    std::to_string (jobs),
+                                    "--joblog",
+                                    (fs::path (m.batchDir ()) / "joblog.tsv").string (),
+                                    "--line-buffer",
+                                    selfExe (),
+                                    "exec",
+                                    m.path,
+                                    "--segment",
+                                    segment,
+                                    "--resume",
+                                    "--index",
+                                    "{}"};
       if (force)
         a.push_back ("--force");
       a.push_back (":::");

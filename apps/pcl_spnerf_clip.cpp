@@ -33,15 +33,15 @@ runDense (const std::string& weights, const std::string& config, const std::stri
 {
   using namespace pcl::spnerf::clip;
   const DenseMethod m = a.method == "default" ? kDefaultDenseMethod : parseDenseMethod (a.method, "--dense");
-  DenseClipParams p = a.method == "default" ? DenseClipExtractorParams::defaults (m).dense : DenseClipParams::defaults (m);
+  DenseClipParams p =
+      a.method == "default" ? DenseClipExtractorParams::defaults (m).dense : DenseClipParams::defaults (m);
   if (a.short_side >= 0)
     p.short_side = a.short_side;
   if (a.window >= 0)
     p.window = a.window;
   if (a.stride >= 0)
     p.stride = a.stride;
-  if (!a.pamr.empty ())
-  {
+  if (!a.pamr.empty ()) {
     if (a.pamr != "on" && a.pamr != "off")
       throw InputError ("--pamr", "must be on or off, got \"" + a.pamr + "\"");
     p.pamr = a.pamr == "on";
@@ -51,13 +51,12 @@ runDense (const std::string& weights, const std::string& config, const std::stri
     throw InputError ("--image", "--dense needs one --image (its size is the output size)");
   if (a.queries.empty () == a.samples.empty ())
     throw InputError ("--queries", "--dense needs exactly one of --queries Q.npy and --samples YX.npy");
-  const ImageRGB8 img = readImageRGB8 (a.image);
+  const io::ImageRGB8 img = io::readImageRGB8 (a.image);
   int nw = 0, nh = 0;
   mmsegResizeSize (img.width, img.height, p.short_side, p.long_side, nw, nh);
-  ImageRGB8 net;
-  if (!a.network_input.empty ())
-  {
-    net = readImageRGB8 (a.network_input);
+  io::ImageRGB8 net;
+  if (!a.network_input.empty ()) {
+    net = io::readImageRGB8 (a.network_input);
     if (net.width != nw || net.height != nh)
       throw InputError ("--network-input", a.network_input + " is " + std::to_string (net.width) + " x " +
                                                std::to_string (net.height) + "; the --short-side " +
@@ -73,20 +72,18 @@ runDense (const std::string& weights, const std::string& config, const std::stri
   const int D = model.config ().embed_dim;
   MatrixRM Q;
   std::vector<std::int64_t> yx;
-  if (!a.queries.empty ())
-  {
-    const NpyArray q = readNpy (a.queries);
+  if (!a.queries.empty ()) {
+    const io::NpyArray q = io::readNpy (a.queries);
     if (q.shape.size () != 2 || q.shape[1] != D || q.shape[0] < 1)
       throw InputError ("--queries", a.queries + " must be (K, " + std::to_string (D) + ")");
     const std::vector<float> v = q.toFloat ();
     Q.resize (q.shape[0], D);
     std::copy (v.begin (), v.end (), Q.data ());
   }
-  else
-  {
-    const NpyArray s = readNpy (a.samples);
-    if (s.shape.size () != 2 || s.shape[1] != 2 || s.shape[0] < 1 || s.dtype == NpyDtype::Float32 ||
-        s.dtype == NpyDtype::Float64)
+  else {
+    const io::NpyArray s = io::readNpy (a.samples);
+    if (s.shape.size () != 2 || s.shape[1] != 2 || s.shape[0] < 1 || s.dtype == io::NpyDtype::Float32 ||
+        s.dtype == io::NpyDtype::Float64)
       throw InputError ("--samples", a.samples + " must be (N, 2) integer (row, col)");
     yx = s.toInt64 ();
     for (std::size_t i = 0; i < yx.size (); i += 2)
@@ -98,18 +95,16 @@ runDense (const std::string& weights, const std::string& config, const std::stri
   const auto t0 = std::chrono::steady_clock::now ();
   const DenseWindows dw = runDenseClip (model, net, img.width, img.height, p);
   const std::size_t HW = img.pixels ();
-  if (Q.size ())
-  {
+  if (Q.size ()) {
     const int K = static_cast<int> (Q.rows ());
     const std::vector<float> hwk = dw.map (dw.cells * Q.transpose ());
     std::vector<float> khw (hwk.size ());
     for (std::size_t px = 0; px < HW; ++px)
       for (int k = 0; k < K; ++k)
         khw[k * HW + px] = hwk[px * K + k];
-    writeNpy (out, {K, img.height, img.width}, khw.data ());
+    io::writeNpy (out, {K, img.height, img.width}, khw.data ());
   }
-  else
-  {
+  else {
     const std::int64_t N = static_cast<std::int64_t> (yx.size () / 2);
     MatrixRM f (N, D);
     if (!p.pamr)
@@ -123,7 +118,7 @@ runDense (const std::string& weights, const std::string& config, const std::stri
         for (std::int64_t i = 0; i < N; ++i)
           std::copy_n (m.data () + (yx[2 * i] * img.width + yx[2 * i + 1]) * nc, nc, f.row (i).data () + c0);
       }
-    writeNpy (out, {N, D}, f.data ());
+    io::writeNpy (out, {N, D}, f.data ());
   }
   if (verbose)
     std::cerr << p.describe () << ": " << dw.windows.size () << " windows of " << net.width << " x " << net.height
@@ -169,12 +164,13 @@ main (int argc, char** argv)
     cli.add_option ("--pamr", dense.pamr, "--dense: on | off (default: on for naclip)");
     cli.add_option ("--network-input", dense.network_input,
                     "--dense: the already-resized network input (PNG); the output keeps --image's size");
-    cli.add_option ("--queries", dense.queries, "--dense: (K, D) float32 .npy: write the (K, H, W) map projected on them");
-    cli.add_option ("--samples", dense.samples, "--dense: (N, 2) int32 .npy of (row, col): write the (N, D) features there");
+    cli.add_option ("--queries", dense.queries,
+                    "--dense: (K, D) float32 .npy: write the (K, H, W) map projected on them");
+    cli.add_option ("--samples", dense.samples,
+                    "--dense: (N, 2) int32 .npy of (row, col): write the (N, D) features there");
     cli.parse (argc, argv);
     app::setThreads (threads);
-    if (!dense.method.empty ())
-    {
+    if (!dense.method.empty ()) {
       if (images.size () != 1)
         throw InputError ("--image", "--dense needs exactly one --image");
       dense.image = images[0];
@@ -185,18 +181,17 @@ main (int argc, char** argv)
       runDense (weights, config, out, dense, verbose);
       return app::kExitOk;
     }
-    for (const char* o : {"--short-side", "--window", "--stride", "--pamr", "--network-input", "--queries", "--samples"})
+    for (const char* o :
+         {"--short-side", "--window", "--stride", "--pamr", "--network-input", "--queries", "--samples"})
       if (cli.count (o))
         throw CLI::ValidationError (o, "needs --dense");
 
     if (images.empty () && texts.empty () && texts_file.empty ())
       throw CLI::ValidationError ("input", "give --image, --text or --texts-file");
-    if (!texts_file.empty ())
-    {
+    if (!texts_file.empty ()) {
       std::istringstream is (readFile (texts_file, std::size_t (1) << 28));
       std::string line;
-      while (std::getline (is, line))
-      {
+      while (std::getline (is, line)) {
         if (!line.empty () && line.back () == '\r')
           line.pop_back ();
         if (line.find_first_not_of (" \t") != std::string::npos)
@@ -219,20 +214,16 @@ main (int argc, char** argv)
     std::vector<std::int64_t> ids;
     int context = 77;
     clip::ClipModel model;
-    if (!weights.empty () && !out.empty ())
-    {
+    if (!weights.empty () && !out.empty ()) {
       model = clip::ClipModel::load (weights, config);
       context = model.config ().text.context_length;
     }
     const auto t1 = std::chrono::steady_clock::now ();
-    if (text_mode)
-    {
+    if (text_mode) {
       const clip::ClipTokenizer tok (vocab.empty () ? clip::ClipTokenizer::defaultVocabPath () : vocab);
-      for (const auto& t : texts)
-      {
+      for (const auto& t : texts) {
         const auto row = tok.tokenizeUnpadded (t, context);
-        if (tokens)
-        {
+        if (tokens) {
           for (std::size_t i = 0; i < row.size (); ++i)
             std::cout << (i ? " " : "") << row[i];
           std::cout << "\n";
@@ -248,25 +239,20 @@ main (int argc, char** argv)
     const int n = static_cast<int> (text_mode ? texts.size () : images.size ());
     const int D = model.config ().embed_dim;
     clip::MatrixRM feats (n, D);
-    if (text_mode)
-    {
-      for (int b = 0; b < n; b += 64)
-      {
+    if (text_mode) {
+      for (int b = 0; b < n; b += 64) {
         const int m = std::min (64, n - b);
         feats.middleRows (b, m) = model.encodeText (ids.data () + static_cast<std::size_t> (b) * context, m);
       }
     }
-    else
-    {
+    else {
       const int S = model.config ().vision.image_size;
       const std::size_t per = static_cast<std::size_t> (3) * S * S;
       std::vector<float> in;
-      for (int b = 0; b < n; b += batch)
-      {
+      for (int b = 0; b < n; b += batch) {
         const int m = std::min (batch, n - b);
         in.assign (per * m, 0.f);
-        for (int i = 0; i < m; ++i)
-        {
+        for (int i = 0; i < m; ++i) {
           const auto x = clip::preprocessImageFile (images[b + i], S);
           std::copy (x.begin (), x.end (), in.begin () + per * i);
         }
@@ -275,14 +261,13 @@ main (int argc, char** argv)
     }
     if (normalize)
       feats = clip::normalizeRows (feats);
-    writeNpy (out, {n, D}, feats.data ());
+    io::writeNpy (out, {n, D}, feats.data ());
     const auto t2 = std::chrono::steady_clock::now ();
     if (verbose)
       std::cerr << "loaded " << model.config ().describe () << " in "
                 << std::chrono::duration<double> (t1 - t0).count () << " s; encoded " << n
-                << (text_mode ? " texts" : " images") << " in "
-                << std::chrono::duration<double> (t2 - t1).count () << " s; peak memory "
-                << app::peakMemoryMiB () << " MiB\n";
+                << (text_mode ? " texts" : " images") << " in " << std::chrono::duration<double> (t2 - t1).count ()
+                << " s; peak memory " << app::peakMemoryMiB () << " MiB\n";
     return app::kExitOk;
   });
 }

@@ -72,8 +72,7 @@ body (CLI::App& cli, int argc, char** argv)
                    "mAcc). One label per line; give --gt/--pred once per scene.");
   cli.add_option ("--gt", gt_files, "ground-truth label file (repeat per scene)")->required ();
   cli.add_option ("--pred", pred_files, "prediction label file, same order as --gt")->required ();
-  cli.add_option ("--num-classes", num_classes,
-                  "number of classes (default: from --raw-ids)");
+  cli.add_option ("--num-classes", num_classes, "number of classes (default: from --raw-ids)");
   cli.add_option ("--ignore", ignore,
                   "ground-truth values to ignore (default: opennerf -1 -2 256, openscene 255); "
                   "with --raw-ids they apply to the raw ids, and the table's ignore ids are "
@@ -83,10 +82,8 @@ body (CLI::App& cli, int argc, char** argv)
                   "from the matrix, counted in the accuracy denominator");
   cli.add_option ("--class-names", names_file,
                   "class names: one per line, or 'id name' lines (raw ids with --raw-ids)");
-  cli.add_option ("--split", split_file,
-                  "split JSON (e.g. replica_classes.json 'splits') for head/common/tail means");
-  cli.add_option ("--protocol", protocol_name, "opennerf (default) or openscene")
-      ->capture_default_str ();
+  cli.add_option ("--split", split_file, "split JSON (e.g. replica_classes.json 'splits') for head/common/tail means");
+  cli.add_option ("--protocol", protocol_name, "opennerf (default) or openscene")->capture_default_str ();
   cli.add_option ("--raw-ids", raw_ids_file,
                   "replica_classes.json: ground truth holds raw Replica ids, mapped to "
                   "reduced ids");
@@ -95,8 +92,8 @@ body (CLI::App& cli, int argc, char** argv)
 
   const Protocol protocol = parseProtocol (protocol_name);
   require (gt_files.size () == pred_files.size (), "--gt/--pred",
-           "got " + std::to_string (gt_files.size ()) + " --gt but " +
-               std::to_string (pred_files.size ()) + " --pred files");
+           "got " + std::to_string (gt_files.size ()) + " --gt but " + std::to_string (pred_files.size ()) +
+               " --pred files");
 
   ClassTable table;
   const bool raw = !raw_ids_file.empty ();
@@ -111,8 +108,7 @@ body (CLI::App& cli, int argc, char** argv)
   require (num_classes >= 1, "--num-classes", "required (a positive number) without --raw-ids");
 
   if (cli.count ("--ignore") == 0)
-    ignore = protocol == Protocol::OpenNeRF ? std::vector<int>{-1, -2, 256}
-                                            : std::vector<int>{255};
+    ignore = protocol == Protocol::OpenNeRF ? std::vector<int>{-1, -2, 256} : std::vector<int>{255};
   if (protocol == Protocol::OpenNeRF)
     require (no_feature.empty (), "--no-feature",
              "not part of the opennerf protocol (its script cannot take such predictions)");
@@ -127,8 +123,7 @@ body (CLI::App& cli, int argc, char** argv)
     std::vector<int> gt = readLabelFile (gt_files[s]);
     const std::vector<int> pred = readLabelFile (pred_files[s]);
     require (gt.size () == pred.size (), gt_files[s],
-             std::to_string (gt.size ()) + " lines but " + pred_files[s] + " has " +
-                 std::to_string (pred.size ()));
+             std::to_string (gt.size ()) + " lines but " + pred_files[s] + " has " + std::to_string (pred.size ()));
     if (raw)
       gt = table.mapRawToReduced (gt, gt_files[s], ignore);
     cm.add (gt, pred, gt_files[s] + " / " + pred_files[s]);
@@ -152,24 +147,21 @@ body (CLI::App& cli, int argc, char** argv)
   std::size_t width = 5;
   for (const auto& n : names)
     width = std::max (width, n.size ());
-  std::printf ("protocol %s, %zu scene(s), %lld points, %lld ignored\n",
-               protocolName (protocol).c_str (), gt_files.size (),
-               static_cast<long long> (num_points), static_cast<long long> (cm.ignoredCount ()));
+  std::printf ("protocol %s, %zu scene(s), %lld points, %lld ignored\n", protocolName (protocol).c_str (),
+               gt_files.size (), static_cast<long long> (num_points), static_cast<long long> (cm.ignoredCount ()));
   std::printf ("%-*s  %8s  %8s  %10s\n", static_cast<int> (width), "class", "IoU", "Acc", "GT points");
   for (int c = 0; c < num_classes; ++c)
-    std::printf ("%-*s  %8s  %8s  %10lld\n", static_cast<int> (width), names[c].c_str (),
-                 percent (m.iou[c]).c_str (), percent (m.acc[c]).c_str (),
-                 static_cast<long long> (m.gt_count[c]));
+    std::printf ("%-*s  %8s  %8s  %10lld\n", static_cast<int> (width), names[c].c_str (), percent (m.iou[c]).c_str (),
+                 percent (m.acc[c]).c_str (), static_cast<long long> (m.gt_count[c]));
   for (const auto& s : m.splits)
-    std::printf ("%-*s  %8s  %8s\n", static_cast<int> (width), s.name.c_str (),
-                 percent (s.miou).c_str (), percent (s.macc).c_str ());
-  std::printf ("mIoU %s  mAcc %s  (mean over all %d classes)\n", percent (m.miou).c_str (),
-               percent (m.macc).c_str (), num_classes);
+    std::printf ("%-*s  %8s  %8s\n", static_cast<int> (width), s.name.c_str (), percent (s.miou).c_str (),
+                 percent (s.macc).c_str ());
+  std::printf ("mIoU %s  mAcc %s  (mean over all %d classes)\n", percent (m.miou).c_str (), percent (m.macc).c_str (),
+               num_classes);
   if (!m.absent_from_gt.empty ())
-    std::printf ("note: %zu class(es) absent from the ground truth (%s protocol: %s)\n",
-                 m.absent_from_gt.size (), protocolName (protocol).c_str (),
-                 protocol == Protocol::OpenNeRF ? "IoU 0 if predicted, Acc NaN"
-                                                : "skipped, contribute 0 to the means");
+    std::printf ("note: %zu class(es) absent from the ground truth (%s protocol: %s)\n", m.absent_from_gt.size (),
+                 protocolName (protocol).c_str (),
+                 protocol == Protocol::OpenNeRF ? "IoU 0 if predicted, Acc NaN" : "skipped, contribute 0 to the means");
 
   // JSON.
   nlohmann::ordered_json j;
@@ -205,8 +197,7 @@ body (CLI::App& cli, int argc, char** argv)
   if (!splits.empty ()) {
     nlohmann::ordered_json js = nlohmann::ordered_json::object ();
     for (std::size_t s = 0; s < splits.size (); ++s)
-      js[splits[s].name] = {{"miou", m.splits[s].miou}, {"macc", m.splits[s].macc},
-                            {"classes", splits[s].classes}};
+      js[splits[s].name] = {{"miou", m.splits[s].miou}, {"macc", m.splits[s].macc}, {"classes", splits[s].classes}};
     j["splits"] = js;
   }
   writeTextFileAtomic (json_file, dumpReadable (j));

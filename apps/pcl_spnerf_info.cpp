@@ -26,7 +26,8 @@ main (int argc, char** argv)
     cli.add_option ("--format", format, "replica|icl|nerfstudio|scannet|colmap|synthetic")->required ();
     cli.add_option ("--scene", scene, "scene name inside a dataset root (Replica)");
     cli.add_option ("--cloud", cloud, "scene point cloud / mesh PLY (default: the dataset's own)");
-    cli.add_option ("--pairs", pairs, "frame pairs for the depth-reprojection check")->capture_default_str ()
+    cli.add_option ("--pairs", pairs, "frame pairs for the depth-reprojection check")
+        ->capture_default_str ()
         ->check (CLI::Range (0, 100));
     cli.add_option ("--json", json_out, "also write the summary as JSON");
     cli.parse (argc, argv);
@@ -34,7 +35,7 @@ main (int argc, char** argv)
     io::SceneLoadOptions o;
     o.scene = scene;
     const io::Scene s = io::loadScene (scene_dir, io::parseDatasetFormat (format), o);
-    const Frame& f0 = s.images.frame (0);
+    const io::Frame& f0 = s.images.frame (0);
     const std::string cloud_path = s.geometryPath (cloud);
     long long points = -1;
     if (!cloud_path.empty ()) {
@@ -62,11 +63,12 @@ main (int argc, char** argv)
     std::printf ("scene        %s (%s)\n", s.name.c_str (), io::toString (s.format).c_str ());
     std::printf ("frames       %zu\n", s.images.size ());
     std::printf ("image size   %d x %d\n", f0.camera.width, f0.camera.height);
-    std::printf ("intrinsics   fx %.4f  fy %.4f  cx %.4f  cy %.4f  (frame 0, OpenCV pixel centres)\n",
-                 f0.camera.fx, f0.camera.fy, f0.camera.cx, f0.camera.cy);
+    std::printf ("intrinsics   fx %.4f  fy %.4f  cx %.4f  cy %.4f  (frame 0, OpenCV pixel centres)\n", f0.camera.fx,
+                 f0.camera.fy, f0.camera.cx, f0.camera.cy);
     std::printf ("first pose   camera-to-world, OpenCV axes (x right, y down, z forward)\n");
     for (int r = 0; r < 4; ++r)
-      std::printf ("             % .6f % .6f % .6f % .6f\n", f0.c2w (r, 0), f0.c2w (r, 1), f0.c2w (r, 2), f0.c2w (r, 3));
+      std::printf ("             % .6f % .6f % .6f % .6f\n", f0.c2w (r, 0), f0.c2w (r, 1), f0.c2w (r, 2),
+                   f0.c2w (r, 3));
     std::printf ("depth        %s\n", has_depth ? "yes" : "no");
     std::printf ("labels       %s\n", s.images.hasLabels () ? "per-pixel label images" : "no label images");
     if (points >= 0)

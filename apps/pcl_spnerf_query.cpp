@@ -44,11 +44,12 @@ main (int argc, char** argv)
   return app::run ("pcl_spnerf_query", argc, argv, [] (CLI::App& cli, int argc, char** argv) {
     std::string dir, text, out, png, weights, config;
     float threshold = std::numeric_limits<float>::quiet_NaN ();
-    cli.description ("Relevancy of a text for every point of a scene processed by pcl_spnerf_segment (method spnerf), "
-                     "from its cached superpoint embeddings; writes a PLY coloured as a heat map (float property "
-                     "`relevancy`). Class names of the run are answered from the run's own text embeddings; other texts "
-                     "need the CLIP weights the run used (--clip-weights). Exit: 0 ok, 1 runtime failure, 2 usage or bad "
-                     "input.");
+    cli.description (
+        "Relevancy of a text for every point of a scene processed by pcl_spnerf_segment (method spnerf), "
+        "from its cached superpoint embeddings; writes a PLY coloured as a heat map (float property "
+        "`relevancy`). Class names of the run are answered from the run's own text embeddings; other texts "
+        "need the CLIP weights the run used (--clip-weights). Exit: 0 ok, 1 runtime failure, 2 usage or bad "
+        "input.");
     cli.add_option ("out_dir", dir, "output folder of pcl_spnerf_segment")->required ()->check (CLI::ExistingDirectory);
     cli.add_option ("text", text, "the query, e.g. \"a red chair\"")->required ();
     cli.add_option ("--out", out, "relevancy PLY to write")->required ();
@@ -87,8 +88,9 @@ main (int argc, char** argv)
         std::string names;
         for (const auto& n : te.names)
           names += (names.empty () ? "" : ", ") + n;
-        throw InputError (text_path, "this run used SIMULATED features, which have text embeddings only for its classes (" +
-                                         names + "); \"" + text + "\" needs a run with real CLIP features");
+        throw InputError (text_path,
+                          "this run used SIMULATED features, which have text embeddings only for its classes (" +
+                              names + "); \"" + text + "\" needs a run with real CLIP features");
       }
       require (!weights.empty (), "--clip-weights",
                "\"" + text + "\" is not a class of the run; give the CLIP weights the run used to encode it");
@@ -106,7 +108,8 @@ main (int argc, char** argv)
     for (std::size_t i = 0; i < sp.size (); ++i)
       nsp = std::max (nsp, sp.labels[i] + 1);
     require (nsp == emb.superpoints (), emb_path,
-             "has " + std::to_string (emb.superpoints ()) + " superpoints, " + sp_path + " has " + std::to_string (nsp));
+             "has " + std::to_string (emb.superpoints ()) + " superpoints, " + sp_path + " has " +
+                 std::to_string (nsp));
     const std::vector<pcl::PointIndices> clusters = superpoints::labelsToClusters (sp.labels);
     merging::MergeParams mp;
     const std::string report_path = (fs::path (dir) / L::kReportJson).string ();

@@ -140,14 +140,19 @@ main (int argc, char** argv)
     cli.add_option ("--config", config_path, "run configuration JSON (doc/parameters.md)");
     cli.add_flag ("--resume", o.resume, "continue an interrupted training from its checkpoint");
     cli.add_flag ("--force", o.force, "recompute every stage");
-    cli.add_option ("--threads", threads, "OpenMP threads (0 = all cores)")->capture_default_str ()->check (CLI::Range (0, 1024));
+    cli.add_option ("--threads", threads, "OpenMP threads (0 = all cores)")
+        ->capture_default_str ()
+        ->check (CLI::Range (0, 1024));
     cli.add_option ("--seed", o.seed, "random seed (training, sampling, demo scene)")->capture_default_str ();
     cli.add_option ("--scene", o.load.scene, "scene inside a dataset root (Replica: room0, office3, ...)");
-    cli.add_option ("--stride", o.load.stride, "use every k-th frame")->capture_default_str ()->check (CLI::Range (1, 100000));
+    cli.add_option ("--stride", o.load.stride, "use every k-th frame")
+        ->capture_default_str ()
+        ->check (CLI::Range (1, 100000));
     cli.add_option ("--max-frames", o.load.max_frames, "use at most this many frames (0 = all)")
         ->capture_default_str ()
         ->check (CLI::Range (0, 1000000));
-    cli.add_option ("--max-memory", o.max_memory_mib, "refuse to run when the estimate exceeds this many MiB (0 = available RAM)")
+    cli.add_option ("--max-memory", o.max_memory_mib,
+                    "refuse to run when the estimate exceeds this many MiB (0 = available RAM)")
         ->capture_default_str ()
         ->check (CLI::Range (0.0, 1e9));
     cli.add_option ("--checkpoint-every", o.checkpoint_every, "training steps between checkpoints (0 = none)")
@@ -161,23 +166,29 @@ main (int argc, char** argv)
     cli.add_option ("--views", demo.views, "demo scene views")->capture_default_str ()->check (CLI::Range (2, 2000));
     bool scene_only = false;
     cli.add_flag ("--scene-only", scene_only, "with --demo: only write the demo scene (OUT_DIR/scene) and stop");
-    cli.add_option ("--points", demo.points, "demo scene points")->capture_default_str ()->check (CLI::Range (100, 10000000));
+    cli.add_option ("--points", demo.points, "demo scene points")
+        ->capture_default_str ()
+        ->check (CLI::Range (100, 10000000));
     std::string estimate_path;
-    cli.add_option ("--estimate-memory", estimate_path,
-                    "write the training's memory estimate (JSON {\"memory_estimate_mib\": N}) to this file after the "
-                    "superpoints and the first frame's features, and stop (pcl_spnerf_batch slurm sizes tasks with it)");
-    cli.add_option ("--holdout-every", o.holdout_every,
-                    "hold out every K-th frame from every stage and report the radiance field's PSNR on them (0 = none)")
+    cli.add_option (
+        "--estimate-memory", estimate_path,
+        "write the training's memory estimate (JSON {\"memory_estimate_mib\": N}) to this file after the "
+        "superpoints and the first frame's features, and stop (pcl_spnerf_batch slurm sizes tasks with it)");
+    cli.add_option (
+           "--holdout-every", o.holdout_every,
+           "hold out every K-th frame from every stage and report the radiance field's PSNR on them (0 = none)")
         ->capture_default_str ()
         ->check (CLI::Range (0, 100000));
     bool list_options = false;
-    cli.add_flag ("--list-options", list_options, "print the long options as JSON (pcl_spnerf_batch checks manifests with it)")
+    cli.add_flag ("--list-options", list_options,
+                  "print the long options as JSON (pcl_spnerf_batch checks manifests with it)")
         ->group ("");
     cli.add_option ("--depth-noise", demo.depth_noise,
                     "demo scene depth noise: std at 1 m in metres, growing as depth² (0 = exact depth)")
         ->capture_default_str ()
         ->check (CLI::Range (0.0, 1.0));
-    cli.add_option ("--depth-holes", demo.depth_holes, "demo scene: fraction of each view's depth pixels missing (blobs)")
+    cli.add_option ("--depth-holes", demo.depth_holes,
+                    "demo scene: fraction of each view's depth pixels missing (blobs)")
         ->capture_default_str ()
         ->check (CLI::Range (0.0, 0.99));
     std::vector<float> pose_jitter;
@@ -260,8 +271,8 @@ main (int argc, char** argv)
                                                  {"points", r.report.at ("points")}})
                                                   .dump (2) +
                                               "\n");
-      std::cout << "memory estimate: " << r.report.at ("memory_estimate_mib").get<double> () << " MiB -> " << estimate_path
-                << "\n";
+      std::cout << "memory estimate: " << r.report.at ("memory_estimate_mib").get<double> () << " MiB -> "
+                << estimate_path << "\n";
     }
     return app::kExitOk;
   });

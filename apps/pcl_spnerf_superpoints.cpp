@@ -16,11 +16,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -44,8 +46,7 @@ segmentColor (int label)
   h ^= h >> 15;
   h *= 2246822519u;
   h ^= h >> 13;
-  return {static_cast<std::uint8_t> (55 + (h & 0xff) % 200),
-          static_cast<std::uint8_t> (55 + ((h >> 8) & 0xff) % 200),
+  return {static_cast<std::uint8_t> (55 + (h & 0xff) % 200), static_cast<std::uint8_t> (55 + ((h >> 8) & 0xff) % 200),
           static_cast<std::uint8_t> (55 + ((h >> 16) & 0xff) % 200)};
 }
 
@@ -61,32 +62,26 @@ body (CLI::App& cli, int argc, char** argv)
                    "(bit-exact port) when the PLY has faces; point-cloud mode otherwise.");
   cli.add_option ("input", input, "input PLY (mesh or point cloud)")->required ();
   cli.add_option ("--k-thresh", k_thresh, "Felzenszwalb k (kThresh)")->capture_default_str ();
-  cli.add_option ("--min-verts", min_verts, "minimum segment size (segMinVerts)")
-      ->capture_default_str ();
+  cli.add_option ("--min-verts", min_verts, "minimum segment size (segMinVerts)")->capture_default_str ();
   cli.add_option ("--max-verts", max_verts, "maximum segment size (0 = none)")->capture_default_str ();
-  cli.add_option ("--graph", graph_name,
-                  "auto (mesh when the PLY has faces, else knn), mesh, knn or radius")
+  cli.add_option ("--graph", graph_name, "auto (mesh when the PLY has faces, else knn), mesh, knn or radius")
       ->capture_default_str ();
-  cli.add_option ("--knn", knn, "neighbours per point (knn graph; cap for radius)")
-      ->capture_default_str ();
+  cli.add_option ("--knn", knn, "neighbours per point (knn graph; cap for radius)")->capture_default_str ();
   cli.add_option ("--radius", radius, "radius of the radius graph (required for --graph radius)");
-  cli.add_option ("--normal-k", normal_k, "neighbours for PCA normals (0 = the graph's)")
-      ->capture_default_str ();
+  cli.add_option ("--normal-k", normal_k, "neighbours for PCA normals (0 = the graph's)")->capture_default_str ();
   cli.add_flag ("--estimate-normals", estimate_normals,
                 "point-cloud mode: estimate normals even when the PLY has them");
   cli.add_flag ("--stable-sort", stable_sort,
                 "mesh mode: parallel stable sort instead of std::sort (same partition on "
                 "tie-free meshes, not the reference's tie order)");
   cli.add_option ("--threads", threads, "OpenMP threads (0 = default)")->capture_default_str ();
-  cli.add_option ("--out", out_labels, "labels: one integer per input vertex, in input order")
-      ->required ();
+  cli.add_option ("--out", out_labels, "labels: one integer per input vertex, in input order")->required ();
   cli.add_option ("--segs-json", out_json, "ScanNet-format segmentation JSON");
   cli.add_option ("--colored-ply", out_ply, "PLY with a random colour per superpoint");
   cli.add_option ("--scene-id", scene_id, "sceneId for --segs-json (default: input file stem)");
   cli.parse (argc, argv);
 
-  require (std::isfinite (k_thresh) && k_thresh > 0.0, "--k-thresh",
-           "must be a finite number > 0");
+  require (std::isfinite (k_thresh) && k_thresh > 0.0, "--k-thresh", "must be a finite number > 0");
   require (min_verts >= 0, "--min-verts", "must be >= 0");
   require (max_verts >= 0, "--max-verts", "must be >= 0");
   require (knn >= 1 && knn <= 1000, "--knn", "must be in [1, 1000]");
@@ -103,27 +98,29 @@ body (CLI::App& cli, int argc, char** argv)
   else
     require (graph_name == "auto", "--graph", "must be auto, mesh, knn or radius (got '" + graph_name + "')");
   if (graph == GT::Radius)
-    require (std::isfinite (radius) && radius > 0.0f, "--radius",
-             "a radius > 0 is required with --graph radius");
+    require (std::isfinite (radius) && radius > 0.0f, "--radius", "a radius > 0 is required with --graph radius");
   for (const std::string* o : {&out_labels, &out_json, &out_ply}) {
     if (o->empty ())
       continue;
     const std::filesystem::path parent = std::filesystem::path (*o).parent_path ();
-    require (parent.empty () || isDirectory (parent.string ()), *o,
-             "the output folder does not exist");
+    require (parent.empty () || isDirectory (parent.string ()), *o, "the output folder does not exist");
   }
   app::setThreads (threads);
 
   auto t0 = Clock::now ();
   io::PlyReadOptions ro;
   ro.read_faces = graph == GT::Auto || graph == GT::Mesh;
-  const io::PlyMesh mesh = io::readPly (input, ro);
+  io::PlyMesh mesh = io::readPly (input, ro);
+  // The faces move into a shared array that the stage reads in place (setTriangles).
+  const auto triangles =
+      std::make_shared<const SupervoxelGraphCut<pcl::PointXYZ>::Triangles> (std::move (mesh.triangles));
+  mesh.triangles.clear ();
   const double t_read = since (t0);
   require (!mesh.positions.empty (), input, "has no vertices");
   if (graph == GT::Auto)
-    graph = mesh.hasFaces () ? GT::Mesh : GT::KNN;
+    graph = !triangles->empty () ? GT::Mesh : GT::KNN;
   if (graph == GT::Mesh)
-    require (mesh.hasFaces (), input, "has no faces; use --graph knn or --graph radius");
+    require (!triangles->empty (), input, "has no faces; use --graph knn or --graph radius");
 
   SupervoxelGraphCut<pcl::PointXYZ> sp;
   sp.setInputCloud (io::toPointCloud<pcl::PointXYZ> (mesh));
@@ -137,7 +134,7 @@ body (CLI::App& cli, int argc, char** argv)
   sp.setNumberOfThreads (threads);
   sp.setSortMode (stable_sort ? superpoints::SortMode::Stable : superpoints::SortMode::Exact);
   if (graph == GT::Mesh)
-    sp.setPolygons (io::toPolygons (mesh));
+    sp.setTriangles (triangles);
   else if (!mesh.normals.empty () && !estimate_normals)
     sp.setInputNormals (io::toPointCloud<pcl::Normal> (mesh));
   std::vector<pcl::PointIndices> segments;
@@ -147,13 +144,18 @@ body (CLI::App& cli, int argc, char** argv)
   const std::vector<int>& labels = sp.getLabels ();
 
   t0 = Clock::now ();
+  // Integers through std::to_chars (no locale, no format parsing): the same text as "%d".
+  const auto append_int = [] (std::string& out, int v, char sep) {
+    char buf[16];
+    char* end = std::to_chars (buf, buf + sizeof (buf), v).ptr;
+    if (sep)
+      *end++ = sep;
+    out.append (buf, end);
+  };
   std::string text;
   text.reserve (labels.size () * 5);
-  char buf[16];
-  for (int l : labels) {
-    const int len = std::snprintf (buf, sizeof (buf), "%d\n", l);
-    text.append (buf, static_cast<std::size_t> (len));
-  }
+  for (int l : labels)
+    append_int (text, l, '\n');
   // All outputs are prepared before any is committed.
   std::string json_text;
   if (!out_json.empty ()) {
@@ -162,8 +164,18 @@ body (CLI::App& cli, int argc, char** argv)
     nlohmann::ordered_json j;
     j["params"] = {{"kThresh", k_thresh}, {"segMinVerts", min_verts}};
     j["sceneId"] = scene_id;
-    j["segIndices"] = labels;
+    // segIndices written directly (as nlohmann::json would: [1,2,...], no spaces), without a
+    // json value per vertex.
     json_text = j.dump ();
+    json_text.pop_back (); // the closing brace
+    json_text.reserve (json_text.size () + text.size () + 32);
+    json_text += ",\"segIndices\":[";
+    for (std::size_t i = 0; i < labels.size (); ++i) {
+      if (i)
+        json_text += ',';
+      append_int (json_text, labels[i], 0);
+    }
+    json_text += "]}";
   }
   writeTextFileAtomic (out_labels, text);
   if (!out_json.empty ())
@@ -171,7 +183,7 @@ body (CLI::App& cli, int argc, char** argv)
   if (!out_ply.empty ()) {
     io::PlyMesh colored;
     colored.positions = mesh.positions;
-    colored.triangles = graph == GT::Mesh ? mesh.triangles : std::vector<std::array<std::int32_t, 3>>{};
+    colored.triangles = graph == GT::Mesh ? *triangles : std::vector<std::array<std::int32_t, 3>>{};
     colored.colors.resize (mesh.size ());
     colored.labels.assign (labels.begin (), labels.end ());
     for (std::size_t i = 0; i < mesh.size (); ++i)
@@ -182,16 +194,13 @@ body (CLI::App& cli, int argc, char** argv)
 
   const auto& pt = sp.getPhaseTimes ();
   const char* gname = graph == GT::Mesh ? "mesh" : graph == GT::KNN ? "knn" : "radius";
-  std::printf ("%d segments (graph %s, %zu vertices, %zu faces, kThresh %g, segMinVerts %d)\n",
-               sp.getSegmentCount (), gname, mesh.size (), mesh.triangles.size (),
-               k_thresh, min_verts);
+  std::printf ("%d segments (graph %s, %zu vertices, %zu faces, kThresh %g, segMinVerts %d)\n", sp.getSegmentCount (),
+               gname, mesh.size (), triangles->size (), k_thresh, min_verts);
   if (sp.getInvalidPointCount () > 0)
-    std::printf ("warning: %zu point(s) with NaN/Inf coordinates skipped (label -1)\n",
-                 sp.getInvalidPointCount ());
+    std::printf ("warning: %zu point(s) with NaN/Inf coordinates skipped (label -1)\n", sp.getInvalidPointCount ());
   std::printf ("time: read %.3f s, normals %.3f s, graph %.3f s, sort %.3f s, merge %.3f s "
                "(segment total %.3f s), write %.3f s; peak memory %.0f MiB\n",
-               t_read, pt.normals, pt.graph, pt.sort, pt.merge, t_segment, t_write,
-               app::peakMemoryMiB ());
+               t_read, pt.normals, pt.graph, pt.sort, pt.merge, t_segment, t_write, app::peakMemoryMiB ());
   return app::kExitOk;
 }
 } // namespace

@@ -26,10 +26,10 @@ namespace fs = std::filesystem;
 namespace
 {
 /** Ground truth (left) and render (right) side by side. */
-ImageRGB8
-sideBySide (const ImageRGB8& gt, const field::RenderedView& r)
+io::ImageRGB8
+sideBySide (const io::ImageRGB8& gt, const field::RenderedView& r)
 {
-  ImageRGB8 out (gt.width * 2, gt.height);
+  io::ImageRGB8 out (gt.width * 2, gt.height);
   for (int y = 0; y < gt.height; ++y)
     for (int x = 0; x < gt.width; ++x)
       for (int c = 0; c < 3; ++c) {
@@ -60,14 +60,18 @@ main (int argc, char** argv)
     cli.add_option ("--cloud", cloud_path, "scene point cloud (default: the dataset's)");
     cli.add_option ("--config", config_path, "trainer JSON ({\"trainer\": {...}, \"radiance\": {...}})");
     cli.add_option ("--steps", steps, "training steps")->capture_default_str ()->check (CLI::Range (1LL, 10000000LL));
-    cli.add_option ("--max-seconds", max_seconds, "stop after this much training time (evaluations not counted; 0 = no limit)")->capture_default_str ()
+    cli.add_option ("--max-seconds", max_seconds,
+                    "stop after this much training time (evaluations not counted; 0 = no limit)")
+        ->capture_default_str ()
         ->check (CLI::NonNegativeNumber);
-    cli.add_option ("--holdout-every", holdout_every, "hold out every K-th frame for evaluation")->capture_default_str ()
+    cli.add_option ("--holdout-every", holdout_every, "hold out every K-th frame for evaluation")
+        ->capture_default_str ()
         ->check (CLI::Range (2, 100000));
     cli.add_option ("--eval-every", eval_every,
                     "held-out PSNR every N steps, written to report.json's curve with the time to 25 and 30 dB "
                     "(0 = only at the end; evaluation time is not counted as training time)")
-        ->capture_default_str ()->check (CLI::NonNegativeNumber);
+        ->capture_default_str ()
+        ->check (CLI::NonNegativeNumber);
     cli.add_flag ("--resume", resume, "continue from OUT/checkpoint.bin");
     cli.add_option ("--seed", seed, "random seed")->capture_default_str ();
     cli.add_option ("--threads", threads, "OpenMP threads (0 = all)")->capture_default_str ();
@@ -86,12 +90,12 @@ main (int argc, char** argv)
       catch (const nlohmann::json::exception& e) {
         throw InputError (config_path, std::string ("invalid JSON: ") + e.what ());
       }
-      lc = language::LanguageTrainerConfig::fromJson (j);
+      lc = language::LanguageTrainerConfig::fromJson (j, config::Where{config_path, ""});
     }
     field::TrainerConfig tc = lc.trainer;
     tc.seed = seed;
-    const PosedImageSet::HoldoutSplit split = s.images.splitHoldout (holdout_every, scene_dir);
-    const PosedImageSet &train = split.train, &test = split.heldout;
+    const io::PosedImageSet::HoldoutSplit split = s.images.splitHoldout (holdout_every, scene_dir);
+    const io::PosedImageSet &train = split.train, &test = split.heldout;
     std::vector<Eigen::Vector3f> cloud;
     const std::string cp = s.geometryPath (cloud_path);
     if (!cp.empty ()) {
@@ -139,12 +143,13 @@ main (int argc, char** argv)
         eval_seconds += since (e0);
         const double ts = trainSeconds ();
         // Marched samples per ray and the fraction before early termination since the last point.
-        curve.push_back ({{"step", st.step},
-                          {"seconds", ts},
-                          {"psnr_heldout", p},
-                          {"samples_per_ray", double (win_samples) / double (std::max<std::int64_t> (win_rays, 1))},
-                          {"samples_used_fraction", double (win_used) / double (std::max<std::int64_t> (win_samples, 1))},
-                          {"occupancy", st.occupancy}});
+        curve.push_back (
+            {{"step", st.step},
+             {"seconds", ts},
+             {"psnr_heldout", p},
+             {"samples_per_ray", double (win_samples) / double (std::max<std::int64_t> (win_rays, 1))},
+             {"samples_used_fraction", double (win_used) / double (std::max<std::int64_t> (win_samples, 1))},
+             {"occupancy", st.occupancy}});
         win_rays = win_samples = win_used = 0;
         for (const char* level : {"25", "30"})
           if (to_psnr[level].is_null () && p >= std::stod (level))
@@ -165,11 +170,10 @@ main (int argc, char** argv)
     std::vector<double> per_view;
     const fs::path renders = fs::path (out_dir) / "renders";
     fs::create_directories (renders);
-    const double psnr = trainer.evaluatePsnr (test, &per_view,
-                                              [&] (std::size_t k, const ImageRGB8& gt, const field::RenderedView& v) {
-                                                writePNG ((renders / ("heldout_" + test.frame (k).name + ".png")).string (),
-                                                          sideBySide (gt, v));
-                                              });
+    const double psnr = trainer.evaluatePsnr (
+        test, &per_view, [&] (std::size_t k, const io::ImageRGB8& gt, const field::RenderedView& v) {
+          io::writePNG ((renders / ("heldout_" + test.frame (k).name + ".png")).string (), sideBySide (gt, v));
+        });
     nlohmann::json rep;
     rep["psnr_heldout"] = psnr;
     rep["psnr_heldout_per_view"] = per_view;
@@ -190,8 +194,8 @@ main (int argc, char** argv)
     rep["peak_memory_mib"] = app::peakMemoryMiB ();
     writeTextFileAtomic ((fs::path (out_dir) / "report.json").string (), rep.dump (2) + "\n");
     std::printf ("held-out PSNR %.2f dB over %zu views after %lld steps (%.1f s, %.0f rays/s); outputs in %s\n", psnr,
-                 test.size (), static_cast<long long> (trainer.stepCount ()), seconds, double (rays) / std::max (seconds, 1e-9),
-                 out_dir.c_str ());
+                 test.size (), static_cast<long long> (trainer.stepCount ()), seconds,
+                 double (rays) / std::max (seconds, 1e-9), out_dir.c_str ());
     return app::kExitOk;
   });
 }

@@ -56,8 +56,7 @@ struct Scene
 std::vector<float>
 extraProperty (const io::PlyMesh& m, const std::string& path, std::initializer_list<const char*> names)
 {
-  for (const char* n : names)
-  {
+  for (const char* n : names) {
     auto it = m.extra.find (n);
     if (it != m.extra.end () && it->second.size () == m.size ())
       return it->second;
@@ -83,14 +82,14 @@ loadScene (const std::string& dir)
   require (lm.labels.size () == lm.size (), lp, "no per-vertex `label` property");
   s.points = std::move (lm.positions);
   s.labels.assign (lm.labels.begin (), lm.labels.end ());
-  s.rgb = lm.colors.size () == s.points.size () ? lm.colors : std::vector<Color> (s.points.size (), Color{{128, 128, 128}});
+  s.rgb =
+      lm.colors.size () == s.points.size () ? lm.colors : std::vector<Color> (s.points.size (), Color{{128, 128, 128}});
   const std::string classes = (fs::path (dir) / "classes.txt").string ();
   require (isRegularFile (classes), classes, "missing (one class name per line)");
   s.classes = io::readClassNames (classes);
 
   const std::string sp = (fs::path (dir) / "superpoints.ply").string ();
-  if (isRegularFile (sp))
-  {
+  if (isRegularFile (sp)) {
     io::PlyMesh m = io::readPly (sp, ro);
     // pcl_spnerf_segment writes the superpoint id as the `label` property of superpoints.ply.
     const std::vector<float> ids = m.labels.size () == m.size () && !m.labels.empty ()
@@ -103,8 +102,7 @@ loadScene (const std::string& dir)
     require (!s.sp_points.empty (), sp, "no vertices");
   }
   const std::string rp = (fs::path (dir) / "relevancy.ply").string ();
-  if (isRegularFile (rp))
-  {
+  if (isRegularFile (rp)) {
     io::PlyMesh m = io::readPly (rp, ro);
     s.relevancy = extraProperty (m, rp, {"relevancy", "score"});
     s.rel_points = std::move (m.positions);
@@ -131,8 +129,7 @@ void
 filterScene (Scene& s, const std::vector<std::string>& hide, bool cutaway, const viz::RenderOptions& o)
 {
   std::vector<int> hide_ids, cut_ids;
-  for (std::size_t i = 0; i < s.classes.size (); ++i)
-  {
+  for (std::size_t i = 0; i < s.classes.size (); ++i) {
     if (std::find (hide.begin (), hide.end (), s.classes[i]) != hide.end ())
       hide_ids.push_back (int (i));
     if (cutaway && (s.classes[i] == "wall" || s.classes[i] == "walls"))
@@ -159,14 +156,12 @@ modeColors (const Scene& s, const std::string& mode, const std::vector<Eigen::Ve
             std::vector<Color>& colors, float& lo, float& hi)
 {
   colors.clear ();
-  if (mode == "superpoints")
-  {
+  if (mode == "superpoints") {
     pts = &s.sp_points;
     for (int id : s.superpoints)
       colors.push_back (viz::superpointColor (id));
   }
-  else if (mode == "relevancy")
-  {
+  else if (mode == "relevancy") {
     pts = &s.rel_points;
     lo = std::numeric_limits<float>::max ();
     hi = std::numeric_limits<float>::lowest ();
@@ -178,13 +173,11 @@ modeColors (const Scene& s, const std::string& mode, const std::vector<Eigen::Ve
     for (float v : s.relevancy)
       colors.push_back (std::isfinite (v) ? viz::heatColor ((v - lo) / (hi - lo)) : Color{{150, 150, 150}});
   }
-  else if (mode == "rgb")
-  {
+  else if (mode == "rgb") {
     pts = &s.points;
     colors = s.rgb;
   }
-  else
-  {
+  else {
     pts = &s.points;
     for (int l : s.labels)
       colors.push_back (viz::classColor (l));
@@ -205,8 +198,7 @@ requireMode (const Scene& s, const std::string& dir, const std::string& mode)
 std::string
 modeTitle (const Scene& s, const std::string& mode)
 {
-  if (mode == "superpoints")
-  {
+  if (mode == "superpoints") {
     std::vector<int> ids = s.superpoints;
     std::sort (ids.begin (), ids.end ());
     const auto n = std::unique (ids.begin (), ids.end ()) - ids.begin ();
@@ -247,8 +239,8 @@ int
 interactive (const Scene& s, std::string mode, const viz::RenderOptions& o, int exit_after_frames,
              const std::string& simulate_keys)
 {
-  std::cout << "pcl_spnerf_view: " << s.name << " (" << s.points.size () << " points, "
-            << s.classes.size () << " classes" << (s.superpoints.empty () ? "" : ", superpoints")
+  std::cout << "pcl_spnerf_view: " << s.name << " (" << s.points.size () << " points, " << s.classes.size ()
+            << " classes" << (s.superpoints.empty () ? "" : ", superpoints")
             << (s.relevancy.empty () ? "" : ", relevancy") << ")\n"
             << kKeys << std::flush;
   pcl::visualization::PCLVisualizer viewer ("pcl_spnerf_view: " + s.name);
@@ -263,8 +255,7 @@ interactive (const Scene& s, std::string mode, const viz::RenderOptions& o, int 
     modeColors (s, m, pts, colors, lo, hi);
     pcl::PointCloud<pcl::PointXYZRGB>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZRGB>);
     cloud->resize (pts->size ());
-    for (std::size_t i = 0; i < pts->size (); ++i)
-    {
+    for (std::size_t i = 0; i < pts->size (); ++i) {
       auto& p = (*cloud)[i];
       p.x = (*pts)[i].x ();
       p.y = (*pts)[i].y ();
@@ -278,8 +269,8 @@ interactive (const Scene& s, std::string mode, const viz::RenderOptions& o, int 
     // the actor's vtkDataSetMapper to vtkPolyDataMapper (undefined behaviour, UBSan reports it).
     viewer.removePointCloud ("cloud");
     viewer.addPointCloud<pcl::PointXYZRGB> (cloud, handler, "cloud");
-    viewer.setPointCloudRenderingProperties (pcl::visualization::PCL_VISUALIZER_POINT_SIZE,
-                                             double (o.point_size), "cloud");
+    viewer.setPointCloudRenderingProperties (pcl::visualization::PCL_VISUALIZER_POINT_SIZE, double (o.point_size),
+                                             "cloud");
     for (const auto& id : text_ids)
       viewer.removeShape (id);
     text_ids.clear ();
@@ -288,16 +279,13 @@ interactive (const Scene& s, std::string mode, const viz::RenderOptions& o, int 
     viewer.addText (modeTitle (s, m), 10, y, fs + 2, 0.05, 0.05, 0.05, "title");
     text_ids.push_back ("title");
     if (m == "labels")
-      for (const auto& e : viz::classLegend (s.labels, s.classes, 20))
-      {
+      for (const auto& e : viz::classLegend (s.labels, s.classes, 20)) {
         y -= fs + 4;
         const std::string id = "legend" + std::to_string (text_ids.size ());
-        viewer.addText ("# " + e.name, 10, y, fs, e.color[0] / 255.0, e.color[1] / 255.0,
-                        e.color[2] / 255.0, id);
+        viewer.addText ("# " + e.name, 10, y, fs, e.color[0] / 255.0, e.color[1] / 255.0, e.color[2] / 255.0, id);
         text_ids.push_back (id);
       }
-    else if (m == "relevancy")
-    {
+    else if (m == "relevancy") {
       std::ostringstream t;
       t << "blue = " << lo << "  ...  red = " << hi;
       viewer.addText (t.str (), 10, y - fs - 4, fs, 0.1, 0.1, 0.1, "range");
@@ -319,11 +307,16 @@ interactive (const Scene& s, std::string mode, const viz::RenderOptions& o, int 
   std::string pending = mode;
   auto onKey = [&] (const std::string& k) {
     std::string want;
-    if (k == "l") want = "labels";
-    else if (k == "s") want = "superpoints";
-    else if (k == "r") want = "relevancy";
-    else if (k == "c") want = "rgb";
-    else return;
+    if (k == "l")
+      want = "labels";
+    else if (k == "s")
+      want = "superpoints";
+    else if (k == "r")
+      want = "relevancy";
+    else if (k == "c")
+      want = "rgb";
+    else
+      return;
     if (want == "superpoints" && s.superpoints.empty ())
       std::cout << "no superpoints.ply in this folder\n" << std::flush;
     else if (want == "relevancy" && s.relevancy.empty ())
@@ -336,13 +329,11 @@ interactive (const Scene& s, std::string mode, const viz::RenderOptions& o, int 
       onKey (ev.getKeySym ());
   });
   int frames = 0;
-  while (!viewer.wasStopped ())
-  {
+  while (!viewer.wasStopped ()) {
     viewer.spinOnce (30);
     if (std::size_t (frames) < simulate_keys.size ()) // tests: one key per frame
       onKey (std::string (1, simulate_keys[std::size_t (frames)]));
-    if (pending != mode)
-    {
+    if (pending != mode) {
       mode = pending;
       show (mode);
       std::cout << "showing " << mode << "\n" << std::flush;
@@ -377,10 +368,8 @@ body (CLI::App& cli, int argc, char** argv)
   cli.add_option ("--width", o.width, "picture / window width")->capture_default_str ();
   cli.add_option ("--height", o.height, "picture / window height")->capture_default_str ();
   cli.add_option ("--point-size", o.point_size, "point size in pixels")->capture_default_str ();
-  cli.add_option ("--azimuth", o.azimuth_deg, "camera azimuth around the up axis (degrees)")
-      ->capture_default_str ();
-  cli.add_option ("--elevation", o.elevation_deg, "camera elevation (degrees, 90 = top view)")
-      ->capture_default_str ();
+  cli.add_option ("--azimuth", o.azimuth_deg, "camera azimuth around the up axis (degrees)")->capture_default_str ();
+  cli.add_option ("--elevation", o.elevation_deg, "camera elevation (degrees, 90 = top view)")->capture_default_str ();
   cli.add_option ("--up", up, "world up axis (x y z)")->expected (3)->capture_default_str ();
   cli.add_option ("--title", o.title, "picture title (default: folder name and mode)");
   cli.add_option ("--hide", hide, "class names (classes.txt) not drawn; '' = none")
@@ -388,11 +377,9 @@ body (CLI::App& cli, int argc, char** argv)
       ->capture_default_str ();
   cli.add_flag ("--no-cutaway", no_cutaway,
                 "--snapshot: keep the walls (class `wall`) between the camera and the room");
-  cli.add_option ("--exit-after-frames", exit_after_frames,
-                  "window mode: close after this many frames (tests)")
+  cli.add_option ("--exit-after-frames", exit_after_frames, "window mode: close after this many frames (tests)")
       ->group ("");
-  cli.add_option ("--simulate-keys", simulate_keys, "window mode: press these keys, one per frame (tests)")
-      ->group ("");
+  cli.add_option ("--simulate-keys", simulate_keys, "window mode: press these keys, one per frame (tests)")->group ("");
   cli.parse (argc, argv);
   require (o.width >= 16 && o.height >= 16 && o.width <= 8192 && o.height <= 8192, "--width/--height",
            "must be in 16..8192");
@@ -407,10 +394,10 @@ body (CLI::App& cli, int argc, char** argv)
   filterScene (s, hide, !png.empty () && !no_cutaway, o);
   if (!png.empty ())
     return snapshot (s, mode, o, png);
-  if (!viz::displayAvailable ())
-  {
+  if (!viz::displayAvailable ()) {
     const char* d = std::getenv ("DISPLAY");
-    const std::string why = (d == nullptr || *d == '\0') ? "DISPLAY is not set" : "cannot open DISPLAY=" + std::string (d);
+    const std::string why =
+        (d == nullptr || *d == '\0') ? "DISPLAY is not set" : "cannot open DISPLAY=" + std::string (d);
     std::cerr << "pcl_spnerf_view: no display available (" << why
               << "); use --snapshot out.png or run under xvfb-run\n";
     return app::kExitFailure;

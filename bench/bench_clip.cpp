@@ -50,8 +50,7 @@ BM_ClipImageEncoder (benchmark::State& state)
   std::vector<float> img (static_cast<std::size_t> (batch) * 3 * 224 * 224);
   for (std::size_t i = 0; i < img.size (); ++i)
     img[i] = static_cast<float> ((i * 2654435761u) % 1000) / 500.f - 1.f;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     MatrixRM f = m.encodeImage (img.data (), batch);
     benchmark::DoNotOptimize (f.data ());
   }
@@ -71,16 +70,14 @@ BM_ClipTextEncoder (benchmark::State& state)
   m.setBatchParallel (state.range (1) != 0);
   // Prompts of typical length ("a photo of a <class>."): EOT at position 8..12.
   std::vector<std::int64_t> tok (static_cast<std::size_t> (batch) * 77, 0);
-  for (int b = 0; b < batch; ++b)
-  {
+  for (int b = 0; b < batch; ++b) {
     const int len = 8 + b % 5;
     tok[b * 77] = 49406;
     for (int i = 1; i < len; ++i)
       tok[b * 77 + i] = 320 + 37 * i + b;
     tok[b * 77 + len] = 49407;
   }
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     MatrixRM f = m.encodeText (tok.data (), batch);
     benchmark::DoNotOptimize (f.data ());
   }
@@ -96,13 +93,11 @@ BM_ClipTextEncoderFull77 (benchmark::State& state)
   const int batch = static_cast<int> (state.range (0));
   const ClipModel& m = model ();
   std::vector<std::int64_t> tok (static_cast<std::size_t> (batch) * 77, 400);
-  for (int b = 0; b < batch; ++b)
-  {
+  for (int b = 0; b < batch; ++b) {
     tok[b * 77] = 49406;
     tok[b * 77 + 76] = 49407;
   }
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     MatrixRM f = m.encodeText (tok.data (), batch);
     benchmark::DoNotOptimize (f.data ());
   }
@@ -115,8 +110,7 @@ BM_ClipDenseFeatures (benchmark::State& state)
 {
   const ClipModel& m = model ();
   std::vector<float> img (3 * 224 * 224, 0.25f);
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     MatrixRM f = m.densePatchFeatures (img.data (), 1);
     benchmark::DoNotOptimize (f.data ());
   }
@@ -145,10 +139,10 @@ oneEncodeSeconds ()
   return secondsOf ([&] { benchmark::DoNotOptimize (m.encodeImage (img.data (), 1).data ()); });
 }
 
-pcl::spnerf::ImageRGB8
+pcl::spnerf::io::ImageRGB8
 noiseImage (int w, int h)
 {
-  pcl::spnerf::ImageRGB8 img (w, h);
+  pcl::spnerf::io::ImageRGB8 img (w, h);
   for (std::size_t i = 0; i < img.data.size (); ++i)
     img.data[i] = static_cast<std::uint8_t> ((i * 2654435761u) >> 24);
   return img;
@@ -162,7 +156,8 @@ noiseImage (int w, int h)
 void
 BM_DenseClipView (benchmark::State& state)
 {
-  const DenseMethod methods[] = {DenseMethod::MaskClip, DenseMethod::ClearClip, DenseMethod::Sclip, DenseMethod::Naclip};
+  const DenseMethod methods[] = {DenseMethod::MaskClip, DenseMethod::ClearClip, DenseMethod::Sclip,
+                                 DenseMethod::Naclip};
   std::shared_ptr<const ClipModel> m (&model (), [] (const ClipModel*) {});
   DenseClipExtractorParams p = DenseClipExtractorParams::defaults (methods[state.range (0)]);
   p.dense.pamr = state.range (1) != 0;
@@ -172,8 +167,7 @@ BM_DenseClipView (benchmark::State& state)
   oneEncodeSeconds (); // warm-up
   double s224 = 0.0, sview = 0.0;
   int n = 0;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     // the reference encode before and after the view (the load of a shared machine drifts)
     s224 += 0.5 * oneEncodeSeconds ();
     sview += secondsOf ([&] { benchmark::DoNotOptimize (ex.extractFeatures (img).get ()); });
@@ -201,8 +195,7 @@ BM_PyramidViewEstimate (benchmark::State& state)
   std::vector<float> img (static_cast<std::size_t> (8) * 3 * 224 * 224, 0.1f);
   double s8 = 0.0, s224 = 0.0;
   int n = 0;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     s224 += oneEncodeSeconds ();
     s8 += secondsOf ([&] { benchmark::DoNotOptimize (model ().encodeImage (img.data (), 8).data ()); });
     ++n;
@@ -224,11 +217,27 @@ BENCHMARK (BM_DenseClipView)
     ->Iterations (1)
     ->Unit (benchmark::kSecond)
     ->UseRealTime ();
-BENCHMARK (BM_PyramidViewEstimate)->Args ({640, 480})->Args ({1200, 680})->Iterations (1)->Unit (benchmark::kSecond)->UseRealTime ();
+BENCHMARK (BM_PyramidViewEstimate)
+    ->Args ({640, 480})
+    ->Args ({1200, 680})
+    ->Iterations (1)
+    ->Unit (benchmark::kSecond)
+    ->UseRealTime ();
 
 // Args: batch, split the batch across threads (1) or parallelise inside each GEMM (0).
-BENCHMARK (BM_ClipImageEncoder)->Args ({8, 1})->Args ({8, 0})->Unit (benchmark::kMillisecond)->UseRealTime ()->MeasureProcessCPUTime ()->MinTime (5.0);
-BENCHMARK (BM_ClipTextEncoder)->Args ({8, 1})->Args ({8, 0})->Unit (benchmark::kMillisecond)->UseRealTime ()->MeasureProcessCPUTime ();
+BENCHMARK (BM_ClipImageEncoder)
+    ->Args ({8, 1})
+    ->Args ({8, 0})
+    ->Unit (benchmark::kMillisecond)
+    ->UseRealTime ()
+    ->MeasureProcessCPUTime ()
+    ->MinTime (5.0);
+BENCHMARK (BM_ClipTextEncoder)
+    ->Args ({8, 1})
+    ->Args ({8, 0})
+    ->Unit (benchmark::kMillisecond)
+    ->UseRealTime ()
+    ->MeasureProcessCPUTime ();
 BENCHMARK (BM_ClipTextEncoderFull77)->Arg (8)->Unit (benchmark::kMillisecond)->UseRealTime ()->MeasureProcessCPUTime ();
 BENCHMARK (BM_ClipDenseFeatures)->Unit (benchmark::kMillisecond)->UseRealTime ()->MeasureProcessCPUTime ();
 

@@ -47,8 +47,7 @@ BM_HashGridForward (benchmark::State& state)
   HashGrid<float> g;
   const Mat3X<float> x = points (kBatch);
   MatX<float> out;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     g.forward (x, out);
     benchmark::DoNotOptimize (out.data ());
   }
@@ -61,8 +60,7 @@ BM_HashGridForwardNaive (benchmark::State& state)
   HashGrid<float> g;
   const Mat3X<float> x = points (kBatch);
   MatX<float> out;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     g.forwardReference (x, out);
     benchmark::DoNotOptimize (out.data ());
   }
@@ -77,16 +75,27 @@ hashGridBackward (benchmark::State& state, ScatterMode mode)
   g.scatter_mode = mode;
   const Mat3X<float> x = points (kBatch);
   const MatX<float> dout = MatX<float>::Random (g.outputDims (), kBatch);
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     g.backward (x, dout);
     benchmark::ClobberMemory ();
   }
   state.SetItemsProcessed (state.iterations () * kBatch);
 }
-void BM_HashGridBackwardLevelPartition (benchmark::State& s) { hashGridBackward (s, ScatterMode::kLevelPartition); }
-void BM_HashGridBackwardAtomic (benchmark::State& s) { hashGridBackward (s, ScatterMode::kAtomic); }
-void BM_HashGridBackwardPerThreadBuffer (benchmark::State& s) { hashGridBackward (s, ScatterMode::kPerThreadBuffer); }
+void
+BM_HashGridBackwardLevelPartition (benchmark::State& s)
+{
+  hashGridBackward (s, ScatterMode::kLevelPartition);
+}
+void
+BM_HashGridBackwardAtomic (benchmark::State& s)
+{
+  hashGridBackward (s, ScatterMode::kAtomic);
+}
+void
+BM_HashGridBackwardPerThreadBuffer (benchmark::State& s)
+{
+  hashGridBackward (s, ScatterMode::kPerThreadBuffer);
+}
 
 /** The parameter gradient and the position gradient dL/dx together (the default scatter mode). */
 void
@@ -97,8 +106,7 @@ BM_HashGridBackwardWithPositionGradient (benchmark::State& state)
   const Mat3X<float> x = points (kBatch);
   const MatX<float> dout = MatX<float>::Random (g.outputDims (), kBatch);
   Mat3X<float> dx;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     g.backward (x, dout, &dx);
     benchmark::DoNotOptimize (dx.data ());
   }
@@ -111,8 +119,7 @@ BM_HashGridBackwardNaive (benchmark::State& state)
   HashGrid<float> g;
   const Mat3X<float> x = points (kBatch);
   const MatX<float> dout = MatX<float>::Random (g.outputDims (), kBatch);
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     g.backwardReference (x, dout);
     benchmark::ClobberMemory ();
   }
@@ -137,14 +144,13 @@ BM_MlpForward (benchmark::State& state)
   Mlp<float> net (densityMlp ());
   const MatX<float> x = MatX<float>::Random (32, kBatch);
   MatX<float> out;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     net.forward (x, out);
     benchmark::DoNotOptimize (out.data ());
   }
   state.SetItemsProcessed (state.iterations () * kBatch);
-  state.counters["GFLOP/s"] = benchmark::Counter (2.0 * net.macsPerSample () * kBatch * state.iterations () / 1e9,
-                                                  benchmark::Counter::kIsRate);
+  state.counters["GFLOP/s"] =
+      benchmark::Counter (2.0 * net.macsPerSample () * kBatch * state.iterations () / 1e9, benchmark::Counter::kIsRate);
 }
 
 void
@@ -156,16 +162,15 @@ BM_MlpForwardBackward (benchmark::State& state)
   const MatX<float> dout = MatX<float>::Random (16, kBatch);
   MatX<float> out, din;
   MlpContext<float> ctx;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     net.forward (x, out, &ctx);
     net.backward (ctx, dout, &din);
     benchmark::DoNotOptimize (din.data ());
   }
   state.SetItemsProcessed (state.iterations () * kBatch);
   // forward 2 MACs... : forward 2m, backward dW 2m + din 2m FLOPs per sample
-  state.counters["GFLOP/s"] = benchmark::Counter (6.0 * net.macsPerSample () * kBatch * state.iterations () / 1e9,
-                                                  benchmark::Counter::kIsRate);
+  state.counters["GFLOP/s"] =
+      benchmark::Counter (6.0 * net.macsPerSample () * kBatch * state.iterations () / 1e9, benchmark::Counter::kIsRate);
 }
 
 void
@@ -174,8 +179,7 @@ BM_MlpForwardNaive (benchmark::State& state)
   Mlp<float> net (densityMlp ());
   const MatX<float> x = MatX<float>::Random (32, kBatch);
   MatX<float> out;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     net.forwardReference (x, out);
     benchmark::DoNotOptimize (out.data ());
   }
@@ -189,8 +193,7 @@ BM_MlpForwardBackwardNaive (benchmark::State& state)
   const MatX<float> x = MatX<float>::Random (32, kBatch);
   const MatX<float> dout = MatX<float>::Random (16, kBatch);
   MatX<float> din;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     net.backwardReference (x, dout, &din);
     benchmark::DoNotOptimize (din.data ());
   }
@@ -207,8 +210,7 @@ BM_RadianceFieldForward (benchmark::State& state)
   d.colwise ().normalize ();
   VecX<float> s;
   MatX<float> c;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     f.forward (x, d, s, c);
     benchmark::DoNotOptimize (c.data ());
   }
@@ -228,8 +230,7 @@ BM_RadianceFieldForwardBackward (benchmark::State& state)
   VecX<float> s;
   MatX<float> c;
   RadianceFieldContext<float> ctx;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     f.forward (x, d, s, c, &ctx);
     f.backward (ctx, ds, dc);
     benchmark::ClobberMemory ();
@@ -244,8 +245,7 @@ BM_AdamStepFullField (benchmark::State& state)
   RadianceField<float> f;
   Adam<float> opt;
   opt.addGroup ("all", f.paramViews (), 1e-2, 1e-6);
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     opt.step ();
     benchmark::ClobberMemory ();
   }
@@ -270,8 +270,7 @@ BM_VolumeRenderForwardBackward (benchmark::State& state)
   RenderResult<float> res;
   VecX<float> dsig;
   MatX<float> dv;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     renderForward (off, sig.data (), dt.data (), t.data (), v, bg, 1e-4f, res);
     renderBackward<float> (off, sig.data (), dt.data (), t.data (), v, bg, res, g, nullptr, nullptr, dsig, &dv);
     benchmark::DoNotOptimize (dsig.data ());
@@ -336,8 +335,7 @@ BM_LanguageLossNaive (benchmark::State& state)
   setThreads (state);
   LanguageNetwork<float> net;
   const LanguageBatch b (net.outputDims ());
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     benchmark::DoNotOptimize (languageLossPerSample (net, b));
     benchmark::ClobberMemory ();
   }
@@ -351,8 +349,7 @@ BM_LanguageLoss (benchmark::State& state)
   LanguageNetwork<float> net;
   const LanguageBatch b (net.outputDims ());
   const pcl::spnerf::language::LanguageLossParams p;
-  for (auto _ : state)
-  {
+  for (auto _ : state) {
     benchmark::DoNotOptimize (pcl::spnerf::language::languageLoss (net, b.off, b.x, b.s, b.w, b.targets, p, true));
     benchmark::ClobberMemory ();
   }

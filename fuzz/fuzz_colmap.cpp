@@ -19,8 +19,8 @@ LLVMFuzzerTestOneInput (const std::uint8_t* data, std::size_t size)
   const std::string text = fuzz::bytes (data, size);
   fuzz::expectInputErrorOnly ([&] { (void) io::parseColmapCameras (text, "cameras.txt"); });
   fuzz::expectInputErrorOnly ([&] {
-    std::map<long, PinholeCamera> cams;
-    PinholeCamera c;
+    std::map<long, io::PinholeCamera> cams;
+    io::PinholeCamera c;
     c.width = 64;
     c.height = 48;
     c.fx = c.fy = 50.f;

@@ -25,12 +25,10 @@ template <typename F>
 void
 expectInputErrorOnly (F&& f)
 {
-  try
-  {
+  try {
     f ();
   }
-  catch (const pcl::spnerf::InputError&)
-  {
+  catch (const pcl::spnerf::InputError&) {
   }
 }
 } // namespace fuzz

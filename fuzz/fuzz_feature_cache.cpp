@@ -16,10 +16,10 @@ using namespace pcl::spnerf;
 
 namespace
 {
-std::unique_ptr<SimulatedFeatureExtractor> simulated;
+std::unique_ptr<features::SimulatedFeatureExtractor> simulated;
 
 void
-use (const ImageFeatures::ConstPtr& f)
+use (const features::ImageFeatures::ConstPtr& f)
 {
   if (!f)
     return;
@@ -38,9 +38,9 @@ use (const ImageFeatures::ConstPtr& f)
 extern "C" int
 LLVMFuzzerInitialize (int*, char***)
 {
-  SimulatedFeatureParams p;
+  features::SimulatedFeatureParams p;
   p.dim = 8;
-  simulated = std::make_unique<SimulatedFeatureExtractor> (3, p);
+  simulated = std::make_unique<features::SimulatedFeatureExtractor> (3, p);
   return 0;
 }
 
@@ -58,7 +58,7 @@ LLVMFuzzerTestOneInput (const std::uint8_t* data, std::size_t size)
     BinaryReader in (b, "cache.feat");
     (void) in.getString ();
     (void) in.getString ();
-    use (GridImageFeatures::deserialize (in));
+    use (features::GridImageFeatures::deserialize (in));
   });
   fuzz::expectInputErrorOnly ([&] {
     BinaryReader in (b, "cache.feat");

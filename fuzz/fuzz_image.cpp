@@ -18,9 +18,9 @@ LLVMFuzzerTestOneInput (const std::uint8_t* data, std::size_t size)
   const std::string b = fuzz::bytes (data, size);
   fuzz::expectInputErrorOnly ([&] {
     int w, h, c, bits;
-    imageInfoFromBytes (b, "fuzz.png", w, h, c, bits);
+    io::imageInfoFromBytes (b, "fuzz.png", w, h, c, bits);
   });
-  fuzz::expectInputErrorOnly ([&] { (void) decodeImageRGB8 (b, "fuzz.png"); });
-  fuzz::expectInputErrorOnly ([&] { (void) decodeImageGray16 (b, "fuzz.png"); });
+  fuzz::expectInputErrorOnly ([&] { (void) io::decodeImageRGB8 (b, "fuzz.png"); });
+  fuzz::expectInputErrorOnly ([&] { (void) io::decodeImageGray16 (b, "fuzz.png"); });
   return 0;
 }

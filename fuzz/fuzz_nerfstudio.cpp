@@ -31,14 +31,14 @@ LLVMFuzzerInitialize (int*, char***)
   const char* tmp = std::getenv ("TMPDIR");
   dir = std::string (tmp && *tmp ? tmp : "/tmp") + "/pcl_spnerf_fuzz_nerfstudio." + std::to_string (::getpid ());
   std::filesystem::create_directories (dir);
-  ImageRGB8 rgb (4, 3);
+  io::ImageRGB8 rgb (4, 3);
   for (std::size_t i = 0; i < rgb.data.size (); ++i)
     rgb.data[i] = std::uint8_t (i * 7);
-  writePNG (dir + "/r.png", rgb);
-  ImageGray16 depth (4, 3);
+  io::writePNG (dir + "/r.png", rgb);
+  io::ImageGray16 depth (4, 3);
   for (std::size_t i = 0; i < depth.data.size (); ++i)
     depth.data[i] = std::uint16_t (1000 + i);
-  writePNG (dir + "/d.png", depth);
+  io::writePNG (dir + "/d.png", depth);
   std::atexit (cleanup);
   return 0;
 }

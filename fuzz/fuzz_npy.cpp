@@ -15,9 +15,9 @@ extern "C" int
 LLVMFuzzerTestOneInput (const std::uint8_t* data, std::size_t size)
 {
   fuzz::expectInputErrorOnly ([&] {
-    const NpyArray a = parseNpy (fuzz::bytes (data, size), "fuzz.npy");
+    const io::NpyArray a = io::parseNpy (fuzz::bytes (data, size), "fuzz.npy");
     (void) a.size ();
-    if (a.dtype == NpyDtype::Float32 || a.dtype == NpyDtype::Float64)
+    if (a.dtype == io::NpyDtype::Float32 || a.dtype == io::NpyDtype::Float64)
       (void) a.toFloat ();
     else
       (void) a.toInt64 ();

@@ -15,17 +15,19 @@ extern "C" int
 LLVMFuzzerTestOneInput (const std::uint8_t* data, std::size_t size)
 {
   fuzz::expectInputErrorOnly ([&] {
-    const SafeTensorsFile f = SafeTensorsFile::fromBytes (fuzz::bytes (data, size), "fuzz.safetensors");
-    for (const TensorInfo& t : f.tensors ())
-    {
+    const clip::SafeTensorsFile f = clip::SafeTensorsFile::fromBytes (fuzz::bytes (data, size), "fuzz.safetensors");
+    for (const clip::TensorInfo& t : f.tensors ()) {
       (void) t.shapeString ();
-      switch (t.dtype)
-      {
-      case TensorDtype::F32:
-      case TensorDtype::F64:
-      case TensorDtype::F16:
-      case TensorDtype::BF16: (void) f.toFloat (t.name); break;
-      default: (void) f.toInt64 (t.name); break;
+      switch (t.dtype) {
+        case clip::TensorDtype::F32:
+        case clip::TensorDtype::F64:
+        case clip::TensorDtype::F16:
+        case clip::TensorDtype::BF16:
+          (void) f.toFloat (t.name);
+          break;
+        default:
+          (void) f.toInt64 (t.name);
+          break;
       }
     }
   });

@@ -77,8 +77,7 @@ tinyLanguage ()
 int
 main (int argc, char** argv)
 {
-  if (argc != 2)
-  {
+  if (argc != 2) {
     std::fprintf (stderr, "usage: %s <out-folder>\n", argv[0]);
     return 2;
   }
@@ -92,24 +91,24 @@ main (int argc, char** argv)
     const std::int64_t i64[3] = {-1, 0, 49407};
     const std::uint8_t b[2] = {0, 1};
     put ("fuzz_safetensors", "seed_mixed.safetensors",
-         encodeSafeTensors ({{"w", TensorDtype::F32, {2, 3}, f32},
-                             {"h", TensorDtype::F16, {2}, f16},
-                             {"bf", TensorDtype::BF16, {2}, f16},
-                             {"ids", TensorDtype::I64, {3}, i64},
-                             {"mask", TensorDtype::BOOL, {2}, b},
-                             {"scalar", TensorDtype::F32, {}, f32}},
-                            {{"format", "pt"}}));
-    put ("fuzz_safetensors", "seed_empty.safetensors", encodeSafeTensors ({}));
+         clip::encodeSafeTensors ({{"w", clip::TensorDtype::F32, {2, 3}, f32},
+                                   {"h", clip::TensorDtype::F16, {2}, f16},
+                                   {"bf", clip::TensorDtype::BF16, {2}, f16},
+                                   {"ids", clip::TensorDtype::I64, {3}, i64},
+                                   {"mask", clip::TensorDtype::BOOL, {2}, b},
+                                   {"scalar", clip::TensorDtype::F32, {}, f32}},
+                                  {{"format", "pt"}}));
+    put ("fuzz_safetensors", "seed_empty.safetensors", clip::encodeSafeTensors ({}));
   }
   // npy
   {
     const float f[6] = {1, 2, 3, 4, 5, 6};
     const std::int64_t i[2] = {7, 8};
-    put ("fuzz_npy", "seed_f4.npy", encodeNpy (NpyDtype::Float32, {2, 3}, f));
-    put ("fuzz_npy", "seed_i8.npy", encodeNpy (NpyDtype::Int64, {2}, i));
-    put ("fuzz_npy", "seed_scalar.npy", encodeNpy (NpyDtype::Float32, {}, f));
+    put ("fuzz_npy", "seed_f4.npy", io::encodeNpy (io::NpyDtype::Float32, {2, 3}, f));
+    put ("fuzz_npy", "seed_i8.npy", io::encodeNpy (io::NpyDtype::Int64, {2}, i));
+    put ("fuzz_npy", "seed_scalar.npy", io::encodeNpy (io::NpyDtype::Float32, {}, f));
     const std::uint8_t u[3] = {1, 0, 1};
-    put ("fuzz_npy", "seed_b1.npy", encodeNpy (NpyDtype::Bool, {3}, u));
+    put ("fuzz_npy", "seed_b1.npy", io::encodeNpy (io::NpyDtype::Bool, {3}, u));
   }
   // images
   {
@@ -120,18 +119,18 @@ main (int argc, char** argv)
     for (std::size_t k = 0; k < 12; ++k)
       g16[k] = std::uint16_t (k * 4000);
     const auto png = [] (const void* px, int w, int h, int c, int bits) {
-      const auto v = encodePNG (px, w, h, c, bits);
+      const auto v = io::encodePNG (px, w, h, c, bits);
       return std::string (v.begin (), v.end ());
     };
     put ("fuzz_image", "seed_rgb8.png", png (rgb, 4, 3, 3, 8));
     put ("fuzz_image", "seed_gray16.png", png (g16, 4, 3, 1, 16));
     put ("fuzz_image", "seed_gray8.png", png (rgb, 4, 3, 1, 8));
     put ("fuzz_image", "seed_rgba8.png", png (rgb, 3, 3, 4, 8));
-    ImageRGB8 img (8, 8);
+    io::ImageRGB8 img (8, 8);
     for (std::size_t k = 0; k < img.data.size (); ++k)
       img.data[k] = std::uint8_t (k);
     const fs::path jpg = out / "tmp_seed.jpg";
-    writeJPEG (jpg.string (), img, 50);
+    io::writeJPEG (jpg.string (), img, 50);
     put ("fuzz_image", "seed_rgb.jpg", slurp (jpg));
     fs::remove (jpg);
   }
@@ -143,8 +142,7 @@ main (int argc, char** argv)
     m.colors = {{{255, 0, 0}}, {{0, 255, 0}}, {{0, 0, 255}}, {{9, 9, 9}}};
     m.labels = {1, 2, 3, -1};
     m.triangles = {{{0, 1, 2}}, {{0, 2, 3}}};
-    for (bool binary : {true, false})
-    {
+    for (bool binary : {true, false}) {
       io::PlyWriteOptions o;
       o.binary = binary;
       const fs::path p = out / "tmp_seed.ply";
@@ -187,8 +185,7 @@ main (int argc, char** argv)
     e.scales = {0.5f, 1.f};
     e.offsets = {0, 2, 3};
     e.sample_points = {4, 5, 6};
-    for (int s = 0; s < 2; ++s)
-    {
+    for (int s = 0; s < 2; ++s) {
       merging::EmbeddingMatrix m (3, 2);
       m << 1, 0, 0, 1, 0.6f, 0.8f;
       e.per_scale.push_back (m);

@@ -26,18 +26,18 @@
 #include <random>
 
 using namespace pcl::spnerf;
-using baselines::BaselineResult;
 using merging::EmbeddingMatrix;
+using merging::baselines::BaselineResult;
 
 namespace
 {
 constexpr int kW = 64, kH = 48;
 constexpr int kD = 8;
 
-PinholeCamera
+io::PinholeCamera
 camera ()
 {
-  PinholeCamera c;
+  io::PinholeCamera c;
   c.width = kW;
   c.height = kH;
   c.fx = c.fy = 40.f;
@@ -46,11 +46,12 @@ camera ()
   return c;
 }
 
-Pose
+io::Pose
 poseAt (const Eigen::Vector3f& t, float yaw_deg = 0.f)
 {
-  Pose p = Pose::Identity ();
-  p.topLeftCorner<3, 3> () = Eigen::AngleAxisf (yaw_deg * float (M_PI) / 180.f, Eigen::Vector3f::UnitY ()).toRotationMatrix ();
+  io::Pose p = io::Pose::Identity ();
+  p.topLeftCorner<3, 3> () =
+      Eigen::AngleAxisf (yaw_deg * float (M_PI) / 180.f, Eigen::Vector3f::UnitY ()).toRotationMatrix ();
   p.topRightCorner<3, 1> () = t;
   return p;
 }
@@ -64,7 +65,7 @@ const Plane kPlanes[2] = {{2.f, 0.6f}, {4.f, 3.f}};
 
 /** Depth along the optical axis of the first plane hit through pixel (u, v), 0 for none. */
 float
-analyticDepth (const PinholeCamera& cam, const Pose& c2w, float u, float v)
+analyticDepth (const io::PinholeCamera& cam, const io::Pose& c2w, float u, float v)
 {
   const Eigen::Vector3f dw = c2w.topLeftCorner<3, 3> () * cam.direction (u, v);
   const Eigen::Vector3f o = c2w.topRightCorner<3, 1> ();
@@ -82,10 +83,10 @@ analyticDepth (const PinholeCamera& cam, const Pose& c2w, float u, float v)
   return best;
 }
 
-DepthImage
-depthImage (const PinholeCamera& cam, const Pose& c2w)
+io::DepthImage
+depthImage (const io::PinholeCamera& cam, const io::Pose& c2w)
 {
-  DepthImage d (cam.width, cam.height, 0.f);
+  io::DepthImage d (cam.width, cam.height, 0.f);
   for (int y = 0; y < cam.height; ++y)
     for (int x = 0; x < cam.width; ++x)
       d.at (x, y) = analyticDepth (cam, c2w, float (x), float (y));
@@ -138,14 +139,13 @@ negativesStub ()
 /** Stub features: which basis vector pixel (u, v) of frame i holds. */
 using Chooser = std::function<int (std::size_t frame, float u, float v)>;
 
-class StubFeatures : public ImageFeatures
+class StubFeatures : public features::ImageFeatures
 {
 public:
   StubFeatures (Chooser c, std::size_t frame) : choose_ (std::move (c)), frame_ (frame) {}
   int dim () const override { return kD; }
   const std::vector<float>& scales () const override { return scales_; }
-  void
-  lookup (float u, float v, float, float* out) const override
+  void lookup (float u, float v, float, float* out) const override
   {
     const Eigen::RowVectorXf e = basis (choose_ (frame_, u, v));
     for (int d = 0; d < kD; ++d)
@@ -158,15 +158,14 @@ private:
   std::vector<float> scales_{0.1f, 0.3f};
 };
 
-class StubExtractor : public FeatureExtractor
+class StubExtractor : public features::FeatureExtractor
 {
 public:
   explicit StubExtractor (Chooser c) : choose_ (std::move (c)) {}
   std::string identity () const override { return "stub"; }
   int dim () const override { return kD; }
   std::vector<float> scales () const override { return {0.1f, 0.3f}; }
-  ImageFeatures::ConstPtr
-  extract (const PosedImageSet&, std::size_t i) const override
+  features::ImageFeatures::ConstPtr extract (const io::PosedImageSet&, std::size_t i) const override
   {
     return std::make_shared<StubFeatures> (choose_, i);
   }
@@ -175,17 +174,17 @@ private:
   Chooser choose_;
 };
 
-PosedImageSet
-views (const std::vector<Pose>& poses, bool with_depth)
+io::PosedImageSet
+views (const std::vector<io::Pose>& poses, bool with_depth)
 {
-  PosedImageSet set;
+  io::PosedImageSet set;
   for (std::size_t i = 0; i < poses.size (); ++i) {
-    Frame f;
+    io::Frame f;
     f.camera = camera ();
     f.c2w = poses[i];
     f.name = "v" + std::to_string (i);
     if (with_depth)
-      f.depth = std::make_shared<DepthImage> (depthImage (f.camera, f.c2w));
+      f.depth = std::make_shared<io::DepthImage> (depthImage (f.camera, f.c2w));
     set.add (f);
   }
   return set;
@@ -204,12 +203,12 @@ struct ModeCase
 {
   const char* name;
   bool with_depth;
-  baselines::Visibility vis;
+  merging::baselines::Visibility vis;
 };
-const ModeCase kModes[] = {{"depth image", true, baselines::Visibility::DepthImage},
-                           {"auto (depth)", true, baselines::Visibility::Auto},
-                           {"z-buffer", false, baselines::Visibility::ZBuffer},
-                           {"auto (z-buffer)", false, baselines::Visibility::Auto}};
+const ModeCase kModes[] = {{"depth image", true, merging::baselines::Visibility::DepthImage},
+                           {"auto (depth)", true, merging::baselines::Visibility::Auto},
+                           {"z-buffer", false, merging::baselines::Visibility::ZBuffer},
+                           {"auto (z-buffer)", false, merging::baselines::Visibility::Auto}};
 } // namespace
 
 // ---------------------------------------------------------------------------------------
@@ -223,10 +222,10 @@ TEST (baselines, Fusion2DLeftRightHalvesAndOcclusion)
   StubExtractor ex ([] (std::size_t, float u, float) { return u < kW * 0.5f ? 0 : 1; });
   for (const ModeCase& m : kModes) {
     SCOPED_TRACE (m.name);
-    const PosedImageSet set = views ({poseAt ({0, 0, 0})}, m.with_depth);
-    baselines::Fusion2DParams p;
+    const io::PosedImageSet set = views ({poseAt ({0, 0, 0})}, m.with_depth);
+    merging::baselines::Fusion2DParams p;
     p.visibility = m.vis;
-    const BaselineResult r = baselines::fusion2d (pts, set, ex, queriesAB (), negativesStub (), p);
+    const BaselineResult r = merging::baselines::fusion2d (pts, set, ex, queriesAB (), negativesStub (), p);
     ASSERT_EQ (r.labels.size (), pts.size ());
     ASSERT_EQ (r.relevancy.rows (), Eigen::Index (pts.size ()));
     ASSERT_EQ (r.relevancy.cols (), 2);
@@ -268,26 +267,28 @@ TEST (baselines, Fusion2DOccludedPointGetsOnlyTheViewThatSeesIt)
   // Frame 0 (origin) holds class A everywhere, frame 1 (between the planes, at x = 1.5) class B.
   StubExtractor ex ([] (std::size_t frame, float, float) { return frame == 0 ? 0 : 1; });
   std::vector<Eigen::Vector3f> pts = pts0;
-  const std::size_t hidden = pts.size ();      // behind the front plane in frame 0, seen by frame 1
+  const std::size_t hidden = pts.size (); // behind the front plane in frame 0, seen by frame 1
   pts.emplace_back (1.0f, 0.013f, 4.f);
-  const std::size_t both = pts.size ();        // seen by both
+  const std::size_t both = pts.size (); // seen by both
   pts.emplace_back (2.0f, 0.013f, 4.f);
-  const std::size_t front = pts.size ();       // front plane: behind frame 1's camera
+  const std::size_t front = pts.size (); // front plane: behind frame 1's camera
   pts.emplace_back (0.31f, 0.29f, 2.f);
-  const std::size_t far = pts0.size () - 1;    // the far point
+  const std::size_t far = pts0.size () - 1; // the far point
   const Eigen::RowVectorXf rA = relevancyOf (basis (0), queriesAB (), negativesStub ());
   const Eigen::RowVectorXf rB = relevancyOf (basis (1), queriesAB (), negativesStub ());
   for (const ModeCase& m : kModes) {
     SCOPED_TRACE (m.name);
-    const PosedImageSet set = views ({poseAt ({0, 0, 0}), poseAt ({1.5f, 0, 3})}, m.with_depth);
-    baselines::Fusion2DParams p;
+    const io::PosedImageSet set = views ({poseAt ({0, 0, 0}), poseAt ({1.5f, 0, 3})}, m.with_depth);
+    merging::baselines::Fusion2DParams p;
     p.visibility = m.vis;
-    const BaselineResult r = baselines::fusion2d (pts, set, ex, queriesAB (), negativesStub (), p);
+    const BaselineResult r = merging::baselines::fusion2d (pts, set, ex, queriesAB (), negativesStub (), p);
     EXPECT_EQ (r.views[hidden], 1);
     EXPECT_EQ (r.labels[hidden], 1);
-    EXPECT_TRUE (r.relevancy.row (Eigen::Index (hidden)).isApprox (rB, 1e-6f)) << r.relevancy.row (Eigen::Index (hidden));
+    EXPECT_TRUE (r.relevancy.row (Eigen::Index (hidden)).isApprox (rB, 1e-6f))
+        << r.relevancy.row (Eigen::Index (hidden));
     EXPECT_EQ (r.views[both], 2);
-    EXPECT_TRUE (r.relevancy.row (Eigen::Index (both)).isApprox (relevancyOf (basis (0) + basis (1), queriesAB (), negativesStub ()), 1e-6f));
+    EXPECT_TRUE (r.relevancy.row (Eigen::Index (both))
+                     .isApprox (relevancyOf (basis (0) + basis (1), queriesAB (), negativesStub ()), 1e-6f));
     EXPECT_EQ (r.views[front], 1);
     EXPECT_EQ (r.labels[front], 0);
     EXPECT_TRUE (r.relevancy.row (Eigen::Index (front)).isApprox (rA, 1e-6f));
@@ -300,15 +301,17 @@ TEST (baselines, Fusion2DBadInput)
 {
   const auto pts = twoPlaneCloud ();
   StubExtractor ex ([] (std::size_t, float, float) { return 0; });
-  baselines::Fusion2DParams p;
-  p.visibility = baselines::Visibility::DepthImage;
-  EXPECT_THROW (baselines::fusion2d (pts, views ({poseAt ({0, 0, 0})}, false), ex, queriesAB (), negativesStub (), p),
-                InputError);
-  EXPECT_THROW (baselines::fusion2d (pts, views ({poseAt ({0, 0, 0})}, true), ex, EmbeddingMatrix (2, 5),
-                                     negativesStub (), baselines::Fusion2DParams ()),
+  merging::baselines::Fusion2DParams p;
+  p.visibility = merging::baselines::Visibility::DepthImage;
+  EXPECT_THROW (
+      merging::baselines::fusion2d (pts, views ({poseAt ({0, 0, 0})}, false), ex, queriesAB (), negativesStub (), p),
+      InputError);
+  EXPECT_THROW (merging::baselines::fusion2d (pts, views ({poseAt ({0, 0, 0})}, true), ex, EmbeddingMatrix (2, 5),
+                                              negativesStub (), merging::baselines::Fusion2DParams ()),
                 InputError);
   // No views: nothing is labelled.
-  const BaselineResult r = baselines::fusion2d (pts, PosedImageSet (), ex, queriesAB (), negativesStub (), {});
+  const BaselineResult r =
+      merging::baselines::fusion2d (pts, io::PosedImageSet (), ex, queriesAB (), negativesStub (), {});
   for (int l : r.labels)
     ASSERT_EQ (l, -1);
 }
@@ -324,14 +327,14 @@ TEST (baselines, SuperpointVoteMatchesHandComputedMeans)
   // sp 1: towards e1, plus a point without views (ignored) towards e0.
   // sp 2: only points without views → −1. Point 9: no superpoint → −1.
   EmbeddingMatrix f (10, 3);
-  f << 1, 0.2f, 0.1f, 5, 1, 0.5f, 0.1f, 0.02f, 0.01f, 0, 100, 1,   // sp 0
-      0.1f, 1, 0.2f, 0.3f, 2, 0.1f, 9, 0, 0,                          // sp 1 (the last: no views)
-      1, 0, 0, 0, 1, 0,                                                // sp 2 (no views)
-      1, 0, 0;                                                         // no superpoint
+  f << 1, 0.2f, 0.1f, 5, 1, 0.5f, 0.1f, 0.02f, 0.01f, 0, 100, 1, // sp 0
+      0.1f, 1, 0.2f, 0.3f, 2, 0.1f, 9, 0, 0,                     // sp 1 (the last: no views)
+      1, 0, 0, 0, 1, 0,                                          // sp 2 (no views)
+      1, 0, 0;                                                   // no superpoint
   const std::vector<int> views = {1, 2, 3, 4, 1, 2, 0, 0, 0, 5};
   const std::vector<int> sp = {0, 0, 0, 0, 1, 1, 1, 2, 2, -1};
-  baselines::SuperpointVoteParams p;
-  const BaselineResult r = baselines::superpointVote (f, views, sp, q, n, p);
+  merging::baselines::SuperpointVoteParams p;
+  const BaselineResult r = merging::baselines::superpointVote (f, views, sp, q, n, p);
   ASSERT_EQ (r.labels.size (), 10u);
   EXPECT_EQ (r.labels, (std::vector<int>{0, 0, 0, 0, 1, 1, 1, -1, -1, -1}));
   EXPECT_EQ (r.views, (std::vector<int>{10, 10, 10, 10, 3, 3, 3, 0, 0, 0}));
@@ -350,14 +353,15 @@ TEST (baselines, SuperpointVoteMatchesHandComputedMeans)
   for (int i = 7; i < 10; ++i)
     EXPECT_EQ (r.relevancy.row (i).cwiseAbs ().maxCoeff (), 0.f) << i;
   // The raw-sum alternative would label superpoint 0 as class 1: the test tells them apart.
-  EXPECT_EQ (baselines::argmaxLabels (relevancyOf (f.topRows (4).colwise ().sum (), q, n), {}), std::vector<int> (1, 1));
+  EXPECT_EQ (merging::baselines::argmaxLabels (relevancyOf (f.topRows (4).colwise ().sum (), q, n), {}),
+             std::vector<int> (1, 1));
 
   // With the affinity block: per class, merging::affinity over the two superpoints with evidence.
   p.use_affinity = true;
   p.affinity_count = 1;
   p.affinity_weight = 2.f;
   p.scaling = merging::AffinityScaling::Weighted;
-  const BaselineResult ra = baselines::superpointVote (f, views, sp, q, n, p);
+  const BaselineResult ra = merging::baselines::superpointVote (f, views, sp, q, n, p);
   EmbeddingMatrix e (2, 3);
   e.row (0) = unitMean ({0, 1, 2, 3});
   e.row (1) = unitMean ({4, 5});
@@ -370,8 +374,8 @@ TEST (baselines, SuperpointVoteMatchesHandComputedMeans)
   EXPECT_EQ (ra.labels[9], -1);
 
   // Bad input.
-  EXPECT_THROW (baselines::superpointVote (f, std::vector<int> (3, 1), sp, q, n, p), InputError);
-  EXPECT_THROW (baselines::superpointVote (f, views, sp, q.leftCols (2), n, p), InputError);
+  EXPECT_THROW (merging::baselines::superpointVote (f, std::vector<int> (3, 1), sp, q, n, p), InputError);
+  EXPECT_THROW (merging::baselines::superpointVote (f, views, sp, q.leftCols (2), n, p), InputError);
 }
 
 TEST (baselines, Fusion2DIsItsFeaturesScoredAndTheVoteUsesThem)
@@ -379,13 +383,13 @@ TEST (baselines, Fusion2DIsItsFeaturesScoredAndTheVoteUsesThem)
   // fusion2d() = relevancy of fusion2dFeatures() rows, bit for bit; fusion2dSuperpoints() =
   // superpointVote() of the same features.
   const auto pts = twoPlaneCloud ();
-  const PosedImageSet set = views ({poseAt ({0, 0, 0}), poseAt ({0.3f, 0, 0}, 10.f)}, true);
+  const io::PosedImageSet set = views ({poseAt ({0, 0, 0}), poseAt ({0.3f, 0, 0}, 10.f)}, true);
   const StubExtractor ex ([] (std::size_t i, float u, float) { return u < kW * (i == 0 ? 0.5f : 0.3f) ? 0 : 1; });
   const EmbeddingMatrix q = queriesAB (), n = negativesStub ();
-  baselines::Fusion2DParams p;
-  const BaselineResult a = baselines::fusion2d (pts, set, ex, q, n, p);
+  merging::baselines::Fusion2DParams p;
+  const BaselineResult a = merging::baselines::fusion2d (pts, set, ex, q, n, p);
   std::vector<int> v;
-  const EmbeddingMatrix sum = baselines::fusion2dFeatures (pts, set, ex, p, v);
+  const EmbeddingMatrix sum = merging::baselines::fusion2dFeatures (pts, set, ex, p, v);
   EXPECT_EQ (v, a.views);
   Eigen::MatrixXf rel = merging::relevancy (sum, q, n, p.temperature, true);
   for (std::size_t i = 0; i < pts.size (); ++i)
@@ -395,25 +399,26 @@ TEST (baselines, Fusion2DIsItsFeaturesScoredAndTheVoteUsesThem)
   std::vector<int> sp (pts.size ());
   for (std::size_t i = 0; i < pts.size (); ++i)
     sp[i] = int (i % 7);
-  baselines::SuperpointVoteParams vp;
-  const BaselineResult b = baselines::fusion2dSuperpoints (pts, sp, set, ex, q, n, p, vp);
-  const BaselineResult c = baselines::superpointVote (sum, v, sp, q, n, vp);
+  merging::baselines::SuperpointVoteParams vp;
+  const BaselineResult b = merging::baselines::fusion2dSuperpoints (pts, sp, set, ex, q, n, p, vp);
+  const BaselineResult c = merging::baselines::superpointVote (sum, v, sp, q, n, vp);
   EXPECT_EQ (b.labels, c.labels);
   EXPECT_TRUE (b.relevancy == c.relevancy);
-  EXPECT_THROW (baselines::fusion2dSuperpoints (pts, std::vector<int> (3, 0), set, ex, q, n, p, vp), InputError);
+  EXPECT_THROW (merging::baselines::fusion2dSuperpoints (pts, std::vector<int> (3, 0), set, ex, q, n, p, vp),
+                InputError);
 }
 
 TEST (baselines, LabelsForEvaluation)
 {
   const std::vector<int> labels{0, -1, 2, -1, -1};
   const std::vector<int> gt{0, 1, 2, 2, -1};
-  EXPECT_EQ (baselines::labelsForEvaluation (labels, gt, 3), (std::vector<int>{0, 2, 2, 0, 0}));
-  EXPECT_EQ (baselines::labelsForEvaluation (labels, gt, 3, baselines::Unlabelled::AsNoFeature),
+  EXPECT_EQ (merging::baselines::labelsForEvaluation (labels, gt, 3), (std::vector<int>{0, 2, 2, 0, 0}));
+  EXPECT_EQ (merging::baselines::labelsForEvaluation (labels, gt, 3, merging::baselines::Unlabelled::AsNoFeature),
              (std::vector<int>{0, 256, 2, 256, 256}));
   // AsWrong: every unlabelled point with a real class is an error in the matrix.
   eval::ConfusionMatrix cm (3);
   cm.setIgnoreLabels ({-1});
-  cm.add (gt, baselines::labelsForEvaluation (labels, gt, 3));
+  cm.add (gt, merging::baselines::labelsForEvaluation (labels, gt, 3));
   EXPECT_EQ (cm.at (1, 2), 1);
   EXPECT_EQ (cm.at (2, 0), 1);
   EXPECT_THROW (cm.add (gt, labels), InputError); // −1 itself is rejected by the matrix
@@ -427,7 +432,7 @@ namespace
 {
 /** A stub renderer: the two planes' analytic depth and a pseudo-random unit feature per pixel. */
 LanguageField::View
-stubRender (const PinholeCamera& cam, const Pose& c2w, std::vector<PinholeCamera>* seen)
+stubRender (const io::PinholeCamera& cam, const io::Pose& c2w, std::vector<io::PinholeCamera>* seen)
 {
   if (seen)
     seen->push_back (cam);
@@ -458,14 +463,15 @@ stubRender (const PinholeCamera& cam, const Pose& c2w, std::vector<PinholeCamera
 
 TEST (baselines, RenderProjectMatchesNaiveReference)
 {
-  const std::vector<Pose> poses{poseAt ({0.1f, -0.05f, 0}, 8.f), poseAt ({1.5f, 0, 3}), poseAt ({-0.4f, 0.2f, 0.3f}, -12.f)};
-  const PosedImageSet set = views (poses, false);
+  const std::vector<io::Pose> poses{poseAt ({0.1f, -0.05f, 0}, 8.f), poseAt ({1.5f, 0, 3}),
+                                    poseAt ({-0.4f, 0.2f, 0.3f}, -12.f)};
+  const io::PosedImageSet set = views (poses, false);
   // Points: on the surfaces seen by view 0 (back-projected random sub-pixel positions, jittered
   // in depth), and random points in the room (most fail the depth test).
   std::mt19937 rng (3);
   std::uniform_real_distribution<float> uni (0.f, 1.f);
   std::vector<Eigen::Vector3f> pts;
-  const PinholeCamera cam = camera ();
+  const io::PinholeCamera cam = camera ();
   for (int i = 0; i < 1500; ++i) {
     const float u = uni (rng) * (kW - 1), v = uni (rng) * (kH - 1);
     const float z = analyticDepth (cam, poses[0], u, v);
@@ -486,12 +492,12 @@ TEST (baselines, RenderProjectMatchesNaiveReference)
     for (int d = 0; d < kD; ++d)
       n (r, d) = g (rng);
 
-  baselines::RenderProjectParams p;
+  merging::baselines::RenderProjectParams p;
   p.view_stride = 2;
   p.resolution = 0.5f;
-  std::vector<PinholeCamera> seen;
-  const BaselineResult r = baselines::renderProject (
-      pts, set, [&] (const PinholeCamera& c, const Pose& T) { return stubRender (c, T, &seen); }, q, n, p);
+  std::vector<io::PinholeCamera> seen;
+  const BaselineResult r = merging::baselines::renderProject (
+      pts, set, [&] (const io::PinholeCamera& c, const io::Pose& T) { return stubRender (c, T, &seen); }, q, n, p);
   ASSERT_EQ (seen.size (), 2u); // views 0 and 2
   EXPECT_EQ (seen[0].width, kW / 2);
   EXPECT_EQ (seen[0].height, kH / 2);
@@ -506,7 +512,7 @@ TEST (baselines, RenderProjectMatchesNaiveReference)
   qn.rowwise ().normalize ();
   nn.rowwise ().normalize ();
   for (std::size_t vi = 0; vi < poses.size (); vi += 2) {
-    const PinholeCamera c = cam.scaled (kW / 2, kH / 2);
+    const io::PinholeCamera c = cam.scaled (kW / 2, kH / 2);
     const LanguageField::View view = stubRender (c, poses[vi], nullptr);
     const Eigen::Matrix4d w2c = poses[vi].cast<double> ().inverse ();
     for (std::size_t i = 0; i < N; ++i) {
@@ -570,7 +576,9 @@ TEST (baselines, PointwiseEqualsRelevancyOfEmbedRows)
     EmbeddingMatrix m (Eigen::Index (p.size ()), kD);
     for (std::size_t i = 0; i < p.size (); ++i)
       for (int d = 0; d < kD; ++d)
-        m (Eigen::Index (i), d) = (1.f + float (d)) * std::sin (p[i].dot (Eigen::Vector3f (float (d), 1.f - float (d), 0.5f * float (d))) + 3.f * s * d);
+        m (Eigen::Index (i), d) =
+            (1.f + float (d)) *
+            std::sin (p[i].dot (Eigen::Vector3f (float (d), 1.f - float (d), 0.5f * float (d))) + 3.f * s * d);
     return m;
   };
   EmbeddingMatrix q (3, kD), n (2, kD);
@@ -585,11 +593,11 @@ TEST (baselines, PointwiseEqualsRelevancyOfEmbedRows)
   for (float s : scales)
     R.push_back (merging::relevancy (embed (pts, s), q, n, 10.f, true));
 
-  baselines::PointwiseParams p;
+  merging::baselines::PointwiseParams p;
   p.scales = scales;
   p.chunk = 7; // batches of 7: the result must not depend on the batching
   p.scale_selection = merging::ScaleSelection::Mean;
-  BaselineResult r = baselines::pointwise (pts, embed, q, n, p);
+  BaselineResult r = merging::baselines::pointwise (pts, embed, q, n, p);
   const Eigen::MatrixXf mean = (R[0] + R[1] + R[2]) / 3.f;
   EXPECT_TRUE (r.relevancy.isApprox (mean, 1e-6f));
   EXPECT_EQ (r.chosen_scale, (std::vector<int>{-1, -1, -1}));
@@ -601,7 +609,7 @@ TEST (baselines, PointwiseEqualsRelevancyOfEmbedRows)
   }
 
   p.scale_selection = merging::ScaleSelection::BestPerQuery;
-  r = baselines::pointwise (pts, embed, q, n, p);
+  r = merging::baselines::pointwise (pts, embed, q, n, p);
   for (int c = 0; c < 3; ++c) {
     int best = 0;
     for (int s = 1; s < 3; ++s)
@@ -611,7 +619,7 @@ TEST (baselines, PointwiseEqualsRelevancyOfEmbedRows)
     EXPECT_TRUE (r.relevancy.col (c).isApprox (R[best].col (c), 1e-6f));
   }
   p.scales.clear ();
-  EXPECT_THROW (baselines::pointwise (pts, embed, q, n, p), InputError);
+  EXPECT_THROW (merging::baselines::pointwise (pts, embed, q, n, p), InputError);
 }
 
 namespace
@@ -645,25 +653,26 @@ TEST (baselines, PointwiseAndRenderProjectOnALanguageField)
   EmbeddingMatrix q (2, kD), n (3, kD);
   q.setRandom ();
   n.setRandom ();
-  baselines::PointwiseParams p;
+  merging::baselines::PointwiseParams p;
   p.scales = {0.3f};
   p.scale_selection = merging::ScaleSelection::Mean;
-  const BaselineResult r = baselines::pointwise (pts, f, q, n, p);
+  const BaselineResult r = merging::baselines::pointwise (pts, f, q, n, p);
   const Eigen::MatrixXf ref = merging::relevancy (f.embed (pts, 0.3f), q, n, 10.f, true);
   EXPECT_TRUE (r.relevancy == ref) << "pointwise must equal relevancy() of embed() rows exactly";
-  EXPECT_THROW (baselines::pointwise (pts, f, EmbeddingMatrix (2, kD + 1), EmbeddingMatrix (1, kD + 1), p), InputError);
+  EXPECT_THROW (merging::baselines::pointwise (pts, f, EmbeddingMatrix (2, kD + 1), EmbeddingMatrix (1, kD + 1), p),
+                InputError);
 
   // render-project through the field equals render-project through its own render().
-  std::vector<Pose> poses{poseAt ({0, 0, -1.5f})};
-  const PosedImageSet set = views (poses, false);
-  baselines::RenderProjectParams rp;
+  std::vector<io::Pose> poses{poseAt ({0, 0, -1.5f})};
+  const io::PosedImageSet set = views (poses, false);
+  merging::baselines::RenderProjectParams rp;
   rp.resolution = 0.25f;
   rp.crop = 0.2f;
   rp.min_opacity = 0.f;
   rp.depth_tol_abs = 10.f; // keep everything the field renders in front of
-  const BaselineResult a = baselines::renderProject (pts, set, f, q, n, rp);
-  const BaselineResult b = baselines::renderProject (
-      pts, set, [&] (const PinholeCamera& c, const Pose& T) { return f.render (c, T, true, 0.2f); }, q, n, rp);
+  const BaselineResult a = merging::baselines::renderProject (pts, set, f, q, n, rp);
+  const BaselineResult b = merging::baselines::renderProject (
+      pts, set, [&] (const io::PinholeCamera& c, const io::Pose& T) { return f.render (c, T, true, 0.2f); }, q, n, rp);
   ASSERT_EQ (a.labels.size (), pts.size ());
   int kept = 0;
   for (int v : a.views)
@@ -686,18 +695,19 @@ TEST (baselines, Fusion2DOnDemoSceneBeatsChance)
   cfg.views = 24;
   cfg.points = 6000;
   const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
-  const PosedImageSet set = io::toPosedImageSet (scene);
+  const io::PosedImageSet set = io::toPosedImageSet (scene);
   const int C = int (scene.class_names.size ());
-  SimulatedFeatureParams sp;
+  features::SimulatedFeatureParams sp;
   sp.dim = 64;
-  const SimulatedFeatureExtractor ex (C, sp);
+  const features::SimulatedFeatureExtractor ex (C, sp);
   const std::vector<int> gt (scene.cloud.labels.begin (), scene.cloud.labels.end ());
 
-  auto miou = [&] (const std::vector<int>& pred, baselines::Unlabelled policy = baselines::Unlabelled::AsWrong) {
+  auto miou = [&] (const std::vector<int>& pred,
+                   merging::baselines::Unlabelled policy = merging::baselines::Unlabelled::AsWrong) {
     eval::ConfusionMatrix cm (C);
     cm.setIgnoreLabels ({-1});
     cm.setNoFeatureLabels ({256});
-    cm.add (gt, baselines::labelsForEvaluation (pred, gt, C, policy));
+    cm.add (gt, merging::baselines::labelsForEvaluation (pred, gt, C, policy));
     // OpenScene means (classes absent from this small scene's GT contribute 0; the OpenNeRF
     // protocol is undefined for them), rescaled to the classes present.
     const eval::Metrics m = eval::computeMetrics (cm, eval::Protocol::OpenScene);
@@ -718,14 +728,14 @@ TEST (baselines, Fusion2DOnDemoSceneBeatsChance)
   }
   const double chance = std::max (miou (random), miou (majority));
 
-  baselines::Fusion2DParams p;
-  p.visibility = baselines::Visibility::DepthImage;
-  const BaselineResult rd = baselines::fusion2d (scene.cloud.positions, set, ex, ex.textEmbeddings (),
-                                                 ex.negativeEmbeddings (), p);
-  p.visibility = baselines::Visibility::ZBuffer;
+  merging::baselines::Fusion2DParams p;
+  p.visibility = merging::baselines::Visibility::DepthImage;
+  const BaselineResult rd =
+      merging::baselines::fusion2d (scene.cloud.positions, set, ex, ex.textEmbeddings (), ex.negativeEmbeddings (), p);
+  p.visibility = merging::baselines::Visibility::ZBuffer;
   p.splat_radius = 1;
-  const BaselineResult rz = baselines::fusion2d (scene.cloud.positions, set, ex, ex.textEmbeddings (),
-                                                 ex.negativeEmbeddings (), p);
+  const BaselineResult rz =
+      merging::baselines::fusion2d (scene.cloud.positions, set, ex, ex.textEmbeddings (), ex.negativeEmbeddings (), p);
   // fusion2d-superpoints: the same fused features (depth-image visibility) voted per superpoint.
   std::vector<float> xyz, nrm;
   for (std::size_t i = 0; i < scene.cloud.size (); ++i)
@@ -738,13 +748,13 @@ TEST (baselines, Fusion2DOnDemoSceneBeatsChance)
   std::vector<std::int32_t> roots;
   superpoints::relabelContiguous (seg.roots, roots);
   const std::vector<int> spl (roots.begin (), roots.end ());
-  p.visibility = baselines::Visibility::DepthImage;
-  baselines::SuperpointVoteParams vote;
-  const BaselineResult rs = baselines::fusion2dSuperpoints (scene.cloud.positions, spl, set, ex, ex.textEmbeddings (),
-                                                            ex.negativeEmbeddings (), p, vote);
+  p.visibility = merging::baselines::Visibility::DepthImage;
+  merging::baselines::SuperpointVoteParams vote;
+  const BaselineResult rs = merging::baselines::fusion2dSuperpoints (
+      scene.cloud.positions, spl, set, ex, ex.textEmbeddings (), ex.negativeEmbeddings (), p, vote);
   vote.use_affinity = true;
-  const BaselineResult ra = baselines::fusion2dSuperpoints (scene.cloud.positions, spl, set, ex, ex.textEmbeddings (),
-                                                            ex.negativeEmbeddings (), p, vote);
+  const BaselineResult ra = merging::baselines::fusion2dSuperpoints (
+      scene.cloud.positions, spl, set, ex, ex.textEmbeddings (), ex.negativeEmbeddings (), p, vote);
   const double ms = miou (rs.labels), ma = miou (ra.labels);
   int nsp = 0;
   for (int s : spl)
@@ -769,8 +779,8 @@ TEST (baselines, Fusion2DOnDemoSceneBeatsChance)
   std::printf ("demo scene (%d classes, %zu points, %zu views): fusion2d mIoU depth-image %.4f (unseen %d), "
                "z-buffer %.4f (unseen %d), chance %.4f; unseen as no-feature: %.4f / %.4f; %.2f s\n",
                C, gt.size (), set.size (), md, unseen_d, mz, unseen_z, chance,
-               miou (rd.labels, baselines::Unlabelled::AsNoFeature), miou (rz.labels, baselines::Unlabelled::AsNoFeature),
-               secs);
+               miou (rd.labels, merging::baselines::Unlabelled::AsNoFeature),
+               miou (rz.labels, merging::baselines::Unlabelled::AsNoFeature), secs);
   // Measured (Release, this configuration): depth image 0.454, z-buffer 0.431, chance 0.028
   // (unseen points counted as wrong; 821 of the 6000 points lie outside every view).
   EXPECT_GT (md, 0.30);
@@ -793,11 +803,11 @@ TEST (baselines, PointwiseAndRenderProjectOnTrainedDemoField)
   cfg.views = 8;
   cfg.points = 4000;
   const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
-  const PosedImageSet set = io::toPosedImageSet (scene);
+  const io::PosedImageSet set = io::toPosedImageSet (scene);
   const int C = int (scene.class_names.size ());
-  SimulatedFeatureParams sp;
+  features::SimulatedFeatureParams sp;
   sp.dim = 16;
-  auto ex = std::make_shared<SimulatedFeatureExtractor> (C, sp);
+  auto ex = std::make_shared<features::SimulatedFeatureExtractor> (C, sp);
   language::LanguageTrainerConfig config;
   config.language.out_dim = 16;
   config.trainer.rays_per_batch = 256;
@@ -818,25 +828,25 @@ TEST (baselines, PointwiseAndRenderProjectOnTrainedDemoField)
   auto miou = [&] (const std::vector<int>& pred) {
     eval::ConfusionMatrix cm (C);
     cm.setIgnoreLabels ({-1});
-    cm.add (gt, baselines::labelsForEvaluation (pred, gt, C));
+    cm.add (gt, merging::baselines::labelsForEvaluation (pred, gt, C));
     const eval::Metrics m = eval::computeMetrics (cm, eval::Protocol::OpenScene);
     return m.miou * double (C) / double (C - int (m.absent_from_gt.size ()));
   };
-  baselines::PointwiseParams pp;
+  merging::baselines::PointwiseParams pp;
   pp.scales = trainer.queryScales ();
-  const BaselineResult pw = baselines::pointwise (scene.cloud.positions, field, ex->textEmbeddings (),
-                                                  ex->negativeEmbeddings (), pp);
+  const BaselineResult pw = merging::baselines::pointwise (scene.cloud.positions, field, ex->textEmbeddings (),
+                                                           ex->negativeEmbeddings (), pp);
   for (std::size_t s = 0; s < pp.scales.size (); ++s)
     if (int (s) == pw.chosen_scale[0]) {
       const Eigen::MatrixXf ref = merging::relevancy (field.embed (scene.cloud.positions, pp.scales[s]),
                                                       ex->textEmbeddings (), ex->negativeEmbeddings (), 10.f, true);
       EXPECT_TRUE (pw.relevancy.col (0) == ref.col (0));
     }
-  baselines::RenderProjectParams rp;
+  merging::baselines::RenderProjectParams rp;
   rp.resolution = 0.5f;
   rp.crop = 0.f; // middle of the field's training crops
-  const BaselineResult rpj = baselines::renderProject (scene.cloud.positions, set, field, ex->textEmbeddings (),
-                                                       ex->negativeEmbeddings (), rp);
+  const BaselineResult rpj = merging::baselines::renderProject (scene.cloud.positions, set, field,
+                                                                ex->textEmbeddings (), ex->negativeEmbeddings (), rp);
   int unseen = 0;
   for (int l : rpj.labels)
     unseen += l < 0;

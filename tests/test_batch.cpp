@@ -22,9 +22,10 @@ using pcl::spnerf::test::makeTempDir;
 
 namespace
 {
-const std::vector<SegmentOptionSpec> kOptions = {
-    {"format", true}, {"classes", true}, {"config", true}, {"method", true}, {"layout", true}, {"seed", true},
-    {"views", true},  {"scene", true},   {"no-renders", false}, {"clip-weights", true}, {"out", true}, {"demo", true}};
+const std::vector<SegmentOptionSpec> kOptions = {{"format", true},       {"classes", true}, {"config", true},
+                                                 {"method", true},       {"layout", true},  {"seed", true},
+                                                 {"views", true},        {"scene", true},   {"no-renders", false},
+                                                 {"clip-weights", true}, {"out", true},     {"demo", true}};
 
 std::string
 write (const std::string& dir, const std::string& name, const std::string& text)
@@ -90,9 +91,11 @@ TEST (BatchManifest, BadManifestsNameTheKey)
   EXPECT_NE (err (R"({"output_root": "r", "scenes": [{"name": "a", "demo": true, "layuot": "office"}]})")
                  .find ("scenes[0] (\"a\").layuot: unknown key, did you mean layout?"),
              std::string::npos);
-  EXPECT_NE (err (R"({"output_root": "r", "optoins": {}, "scenes": []})").find ("optoins: unknown key, did you mean options?"),
+  EXPECT_NE (
+      err (R"({"output_root": "r", "optoins": {}, "scenes": []})").find ("optoins: unknown key, did you mean options?"),
+      std::string::npos);
+  EXPECT_NE (err (R"({"output_root": "r", "scenes": []})").find ("scenes: required, a non-empty array"),
              std::string::npos);
-  EXPECT_NE (err (R"({"output_root": "r", "scenes": []})").find ("scenes: required, a non-empty array"), std::string::npos);
   EXPECT_NE (err (R"({"scenes": [{"name": "a", "demo": true}]})").find ("output_root: required"), std::string::npos);
   EXPECT_NE (err (R"({"output_root": "r", "scenes": [{"name": "a", "demo": true}, {"name": "a", "demo": true}]})")
                  .find ("scenes[1] (\"a\").name: duplicate"),
@@ -101,7 +104,8 @@ TEST (BatchManifest, BadManifestsNameTheKey)
              std::string::npos);
   EXPECT_NE (err (R"({"output_root": "r", "scenes": [{"name": "a", "path": "missing_dir"}]})").find ("does not exist"),
              std::string::npos);
-  EXPECT_NE (err (R"({"output_root": "r", "scenes": [{"name": "a"}]})").find ("exactly one of \"path\""), std::string::npos);
+  EXPECT_NE (err (R"({"output_root": "r", "scenes": [{"name": "a"}]})").find ("exactly one of \"path\""),
+             std::string::npos);
   EXPECT_NE (err (R"({"output_root": "r", "scenes": [{"name": "a", "demo": true, "views": [3]}]})")
                  .find ("views: expected a string or a number"),
              std::string::npos);
@@ -113,8 +117,9 @@ TEST (BatchManifest, BadManifestsNameTheKey)
   EXPECT_NE (err (R"({"output_root": "r", "scenes": [{"name": "a", "demo": true, "config": "nope.json"}]})")
                  .find ("nope.json does not exist"),
              std::string::npos);
-  EXPECT_NE (err (R"({"output_root": "r", "scenes": [{"name": "a", "demo": true, "format": "replika"}]})").find ("replika"),
-             std::string::npos);
+  EXPECT_NE (
+      err (R"({"output_root": "r", "scenes": [{"name": "a", "demo": true, "format": "replika"}]})").find ("replika"),
+      std::string::npos);
   EXPECT_NE (err ("{\"output_root\": ").find ("not valid JSON"), std::string::npos);
   EXPECT_NE (errorOf ((fs::path (dir) / "absent.json").string ()).find ("manifest not found"), std::string::npos);
 }
@@ -146,12 +151,12 @@ TEST (BatchReport, PooledMatrixIsTheSumOfTheScenes)
   a.merge (b);
   EXPECT_EQ (a.counts (), all.counts ());
   EXPECT_EQ (a.ignoredCount (), 1);
-  const eval::Metrics m1 = eval::computeMetrics (a, eval::Protocol::OpenNeRF), m2 = eval::computeMetrics (all, eval::Protocol::OpenNeRF);
+  const eval::Metrics m1 = eval::computeMetrics (a, eval::Protocol::OpenNeRF),
+                      m2 = eval::computeMetrics (all, eval::Protocol::OpenNeRF);
   EXPECT_EQ (m1.miou, m2.miou);
   EXPECT_EQ (m1.macc, m2.macc);
   EXPECT_THROW (a.merge (eval::ConfusionMatrix (4)), InputError);
-  const eval::ConfusionMatrix r =
-      eval::ConfusionMatrix::fromCounts (3, all.counts (), {0, 0, 0}, all.ignoredCount ());
+  const eval::ConfusionMatrix r = eval::ConfusionMatrix::fromCounts (3, all.counts (), {0, 0, 0}, all.ignoredCount ());
   EXPECT_EQ (r.counts (), all.counts ());
   EXPECT_THROW (eval::ConfusionMatrix::fromCounts (3, {1, 2}, {0, 0, 0}, 0), InputError);
   EXPECT_THROW (eval::ConfusionMatrix::fromCounts (2, {1, 2, -3, 4}, {0, 0}, 0), InputError);
@@ -160,7 +165,7 @@ TEST (BatchReport, PooledMatrixIsTheSumOfTheScenes)
 TEST (BatchReport, BarChartDrawsOneBarPerClass)
 {
   const float nan = std::numeric_limits<float>::quiet_NaN ();
-  const ImageRGB8 img = viz::barChart ({0.2f, 0.7f, nan}, {"wall", "floor", "chair"}, "iou");
+  const io::ImageRGB8 img = viz::barChart ({0.2f, 0.7f, nan}, {"wall", "floor", "chair"}, "iou");
   ASSERT_GT (img.width, 400);
   ASSERT_GT (img.height, 3 * 20);
   // Pixels of each bar's class colour along the bar's middle row: the bar length, value x 400.

@@ -32,16 +32,14 @@ TEST (ClipConfig, OpenClipConfigs)
   EXPECT_EQ (l14.vision.layers, 24);
   EXPECT_EQ (l14.vision.tokens (), 257);
   EXPECT_EQ (l14.text.width, 768);
-  EXPECT_EQ (loadClipConfig (test::testDataPath ("clip/ViT-B-16-quickgelu.json")).activation,
-             Activation::QuickGelu);
+  EXPECT_EQ (loadClipConfig (test::testDataPath ("clip/ViT-B-16-quickgelu.json")).activation, Activation::QuickGelu);
   // Built-ins agree with the files; expected tensor counts as the README says.
   EXPECT_EQ (expectedTensors (b16).size (), 302u);
   EXPECT_EQ (expectedTensors (ClipConfig::vitB16 ()), expectedTensors (b16));
   EXPECT_EQ (expectedTensors (ClipConfig::vitB32 ()), expectedTensors (b32));
   EXPECT_EQ (expectedTensors (ClipConfig::vitL14 ()), expectedTensors (l14));
   std::int64_t params = 0;
-  for (const auto& e : expectedTensors (b16))
-  {
+  for (const auto& e : expectedTensors (b16)) {
     std::int64_t n = 1;
     for (auto d : e.second)
       n *= d;
@@ -64,7 +62,8 @@ TEST (ClipConfig, HuggingFaceConfig)
   const ClipConfig hf = loadClipConfig (test::testDataPath ("clip/hf_clip_vit_b16_config.json"));
   EXPECT_EQ (expectedTensors (hf), expectedTensors (ClipConfig::vitB16 ()));
   EXPECT_EQ (hf.activation, Activation::Gelu);
-  const ClipConfig defaults = parseClipConfig (R"({"model_type": "clip", "text_config": {}, "vision_config": {}})", "d.json");
+  const ClipConfig defaults =
+      parseClipConfig (R"({"model_type": "clip", "text_config": {}, "vision_config": {}})", "d.json");
   EXPECT_EQ (defaults.activation, Activation::QuickGelu); // HF default
   EXPECT_EQ (defaults.vision.patch_size, 32);
 }
@@ -72,12 +71,10 @@ TEST (ClipConfig, HuggingFaceConfig)
 TEST (ClipConfig, BadConfigs)
 {
   auto msg = [] (const std::string& text) {
-    try
-    {
+    try {
       parseClipConfig (text, "cfg.json");
     }
-    catch (const InputError& e)
-    {
+    catch (const InputError& e) {
       return std::string (e.what ());
     }
     return std::string ("no error");
@@ -85,12 +82,14 @@ TEST (ClipConfig, BadConfigs)
   EXPECT_NE (msg ("{\"embed_dim\": ").find ("cfg.json: bad JSON"), std::string::npos);
   EXPECT_NE (msg ("[1]").find ("object"), std::string::npos);
   EXPECT_NE (msg ("{\"foo\": 1}").find ("not a CLIP config"), std::string::npos);
-  EXPECT_NE (msg (R"({"embed_dim": 512, "vision_cfg": {"timm_model_name": "x"}, "text_cfg": {}})").find ("timm_model_name"),
-             std::string::npos);
+  EXPECT_NE (
+      msg (R"({"embed_dim": 512, "vision_cfg": {"timm_model_name": "x"}, "text_cfg": {}})").find ("timm_model_name"),
+      std::string::npos);
   EXPECT_NE (msg (R"({"embed_dim": 512, "vision_cfg": {"width": 100}, "text_cfg": {}})").find ("head_width"),
              std::string::npos);
-  EXPECT_NE (msg (R"({"embed_dim": 512, "vision_cfg": {"patch_size": 15}, "text_cfg": {}})").find ("multiple of patch_size"),
-             std::string::npos);
+  EXPECT_NE (
+      msg (R"({"embed_dim": 512, "vision_cfg": {"patch_size": 15}, "text_cfg": {}})").find ("multiple of patch_size"),
+      std::string::npos);
   EXPECT_NE (msg (R"({"embed_dim": "x", "vision_cfg": {}, "text_cfg": {}})").find ("integer"), std::string::npos);
   EXPECT_NE (msg (R"({"vision_cfg": {}, "text_cfg": {}})").find ("embed_dim"), std::string::npos);
   EXPECT_THROW (loadClipConfig ("/nonexistent/config.json"), InputError);

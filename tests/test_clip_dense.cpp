@@ -52,7 +52,7 @@ using test::npyMatrix;
 std::vector<float>
 input224 (int row)
 {
-  const std::vector<float> all = readNpy (cx ("image_input.npy")).toFloat ();
+  const std::vector<float> all = io::readNpy (cx ("image_input.npy")).toFloat ();
   const std::size_t per = 3 * 224 * 224;
   return std::vector<float> (all.begin () + per * row, all.begin () + per * (row + 1));
 }
@@ -94,11 +94,9 @@ TEST (ClipDense, NaclipGaussianBias)
 
 TEST (ClipDense, LastBlockAloneMatchesOriginals)
 {
-  for (const Img& im : kImages)
-  {
+  for (const Img& im : kImages) {
     const MatrixRM x = npyMatrix (dx (std::string (im.key) + "_last_block_in224.npy"));
-    for (DenseMethod m : kMethods)
-    {
+    for (DenseMethod m : kMethods) {
       SCOPED_TRACE (std::string (im.key) + " " + denseMethodName (m));
       const std::string dir = std::string (denseMethodName (m)) + "/" + im.key;
       MatrixRM attn;
@@ -111,11 +109,9 @@ TEST (ClipDense, LastBlockAloneMatchesOriginals)
 
 TEST (ClipDense, FullEncoderTokensMatchOriginals)
 {
-  for (const Img& im : kImages)
-  {
+  for (const Img& im : kImages) {
     const std::vector<float> in = input224 (im.row);
-    for (DenseMethod m : kMethods)
-    {
+    for (DenseMethod m : kMethods) {
       SCOPED_TRACE (std::string (im.key) + " " + denseMethodName (m));
       const std::string dir = std::string (denseMethodName (m)) + "/" + im.key;
       DenseTrace tr;
@@ -148,8 +144,7 @@ TEST (ClipDense, BatchedWindowsEqualSinglePasses)
   for (float& v : img)
     v = N (rng);
   ClipModel m = tinyModel ();
-  for (DenseMethod meth : kMethods)
-  {
+  for (DenseMethod meth : kMethods) {
     SCOPED_TRACE (denseMethodName (meth));
     m.setBatchParallel (true);
     const MatrixRM all = m.denseTokens (img.data (), n, H, W, meth);
@@ -157,8 +152,7 @@ TEST (ClipDense, BatchedWindowsEqualSinglePasses)
     const MatrixRM all2 = m.denseTokens (img.data (), n, H, W, meth);
     ASSERT_EQ (all.rows (), n * (1 + 5 * 7));
     EXPECT_LE (maxAbs (all, all2), 1e-5f);
-    for (int b = 0; b < n; ++b)
-    {
+    for (int b = 0; b < n; ++b) {
       const MatrixRM one = m.denseTokens (img.data () + static_cast<std::size_t> (b) * 3 * H * W, 1, H, W, meth);
       EXPECT_LE (maxAbs (all.middleRows (b * 36, 36), one), 1e-5f);
     }
@@ -169,9 +163,9 @@ TEST (ClipDense, SlideWindowsMatchTheFixtureLists)
 {
   // inputs.json: naclip/B on 336 x 507, maskclip/B on 448 x 676
   const auto w = slideWindows (507, 336, 224, 112);
-  const std::vector<std::array<int, 4>> expect = {{0, 224, 0, 224},   {0, 224, 112, 336},   {112, 336, 0, 224},
-                                                  {112, 336, 112, 336}, {224, 448, 0, 224}, {224, 448, 112, 336},
-                                                  {283, 507, 0, 224}, {283, 507, 112, 336}};
+  const std::vector<std::array<int, 4>> expect = {{0, 224, 0, 224},     {0, 224, 112, 336},  {112, 336, 0, 224},
+                                                  {112, 336, 112, 336}, {224, 448, 0, 224},  {224, 448, 112, 336},
+                                                  {283, 507, 0, 224},   {283, 507, 112, 336}};
   EXPECT_EQ (w, expect);
   const auto m = slideWindows (676, 448, 448, 224);
   const std::vector<std::array<int, 4>> expect_m = {{0, 448, 0, 448}, {224, 672, 0, 448}, {228, 676, 0, 448}};
@@ -201,12 +195,10 @@ struct Variant
   bool pamr;
   bool whole;
 };
-const Variant kVariants[] = {{"maskclip", DenseMethod::MaskClip, false, false},
-                             {"clearclip", DenseMethod::ClearClip, false, false},
-                             {"naclip", DenseMethod::Naclip, true, false},
-                             {"naclip_nopamr", DenseMethod::Naclip, false, false},
-                             {"naclip_whole", DenseMethod::Naclip, true, true},
-                             {"sclip", DenseMethod::Sclip, false, false}};
+const Variant kVariants[] = {
+    {"maskclip", DenseMethod::MaskClip, false, false}, {"clearclip", DenseMethod::ClearClip, false, false},
+    {"naclip", DenseMethod::Naclip, true, false},      {"naclip_nopamr", DenseMethod::Naclip, false, false},
+    {"naclip_whole", DenseMethod::Naclip, true, true}, {"sclip", DenseMethod::Sclip, false, false}};
 
 std::string
 resizedPng (const std::string& key, int short_side)
@@ -231,17 +223,17 @@ TEST (ClipDense, WholeImageMapsMatchOriginals)
 {
   const MatrixRM Q = npyMatrix (dx ("queries.npy"));
   for (const Variant& v : kVariants)
-    for (const char* key : {"A", "B"})
-    {
+    for (const char* key : {"A", "B"}) {
       SCOPED_TRACE (std::string (v.folder) + "/" + key);
       const DenseClipParams p = variantParams (v);
-      const ImageRGB8 orig = readImageRGB8 (dx (std::string ("images/") + (key[0] == 'A' ? "A_160x120.png" : "B_100x151.png")));
-      const ImageRGB8 net = readImageRGB8 (resizedPng (key, p.short_side));
+      const io::ImageRGB8 orig =
+          io::readImageRGB8 (dx (std::string ("images/") + (key[0] == 'A' ? "A_160x120.png" : "B_100x151.png")));
+      const io::ImageRGB8 net = io::readImageRGB8 (resizedPng (key, p.short_side));
       const DenseWindows dw = runDenseClip (tinyModel (), net, orig.width, orig.height, p);
       // logits (K, H, W)
       const MatrixRM vals = dw.cells * Q.transpose ();
       const std::vector<float> hwk = dw.map (vals);
-      const NpyArray ref = readNpy (dx (std::string (v.folder) + "/" + key + "_slide_logits.npy"));
+      const io::NpyArray ref = io::readNpy (dx (std::string (v.folder) + "/" + key + "_slide_logits.npy"));
       ASSERT_EQ (ref.shape, (std::vector<std::int64_t>{4, orig.height, orig.width}));
       const std::vector<float> r = ref.toFloat ();
       float err = 0.f;
@@ -252,18 +244,17 @@ TEST (ClipDense, WholeImageMapsMatchOriginals)
       EXPECT_LE (err, kTol);
       std::printf ("%s/%s: logits max abs diff %.3g\n", v.folder, key, err);
       // the 32-d map at the sample pixels
-      const std::vector<std::int64_t> yx = readNpy (dx (std::string (key) + "_sample_yx.npy")).toInt64 ();
+      const std::vector<std::int64_t> yx = io::readNpy (dx (std::string (key) + "_sample_yx.npy")).toInt64 ();
       const MatrixRM sref = npyMatrix (dx (std::string (v.folder) + "/" + key + "_slide_samples.npy"));
       ASSERT_EQ (sref.rows (), static_cast<Eigen::Index> (yx.size () / 2));
       MatrixRM s (sref.rows (), sref.cols ());
-      if (p.pamr)
-      {
+      if (p.pamr) {
         const std::vector<float> full = dw.map (dw.cells);
         for (Eigen::Index i = 0; i < s.rows (); ++i)
-          std::copy_n (full.data () + (yx[2 * i] * orig.width + yx[2 * i + 1]) * s.cols (), s.cols (), s.row (i).data ());
+          std::copy_n (full.data () + (yx[2 * i] * orig.width + yx[2 * i + 1]) * s.cols (), s.cols (),
+                       s.row (i).data ());
       }
-      else
-      {
+      else {
         for (Eigen::Index i = 0; i < s.rows (); ++i)
           dw.pixel (dw.cells, static_cast<int> (yx[2 * i]), static_cast<int> (yx[2 * i + 1]), s.row (i).data ());
         // the exact per-pixel combination equals the materialised map
@@ -284,11 +275,11 @@ TEST (ClipDense, BilinearResizeMatchesTheUpscaledPngs)
 {
   // The port's own resize against the fixture's Pillow BILINEAR up-scaling (the same
   // half-pixel interpolation as cv2's INTER_LINEAR, different rounding): at most 1 level off.
-  for (const auto& [orig, res] : {std::pair<std::string, std::string>{"images/A_160x120.png", "resized/A_s336_448x336.png"},
-                                  {"images/B_100x151.png", "resized/B_s448_448x676.png"}})
-  {
-    const ImageRGB8 a = readImageRGB8 (dx (orig)), b = readImageRGB8 (dx (res));
-    const ImageRGB8 r = resizeBilinear (a, b.width, b.height);
+  for (const auto& [orig, res] :
+       {std::pair<std::string, std::string>{"images/A_160x120.png", "resized/A_s336_448x336.png"},
+        {"images/B_100x151.png", "resized/B_s448_448x676.png"}}) {
+    const io::ImageRGB8 a = io::readImageRGB8 (dx (orig)), b = io::readImageRGB8 (dx (res));
+    const io::ImageRGB8 r = resizeBilinear (a, b.width, b.height);
     int worst = 0;
     for (std::size_t i = 0; i < r.data.size (); ++i)
       worst = std::max (worst, std::abs (int (r.data[i]) - int (b.data[i])));
@@ -300,17 +291,15 @@ TEST (ClipDense, BadParametersAreRefusedNamingTheOption)
 {
   DenseClipParams p = DenseClipParams::defaults (DenseMethod::Naclip);
   p.stride = 0;
-  try
-  {
+  try {
     p.validate ("--");
     FAIL ();
   }
-  catch (const InputError& e)
-  {
+  catch (const InputError& e) {
     EXPECT_NE (std::string (e.what ()).find ("--stride"), std::string::npos) << e.what ();
   }
   p = DenseClipParams::defaults (DenseMethod::Naclip);
-  const ImageRGB8 small (200, 150);
+  const io::ImageRGB8 small (200, 150);
   EXPECT_THROW (runDenseClip (tinyModel (), small, 200, 150, p), InputError); // window 224 > 150
   EXPECT_THROW (parseDenseMethod ("clip", "--dense"), InputError);
   EXPECT_EQ (parseDenseMethod ("sclip", "--dense"), DenseMethod::Sclip);
@@ -336,13 +325,11 @@ naivePool (const std::vector<float>& hwc, int H, int W, int D, const CropLevel& 
 {
   std::vector<float> out (static_cast<std::size_t> (l.nx) * l.ny * D, 0.f);
   for (int gy = 0; gy < l.ny; ++gy)
-    for (int gx = 0; gx < l.nx; ++gx)
-    {
+    for (int gx = 0; gx < l.nx; ++gx) {
       std::vector<double> acc (D, 0.0);
       int n = 0;
       for (int y = gy * l.stride - l.padding; y < gy * l.stride - l.padding + l.kernel; ++y)
-        for (int x = gx * l.stride - l.padding; x < gx * l.stride - l.padding + l.kernel; ++x)
-        {
+        for (int x = gx * l.stride - l.padding; x < gx * l.stride - l.padding + l.kernel; ++x) {
           if (y < 0 || x < 0 || y >= H || x >= W)
             continue;
           ++n;
@@ -369,37 +356,34 @@ maxAbsVec (const std::vector<float>& a, const std::vector<float>& b)
   return a.size () == b.size () ? e : 1e30f;
 }
 
-ImageRGB8
+io::ImageRGB8
 imageA ()
 {
-  return readImageRGB8 (dx ("images/A_160x120.png"));
+  return io::readImageRGB8 (dx ("images/A_160x120.png"));
 }
 } // namespace
 
 TEST (ClipDenseExtractor, PooledScalesEqualBruteForcePooling)
 {
-  for (DenseMethod m : {DenseMethod::Naclip, DenseMethod::ClearClip})
-  {
+  for (DenseMethod m : {DenseMethod::Naclip, DenseMethod::ClearClip}) {
     SCOPED_TRACE (denseMethodName (m));
     DenseClipExtractorParams p = DenseClipExtractorParams::defaults (m);
     const DenseClipFeatureExtractor ex (tinyShared (), "tiny", p);
-    const ImageRGB8 img = imageA ();
+    const io::ImageRGB8 img = imageA ();
     const DenseWindows v = ex.view (img);
     const std::vector<float> full = v.map (v.cells);
-    const auto f = std::dynamic_pointer_cast<const GridImageFeatures> (ex.extractFeatures (img));
+    const auto f = std::dynamic_pointer_cast<const features::GridImageFeatures> (ex.extractFeatures (img));
     ASSERT_TRUE (f);
     const auto levels = cropLevels (img.width, img.height, 7, 0.05f, 0.5f, 0.5f);
     ASSERT_EQ (f->grids ().size (), levels.size ());
-    ASSERT_EQ (f->scales (), lerfScales ());
-    for (std::size_t s = 0; s < levels.size (); ++s)
-    {
+    ASSERT_EQ (f->scales (), features::lerfScales ());
+    for (std::size_t s = 0; s < levels.size (); ++s) {
       const std::vector<float> ref = naivePool (full, img.height, img.width, 32, levels[s]);
       EXPECT_LE (maxAbsVec (f->grids ()[s].data, ref), 2e-5f) << "scale " << s;
       // the pooling over a materialised map (the PAMR path) agrees too
       std::vector<float> sums (ref.size (), 0.f);
       poolMapSums (full.data (), img.height, img.width, 32, levels[s], sums.data (), 32);
-      for (std::size_t c = 0; c < sums.size () / 32; ++c)
-      {
+      for (std::size_t c = 0; c < sums.size () / 32; ++c) {
         float n = 0.f;
         for (int k = 0; k < 32; ++k)
           n += sums[c * 32 + k] * sums[c * 32 + k];
@@ -419,7 +403,7 @@ TEST (ClipDenseExtractor, PamrPooledScalesEqualBruteForce)
   p.dense.pamr = true;
   p.pamr_chunk = 7; // several chunks, one partial
   const DenseClipFeatureExtractor ex (tinyShared (), "tiny", p);
-  const ImageRGB8 img = imageA ();
+  const io::ImageRGB8 img = imageA ();
   const DenseWindows v = ex.view (img);
   const std::vector<float> full = v.map (v.cells); // with PAMR
   const auto f = ex.extractImage (img);
@@ -435,8 +419,7 @@ TEST (ClipDenseExtractor, PamrPooledScalesEqualBruteForce)
   EXPECT_EQ (gr.width, (img.width - 1) / 3 + 1);
   float e = 0.f;
   for (int y = 0; y < gr.height; ++y)
-    for (int x = 0; x < gr.width; ++x)
-    {
+    for (int x = 0; x < gr.width; ++x) {
       const float* ref = full.data () + (static_cast<std::size_t> (3 * y) * img.width + 3 * x) * 32;
       float n = 0.f;
       for (int k = 0; k < 32; ++k)
@@ -452,7 +435,7 @@ TEST (ClipDenseExtractor, ExactMapLookupsAndSerialization)
   DenseClipExtractorParams p = DenseClipExtractorParams::defaults (DenseMethod::Sclip);
   p.scales = 0;
   const DenseClipFeatureExtractor ex (tinyShared (), "tiny", p);
-  const ImageRGB8 img = imageA ();
+  const io::ImageRGB8 img = imageA ();
   const DenseWindows v = ex.view (img);
   const std::vector<float> full = v.map (v.cells);
   const auto f = ex.extractFeatures (img);
@@ -462,16 +445,16 @@ TEST (ClipDenseExtractor, ExactMapLookupsAndSerialization)
   auto ref = [&] (int x, int y, int k) { return full[(static_cast<std::size_t> (y) * img.width + x) * 32 + k]; };
   std::vector<float> got (32), want (32);
   float e = 0.f;
-  for (const auto& [u, vv] : {std::pair<float, float>{0.f, 0.f}, {159.f, 119.f}, {37.f, 81.f}, {37.5f, 81.25f}, {-3.f, 200.f}})
-  {
+  for (const auto& [u, vv] :
+       {std::pair<float, float>{0.f, 0.f}, {159.f, 119.f}, {37.f, 81.f}, {37.5f, 81.25f}, {-3.f, 200.f}}) {
     f->lookup (u, vv, 0.f, got.data ());
     const float uc = std::clamp (u, 0.f, 159.f), vc = std::clamp (vv, 0.f, 119.f);
     const int x0 = int (uc), y0 = int (vc), x1 = std::min (x0 + 1, 159), y1 = std::min (y0 + 1, 119);
     const float ax = uc - x0, ay = vc - y0;
     float n = 0.f;
-    for (int k = 0; k < 32; ++k)
-    {
-      want[k] = (1 - ay) * ((1 - ax) * ref (x0, y0, k) + ax * ref (x1, y0, k)) + ay * ((1 - ax) * ref (x0, y1, k) + ax * ref (x1, y1, k));
+    for (int k = 0; k < 32; ++k) {
+      want[k] = (1 - ay) * ((1 - ax) * ref (x0, y0, k) + ax * ref (x1, y0, k)) +
+                ay * ((1 - ax) * ref (x0, y1, k) + ax * ref (x1, y1, k));
       n += want[k] * want[k];
     }
     for (int k = 0; k < 32; ++k)
@@ -508,9 +491,8 @@ TEST (ClipDenseExtractor, IdentityChangesWithEveryParameter)
       [] (auto& p) { p.min_ratio = 0.1f; },
       [] (auto& p) { p.max_ratio = 0.4f; },
       [] (auto& p) { p.stride_ratio = 0.25f; }};
-  std::set<std::string> ids {id0};
-  for (const auto& c : changes)
-  {
+  std::set<std::string> ids{id0};
+  for (const auto& c : changes) {
     DenseClipExtractorParams p = base;
     c (p);
     ids.insert (DenseClipFeatureExtractor (tinyShared (), "tiny", p).identity ());

@@ -32,13 +32,12 @@ tiny ()
   return m;
 }
 
-ImageRGB8
+io::ImageRGB8
 synthetic (int w, int h)
 {
-  ImageRGB8 img (w, h);
+  io::ImageRGB8 img (w, h);
   for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-    {
+    for (int x = 0; x < w; ++x) {
       img.at (x, y, 0) = static_cast<std::uint8_t> ((x * 255) / w);
       img.at (x, y, 1) = static_cast<std::uint8_t> ((y * 255) / h);
       img.at (x, y, 2) = static_cast<std::uint8_t> (((x / 40 + y / 40) % 2) * 200);
@@ -47,27 +46,27 @@ synthetic (int w, int h)
 }
 
 /// A one-frame PosedImageSet whose colour image is a PNG file (frame identity from the file).
-PosedImageSet
-fileSet (const std::string& dir, const ImageRGB8& img)
+io::PosedImageSet
+fileSet (const std::string& dir, const io::ImageRGB8& img)
 {
   const std::string path = dir + "/frame.png";
-  writePNG (path, img);
-  Frame f;
+  io::writePNG (path, img);
+  io::Frame f;
   f.camera.width = img.width;
   f.camera.height = img.height;
   f.camera.fx = f.camera.fy = 300.f;
   f.camera.cx = img.width / 2.f;
   f.camera.cy = img.height / 2.f;
   f.rgb_path = path;
-  PosedImageSet s;
+  io::PosedImageSet s;
   s.add (f);
   return s;
 }
 
-const GridImageFeatures&
-grid (const ImageFeatures::ConstPtr& f)
+const features::GridImageFeatures&
+grid (const features::ImageFeatures::ConstPtr& f)
 {
-  const auto* g = dynamic_cast<const GridImageFeatures*> (f.get ());
+  const auto* g = dynamic_cast<const features::GridImageFeatures*> (f.get ());
   if (!g)
     throw std::runtime_error ("not grid features");
   return *g;
@@ -87,13 +86,13 @@ TEST (ClipDenseExtractor, ThroughTheCacheKeyedOnModelParametersAndImage)
 {
   const std::string dir = test::makeTempDir ("clip_cache");
   const std::string cache = dir + "/cache";
-  const PosedImageSet set = fileSet (dir, synthetic (300, 240));
+  const io::PosedImageSet set = fileSet (dir, synthetic (300, 240));
   const auto a = std::make_shared<const DenseClipFeatureExtractor> (
       tiny (), "tiny", DenseClipExtractorParams::defaults (DenseMethod::Sclip));
-  const CachedFeatureExtractor ca (a, cache);
+  const features::CachedFeatureExtractor ca (a, cache);
   EXPECT_EQ (ca.name (), "sclip");
   EXPECT_EQ (ca.identity (), a->identity ());
-  EXPECT_EQ (a->scales (), lerfScales ());
+  EXPECT_EQ (a->scales (), features::lerfScales ());
   // The PosedImageSet path gives the same features as the image itself.
   const auto fresh = a->extractImage (set.loadRGB (0));
   ASSERT_EQ (fresh->grids ().size (), 7u);
@@ -107,8 +106,7 @@ TEST (ClipDenseExtractor, ThroughTheCacheKeyedOnModelParametersAndImage)
     EXPECT_EQ (grid (g2).grids ()[s].data, fresh->grids ()[s].data); // bit-exact
   // Unit-length cells.
   for (const auto& g : fresh->grids ())
-    for (int c = 0; c < g.width * g.height; ++c)
-    {
+    for (int c = 0; c < g.width * g.height; ++c) {
       float n = 0.f;
       for (int k = 0; k < 32; ++k)
         n += g.data[c * 32 + k] * g.data[c * 32 + k];
@@ -117,7 +115,8 @@ TEST (ClipDenseExtractor, ThroughTheCacheKeyedOnModelParametersAndImage)
   // A changed setting or model identity never reuses the entry.
   DenseClipExtractorParams other = DenseClipExtractorParams::defaults (DenseMethod::Sclip);
   other.dense.stride = 56;
-  const CachedFeatureExtractor cb (std::make_shared<const DenseClipFeatureExtractor> (tiny (), "tiny", other), cache);
+  const features::CachedFeatureExtractor cb (std::make_shared<const DenseClipFeatureExtractor> (tiny (), "tiny", other),
+                                             cache);
   const auto g3 = cb.extract (set, 0);
   EXPECT_EQ (cb.stats ().computed, 1u);
   EXPECT_NE (grid (g1).grids ()[0].data, grid (g3).grids ()[0].data);
@@ -129,9 +128,9 @@ TEST (ClipDenseExtractor, ThroughTheCacheKeyedOnModelParametersAndImage)
   DenseClipExtractorParams single = DenseClipExtractorParams::defaults (DenseMethod::Naclip);
   single.scales = 0;
   const auto se = std::make_shared<const DenseClipFeatureExtractor> (tiny (), "tiny", single);
-  const CachedFeatureExtractor cs (se, cache);
+  const features::CachedFeatureExtractor cs (se, cache);
   const auto m1 = cs.extract (set, 0);
-  const auto m2 = CachedFeatureExtractor (se, cache).extract (set, 0);
+  const auto m2 = features::CachedFeatureExtractor (se, cache).extract (set, 0);
   ASSERT_TRUE (std::dynamic_pointer_cast<const DenseMapFeatures> (m2));
   std::vector<float> va (32), vb (32);
   m1->lookup (123.4f, 56.7f, 0.f, va.data ());
@@ -140,7 +139,7 @@ TEST (ClipDenseExtractor, ThroughTheCacheKeyedOnModelParametersAndImage)
   EXPECT_EQ (countFiles (cache, ".feat"), 3);
   // A corrupt entry is recomputed (and overwritten).
   writeTextFileAtomic (ca.cachePath (set, 0), "garbage");
-  const CachedFeatureExtractor ca2 (a, cache);
+  const features::CachedFeatureExtractor ca2 (a, cache);
   EXPECT_EQ (grid (ca2.extract (set, 0)).grids ()[0].data, fresh->grids ()[0].data);
   EXPECT_EQ (ca2.stats ().rejected, 1u);
   EXPECT_EQ (ca2.warnings ().size (), 1u);
@@ -149,7 +148,7 @@ TEST (ClipDenseExtractor, ThroughTheCacheKeyedOnModelParametersAndImage)
   // A changed image (same path) is recomputed: the frame identity has its size and mtime.
   const std::string old_path = ca.cachePath (set, 0);
   const auto mtime = std::filesystem::last_write_time (set.frame (0).rgb_path);
-  writePNG (set.frame (0).rgb_path, synthetic (300, 240)); // same content ...
+  io::writePNG (set.frame (0).rgb_path, synthetic (300, 240));                               // same content ...
   std::filesystem::last_write_time (set.frame (0).rgb_path, mtime - std::chrono::hours (1)); // ... other mtime
   EXPECT_NE (ca.cachePath (set, 0), old_path);
 }
@@ -161,12 +160,12 @@ TEST (ClipPyramidExtractor, LerfCropGrids)
   EXPECT_EQ (ex.forwards (640, 480), 1148);
   // Three scales (0.25, 0.375, 0.5) on a small image keep the test fast (177 crops).
   const PyramidFeatureExtractor ex3 (tiny (), "tiny", {3, 0.25f, 0.5f, 0.5f, 64});
-  EXPECT_EQ (ex.scales (), lerfScales ());
+  EXPECT_EQ (ex.scales (), features::lerfScales ());
   EXPECT_EQ (ex.name (), "pyramid");
-  const ImageRGB8 img = synthetic (64, 48);
+  const io::ImageRGB8 img = synthetic (64, 48);
   EXPECT_EQ (ex3.forwards (64, 48), 99 + 48 + 30);
   const auto fp = ex3.extractImage (img);
-  const GridImageFeatures& f = *fp;
+  const features::GridImageFeatures& f = *fp;
   const int D = f.dim ();
   ASSERT_EQ (f.grids ().size (), 3u);
   ASSERT_EQ (f.scales ().size (), 3u);
@@ -174,7 +173,7 @@ TEST (ClipPyramidExtractor, LerfCropGrids)
   EXPECT_FLOAT_EQ (f.scales ().front (), 0.25f);
   EXPECT_FLOAT_EQ (f.scales ().back (), 0.5f);
   // Largest scale: kernel 24, stride 12, padding 12 -> (64 + 24 - 24) / 12 + 1 = 6 by 5 cells.
-  const GridImageFeatures::Grid& top = f.grids ().back ();
+  const features::GridImageFeatures::Grid& top = f.grids ().back ();
   EXPECT_EQ (top.width, 6);
   EXPECT_EQ (top.height, 5);
   EXPECT_FLOAT_EQ (top.origin_x, -0.5f);
@@ -184,10 +183,9 @@ TEST (ClipPyramidExtractor, LerfCropGrids)
     total += g.width * g.height;
   EXPECT_EQ (total, ex3.forwards (64, 48));
   // The cell at (1, 2) of the top level is the CLIP embedding of that zero-padded crop.
-  ImageRGB8 crop (24, 24, 0);
+  io::ImageRGB8 crop (24, 24, 0);
   for (int y = 0; y < 24; ++y)
-    for (int x = 0; x < 24; ++x)
-    {
+    for (int x = 0; x < 24; ++x) {
       const int ix = 2 * 12 - 12 + x, iy = 1 * 12 - 12 + y;
       if (ix >= 0 && iy >= 0 && ix < 64 && iy < 48)
         for (int c = 0; c < 3; ++c)
@@ -201,16 +199,17 @@ TEST (ClipPyramidExtractor, LerfCropGrids)
   // Lookup: at a cell centre of a level's scale, the cell itself; between scales, the
   // normalised blend (scale values map to continuous indices with scaleIndex).
   std::vector<float> v (32), a (32), b (32), m (32);
-  f.lookup (top.origin_x + 2 * top.stride, top.origin_y + 1 * top.strideY (), scaleIndex (f.scales (), 0.5f), v.data ());
+  f.lookup (top.origin_x + 2 * top.stride, top.origin_y + 1 * top.strideY (), features::scaleIndex (f.scales (), 0.5f),
+            v.data ());
   for (int k = 0; k < 32; ++k)
     EXPECT_NEAR (v[k], top.cell (2, 1, D)[k], 1e-6f);
   const float mid = 0.5f * (f.scales ()[0] + f.scales ()[1]);
-  EXPECT_FLOAT_EQ (scaleIndex (f.scales (), mid), 0.5f);
-  f.lookup (20.f, 20.f, scaleIndex (f.scales (), mid), v.data ());
+  EXPECT_FLOAT_EQ (features::scaleIndex (f.scales (), mid), 0.5f);
+  f.lookup (20.f, 20.f, features::scaleIndex (f.scales (), mid), v.data ());
   f.lookup (20.f, 20.f, 0.f, a.data ());
   f.lookup (20.f, 20.f, 1.f, b.data ());
   // Grid lookups are unit length; interpolate the raw cells by hand for the blend.
-  const auto bilinear = [&] (const GridImageFeatures::Grid& g, float x, float y, float* out) {
+  const auto bilinear = [&] (const features::GridImageFeatures::Grid& g, float x, float y, float* out) {
     const float gx = std::clamp ((x - g.origin_x) / g.stride, 0.f, float (g.width - 1));
     const float gy = std::clamp ((y - g.origin_y) / g.strideY (), 0.f, float (g.height - 1));
     const int x0 = int (gx), y0 = int (gy), x1 = std::min (x0 + 1, g.width - 1), y1 = std::min (y0 + 1, g.height - 1);
@@ -222,8 +221,7 @@ TEST (ClipPyramidExtractor, LerfCropGrids)
   bilinear (f.grids ()[0], 20.f, 20.f, a.data ());
   bilinear (f.grids ()[1], 20.f, 20.f, b.data ());
   float n = 0.f;
-  for (int k = 0; k < 32; ++k)
-  {
+  for (int k = 0; k < 32; ++k) {
     m[k] = 0.5f * (a[k] + b[k]);
     n += m[k] * m[k];
   }
@@ -231,16 +229,16 @@ TEST (ClipPyramidExtractor, LerfCropGrids)
     EXPECT_NEAR (v[k], m[k] / std::sqrt (n), 1e-5f);
   // Cached round trip of all levels, through the PosedImageSet interface.
   const std::string dir = test::makeTempDir ("clip_pyr");
-  const PosedImageSet set = fileSet (dir, img);
-  const auto inner = std::make_shared<const PyramidFeatureExtractor> (tiny (), "tiny", PyramidExtractorParams{3, 0.25f, 0.5f, 0.5f, 64});
-  const CachedFeatureExtractor cached (inner, dir + "/cache");
+  const io::PosedImageSet set = fileSet (dir, img);
+  const auto inner = std::make_shared<const PyramidFeatureExtractor> (tiny (), "tiny",
+                                                                      PyramidExtractorParams{3, 0.25f, 0.5f, 0.5f, 64});
+  const features::CachedFeatureExtractor cached (inner, dir + "/cache");
   const auto c1 = cached.extract (set, 0);
   const auto c2 = cached.extract (set, 0);
   EXPECT_EQ (cached.stats ().hits, 1u);
   ASSERT_EQ (grid (c2).grids ().size (), 3u);
   EXPECT_EQ (c2->scales (), f.scales ());
-  for (std::size_t l = 0; l < 3; ++l)
-  {
+  for (std::size_t l = 0; l < 3; ++l) {
     EXPECT_EQ (grid (c1).grids ()[l].data, f.grids ()[l].data);
     EXPECT_EQ (grid (c2).grids ()[l].data, f.grids ()[l].data);
     EXPECT_EQ (grid (c2).grids ()[l].origin_x, f.grids ()[l].origin_x);

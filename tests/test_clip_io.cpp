@@ -30,16 +30,13 @@ writeRaw (const std::string& path, const std::string& bytes)
 std::string
 expectInputError (const std::function<void ()>& fn)
 {
-  try
-  {
+  try {
     fn ();
   }
-  catch (const InputError& e)
-  {
+  catch (const InputError& e) {
     return e.what ();
   }
-  catch (const std::exception& e)
-  {
+  catch (const std::exception& e) {
     ADD_FAILURE () << "wrong exception type: " << e.what ();
     return "";
   }
@@ -61,25 +58,25 @@ TEST (ClipNpy, RoundTripTypes)
 {
   const std::string dir = test::makeTempDir ("clip_npy");
   const std::vector<float> f = {1.5f, -2.f, 3.25f, 0.f, 7.f, 8.f};
-  writeNpy (dir + "/f.npy", {2, 3}, f.data ());
-  NpyArray a = readNpy (dir + "/f.npy");
-  EXPECT_EQ (a.dtype, NpyDtype::Float32);
+  io::writeNpy (dir + "/f.npy", {2, 3}, f.data ());
+  io::NpyArray a = io::readNpy (dir + "/f.npy");
+  EXPECT_EQ (a.dtype, io::NpyDtype::Float32);
   EXPECT_EQ (a.shape, (std::vector<std::int64_t>{2, 3}));
   EXPECT_EQ (a.toFloat (), f);
   const std::vector<std::int64_t> i = {49406, 1, -5, 49407};
-  writeNpy (dir + "/i.npy", {4}, i.data ());
-  a = readNpy (dir + "/i.npy");
-  EXPECT_EQ (a.dtype, NpyDtype::Int64);
+  io::writeNpy (dir + "/i.npy", {4}, i.data ());
+  a = io::readNpy (dir + "/i.npy");
+  EXPECT_EQ (a.dtype, io::NpyDtype::Int64);
   EXPECT_EQ (a.toInt64 (), i);
   const std::vector<std::uint8_t> u = {0, 255, 7};
-  writeNpy (dir + "/u.npy", {1, 1, 3}, u.data ());
-  a = readNpy (dir + "/u.npy");
-  EXPECT_EQ (a.dtype, NpyDtype::UInt8);
+  io::writeNpy (dir + "/u.npy", {1, 1, 3}, u.data ());
+  a = io::readNpy (dir + "/u.npy");
+  EXPECT_EQ (a.dtype, io::NpyDtype::UInt8);
   EXPECT_EQ (std::vector<std::uint8_t> (a.data<std::uint8_t> (), a.data<std::uint8_t> () + 3), u);
   // 0-d array
   const float s = 3.f;
-  writeNpy (dir + "/s.npy", {}, &s);
-  a = readNpy (dir + "/s.npy");
+  io::writeNpy (dir + "/s.npy", {}, &s);
+  a = io::readNpy (dir + "/s.npy");
   EXPECT_TRUE (a.shape.empty ());
   EXPECT_EQ (a.size (), 1u);
   EXPECT_EQ (a.toFloat ()[0], 3.f);
@@ -90,8 +87,8 @@ TEST (ClipNpy, RoundTripTypes)
 
 TEST (ClipNpy, ReadsFixturesAndV2Headers)
 {
-  const NpyArray t = readNpy (test::sharedPath ("fixtures/clip/tiny_vit_b16/text_tokens.npy"));
-  EXPECT_EQ (t.dtype, NpyDtype::Int64);
+  const io::NpyArray t = io::readNpy (test::sharedPath ("fixtures/clip/tiny_vit_b16/text_tokens.npy"));
+  EXPECT_EQ (t.dtype, io::NpyDtype::Int64);
   EXPECT_EQ (t.shape, (std::vector<std::int64_t>{40, 77}));
   EXPECT_EQ (t.toInt64 ()[0], 49406);
   // Build a v2 file by hand.
@@ -105,32 +102,32 @@ TEST (ClipNpy, ReadsFixturesAndV2Headers)
   v2 += dict;
   const float d[2] = {1.f, 2.f};
   v2.append (reinterpret_cast<const char*> (d), 8);
-  const NpyArray a = parseNpy (v2, "v2.npy");
+  const io::NpyArray a = io::parseNpy (v2, "v2.npy");
   EXPECT_EQ (a.toFloat (), (std::vector<float>{1.f, 2.f}));
 }
 
 TEST (ClipNpy, RejectsBadFiles)
 {
   const float d[4] = {1, 2, 3, 4};
-  const std::string good = encodeNpy (NpyDtype::Float32, {4}, d);
-  std::string msg = expectInputError ([&] { parseNpy (good.substr (0, good.size () - 3), "t.npy"); });
+  const std::string good = io::encodeNpy (io::NpyDtype::Float32, {4}, d);
+  std::string msg = expectInputError ([&] { io::parseNpy (good.substr (0, good.size () - 3), "t.npy"); });
   EXPECT_NE (msg.find ("t.npy"), std::string::npos);
   EXPECT_NE (msg.find ("truncated"), std::string::npos);
-  msg = expectInputError ([&] { parseNpy ("hello world, not npy", "x.npy"); });
+  msg = expectInputError ([&] { io::parseNpy ("hello world, not npy", "x.npy"); });
   EXPECT_NE (msg.find ("magic"), std::string::npos);
-  msg = expectInputError ([&] { parseNpy (good.substr (0, 30), "h.npy"); });
+  msg = expectInputError ([&] { io::parseNpy (good.substr (0, 30), "h.npy"); });
   EXPECT_NE (msg.find ("header"), std::string::npos);
   std::string fortran = good;
   fortran.replace (fortran.find ("False"), 5, "True ");
-  msg = expectInputError ([&] { parseNpy (fortran, "f.npy"); });
+  msg = expectInputError ([&] { io::parseNpy (fortran, "f.npy"); });
   EXPECT_NE (msg.find ("Fortran"), std::string::npos);
   std::string be = good;
   be.replace (be.find ("<f4"), 3, ">f4");
-  msg = expectInputError ([&] { parseNpy (be, "b.npy"); });
+  msg = expectInputError ([&] { io::parseNpy (be, "b.npy"); });
   EXPECT_NE (msg.find ("dtype"), std::string::npos);
-  msg = expectInputError ([&] { parseNpy (good + "xx", "tr.npy"); });
+  msg = expectInputError ([&] { io::parseNpy (good + "xx", "tr.npy"); });
   EXPECT_NE (msg.find ("trailing"), std::string::npos);
-  msg = expectInputError ([&] { readNpy ("/nonexistent/file.npy"); });
+  msg = expectInputError ([&] { io::readNpy ("/nonexistent/file.npy"); });
   EXPECT_NE (msg.find ("/nonexistent/file.npy"), std::string::npos);
 }
 
@@ -138,7 +135,7 @@ TEST (ClipNpy, WriteIsAtomic)
 {
   const std::string dir = test::makeTempDir ("clip_npy");
   const float d = 1.f;
-  EXPECT_ANY_THROW (writeNpy (dir + "/missing_dir/x.npy", {1}, &d));
+  EXPECT_ANY_THROW (io::writeNpy (dir + "/missing_dir/x.npy", {1}, &d));
   EXPECT_FALSE (isRegularFile (dir + "/missing_dir/x.npy"));
 }
 
@@ -149,13 +146,13 @@ TEST (ClipSafetensors, RoundTripAndConversion)
   const std::uint16_t h[4] = {0x3C00, 0xC000, 0x0001, 0x7BFF}; // 1, -2, 2^-24, 65504
   const std::uint16_t b[2] = {0x3F80, 0xC040};                 // 1, -3
   const std::int64_t i[3] = {0, 1, 76};
-  writeSafeTensors (dir + "/t.safetensors",
-                    {{"a.f32", TensorDtype::F32, {3}, f},
-                     {"b.f16", TensorDtype::F16, {2, 2}, h},
-                     {"c.bf16", TensorDtype::BF16, {2}, b},
-                     {"position_ids", TensorDtype::I64, {1, 3}, i}},
-                    {{"format", "pt"}});
-  SafeTensorsFile st (dir + "/t.safetensors");
+  clip::writeSafeTensors (dir + "/t.safetensors",
+                          {{"a.f32", clip::TensorDtype::F32, {3}, f},
+                           {"b.f16", clip::TensorDtype::F16, {2, 2}, h},
+                           {"c.bf16", clip::TensorDtype::BF16, {2}, b},
+                           {"position_ids", clip::TensorDtype::I64, {1, 3}, i}},
+                          {{"format", "pt"}});
+  clip::SafeTensorsFile st (dir + "/t.safetensors");
   ASSERT_EQ (st.tensors ().size (), 4u);
   EXPECT_EQ (st.metadata ().at ("format"), "pt");
   EXPECT_EQ (st.toFloat ("a.f32"), (std::vector<float>{1.f, -2.5f, 65504.f}));
@@ -169,12 +166,12 @@ TEST (ClipSafetensors, RoundTripAndConversion)
   EXPECT_EQ (st.info ("b.f16").shapeString (), "[2, 2]");
   EXPECT_THROW (st.toFloat ("position_ids"), InputError);
   EXPECT_THROW (st.info ("nope"), InputError);
-  EXPECT_EQ (halfToFloat (0x7C00), std::numeric_limits<float>::infinity ());
+  EXPECT_EQ (clip::halfToFloat (0x7C00), std::numeric_limits<float>::infinity ());
 }
 
 TEST (ClipSafetensors, ReadsFixture)
 {
-  SafeTensorsFile st (test::sharedPath ("fixtures/clip/tiny_vit_b16/model.safetensors"));
+  clip::SafeTensorsFile st (test::sharedPath ("fixtures/clip/tiny_vit_b16/model.safetensors"));
   EXPECT_EQ (st.tensors ().size (), 62u);
   EXPECT_TRUE (st.has ("visual.conv1.weight"));
   EXPECT_EQ (st.info ("logit_scale").shape.size (), 0u);
@@ -185,11 +182,11 @@ TEST (ClipSafetensors, RejectsBadFiles)
 {
   const std::string dir = test::makeTempDir ("clip_st");
   const float f[4] = {1, 2, 3, 4};
-  const std::string good = encodeSafeTensors ({{"w", TensorDtype::F32, {4}, f}});
+  const std::string good = clip::encodeSafeTensors ({{"w", clip::TensorDtype::F32, {4}, f}});
   auto check = [&] (const std::string& name, const std::string& bytes, const std::string& what) {
     const std::string p = dir + "/" + name;
     writeRaw (p, bytes);
-    const std::string msg = expectInputError ([&] { SafeTensorsFile st (p); });
+    const std::string msg = expectInputError ([&] { clip::SafeTensorsFile st (p); });
     EXPECT_NE (msg.find (p), std::string::npos) << msg;
     EXPECT_NE (msg.find (what), std::string::npos) << msg;
   };
@@ -203,17 +200,14 @@ TEST (ClipSafetensors, RejectsBadFiles)
   unk.replace (unk.find ("F32"), 3, "Q32");
   check ("dtype.safetensors", unk, "unknown dtype");
   const std::string wrongspan = "{\"w\":{\"dtype\":\"F32\",\"shape\":[5],\"data_offsets\":[0,16]}}";
-  check ("span.safetensors", le64 (wrongspan.size ()) + wrongspan + std::string (16, '\0'),
-         "dtype x shape");
+  check ("span.safetensors", le64 (wrongspan.size ()) + wrongspan + std::string (16, '\0'), "dtype x shape");
   const std::string overlap = "{\"a\":{\"dtype\":\"F32\",\"shape\":[2],\"data_offsets\":[0,8]},"
                               "\"b\":{\"dtype\":\"F32\",\"shape\":[2],\"data_offsets\":[4,12]}}";
-  check ("overlap.safetensors", le64 (overlap.size ()) + overlap + std::string (12, '\0'),
-         "overlapping");
+  check ("overlap.safetensors", le64 (overlap.size ()) + overlap + std::string (12, '\0'), "overlapping");
   const std::string negative = "{\"w\":{\"dtype\":\"F32\",\"shape\":[-1],\"data_offsets\":[0,4]}}";
-  check ("neg.safetensors", le64 (negative.size ()) + negative + std::string (4, '\0'),
-         "non-negative");
+  check ("neg.safetensors", le64 (negative.size ()) + negative + std::string (4, '\0'), "non-negative");
   const std::string notobj = "[1,2]";
   check ("array.safetensors", le64 (notobj.size ()) + notobj, "not an object");
   const std::string missing = dir + "/does_not_exist.safetensors";
-  EXPECT_NE (expectInputError ([&] { SafeTensorsFile st (missing); }).find (missing), std::string::npos);
+  EXPECT_NE (expectInputError ([&] { clip::SafeTensorsFile st (missing); }).find (missing), std::string::npos);
 }

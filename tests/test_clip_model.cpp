@@ -55,13 +55,13 @@ minCosine (const MatrixRM& a, const MatrixRM& b)
 std::vector<float>
 imageInput ()
 {
-  return readNpy (fx ("image_input.npy")).toFloat ();
+  return io::readNpy (fx ("image_input.npy")).toFloat ();
 }
 
 std::vector<std::int64_t>
 textTokens ()
 {
-  return readNpy (fx ("text_tokens.npy")).toInt64 ();
+  return io::readNpy (fx ("text_tokens.npy")).toInt64 ();
 }
 
 std::vector<std::string>
@@ -149,16 +149,15 @@ TEST (ClipModel, TextFromStrings)
 
 TEST (ClipPreprocess, ResizeAndCropBitExact)
 {
-  const NpyArray want = readNpy (fx ("image_resized_cropped_uint8.npy"));
+  const io::NpyArray want = io::readNpy (fx ("image_resized_cropped_uint8.npy"));
   ASSERT_EQ (want.shape, (std::vector<std::int64_t>{5, 224, 224, 3}));
   const auto files = imageFiles ();
   ASSERT_EQ (files.size (), 5u);
-  const NpyArray input = readNpy (fx ("image_input.npy"));
+  const io::NpyArray input = io::readNpy (fx ("image_input.npy"));
   const float* in = input.data<float> ();
-  for (std::size_t i = 0; i < files.size (); ++i)
-  {
-    const ImageRGB8 img = readImageRGB8 (files[i]);
-    const ImageRGB8 crop = resizeAndCenterCrop (img, 224);
+  for (std::size_t i = 0; i < files.size (); ++i) {
+    const io::ImageRGB8 img = io::readImageRGB8 (files[i]);
+    const io::ImageRGB8 crop = resizeAndCenterCrop (img, 224);
     const std::uint8_t* w = want.data<std::uint8_t> () + i * 224 * 224 * 3;
     int diff = 0;
     for (std::size_t k = 0; k < crop.data.size (); ++k)
@@ -181,7 +180,7 @@ TEST (ClipPreprocess, SizesAndOffsets)
   shortestSideSize (321, 240, 224, w, h);
   EXPECT_EQ (w, 299);
   EXPECT_EQ (h, 224);
-  ImageRGB8 img (261, 224);
+  io::ImageRGB8 img (261, 224);
   for (int x = 0; x < 261; ++x)
     img.at (x, 0, 0) = static_cast<std::uint8_t> (x);
   EXPECT_EQ (centerCrop (img, 224).at (0, 0, 0), 18); // 18.5 rounds to even
@@ -191,8 +190,7 @@ TEST (ClipPreprocess, SizesAndOffsets)
 TEST (ClipModel, FromRawImages)
 {
   std::vector<float> batch;
-  for (const auto& f : imageFiles ())
-  {
+  for (const auto& f : imageFiles ()) {
     const auto x = preprocessImageFile (f, 224);
     batch.insert (batch.end (), x.begin (), x.end ());
   }
@@ -213,8 +211,7 @@ TEST (ClipModel, DensePatchFeatures)
   const auto& vw = tinyModel ().weights ().vision;
   const int d = 64;
   for (int b = 0; b < 2; ++b)
-    for (int p : {0, 97, 195})
-    {
+    for (int p : {0, 97, 195}) {
       const Eigen::RowVectorXf x = trace.after_block0.row (b * 197 + 1 + p);
       const float mean = x.mean ();
       const float var = (x.array () - mean).square ().mean ();
@@ -257,15 +254,12 @@ save (const std::string& path, const Tensors& ts, TensorDtype dtype = TensorDtyp
   std::vector<TensorToWrite> w;
   std::vector<std::vector<std::uint16_t>> halves;
   halves.reserve (ts.t.size ());
-  for (const auto& kv : ts.t)
-  {
+  for (const auto& kv : ts.t) {
     if (dtype == TensorDtype::F32)
       w.push_back ({kv.first, TensorDtype::F32, kv.second.first, kv.second.second.data ()});
-    else
-    { // bf16 by truncation-with-rounding
+    else { // bf16 by truncation-with-rounding
       std::vector<std::uint16_t> h (kv.second.second.size ());
-      for (std::size_t i = 0; i < h.size (); ++i)
-      {
+      for (std::size_t i = 0; i < h.size (); ++i) {
         std::uint32_t u;
         std::memcpy (&u, &kv.second.second[i], 4);
         h[i] = static_cast<std::uint16_t> ((u + 0x7FFF + ((u >> 16) & 1)) >> 16);
@@ -309,8 +303,7 @@ toHuggingFace (const Tensors& oc)
     const auto& b = oc.t.at (op + "attn.in_proj_bias");
     const std::int64_t d = w.first[1];
     const char* names[3] = {"q_proj", "k_proj", "v_proj"};
-    for (int k = 0; k < 3; ++k)
-    {
+    for (int k = 0; k < 3; ++k) {
       put (hp + "self_attn." + names[k] + ".weight", {d, d},
            std::vector<float> (w.second.begin () + k * d * d, w.second.begin () + (k + 1) * d * d));
       put (hp + "self_attn." + names[k] + ".bias", {d},
@@ -331,8 +324,7 @@ toHuggingFace (const Tensors& oc)
   copy ("ln_final.bias", "text_model.final_layer_norm.bias");
   transposed ("text_projection", "text_projection.weight");
   copy ("logit_scale", "logit_scale");
-  for (int i = 0; i < 2; ++i)
-  {
+  for (int i = 0; i < 2; ++i) {
     block ("visual.transformer.resblocks." + std::to_string (i) + ".",
            "vision_model.encoder.layers." + std::to_string (i) + ".");
     block ("transformer.resblocks." + std::to_string (i) + ".",
@@ -344,12 +336,10 @@ toHuggingFace (const Tensors& oc)
 std::string
 loadError (const std::string& weights, const std::string& config)
 {
-  try
-  {
+  try {
     ClipModel::load (weights, config);
   }
-  catch (const InputError& e)
-  {
+  catch (const InputError& e) {
     return e.what ();
   }
   ADD_FAILURE () << "no InputError";

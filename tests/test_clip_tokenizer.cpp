@@ -30,23 +30,20 @@ TEST (ClipTokenizer, AllFixtureCases)
   const int ctx = j["context_length"].get<int> ();
   ASSERT_EQ (ctx, 77);
   int n = 0, failed = 0;
-  for (const auto& c : j["cases"])
-  {
+  for (const auto& c : j["cases"]) {
     const std::string text = c["text"].get<std::string> ();
     const std::vector<int> want = c["ids"].get<std::vector<int>> ();
     std::vector<int> got = {ClipTokenizer::kSot};
     const auto body = tokenizer ().encode (text);
     got.insert (got.end (), body.begin (), body.end ());
     got.push_back (ClipTokenizer::kEot);
-    if (got != want)
-    {
+    if (got != want) {
       ++failed;
       ADD_FAILURE () << "case " << n << " (" << c["category"].get<std::string> () << ") "
-                     << nlohmann::json (text).dump () << ": expected " << nlohmann::json (want).dump ()
-                     << " got " << nlohmann::json (got).dump ();
+                     << nlohmann::json (text).dump () << ": expected " << nlohmann::json (want).dump () << " got "
+                     << nlohmann::json (got).dump ();
     }
-    const std::vector<int> want77 =
-        c.contains ("ids_context77") ? c["ids_context77"].get<std::vector<int>> () : want;
+    const std::vector<int> want77 = c.contains ("ids_context77") ? c["ids_context77"].get<std::vector<int>> () : want;
     EXPECT_EQ (tokenizer ().tokenizeUnpadded (text, ctx), want77) << "case " << n;
     ++n;
   }
@@ -58,7 +55,7 @@ TEST (ClipTokenizer, TextTokensNpy)
 {
   const auto texts = nlohmann::json::parse (readFile (test::sharedPath ("fixtures/clip/tiny_vit_b16/texts.json")))
                          .get<std::vector<std::string>> ();
-  const NpyArray want = readNpy (test::sharedPath ("fixtures/clip/tiny_vit_b16/text_tokens.npy"));
+  const io::NpyArray want = io::readNpy (test::sharedPath ("fixtures/clip/tiny_vit_b16/text_tokens.npy"));
   ASSERT_EQ (want.shape, (std::vector<std::int64_t>{40, 77}));
   EXPECT_EQ (tokenizer ().tokenize (texts, 77), want.toInt64 ());
 }
@@ -80,17 +77,19 @@ TEST (ClipTokenizer, HtmlUnescapeAndCleaning)
 {
   using clip::cleanText;
   using clip::htmlUnescape;
-  EXPECT_EQ (htmlUnescape ("AT&amp;T &lt;b&gt; &quot;q&quot; &#39; &#x27; &#X41;"),
-             "AT&T <b> \"q\" ' ' A");
-  EXPECT_EQ (htmlUnescape ("a&nbsp;b"), "a\xC2\xA0" "b");
+  EXPECT_EQ (htmlUnescape ("AT&amp;T &lt;b&gt; &quot;q&quot; &#39; &#x27; &#X41;"), "AT&T <b> \"q\" ' ' A");
+  EXPECT_EQ (htmlUnescape ("a&nbsp;b"), "a\xC2\xA0"
+                                        "b");
   EXPECT_EQ (htmlUnescape ("&amp"), "&");
-  EXPECT_EQ (htmlUnescape ("&copy2024"), "\xC2\xA9" "2024");
+  EXPECT_EQ (htmlUnescape ("&copy2024"), "\xC2\xA9"
+                                         "2024");
   EXPECT_EQ (htmlUnescape ("&unknownentity;"), "&unknownentity;");
   EXPECT_EQ (htmlUnescape ("&apos; &apos"), "' &apos");
   EXPECT_EQ (htmlUnescape ("&#150;&#0;&#x110000;&#1;"), "\xE2\x80\x93\xEF\xBF\xBD\xEF\xBF\xBD");
   EXPECT_EQ (htmlUnescape ("& &# &#x;"), "& &# &#x;");
   EXPECT_EQ (cleanText ("  &amp;amp;  A\tB\n\nC&nbsp;D  "), "& a b c d"); // unescaped twice
-  EXPECT_EQ (cleanText ("\xC3\x89\xC5\x81\xC3\x86 \xC3\x85NGSTR\xC3\x96M"), "\xC3\xA9\xC5\x82\xC3\xA6 \xC3\xA5ngstr\xC3\xB6m");
+  EXPECT_EQ (cleanText ("\xC3\x89\xC5\x81\xC3\x86 \xC3\x85NGSTR\xC3\x96M"),
+             "\xC3\xA9\xC5\x82\xC3\xA6 \xC3\xA5ngstr\xC3\xB6m");
   EXPECT_THROW (cleanText ("bad \xC3 utf8"), InputError);
 }
 
@@ -111,13 +110,11 @@ TEST (ClipTokenizer, MissingOrBadVocabulary)
   EXPECT_THROW (ClipTokenizer ("/nonexistent/vocab.txt.gz"), InputError);
   const std::string dir = test::makeTempDir ("clip_tok");
   writeTextFileAtomic (dir + "/v.txt", "header\nh e\n");
-  try
-  {
+  try {
     ClipTokenizer t (dir + "/v.txt");
     ADD_FAILURE () << "no exception";
   }
-  catch (const InputError& e)
-  {
+  catch (const InputError& e) {
     EXPECT_NE (std::string (e.what ()).find ("truncated"), std::string::npos) << e.what ();
   }
 }

@@ -47,7 +47,7 @@ TEST (AtomicFile, ExceptionLeavesPreviousFileAndNoTemp)
   EXPECT_EQ (readFile (path), "old");
   int n = 0;
   for (const auto& e : std::filesystem::directory_iterator (dir)) {
-    (void)e;
+    (void) e;
     ++n;
   }
   EXPECT_EQ (n, 1) << "temporary file left behind";

@@ -41,8 +41,7 @@ loadJson (const std::string& path)
 const ClassTable&
 replicaTable ()
 {
-  static const ClassTable t =
-      readClassTable (test::sharedPath ("data/replica_labels/replica_classes.json"));
+  static const ClassTable t = readClassTable (test::sharedPath ("data/replica_labels/replica_classes.json"));
   return t;
 }
 
@@ -54,8 +53,7 @@ openNerfMatrix (const std::string& c)
   ConfusionMatrix cm (t.num_classes);
   cm.setIgnoreLabels ({t.ignore_reduced_id});
   for (const std::string scene : {"sceneA", "sceneB"}) {
-    const auto gt = t.mapRawToReduced (readLabelFile (casePath (c, "gt_raw_" + scene + ".txt")),
-                                       "gt_raw_" + scene);
+    const auto gt = t.mapRawToReduced (readLabelFile (casePath (c, "gt_raw_" + scene + ".txt")), "gt_raw_" + scene);
     cm.add (gt, readLabelFile (casePath (c, "pred_" + scene + ".txt")), scene);
   }
   return cm;
@@ -91,9 +89,8 @@ expectList (const json& expected, const std::vector<double>& actual, const std::
     expectValue (expected[i], actual[i], what + "[" + std::to_string (i) + "]");
 }
 
-const std::vector<std::string> kCases = {
-    "case1_all_classes_present", "case2_classes_absent_from_gt",
-    "case3_classes_absent_everywhere", "case4_openscene_no_feature_256"};
+const std::vector<std::string> kCases = {"case1_all_classes_present", "case2_classes_absent_from_gt",
+                                         "case3_classes_absent_everywhere", "case4_openscene_no_feature_256"};
 } // namespace
 
 TEST (EvalConfusion, HandComputed)
@@ -327,8 +324,7 @@ TEST (EvalIo, ReplicaTables)
   EXPECT_EQ (t.splits[2].classes.size (), 17u);
   EXPECT_THROW (t.mapRawToReduced ({93, 1000}, "g"), InputError);
 
-  const auto splits =
-      readSplits (test::sharedPath ("data/replica_labels/replica_classes.json"), 51);
+  const auto splits = readSplits (test::sharedPath ("data/replica_labels/replica_classes.json"), 51);
   ASSERT_EQ (splits.size (), 3u);
   EXPECT_EQ (splits[1].classes.front (), 17);
 
@@ -336,8 +332,7 @@ TEST (EvalIo, ReplicaTables)
   ASSERT_EQ (ids.size (), 52u);
   EXPECT_EQ (ids[0].first, -1);
   EXPECT_EQ (ids[0].second, "undefined");
-  const auto names = readClassNames (
-      test::sharedPath ("data/replica_labels/replica_class_id_to_names.txt"), 51, &t);
+  const auto names = readClassNames (test::sharedPath ("data/replica_labels/replica_class_id_to_names.txt"), 51, &t);
   EXPECT_EQ (names, t.names);
 }
 

@@ -23,7 +23,7 @@ namespace
 struct Scene
 {
   io::SyntheticScene scene;
-  PosedImageSet images;
+  io::PosedImageSet images;
   int classes = 0;
   Scene ()
   {
@@ -45,18 +45,18 @@ demo ()
   return s;
 }
 
-std::shared_ptr<const SimulatedFeatureExtractor>
+std::shared_ptr<const features::SimulatedFeatureExtractor>
 simulated (std::uint64_t seed = 1)
 {
-  SimulatedFeatureParams p;
+  features::SimulatedFeatureParams p;
   p.dim = 32;
   p.seed = seed;
-  return std::make_shared<const SimulatedFeatureExtractor> (demo ().classes, p);
+  return std::make_shared<const features::SimulatedFeatureExtractor> (demo ().classes, p);
 }
 
 /// Lookups on a grid of pixels and scale indices (the features' observable behaviour).
 std::vector<float>
-probe (const ImageFeatures& f, int w, int h)
+probe (const features::ImageFeatures& f, int w, int h)
 {
   std::vector<float> out, v (f.dim ());
   for (float si : {0.f, 1.5f, 3.f, float (f.scales ().size () - 1)})
@@ -83,7 +83,7 @@ TEST (FeatureCache, SimulatedThroughTheCacheIsBitExact)
   const auto& d = demo ();
   const std::string dir = test::makeTempDir ("feature_cache") + "/cache"; // created by the cache
   const auto sim = simulated ();
-  const CachedFeatureExtractor cached (sim, dir);
+  const features::CachedFeatureExtractor cached (sim, dir);
   EXPECT_EQ (cached.name (), "simulated");
   EXPECT_EQ (cached.identity (), sim->identity ());
   EXPECT_EQ (cached.dim (), sim->dim ());
@@ -98,16 +98,16 @@ TEST (FeatureCache, SimulatedThroughTheCacheIsBitExact)
   EXPECT_EQ (countFeat (dir), int (d.images.size ()));
   // The simulated features depend on the view index and the labels, not on the colour.
   EXPECT_NE (cached.cachePath (d.images, 0), cached.cachePath (d.images, 1));
-  PosedImageSet changed = d.images;
-  LabelImage lab = changed.loadLabels (0);
+  io::PosedImageSet changed = d.images;
+  io::LabelImage lab = changed.loadLabels (0);
   lab.at (10, 10) = lab.at (10, 10) + 1;
-  changed.frame (0).labels = std::make_shared<const LabelImage> (lab);
+  changed.frame (0).labels = std::make_shared<const io::LabelImage> (lab);
   EXPECT_NE (cached.cachePath (changed, 0), cached.cachePath (d.images, 0));
   changed = d.images;
-  changed.frame (0).rgb = std::make_shared<const ImageRGB8> (96, 72, 7);
+  changed.frame (0).rgb = std::make_shared<const io::ImageRGB8> (96, 72, 7);
   EXPECT_EQ (cached.cachePath (changed, 0), cached.cachePath (d.images, 0));
   // A new cache object over the same folder only reads.
-  const CachedFeatureExtractor again (sim, dir);
+  const features::CachedFeatureExtractor again (sim, dir);
   EXPECT_EQ (probe (*again.extract (d.images, 2), 96, 72), probe (*sim->extract (d.images, 2), 96, 72));
   EXPECT_EQ (again.stats ().hits, 1u);
   EXPECT_EQ (again.stats ().computed, 0u);
@@ -117,7 +117,7 @@ TEST (FeatureCache, ChangedParametersRecompute)
 {
   const auto& d = demo ();
   const std::string dir = test::makeTempDir ("feature_cache_params");
-  const CachedFeatureExtractor a (simulated (1), dir), b (simulated (2), dir);
+  const features::CachedFeatureExtractor a (simulated (1), dir), b (simulated (2), dir);
   EXPECT_NE (a.cachePath (d.images, 0), b.cachePath (d.images, 0));
   const auto fa = probe (*a.extract (d.images, 0), 96, 72);
   const auto fb = probe (*b.extract (d.images, 0), 96, 72);
@@ -135,25 +135,24 @@ TEST (FeatureCache, InvalidFilesAreRecomputedOrRejected)
   const auto sim = simulated ();
   const auto fresh = probe (*sim->extract (d.images, 1), 96, 72);
   {
-    const CachedFeatureExtractor c (sim, dir);
+    const features::CachedFeatureExtractor c (sim, dir);
     c.extract (d.images, 1);
   }
-  const std::string path = CachedFeatureExtractor (sim, dir).cachePath (d.images, 1);
+  const std::string path = features::CachedFeatureExtractor (sim, dir).cachePath (d.images, 1);
   const std::string good = readFile (path);
   ASSERT_GT (good.size (), 100u);
   std::string flipped = good;
   flipped[good.size () / 2] ^= 0x20;
   std::string other_version = good;
   other_version[8] = 99; // the header's version field
-  const std::vector<std::pair<std::string, std::string>> bad = {
-      {"garbage", "bad magic"},
-      {good.substr (0, good.size () / 2), "truncated"},
-      {flipped, "checksum"},
-      {other_version, "version"},
-      {std::string (), "bad magic"}};
+  const std::vector<std::pair<std::string, std::string>> bad = {{"garbage", "bad magic"},
+                                                                {good.substr (0, good.size () / 2), "truncated"},
+                                                                {flipped, "checksum"},
+                                                                {other_version, "version"},
+                                                                {std::string (), "bad magic"}};
   for (const auto& [bytes, what] : bad) {
     writeTextFileAtomic (path, bytes);
-    const CachedFeatureExtractor strict (sim, dir, CachedFeatureExtractor::Invalid::Throw);
+    const features::CachedFeatureExtractor strict (sim, dir, features::CachedFeatureExtractor::Invalid::Throw);
     try {
       strict.extract (d.images, 1);
       ADD_FAILURE () << "no error for a " << what << " cache file";
@@ -162,7 +161,7 @@ TEST (FeatureCache, InvalidFilesAreRecomputedOrRejected)
       EXPECT_EQ (e.file (), path);
       EXPECT_NE (std::string (e.what ()).find ("invalid feature cache file"), std::string::npos) << e.what ();
     }
-    const CachedFeatureExtractor c (sim, dir);
+    const features::CachedFeatureExtractor c (sim, dir);
     EXPECT_EQ (probe (*c.extract (d.images, 1), 96, 72), fresh) << what;
     EXPECT_EQ (c.stats ().rejected, 1u) << what;
     ASSERT_EQ (c.warnings ().size (), 1u);
@@ -171,10 +170,10 @@ TEST (FeatureCache, InvalidFilesAreRecomputedOrRejected)
     EXPECT_EQ (readFile (path), good) << what;
   }
   // A valid file for another key under this name (a hash collision) is not used either.
-  const std::string other = CachedFeatureExtractor (simulated (5), dir).cachePath (d.images, 1);
-  CachedFeatureExtractor (simulated (5), dir).extract (d.images, 1);
+  const std::string other = features::CachedFeatureExtractor (simulated (5), dir).cachePath (d.images, 1);
+  features::CachedFeatureExtractor (simulated (5), dir).extract (d.images, 1);
   std::filesystem::copy_file (other, path, std::filesystem::copy_options::overwrite_existing);
-  const CachedFeatureExtractor c (sim, dir);
+  const features::CachedFeatureExtractor c (sim, dir);
   EXPECT_EQ (probe (*c.extract (d.images, 1), 96, 72), fresh);
   EXPECT_EQ (c.stats ().rejected, 1u);
   EXPECT_NE (c.warnings ().at (0).find ("identity differs"), std::string::npos) << c.warnings ()[0];
@@ -185,11 +184,12 @@ TEST (FeatureCache, ConcurrentExtraction)
   const auto& d = demo ();
   const std::string dir = test::makeTempDir ("feature_cache_mt");
   const auto sim = simulated ();
-  const CachedFeatureExtractor c (sim, dir);
+  const features::CachedFeatureExtractor c (sim, dir);
   std::vector<std::vector<float>> got (8);
   std::vector<std::thread> threads;
   for (int t = 0; t < 8; ++t)
-    threads.emplace_back ([&, t] { got[t] = probe (*c.extract (d.images, std::size_t (t) % d.images.size ()), 96, 72); });
+    threads.emplace_back (
+        [&, t] { got[t] = probe (*c.extract (d.images, std::size_t (t) % d.images.size ()), 96, 72); });
   for (auto& th : threads)
     th.join ();
   for (int t = 0; t < 8; ++t)
@@ -202,24 +202,24 @@ TEST (FeatureCache, ConcurrentExtraction)
 
 TEST (FeatureCache, GridFeaturesRoundTripAndErrors)
 {
-  std::vector<GridImageFeatures::Grid> g (1);
+  std::vector<features::GridImageFeatures::Grid> g (1);
   g[0].width = 2;
   g[0].height = 1;
   g[0].stride = 3.f;
   g[0].stride_y = 5.f;
   g[0].origin_x = 1.f;
   g[0].data = {1.f, 0.f, 0.f, 1.f};
-  const GridImageFeatures f (2, {0.25f}, g);
+  const features::GridImageFeatures f (2, {0.25f}, g);
   BinaryWriter w;
   ASSERT_TRUE (f.serialize (w));
   BinaryReader r (w.bytes (), "mem");
-  const auto back = GridImageFeatures::deserialize (r);
+  const auto back = features::GridImageFeatures::deserialize (r);
   EXPECT_TRUE (r.atEnd ());
   EXPECT_EQ (back->scales (), f.scales ());
   EXPECT_EQ (back->grids ()[0].data, g[0].data);
   EXPECT_EQ (back->grids ()[0].strideY (), 5.f);
   const std::string cut = w.bytes ().substr (0, w.bytes ().size () - 3);
   BinaryReader rc (cut, "mem");
-  EXPECT_THROW (GridImageFeatures::deserialize (rc), InputError);
-  EXPECT_THROW (CachedFeatureExtractor (nullptr, "x"), std::invalid_argument);
+  EXPECT_THROW (features::GridImageFeatures::deserialize (rc), InputError);
+  EXPECT_THROW (features::CachedFeatureExtractor (nullptr, "x"), std::invalid_argument);
 }

@@ -17,7 +17,7 @@ using namespace pcl::spnerf;
 TEST (GridImageFeatures, BilinearAndAcrossScales)
 {
   // Two scales, 3x2 grid, D = 2; scale 0 feature = (x, 1), scale 1 = (1, y).
-  std::vector<GridImageFeatures::Grid> g (2);
+  std::vector<features::GridImageFeatures::Grid> g (2);
   for (int s = 0; s < 2; ++s) {
     g[s].width = 3;
     g[s].height = 2;
@@ -29,7 +29,7 @@ TEST (GridImageFeatures, BilinearAndAcrossScales)
         g[s].data.push_back (s == 0 ? 1.f : float (y));
       }
   }
-  const GridImageFeatures f (2, {0.1f, 0.2f}, g);
+  const features::GridImageFeatures f (2, {0.1f, 0.2f}, g);
   float o[2];
   f.lookup (9.5f, 4.5f, 0.f, o); // gx = 0.5 → (0.5, 1) normalised
   EXPECT_NEAR (o[0], 0.5f / std::sqrt (1.25f), 1e-6);
@@ -49,12 +49,12 @@ TEST (SimulatedFeatures, ClassStructureOnDemoScene)
   cfg.views = 6;
   cfg.points = 5000;
   const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
-  const PosedImageSet images = io::toPosedImageSet (scene);
+  const io::PosedImageSet images = io::toPosedImageSet (scene);
   const int C = int (scene.class_names.size ());
-  SimulatedFeatureParams p = SimulatedFeatureParams::fromPreset ("v1");
+  features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromPreset ("v1");
   p.dim = 128;
-  SimulatedFeatureExtractor ex (C, p);
-  EXPECT_NE (ex.identity (), SimulatedFeatureExtractor (C, SimulatedFeatureParams ()).identity ());
+  features::SimulatedFeatureExtractor ex (C, p);
+  EXPECT_NE (ex.identity (), features::SimulatedFeatureExtractor (C, features::SimulatedFeatureParams ()).identity ());
 
   const auto dirs = ex.classDirections ();
   // Inter-class image similarity ≈ generic_share².
@@ -69,7 +69,7 @@ TEST (SimulatedFeatures, ClassStructureOnDemoScene)
   int correct_small = 0, correct_large = 0, total = 0;
   std::vector<float> feat (p.dim);
   const auto f = ex.extract (images, 2);
-  const LabelImage lab = images.loadLabels (2);
+  const io::LabelImage lab = images.loadLabels (2);
   for (int y = 4; y < cfg.height; y += 7)
     for (int x = 4; x < cfg.width; x += 7) {
       const int l = lab.at (x, y);
@@ -98,17 +98,17 @@ TEST (SimulatedFeatures, ClassStructureOnDemoScene)
 
 TEST (FeatureScales, LerfScalesAndScaleIndex)
 {
-  const auto s = lerfScales ();
+  const auto s = features::lerfScales ();
   ASSERT_EQ (s.size (), 7u);
   EXPECT_EQ (s.front (), 0.05f);
   EXPECT_EQ (s.back (), 0.5f); // exactly: the crop sizes int(H * r) depend on it
-  EXPECT_EQ (lerfScales (3, 0.25f, 0.5f), std::vector<float> ({0.25f, 0.375f, 0.5f}));
-  EXPECT_EQ (lerfScales (1, 0.3f, 0.5f), std::vector<float> ({0.3f}));
-  EXPECT_FLOAT_EQ (scaleIndex (s, 0.05f), 0.f);
-  EXPECT_FLOAT_EQ (scaleIndex (s, 0.01f), 0.f);
-  EXPECT_FLOAT_EQ (scaleIndex (s, 0.9f), 6.f);
-  EXPECT_NEAR (scaleIndex (s, 0.5f * (s[2] + s[3])), 2.5f, 1e-5);
-  EXPECT_FLOAT_EQ (scaleIndex ({1.f}, 0.3f), 0.f);
+  EXPECT_EQ (features::lerfScales (3, 0.25f, 0.5f), std::vector<float> ({0.25f, 0.375f, 0.5f}));
+  EXPECT_EQ (features::lerfScales (1, 0.3f, 0.5f), std::vector<float> ({0.3f}));
+  EXPECT_FLOAT_EQ (features::scaleIndex (s, 0.05f), 0.f);
+  EXPECT_FLOAT_EQ (features::scaleIndex (s, 0.01f), 0.f);
+  EXPECT_FLOAT_EQ (features::scaleIndex (s, 0.9f), 6.f);
+  EXPECT_NEAR (features::scaleIndex (s, 0.5f * (s[2] + s[3])), 2.5f, 1e-5);
+  EXPECT_FLOAT_EQ (features::scaleIndex ({1.f}, 0.3f), 0.f);
 }
 
 namespace
@@ -117,7 +117,8 @@ namespace
   * rounded to 1e-5 (robust to last-bit differences between compilers, not to any change of
   * the model). */
 std::uint64_t
-featureChecksum (const SimulatedFeatureExtractor& ex, const PosedImageSet& images, std::uint64_t* exact = nullptr)
+featureChecksum (const features::SimulatedFeatureExtractor& ex, const io::PosedImageSet& images,
+                 std::uint64_t* exact = nullptr)
 {
   std::uint64_t h = 1469598103934665603ull, he = h;
   auto put = [] (std::uint64_t& hh, const void* p, std::size_t n) {
@@ -173,61 +174,66 @@ TEST (SimulatedFeatures, PresetV1Unchanged)
   // 25c4b34, SimulatedFeatureParams{} with dim 64, seed 5): preset v1 must give the same
   // features and the same cache identity.
   const io::SyntheticScene& scene = smallScene ();
-  const PosedImageSet images = io::toPosedImageSet (scene);
-  SimulatedFeatureParams p = SimulatedFeatureParams::fromPreset ("v1");
+  const io::PosedImageSet images = io::toPosedImageSet (scene);
+  features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromPreset ("v1");
   p.dim = 64;
   p.seed = 5;
   EXPECT_TRUE (p.isV1Model ());
-  const SimulatedFeatureExtractor ex (int (scene.class_names.size ()), p);
-  const SimulatedFeatureExtractor named (scene.class_names, p);
+  const features::SimulatedFeatureExtractor ex (int (scene.class_names.size ()), p);
+  const features::SimulatedFeatureExtractor named (scene.class_names, p);
   std::uint64_t exact = 0, exact_named = 0;
   EXPECT_EQ (featureChecksum (ex, images, &exact), 0x608e96cf6b837270ull);
   EXPECT_EQ (featureChecksum (named, images, &exact_named), 0x608e96cf6b837270ull);
   EXPECT_EQ (exact, exact_named);
   std::printf ("v1 serialized-bytes checksum %016llx (a0e99780a304b476 before v2 on the development machine)\n",
                (unsigned long long) exact);
-  EXPECT_EQ (ex.identity (), "simulated-v1 classes=14 dim=64 seed=5 generic=0.8 center=2 view_noise=0.15 pixel_noise=0.05 "
-                             "text=0.3/0.9/0.12 stride=8 scales=0.05,0.125,0.2,0.275,0.35,0.425,0.5,");
-  EXPECT_EQ (ex.frameIdentity (images, 1), SimulatedFeatureExtractor (scene.class_names, p).frameIdentity (images, 1));
+  EXPECT_EQ (ex.identity (),
+             "simulated-v1 classes=14 dim=64 seed=5 generic=0.8 center=2 view_noise=0.15 pixel_noise=0.05 "
+             "text=0.3/0.9/0.12 stride=8 scales=0.05,0.125,0.2,0.275,0.35,0.425,0.5,");
+  EXPECT_EQ (ex.frameIdentity (images, 1),
+             features::SimulatedFeatureExtractor (scene.class_names, p).frameIdentity (images, 1));
   // The realistic preset does change them.
-  SimulatedFeatureParams r = SimulatedFeatureParams::fromPreset ("realistic");
+  features::SimulatedFeatureParams r = features::SimulatedFeatureParams::fromPreset ("realistic");
   r.dim = 64;
   r.seed = 5;
-  EXPECT_NE (featureChecksum (SimulatedFeatureExtractor (scene.class_names, r), images), 0x608e96cf6b837270ull);
+  EXPECT_NE (featureChecksum (features::SimulatedFeatureExtractor (scene.class_names, r), images),
+             0x608e96cf6b837270ull);
 }
 
 TEST (SimulatedFeatures, ConfigParsingIsStrict)
 {
   using nlohmann::json;
   // defaults: realistic, the seed from the caller
-  const SimulatedFeatureParams d = SimulatedFeatureParams::fromJson (json::object (), 9);
+  const features::SimulatedFeatureParams d = features::SimulatedFeatureParams::fromJson (json::object (), 9);
   EXPECT_EQ (d.preset, "realistic");
   EXPECT_EQ (d.seed, 9u);
   EXPECT_EQ (d.toJson (), [] {
-    SimulatedFeatureParams x = SimulatedFeatureParams::fromPreset ("realistic");
+    features::SimulatedFeatureParams x = features::SimulatedFeatureParams::fromPreset ("realistic");
     x.seed = 9;
     return x.toJson ();
   }());
   // the C++ default is v1 (callers keep their behaviour)
-  EXPECT_TRUE (SimulatedFeatureParams ().isV1Model ());
-  EXPECT_EQ (SimulatedFeatureParams ().toJson (), SimulatedFeatureParams::fromPreset ("v1").toJson ());
+  EXPECT_TRUE (features::SimulatedFeatureParams ().isV1Model ());
+  EXPECT_EQ (features::SimulatedFeatureParams ().toJson (),
+             features::SimulatedFeatureParams::fromPreset ("v1").toJson ());
   // a preset, then individual keys override it
-  const SimulatedFeatureParams h = SimulatedFeatureParams::fromJson (json{{"preset", "hard"}, {"part_noise", 0.05}, {"seed", 4}}, 9);
-  const SimulatedFeatureParams hard = SimulatedFeatureParams::fromPreset ("hard");
+  const features::SimulatedFeatureParams h =
+      features::SimulatedFeatureParams::fromJson (json{{"preset", "hard"}, {"part_noise", 0.05}, {"seed", 4}}, 9);
+  const features::SimulatedFeatureParams hard = features::SimulatedFeatureParams::fromPreset ("hard");
   EXPECT_EQ (h.preset, "hard");
   EXPECT_FLOAT_EQ (h.part_noise, 0.05f);
   EXPECT_FLOAT_EQ (h.confusion_rate, hard.confusion_rate);
   EXPECT_FLOAT_EQ (h.instance_noise, hard.instance_noise);
   EXPECT_EQ (h.seed, 4u);
-  const SimulatedFeatureParams v1 = SimulatedFeatureParams::fromJson (json{{"preset", "v1"}}, 1);
+  const features::SimulatedFeatureParams v1 = features::SimulatedFeatureParams::fromJson (json{{"preset", "v1"}}, 1);
   EXPECT_TRUE (v1.isV1Model ());
   EXPECT_FALSE (d.isV1Model ());
   EXPECT_FALSE (hard.isV1Model ());
   // round trip of every key
-  EXPECT_EQ (SimulatedFeatureParams::fromJson (h.toJson (), 1).toJson (), h.toJson ());
+  EXPECT_EQ (features::SimulatedFeatureParams::fromJson (h.toJson (), 1).toJson (), h.toJson ());
   auto error = [] (const json& j) -> std::string {
     try {
-      SimulatedFeatureParams::fromJson (j, 1);
+      features::SimulatedFeatureParams::fromJson (j, 1);
     }
     catch (const InputError& e) {
       return e.what ();
@@ -251,9 +257,9 @@ TEST (SimulatedFeatures, IdentityChangesWithEveryParameter)
 {
   using nlohmann::json;
   const std::vector<std::string> names = io::syntheticClassNames ();
-  const SimulatedFeatureParams base = SimulatedFeatureParams::fromPreset ("realistic");
+  const features::SimulatedFeatureParams base = features::SimulatedFeatureParams::fromPreset ("realistic");
   const json bj = base.toJson ();
-  std::set<std::string> ids = {SimulatedFeatureExtractor (names, base).identity ()};
+  std::set<std::string> ids = {features::SimulatedFeatureExtractor (names, base).identity ()};
   int changed = 0;
   for (const auto& kv : bj.items ()) {
     json j = bj;
@@ -266,8 +272,8 @@ TEST (SimulatedFeatures, IdentityChangesWithEveryParameter)
       j[k] = kv.value ().get<std::int64_t> () + 8;
     else
       j[k] = kv.value ().get<double> () * 0.5 + 0.01;
-    const SimulatedFeatureParams p = SimulatedFeatureParams::fromJson (j, 1);
-    const std::string id = SimulatedFeatureExtractor (names, p).identity ();
+    const features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromJson (j, 1);
+    const std::string id = features::SimulatedFeatureExtractor (names, p).identity ();
     EXPECT_TRUE (ids.insert (id).second) << "identity unchanged by " << k << ": " << id;
     ++changed;
   }
@@ -276,11 +282,12 @@ TEST (SimulatedFeatures, IdentityChangesWithEveryParameter)
   // the class names (they give the near classes) are part of a v2 identity
   std::vector<std::string> other = names;
   std::swap (other[3], other[4]);
-  EXPECT_NE (SimulatedFeatureExtractor (other, base).identity (), SimulatedFeatureExtractor (names, base).identity ());
+  EXPECT_NE (features::SimulatedFeatureExtractor (other, base).identity (),
+             features::SimulatedFeatureExtractor (names, base).identity ());
   // with the fields on, the frame identity includes depth and pose
   const io::SyntheticScene& scene = smallScene ();
-  PosedImageSet images = io::toPosedImageSet (scene);
-  const SimulatedFeatureExtractor ex (names, base);
+  io::PosedImageSet images = io::toPosedImageSet (scene);
+  const features::SimulatedFeatureExtractor ex (names, base);
   const std::string id0 = ex.frameIdentity (images, 0);
   images.frame (0).c2w (0, 3) += 0.01f;
   EXPECT_NE (ex.frameIdentity (images, 0), id0);
@@ -290,7 +297,7 @@ TEST (SimulatedFeatures, SimilarityStructure)
 {
   const std::vector<std::string> names = io::syntheticClassNames ();
   auto id = [&] (const std::string& n) { return int (std::find (names.begin (), names.end (), n) - names.begin ()); };
-  const auto near = simulatedNearClasses (names);
+  const auto near = features::simulatedNearClasses (names);
   auto isNear = [&] (const std::string& a, const std::string& b) {
     const auto& v = near[std::size_t (id (a))];
     return std::find (v.begin (), v.end (), id (b)) != v.end ();
@@ -308,9 +315,9 @@ TEST (SimulatedFeatures, SimilarityStructure)
     for (int d : near[c])
       EXPECT_TRUE (isNear (names[std::size_t (d)], names[c])) << "symmetric";
   }
-  EXPECT_EQ (simulatedClassGroups ("Sofa"), (std::vector<std::string>{"furniture", "soft furnishings"}));
+  EXPECT_EQ (features::simulatedClassGroups ("Sofa"), (std::vector<std::string>{"furniture", "soft furnishings"}));
   // a name in no group may be confused with any class
-  const auto n2 = simulatedNearClasses ({"wall", "floor", "zebra"});
+  const auto n2 = features::simulatedNearClasses ({"wall", "floor", "zebra"});
   EXPECT_EQ (n2[2], (std::vector<int>{0, 1}));
 }
 
@@ -322,7 +329,7 @@ TEST (SimulatedFeatures, SmoothWorldFieldStatistics)
   double s = 0, s2 = 0, c1 = 0, c3 = 0;
   long n = 0;
   for (int k = 0; k < fields; ++k) {
-    const SmoothWorldField f (0x1234u + 977u * std::uint64_t (k), L);
+    const features::SmoothWorldField f (0x1234u + 977u * std::uint64_t (k), L);
     for (int q = 0; q < points; ++q) {
       const Eigen::Vector3f x (0.37f * q, -0.21f * q + 1.f, 0.11f * q * q * 0.01f);
       const Eigen::Vector3f dir = Eigen::Vector3f (std::cos (0.7f * q), std::sin (0.7f * q), 0.3f).normalized ();
@@ -340,15 +347,17 @@ TEST (SimulatedFeatures, SmoothWorldFieldStatistics)
   EXPECT_NEAR (c1 / n, std::exp (-0.5), 0.06);
   EXPECT_NEAR (c3 / n, std::exp (-4.5), 0.05);
   // deterministic, and different keys differ
-  EXPECT_EQ (SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)), SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)));
-  EXPECT_NE (SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)), SmoothWorldField (6, L) (Eigen::Vector3f (1, 2, 3)));
+  EXPECT_EQ (features::SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)),
+             features::SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)));
+  EXPECT_NE (features::SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)),
+             features::SmoothWorldField (6, L) (Eigen::Vector3f (1, 2, 3)));
 }
 
 namespace
 {
 /** Projects a world point into frame f: pixel (u, v) and depth z. */
 Eigen::Vector3f
-project (const Frame& f, const Eigen::Vector3f& xw)
+project (const io::Frame& f, const Eigen::Vector3f& xw)
 {
   const Eigen::Matrix3f R = f.c2w.block<3, 3> (0, 0);
   const Eigen::Vector3f pc = R.transpose () * (xw - f.c2w.block<3, 1> (0, 3));
@@ -359,24 +368,24 @@ project (const Frame& f, const Eigen::Vector3f& xw)
 TEST (SimulatedFeatures, OffsetsMatchTheParametersAndTheWorldPoint)
 {
   const io::SyntheticScene& scene = smallScene ();
-  const PosedImageSet images = io::toPosedImageSet (scene);
+  const io::PosedImageSet images = io::toPosedImageSet (scene);
   const int C = int (scene.class_names.size ());
   for (int kind = 0; kind < 2; ++kind) {
-    SimulatedFeatureParams p;
+    features::SimulatedFeatureParams p;
     p.dim = 32;
     p.seed = 11;
     p.instance_noise = kind == 0 ? 0.3f : 0.f;
     p.part_noise = kind == 1 ? 0.3f : 0.f;
-    const SimulatedFeatureExtractor ex (scene.class_names, p);
+    const features::SimulatedFeatureExtractor ex (scene.class_names, p);
     double s2 = 0;
     long n = 0, cells = 0;
     for (std::size_t i = 0; i < images.size (); ++i) {
-      const SimulatedMixture m = ex.mixture (images, i);
+      const features::SimulatedMixture m = ex.mixture (images, i);
       ASSERT_TRUE (m.has_offsets);
-      const int K = C + 1, R = K + SimulatedMixture::kNoiseBasis + C;
+      const int K = C + 1, R = K + features::SimulatedMixture::kNoiseBasis + C;
       ASSERT_EQ (m.basis.rows (), R);
       const auto& g0 = m.grids[0];
-      const LabelImage lab = images.loadLabels (i);
+      const io::LabelImage lab = images.loadLabels (i);
       for (int y = 0; y < g0.height; ++y)
         for (int x = 0; x < g0.width; ++x) {
           const std::size_t ci = std::size_t (y) * g0.width + x;
@@ -397,7 +406,7 @@ TEST (SimulatedFeatures, OffsetsMatchTheParametersAndTheWorldPoint)
           for (std::size_t s = 0; s < m.grids.size (); ++s) {
             const float* w = &m.grids[s].data[ci * std::size_t (R)];
             for (int d = 0; d < C; ++d)
-              ASSERT_NEAR (w[K + SimulatedMixture::kNoiseBasis + d], w[c] * off[d], 1e-6f);
+              ASSERT_NEAR (w[K + features::SimulatedMixture::kNoiseBasis + d], w[c] * off[d], 1e-6f);
           }
           for (int d = 0; d < C; ++d) {
             const float f = ex.field (kind, c, d, m.cell_points[ci]);
@@ -424,23 +433,23 @@ TEST (SimulatedFeatures, PartFieldIsConsistentAcrossViews)
   cfg.points = 500;
   cfg.seed = 5;
   const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
-  const PosedImageSet images = io::toPosedImageSet (scene);
-  SimulatedFeatureParams p = SimulatedFeatureParams::fromPreset ("realistic");
+  const io::PosedImageSet images = io::toPosedImageSet (scene);
+  features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromPreset ("realistic");
   p.dim = 32;
   p.instance_noise = 0.f;
   p.part_noise = 0.3f;
   p.grid_stride = 4.f;
-  const SimulatedFeatureExtractor ex (scene.class_names, p);
-  const int C = int (scene.class_names.size ()), R = C + 1 + SimulatedMixture::kNoiseBasis + C;
-  std::vector<SimulatedMixture> mx;
+  const features::SimulatedFeatureExtractor ex (scene.class_names, p);
+  const int C = int (scene.class_names.size ()), R = C + 1 + features::SimulatedMixture::kNoiseBasis + C;
+  std::vector<features::SimulatedMixture> mx;
   for (std::size_t i = 0; i < images.size (); ++i)
     mx.push_back (ex.mixture (images, i));
   // the stored offsets of a cell, divided by its class share at the smallest crop
-  auto stored = [&] (const SimulatedMixture& m, std::size_t ci) {
+  auto stored = [&] (const features::SimulatedMixture& m, std::size_t ci) {
     const float* w = &m.grids[0].data[ci * std::size_t (R)];
     Eigen::VectorXf o (C);
     for (int d = 0; d < C; ++d)
-      o[d] = w[C + 1 + SimulatedMixture::kNoiseBasis + d] / w[m.cell_class[ci]];
+      o[d] = w[C + 1 + features::SimulatedMixture::kNoiseBasis + d] / w[m.cell_class[ci]];
     return o;
   };
   double near_diff = 0, far_diff = 0;
@@ -472,8 +481,8 @@ TEST (SimulatedFeatures, PartFieldIsConsistentAcrossViews)
   EXPECT_GT (far_diff, 0.7 * std::sqrt (2.0 * C) * 0.3);
   // near (< 1 cm apart, seen from different views): the field's gradient ~ 1 / L moves it little
   EXPECT_LT (near_diff, 0.1 * far_diff);
-  std::printf ("part offsets: %ld pairs < 1 cm apart differ by %.4f, %ld pairs > 4 L apart by %.3f\n", near_n, near_diff,
-               far_n, far_diff);
+  std::printf ("part offsets: %ld pairs < 1 cm apart differ by %.4f, %ld pairs > 4 L apart by %.3f\n", near_n,
+               near_diff, far_n, far_diff);
 }
 
 TEST (SimulatedFeatures, ConfusionRateAndEffect)
@@ -481,10 +490,10 @@ TEST (SimulatedFeatures, ConfusionRateAndEffect)
   const std::vector<std::string> names = io::syntheticClassNames ();
   const int C = int (names.size ());
   for (float rate : {0.1f, 0.3f}) {
-    SimulatedFeatureParams p;
+    features::SimulatedFeatureParams p;
     p.dim = 64;
     p.confusion_rate = rate;
-    const SimulatedFeatureExtractor ex (names, p);
+    const features::SimulatedFeatureExtractor ex (names, p);
     long confused = 0, n = 0;
     std::vector<long> per_target (std::size_t (C * C), 0);
     for (std::size_t v = 0; v < 4000; ++v)
@@ -495,7 +504,8 @@ TEST (SimulatedFeatures, ConfusionRateAndEffect)
           continue;
         ++confused;
         const auto& near = ex.nearClasses ()[std::size_t (c)];
-        ASSERT_NE (std::find (near.begin (), near.end (), to), near.end ()) << names[std::size_t (c)] << " -> " << names[std::size_t (to)];
+        ASSERT_NE (std::find (near.begin (), near.end (), to), near.end ())
+            << names[std::size_t (c)] << " -> " << names[std::size_t (to)];
         ++per_target[std::size_t (c * C + to)];
       }
     // within 4 binomial standard deviations of the set rate
@@ -509,18 +519,19 @@ TEST (SimulatedFeatures, ConfusionRateAndEffect)
       tot += per_target[std::size_t (chair * C + d)];
     for (int d : nc)
       EXPECT_NEAR (double (per_target[std::size_t (chair * C + d)]) / double (tot), 1.0 / double (nc.size ()),
-                   4.0 * std::sqrt (1.0 / double (tot))) << names[std::size_t (d)];
+                   4.0 * std::sqrt (1.0 / double (tot)))
+          << names[std::size_t (d)];
   }
   // Effect on the features: a confused class row moves towards its target.
   const io::SyntheticScene& scene = smallScene ();
-  const PosedImageSet images = io::toPosedImageSet (scene);
-  SimulatedFeatureParams p;
+  const io::PosedImageSet images = io::toPosedImageSet (scene);
+  features::SimulatedFeatureParams p;
   p.dim = 64;
   p.confusion_rate = 0.5f;
-  const SimulatedFeatureExtractor ex (scene.class_names, p);
+  const features::SimulatedFeatureExtractor ex (scene.class_names, p);
   int checked = 0;
   for (std::size_t i = 0; i < images.size (); ++i) {
-    const SimulatedMixture m = ex.mixture (images, i);
+    const features::SimulatedMixture m = ex.mixture (images, i);
     for (int c = 0; c < C; ++c) {
       ASSERT_EQ (m.confused_to[std::size_t (c)], ex.confusion (i, c));
       const int to = m.confused_to[std::size_t (c)];
@@ -528,7 +539,8 @@ TEST (SimulatedFeatures, ConfusionRateAndEffect)
         continue;
       const Eigen::VectorXf e = m.basis.row (c).transpose ();
       // strength 0.6 > 1/2: the row is closer to the near class than to its own
-      EXPECT_GT (e.dot (ex.classDirections ().row (to).transpose ()), e.dot (ex.classDirections ().row (c).transpose ()));
+      EXPECT_GT (e.dot (ex.classDirections ().row (to).transpose ()),
+                 e.dot (ex.classDirections ().row (c).transpose ()));
       ++checked;
     }
   }
@@ -538,15 +550,15 @@ TEST (SimulatedFeatures, ConfusionRateAndEffect)
 TEST (SimulatedFeatures, SmallCropsAreMoreGeneric)
 {
   const io::SyntheticScene& scene = smallScene ();
-  const PosedImageSet images = io::toPosedImageSet (scene);
-  SimulatedFeatureParams p = SimulatedFeatureParams::fromPreset ("v1");
+  const io::PosedImageSet images = io::toPosedImageSet (scene);
+  features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromPreset ("v1");
   p.dim = 32;
   p.small_crop_generic = 1.5f;
   p.small_crop_scale = 0.2f;
-  const SimulatedFeatureExtractor ex (scene.class_names, p);
-  const SimulatedMixture m = ex.mixture (images, 1);
+  const features::SimulatedFeatureExtractor ex (scene.class_names, p);
+  const features::SimulatedMixture m = ex.mixture (images, 1);
   ASSERT_FALSE (m.has_offsets);
-  const int C = int (scene.class_names.size ()), R = C + 1 + SimulatedMixture::kNoiseBasis;
+  const int C = int (scene.class_names.size ()), R = C + 1 + features::SimulatedMixture::kNoiseBasis;
   long pure = 0;
   for (std::size_t s = 0; s < p.scales.size (); ++s) {
     const float extra = 1.5f * std::max (0.f, 1.f - p.scales[s] / 0.2f);
@@ -581,20 +593,20 @@ TEST (SimulatedFeatures, PresetsOrderTheDifficulty)
   cfg.views = 8;
   cfg.points = 500;
   const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
-  const PosedImageSet images = io::toPosedImageSet (scene);
+  const io::PosedImageSet images = io::toPosedImageSet (scene);
   double acc[3][2] = {};
   const char* presets[3] = {"v1", "realistic", "hard"};
   for (int k = 0; k < 3; ++k) {
-    SimulatedFeatureParams p = SimulatedFeatureParams::fromPreset (presets[k]);
+    features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromPreset (presets[k]);
     p.dim = 128;
-    const SimulatedFeatureExtractor ex (scene.class_names, p);
+    const features::SimulatedFeatureExtractor ex (scene.class_names, p);
     const auto text = ex.textEmbeddings ();
     std::vector<float> feat (std::size_t (p.dim));
     for (int pass = 0; pass < 2; ++pass) {
       long ok = 0, n = 0;
       for (std::size_t i = 0; i < images.size (); ++i) {
         const auto f = ex.extract (images, i);
-        const LabelImage& lab = scene.labels[i];
+        const io::LabelImage& lab = scene.labels[i];
         for (int y = 2; y < cfg.height; y += 4)
           for (int x = 2; x < cfg.width; x += 4) {
             const int l = lab.at (x, y);
@@ -609,11 +621,11 @@ TEST (SimulatedFeatures, PresetsOrderTheDifficulty)
       }
       acc[k][pass] = double (ok) / double (n);
     }
-    std::printf ("preset %-9s nearest text = own class: %.1f %% of cells at the smallest crop, %.1f %% at the middle one\n",
-                 presets[k], 100.0 * acc[k][0], 100.0 * acc[k][1]);
+    std::printf (
+        "preset %-9s nearest text = own class: %.1f %% of cells at the smallest crop, %.1f %% at the middle one\n",
+        presets[k], 100.0 * acc[k][0], 100.0 * acc[k][1]);
   }
   EXPECT_GT (acc[0][0], acc[1][0] + 0.05);
   EXPECT_GT (acc[1][0], acc[2][0] + 0.05);
   EXPECT_GT (acc[2][0], 1.5 / 14.0); // still far better than chance
 }
-

@@ -51,8 +51,7 @@ TEST (FieldAdam, MinimizesQuadraticWithGroupLrs)
   decay.interval = 500;
   opt.addGroup ("fast", {view (a, ga, "a", false)}, 0.1, 0.0, 1e-15, decay);
   opt.addGroup ("slow", {view (b, gb, "b", false)}, 0.0);
-  for (int s = 0; s < 2000; ++s)
-  {
+  for (int s = 0; s < 2000; ++s) {
     ga[0] = 2 * (a[0] - 1.0);
     ga[1] = 2 * (a[1] + 2.0);
     gb[0] = 2 * (b[0] - 1.0);
@@ -88,7 +87,8 @@ TEST (FieldAdam, Schedules)
   EXPECT_THROW (LrSchedule::fromJson ({{"type", "cosine"}}), InputError);
   // hold_after: nerfstudio's exponential decay to lr_final over max_steps, then held (LERF's
   // language-field schedule): 1e-2 → 1e-3 over 4000 steps.
-  LrSchedule h = LrSchedule::fromJson ({{"type", "exponential"}, {"rate", 0.1}, {"interval", 4000}, {"hold_after", 4000}});
+  LrSchedule h =
+      LrSchedule::fromJson ({{"type", "exponential"}, {"rate", 0.1}, {"interval", 4000}, {"hold_after", 4000}});
   EXPECT_NEAR (h.factor (2000), std::sqrt (0.1), 1e-12);
   EXPECT_NEAR (h.factor (4000), 0.1, 1e-12);
   EXPECT_NEAR (h.factor (30000), 0.1, 1e-12);
@@ -110,16 +110,14 @@ TEST (FieldAdam, SaveLoadResumesBitIdentically)
   std::vector<double> p1{0.3, 0.7, -1.1}, g1 (3);
   Adam<double> a;
   a.addGroup ("p", {view (p1, g1, "p", true)}, 0.05, 0.01);
-  for (int s = 0; s < 5; ++s)
-  {
+  for (int s = 0; s < 5; ++s) {
     grad (p1, g1);
     a.step ();
   }
   std::stringstream state;
   a.save (state);
   std::vector<double> p2 = p1, g2 (3);
-  for (int s = 0; s < 5; ++s)
-  {
+  for (int s = 0; s < 5; ++s) {
     grad (p1, g1);
     a.step ();
   }
@@ -127,8 +125,7 @@ TEST (FieldAdam, SaveLoadResumesBitIdentically)
   b.addGroup ("p", {view (p2, g2, "p", true)}, 0.05, 0.01);
   b.load (state, "state");
   EXPECT_EQ (b.stepCount (), 5);
-  for (int s = 0; s < 5; ++s)
-  {
+  for (int s = 0; s < 5; ++s) {
     grad (p2, g2);
     b.step ();
   }

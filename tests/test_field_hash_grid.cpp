@@ -23,10 +23,10 @@ smallConfig ()
   HashGridConfig c;
   c.n_levels = 4;
   c.n_features_per_level = 2;
-  c.log2_hashmap_size = 10;  // levels 0-1 dense, 2-3 hashed
+  c.log2_hashmap_size = 10; // levels 0-1 dense, 2-3 hashed
   c.base_resolution = 4;
   c.max_resolution = 32;
-  c.init_scale = 1.f;        // large values so gradients w.r.t. x are not tiny
+  c.init_scale = 1.f; // large values so gradients w.r.t. x are not tiny
   return c;
 }
 
@@ -51,19 +51,17 @@ TEST (FieldHashGrid, LevelLayout)
   EXPECT_EQ (g.levelResolution (0), 16);
   EXPECT_EQ (g.levelResolution (15), 1024);
   EXPECT_NEAR (c.growthFactor (), std::exp (std::log (64.0) / 15.0), 1e-12);
-  for (int l = 0; l < 16; ++l)
-  {
-    const std::uint64_t verts = std::uint64_t (g.levelResolution (l) + 1) * (g.levelResolution (l) + 1) *
-                                (g.levelResolution (l) + 1);
+  for (int l = 0; l < 16; ++l) {
+    const std::uint64_t verts =
+        std::uint64_t (g.levelResolution (l) + 1) * (g.levelResolution (l) + 1) * (g.levelResolution (l) + 1);
     EXPECT_EQ (g.levelDense (l), verts <= (1u << 19)) << l;
     EXPECT_EQ (g.levelSize (l), std::min<std::uint64_t> (verts, 1u << 19)) << l;
-    if (l > 0)
-    {
+    if (l > 0) {
       EXPECT_GE (g.levelResolution (l), g.levelResolution (l - 1));
       EXPECT_EQ (g.levelOffset (l), g.levelOffset (l - 1) + g.levelSize (l - 1));
     }
   }
-  EXPECT_TRUE (g.levelDense (0));   // 17^3 = 4913
+  EXPECT_TRUE (g.levelDense (0)); // 17^3 = 4913
   EXPECT_FALSE (g.levelDense (15));
   for (float p : g.params ())
     ASSERT_LE (std::abs (p), 1e-4f);
@@ -94,8 +92,7 @@ TEST (FieldHashGrid, TrilinearReproducesLinearFunctionOnDenseLevel)
   const Eigen::Vector3d a (0.3, -1.2, 2.0), b (1.0, 0.5, -0.25);
   for (int z = 0; z <= res; ++z)
     for (int y = 0; y <= res; ++y)
-      for (int x = 0; x <= res; ++x)
-      {
+      for (int x = 0; x <= res; ++x) {
         const Eigen::Vector3d v (x, y, z);
         const std::uint32_t e = g.entryIndex (0, x, y, z);
         g.params ()[e * 2 + 0] = a.dot (v) / res + 0.7;
@@ -106,8 +103,7 @@ TEST (FieldHashGrid, TrilinearReproducesLinearFunctionOnDenseLevel)
   p.col (1) << 0.0, 0.0, 0.0;
   MatX<double> out;
   g.forward (p, out);
-  for (int i = 0; i < p.cols (); ++i)
-  {
+  for (int i = 0; i < p.cols (); ++i) {
     EXPECT_NEAR (out (0, i), a.dot (p.col (i)) + 0.7, 1e-12);
     EXPECT_NEAR (out (1, i), b.dot (p.col (i)), 1e-12);
   }
@@ -122,8 +118,7 @@ TEST (FieldHashGrid, TrilinearReproducesLinearFunctionOnDenseLevel)
 
 TEST (FieldHashGrid, FastMatchesNaiveReference)
 {
-  for (ScatterMode mode : {ScatterMode::kLevelPartition, ScatterMode::kAtomic, ScatterMode::kPerThreadBuffer})
-  {
+  for (ScatterMode mode : {ScatterMode::kLevelPartition, ScatterMode::kAtomic, ScatterMode::kPerThreadBuffer}) {
     HashGridConfig c = smallConfig ();
     HashGrid<float> fast (c), ref (c);
     fast.scatter_mode = mode;
@@ -138,8 +133,7 @@ TEST (FieldHashGrid, FastMatchesNaiveReference)
     fast.backward (x, dout, &dxa);
     ref.backwardReference (x, dout, &dxb);
     double max_err = 0, max_g = 0;
-    for (std::size_t i = 0; i < fast.numParams (); ++i)
-    {
+    for (std::size_t i = 0; i < fast.numParams (); ++i) {
       max_err = std::max (max_err, double (std::abs (fast.grads ()[i] - ref.grads ()[i])));
       max_g = std::max (max_g, double (std::abs (ref.grads ()[i])));
     }
@@ -171,8 +165,7 @@ TEST (FieldHashGrid, FiniteDifferenceGradients)
   // Parameters: every entry with a non-zero gradient plus some untouched ones.
   const double h = 1e-6;
   int checked = 0, zeros = 0;
-  for (std::size_t i = 0; i < g.numParams (); ++i)
-  {
+  for (std::size_t i = 0; i < g.numParams (); ++i) {
     if (g.grads ()[i] == 0.0 && (zeros++ % 50) != 0)
       continue;
     const double p0 = g.params ()[i];
@@ -188,8 +181,7 @@ TEST (FieldHashGrid, FiniteDifferenceGradients)
   EXPECT_GT (checked, 50);
   // Positions (points away from cell boundaries at the finest level: h = 1e-7 << 1/32).
   for (int i = 0; i < n; ++i)
-    for (int a = 0; a < 3; ++a)
-    {
+    for (int a = 0; a < 3; ++a) {
       Mat3X<double> xp = x, xm = x;
       xp (a, i) += 1e-7;
       xm (a, i) -= 1e-7;
@@ -224,7 +216,26 @@ TEST (FieldHashGrid, RejectsBadConfig)
   EXPECT_THROW (HashGridConfig::fromJson ({{"n_levels", 0}}), pcl::spnerf::InputError);
   EXPECT_THROW (HashGridConfig::fromJson ({{"log2_hashmap_size", "big"}}), pcl::spnerf::InputError);
   EXPECT_THROW (HashGridConfig::fromJson ({{"base_resolution", 64}, {"max_resolution", 32}}), pcl::spnerf::InputError);
-  const HashGridConfig c = HashGridConfig::fromJson ({{"n_levels", 8}, {"per_level_scale", 2.0}, {"base_resolution", 8}});
+  // One spelling per value: tiny-cuda-nn's per_level_scale is not a key (max_resolution is);
+  // an unknown key is refused, a near miss with the closest key.
+  try {
+    HashGridConfig::fromJson ({{"n_levels", 8}, {"per_level_scale", 2.0}, {"base_resolution", 8}});
+    ADD_FAILURE () << "per_level_scale accepted";
+  }
+  catch (const pcl::spnerf::InputError& e) {
+    EXPECT_NE (std::string (e.what ()).find ("per_level_scale: unknown key"), std::string::npos) << e.what ();
+  }
+  try {
+    HashGridConfig::fromJson ({{"max_resolutoin", 64}});
+    ADD_FAILURE () << "misspelled key accepted";
+  }
+  catch (const pcl::spnerf::InputError& e) {
+    EXPECT_NE (std::string (e.what ()).find ("did you mean max_resolution?"), std::string::npos) << e.what ();
+  }
+  EXPECT_THROW (HashGridConfig::fromJson ({{"otype", "Frequency"}}), pcl::spnerf::InputError);
+  const HashGridConfig c =
+      HashGridConfig::fromJson ({{"n_levels", 8}, {"max_resolution", 1024}, {"base_resolution", 8}});
   EXPECT_EQ (c.max_resolution, 8 * 128);
-  EXPECT_EQ (HashGridConfig::fromJson (c.toJson ()).max_resolution, c.max_resolution);
+  EXPECT_NEAR (c.growthFactor (), 2.0, 1e-12);
+  EXPECT_EQ (HashGridConfig::fromJson (c.toJson ()).toJson (), c.toJson ());
 }

@@ -175,9 +175,15 @@ checkRenderMatchesNaive (double tol)
 }
 } // namespace
 
-TEST (LanguageNetwork, RenderRaysMatchesPerSampleRenderingFloat) { checkRenderMatchesNaive<float> (1e-5); }
+TEST (LanguageNetwork, RenderRaysMatchesPerSampleRenderingFloat)
+{
+  checkRenderMatchesNaive<float> (1e-5);
+}
 
-TEST (LanguageNetwork, RenderRaysMatchesPerSampleRenderingDouble) { checkRenderMatchesNaive<double> (1e-12); }
+TEST (LanguageNetwork, RenderRaysMatchesPerSampleRenderingDouble)
+{
+  checkRenderMatchesNaive<double> (1e-12);
+}
 
 TEST (LanguageNetwork, RenderRaysRejectsBadOffsets)
 {

@@ -51,8 +51,7 @@ struct ThreadGuard
 TEST (FieldActivation, DerivativesAndTruncatedExp)
 {
   for (Activation a : {Activation::kNone, Activation::kReLU, Activation::kSigmoid, Activation::kTruncExp})
-    for (double x : {-2.3, -0.4, 0.3, 1.7})
-    {
+    for (double x : {-2.3, -0.4, 0.3, 1.7}) {
       const double h = 1e-6;
       const double fd = (activate (a, x + h) - activate (a, x - h)) / (2 * h);
       EXPECT_NEAR (activateBackward (a, x, activate (a, x), 1.0), fd, 1e-6 * (1 + std::abs (fd))) << toString (a);
@@ -67,8 +66,7 @@ TEST (FieldActivation, DerivativesAndTruncatedExp)
 
 TEST (FieldMlp, FastMatchesNaiveReference)
 {
-  for (int hidden : {0, 1, 3})
-  {
+  for (int hidden : {0, 1, 3}) {
     Mlp<float> fast (cfg (32, 16, 64, hidden, Activation::kNone)), ref (cfg (32, 16, 64, hidden, Activation::kNone));
     const MatX<float> x = MatX<float>::Random (32, 1000);
     MatX<float> a, b;
@@ -81,8 +79,7 @@ TEST (FieldMlp, FastMatchesNaiveReference)
     fast.backward (ctx, dout, &dxa);
     ref.backwardReference (x, dout, &dxb);
     float max_err = 0, max_g = 0;
-    for (std::size_t i = 0; i < fast.numParams (); ++i)
-    {
+    for (std::size_t i = 0; i < fast.numParams (); ++i) {
       max_err = std::max (max_err, std::abs (fast.grads ()[i] - ref.grads ()[i]));
       max_g = std::max (max_g, std::abs (ref.grads ()[i]));
     }
@@ -95,8 +92,7 @@ TEST (FieldMlp, FiniteDifferenceGradients)
 {
   ThreadGuard tg (1);
   for (Activation out_act : {Activation::kNone, Activation::kSigmoid, Activation::kTruncExp})
-    for (int hidden : {1, 2})
-    {
+    for (int hidden : {1, 2}) {
       Mlp<double> net (cfg (5, 3, 8, hidden, out_act));
       for (auto& p : net.params ()) // non-zero biases so that every term matters
         p += 0.05;
@@ -114,8 +110,7 @@ TEST (FieldMlp, FiniteDifferenceGradients)
       net.zeroGrad ();
       net.backward (ctx, r, &dx);
       const double h = 1e-6;
-      for (std::size_t i = 0; i < net.numParams (); ++i)
-      {
+      for (std::size_t i = 0; i < net.numParams (); ++i) {
         const double p0 = net.params ()[i];
         net.params ()[i] = p0 + h;
         const double lp = loss (x);
@@ -126,8 +121,7 @@ TEST (FieldMlp, FiniteDifferenceGradients)
         ASSERT_NEAR (net.grads ()[i], fd, 1e-6 * (1 + std::abs (fd))) << toString (out_act) << " param " << i;
       }
       for (int j = 0; j < n; ++j)
-        for (int a = 0; a < 5; ++a)
-        {
+        for (int a = 0; a < 5; ++a) {
           MatX<double> xp = x, xm = x;
           xp (a, j) += h;
           xm (a, j) -= h;
@@ -143,8 +137,7 @@ TEST (FieldMlp, DeterministicAcrossThreadCounts)
   const MatX<float> dout = MatX<float>::Random (16, 5000);
   std::vector<float> g1, g2;
   MatX<float> o1, o2;
-  for (int t : {1, 2})
-  {
+  for (int t : {1, 2}) {
     ThreadGuard tg (t);
     Mlp<float> net (cfg (32, 16, 64, 2, Activation::kNone));
     MlpContext<float> ctx;
@@ -159,7 +152,8 @@ TEST (FieldMlp, DeterministicAcrossThreadCounts)
 
 TEST (FieldMlp, ConfigFromJson)
 {
-  const MlpConfig c = MlpConfig::fromJson ({{"n_neurons", 32}, {"n_hidden_layers", 2}, {"output_activation", "Sigmoid"}}, 10, 3);
+  const MlpConfig c =
+      MlpConfig::fromJson ({{"n_neurons", 32}, {"n_hidden_layers", 2}, {"output_activation", "Sigmoid"}}, 10, 3);
   Mlp<float> net (c);
   EXPECT_EQ (net.numLayers (), 3);
   EXPECT_EQ (net.numParams (), std::size_t (10 * 32 + 32 + 32 * 32 + 32 + 32 * 3 + 3));
@@ -194,8 +188,7 @@ TEST (FieldMlp, RenderBeforeOutputLayerFiniteDifferenceGradients)
   VecX<double> w (n);
   for (int i = 0; i < n; ++i)
     w[i] = 0.15 + 0.1 * i;
-  for (int hidden : {0, 1, 2})
-  {
+  for (int hidden : {0, 1, 2}) {
     Mlp<double> net (cfg (4, 5, 6, hidden, Activation::kNone));
     for (auto& p : net.params ())
       p += 0.05;
@@ -228,8 +221,7 @@ TEST (FieldMlp, RenderBeforeOutputLayerFiniteDifferenceGradients)
         dh.col (i) = w[i] * dH.col (r);
     net.backwardHidden (ctx, dh, &dx);
     const double step = 1e-6;
-    for (std::size_t i = 0; i < net.numParams (); ++i)
-    {
+    for (std::size_t i = 0; i < net.numParams (); ++i) {
       const double p0 = net.params ()[i];
       net.params ()[i] = p0 + step;
       const double lp = loss (x);
@@ -240,8 +232,7 @@ TEST (FieldMlp, RenderBeforeOutputLayerFiniteDifferenceGradients)
       ASSERT_NEAR (net.grads ()[i], fd, 1e-7 * (1 + std::abs (fd))) << "hidden " << hidden << " param " << i;
     }
     for (int j = 0; j < n; ++j)
-      for (int a = 0; a < 4; ++a)
-      {
+      for (int a = 0; a < 4; ++a) {
         MatX<double> xp = x, xm = x;
         xp (a, j) += step;
         xm (a, j) -= step;
@@ -281,8 +272,7 @@ TEST (FieldMlp, RenderBeforeOutputLayerDeterministicAcrossThreadCounts)
   const VecX<float> ws = VecX<float>::Random (700);
   std::vector<float> g1, g2;
   MatX<float> o[2], d[2];
-  for (int t : {1, 2})
-  {
+  for (int t : {1, 2}) {
     ThreadGuard tg (t);
     Mlp<float> net (cfg (32, 16, 64, 2, Activation::kNone));
     MlpContext<float> ctx;

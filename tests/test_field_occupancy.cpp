@@ -117,11 +117,9 @@ TEST (FieldOccupancy, MarchAllOccupiedIsUniform)
   ASSERT_EQ (s.numRays (), 1);
   EXPECT_NEAR (s.numSamples (), 100, 1);
   double sum = 0;
-  for (int i = 0; i < s.numSamples (); ++i)
-  {
+  for (int i = 0; i < s.numSamples (); ++i) {
     sum += s.dt[i];
-    if (i)
-    {
+    if (i) {
       EXPECT_GT (s.t[i], s.t[i - 1]);
     }
     EXPECT_NEAR (s.positions (0, i), -0.5f + s.t[i], 1e-5f);
@@ -142,8 +140,7 @@ TEST (FieldOccupancy, SkippingKeepsEveryOccupiedSample)
   rays.resize (50);
   std::mt19937 rng (4);
   std::uniform_real_distribution<float> u (0.f, 1.f);
-  for (int i = 0; i < 50; ++i)
-  {
+  for (int i = 0; i < 50; ++i) {
     rays.origins.col (i) << -0.2f, 0.4f + 0.2f * u (rng), 0.4f + 0.2f * u (rng);
     rays.dirs.col (i) = Eigen::Vector3f (1.f, 0.2f * (u (rng) - 0.5f), 0.2f * (u (rng) - 0.5f)).normalized ();
   }
@@ -156,8 +153,7 @@ TEST (FieldOccupancy, SkippingKeepsEveryOccupiedSample)
   g.march (rays, tn, tf, cfg, nullptr, nullptr, s);
   // Reference: plain fixed-step march over the whole interval, keeping occupied midpoints.
   int ref_total = 0;
-  for (int r = 0; r < 50; ++r)
-  {
+  for (int r = 0; r < 50; ++r) {
     int ref = 0;
     for (float t = tn (r); t < tf (r); t += cfg.step)
       ref += g.occupied (rays.origins.col (r) + (t + 0.5f * cfg.step) * rays.dirs.col (r));
@@ -186,16 +182,13 @@ TEST (FieldOccupancy, DepthGuidedSampling)
   PackedSamples s;
   g.march (r, tn, tf, cfg, nullptr, &depth, s);
   int fine = 0;
-  for (int i = 0; i < s.numSamples (); ++i)
-  {
+  for (int i = 0; i < s.numSamples (); ++i) {
     EXPECT_LE (s.t[i] + 0.5f * s.dt[i], depth + cfg.depth_band + 1e-5f);
-    if (s.t[i] > depth - cfg.depth_band)
-    {
+    if (s.t[i] > depth - cfg.depth_band) {
       ++fine;
       EXPECT_NEAR (s.dt[i], 0.005f, 1e-5f);
     }
-    if (i)
-    {
+    if (i) {
       EXPECT_NEAR (s.t[i] - 0.5f * s.dt[i], s.t[i - 1] + 0.5f * s.dt[i - 1], 1e-5f); // contiguous intervals
     }
   }
@@ -231,12 +224,10 @@ TEST (FieldOccupancy, ExponentialSteppingGrowsWithDistance)
   PackedSamples s;
   g.march (r, tn, tf, cfg, nullptr, nullptr, s);
   ASSERT_GT (s.numSamples (), 10);
-  for (int i = 0; i < s.numSamples (); ++i)
-  {
+  for (int i = 0; i < s.numSamples (); ++i) {
     const float t0 = s.t[i] - 0.5f * s.dt[i];
     const float expect = std::min (std::max (t0 * cfg.cone_angle, cfg.step), cfg.max_step);
-    if (i + 1 < s.numSamples ())
-    {
+    if (i + 1 < s.numSamples ()) {
       EXPECT_NEAR (s.dt[i], expect, 1e-6f) << i;
     }
   }

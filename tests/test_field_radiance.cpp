@@ -68,12 +68,10 @@ TEST (FieldRadiance, FiniteDifferenceThroughEveryPart)
   const double h = 1e-6;
   auto views = f.paramViews ();
   int checked = 0;
-  for (auto& v : views)
-  {
+  for (auto& v : views) {
     const std::size_t stride = v.name == "encoding" ? 1 : 3;
     int zeros = 0;
-    for (std::size_t i = 0; i < v.size; i += stride)
-    {
+    for (std::size_t i = 0; i < v.size; i += stride) {
       if (v.grads[i] == 0.0 && (zeros++ % 40) != 0)
         continue;
       const double p0 = v.params[i];
@@ -89,8 +87,7 @@ TEST (FieldRadiance, FiniteDifferenceThroughEveryPart)
   }
   EXPECT_GT (checked, 200);
   for (int i = 0; i < n; ++i)
-    for (int a = 0; a < 3; ++a)
-    {
+    for (int a = 0; a < 3; ++a) {
       Mat3X<double> xp = x, xm = x;
       xp (a, i) += 1e-7;
       xm (a, i) -= 1e-7;
@@ -119,9 +116,9 @@ TEST (FieldRadiance, DefaultsAndSerialization)
   EXPECT_EQ (def.encoding.n_levels, 16);
   EXPECT_EQ (def.encoding.log2_hashmap_size, 19);
   RadianceFieldConfig c = RadianceFieldConfig::fromJson (
-    {{"encoding", {{"n_levels", 4}, {"log2_hashmap_size", 12}, {"base_resolution", 4}, {"max_resolution", 64}}},
-     {"density_network", {{"n_neurons", 16}}},
-     {"color_network", {{"n_neurons", 16}, {"n_hidden_layers", 1}}}});
+      {{"encoding", {{"n_levels", 4}, {"log2_hashmap_size", 12}, {"base_resolution", 4}, {"max_resolution", 64}}},
+       {"density_network", {{"n_neurons", 16}}},
+       {"color_network", {{"n_neurons", 16}, {"n_hidden_layers", 1}}}});
   RadianceField<float> f (c);
   EXPECT_EQ (f.colorNet ().config ().n_input, 16 + 16);
   for (auto& p : f.densityNet ().params ())
@@ -151,13 +148,11 @@ TEST (FieldRadiance, DefaultsAndSerialization)
   std::stringstream cut (bytes.substr (0, bytes.size () / 2));
   EXPECT_THROW (g.load (cut, "cut.bin"), InputError);
   std::stringstream junk ("not a field at all");
-  try
-  {
+  try {
     g.load (junk, "junk.bin");
     FAIL ();
   }
-  catch (const InputError& e)
-  {
+  catch (const InputError& e) {
     EXPECT_NE (std::string (e.what ()).find ("junk.bin"), std::string::npos);
   }
   EXPECT_THROW (RadianceFieldConfig::fromJson ({{"sh_degree", 7}}), InputError);
@@ -174,8 +169,7 @@ TEST (FieldRadiance, GradientsIndependentOfThreadCount)
   const VecX<float> rs = VecX<float>::Random (3000);
   const MatX<float> rc = MatX<float>::Random (3, 3000);
   std::vector<std::vector<float>> g;
-  for (int t : {1, 2})
-  {
+  for (int t : {1, 2}) {
     omp_set_num_threads (t);
     RadianceField<float> f (c);
     RadianceFieldContext<float> ctx;

@@ -24,8 +24,7 @@ expectFiniteDifferences (Loss loss, std::vector<double>& s, MatX<double>& v, con
                          const MatX<double>& dv, const std::string& what)
 {
   const double h = 1e-6;
-  for (std::size_t i = 0; i < s.size (); ++i)
-  {
+  for (std::size_t i = 0; i < s.size (); ++i) {
     const double s0 = s[i];
     s[i] = s0 + h;
     const double lp = loss ();
@@ -33,8 +32,7 @@ expectFiniteDifferences (Loss loss, std::vector<double>& s, MatX<double>& v, con
     const double lm = loss ();
     s[i] = s0;
     EXPECT_NEAR (dsig (Eigen::Index (i)), (lp - lm) / (2 * h), 1e-7) << "sigma " << i << " " << what;
-    for (Eigen::Index d = 0; d < v.rows (); ++d)
-    {
+    for (Eigen::Index d = 0; d < v.rows (); ++d) {
       const double v0 = v (d, Eigen::Index (i));
       v (d, Eigen::Index (i)) = v0 + h;
       const double vp = loss ();
@@ -49,21 +47,21 @@ expectFiniteDifferences (Loss loss, std::vector<double>& s, MatX<double>& v, con
 
 TEST (FieldRays, PixelRayHitsBackprojectedPoint)
 {
-  PinholeCamera cam;
+  io::PinholeCamera cam;
   cam.width = 640;
   cam.height = 480;
   cam.fx = 500.f;
   cam.fy = 510.f;
   cam.cx = 319.5f;
   cam.cy = 239.5f;
-  Pose c2w = Pose::Identity ();
-  c2w.topLeftCorner<3, 3> () = Eigen::AngleAxisf (0.7f, Eigen::Vector3f (0.3f, -1.f, 0.2f).normalized ()).toRotationMatrix ();
+  io::Pose c2w = io::Pose::Identity ();
+  c2w.topLeftCorner<3, 3> () =
+      Eigen::AngleAxisf (0.7f, Eigen::Vector3f (0.3f, -1.f, 0.2f).normalized ()).toRotationMatrix ();
   c2w.topRightCorner<3, 1> () << 0.4f, -1.2f, 2.f;
   const UnitCubeTransform tf = UnitCubeTransform::fromBounds ({-3.f, -2.f, -1.f}, {3.f, 4.f, 5.f}, 0.1f);
   EXPECT_NEAR (tf.scale, 0.8f / 6.f, 1e-6f);
   EXPECT_TRUE (tf.toUnit ({0.f, 1.f, 2.f}).isApprox (Eigen::Vector3f::Constant (0.5f), 1e-6f));
-  for (auto uv : {Eigen::Vector2f (319.5f, 239.5f), Eigen::Vector2f (0.f, 0.f), Eigen::Vector2f (639.f, 100.f)})
-  {
+  for (auto uv : {Eigen::Vector2f (319.5f, 239.5f), Eigen::Vector2f (0.f, 0.f), Eigen::Vector2f (639.f, 100.f)}) {
     const float z = 2.5f;
     const Eigen::Vector3f pc = cam.backproject (uv.x (), uv.y (), z);
     const Eigen::Vector3f pu = tf.toUnit ((c2w * pc.homogeneous ()).head<3> ());
@@ -77,7 +75,7 @@ TEST (FieldRays, PixelRayHitsBackprojectedPoint)
   }
   Eigen::Vector3f o, d;
   float k;
-  pixelRay (cam, Pose::Identity (), UnitCubeTransform (), 319.5f, 239.5f, o, d, k);
+  pixelRay (cam, io::Pose::Identity (), UnitCubeTransform (), 319.5f, 239.5f, o, d, k);
   EXPECT_TRUE (d.isApprox (Eigen::Vector3f::UnitZ ()));
   EXPECT_FLOAT_EQ (k, 1.f);
   EXPECT_THROW (UnitCubeTransform::fromBounds ({0, 0, 0}, {0, 0, 0}), InputError);
@@ -120,8 +118,7 @@ TEST (FieldRendering, ConstantDensitySlabClosedForm)
   std::vector<double> s, dt, t;
   double tt = 0;
   auto add = [&] (int n, double len, double dens) {
-    for (int i = 0; i < n; ++i)
-    {
+    for (int i = 0; i < n; ++i) {
       s.push_back (dens);
       dt.push_back (len / n);
       t.push_back (tt + 0.5 * len / n);
@@ -181,8 +178,7 @@ TEST (FieldRendering, FiniteDifferenceBackward)
   std::vector<int> off{0, 6, 6, 7, 17}; // includes an empty ray and a single-sample ray
   const int S = off.back (), R = 4, D = 3;
   std::vector<double> s (S), dt (S), t (S);
-  for (int i = 0; i < S; ++i)
-  {
+  for (int i = 0; i < S; ++i) {
     s[i] = 3.0 * u (rng);
     dt[i] = 0.05 + 0.2 * u (rng);
     t[i] = 0.1 * i + u (rng) * 0.05;
@@ -191,8 +187,7 @@ TEST (FieldRendering, FiniteDifferenceBackward)
   VecX<double> bg = VecX<double>::Random (D);
   const MatX<double> gV = MatX<double>::Random (D, R);
   const VecX<double> gA = VecX<double>::Random (R), gD = VecX<double>::Random (R);
-  for (double thr : {0.0, 0.3})
-  {
+  for (double thr : {0.0, 0.3}) {
     auto loss = [&] () {
       RenderResult<double> r;
       renderForward (off, s.data (), dt.data (), t.data (), v, bg, thr, r);
@@ -204,8 +199,7 @@ TEST (FieldRendering, FiniteDifferenceBackward)
     MatX<double> dv;
     renderBackward (off, s.data (), dt.data (), t.data (), v, bg, r, gV, &gA, &gD, dsig, &dv);
     expectFiniteDifferences (loss, s, v, dsig, dv, "thr " + std::to_string (thr));
-    if (thr > 0)
-    {
+    if (thr > 0) {
       EXPECT_LT (r.n_used[3], 10); // termination actually happened on the long ray
     }
   }
@@ -219,8 +213,7 @@ TEST (FieldRendering, PerRayBackgroundFiniteDifference)
   std::vector<int> off{0, 5, 5, 6, 14};
   const int S = off.back (), R = 4, D = 3;
   std::vector<double> s (S), dt (S), t (S);
-  for (int i = 0; i < S; ++i)
-  {
+  for (int i = 0; i < S; ++i) {
     s[i] = 3.0 * u (rng);
     dt[i] = 0.05 + 0.2 * u (rng);
     t[i] = 0.1 * i;
@@ -236,8 +229,7 @@ TEST (FieldRendering, PerRayBackgroundFiniteDifference)
   RenderResult<double> r;
   renderForward (off, s.data (), dt.data (), t.data (), v, zero, 0.0, r);
   // One ray at a time, the composite equals rendering over that ray's background.
-  for (int k = 0; k < R; ++k)
-  {
+  for (int k = 0; k < R; ++k) {
     std::vector<int> o1{0, off[k + 1] - off[k]};
     RenderResult<double> r1;
     renderForward (o1, s.data () + off[k], dt.data () + off[k], t.data () + off[k],
@@ -247,7 +239,8 @@ TEST (FieldRendering, PerRayBackgroundFiniteDifference)
   const VecX<double> gA = compositeBackgroundOpacityGrad (gV, bg);
   VecX<double> dsig;
   MatX<double> dv;
-  renderBackward (off, s.data (), dt.data (), t.data (), v, zero, r, gV, &gA, static_cast<const VecX<double>*> (nullptr), dsig, &dv);
+  renderBackward (off, s.data (), dt.data (), t.data (), v, zero, r, gV, &gA,
+                  static_cast<const VecX<double>*> (nullptr), dsig, &dv);
   expectFiniteDifferences (loss, s, v, dsig, dv, "per-ray background");
 }
 

@@ -15,8 +15,7 @@ TEST (FieldSH, OrthonormalOnTheSphere)
   const int n = 40000;
   Mat3X<double> d (3, n);
   const double golden = M_PI * (3.0 - std::sqrt (5.0));
-  for (int k = 0; k < n; ++k)
-  {
+  for (int k = 0; k < n; ++k) {
     const double z = 1.0 - (k + 0.5) * 2.0 / n, r = std::sqrt (1 - z * z), phi = golden * k;
     d.col (k) << r * std::cos (phi), r * std::sin (phi), z;
   }
@@ -30,8 +29,7 @@ TEST (FieldSH, OrthonormalOnTheSphere)
 
 TEST (FieldSH, FiniteDifferenceGradient)
 {
-  for (int degree = 1; degree <= 4; ++degree)
-  {
+  for (int degree = 1; degree <= 4; ++degree) {
     SHEncoding sh;
     sh.degree = degree;
     Mat3X<double> d = Mat3X<double>::Random (3, 10);
@@ -40,8 +38,7 @@ TEST (FieldSH, FiniteDifferenceGradient)
     Mat3X<double> g;
     sh.backward (d, r, g);
     for (int i = 0; i < 10; ++i)
-      for (int a = 0; a < 3; ++a)
-      {
+      for (int a = 0; a < 3; ++a) {
         Mat3X<double> dp = d, dm = d;
         dp (a, i) += 1e-6;
         dm (a, i) -= 1e-6;

@@ -22,7 +22,7 @@ namespace
 struct Demo
 {
   io::SyntheticScene scene;
-  PosedImageSet train, heldout;
+  io::PosedImageSet train, heldout;
   UnitCubeTransform tf;
 };
 
@@ -37,7 +37,7 @@ demo ()
     c.views = 24;
     c.points = 20000;
     x->scene = io::generateSyntheticScene (c);
-    const PosedImageSet all = io::toPosedImageSet (x->scene);
+    const io::PosedImageSet all = io::toPosedImageSet (x->scene);
     std::vector<std::size_t> tr, ho;
     for (std::size_t i = 0; i < all.size (); ++i)
       (i % 8 == 4 ? ho : tr).push_back (i);
@@ -95,7 +95,8 @@ TEST (FieldTrainer, DemoSceneHeldOutPsnr)
   const double psnr = tr.evaluatePsnr (d.heldout);
   std::printf ("held-out PSNR %.2f dB (untrained %.2f dB), %d steps x 512 rays in %.1f s: %.0f rays/s, %.0f samples/s, "
                "%.1f samples/ray, occupancy %.3f\n",
-               psnr, psnr0, kSteps, sec, kSteps * 512 / sec, samples / sec, samples / (kSteps * 512.0), tr.occupancy ().occupancyFraction ());
+               psnr, psnr0, kSteps, sec, kSteps * 512 / sec, samples / sec, samples / (kSteps * 512.0),
+               tr.occupancy ().occupancyFraction ());
   EXPECT_GT (psnr, 15.0); // measured 17.7 dB (Release, 2 threads); untrained 3.7 dB
   EXPECT_GT (psnr, psnr0 + 8.0);
 }

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#define PCL_SPNERF_FUZZ_TARGET(name)                                                               \
-  extern "C" int name##_one (const std::uint8_t*, std::size_t);                                   \
+#define PCL_SPNERF_FUZZ_TARGET(name)                            \
+  extern "C" int name##_one (const std::uint8_t*, std::size_t); \
   extern "C" int name##_init (int*, char***);
 #include "fuzz_targets.inc"
 #undef PCL_SPNERF_FUZZ_TARGET
@@ -67,16 +67,14 @@ inputs (const std::string& kind, const std::string& target)
 void
 replay (const std::string& kind, std::size_t* total)
 {
-  for (const Target& t : targets ())
-  {
+  for (const Target& t : targets ()) {
     const auto files = inputs (kind, t.name);
     if (files.empty ())
       continue;
     int argc = 0;
     char** argv = nullptr;
     t.init (&argc, &argv);
-    for (const auto& f : files)
-    {
+    for (const auto& f : files) {
       SCOPED_TRACE (t.name + " <- " + f.string ());
       const std::string b = slurp (f);
       EXPECT_NO_THROW (t.one (reinterpret_cast<const std::uint8_t*> (b.data ()), b.size ()));

@@ -51,13 +51,13 @@ makeMiniReplica (const std::string& tag)
                        R"({"camera": {"w":16,"h":12,"fx":10.0,"fy":10.0,"cx":7.5,"cy":5.5,"scale":6553.5}})");
   std::string traj;
   for (int i = 0; i < 3; ++i) {
-    ImageRGB8 rgb (16, 12, std::uint8_t (40 * i));
-    ImageGray16 d (16, 12, std::uint16_t (6553 + i));
+    io::ImageRGB8 rgb (16, 12, std::uint8_t (40 * i));
+    io::ImageGray16 d (16, 12, std::uint16_t (6553 + i));
     char buf[64];
     std::snprintf (buf, sizeof buf, "/sc/results/frame%06d.jpg", i);
-    writeJPEG (root + buf, rgb);
+    io::writeJPEG (root + buf, rgb);
     std::snprintf (buf, sizeof buf, "/sc/results/depth%06d.png", i);
-    writePNG (root + buf, d);
+    io::writePNG (root + buf, d);
     traj += "1 0 0 " + std::to_string (0.1 * i) + " 0 1 0 0 0 0 1 0 0 0 0 1\n";
   }
   writeTextFileAtomic (root + "/sc/traj.txt", traj);
@@ -71,7 +71,7 @@ TEST (Replica, RealSampleKnownValues)
   const io::Scene s = io::loadScene (kReplica, io::DatasetFormat::Replica);
   EXPECT_EQ (s.name, "room0");
   ASSERT_EQ (s.images.size (), 20u);
-  const Frame& f = s.images.frame (0);
+  const io::Frame& f = s.images.frame (0);
   EXPECT_EQ (f.camera.width, 1200);
   EXPECT_EQ (f.camera.height, 680);
   EXPECT_FLOAT_EQ (f.camera.fx, 600.f);
@@ -83,11 +83,11 @@ TEST (Replica, RealSampleKnownValues)
   EXPECT_NEAR (f.c2w (1, 3), 0.45461101f, 1e-6);
   EXPECT_TRUE (s.images.hasDepth ());
   // Depth PNG value 29050 at (600, 340) (decoded independently) / 6553.5.
-  const DepthImage d = s.images.loadDepth (0);
+  const io::DepthImage d = s.images.loadDepth (0);
   EXPECT_NEAR (d.at (600, 340), 29050.f / 6553.5f, 1e-5);
   EXPECT_NEAR (d.at (100, 50), 9070.f / 6553.5f, 1e-5);
   // A colour pixel (libjpeg-turbo's djpeg gives (72,64,61); decoders may differ by a few levels).
-  const ImageRGB8 rgb = s.images.loadRGB (0);
+  const io::ImageRGB8 rgb = s.images.loadRGB (0);
   EXPECT_NEAR (rgb.at (600, 340, 0), 72, 4);
   EXPECT_NEAR (rgb.at (600, 340, 1), 64, 4);
   EXPECT_NEAR (rgb.at (100, 50, 0), 218, 4);
@@ -109,7 +109,7 @@ TEST (Replica, DepthReprojectionUnderOneCentimetre)
   const double e = io::depthReprojectionError (s.images, {{0, 1}, {0, 5}, {5, 15}, {10, 19}}, 4);
   EXPECT_LT (e, 0.01);
   // The same check with the poses inverted (a wrong convention) must fail it.
-  PosedImageSet wrong = s.images;
+  io::PosedImageSet wrong = s.images;
   for (std::size_t i = 0; i < wrong.size (); ++i)
     wrong.frame (i).c2w = wrong.frame (i).c2w.inverse ().eval ();
   EXPECT_GT (io::depthReprojectionError (wrong, {{0, 5}, {5, 15}}, 4), 0.02);
@@ -130,18 +130,18 @@ TEST (ICL, RealSampleKnownValues)
 {
   const io::Scene s = io::loadScene (kICL, io::DatasetFormat::ICL);
   ASSERT_EQ (s.images.size (), 211u);
-  const Frame& f0 = s.images.frame (0);
+  const io::Frame& f0 = s.images.frame (0);
   EXPECT_EQ (f0.camera.width, 640);
   EXPECT_FLOAT_EQ (f0.camera.fx, 525.f);
   EXPECT_FLOAT_EQ (f0.camera.cx, 319.5f);
-  EXPECT_TRUE (f0.c2w.isApprox (Pose::Identity (), 1e-6f));
-  const Frame& f1 = s.images.frame (1);
+  EXPECT_TRUE (f0.c2w.isApprox (io::Pose::Identity (), 1e-6f));
+  const io::Frame& f1 = s.images.frame (1);
   EXPECT_NEAR (f1.c2w (0, 2), 0.00415030f, 1e-7);
   EXPECT_NEAR (f1.c2w (1, 3), -0.02351636f, 1e-7);
-  const DepthImage d = s.images.loadDepth (0);
+  const io::DepthImage d = s.images.loadDepth (0);
   EXPECT_NEAR (d.at (320, 240), 2.198f, 1e-6); // PNG 2198 mm
   EXPECT_EQ (d.at (10, 10), 0.f);
-  const ImageRGB8 rgb = s.images.loadRGB (0);
+  const io::ImageRGB8 rgb = s.images.loadRGB (0);
   EXPECT_NEAR (rgb.at (10, 10, 0), 176, 4);
   EXPECT_NEAR (rgb.at (10, 10, 2), 254, 4);
   EXPECT_FALSE (s.cloud_path.empty ());
@@ -168,8 +168,8 @@ TEST (Nerfstudio, TransformsFromRealPosesRoundTrip)
      << " \"depth_unit_scale_factor\": 0.001, \"frames\": [";
   const std::vector<std::size_t> ids = {0, 5, 50, 55};
   for (std::size_t k = 0; k < ids.size (); ++k) {
-    const Frame& f = icl.images.frame (ids[k]);
-    Pose gl = f.c2w;
+    const io::Frame& f = icl.images.frame (ids[k]);
+    io::Pose gl = f.c2w;
     gl.col (1) *= -1.f;
     gl.col (2) *= -1.f;
     js << (k ? "," : "") << "{\"file_path\": \"" << f.rgb_path << "\", \"depth_file_path\": \"" << f.depth_path
@@ -192,10 +192,9 @@ TEST (Nerfstudio, TransformsFromRealPosesRoundTrip)
 
   // camera_angle_x form (instant-ngp), shared intrinsics, no extension in file_path.
   const std::string dir2 = test::makeTempDir ("ngp");
-  writeJPEG (dir2 + "/r_0.jpg", ImageRGB8 (64, 48, 100));
-  writeTextFileAtomic (dir2 + "/transforms.json",
-                       "{\"camera_angle_x\": 1.0, \"frames\": [{\"file_path\": \"./r_0\", "
-                       "\"transform_matrix\": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]}");
+  io::writeJPEG (dir2 + "/r_0.jpg", io::ImageRGB8 (64, 48, 100));
+  writeTextFileAtomic (dir2 + "/transforms.json", "{\"camera_angle_x\": 1.0, \"frames\": [{\"file_path\": \"./r_0\", "
+                                                  "\"transform_matrix\": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]}");
   const io::Scene n = io::loadScene (dir2, io::DatasetFormat::Nerfstudio);
   ASSERT_EQ (n.images.size (), 1u);
   EXPECT_NEAR (n.images.frame (0).camera.fx, 0.5 * 64 / std::tan (0.5), 1e-3);
@@ -220,14 +219,16 @@ TEST (Colmap, TextModelFromRealPoses)
   cams << "# Camera list\n1 PINHOLE 640 480 525 525 320 240\n";
   imgs << std::setprecision (12);
   pts << std::setprecision (12);
-  const DepthImage d0 = icl.images.loadDepth (0);
+  const io::DepthImage d0 = icl.images.loadDepth (0);
   std::vector<Eigen::Vector3f> world;
   for (int v = 40; v < 440; v += 80)
     for (int u = 40; u < 600; u += 80)
       if (d0.at (u, v) > 0.f)
-        world.push_back ((icl.images.frame (0).c2w * icl.images.frame (0).camera.backproject (u, v, d0.at (u, v)).homogeneous ()).head<3> ());
+        world.push_back (
+            (icl.images.frame (0).c2w * icl.images.frame (0).camera.backproject (u, v, d0.at (u, v)).homogeneous ())
+                .head<3> ());
   for (std::size_t k = 0; k < ids.size (); ++k) {
-    const Frame& f = icl.images.frame (ids[k]);
+    const io::Frame& f = icl.images.frame (ids[k]);
     fs::copy_file (f.rgb_path, dir + "/images/" + fs::path (f.rgb_path).filename ().string ());
     const Eigen::Matrix4d w2c = f.c2w.cast<double> ().inverse ();
     const Eigen::Quaterniond q (Eigen::Matrix3d (w2c.topLeftCorner<3, 3> ()));
@@ -247,7 +248,7 @@ TEST (Colmap, TextModelFromRealPoses)
   for (std::size_t k = 0; k < ids.size (); ++k)
     EXPECT_TRUE (s.images.frame (k).c2w.isApprox (icl.images.frame (ids[k]).c2w, 1e-5f)) << k;
   // Points seen from frame 0 project back onto the pixel they came from.
-  const Frame& f = s.images.frame (0);
+  const io::Frame& f = s.images.frame (0);
   std::size_t n = 0;
   for (int v = 40; v < 440; v += 80)
     for (int u = 40; u < 600; u += 80)
@@ -313,7 +314,7 @@ TEST (BadInput, BadFocalLength)
 TEST (BadInput, ImageSizeDiffersFromIntrinsics)
 {
   const std::string root = makeMiniReplica ("bad_size");
-  writeJPEG (root + "/sc/results/frame000001.jpg", ImageRGB8 (20, 12, 0));
+  io::writeJPEG (root + "/sc/results/frame000001.jpg", io::ImageRGB8 (20, 12, 0));
   expectInputError ([&] { io::loadScene (root, io::DatasetFormat::Replica); }, "frame000001.jpg",
                     "image is 20x12 but the intrinsics say 16x12");
 }
@@ -340,8 +341,8 @@ TEST (BadInput, JpegFillBytesBeforeStartMarker)
   const std::string root = makeMiniReplica ("jpeg_fill");
   const std::string plain = readFile (root + "/sc/results/frame000001.jpg");
   const std::string filled = std::string (80, '\xFF') + plain;
-  const ImageRGB8 a = decodeImageRGB8 (plain, "plain.jpg");
-  const ImageRGB8 b = decodeImageRGB8 (filled, "filled.jpg");
+  const io::ImageRGB8 a = io::decodeImageRGB8 (plain, "plain.jpg");
+  const io::ImageRGB8 b = io::decodeImageRGB8 (filled, "filled.jpg");
   EXPECT_EQ (a.width, b.width);
   EXPECT_EQ (a.height, b.height);
   EXPECT_EQ (a.data, b.data);
@@ -351,7 +352,7 @@ TEST (BadInput, JpegFillBytesBeforeStartMarker)
   std::string bad = filled;
   for (std::size_t i = 0; i < 16; ++i) // 16 code counts of 0x20: 512 codes in one table
     bad[dht + 5 + i] = '\x20';
-  expectInputError ([&] { decodeImageRGB8 (bad, "fill_dht.jpg"); }, "fill_dht.jpg", "Huffman table");
+  expectInputError ([&] { io::decodeImageRGB8 (bad, "fill_dht.jpg"); }, "fill_dht.jpg", "Huffman table");
 }
 
 TEST (BadInput, PngWithEmptyDataChunk)
@@ -365,8 +366,8 @@ TEST (BadInput, PngWithEmptyDataChunk)
   ASSERT_NE (idat, std::string::npos);
   const std::string empty_chunk ("\0\0\0\0IDAT\x35\xAF\x06\x1E", 12); // length 0, CRC of "IDAT"
   const std::string with_empty = plain.substr (0, idat - 4) + empty_chunk + plain.substr (idat - 4);
-  const ImageGray16 a = decodeImageGray16 (plain, "plain.png");
-  const ImageGray16 b = decodeImageGray16 (with_empty, "empty_idat.png");
+  const io::ImageGray16 a = io::decodeImageGray16 (plain, "plain.png");
+  const io::ImageGray16 b = io::decodeImageGray16 (with_empty, "empty_idat.png");
   EXPECT_EQ (a.width, b.width);
   EXPECT_EQ (a.data, b.data);
 }
@@ -380,15 +381,16 @@ TEST (BadInput, PngChunkLongerThanTheFile)
   const std::size_t idat = bytes.find ("IDAT");
   ASSERT_NE (idat, std::string::npos);
   bytes.replace (idat - 4, 4, std::string ("\x67\x00\x00\x1c", 4));
-  expectInputError ([&] { decodeImageGray16 (bytes, "long_chunk.png"); }, "long_chunk.png", "declares 1728053276 bytes");
+  expectInputError ([&] { io::decodeImageGray16 (bytes, "long_chunk.png"); }, "long_chunk.png",
+                    "declares 1728053276 bytes");
 }
 
 TEST (BadInput, DepthWithWrongBitDepth)
 {
   const std::string root = makeMiniReplica ("bad_bits");
-  writePNG (root + "/sc/results/depth000000.png", ImageGray8 (16, 12, 5));
+  io::writePNG (root + "/sc/results/depth000000.png", io::ImageGray8 (16, 12, 5));
   expectInputError ([&] { io::loadScene (root, io::DatasetFormat::Replica); }, "depth000000.png", "16-bit");
-  expectInputError ([&] { readDepthPNG (root + "/sc/results/depth000000.png", 1000.f); }, "depth000000.png",
+  expectInputError ([&] { io::readDepthPNG (root + "/sc/results/depth000000.png", 1000.f); }, "depth000000.png",
                     "16-bit");
 }
 
@@ -410,7 +412,7 @@ TEST (ScanNet, MiniFixtureKnownValuesAndDepthCheck)
 {
   const io::Scene s = io::loadScene (test::testDataPath ("scannet_mini/scene0000_00"), io::DatasetFormat::ScanNet);
   ASSERT_EQ (s.images.size (), 3u);
-  const Frame& f = s.images.frame (1);
+  const io::Frame& f = s.images.frame (1);
   EXPECT_EQ (f.camera.width, 320);
   EXPECT_FLOAT_EQ (f.camera.fx, 262.5f);
   EXPECT_FLOAT_EQ (f.camera.cx, 159.5f);
@@ -420,7 +422,7 @@ TEST (ScanNet, MiniFixtureKnownValuesAndDepthCheck)
   EXPECT_TRUE (f.c2w.isApprox (icl.images.frame (5).c2w, 1e-6f));
   // Depth is resampled to the colour camera: pixel (160, 120) of the colour image sees the
   // ICL depth pixel (320, 240) up to the nearest-neighbour grid of the depth image.
-  const DepthImage d = s.images.loadDepth (0);
+  const io::DepthImage d = s.images.loadDepth (0);
   EXPECT_EQ (d.width, 320);
   EXPECT_NEAR (d.at (160, 120), icl.images.loadDepth (0).at (320, 240), 0.02);
   EXPECT_LT (io::depthReprojectionError (s.images, {{0, 1}, {1, 2}, {0, 2}}, 2), 0.01);

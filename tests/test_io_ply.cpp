@@ -9,6 +9,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
 using namespace pcl::spnerf;
 
 namespace
@@ -60,8 +66,7 @@ TEST (Ply, ReadsRealCloudWithNormalsAndColors)
 
 TEST (Ply, DoublePrecisionFragment)
 {
-  const io::PlyMesh m =
-      io::readPly (test::sharedPath ("data/icl_livingroom/test_fragments/fragment_002.ply"));
+  const io::PlyMesh m = io::readPly (test::sharedPath ("data/icl_livingroom/test_fragments/fragment_002.ply"));
   EXPECT_EQ (m.positions.size (), 112698u);
   EXPECT_EQ (m.colors.size (), 112698u);
 }
@@ -101,8 +106,7 @@ TEST (Ply, BadInputsGiveClearErrors)
 {
   expectInputError ("hello", "not a PLY file");
   expectInputError ("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n", "end_header");
-  expectInputError ("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n",
-                    "no x/y/z");
+  expectInputError ("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n", "no x/y/z");
   const std::string hdr = "ply\nformat binary_little_endian 1.0\nelement vertex 1000000\n"
                           "property float x\nproperty float y\nproperty float z\nend_header\n";
   expectInputError (hdr + std::string (100, '\0'), "more than the file can hold");
@@ -126,6 +130,136 @@ TEST (Ply, BadInputsGiveClearErrors)
   expectInputError (tri + "3 0 1\n", "ends early");
   expectInputError (tri.substr (0, tri.size () - 6), "truncated");
   EXPECT_THROW (io::readPly ("/nonexistent.ply"), InputError);
+}
+
+namespace
+{
+/** A binary PLY built by hand: n vertices (x y z float, plus a uchar "quality" and a double
+  * "w"), then faces as lists with `count_type` counts and int32 indices, in either byte order. */
+std::string
+binaryPly (bool big_endian, int n, const std::vector<std::vector<std::int64_t>>& faces, const char* index_type = "int")
+{
+  std::string s = std::string ("ply\nformat ") + (big_endian ? "binary_big_endian" : "binary_little_endian") +
+                  " 1.0\nelement vertex " + std::to_string (n) +
+                  "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar quality\nproperty double w\n"
+                  "element face " +
+                  std::to_string (faces.size ()) + "\nproperty list uchar " + index_type +
+                  " vertex_indices\nend_header\n";
+  const auto put = [&] (const void* p, std::size_t k) {
+    std::string b (static_cast<const char*> (p), k);
+    if (big_endian)
+      std::reverse (b.begin (), b.end ());
+    s += b;
+  };
+  for (int i = 0; i < n; ++i) {
+    const float xyz[3] = {0.25f * i, 1.0f - 0.5f * i, 3.0f + i * i * 0.125f};
+    for (float v : xyz)
+      put (&v, 4);
+    const std::uint8_t q = static_cast<std::uint8_t> (7 * i);
+    put (&q, 1);
+    const double w = -1.5 * i;
+    put (&w, 8);
+  }
+  for (const auto& f : faces) {
+    const std::uint8_t c = static_cast<std::uint8_t> (f.size ());
+    put (&c, 1);
+    for (std::int64_t v : f) {
+      const std::int32_t i32 = static_cast<std::int32_t> (v);
+      const std::uint32_t u32 = static_cast<std::uint32_t> (v);
+      if (std::string (index_type) == "uint")
+        put (&u32, 4);
+      else
+        put (&i32, 4);
+    }
+  }
+  return s;
+}
+} // namespace
+
+TEST (Ply, BinaryFastPathsMatchCheckedReads)
+{
+  // The binary reader loads fixed-size vertex elements at precomputed offsets and triangle
+  // lists directly; anything irregular goes through the checked per-value reads. Both byte
+  // orders against values written here; then faces that leave the fast path midway (a quad, a
+  // bad index, the end of the file) give the results and messages of the checked reads.
+  const int n = 6;
+  std::vector<std::vector<std::int64_t>> faces;
+  for (int f = 0; f < 40; ++f)
+    faces.push_back ({f % n, (f + 1) % n, (f + 3) % n});
+  for (bool be : {false, true})
+    for (const char* it : {"int", "uint"}) {
+      const io::PlyMesh m = io::parsePly (binaryPly (be, n, faces, it), "b.ply");
+      ASSERT_EQ (m.positions.size (), std::size_t (n));
+      for (int i = 0; i < n; ++i) {
+        EXPECT_EQ (m.positions[i], Eigen::Vector3f (0.25f * i, 1.0f - 0.5f * i, 3.0f + i * i * 0.125f)) << i;
+        EXPECT_EQ (m.extra.at ("quality")[i], float (7 * i));
+        EXPECT_EQ (m.extra.at ("w")[i], float (-1.5 * i));
+      }
+      ASSERT_EQ (m.triangles.size (), faces.size ());
+      for (std::size_t f = 0; f < faces.size (); ++f)
+        EXPECT_EQ (m.triangles[f], (std::array<std::int32_t, 3>{std::int32_t (faces[f][0]), std::int32_t (faces[f][1]),
+                                                                std::int32_t (faces[f][2])}))
+            << f;
+    }
+  // A quad at face 25: fanned with allow_polygons (faces after it still read), else refused.
+  auto q = faces;
+  q[25] = {0, 1, 2, 3};
+  io::PlyReadOptions ro;
+  ro.allow_polygons = true;
+  const io::PlyMesh fan = io::parsePly (binaryPly (false, n, q), "q.ply", ro);
+  ASSERT_EQ (fan.triangles.size (), faces.size () + 1);
+  EXPECT_EQ (fan.triangles[25], (std::array<std::int32_t, 3>{0, 1, 2}));
+  EXPECT_EQ (fan.triangles[26], (std::array<std::int32_t, 3>{0, 2, 3}));
+  EXPECT_EQ (fan.triangles[27][0], faces[26][0]);
+  EXPECT_EQ (fan.triangles.back ()[2], faces.back ()[2]);
+  expectInputError (binaryPly (false, n, q), "face 25 has 4 vertices");
+  // Bad indices at face 31 (negative, too large, beyond int32 as uint).
+  for (const std::int64_t bad : {std::int64_t (-2), std::int64_t (n), std::int64_t (3000000000)}) {
+    auto b = faces;
+    b[31][1] = bad;
+    expectInputError (binaryPly (false, n, b, bad > 2147483647 ? "uint" : "int"), "face 31 references vertex");
+  }
+  // Truncated inside face 12.
+  const std::string full = binaryPly (false, n, faces);
+  expectInputError (full.substr (0, full.size () - 27 * 13 - 5), "truncated");
+}
+
+TEST (Ply, FileViewReadsAsReadFile)
+{
+  const std::string dir = test::makeTempDir ("fileview");
+  const std::string bytes = binaryPly (false, 4, {{0, 1, 2}});
+  writeTextFileAtomic (dir + "/m.ply", bytes);
+  writeTextFileAtomic (dir + "/empty", "");
+  {
+    const FileView v (dir + "/m.ply");
+    EXPECT_EQ (std::string (v.bytes ()), bytes);
+    const FileView e (dir + "/empty");
+    EXPECT_TRUE (e.bytes ().empty ());
+  }
+  for (const std::string& p : {dir + "/missing.ply", dir}) {
+    std::string want, got;
+    try {
+      readFile (p);
+    }
+    catch (const InputError& e) {
+      want = e.what ();
+    }
+    try {
+      FileView v (p);
+    }
+    catch (const InputError& e) {
+      got = e.what ();
+    }
+    EXPECT_FALSE (want.empty ());
+    EXPECT_EQ (got, want);
+  }
+  try {
+    FileView v (dir + "/m.ply", 10);
+    ADD_FAILURE () << "size limit ignored";
+  }
+  catch (const InputError& e) {
+    EXPECT_NE (std::string (e.what ()).find ("too large"), std::string::npos) << e.what ();
+  }
 }
 
 TEST (Ply, TruncatedBinaryFixture)

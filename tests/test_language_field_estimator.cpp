@@ -28,7 +28,7 @@ struct Tiny
   io::SyntheticScene scene;
   Cloud::Ptr cloud{new Cloud};
   std::vector<pcl::PointIndices> superpoints;
-  std::shared_ptr<SimulatedFeatureExtractor> extractor;
+  std::shared_ptr<features::SimulatedFeatureExtractor> extractor;
   language::LanguageTrainerConfig config;
 
   Tiny ()
@@ -52,9 +52,9 @@ struct Tiny
     sp.setInputCloud (cloud);
     sp.setInputNormals (cloud);
     sp.segment (superpoints);
-    SimulatedFeatureParams p;
+    features::SimulatedFeatureParams p;
     p.dim = 16;
-    extractor = std::make_shared<SimulatedFeatureExtractor> (int (scene.class_names.size ()), p);
+    extractor = std::make_shared<features::SimulatedFeatureExtractor> (int (scene.class_names.size ()), p);
     config.language.out_dim = 16;
     config.trainer.rays_per_batch = 256;
     config.language_rays_per_batch = 256;

@@ -50,7 +50,10 @@ checkVariant (language::LanguageLossType type, float delta)
 }
 } // namespace
 
-TEST (LanguageLoss, CosineGradientsMatchFiniteDifferences) { checkVariant (language::LanguageLossType::Cosine, 1.25f); }
+TEST (LanguageLoss, CosineGradientsMatchFiniteDifferences)
+{
+  checkVariant (language::LanguageLossType::Cosine, 1.25f);
+}
 
 TEST (LanguageLoss, HuberGradientsMatchFiniteDifferencesBothRegimes)
 {

@@ -26,10 +26,10 @@ namespace
 struct Fixture
 {
   io::SyntheticScene scene;
-  PosedImageSet images;
+  io::PosedImageSet images;
   std::vector<Eigen::Vector3f> cloud;
   std::vector<int> superpoints;
-  std::shared_ptr<SimulatedFeatureExtractor> extractor;
+  std::shared_ptr<features::SimulatedFeatureExtractor> extractor;
 
   Fixture ()
   {
@@ -53,13 +53,12 @@ struct Fixture
     std::vector<std::int32_t> lab;
     superpoints::relabelContiguous (seg.roots, lab);
     superpoints.assign (lab.begin (), lab.end ());
-    SimulatedFeatureParams p;
+    features::SimulatedFeatureParams p;
     p.dim = 32;
-    extractor = std::make_shared<SimulatedFeatureExtractor> (int (scene.class_names.size ()), p);
+    extractor = std::make_shared<features::SimulatedFeatureExtractor> (int (scene.class_names.size ()), p);
   }
 
-  language::LanguageTrainerConfig
-  config (bool consistency) const
+  language::LanguageTrainerConfig config (bool consistency) const
   {
     language::LanguageTrainerConfig c;
     c.language.out_dim = 32;
@@ -79,8 +78,7 @@ struct Fixture
 
   /** Fraction of cloud points whose best text embedding is their class, and the mean
     * within-superpoint variance of the embeddings (one row per cloud point). */
-  std::pair<double, double>
-  evaluate (const merging::EmbeddingMatrix& e) const
+  std::pair<double, double> evaluate (const merging::EmbeddingMatrix& e) const
   {
     const auto text = extractor->textEmbeddings ();
     int correct = 0;
@@ -104,15 +102,13 @@ struct Fixture
     }
     return {double (correct) / double (e.rows ()), var / double (e.rows ())};
   }
-  std::pair<double, double>
-  evaluate (const LanguageField& f, float scale) const
+  std::pair<double, double> evaluate (const LanguageField& f, float scale) const
   {
     return evaluate (f.embed (cloud, scale));
   }
   /** Share of the most frequent class among the cloud points: what one embedding for every
     * point can reach at best. */
-  double
-  majorityShare () const
+  double majorityShare () const
   {
     std::map<int, int> count;
     for (int l : scene.cloud.labels)
@@ -221,15 +217,14 @@ TEST (LanguageTrainer, SaveLoadEmbedIdenticalAndCheckpointResume)
 namespace
 {
 /// Counts the frames it is asked for (the simulated extractor underneath).
-class CountingExtractor : public FeatureExtractor
+class CountingExtractor : public features::FeatureExtractor
 {
 public:
-  explicit CountingExtractor (FeatureExtractor::ConstPtr inner) : inner_ (std::move (inner)) {}
+  explicit CountingExtractor (features::FeatureExtractor::ConstPtr inner) : inner_ (std::move (inner)) {}
   std::string identity () const override { return inner_->identity (); }
   int dim () const override { return inner_->dim (); }
   std::vector<float> scales () const override { return inner_->scales (); }
-  ImageFeatures::ConstPtr
-  extract (const PosedImageSet& images, std::size_t i) const override
+  features::ImageFeatures::ConstPtr extract (const io::PosedImageSet& images, std::size_t i) const override
   {
     std::lock_guard<std::mutex> lock (m_);
     asked_.push_back (i);
@@ -238,7 +233,7 @@ public:
   std::vector<std::size_t> asked () const { return asked_; }
 
 private:
-  FeatureExtractor::ConstPtr inner_;
+  features::FeatureExtractor::ConstPtr inner_;
   mutable std::mutex m_;
   mutable std::vector<std::size_t> asked_;
 };

@@ -65,9 +65,13 @@ TEST (TextEmbeddings, RoundTripFindAndCorruption)
 
   std::string bytes = readFile (path);
   bytes[bytes.size () / 2] ^= 0x5a;
-  { std::ofstream (path, std::ios::binary) << bytes; }
+  {
+    std::ofstream (path, std::ios::binary) << bytes;
+  }
   EXPECT_THROW (pipeline::TextEmbeddings::load (path), InputError);
-  { std::ofstream (path, std::ios::binary) << bytes.substr (0, 10); }
+  {
+    std::ofstream (path, std::ios::binary) << bytes.substr (0, 10);
+  }
   EXPECT_THROW (pipeline::TextEmbeddings::load (path), InputError);
 }
 
@@ -187,9 +191,8 @@ public:
     io::writeSyntheticScene (io::generateSyntheticScene (cfg), root_ + "/scene");
   }
 
-  Run
-  run (const std::string& out, pipeline::Method method, const std::string& ablation,
-       const nlohmann::json& extra = nlohmann::json::object ()) const
+  Run run (const std::string& out, pipeline::Method method, const std::string& ablation,
+           const nlohmann::json& extra = nlohmann::json::object ()) const
   {
     pipeline::SegmentOptions o;
     o.scene_dir = root_ + "/scene";
@@ -322,11 +325,11 @@ TEST (Pipeline, EveryRowEndToEndRecordsItsRecipeAndChangesTheLabels)
   // class by w), an effect in the weighted one (w = 1 there is the paper's labels).
   const auto paper_w3 = rows.run ("full", Method::SPNeRF, "none", {{"merge", {{"affinity_weight", 3.0}}}});
   EXPECT_EQ (paper_w3.labels, full.labels);
-  const auto weighted_w1 =
-      rows.run ("full", Method::SPNeRF, "none", {{"merge", {{"affinity_weight", 1.0}, {"affinity_scaling", "weighted"}}}});
+  const auto weighted_w1 = rows.run ("full", Method::SPNeRF, "none",
+                                     {{"merge", {{"affinity_weight", 1.0}, {"affinity_scaling", "weighted"}}}});
   EXPECT_EQ (weighted_w1.labels, full.labels);
-  const auto weighted_w3 =
-      rows.run ("full", Method::SPNeRF, "none", {{"merge", {{"affinity_weight", 3.0}, {"affinity_scaling", "weighted"}}}});
+  const auto weighted_w3 = rows.run ("full", Method::SPNeRF, "none",
+                                     {{"merge", {{"affinity_weight", 3.0}, {"affinity_scaling", "weighted"}}}});
   EXPECT_EQ (weighted_w3.report["merge_params"]["affinity_scaling"], "weighted");
   EXPECT_TRUE (trainSkipped (weighted_w3.report));
   EXPECT_GT (differing (weighted_w3.labels, full.labels), 0) << "merge.affinity_weight changed no label";

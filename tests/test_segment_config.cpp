@@ -64,16 +64,20 @@ TEST (SegmentConfig, WrongTypesAndRangesAreRefused)
              "run.json: superpoints.min_segment_size: must be >= 0");
   EXPECT_EQ (parseError (json::parse (R"({"merge": {"affinity_scaling": "strong"}})")),
              "run.json: merge.affinity_scaling: must be one of \"paper\", \"weighted\", got \"strong\"");
-  EXPECT_EQ (parseError (json::parse (R"({"renders": {"query": 3}})")), "run.json: renders.query: must be a string, got 3");
-  EXPECT_EQ (parseError (json::parse (R"({"clip": {"pamr": 1}})")), "run.json: clip.pamr: must be true or false, got 1");
-  EXPECT_EQ (parseError (json::parse (R"({"baseline": {"view_stride": 0}})")), "run.json: baseline.view_stride: must be >= 1");
+  EXPECT_EQ (parseError (json::parse (R"({"renders": {"query": 3}})")),
+             "run.json: renders.query: must be a string, got 3");
+  EXPECT_EQ (parseError (json::parse (R"({"clip": {"pamr": 1}})")),
+             "run.json: clip.pamr: must be true or false, got 1");
+  EXPECT_EQ (parseError (json::parse (R"({"baseline": {"view_stride": 0}})")),
+             "run.json: baseline.view_stride: must be >= 1");
   EXPECT_EQ (parseError (json::parse (R"([1])")), "run.json: expected a JSON object");
   // LanguageTrainerConfig's own range checks, under the file and "train"
   const std::string e = parseError (json::parse (R"({"train": {"steps": 10, "language_start": 20}})"));
   EXPECT_EQ (e.rfind ("run.json: train: ", 0), 0u) << e;
   EXPECT_NE (e.find ("language_start <= consistency_start"), std::string::npos) << e;
   // the simulated section's ranges, under the file
-  EXPECT_NE (parseError (json::parse (R"({"simulated": {"confusion_rate": 1.5}})")).find ("run.json: simulated.confusion_rate"),
+  EXPECT_NE (parseError (json::parse (R"({"simulated": {"confusion_rate": 1.5}})"))
+                 .find ("run.json: simulated.confusion_rate"),
              std::string::npos);
 }
 
@@ -83,8 +87,8 @@ TEST (SegmentConfig, DefaultsGivenKeysAndRoundTrip)
   EXPECT_EQ (d.merge.samples_per_superpoint, 32);
   EXPECT_EQ (d.merge.affinity_scaling, "paper");
   EXPECT_FALSE (d.superpoints.k_threshold.has_value ());
-  EXPECT_EQ (d.train.seed, 5u);         // the run's seed
-  EXPECT_EQ (d.simulated.seed, 6u);     // --seed + 1
+  EXPECT_EQ (d.train.seed, 5u);     // the run's seed
+  EXPECT_EQ (d.simulated.seed, 6u); // --seed + 1
   EXPECT_EQ (d.simulated.preset, "realistic");
   EXPECT_EQ (d.train.toJson (), language::LanguageTrainerConfig::fromJson (json{{"seed", 5}}).toJson ());
   EXPECT_TRUE (d.given.empty ());
@@ -102,8 +106,9 @@ TEST (SegmentConfig, DefaultsGivenKeysAndRoundTrip)
   EXPECT_FLOAT_EQ (c.simulated.view_noise, 0.25f); // from the preset
   EXPECT_EQ (*c.renders.query, "sofa");
   EXPECT_EQ (*c.clip.pamr_dilations, (std::vector<int>{2, 4}));
-  for (const char* k : {"superpoints.k_threshold", "train.steps", "train.seed", "train.language.out_dim", "merge.temperature",
-                        "simulated.preset", "simulated.dim", "renders.query", "clip.pamr_dilations"})
+  for (const char* k :
+       {"superpoints.k_threshold", "train.steps", "train.seed", "train.language.out_dim", "merge.temperature",
+        "simulated.preset", "simulated.dim", "renders.query", "clip.pamr_dilations"})
     EXPECT_TRUE (c.isSet (k)) << k;
   EXPECT_FALSE (c.isSet ("train.language_loss"));
   EXPECT_FALSE (c.isSet ("superpoints.min_segment_size"));

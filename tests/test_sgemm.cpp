@@ -44,11 +44,9 @@ check (long M, long N, long K, bool ra, bool rb, bool rc, long pad, bool accumul
   const Strided C0 = C;
   sgemm (accumulate, M, N, K, A.buf.data (), A.rs, A.cs, B.buf.data (), B.rs, B.cs, C.buf.data (), C.rs, C.cs);
   for (long i = 0; i < M; ++i)
-    for (long j = 0; j < N; ++j)
-    {
+    for (long j = 0; j < N; ++j) {
       double ref = accumulate ? C0.at (i, j) : 0.0, mag = std::abs (ref);
-      for (long k = 0; k < K; ++k)
-      {
+      for (long k = 0; k < K; ++k) {
         ref += double (A.at (i, k)) * B.at (k, j);
         mag += std::abs (double (A.at (i, k)) * B.at (k, j));
       }
@@ -57,12 +55,10 @@ check (long M, long N, long K, bool ra, bool rb, bool rc, long pad, bool accumul
           << accumulate << " at (" << i << ", " << j << ")";
     }
   // Padding between rows/columns is not written.
-  for (std::size_t p = 0; p < C.buf.size (); ++p)
-  {
+  for (std::size_t p = 0; p < C.buf.size (); ++p) {
     const long major = C.rs > C.cs ? C.rs : C.cs, idx = static_cast<long> (p) % major;
     const bool inside = static_cast<long> (p) < (rc ? M : N) * major && idx < (rc ? N : M);
-    if (!inside)
-    {
+    if (!inside) {
       ASSERT_EQ (C.buf[p], C0.buf[p]) << "wrote outside the matrix at " << p;
     }
   }
@@ -71,7 +67,8 @@ check (long M, long N, long K, bool ra, bool rb, bool rc, long pad, bool accumul
 
 TEST (Sgemm, MatchesNaiveInEveryStorageOrder)
 {
-  for (const auto& s : std::vector<std::array<long, 3>>{{1, 1, 1}, {3, 5, 7}, {17, 33, 65}, {64, 197, 64}, {130, 70, 300}})
+  for (const auto& s :
+       std::vector<std::array<long, 3>>{{1, 1, 1}, {3, 5, 7}, {17, 33, 65}, {64, 197, 64}, {130, 70, 300}})
     for (int order = 0; order < 8; ++order)
       for (long pad : {0L, 3L})
         for (bool acc : {false, true})
@@ -80,9 +77,9 @@ TEST (Sgemm, MatchesNaiveInEveryStorageOrder)
 
 TEST (Sgemm, DegenerateShapes)
 {
-  check (1, 40, 9, true, false, true, 2, false);   // one row of C
-  check (40, 1, 9, false, true, false, 2, true);   // one column of C
-  check (5, 6, 1, true, true, false, 0, false);    // rank-one update
+  check (1, 40, 9, true, false, true, 2, false); // one row of C
+  check (40, 1, 9, false, true, false, 2, true); // one column of C
+  check (5, 6, 1, true, true, false, 0, false);  // rank-one update
   // K = 0: C = 0 (or unchanged when accumulating); M or N = 0: nothing happens.
   std::vector<float> c (6, 2.f);
   sgemm (true, 2, 3, 0, nullptr, 0, 1, nullptr, 3, 1, c.data (), 3, 1);

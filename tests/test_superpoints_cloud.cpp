@@ -21,7 +21,9 @@
 #include <atomic>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
+#include <memory>
 #include <random>
 #include <set>
 
@@ -73,8 +75,8 @@ boxesScene ()
   std::mt19937 rng (11);
   std::vector<Sample> s;
   sampleBox ({0, 0, 0}, {1.0f, 0.6f, 0.5f}, 0.02f, 0, rng, s);
-  sampleBox ({1.06f, 0, 0}, {1.5f, 0.4f, 0.8f}, 0.02f, 1, rng, s);    // 6 cm gap
-  sampleBox ({0.2f, 0.7f, 0}, {0.6f, 1.3f, 0.3f}, 0.02f, 2, rng, s);  // 10 cm gap
+  sampleBox ({1.06f, 0, 0}, {1.5f, 0.4f, 0.8f}, 0.02f, 1, rng, s);   // 6 cm gap
+  sampleBox ({0.2f, 0.7f, 0}, {0.6f, 1.3f, 0.3f}, 0.02f, 2, rng, s); // 10 cm gap
   return s;
 }
 
@@ -100,7 +102,7 @@ TEST (SuperpointsCloud, BoxesFacesRecoveredNoSegmentSpansTwoBoxes)
     sp.segment (seg);
     const std::vector<int>& labels = sp.getLabels ();
     ASSERT_EQ (labels.size (), s.size ());
-    EXPECT_GE (sp.getSegmentCount (), 18);  // 3 boxes x 6 faces at least
+    EXPECT_GE (sp.getSegmentCount (), 18); // 3 boxes x 6 faces at least
     std::map<int, std::set<int>> boxes_of;
     std::map<int, std::map<int, int>> faces_of;
     for (std::size_t i = 0; i < s.size (); ++i) {
@@ -119,19 +121,17 @@ TEST (SuperpointsCloud, BoxesFacesRecoveredNoSegmentSpansTwoBoxes)
       pure += static_cast<std::size_t> (best);
     }
     const double purity = static_cast<double> (pure) / s.size ();
-    std::cout << "[ superpoints ] boxes (" << (graph == GraphType::KNN ? "knn" : "radius")
-              << "): " << s.size () << " points, " << sp.getSegmentCount () << " segments, face purity "
-              << purity << "\n";
-    EXPECT_GT (purity, 0.94);  // the rest are box-edge points (PCA normals blend there)
+    std::cout << "[ superpoints ] boxes (" << (graph == GraphType::KNN ? "knn" : "radius") << "): " << s.size ()
+              << " points, " << sp.getSegmentCount () << " segments, face purity " << purity << "\n";
+    EXPECT_GT (purity, 0.94); // the rest are box-edge points (PCA normals blend there)
     // Every face is mostly covered by superpoints that belong to it.
     std::map<int, int> face_size, face_pure;
     for (std::size_t i = 0; i < s.size (); ++i) {
       const int f = s[i].box * 6 + s[i].face;
       face_size[f]++;
       const auto& m = faces_of[labels[i]];
-      const int major = std::max_element (m.begin (), m.end (), [] (auto& a, auto& b) {
-                          return a.second < b.second;
-                        })->first;
+      const int major =
+          std::max_element (m.begin (), m.end (), [] (auto& a, auto& b) { return a.second < b.second; })->first;
       face_pure[f] += major == f ? 1 : 0;
     }
     for (const auto& f : face_size)
@@ -266,7 +266,7 @@ TEST (SuperpointsCloud, PropagatedOrientationIsConsistentOnASphere)
   int inward = 0;
   for (int i = 0; i < N; ++i)
     inward += sp.getUsedNormals ()[i].dot (c->points[i].getVector3fMap ()) < 0.0f ? 1 : 0;
-  EXPECT_EQ (inward, N);  // seeded facing the centroid, propagated consistently
+  EXPECT_EQ (inward, N); // seeded facing the centroid, propagated consistently
 }
 
 TEST (SuperpointsCloud, IndicesAndNaNPointsGetMinusOne)
@@ -309,15 +309,13 @@ class CountingKdTree : public pcl::search::KdTree<pcl::PointXYZ>
 {
 public:
   CountingKdTree () : pcl::search::KdTree<pcl::PointXYZ> (true) {}
-  int
-  nearestKSearch (const pcl::PointXYZ& p, int k, pcl::Indices& idx, std::vector<float>& d) const override
+  int nearestKSearch (const pcl::PointXYZ& p, int k, pcl::Indices& idx, std::vector<float>& d) const override
   {
     ++queries;
     return pcl::search::KdTree<pcl::PointXYZ>::nearestKSearch (p, k, idx, d);
   }
-  int
-  radiusSearch (const pcl::PointXYZ& p, double r, pcl::Indices& idx, std::vector<float>& d,
-                unsigned int max_nn) const override
+  int radiusSearch (const pcl::PointXYZ& p, double r, pcl::Indices& idx, std::vector<float>& d,
+                    unsigned int max_nn) const override
   {
     ++queries;
     return pcl::search::KdTree<pcl::PointXYZ>::radiusSearch (p, r, idx, d, max_nn);
@@ -330,7 +328,7 @@ TEST (SuperpointsCloud, UserSearchMethodGivesTheDefaultLabels)
 {
   const std::vector<Sample> s = boxesScene ();
   auto cloud = toCloud (s);
-  (*cloud)[7].y = std::numeric_limits<float>::quiet_NaN ();  // skipped: the search sees indices
+  (*cloud)[7].y = std::numeric_limits<float>::quiet_NaN (); // skipped: the search sees indices
   pcl::IndicesPtr idx (new pcl::Indices);
   for (std::size_t i = 0; i < cloud->size (); ++i)
     if (i % 7 != 2)
@@ -354,7 +352,7 @@ TEST (SuperpointsCloud, UserSearchMethodGivesTheDefaultLabels)
     for (int threads : {1, 2}) {
       auto tree = std::make_shared<CountingKdTree> ();
       const std::vector<int> user = run (tree, threads);
-      EXPECT_EQ (tree->queries.load (), static_cast<long> (idx->size ()) - 1);  // once per valid point
+      EXPECT_EQ (tree->queries.load (), static_cast<long> (idx->size ()) - 1); // once per valid point
       ASSERT_EQ (user.size (), def.size ());
       std::size_t differ = 0;
       for (std::size_t i = 0; i < def.size (); ++i)
@@ -403,6 +401,36 @@ TEST (SuperpointsCloud, MeshModeThroughThePclApiMatchesTheOracle)
   sp2.setPolygons (mesh.polygons);
   sp2.segment (seg);
   EXPECT_EQ (sp2.getLabels (), sp.getLabels ());
+
+  // Same through setTriangles (the flat, shared triangles the superpoints app hands over), for
+  // both sort modes; it replaces the polygons and vice versa.
+  const auto tris = std::make_shared<const SupervoxelGraphCut<pcl::PointXYZ>::Triangles> (m.triangles);
+  for (const auto mode : {SortMode::Exact, SortMode::Stable}) {
+    SupervoxelGraphCut<pcl::PointXYZ> a, b;
+    pcl::PointCloud<pcl::PointXYZ>::Ptr c3 (new pcl::PointCloud<pcl::PointXYZ> (cloud));
+    a.setInputCloud (c3);
+    b.setInputCloud (c3);
+    a.setSortMode (mode);
+    b.setSortMode (mode);
+    a.setPolygons (mesh.polygons);
+    b.setPolygons (mesh.polygons);
+    b.setTriangles (tris);
+    EXPECT_TRUE (b.getPolygons ().empty ());
+    a.segment (seg);
+    b.segment (seg);
+    EXPECT_EQ (b.getLabels (), a.getLabels ());
+    // A skipped (NaN) point: the triangles that touch it are dropped, as for polygons.
+    pcl::PointCloud<pcl::PointXYZ>::Ptr c4 (new pcl::PointCloud<pcl::PointXYZ> (cloud));
+    (*c4)[5].x = std::numeric_limits<float>::quiet_NaN ();
+    a.setInputCloud (c4);
+    b.setInputCloud (c4);
+    a.segment (seg);
+    b.segment (seg);
+    EXPECT_EQ (b.getLabels (), a.getLabels ());
+    EXPECT_EQ (b.getLabels ()[5], -1);
+    b.setPolygons (mesh.polygons);
+    EXPECT_FALSE (b.getTriangles ());
+  }
 }
 
 TEST (SuperpointsCloud, BadInputGivesClearErrors)
@@ -410,7 +438,7 @@ TEST (SuperpointsCloud, BadInputGivesClearErrors)
   std::vector<pcl::PointIndices> seg;
   {
     SupervoxelGraphCut<pcl::PointXYZ> sp;
-    EXPECT_THROW (sp.segment (seg), InputError);  // no cloud
+    EXPECT_THROW (sp.segment (seg), InputError); // no cloud
     sp.setInputCloud (pcl::PointCloud<pcl::PointXYZ>::Ptr (new pcl::PointCloud<pcl::PointXYZ>));
     try {
       sp.segment (seg);
@@ -457,9 +485,24 @@ TEST (SuperpointsCloud, BadInputGivesClearErrors)
     catch (const InputError& e) {
       EXPECT_NE (std::string (e.what ()).find ("triangles"), std::string::npos) << e.what ();
     }
+    for (const std::int32_t bad : {static_cast<std::int32_t> (cloud->size ()), -1}) {
+      sp.setTriangles (std::make_shared<const SupervoxelGraphCut<pcl::PointXYZ>::Triangles> (
+          SupervoxelGraphCut<pcl::PointXYZ>::Triangles{{0, 1, 2}, {0, bad, 2}}));
+      try {
+        sp.segment (seg);
+        ADD_FAILURE () << "out-of-range triangle accepted";
+      }
+      catch (const InputError& e) {
+        EXPECT_NE (std::string (e.what ()).find ("triangle 1 has vertex index " + std::to_string (bad) + " outside"),
+                   std::string::npos)
+            << e.what ();
+      }
+    }
     sp.setPolygons ({});
     sp.setGraph (GraphType::Mesh);
     EXPECT_THROW (sp.segment (seg), InputError);
+    sp.setTriangles (std::make_shared<const SupervoxelGraphCut<pcl::PointXYZ>::Triangles> ());
+    EXPECT_THROW (sp.segment (seg), InputError); // no triangles either
     sp.setGraph (GraphType::Radius);
     sp.setRadius (0.0f);
     EXPECT_THROW (sp.segment (seg), InputError);

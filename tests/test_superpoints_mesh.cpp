@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -174,8 +175,7 @@ TEST_P (OracleTest, MatchesScanNetSegmentator)
   opt.num_threads = 2;
   const std::vector<std::int32_t> stable = segmentMesh (f.xyz.data (), f.n, f.tri.data (), f.m, opt);
   const std::size_t diff_stable = differingVertices (oracle, stable);
-  std::cout << "[ superpoints ] " << c.segs << " (parallel stable sort): differing vertices "
-            << diff_stable << "\n";
+  std::cout << "[ superpoints ] " << c.segs << " (parallel stable sort): differing vertices " << diff_stable << "\n";
   if (c.exact && c.mesh != "room" && c.mesh != "messy_finite") {
     EXPECT_EQ (diff_stable, 0u);
   }
@@ -190,23 +190,22 @@ TEST_P (OracleTest, MatchesScanNetSegmentator)
   EXPECT_TRUE (samePartition (naive_stable, stable)) << differingVertices (naive_stable, stable);
 }
 
-INSTANTIATE_TEST_SUITE_P (
-    Fixtures, OracleTest,
-    ::testing::Values (OracleCase{"heightfield", "heightfield.0.010000.segs.json", true, 0},
-                       OracleCase{"room_jitter", "room_jitter.0.010000.segs.json", true, 0},
-                       OracleCase{"icl_livingroom", "icl_livingroom.0.010000.segs.json", true, 0},
-                       OracleCase{"icl_livingroom", "icl_livingroom.0.050000.segs.json", true, 0},
-                       OracleCase{"room", "room.0.010000.segs.json", true, 0},
-                       OracleCase{"room", "room.0.050000.segs.json", true, 0},
-                       OracleCase{"messy_finite", "messy_finite.0.010000.segs.json", true, 0},
-                       OracleCase{"messy", "messy.0.010000.segs.json", false, 150}),
-    [] (const ::testing::TestParamInfo<OracleCase>& info) {
-      std::string s = info.param.segs.substr (0, info.param.segs.size () - 10);
-      for (char& ch : s)
-        if (!std::isalnum (static_cast<unsigned char> (ch)))
-          ch = '_';
-      return s;
-    });
+INSTANTIATE_TEST_SUITE_P (Fixtures, OracleTest,
+                          ::testing::Values (OracleCase{"heightfield", "heightfield.0.010000.segs.json", true, 0},
+                                             OracleCase{"room_jitter", "room_jitter.0.010000.segs.json", true, 0},
+                                             OracleCase{"icl_livingroom", "icl_livingroom.0.010000.segs.json", true, 0},
+                                             OracleCase{"icl_livingroom", "icl_livingroom.0.050000.segs.json", true, 0},
+                                             OracleCase{"room", "room.0.010000.segs.json", true, 0},
+                                             OracleCase{"room", "room.0.050000.segs.json", true, 0},
+                                             OracleCase{"messy_finite", "messy_finite.0.010000.segs.json", true, 0},
+                                             OracleCase{"messy", "messy.0.010000.segs.json", false, 150}),
+                          [] (const ::testing::TestParamInfo<OracleCase>& info) {
+                            std::string s = info.param.segs.substr (0, info.param.segs.size () - 10);
+                            for (char& ch : s)
+                              if (!std::isalnum (static_cast<unsigned char> (ch)))
+                                ch = '_';
+                            return s;
+                          });
 
 TEST (SuperpointsMesh, MessyIsolatedVerticesAreSingletons)
 {
@@ -241,7 +240,7 @@ randomMesh (std::mt19937& rng, int gx, int gy)
         f.tri.insert (f.tri.end (), {v00, v10, v11, v00, v11, v01});
       else
         f.tri.insert (f.tri.end (), {v00, v10, v01, v10, v11, v01});
-      if (uni (rng) < 0.02f)  // duplicate face, flipped
+      if (uni (rng) < 0.02f) // duplicate face, flipped
         f.tri.insert (f.tri.end (), {v00, v01, v10});
     }
   f.m = f.tri.size () / 3;
@@ -272,7 +271,7 @@ TEST (SuperpointsMesh, AgreesWithNaiveReferenceOnRandomMeshes)
 TEST (SuperpointsMesh, StableSortEqualsStdStableSortForAnyThreadCount)
 {
   std::mt19937 rng (3);
-  std::uniform_int_distribution<int> wdist (0, 50);  // many ties
+  std::uniform_int_distribution<int> wdist (0, 50); // many ties
   std::uniform_real_distribution<float> cont (-1.0f, 4.0f);
   std::vector<Edge> edges (300000);
   for (std::size_t i = 0; i < edges.size (); ++i) {
@@ -286,8 +285,7 @@ TEST (SuperpointsMesh, StableSortEqualsStdStableSortForAnyThreadCount)
     edges[i] = Edge{w, static_cast<std::int32_t> (i), 0};
   }
   std::vector<Edge> expect = edges;
-  auto fin = std::stable_partition (expect.begin (), expect.end (),
-                                    [] (const Edge& e) { return !std::isnan (e.w); });
+  auto fin = std::stable_partition (expect.begin (), expect.end (), [] (const Edge& e) { return !std::isnan (e.w); });
   std::stable_sort (expect.begin (), fin, [] (const Edge& a, const Edge& b) { return a.w < b.w; });
   for (int t : {1, 2, 3, 4, 7}) {
     std::vector<Edge> e = edges;
@@ -296,6 +294,31 @@ TEST (SuperpointsMesh, StableSortEqualsStdStableSortForAnyThreadCount)
     for (std::size_t i = 0; i < e.size () && same; ++i)
       same = e[i].a == expect[i].a;
     EXPECT_TRUE (same) << t << " threads";
+  }
+}
+
+TEST (SuperpointsMesh, FusedEdgeFillEqualsBuildThenWeigh)
+{
+  // fillMeshEdges (one parallel pass, used by segmentMesh) against its two-step twin
+  // buildMeshEdges + computeEdgeWeights: same edges, bit-identical weights (NaN included, from
+  // zero-area faces), for any thread count.
+  std::mt19937 rng (11);
+  Fixture f = randomMesh (rng, 40, 37);
+  f.tri.insert (f.tri.end (), {0, 0, 1}); // degenerate: NaN normals and weights
+  f.m = f.tri.size () / 3;
+  std::vector<float> normals;
+  computeMeshVertexNormals (f.xyz.data (), f.n, f.tri.data (), f.m, normals);
+  std::vector<Edge> expect = buildMeshEdges (f.tri.data (), f.m);
+  computeEdgeWeights (f.xyz.data (), normals.data (), expect, 1);
+  ASSERT_EQ (expect.size (), 3 * f.m);
+  for (int t : {1, 2, 3}) {
+    std::vector<Edge> got (expect.size (), Edge{-7.0f, -1, -1});
+    fillMeshEdges (f.xyz.data (), normals.data (), f.tri.data (), f.m, got.data (), t);
+    std::size_t bad = 0;
+    for (std::size_t i = 0; i < got.size (); ++i)
+      bad += got[i].a != expect[i].a || got[i].b != expect[i].b ||
+             std::memcmp (&got[i].w, &expect[i].w, sizeof (float)) != 0;
+    EXPECT_EQ (bad, 0u) << t << " threads";
   }
 }
 

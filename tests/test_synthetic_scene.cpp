@@ -65,14 +65,14 @@ median (std::vector<float> v)
 }
 
 Eigen::Vector3f
-toCamera (const Pose& c2w, const Eigen::Vector3f& x)
+toCamera (const io::Pose& c2w, const Eigen::Vector3f& x)
 {
   const Eigen::Matrix3f R = c2w.block<3, 3> (0, 0);
   return R.transpose () * (x - c2w.block<3, 1> (0, 3));
 }
 
 Eigen::Vector3f
-toWorld (const Pose& c2w, const Eigen::Vector3f& x)
+toWorld (const io::Pose& c2w, const Eigen::Vector3f& x)
 {
   return c2w.block<3, 3> (0, 0) * x + c2w.block<3, 1> (0, 3);
 }
@@ -80,7 +80,7 @@ toWorld (const Pose& c2w, const Eigen::Vector3f& x)
 /** \brief Inverse-depth bilinear interpolation (exact on planes); false when a neighbour has
   * no depth or the four neighbours are not on one class. */
 bool
-sampleDepth (const DepthImage& d, const LabelImage& l, float u, float v, float& z)
+sampleDepth (const io::DepthImage& d, const io::LabelImage& l, float u, float v, float& z)
 {
   const int x0 = static_cast<int> (std::floor (u)), y0 = static_cast<int> (std::floor (v));
   if (x0 < 0 || y0 < 0 || x0 + 1 >= d.width || y0 + 1 >= d.height)
@@ -125,7 +125,7 @@ TEST (SyntheticScene, SizesAndCamera)
     EXPECT_EQ (s.depth[i].height, 72);
     // a valid rigid camera-to-world pose, OpenCV axes: the camera looks roughly level
     // (forward z has a small negative world z), and its image "down" points down
-    EXPECT_NO_THROW (validatePose (s.poses[i], "pose", 1e-4f));
+    EXPECT_NO_THROW (io::validatePose (s.poses[i], "pose", 1e-4f));
     const Eigen::Vector3f fwd = s.poses[i].block<3, 1> (0, 2), down = s.poses[i].block<3, 1> (0, 1);
     EXPECT_LT (fwd.z (), 0.f);
     EXPECT_GT (fwd.z (), -0.6f);
@@ -194,7 +194,7 @@ TEST (SyntheticScene, EveryClassVisible)
     const io::SyntheticScene& s = scene (layout);
     const int nc = static_cast<int> (s.class_names.size ());
     std::vector<std::size_t> in_images (nc, 0), in_cloud (nc, 0), in_mesh (nc, 0);
-    for (const LabelImage& l : s.labels)
+    for (const io::LabelImage& l : s.labels)
       for (const std::int32_t v : l.data) {
         ASSERT_GE (v, 0);
         ASSERT_LT (v, nc);
@@ -218,7 +218,7 @@ TEST (SyntheticScene, EveryClassVisible)
 TEST (SyntheticScene, DepthReprojectionIsExact)
 {
   const io::SyntheticScene& s = scene ();
-  const PinholeCamera& cam = s.camera;
+  const io::PinholeCamera& cam = s.camera;
   for (std::size_t i = 0; i + 1 < s.views (); ++i) {
     const std::size_t j = i + 1;
     std::vector<float> err, err_ray;
@@ -227,7 +227,8 @@ TEST (SyntheticScene, DepthReprojectionIsExact)
         const float z = s.depth[i].at (x, y);
         if (z <= 0.f)
           continue;
-        const Eigen::Vector3f X = toWorld (s.poses[i], cam.backproject (static_cast<float> (x), static_cast<float> (y), z));
+        const Eigen::Vector3f X =
+            toWorld (s.poses[i], cam.backproject (static_cast<float> (x), static_cast<float> (y), z));
         const Eigen::Vector3f pj = toCamera (s.poses[j], X);
         if (pj.z () < 0.1f)
           continue;
@@ -240,11 +241,11 @@ TEST (SyntheticScene, DepthReprojectionIsExact)
         err.push_back (std::abs (zj - pj.z ()));
         if (err_ray.size () < 60) {
           // the exact ray through (u, v): a 1x1 camera whose pixel centre is (u, v)
-          PinholeCamera one = cam;
+          io::PinholeCamera one = cam;
           one.width = one.height = 1;
           one.cx = cam.cx - uv.x ();
           one.cy = cam.cy - uv.y ();
-          DepthImage d1;
+          io::DepthImage d1;
           io::renderSyntheticView (s, one, s.poses[j], nullptr, &d1, nullptr);
           if (std::abs (d1.at (0, 0) - pj.z ()) < 0.05f || d1.at (0, 0) > pj.z ())
             err_ray.push_back (std::abs (d1.at (0, 0) - pj.z ()));
@@ -261,7 +262,7 @@ TEST (SyntheticScene, CloudLiesOnRenderedSurfaces)
 {
   for (const std::string layout : {"living_room", "office"}) {
     const io::SyntheticScene& s = scene (layout);
-    const PinholeCamera& cam = s.camera;
+    const io::PinholeCamera& cam = s.camera;
     std::size_t visible = 0, close = 0, same_label = 0, exact_tested = 0, exact_close = 0;
     for (std::size_t v = 0; v < s.views (); v += 2) {
       for (std::size_t i = 0; i < s.cloud.size (); ++i) {
@@ -287,11 +288,11 @@ TEST (SyntheticScene, CloudLiesOnRenderedSurfaces)
           ++same_label;
         if (exact_tested < 400 && i % 7 == 0) {
           // the exact ray through the projection: visible points lie on the surface
-          PinholeCamera one = cam;
+          io::PinholeCamera one = cam;
           one.width = one.height = 1;
           one.cx = cam.cx - uv.x ();
           one.cy = cam.cy - uv.y ();
-          DepthImage d1;
+          io::DepthImage d1;
           io::renderSyntheticView (s, one, s.poses[v], nullptr, &d1, nullptr);
           if (d1.at (0, 0) > p.z () - 0.005f) {
             ++exact_tested;
@@ -316,7 +317,8 @@ TEST (SyntheticScene, NormalsUnitAndPointsInsideRoom)
   for (std::size_t i = 0; i < s.cloud.size (); ++i) {
     ASSERT_NEAR (s.cloud.normals[i].norm (), 1.f, 1e-4f);
     const Eigen::Vector3f& p = s.cloud.positions[i];
-    ASSERT_TRUE ((p.array () >= s.room_min.array () - 1e-4f).all () && (p.array () <= s.room_max.array () + 1e-4f).all ());
+    ASSERT_TRUE ((p.array () >= s.room_min.array () - 1e-4f).all () &&
+                 (p.array () <= s.room_max.array () + 1e-4f).all ());
     if (s.cloud.labels[i] <= 2) { // wall, floor, ceiling: normals point into the room
       ++walls;
       toward_centre += s.cloud.normals[i].dot (centre - p) > 0.f;
@@ -365,16 +367,16 @@ TEST (SyntheticScene, WritesReplicaLayout)
         v.push_back (f);
       ASSERT_EQ (v.size (), 16u);
       for (int k = 0; k < 16; ++k)
-        EXPECT_NEAR (v[k], s.poses[rows] (k / 4, k % 4), 1e-6f);
+        EXPECT_NEAR (v[k], s.poses[rows](k / 4, k % 4), 1e-6f);
       ++rows;
     }
     EXPECT_EQ (rows, s.views ());
   }
 
   // 16-bit PNGs decode back
-  const ImageGray16 raw = readImageGray16 (dir + "/demo/results/depth000003.png");
-  const DepthImage d = readDepthPNG (dir + "/demo/results/depth000003.png", 6553.5f);
-  const ImageGray16 lab = readImageGray16 (dir + "/demo/labels/label000003.png");
+  const io::ImageGray16 raw = io::readImageGray16 (dir + "/demo/results/depth000003.png");
+  const io::DepthImage d = io::readDepthPNG (dir + "/demo/results/depth000003.png", 6553.5f);
+  const io::ImageGray16 lab = io::readImageGray16 (dir + "/demo/labels/label000003.png");
   ASSERT_EQ (raw.width, 96);
   ASSERT_EQ (lab.height, 72);
   for (std::size_t p = 0; p < raw.data.size (); ++p) {
@@ -382,7 +384,7 @@ TEST (SyntheticScene, WritesReplicaLayout)
     ASSERT_NEAR (d.data[p], s.depth[3].data[p], 0.6f / 6553.5f);
     ASSERT_EQ (static_cast<int> (lab.data[p]), s.labels[3].data[p] + 1);
   }
-  const ImageRGB8 jpg = readImageRGB8 (dir + "/demo/results/frame000003.jpg");
+  const io::ImageRGB8 jpg = io::readImageRGB8 (dir + "/demo/results/frame000003.jpg");
   ASSERT_EQ (jpg.width, 96);
   double diff = 0.0;
   for (std::size_t p = 0; p < jpg.data.size (); ++p)
@@ -416,7 +418,7 @@ TEST (SyntheticScene, WritesReplicaLayout)
     EXPECT_EQ (names, s.class_names);
   }
   int w, h, ch, bits;
-  readImageInfo (dir + "/contact_sheet.png", w, h, ch, bits);
+  io::readImageInfo (dir + "/contact_sheet.png", w, h, ch, bits);
   EXPECT_EQ (w, 8 * 162 + 2);
   EXPECT_EQ (h, 122 + 2);
 }
@@ -435,7 +437,7 @@ TEST (SyntheticScene, SceneNameAndPosedImageSet)
   EXPECT_TRUE (isRegularFile (dir + "/office0_mesh.ply"));
   EXPECT_TRUE (isRegularFile (dir + "/semantic_labels_office0.txt"));
 
-  const PosedImageSet set = io::toPosedImageSet (s);
+  const io::PosedImageSet set = io::toPosedImageSet (s);
   ASSERT_EQ (set.size (), 3u);
   EXPECT_TRUE (set.hasDepth ());
   EXPECT_TRUE (set.hasLabels ());
@@ -457,7 +459,8 @@ TEST (SyntheticScene, RewriteRemovesStaleFrames)
   c.views = 2;
   io::writeSyntheticScene (io::generateSyntheticScene (c), dir);
   EXPECT_TRUE (isRegularFile (dir + "/demo/results/frame000001.jpg"));
-  for (const std::string f : {"demo/results/frame000002.jpg", "demo/results/depth000004.png", "demo/labels/label000003.png"})
+  for (const std::string f :
+       {"demo/results/frame000002.jpg", "demo/results/depth000004.png", "demo/labels/label000003.png"})
     EXPECT_FALSE (isRegularFile (dir + "/" + f)) << f;
   EXPECT_EQ (io::loadScene (dir, io::DatasetFormat::Synthetic).images.size (), 2u);
 }
@@ -504,12 +507,12 @@ TEST (SyntheticScene, ReloadsThroughTheReplicaReader)
   EXPECT_EQ (r.name, "demo");
   EXPECT_TRUE (r.images.hasDepth ());
   EXPECT_TRUE (r.images.hasLabels ());
-  const Frame& f = r.images.frame (5);
+  const io::Frame& f = r.images.frame (5);
   EXPECT_EQ (f.camera.width, s.camera.width);
   EXPECT_FLOAT_EQ (f.camera.fx, s.camera.fx);
   EXPECT_FLOAT_EQ (f.camera.cy, s.camera.cy);
   EXPECT_TRUE (f.c2w.isApprox (s.poses[5], 1e-6f));
-  const DepthImage d = r.images.loadDepth (5);
+  const io::DepthImage d = r.images.loadDepth (5);
   for (std::size_t p = 0; p < d.data.size (); ++p)
     ASSERT_NEAR (d.data[p], s.depth[5].data[p], 0.6f / 6553.5f);
   EXPECT_EQ (r.images.loadLabels (5).data, s.labels[5].data);
@@ -549,8 +552,8 @@ TEST (SyntheticScene, ImperfectGeometryStatistics)
     EXPECT_EQ (noisy.labels[i].data, clean.labels[i].data);
     EXPECT_TRUE (noisy.true_poses[i].isApprox (clean.poses[i], 0.f));
     EXPECT_TRUE (clean.true_poses[i].isApprox (clean.poses[i], 0.f));
-    const DepthImage& d = noisy.depth[i];
-    const DepthImage& t = clean.depth[i];
+    const io::DepthImage& d = noisy.depth[i];
+    const io::DepthImage& t = clean.depth[i];
     long view_hits = 0, view_holes = 0;
     for (int y = 0; y < d.height; ++y)
       for (int x = 0; x < d.width; ++x) {
@@ -591,13 +594,14 @@ TEST (SyntheticScene, ImperfectGeometryStatistics)
   // pose jitter: per-axis std of the position error and of the rotation error (camera frame)
   double t2 = 0, w2 = 0;
   for (std::size_t i = 0; i < noisy.views (); ++i) {
-    const Pose& J = noisy.poses[i];
-    const Pose& T = noisy.true_poses[i];
+    const io::Pose& J = noisy.poses[i];
+    const io::Pose& T = noisy.true_poses[i];
     t2 += (J.block<3, 1> (0, 3) - T.block<3, 1> (0, 3)).squaredNorm ();
     const Eigen::Matrix3f dR = T.block<3, 3> (0, 0).transpose () * J.block<3, 3> (0, 0);
     const Eigen::AngleAxisf aa (dR);
     w2 += double (aa.angle ()) * aa.angle ();
-    EXPECT_NEAR ((J.block<3, 3> (0, 0).transpose () * J.block<3, 3> (0, 0) - Eigen::Matrix3f::Identity ()).norm (), 0.f, 1e-5f);
+    EXPECT_NEAR ((J.block<3, 3> (0, 0).transpose () * J.block<3, 3> (0, 0) - Eigen::Matrix3f::Identity ()).norm (), 0.f,
+                 1e-5f);
   }
   const double views = double (noisy.views ());
   // 450 samples each: the std estimates are within ~10 % (4 standard errors of 3.3 %)

@@ -46,8 +46,7 @@ twoCubes (int n = 14)
   for (int cube = 0; cube < 2; ++cube)
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j)
-        for (int k = 0; k < n; ++k)
-        {
+        for (int k = 0; k < n; ++k) {
           c.points.emplace_back (2.0f * cube + float (i) / (n - 1), float (j) / (n - 1), float (k) / (n - 1));
           c.colors.push_back (cube == 0 ? kRed : kBlue);
           c.labels.push_back (cube);
@@ -64,8 +63,8 @@ near (const std::uint8_t* p, const Color& c, int tol)
 
 /** Pixels within tol of c in the rectangle [x0, x1) x [y0, y1) (fractions of the size). */
 std::size_t
-countNear (const ImageRGB8& img, const Color& c, int tol = 25, double x0 = 0, double x1 = 1,
-           double y0 = 0, double y1 = 1)
+countNear (const io::ImageRGB8& img, const Color& c, int tol = 25, double x0 = 0, double x1 = 1, double y0 = 0,
+           double y1 = 1)
 {
   std::size_t n = 0;
   for (int y = int (y0 * img.height); y < int (y1 * img.height); ++y)
@@ -75,7 +74,7 @@ countNear (const ImageRGB8& img, const Color& c, int tol = 25, double x0 = 0, do
 }
 
 std::size_t
-countNotBackground (const ImageRGB8& img, const Color& bg = Color{{255, 255, 255}})
+countNotBackground (const io::ImageRGB8& img, const Color& bg = Color{{255, 255, 255}})
 {
   std::size_t n = 0;
   for (int y = 0; y < img.height; ++y)
@@ -142,8 +141,7 @@ TEST (VizColors, PaletteIsFixedDistinctAndHashedBeyond)
   EXPECT_NE (viz::classColor (57), viz::classColor (58));
   EXPECT_EQ (viz::classColor (-1), (Color{{160, 160, 160}}));
   std::set<Color> sp;
-  for (int i = 0; i < 200; ++i)
-  {
+  for (int i = 0; i < 200; ++i) {
     const Color c = viz::superpointColor (i);
     EXPECT_GE (std::max ({c[0], c[1], c[2]}), 170) << "superpoint colours are bright";
     sp.insert (c);
@@ -178,12 +176,11 @@ TEST (VizImages, FeaturePCASeparatesTwoRegions)
   std::normal_distribution<float> noise (0.0f, 0.02f);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)
-      for (int d = 0; d < dim; ++d)
-      {
+      for (int d = 0; d < dim; ++d) {
         const float base = x < w / 2 ? std::sin (0.7f * d) : std::cos (1.3f * d);
         f[(std::size_t (y) * w + x) * dim + d] = base + noise (rng);
       }
-  const ImageRGB8 img = viz::featurePCAImage (f.data (), w, h, dim);
+  const io::ImageRGB8 img = viz::featurePCAImage (f.data (), w, h, dim);
   ASSERT_EQ (img.width, w);
   ASSERT_EQ (img.height, h);
   auto mean = [&] (int x0, int x1) {
@@ -212,32 +209,32 @@ TEST (VizImages, DepthAndFloatRGB)
     for (int x = 0; x < w; ++x)
       depth[std::size_t (y * w + x)] = x == 0 ? 0.0f : float (x);
   depth[5] = std::nanf ("");
-  const ImageRGB8 d = viz::depthImage (depth.data (), w, h);
+  const io::ImageRGB8 d = viz::depthImage (depth.data (), w, h);
   EXPECT_EQ (d.at (0, 1, 0) + d.at (0, 1, 1) + d.at (0, 1, 2), 0) << "invalid depth is black";
   EXPECT_EQ (d.at (5, 0, 0) + d.at (5, 0, 1) + d.at (5, 0, 2), 0) << "NaN depth is black";
   EXPECT_GT (d.at (2, 1, 2), d.at (2, 1, 0)) << "near is blue";
   EXPECT_GT (d.at (1, 1, 0) + d.at (1, 1, 1) + d.at (1, 1, 2), 0) << "valid depth is never black";
   EXPECT_GT (d.at (9, 1, 0), d.at (9, 1, 2)) << "far is red";
-  const ImageRGB8 fixed = viz::depthImage (depth.data (), w, h, 20.0f);
+  const io::ImageRGB8 fixed = viz::depthImage (depth.data (), w, h, 20.0f);
   EXPECT_NE (fixed.data, d.data);
 
   const std::vector<float> rgb = {0.0f, 0.5f, 1.0f, 2.0f, -1.0f, 0.25f};
-  const ImageRGB8 c = viz::imageFromFloatRGB (rgb.data (), 2, 1);
+  const io::ImageRGB8 c = viz::imageFromFloatRGB (rgb.data (), 2, 1);
   EXPECT_EQ (c.data, (std::vector<std::uint8_t>{0, 128, 255, 255, 0, 64}));
 }
 
 TEST (VizImages, ComposeGridSizesAndCaptions)
 {
-  ImageRGB8 a (20, 10, 0), b (40, 20, 100), c (20, 10, 200);
-  const ImageRGB8 g = viz::composeGrid ({a, b, c}, 2);
+  io::ImageRGB8 a (20, 10, 0), b (40, 20, 100), c (20, 10, 200);
+  const io::ImageRGB8 g = viz::composeGrid ({a, b, c}, 2);
   EXPECT_EQ (g.width, 2 * 20 + 3 * 4);
   EXPECT_EQ (g.height, 2 * 10 + 3 * 4);
-  EXPECT_EQ (g.at (4, 4, 0), 0);          // first tile
+  EXPECT_EQ (g.at (4, 4, 0), 0);            // first tile
   EXPECT_EQ (g.at (4 + 24 + 5, 9, 0), 100); // second tile, resized to 20 x 10
   EXPECT_EQ (g.at (4, 4 + 14 + 5, 0), 200); // third tile, second row
   EXPECT_EQ (g.at (1, 1, 0), 255);          // gap = background
 
-  const ImageRGB8 gc = viz::composeGrid ({a, b, c}, 3, {"RGB", "depth 1.5m", "x"}, 64, 32, 2);
+  const io::ImageRGB8 gc = viz::composeGrid ({a, b, c}, 3, {"RGB", "depth 1.5m", "x"}, 64, 32, 2);
   EXPECT_EQ (gc.width, 3 * 64 + 4 * 2);
   const int cap_h = 5 * 2 + 6;
   EXPECT_EQ (gc.height, 32 + cap_h + 2 * 2);
@@ -257,17 +254,14 @@ TEST (VizDisplay, NoDisplayIsReportedAndRenderThrowsInsteadOfAborting)
   const Cloud c = twoCubes (4);
   const std::string dir = test::makeTempDir ("viz_nodisplay");
   const std::string png = dir + "/x.png";
-  for (const char* value : {static_cast<const char*> (nullptr), ":4711", ""})
-  {
+  for (const char* value : {static_cast<const char*> (nullptr), ":4711", ""}) {
     DisplayOverride d (value);
     EXPECT_FALSE (viz::displayAvailable ()) << (value ? value : "(unset)");
-    try
-    {
+    try {
       viz::renderPointCloudPNG (c.points, c.colors, {}, viz::RenderOptions (), png);
       ADD_FAILURE () << "expected an exception";
     }
-    catch (const std::runtime_error& e)
-    {
+    catch (const std::runtime_error& e) {
       EXPECT_NE (std::string (e.what ()).find ("no X display"), std::string::npos) << e.what ();
       EXPECT_NE (std::string (e.what ()).find ("xvfb-run"), std::string::npos) << e.what ();
     }
@@ -289,22 +283,18 @@ TEST (VizRender, BadInputsThrowInputError)
   EXPECT_THROW (viz::renderPointCloudPNG ({}, {}, {}, o, dir + "/a.png"), InputError);
   auto colors = c.colors;
   colors.pop_back ();
-  try
-  {
+  try {
     viz::renderPointCloudPNG (c.points, colors, {}, o, dir + "/b.png");
     ADD_FAILURE () << "expected InputError";
   }
-  catch (const InputError& e)
-  {
+  catch (const InputError& e) {
     EXPECT_NE (std::string (e.what ()).find ("b.png"), std::string::npos) << e.what ();
   }
-  try
-  {
+  try {
     viz::renderPointCloudPNG (c.points, c.colors, {}, o, "/nonexistent_dir_spnerf/c.png");
     ADD_FAILURE () << "expected InputError";
   }
-  catch (const InputError& e)
-  {
+  catch (const InputError& e) {
     EXPECT_NE (std::string (e.what ()).find ("/nonexistent_dir_spnerf/c.png"), std::string::npos);
   }
   EXPECT_THROW (viz::renderHeatmapPNG (c.points, {1.0f, 2.0f}, 0, 1, "v", o, dir + "/d.png"), InputError);
@@ -334,7 +324,7 @@ TEST (VizRender, TwoColouredClustersWithLegend)
   keep (png);
   ASSERT_TRUE (isRegularFile (png));
   EXPECT_TRUE (noTempFiles (dir));
-  const ImageRGB8 img = readImageRGB8 (png);
+  const io::ImageRGB8 img = io::readImageRGB8 (png);
   ASSERT_EQ (img.width, 640);
   ASSERT_EQ (img.height, 480);
   const std::size_t total = img.pixels ();
@@ -349,10 +339,11 @@ TEST (VizRender, TwoColouredClustersWithLegend)
   // red cube is at smaller x: with the default view from (-60 deg azimuth) it is on the left
   double rx = 0, bx = 0;
   for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x)
-    {
-      if (near (&img.at (x, y), kRed, 25)) rx += x;
-      if (near (&img.at (x, y), kBlue, 25)) bx += x;
+    for (int x = 0; x < img.width; ++x) {
+      if (near (&img.at (x, y), kRed, 25))
+        rx += x;
+      if (near (&img.at (x, y), kBlue, 25))
+        bx += x;
     }
   EXPECT_LT (rx / double (red), bx / double (blue));
   // title ink near the top centre
@@ -372,12 +363,12 @@ TEST (VizRender, UpAxisAndOrthoOptions)
   z.width = 320;
   z.height = 240;
   z.ortho = true;
-  const ImageRGB8 a = viz::renderPointCloud (c.points, c.colors, {}, z);
+  const io::ImageRGB8 a = viz::renderPointCloud (c.points, c.colors, {}, z);
   for (auto& p : c.points)
     p = Eigen::Vector3f (p.x (), p.z (), -p.y ());
   viz::RenderOptions y = z;
   y.up = Eigen::Vector3f (0, 1, 0);
-  const ImageRGB8 b = viz::renderPointCloud (c.points, c.colors, {}, y);
+  const io::ImageRGB8 b = viz::renderPointCloud (c.points, c.colors, {}, y);
   ASSERT_EQ (a.data.size (), b.data.size ());
   EXPECT_GT (countNear (a, kRed), 500u);
   EXPECT_GT (countNear (b, kRed), 500u);
@@ -399,14 +390,14 @@ TEST (VizRender, HeatmapShowsBothEndsAndScalarBar)
   o.title = "relevancy of \"red\"";
   viz::renderHeatmapPNG (c.points, v, 0.0f, 1.0f, "relevancy", o, png);
   keep (png);
-  const ImageRGB8 img = readImageRGB8 (png);
+  const io::ImageRGB8 img = io::readImageRGB8 (png);
   const Color lo = viz::heatColor (0.0f), hi = viz::heatColor (1.0f);
   EXPECT_GT (countNear (img, lo, 20, 0.0, 0.85), 200u) << "low end in the cloud";
   EXPECT_GT (countNear (img, hi, 20, 0.0, 0.85), 200u) << "high end in the cloud";
   EXPECT_GT (countNear (img, lo, 20, 0.85, 1.0), 20u) << "scalar bar (low end)";
   EXPECT_GT (countNear (img, hi, 20, 0.85, 1.0), 20u) << "scalar bar (high end)";
   // lo >= hi: the data range
-  const ImageRGB8 auto_range = viz::renderHeatmap (c.points, v, 1.0f, 1.0f, "auto", o);
+  const io::ImageRGB8 auto_range = viz::renderHeatmap (c.points, v, 1.0f, 1.0f, "auto", o);
   EXPECT_GT (countNear (auto_range, hi, 20, 0.0, 0.85), 200u);
 }
 
@@ -423,7 +414,7 @@ TEST (VizRender, SideBySideSharesTheCamera)
   o.title = "ground truth vs prediction";
   viz::renderSideBySidePNG (c.points, left, right, "ground truth", "prediction", {{"blue", kBlue}}, o, png);
   keep (png);
-  const ImageRGB8 img = readImageRGB8 (png);
+  const io::ImageRGB8 img = io::readImageRGB8 (png);
   ASSERT_EQ (img.width, 800);
   ASSERT_EQ (img.height, 300);
   const std::size_t lr = countNear (img, kRed, 25, 0.0, 0.5), lb = countNear (img, kBlue, 25, 0.0, 0.5);
@@ -441,8 +432,7 @@ TEST (VizPlot, CurvesAreDrawnInTheirColours)
   ASSERT_TRUE (viz::displayAvailable ());
   viz::Curve loss{"loss", {}, {}, Color{{200, 20, 20}}, 3.0f};
   viz::Curve psnr{"val", {}, {}, Color{{20, 20, 200}}, 3.0f};
-  for (int i = 0; i <= 100; ++i)
-  {
+  for (int i = 0; i <= 100; ++i) {
     loss.xs.push_back (i);
     loss.ys.push_back (1.0 / (1.0 + 0.1 * i));
     psnr.xs.push_back (i);
@@ -456,7 +446,7 @@ TEST (VizPlot, CurvesAreDrawnInTheirColours)
   o.title = "training";
   viz::plotCurvesPNG ({loss, psnr}, "iteration", "value", o, png);
   keep (png);
-  const ImageRGB8 img = readImageRGB8 (png);
+  const io::ImageRGB8 img = io::readImageRGB8 (png);
   ASSERT_EQ (img.width, 640);
   ASSERT_EQ (img.height, 400);
   EXPECT_GT (countNotBackground (img), 2000u);
@@ -465,7 +455,7 @@ TEST (VizPlot, CurvesAreDrawnInTheirColours)
   viz::PlotOptions logy = o;
   logy.log_y = true;
   logy.title = "log";
-  const ImageRGB8 l = viz::plotCurves ({loss}, "iteration", "loss", logy);
+  const io::ImageRGB8 l = viz::plotCurves ({loss}, "iteration", "loss", logy);
   EXPECT_GT (countNear (l, loss.color, 40), 300u);
   EXPECT_EQ (countNear (l, psnr.color, 40), 0u);
 }
@@ -482,9 +472,7 @@ TEST (VizRender, DemoRoomPictures)
   cfg.points = 120000;
   const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
   const auto& names = scene.class_names;
-  auto id = [&] (const std::string& n) {
-    return int (std::find (names.begin (), names.end (), n) - names.begin ());
-  };
+  auto id = [&] (const std::string& n) { return int (std::find (names.begin (), names.end (), n) - names.begin ()); };
   const std::vector<int> all_labels (scene.cloud.labels.begin (), scene.cloud.labels.end ());
   viz::RenderOptions o;
   o.width = 900;
@@ -498,8 +486,7 @@ TEST (VizRender, DemoRoomPictures)
   std::vector<Color> gt, pred;
   std::mt19937 rng (5);
   std::uniform_real_distribution<float> u (0.0f, 1.0f);
-  for (std::size_t i : kept)
-  {
+  for (std::size_t i : kept) {
     pts.push_back (scene.cloud.positions[i]);
     labels.push_back (all_labels[i]);
     gt.push_back (viz::classColor (all_labels[i]));
@@ -519,7 +506,7 @@ TEST (VizRender, DemoRoomPictures)
   const std::string labels_png = dir + "/demo_labels.png";
   viz::renderPointCloudPNG (pts, gt, legend, o, labels_png);
   keep (labels_png);
-  const ImageRGB8 img = readImageRGB8 (labels_png);
+  const io::ImageRGB8 img = io::readImageRGB8 (labels_png);
   EXPECT_GT (countNotBackground (img), img.pixels () / 4);
   for (const char* cls : {"floor", "wall", "table", "sofa"})
     EXPECT_GT (countNear (img, viz::classColor (id (cls)), 6, 0.0, 0.75), 200u) << cls;
@@ -529,7 +516,7 @@ TEST (VizRender, DemoRoomPictures)
   const std::string side_png = dir + "/demo_gt_vs_pred.png";
   viz::renderSideBySidePNG (pts, gt, pred, "ground truth", "prediction (chair -> sofa)", legend, o, side_png);
   keep (side_png);
-  const ImageRGB8 side = readImageRGB8 (side_png);
+  const io::ImageRGB8 side = io::readImageRGB8 (side_png);
   const Color chair = viz::classColor (id ("chair"));
   EXPECT_GT (countNear (side, chair, 0, 0.0, 0.5), 100u);
   EXPECT_LT (countNear (side, chair, 0, 0.5, 0.85), countNear (side, chair, 0, 0.0, 0.5) / 5);
@@ -547,13 +534,12 @@ TEST (VizRender, DemoRoomPictures)
   const std::string heat_png = dir + "/demo_relevancy.png";
   viz::renderHeatmapPNG (pts, rel, 0.0f, 1.0f, "relevancy", o, heat_png);
   keep (heat_png);
-  const ImageRGB8 heat = readImageRGB8 (heat_png);
+  const io::ImageRGB8 heat = io::readImageRGB8 (heat_png);
   EXPECT_GT (countNear (heat, viz::heatColor (1.0f), 30, 0.0, 0.85), 100u);
 
   // PCL_SPNERF_VIZ_KEEP: also a segmentation-like output folder of the demo room for
   // pcl_spnerf_view (labeled.ply, classes.txt, superpoints.ply = 0.3 m cells, relevancy.ply)
-  if (const char* kdir = std::getenv ("PCL_SPNERF_VIZ_KEEP"))
-  {
+  if (const char* kdir = std::getenv ("PCL_SPNERF_VIZ_KEEP")) {
     const std::string out = std::string (kdir) + "/demo_out";
     fs::create_directories (out);
     io::PlyMesh m;
@@ -570,8 +556,7 @@ TEST (VizRender, DemoRoomPictures)
     rp.labels.clear ();
     auto& spv = sp.extra["superpoint"];
     auto& rv = rp.extra["relevancy"];
-    for (const auto& p : m.positions)
-    {
+    for (const auto& p : m.positions) {
       const Eigen::Vector3i c = (p / 0.3f).array ().floor ().cast<int> ();
       spv.push_back (float ((c.x () + 50) + 100 * (c.y () + 50) + 10000 * (c.z () + 50)));
       rv.push_back (std::exp (-(p - sofa_c).squaredNorm () / 0.8f));
@@ -581,13 +566,12 @@ TEST (VizRender, DemoRoomPictures)
   }
 
   // one view: colour, depth, labels, a "feature" map (rgb + position) in PCA colours
-  const ImageRGB8& rgb = scene.rgb[0];
-  const DepthImage& depth = scene.depth[0];
-  ImageRGB8 lab (rgb.width, rgb.height);
+  const io::ImageRGB8& rgb = scene.rgb[0];
+  const io::DepthImage& depth = scene.depth[0];
+  io::ImageRGB8 lab (rgb.width, rgb.height);
   std::vector<float> feat (rgb.pixels () * 6);
   for (int y = 0; y < rgb.height; ++y)
-    for (int x = 0; x < rgb.width; ++x)
-    {
+    for (int x = 0; x < rgb.width; ++x) {
       const Color c = viz::classColor (scene.labels[0].at (x, y));
       for (int k = 0; k < 3; ++k)
         lab.at (x, y, k) = c[std::size_t (k)];
@@ -598,19 +582,17 @@ TEST (VizRender, DemoRoomPictures)
       f[4] = float (scene.labels[0].at (x, y) % 3);
       f[5] = depth.at (x, y);
     }
-  const ImageRGB8 grid = viz::composeGrid (
-      {rgb, viz::depthImage (depth.data.data (), depth.width, depth.height), lab,
-       viz::featurePCAImage (feat.data (), rgb.width, rgb.height, 6)},
-      2, {"rgb", "depth", "labels", "features (pca)"}, 0, 0, 6);
+  const io::ImageRGB8 grid = viz::composeGrid ({rgb, viz::depthImage (depth.data.data (), depth.width, depth.height),
+                                                lab, viz::featurePCAImage (feat.data (), rgb.width, rgb.height, 6)},
+                                               2, {"rgb", "depth", "labels", "features (pca)"}, 0, 0, 6);
   const std::string grid_png = dir + "/demo_view_grid.png";
-  writePNG (grid_png, grid);
+  io::writePNG (grid_png, grid);
   keep (grid_png);
   EXPECT_EQ (grid.width, 2 * rgb.width + 3 * 6);
 
   // training curves
   viz::Curve loss{"train loss", {}, {}}, val{"held-out loss", {}, {}};
-  for (int i = 1; i <= 200; ++i)
-  {
+  for (int i = 1; i <= 200; ++i) {
     loss.xs.push_back (i * 10);
     loss.ys.push_back (0.02 + 1.0 / (1.0 + 0.05 * i) + 0.01 * std::sin (i * 0.7));
     val.xs.push_back (i * 10);
@@ -622,7 +604,7 @@ TEST (VizRender, DemoRoomPictures)
   const std::string curves_png = dir + "/demo_curves.png";
   viz::plotCurvesPNG ({loss, val}, "step", "loss", po, curves_png);
   keep (curves_png);
-  EXPECT_GT (countNotBackground (readImageRGB8 (curves_png)), 3000u);
+  EXPECT_GT (countNotBackground (io::readImageRGB8 (curves_png)), 3000u);
 }
 
 TEST (VizCutaway, ClipTopDropsTheUpperPartAlongUp)

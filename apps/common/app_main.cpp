@@ -16,8 +16,7 @@ namespace spnerf
 namespace app
 {
 int
-run (const std::string& name, int argc, char** argv,
-     const std::function<int (CLI::App&, int, char**)>& body)
+run (const std::string& name, int argc, char** argv, const std::function<int (CLI::App&, int, char**)>& body)
 {
   CLI::App cli;
   cli.name (name);

@@ -28,8 +28,7 @@ constexpr int kExitBadInput = 2;
   * returns 2; any other exception prints "error: ..." and returns 1.
   */
 int
-run (const std::string& name, int argc, char** argv,
-     const std::function<int (CLI::App&, int, char**)>& body);
+run (const std::string& name, int argc, char** argv, const std::function<int (CLI::App&, int, char**)>& body);
 
 /** \brief Sets the OpenMP thread count (0 = keep the default). */
 void

@@ -46,7 +46,7 @@ try {
 
   // The scene: posed RGB + label images and a labelled cloud with normals.
   io::PlyMesh mesh;
-  PosedImageSet images;
+  io::PosedImageSet images;
   std::vector<std::string> class_names;
   nlohmann::json config_json;
   if (argc > 2) {
@@ -90,7 +90,7 @@ try {
   cut.segment (superpoints);
 
   // 2. The language field, supervised by (simulated) CLIP features of the views.
-  auto features = std::make_shared<SimulatedFeatureExtractor> (class_names, cfg.simulated);
+  auto features = std::make_shared<features::SimulatedFeatureExtractor> (class_names, cfg.simulated);
   language::LanguageTrainerConfig tc = cfg.train;
   if (!cfg.isSet ("train.language.out_dim"))
     tc.language.out_dim = features->dim ();

@@ -17,7 +17,8 @@ main (int argc, char** argv)
     const auto& f = scene.images.frame (0);
     std::cout << scene.name << ": " << scene.images.size () << " frames " << f.camera.width << "x" << f.camera.height
               << ", fx " << f.camera.fx << ", depth " << (scene.images.hasDepth () ? "yes" : "no") << "\n"
-              << "first camera-to-world pose:\n" << f.c2w << "\n";
+              << "first camera-to-world pose:\n"
+              << f.c2w << "\n";
   }
   catch (const pcl::spnerf::InputError& e) {
     std::cerr << "error: " << e.what () << "\n";

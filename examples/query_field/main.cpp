@@ -36,13 +36,16 @@ main (int argc, char** argv)
   std::vector<int> order (cloud.size ());
   for (std::size_t i = 0; i < order.size (); ++i)
     order[i] = int (i);
-  std::partial_sort (order.begin (), order.begin () + 5, order.end (), [&] (int a, int b) { return r (a, 0) > r (b, 0); });
+  std::partial_sort (order.begin (), order.begin () + 5, order.end (),
+                     [&] (int a, int b) { return r (a, 0) > r (b, 0); });
   std::printf ("\"%s\" at scale %.2f m over %zu points; most relevant:\n", argv[4], double (scale), cloud.size ());
   for (int k = 0; k < 5; ++k) {
     const auto& p = cloud.positions[std::size_t (order[k])];
     std::printf ("  (%.2f, %.2f, %.2f)  relevancy %.3f%s\n", double (p.x ()), double (p.y ()), double (p.z ()),
                  double (r (order[k], 0)),
-                 cloud.labels.empty () ? "" : (" class " + text.names[std::size_t (cloud.labels[std::size_t (order[k])])]).c_str ());
+                 cloud.labels.empty ()
+                     ? ""
+                     : (" class " + text.names[std::size_t (cloud.labels[std::size_t (order[k])])]).c_str ());
   }
   return 0;
 }

@@ -43,6 +43,13 @@ echo '{"trainer": {"rays_per_batch": 0}}' > "$WORK/badcfg.json"
 "$BIN/pcl_spnerf_train" "$WORK/demo/scene" --format synthetic --out "$WORK/c" --config "$WORK/badcfg.json" > /dev/null 2> "$WORK/err2.txt"
 rc=$?
 [ $rc -eq 2 ] && [ ! -e "$WORK/c/report.json" ] && ok "bad config → exit 2" || bad "bad config (rc=$rc: $(cat "$WORK/err2.txt"))"
+# A misspelled key is refused (the typed tables of the segment app's "train" section), naming
+# the file, the key path and the closest key.
+echo '{"trainer": {"march": {"max_step": 0.1, "cone_angel": 0.0}}}' > "$WORK/typo.json"
+"$BIN/pcl_spnerf_train" "$WORK/demo/scene" --format synthetic --out "$WORK/d" --config "$WORK/typo.json" > /dev/null 2> "$WORK/err3.txt"
+rc=$?
+[ $rc -eq 2 ] && grep -q "typo.json: trainer.march.cone_angel: unknown key, did you mean trainer.march.cone_angle?" "$WORK/err3.txt" &&
+  [ ! -e "$WORK/d/report.json" ] && ok "config typo → exit 2 with did-you-mean" || bad "config typo (rc=$rc: $(cat "$WORK/err3.txt"))"
 "$BIN/pcl_spnerf_train" "$WORK/demo/scene" --format synthetic --out "$WORK/c" --steps 0 > /dev/null 2>&1
 [ $? -eq 2 ] && ok "bad --steps → exit 2" || bad "bad --steps"
 [ $fail -eq 0 ] && echo "all train app checks passed" || exit 1

@@ -38,29 +38,37 @@ main (int argc, char** argv)
   const fs::path out = argv[2];
   for (const char* d : {"color", "depth", "pose", "intrinsic"})
     fs::create_directories (out / d);
-  const PinholeCamera& c = icl.images.frame (0).camera;
+  const io::PinholeCamera& c = icl.images.frame (0).camera;
   Eigen::Matrix4f Kc = Eigen::Matrix4f::Identity (), Kd = Eigen::Matrix4f::Identity ();
-  Kc (0, 0) = c.fx / 2; Kc (1, 1) = c.fy / 2; Kc (0, 2) = (c.cx - 0.5f) / 2; Kc (1, 2) = (c.cy - 0.5f) / 2;
-  Kd (0, 0) = c.fx / 4; Kd (1, 1) = c.fy / 4; Kd (0, 2) = (c.cx - 2.f) / 4; Kd (1, 2) = (c.cy - 2.f) / 4;
+  Kc (0, 0) = c.fx / 2;
+  Kc (1, 1) = c.fy / 2;
+  Kc (0, 2) = (c.cx - 0.5f) / 2;
+  Kc (1, 2) = (c.cy - 0.5f) / 2;
+  Kd (0, 0) = c.fx / 4;
+  Kd (1, 1) = c.fy / 4;
+  Kd (0, 2) = (c.cx - 2.f) / 4;
+  Kd (1, 2) = (c.cy - 2.f) / 4;
   writeTextFileAtomic ((out / "intrinsic/intrinsic_color.txt").string (), mat4 (Kc));
   writeTextFileAtomic ((out / "intrinsic/intrinsic_depth.txt").string (), mat4 (Kd));
   const int ids[3] = {0, 5, 10};
   for (int k = 0; k < 3; ++k) {
-    const ImageRGB8 rgb = icl.images.loadRGB (ids[k]);
-    ImageRGB8 small (320, 240);
+    const io::ImageRGB8 rgb = icl.images.loadRGB (ids[k]);
+    io::ImageRGB8 small (320, 240);
     for (int y = 0; y < 240; ++y)
       for (int x = 0; x < 320; ++x)
         for (int ch = 0; ch < 3; ++ch)
           small.at (x, y, ch) = std::uint8_t ((rgb.at (2 * x, 2 * y, ch) + rgb.at (2 * x + 1, 2 * y, ch) +
-                                               rgb.at (2 * x, 2 * y + 1, ch) + rgb.at (2 * x + 1, 2 * y + 1, ch) + 2) / 4);
-    const ImageGray16 raw = readImageGray16 (icl.images.frame (ids[k]).depth_path);
-    ImageGray16 d (160, 120);
+                                               rgb.at (2 * x, 2 * y + 1, ch) + rgb.at (2 * x + 1, 2 * y + 1, ch) + 2) /
+                                              4);
+    const io::ImageGray16 raw = io::readImageGray16 (icl.images.frame (ids[k]).depth_path);
+    io::ImageGray16 d (160, 120);
     for (int y = 0; y < 120; ++y)
       for (int x = 0; x < 160; ++x)
         d.at (x, y) = raw.at (4 * x + 2, 4 * y + 2);
-    writeJPEG ((out / "color" / (std::to_string (k) + ".jpg")).string (), small, 92);
-    writePNG ((out / "depth" / (std::to_string (k) + ".png")).string (), d);
-    writeTextFileAtomic ((out / "pose" / (std::to_string (k) + ".txt")).string (), mat4 (icl.images.frame (ids[k]).c2w));
+    io::writeJPEG ((out / "color" / (std::to_string (k) + ".jpg")).string (), small, 92);
+    io::writePNG ((out / "depth" / (std::to_string (k) + ".png")).string (), d);
+    writeTextFileAtomic ((out / "pose" / (std::to_string (k) + ".txt")).string (),
+                         mat4 (icl.images.frame (ids[k]).c2w));
   }
   // Crop of the ICL mesh: triangles whose vertices all lie in a box in front of frame 0.
   const io::PlyMesh m = io::readPly (icl.mesh_path);
@@ -70,7 +78,8 @@ main (int argc, char** argv)
   for (const auto& t : m.triangles) {
     bool inside = true;
     for (int k = 0; k < 3; ++k)
-      inside = inside && (m.positions[t[k]].array () >= lo.array ()).all () && (m.positions[t[k]].array () <= hi.array ()).all ();
+      inside = inside && (m.positions[t[k]].array () >= lo.array ()).all () &&
+               (m.positions[t[k]].array () <= hi.array ()).all ();
     if (!inside)
       continue;
     std::array<std::int32_t, 3> nt;
@@ -87,8 +96,10 @@ main (int argc, char** argv)
   // Labels from the accumulated vertex normals (world "down" is +y in ICL).
   std::vector<Eigen::Vector3f> n (crop.size (), Eigen::Vector3f::Zero ());
   for (const auto& t : crop.triangles) {
-    const Eigen::Vector3f fn = (crop.positions[t[1]] - crop.positions[t[0]]).cross (crop.positions[t[2]] - crop.positions[t[0]]);
-    for (int k = 0; k < 3; ++k) n[t[k]] += fn;
+    const Eigen::Vector3f fn =
+        (crop.positions[t[1]] - crop.positions[t[0]]).cross (crop.positions[t[2]] - crop.positions[t[0]]);
+    for (int k = 0; k < 3; ++k)
+      n[t[k]] += fn;
   }
   io::PlyMesh labels = crop;
   labels.labels.resize (crop.size ());

@@ -33,7 +33,8 @@ tinyClipPath (const std::string& f)
 inline const clip::ClipModel&
 tinyClipModel ()
 {
-  static const clip::ClipModel m = clip::ClipModel::load (tinyClipPath ("model.safetensors"), tinyClipPath ("config.json"));
+  static const clip::ClipModel m =
+      clip::ClipModel::load (tinyClipPath ("model.safetensors"), tinyClipPath ("config.json"));
   return m;
 }
 
@@ -41,7 +42,7 @@ tinyClipModel ()
 inline clip::MatrixRM
 npyMatrix (const std::string& path, std::int64_t cols = 0)
 {
-  const NpyArray a = readNpy (path);
+  const io::NpyArray a = io::readNpy (path);
   const std::vector<float> v = a.toFloat ();
   if (cols <= 0)
     cols = a.shape.empty () ? 1 : a.shape.back ();

@@ -81,7 +81,8 @@ expectGradientsMatchFiniteDifferences (field::LanguageNetwork<double>& net, cons
       const double lm = loss ();
       view.params[i] = old;
       const double fd = (lp - lm) / (2 * h);
-      EXPECT_NEAR (view.grads[i], fd, rel_tol * std::max (1.0, std::abs (fd)) + abs_tol) << view.name << "[" << i << "]";
+      EXPECT_NEAR (view.grads[i], fd, rel_tol * std::max (1.0, std::abs (fd)) + abs_tol)
+          << view.name << "[" << i << "]";
       ++checked;
     }
     const std::vector<double> saved (view.params, view.params + view.size);

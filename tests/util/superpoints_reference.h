@@ -29,10 +29,8 @@ inline std::vector<std::int32_t>
 naiveSegment (std::size_t n, std::vector<NaiveEdge> edges, float k, int min_size, bool stable)
 {
   // NaN last, then by weight.
-  std::stable_partition (edges.begin (), edges.end (),
-                         [] (const NaiveEdge& e) { return !std::isnan (e.w); });
-  auto fin = std::find_if (edges.begin (), edges.end (),
-                           [] (const NaiveEdge& e) { return std::isnan (e.w); });
+  std::stable_partition (edges.begin (), edges.end (), [] (const NaiveEdge& e) { return !std::isnan (e.w); });
+  auto fin = std::find_if (edges.begin (), edges.end (), [] (const NaiveEdge& e) { return std::isnan (e.w); });
   if (stable)
     std::stable_sort (edges.begin (), fin, [] (const NaiveEdge& x, const NaiveEdge& y) { return x.w < y.w; });
   else
@@ -52,7 +50,7 @@ naiveSegment (std::size_t n, std::vector<NaiveEdge> edges, float k, int min_size
     if (a == b)
       continue;
     if (e.w <= thr[a] && e.w <= thr[b]) {
-      parent[a] = b;  // which root survives does not change the partition
+      parent[a] = b; // which root survives does not change the partition
       size[b] += size[a];
       thr[b] = e.w + k / static_cast<float> (size[b]);
     }

@@ -15,15 +15,13 @@ namespace fs = std::filesystem;
 std::string
 sharedPath (const std::string& sub)
 {
-  return sub.empty () ? std::string (PCL_SPNERF_SHARED_DIR)
-                      : (fs::path (PCL_SPNERF_SHARED_DIR) / sub).string ();
+  return sub.empty () ? std::string (PCL_SPNERF_SHARED_DIR) : (fs::path (PCL_SPNERF_SHARED_DIR) / sub).string ();
 }
 
 std::string
 testDataPath (const std::string& sub)
 {
-  return sub.empty () ? std::string (PCL_SPNERF_TEST_DATA_DIR)
-                      : (fs::path (PCL_SPNERF_TEST_DATA_DIR) / sub).string ();
+  return sub.empty () ? std::string (PCL_SPNERF_TEST_DATA_DIR) : (fs::path (PCL_SPNERF_TEST_DATA_DIR) / sub).string ();
 }
 
 std::string

@@ -97,16 +97,13 @@ parseOpenClip (const json& j, const std::string& src)
     throw InputError (src, "open_clip config has no embed_dim");
   c.activation = truthy (j, "quick_gelu") ? Activation::QuickGelu : Activation::Gelu;
   const json& v = j["vision_cfg"];
-  for (const char* unsupported :
-       {"timm_model_name", "ls_init_value", "attentional_pool", "global_average_pool",
-        "no_ln_pre", "final_ln_after_pool", "attn_pooler_queries"})
+  for (const char* unsupported : {"timm_model_name", "ls_init_value", "attentional_pool", "global_average_pool",
+                                  "no_ln_pre", "final_ln_after_pool", "attn_pooler_queries"})
     if (truthy (v, unsupported))
       throw InputError (src, std::string ("vision_cfg.") + unsupported + " is not supported");
   if (v.contains ("pool_type") && v["pool_type"] != "tok")
-    throw InputError (src, "vision_cfg.pool_type " + v["pool_type"].dump () +
-                               " is not supported (only \"tok\")");
-  if (v.contains ("image_size") && v["image_size"].is_array ())
-  {
+    throw InputError (src, "vision_cfg.pool_type " + v["pool_type"].dump () + " is not supported (only \"tok\")");
+  if (v.contains ("image_size") && v["image_size"].is_array ()) {
     const auto& s = v["image_size"];
     if (s.size () != 2 || s[0] != s[1])
       throw InputError (src, "vision_cfg.image_size must be square");
@@ -126,13 +123,12 @@ parseOpenClip (const json& j, const std::string& src)
   c.vision.mlp_dim = mlpWidth (c.vision.width, vr, src, "vision_cfg");
 
   const json& t = j["text_cfg"];
-  for (const char* unsupported : {"hf_model_name", "ls_init_value", "embed_cls", "proj_bias",
-                                  "no_causal_mask", "attn_pooler_heads"})
+  for (const char* unsupported :
+       {"hf_model_name", "ls_init_value", "embed_cls", "proj_bias", "no_causal_mask", "attn_pooler_heads"})
     if (truthy (t, unsupported))
       throw InputError (src, std::string ("text_cfg.") + unsupported + " is not supported");
   if (t.contains ("pool_type") && t["pool_type"] != "argmax")
-    throw InputError (src, "text_cfg.pool_type " + t["pool_type"].dump () +
-                               " is not supported (only \"argmax\")");
+    throw InputError (src, "text_cfg.pool_type " + t["pool_type"].dump () + " is not supported (only \"argmax\")");
   if (t.contains ("proj_type") && t["proj_type"] != "linear")
     throw InputError (src, "text_cfg.proj_type is not supported");
   c.text.context_length = getInt (t, "context_length", 77, src, "text_cfg");
@@ -209,10 +205,12 @@ std::string
 ClipConfig::describe () const
 {
   std::ostringstream os;
-  os << "CLIP embed " << embed_dim << ", vision ViT " << vision.image_size << "px/" << vision.patch_size
-     << " width " << vision.width << " layers " << vision.layers << " heads " << vision.heads
-     << ", text width " << text.width << " layers " << text.layers << " heads " << text.heads
-     << ", act " << (activation == Activation::Gelu ? "gelu" : activation == Activation::QuickGelu ? "quick_gelu" : "gelu_tanh");
+  os << "CLIP embed " << embed_dim << ", vision ViT " << vision.image_size << "px/" << vision.patch_size << " width "
+     << vision.width << " layers " << vision.layers << " heads " << vision.heads << ", text width " << text.width
+     << " layers " << text.layers << " heads " << text.heads << ", act "
+     << (activation == Activation::Gelu        ? "gelu"
+         : activation == Activation::QuickGelu ? "quick_gelu"
+                                               : "gelu_tanh");
   return os.str ();
 }
 
@@ -248,21 +246,17 @@ ClipConfig
 parseClipConfig (const std::string& text, const std::string& src)
 {
   json j;
-  try
-  {
+  try {
     j = json::parse (text);
   }
-  catch (const json::exception& e)
-  {
+  catch (const json::exception& e) {
     throw InputError (src, std::string ("bad JSON: ") + e.what ());
   }
   if (!j.is_object ())
     throw InputError (src, "CLIP config must be a JSON object");
   ClipConfig c;
-  try
-  {
-    if (j.contains ("model_cfg"))
-    {
+  try {
+    if (j.contains ("model_cfg")) {
       if (!j["model_cfg"].is_object ())
         throw InputError (src, "model_cfg must be an object");
       c = parseOpenClip (j["model_cfg"], src);
@@ -276,8 +270,7 @@ parseClipConfig (const std::string& text, const std::string& src)
       throw InputError (src, "not a CLIP config (expected open_clip vision_cfg/text_cfg, "
                              "{\"model_cfg\": ...} or a Hugging Face CLIPConfig)");
   }
-  catch (const json::exception& e)
-  {
+  catch (const json::exception& e) {
     throw InputError (src, std::string ("bad CLIP config value: ") + e.what ());
   }
   c.validate (src);
@@ -295,8 +288,7 @@ findConfigBeside (const std::string& weights_path)
 {
   const std::size_t slash = weights_path.find_last_of ('/');
   const std::string dir = slash == std::string::npos ? std::string (".") : weights_path.substr (0, slash);
-  for (const char* name : {"open_clip_config.json", "config.json"})
-  {
+  for (const char* name : {"open_clip_config.json", "config.json"}) {
     const std::string p = dir + "/" + name;
     if (isRegularFile (p))
       return p;

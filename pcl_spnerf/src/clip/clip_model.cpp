@@ -63,13 +63,11 @@ splitBatch (int n, Fn&& fn)
     const int nt = omp_get_num_threads ();
     const int b0 = static_cast<int> (static_cast<long> (n) * t / nt);
     const int b1 = static_cast<int> (static_cast<long> (n) * (t + 1) / nt);
-    try
-    {
+    try {
       if (b1 > b0)
         fn (b0, b1);
     }
-    catch (...)
-    {
+    catch (...) {
 #pragma omp critical(pcl_spnerf_clip_split)
       if (!err)
         err = std::current_exception ();
@@ -87,12 +85,11 @@ splitBatch (int n, Fn&& fn)
 
 /// y = LayerNorm(x) row by row (biased variance, two passes).
 void
-layerNorm (const float* x, float* y, Index rows, Index d, const Eigen::VectorXf& w,
-           const Eigen::VectorXf& b, float eps, Index in_stride, Index out_stride)
+layerNorm (const float* x, float* y, Index rows, Index d, const Eigen::VectorXf& w, const Eigen::VectorXf& b, float eps,
+           Index in_stride, Index out_stride)
 {
-#pragma omp parallel for schedule(static) if (par (rows * d))
-  for (Index r = 0; r < rows; ++r)
-  {
+#pragma omp parallel for schedule(static) if (par(rows * d))
+  for (Index r = 0; r < rows; ++r) {
     const float* xr = x + r * in_stride;
     float* yr = y + r * out_stride;
     float s = 0.f;
@@ -100,8 +97,7 @@ layerNorm (const float* x, float* y, Index rows, Index d, const Eigen::VectorXf&
       s += xr[i];
     const float mean = s / static_cast<float> (d);
     float v = 0.f;
-    for (Index i = 0; i < d; ++i)
-    {
+    for (Index i = 0; i < d; ++i) {
       const float t = xr[i] - mean;
       v += t * t;
     }
@@ -114,8 +110,7 @@ layerNorm (const float* x, float* y, Index rows, Index d, const Eigen::VectorXf&
 }
 
 void
-layerNorm (const MatrixRM& x, MatrixRM& y, const Eigen::VectorXf& w, const Eigen::VectorXf& b,
-           float eps)
+layerNorm (const MatrixRM& x, MatrixRM& y, const Eigen::VectorXf& w, const Eigen::VectorXf& b, float eps)
 {
   y.resize (x.rows (), x.cols ());
   layerNorm (x.data (), y.data (), x.rows (), x.cols (), w, b, eps, x.cols (), y.cols ());
@@ -126,9 +121,8 @@ void
 addBias (MatrixRM& y, const Eigen::VectorXf& b)
 {
   const Index n = y.cols ();
-#pragma omp parallel for schedule(static) if (par (y.size ()))
-  for (Index r = 0; r < y.rows (); ++r)
-  {
+#pragma omp parallel for schedule(static) if (par(y.size()))
+  for (Index r = 0; r < y.rows (); ++r) {
     float* yr = y.data () + r * n;
     const float* bp = b.data ();
     for (Index i = 0; i < n; ++i)
@@ -148,8 +142,7 @@ gemm (const MatrixRM& x, const Rhs& rhs, MatrixRM& y, bool accumulate)
   if (!accumulate)
     y.resize (x.rows (), N);
 #ifdef _OPENMP
-  if (!omp_in_parallel ())
-  {
+  if (!omp_in_parallel ()) {
     const double work = static_cast<double> (x.rows ()) * x.cols () * N;
     const int T = work > 4e6 ? omp_get_max_threads () : 1;
 #pragma omp parallel num_threads(T)
@@ -187,24 +180,21 @@ void
 activate (MatrixRM& h, Activation act)
 {
   const Index rows = h.rows (), cols = h.cols ();
-#pragma omp parallel for schedule(static) if (par (h.size ()))
-  for (Index r = 0; r < rows; ++r)
-  {
+#pragma omp parallel for schedule(static) if (par(h.size()))
+  for (Index r = 0; r < rows; ++r) {
     Eigen::Map<Eigen::ArrayXf> a (h.data () + r * cols, cols);
-    switch (act)
-    {
-    case Activation::Gelu:
-      a = 0.5f * a * (1.f + (a * static_cast<float> (M_SQRT1_2)).erf ());
-      break;
-    case Activation::QuickGelu:
-      a = a / (1.f + (-1.702f * a).exp ());
-      break;
-    case Activation::GeluTanh:
-    {
-      const float k = std::sqrt (2.f / static_cast<float> (M_PI));
-      a = 0.5f * a * (1.f + (k * (a + 0.044715f * a * a * a)).tanh ());
-      break;
-    }
+    switch (act) {
+      case Activation::Gelu:
+        a = 0.5f * a * (1.f + (a * static_cast<float> (M_SQRT1_2)).erf ());
+        break;
+      case Activation::QuickGelu:
+        a = a / (1.f + (-1.702f * a).exp ());
+        break;
+      case Activation::GeluTanh: {
+        const float k = std::sqrt (2.f / static_cast<float> (M_PI));
+        a = 0.5f * a * (1.f + (k * (a + 0.044715f * a * a * a)).tanh ());
+        break;
+      }
     }
   }
 }
@@ -215,8 +205,7 @@ inline void
 softmaxRows (MatrixRM& s, bool causal = false)
 {
   const Index L = s.cols ();
-  for (Index i = 0; i < s.rows (); ++i)
-  {
+  for (Index i = 0; i < s.rows (); ++i) {
     const Index m = causal ? i + 1 : L;
     Eigen::Map<Eigen::ArrayXf> row (s.data () + i * L, m);
     const float mx = row.maxCoeff ();
@@ -240,12 +229,11 @@ multiHeadAttention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, i
   out.resize (static_cast<Index> (n) * L, d);
   const Index ld = qkv.cols ();
   const int jobs = n * heads;
-#pragma omp parallel if (par (static_cast<Index> (jobs) * L * L * hd))
+#pragma omp parallel if (par(static_cast <Index> (jobs) * L * L * hd))
   {
     MatrixRM a (L, hd), s (L, L), s2;
 #pragma omp for schedule(dynamic, 1)
-    for (int job = 0; job < jobs; ++job)
-    {
+    for (int job = 0; job < jobs; ++job) {
       const int b = job / heads, h = job % heads;
       const float* base = qkv.data () + static_cast<Index> (b) * L * ld;
       ConstStridedMap Q (base + h * hd, L, hd, Eigen::OuterStride<> (ld));
@@ -262,13 +250,13 @@ multiHeadAttention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, i
 void
 attention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int heads, bool causal)
 {
-  multiHeadAttention (qkv, out, n, L, d, heads,
-                      [causal] (const ConstStridedMap& Q, const ConstStridedMap& K, float scale, MatrixRM& a,
-                                MatrixRM& s, MatrixRM&) {
-                        a.noalias () = Q * scale;
-                        kernels::matmul (a, K.transpose (), s, false);
-                        softmaxRows (s, causal);
-                      });
+  multiHeadAttention (
+      qkv, out, n, L, d, heads,
+      [causal] (const ConstStridedMap& Q, const ConstStridedMap& K, float scale, MatrixRM& a, MatrixRM& s, MatrixRM&) {
+        a.noalias () = Q * scale;
+        kernels::matmul (a, K.transpose (), s, false);
+        softmaxRows (s, causal);
+      });
 }
 
 /// Scratch buffers reused by consecutive blocks (no reallocation, no page faults).
@@ -279,8 +267,8 @@ struct Workspace
 
 /// One pre-norm residual block in place on x (n·L, d).
 void
-residualBlock (MatrixRM& x, const BlockWeights& w, int n, Index L, int heads, bool causal,
-               Activation act, float eps, Workspace& ws)
+residualBlock (MatrixRM& x, const BlockWeights& w, int n, Index L, int heads, bool causal, Activation act, float eps,
+               Workspace& ws)
 {
   const int d = static_cast<int> (x.cols ());
   MatrixRM& y = ws.y;
@@ -300,11 +288,10 @@ residualBlock (MatrixRM& x, const BlockWeights& w, int n, Index L, int heads, bo
 void
 checkBlock (const BlockWeights& b, int d, int mlp, const char* what)
 {
-  if (b.ln1_w.size () != d || b.ln1_b.size () != d || b.in_proj_w.rows () != 3 * d ||
-      b.in_proj_w.cols () != d || b.in_proj_b.size () != 3 * d || b.out_proj_w.rows () != d ||
-      b.out_proj_w.cols () != d || b.out_proj_b.size () != d || b.ln2_w.size () != d ||
-      b.ln2_b.size () != d || b.fc_w.rows () != mlp || b.fc_w.cols () != d ||
-      b.fc_b.size () != mlp || b.proj_w.rows () != d || b.proj_w.cols () != mlp ||
+  if (b.ln1_w.size () != d || b.ln1_b.size () != d || b.in_proj_w.rows () != 3 * d || b.in_proj_w.cols () != d ||
+      b.in_proj_b.size () != 3 * d || b.out_proj_w.rows () != d || b.out_proj_w.cols () != d ||
+      b.out_proj_b.size () != d || b.ln2_w.size () != d || b.ln2_b.size () != d || b.fc_w.rows () != mlp ||
+      b.fc_w.cols () != d || b.fc_b.size () != mlp || b.proj_w.rows () != d || b.proj_w.cols () != mlp ||
       b.proj_b.size () != d)
     throw InputError ("CLIP weights", std::string (what) + " block weights do not match the config");
 }
@@ -317,13 +304,13 @@ ClipModel::ClipModel (ClipConfig config, ClipWeights weights)
   const auto& v = weights_.vision;
   const auto& t = weights_.text;
   const int p = c.vision.patch_size;
-  if (v.patch_w.rows () != c.vision.width || v.patch_w.cols () != 3 * p * p ||
-      v.class_emb.size () != c.vision.width || v.pos_emb.rows () != c.vision.tokens () ||
-      v.pos_emb.cols () != c.vision.width || v.proj.rows () != c.vision.width ||
-      v.proj.cols () != c.embed_dim || static_cast<int> (v.blocks.size ()) != c.vision.layers ||
-      t.token_emb.rows () != c.text.vocab_size || t.token_emb.cols () != c.text.width ||
-      t.pos_emb.rows () != c.text.context_length || t.proj.rows () != c.text.width ||
-      t.proj.cols () != c.embed_dim || static_cast<int> (t.blocks.size ()) != c.text.layers)
+  if (v.patch_w.rows () != c.vision.width || v.patch_w.cols () != 3 * p * p || v.class_emb.size () != c.vision.width ||
+      v.pos_emb.rows () != c.vision.tokens () || v.pos_emb.cols () != c.vision.width ||
+      v.proj.rows () != c.vision.width || v.proj.cols () != c.embed_dim ||
+      static_cast<int> (v.blocks.size ()) != c.vision.layers || t.token_emb.rows () != c.text.vocab_size ||
+      t.token_emb.cols () != c.text.width || t.pos_emb.rows () != c.text.context_length ||
+      t.proj.rows () != c.text.width || t.proj.cols () != c.embed_dim ||
+      static_cast<int> (t.blocks.size ()) != c.text.layers)
     throw InputError ("CLIP weights", "weights do not match the config");
   for (const auto& b : v.blocks)
     checkBlock (b, c.vision.width, c.vision.mlp_dim, "vision");
@@ -335,8 +322,7 @@ ClipModel
 ClipModel::load (const std::string& weights_path, const std::string& config_path)
 {
   std::string cfg = config_path;
-  if (cfg.empty ())
-  {
+  if (cfg.empty ()) {
     cfg = findConfigBeside (weights_path);
     if (cfg.empty ())
       throw InputError (weights_path, "no model config given and none beside the weights "
@@ -361,14 +347,12 @@ ClipModel::embedPatches (const float* nchw, int n, int H, int W) const
   const int p = vc.patch_size, gr = H / p, gc = W / p, P = gr * gc, T = P + 1;
   const int k = 3 * p * p;
   MatrixRM patches (static_cast<Index> (n) * P, k);
-#pragma omp parallel for schedule(static) if (par (patches.size ()))
-  for (Index r = 0; r < patches.rows (); ++r)
-  {
+#pragma omp parallel for schedule(static) if (par(patches.size()))
+  for (Index r = 0; r < patches.rows (); ++r) {
     const Index b = r / P, pi = (r % P) / gc, pj = r % gc;
     float* dst = patches.data () + r * k;
     for (int c = 0; c < 3; ++c)
-      for (int y = 0; y < p; ++y)
-      {
+      for (int y = 0; y < p; ++y) {
         const float* src = nchw + ((b * 3 + c) * H + pi * p + y) * static_cast<Index> (W) + pj * p;
         std::copy (src, src + p, dst + (c * p + y) * p);
       }
@@ -379,8 +363,7 @@ ClipModel::embedPatches (const float* nchw, int n, int H, int W) const
   const MatrixRM& pos = pos_interp.size () ? pos_interp : weights_.vision.pos_emb;
   MatrixRM x (static_cast<Index> (n) * T, vc.width);
   const auto& w = weights_.vision;
-  for (int b = 0; b < n; ++b)
-  {
+  for (int b = 0; b < n; ++b) {
     x.row (static_cast<Index> (b) * T) = w.class_emb.transpose () + pos.row (0);
     x.block (static_cast<Index> (b) * T + 1, 0, P, vc.width) =
         e.block (static_cast<Index> (b) * P, 0, P, vc.width) + pos.bottomRows (P);
@@ -395,12 +378,9 @@ ClipModel::encodeImage (const float* nchw, int n, VisionTrace* trace) const
     return MatrixRM (0, config_.embed_dim);
   const auto& vc = config_.vision;
   const std::size_t per = static_cast<std::size_t> (3) * vc.image_size * vc.image_size;
-  if (!trace && batch_parallel_)
-  {
+  if (!trace && batch_parallel_) {
     MatrixRM out (n, config_.embed_dim);
-    if (splitBatch (n, [&] (int b0, int b1) {
-          out.middleRows (b0, b1 - b0) = encodeImage (nchw + per * b0, b1 - b0);
-        }))
+    if (splitBatch (n, [&] (int b0, int b1) { out.middleRows (b0, b1 - b0) = encodeImage (nchw + per * b0, b1 - b0); }))
       return out;
   }
   const auto& w = weights_.vision;
@@ -413,15 +393,14 @@ ClipModel::encodeImage (const float* nchw, int n, VisionTrace* trace) const
   if (trace)
     trace->after_ln_pre = x;
   Workspace ws;
-  for (int l = 0; l < vc.layers; ++l)
-  {
+  for (int l = 0; l < vc.layers; ++l) {
     residualBlock (x, w.blocks[l], n, T, vc.heads, false, config_.activation, eps, ws);
     if (trace && l == 0)
       trace->after_block0 = x;
   }
   MatrixRM pooled (n, vc.width);
-  layerNorm (x.data (), pooled.data (), n, vc.width, w.ln_post_w, w.ln_post_b, eps,
-             static_cast<Index> (T) * vc.width, vc.width);
+  layerNorm (x.data (), pooled.data (), n, vc.width, w.ln_post_w, w.ln_post_b, eps, static_cast<Index> (T) * vc.width,
+             vc.width);
   if (trace)
     trace->pooled = pooled;
   MatrixRM out (n, config_.embed_dim);
@@ -462,8 +441,7 @@ void
 denseAttention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int heads, DenseMethod m,
                 const MatrixRM* omega)
 {
-  if (m == DenseMethod::MaskClip)
-  {
+  if (m == DenseMethod::MaskClip) {
     out.resize (static_cast<Index> (n) * L, d);
     out = qkv.middleCols (2 * d, d);
     return;
@@ -471,20 +449,17 @@ denseAttention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int h
   multiHeadAttention (qkv, out, n, L, d, heads,
                       [m, omega, L] (const ConstStridedMap& Q, const ConstStridedMap& K, float scale, MatrixRM& a,
                                      MatrixRM& s, MatrixRM& s2) {
-                        if (m == DenseMethod::Naclip)
-                        {
+                        if (m == DenseMethod::Naclip) {
                           a.noalias () = K * scale;
                           kernels::matmul (a, K.transpose (), s, false);
                           s += *omega;
                           softmaxRows (s);
                         }
-                        else
-                        {
+                        else {
                           a.noalias () = Q * scale;
                           kernels::matmul (a, Q.transpose (), s, false);
                           softmaxRows (s);
-                          if (m == DenseMethod::Sclip)
-                          {
+                          if (m == DenseMethod::Sclip) {
                             s2.resize (L, L);
                             a.noalias () = K * scale;
                             kernels::matmul (a, K.transpose (), s2, false);
@@ -499,16 +474,15 @@ denseAttention (const MatrixRM& qkv, MatrixRM& out, int n, Index L, int d, int h
 const char*
 denseMethodName (DenseMethod m)
 {
-  switch (m)
-  {
-  case DenseMethod::MaskClip:
-    return "maskclip";
-  case DenseMethod::ClearClip:
-    return "clearclip";
-  case DenseMethod::Sclip:
-    return "sclip";
-  case DenseMethod::Naclip:
-    return "naclip";
+  switch (m) {
+    case DenseMethod::MaskClip:
+      return "maskclip";
+    case DenseMethod::ClearClip:
+      return "clearclip";
+    case DenseMethod::Sclip:
+      return "sclip";
+    case DenseMethod::Naclip:
+      return "naclip";
   }
   return "?";
 }
@@ -529,8 +503,7 @@ naclipGaussianBias (int rows, int cols, float std)
   MatrixRM o = MatrixRM::Zero (P + 1, P + 1);
   const float inv = 1.f / (2.f * std * std);
   for (Index i = 0; i < P; ++i)
-    for (Index j = 0; j < P; ++j)
-    {
+    for (Index j = 0; j < P; ++j) {
       const float dr = static_cast<float> (i / cols - j / cols), dc = static_cast<float> (i % cols - j % cols);
       o (i + 1, j + 1) = std::exp (-(dr * dr + dc * dc) * inv);
     }
@@ -560,19 +533,16 @@ ClipModel::positionalEmbedding (int grid_rows, int grid_cols) const
   MatrixRM out (1 + static_cast<Index> (grid_rows) * grid_cols, C);
   out.row (0) = pe.row (0);
   Eigen::VectorXf tmp (C);
-  for (int r = 0; r < grid_rows; ++r)
-  {
+  for (int r = 0; r < grid_rows; ++r) {
     int ri[4];
     float rw[4];
     taps (grid_rows, r, ri, rw);
-    for (int c = 0; c < grid_cols; ++c)
-    {
+    for (int c = 0; c < grid_cols; ++c) {
       int ci[4];
       float cw[4];
       taps (grid_cols, c, ci, cw);
       Eigen::VectorXf acc = Eigen::VectorXf::Zero (C);
-      for (int a = 0; a < 4; ++a)
-      {
+      for (int a = 0; a < 4; ++a) {
         tmp.setZero ();
         for (int b = 0; b < 4; ++b)
           tmp += cw[b] * pe.row (1 + ri[a] * g + ci[b]).transpose ();
@@ -606,8 +576,7 @@ ClipModel::denseLastBlock (const MatrixRM& x, int n, int grid_rows, int grid_col
   linear (att, last.out_proj_w, last.out_proj_b, a);
   if (attn_out)
     *attn_out = a;
-  if (method == DenseMethod::Sclip)
-  {
+  if (method == DenseMethod::Sclip) {
     a += x;
     MatrixRM h;
     layerNorm (a, y, last.ln2_w, last.ln2_b, eps);
@@ -632,8 +601,7 @@ ClipModel::denseTokens (const float* nchw, int n, int height, int width, DenseMe
   const Index L = 1 + static_cast<Index> (gr) * gc;
   if (n <= 0)
     return MatrixRM (0, config_.embed_dim);
-  if (!trace && batch_parallel_)
-  {
+  if (!trace && batch_parallel_) {
     const std::size_t per = static_cast<std::size_t> (3) * height * width;
     MatrixRM out (n * L, config_.embed_dim);
     if (splitBatch (n, [&] (int b0, int b1) {
@@ -667,16 +635,13 @@ ClipModel::encodeText (const std::int64_t* tokens, int n, TextTrace* trace) cons
   const Index C = tc.context_length;
   std::vector<Index> eot (n);
   Index L = trace ? C : 1;
-  for (int b = 0; b < n; ++b)
-  {
+  for (int b = 0; b < n; ++b) {
     const std::int64_t* t = tokens + b * C;
     Index am = 0;
-    for (Index i = 0; i < C; ++i)
-    {
+    for (Index i = 0; i < C; ++i) {
       if (t[i] < 0 || t[i] >= tc.vocab_size)
-        throw InputError ("tokens", "token id " + std::to_string (t[i]) + " at position " +
-                                        std::to_string (i) + " of sequence " + std::to_string (b) +
-                                        " is outside the vocabulary [0, " +
+        throw InputError ("tokens", "token id " + std::to_string (t[i]) + " at position " + std::to_string (i) +
+                                        " of sequence " + std::to_string (b) + " is outside the vocabulary [0, " +
                                         std::to_string (tc.vocab_size) + ")");
       if (t[i] > t[am])
         am = i;
@@ -684,12 +649,9 @@ ClipModel::encodeText (const std::int64_t* tokens, int n, TextTrace* trace) cons
     eot[b] = am;
     L = std::max (L, am + 1);
   }
-  if (!trace && batch_parallel_)
-  {
+  if (!trace && batch_parallel_) {
     MatrixRM out (n, config_.embed_dim);
-    if (splitBatch (n, [&] (int b0, int b1) {
-          out.middleRows (b0, b1 - b0) = encodeText (tokens + C * b0, b1 - b0);
-        }))
+    if (splitBatch (n, [&] (int b0, int b1) { out.middleRows (b0, b1 - b0) = encodeText (tokens + C * b0, b1 - b0); }))
       return out;
   }
   // With the causal mask, positions after the EOT cannot change the pooled row: only the first
@@ -700,8 +662,7 @@ ClipModel::encodeText (const std::int64_t* tokens, int n, TextTrace* trace) cons
     for (Index i = 0; i < L; ++i)
       x.row (b * L + i) = w.token_emb.row (tokens[b * C + i]) + w.pos_emb.row (i);
   Workspace ws;
-  for (int l = 0; l < tc.layers; ++l)
-  {
+  for (int l = 0; l < tc.layers; ++l) {
     residualBlock (x, w.blocks[l], n, L, tc.heads, true, config_.activation, eps, ws);
     if (trace && l == 0)
       trace->after_block0 = x;
@@ -721,8 +682,7 @@ MatrixRM
 normalizeRows (const MatrixRM& x)
 {
   MatrixRM y = x;
-  for (Index r = 0; r < y.rows (); ++r)
-  {
+  for (Index r = 0; r < y.rows (); ++r) {
     const float nrm = std::max (y.row (r).norm (), 1e-12f);
     y.row (r) /= nrm;
   }

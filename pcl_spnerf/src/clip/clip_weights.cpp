@@ -31,8 +31,7 @@ shapeStr (const Shape& s)
 }
 
 void
-addBlock (std::vector<std::pair<std::string, Shape>>& out, const std::string& prefix, int d,
-          int mlp)
+addBlock (std::vector<std::pair<std::string, Shape>>& out, const std::string& prefix, int d, int mlp)
 {
   out.push_back ({prefix + "ln_1.weight", {d}});
   out.push_back ({prefix + "ln_1.bias", {d}});
@@ -70,20 +69,18 @@ startsWith (const std::string& s, const std::string& p)
 Source
 hfBlock (const std::string& hp, const std::string& rest)
 {
-  static const std::map<std::string, std::string> simple = {
-      {"ln_1.weight", "layer_norm1.weight"},
-      {"ln_1.bias", "layer_norm1.bias"},
-      {"ln_2.weight", "layer_norm2.weight"},
-      {"ln_2.bias", "layer_norm2.bias"},
-      {"attn.out_proj.weight", "self_attn.out_proj.weight"},
-      {"attn.out_proj.bias", "self_attn.out_proj.bias"},
-      {"mlp.c_fc.weight", "mlp.fc1.weight"},
-      {"mlp.c_fc.bias", "mlp.fc1.bias"},
-      {"mlp.c_proj.weight", "mlp.fc2.weight"},
-      {"mlp.c_proj.bias", "mlp.fc2.bias"}};
+  static const std::map<std::string, std::string> simple = {{"ln_1.weight", "layer_norm1.weight"},
+                                                            {"ln_1.bias", "layer_norm1.bias"},
+                                                            {"ln_2.weight", "layer_norm2.weight"},
+                                                            {"ln_2.bias", "layer_norm2.bias"},
+                                                            {"attn.out_proj.weight", "self_attn.out_proj.weight"},
+                                                            {"attn.out_proj.bias", "self_attn.out_proj.bias"},
+                                                            {"mlp.c_fc.weight", "mlp.fc1.weight"},
+                                                            {"mlp.c_fc.bias", "mlp.fc1.bias"},
+                                                            {"mlp.c_proj.weight", "mlp.fc2.weight"},
+                                                            {"mlp.c_proj.bias", "mlp.fc2.bias"}};
   Source s;
-  if (rest == "attn.in_proj_weight" || rest == "attn.in_proj_bias")
-  {
+  if (rest == "attn.in_proj_weight" || rest == "attn.in_proj_bias") {
     const std::string suffix = rest == "attn.in_proj_weight" ? ".weight" : ".bias";
     s.kind = Source::ConcatRows;
     for (const char* p : {"q_proj", "k_proj", "v_proj"})
@@ -118,13 +115,10 @@ hfSource (const std::string& name)
     return Source{Source::Transpose, {"visual_projection.weight"}};
   if (name == "text_projection")
     return Source{Source::Transpose, {"text_projection.weight"}};
-  for (const auto& tower : {std::make_pair (std::string ("visual.transformer.resblocks."),
-                                            std::string ("vision_model.encoder.layers.")),
-                            std::make_pair (std::string ("transformer.resblocks."),
-                                            std::string ("text_model.encoder.layers."))})
-  {
-    if (startsWith (name, tower.first))
-    {
+  for (const auto& tower :
+       {std::make_pair (std::string ("visual.transformer.resblocks."), std::string ("vision_model.encoder.layers.")),
+        std::make_pair (std::string ("transformer.resblocks."), std::string ("text_model.encoder.layers."))}) {
+    if (startsWith (name, tower.first)) {
       const std::string r = name.substr (tower.first.size ());
       const std::size_t dot = r.find ('.');
       const std::string idx = r.substr (0, dot);
@@ -137,9 +131,8 @@ hfSource (const std::string& name)
 bool
 ignorable (const std::string& name)
 {
-  return name == "text_model.embeddings.position_ids" ||
-         name == "vision_model.embeddings.position_ids" || name == "attn_mask" ||
-         name == "visual.attn_mask";
+  return name == "text_model.embeddings.position_ids" || name == "vision_model.embeddings.position_ids" ||
+         name == "attn_mask" || name == "visual.attn_mask";
 }
 
 Shape
@@ -165,23 +158,19 @@ struct Loader
   CheckpointLayout layout;
   std::map<std::string, Source> sources;
 
-  void
-  fill (const std::string& name, float* out) const
+  void fill (const std::string& name, float* out) const
   {
     const Source& s = sources.at (name);
     if (s.kind == Source::Direct)
       f.toFloat (s.names[0], out);
-    else if (s.kind == Source::ConcatRows)
-    {
+    else if (s.kind == Source::ConcatRows) {
       std::size_t off = 0;
-      for (const auto& n : s.names)
-      {
+      for (const auto& n : s.names) {
         f.toFloat (n, out + off);
         off += f.info (n).numel ();
       }
     }
-    else
-    {
+    else {
       const TensorInfo& ti = f.info (s.names[0]);
       const std::vector<float> src = f.toFloat (s.names[0]);
       const std::size_t r = ti.shape[0], c = ti.shape[1];
@@ -190,20 +179,17 @@ struct Loader
           out[j * r + i] = src[i * c + j];
     }
   }
-  void
-  mat (const std::string& name, MatrixRM& m, Eigen::Index rows, Eigen::Index cols) const
+  void mat (const std::string& name, MatrixRM& m, Eigen::Index rows, Eigen::Index cols) const
   {
     m.resize (rows, cols);
     fill (name, m.data ());
   }
-  void
-  vec (const std::string& name, Eigen::VectorXf& v, Eigen::Index n) const
+  void vec (const std::string& name, Eigen::VectorXf& v, Eigen::Index n) const
   {
     v.resize (n);
     fill (name, v.data ());
   }
-  void
-  block (const std::string& p, BlockWeights& b, int d, int mlp) const
+  void block (const std::string& p, BlockWeights& b, int d, int mlp) const
   {
     vec (p + "ln_1.weight", b.ln1_w, d);
     vec (p + "ln_1.bias", b.ln1_b, d);
@@ -263,26 +249,21 @@ loadClipWeights (const SafeTensorsFile& file, const ClipConfig& c)
   Loader L{file, detectLayout (file), {}};
   std::vector<std::string> missing, mismatched, badtype;
   std::set<std::string> used;
-  for (const auto& e : expectedTensors (c))
-  {
+  for (const auto& e : expectedTensors (c)) {
     const std::string& name = e.first;
     const Shape& want = e.second;
-    Source s = L.layout == CheckpointLayout::HuggingFace ? hfSource (name)
-                                                         : Source{Source::Direct, {name}};
+    Source s = L.layout == CheckpointLayout::HuggingFace ? hfSource (name) : Source{Source::Direct, {name}};
     bool ok = true;
-    for (const auto& n : s.names)
-    {
+    for (const auto& n : s.names) {
       used.insert (n);
-      if (!file.has (n))
-      {
+      if (!file.has (n)) {
         missing.push_back (n);
         ok = false;
         continue;
       }
       const TensorInfo& ti = file.info (n);
-      if (ti.dtype != TensorDtype::F32 && ti.dtype != TensorDtype::F16 &&
-          ti.dtype != TensorDtype::BF16 && ti.dtype != TensorDtype::F64)
-      {
+      if (ti.dtype != TensorDtype::F32 && ti.dtype != TensorDtype::F16 && ti.dtype != TensorDtype::BF16 &&
+          ti.dtype != TensorDtype::F64) {
         badtype.push_back (n + " (" + tensorDtypeName (ti.dtype) + ")");
         ok = false;
       }
@@ -293,8 +274,7 @@ loadClipWeights (const SafeTensorsFile& file, const ClipConfig& c)
         expect = {want[1], want[0]};
       Shape have = toShape (ti.shape);
       const bool scalar_ok = expect.empty () && have == Shape{1};
-      if (have != expect && !scalar_ok)
-      {
+      if (have != expect && !scalar_ok) {
         mismatched.push_back (n + " expected " + shapeStr (expect) + ", found " + shapeStr (have));
         ok = false;
       }
@@ -306,12 +286,11 @@ loadClipWeights (const SafeTensorsFile& file, const ClipConfig& c)
   for (const auto& t : file.tensors ())
     if (!used.count (t.name) && !ignorable (t.name))
       unexpected.push_back (t.name);
-  if (!missing.empty () || !mismatched.empty () || !badtype.empty () || !unexpected.empty ())
-  {
+  if (!missing.empty () || !mismatched.empty () || !badtype.empty () || !unexpected.empty ()) {
     std::ostringstream os;
     os << "checkpoint does not match the config ("
-       << (L.layout == CheckpointLayout::HuggingFace ? "Hugging Face" : "open_clip")
-       << " tensor names; " << c.describe () << ")";
+       << (L.layout == CheckpointLayout::HuggingFace ? "Hugging Face" : "open_clip") << " tensor names; "
+       << c.describe () << ")";
     if (!missing.empty ())
       os << "; missing " << missing.size () << ": " << joinLimited (missing);
     if (!mismatched.empty ())
@@ -332,8 +311,7 @@ loadClipWeights (const SafeTensorsFile& file, const ClipConfig& c)
   L.vec ("visual.ln_pre.bias", w.vision.ln_pre_b, vw);
   w.vision.blocks.resize (c.vision.layers);
   for (int i = 0; i < c.vision.layers; ++i)
-    L.block ("visual.transformer.resblocks." + std::to_string (i) + ".", w.vision.blocks[i], vw,
-             c.vision.mlp_dim);
+    L.block ("visual.transformer.resblocks." + std::to_string (i) + ".", w.vision.blocks[i], vw, c.vision.mlp_dim);
   L.vec ("visual.ln_post.weight", w.vision.ln_post_w, vw);
   L.vec ("visual.ln_post.bias", w.vision.ln_post_b, vw);
   L.mat ("visual.proj", w.vision.proj, vw, c.embed_dim);
@@ -342,8 +320,7 @@ loadClipWeights (const SafeTensorsFile& file, const ClipConfig& c)
   L.mat ("positional_embedding", w.text.pos_emb, c.text.context_length, tw);
   w.text.blocks.resize (c.text.layers);
   for (int i = 0; i < c.text.layers; ++i)
-    L.block ("transformer.resblocks." + std::to_string (i) + ".", w.text.blocks[i], tw,
-             c.text.mlp_dim);
+    L.block ("transformer.resblocks." + std::to_string (i) + ".", w.text.blocks[i], tw, c.text.mlp_dim);
   L.vec ("ln_final.weight", w.text.ln_final_w, tw);
   L.vec ("ln_final.bias", w.text.ln_final_b, tw);
   L.mat ("text_projection", w.text.proj, tw, c.embed_dim);
@@ -362,8 +339,7 @@ randomClipWeights (const ClipConfig& c, std::uint64_t seed)
     const std::uint64_t s0 = stream;
     stream += static_cast<std::uint64_t> (n) + 0x632BE59BD9B4E019ull;
 #pragma omp parallel for schedule(static) if (n > 65536)
-    for (Eigen::Index i = 0; i < n; ++i)
-    {
+    for (Eigen::Index i = 0; i < n; ++i) {
       std::uint64_t z = s0 + static_cast<std::uint64_t> (i) * 0x9E3779B97F4A7C15ull;
       z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
       z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;

@@ -22,15 +22,13 @@ DenseClipParams::defaults (DenseMethod m)
 {
   DenseClipParams p;
   p.method = m;
-  if (m == DenseMethod::MaskClip || m == DenseMethod::ClearClip)
-  {
+  if (m == DenseMethod::MaskClip || m == DenseMethod::ClearClip) {
     p.short_side = 448;
     p.window = 448;
     p.stride = 224;
     p.pamr = false;
   }
-  else
-  {
+  else {
     p.short_side = 336;
     p.window = 224;
     p.stride = 112;
@@ -47,11 +45,11 @@ DenseClipParams::validate (const std::string& prefix) const
   if (long_side < short_side)
     throw InputError (prefix + "long-side", "must be at least the short side");
   if (window < 0 || (window > 0 && window < 16))
-    throw InputError (prefix + "window", "must be 0 (one pass over the whole image) or at least 16, got " +
-                                            std::to_string (window));
+    throw InputError (prefix + "window",
+                      "must be 0 (one pass over the whole image) or at least 16, got " + std::to_string (window));
   if (window > 0 && (stride < 1 || stride > window))
-    throw InputError (prefix + "stride", "must be in [1, window] (" + std::to_string (window) + "), got " +
-                                            std::to_string (stride));
+    throw InputError (prefix + "stride",
+                      "must be in [1, window] (" + std::to_string (window) + "), got " + std::to_string (stride));
   if (pamr && (pamr_steps < 1 || pamr_dilations.empty ()))
     throw InputError (prefix + "pamr", "needs at least one step and one dilation");
   for (int d : pamr_dilations)
@@ -67,8 +65,7 @@ DenseClipParams::describe () const
   std::ostringstream os;
   os << denseMethodName (method) << " short_side " << short_side << " long_side " << long_side << " window " << window
      << " stride " << stride << " pamr ";
-  if (pamr)
-  {
+  if (pamr) {
     os << pamr_steps << "x(";
     for (std::size_t i = 0; i < pamr_dilations.size (); ++i)
       os << (i ? "," : "") << pamr_dilations[i];
@@ -95,8 +92,7 @@ bilinearTaps (int n_in, int n_out)
 {
   std::vector<LinearTap> t (n_out);
   const float scale = static_cast<float> (n_in) / static_cast<float> (n_out);
-  for (int i = 0; i < n_out; ++i)
-  {
+  for (int i = 0; i < n_out; ++i) {
     float src = scale * (static_cast<float> (i) + 0.5f) - 0.5f;
     if (src < 0.f)
       src = 0.f;
@@ -109,17 +105,16 @@ bilinearTaps (int n_in, int n_out)
   return t;
 }
 
-ImageRGB8
-resizeBilinear (const ImageRGB8& in, int out_width, int out_height)
+io::ImageRGB8
+resizeBilinear (const io::ImageRGB8& in, int out_width, int out_height)
 {
   if (in.width <= 0 || in.height <= 0 || out_width <= 0 || out_height <= 0)
     throw InputError ("image", "cannot resize an empty image");
   const auto tx = bilinearTaps (in.width, out_width), ty = bilinearTaps (in.height, out_height);
-  ImageRGB8 out (out_width, out_height);
+  io::ImageRGB8 out (out_width, out_height);
   for (int y = 0; y < out_height; ++y)
     for (int x = 0; x < out_width; ++x)
-      for (int c = 0; c < 3; ++c)
-      {
+      for (int c = 0; c < 3; ++c) {
         const LinearTap &a = ty[y], &b = tx[x];
         const float v = a.w0 * (b.w0 * in.at (b.i0, a.i0, c) + b.w1 * in.at (b.i1, a.i0, c)) +
                         a.w1 * (b.w0 * in.at (b.i0, a.i1, c) + b.w1 * in.at (b.i1, a.i1, c));
@@ -129,7 +124,7 @@ resizeBilinear (const ImageRGB8& in, int out_width, int out_height)
 }
 
 void
-toMmsegCHW (const ImageRGB8& img, float* chw)
+toMmsegCHW (const io::ImageRGB8& img, float* chw)
 {
   const std::size_t n = img.pixels ();
   for (int c = 0; c < 3; ++c)
@@ -146,8 +141,7 @@ slideWindows (int H, int W, int window, int stride)
   const int wg = std::max (W - window + stride - 1, 0) / stride + 1;
   std::vector<std::array<int, 4>> out;
   for (int i = 0; i < hg; ++i)
-    for (int j = 0; j < wg; ++j)
-    {
+    for (int j = 0; j < wg; ++j) {
       const int y2 = std::min (i * stride + window, H), x2 = std::min (j * stride + window, W);
       out.push_back ({std::max (y2 - window, 0), y2, std::max (x2 - window, 0), x2});
     }
@@ -159,17 +153,14 @@ resizeMapBilinear (const float* in, int C, int H, int W, int oh, int ow)
 {
   const auto tx = bilinearTaps (W, ow), ty = bilinearTaps (H, oh);
   std::vector<float> out (static_cast<std::size_t> (C) * oh * ow);
-  for (int c = 0; c < C; ++c)
-  {
+  for (int c = 0; c < C; ++c) {
     const float* src = in + static_cast<std::size_t> (c) * H * W;
     float* dst = out.data () + static_cast<std::size_t> (c) * oh * ow;
-    for (int y = 0; y < oh; ++y)
-    {
+    for (int y = 0; y < oh; ++y) {
       const LinearTap& a = ty[y];
       const float* r0 = src + static_cast<std::size_t> (a.i0) * W;
       const float* r1 = src + static_cast<std::size_t> (a.i1) * W;
-      for (int x = 0; x < ow; ++x)
-      {
+      for (int x = 0; x < ow; ++x) {
         const LinearTap& b = tx[x];
         dst[static_cast<std::size_t> (y) * ow + x] =
             a.w0 * (b.w0 * r0[b.i0] + b.w1 * r0[b.i1]) + a.w1 * (b.w0 * r1[b.i0] + b.w1 * r1[b.i1]);
@@ -188,27 +179,22 @@ pamr (const float* guide, float* map, int C, int H, int W, int steps, const std:
   std::vector<int> nbr (N * K);
   std::vector<float> wts (N * K);
 #pragma omp parallel for schedule(static)
-  for (int y = 0; y < H; ++y)
-  {
+  for (int y = 0; y < H; ++y) {
     std::vector<float> logit (K), vals (9 * nd);
-    for (int x = 0; x < W; ++x)
-    {
+    for (int x = 0; x < W; ++x) {
       const std::size_t p = static_cast<std::size_t> (y) * W + x;
       for (int d = 0; d < nd; ++d)
-        for (int k = 0; k < 8; ++k)
-        {
+        for (int k = 0; k < 8; ++k) {
           const int yy = std::clamp (y + kOff[k][0] * dilations[d], 0, H - 1);
           const int xx = std::clamp (x + kOff[k][1] * dilations[d], 0, W - 1);
           nbr[p * K + d * 8 + k] = yy * W + xx;
         }
       std::fill (logit.begin (), logit.end (), 0.f);
-      for (int c = 0; c < 3; ++c)
-      {
+      for (int c = 0; c < 3; ++c) {
         const float* g = guide + static_cast<std::size_t> (c) * N;
         // unbiased std over the 3 x 3 window (centre included) of every dilation
         int m = 0;
-        for (int d = 0; d < nd; ++d)
-        {
+        for (int d = 0; d < nd; ++d) {
           vals[m++] = g[p];
           for (int k = 0; k < 8; ++k)
             vals[m++] = g[nbr[p * K + d * 8 + k]];
@@ -238,15 +224,12 @@ pamr (const float* guide, float* map, int C, int H, int W, int steps, const std:
   std::vector<float> next (N * static_cast<std::size_t> (C));
   float* cur = map;
   float* nxt = next.data ();
-  for (int it = 0; it < steps; ++it)
-  {
+  for (int it = 0; it < steps; ++it) {
 #pragma omp parallel for schedule(static)
-    for (long long p = 0; p < static_cast<long long> (N); ++p)
-    {
+    for (long long p = 0; p < static_cast<long long> (N); ++p) {
       float* o = nxt + p * C;
       std::fill (o, o + C, 0.f);
-      for (int k = 0; k < K; ++k)
-      {
+      for (int k = 0; k < K; ++k) {
         const float w = wts[p * K + k];
         const float* src = cur + static_cast<std::size_t> (nbr[p * K + k]) * C;
         for (int c = 0; c < C; ++c)
@@ -274,8 +257,7 @@ axisWeights (int net, int out, int win, int up, int grid, const std::vector<int>
   std::vector<int> count (net, 0);
   const auto up_taps = bilinearTaps (grid, up);
   for (int i = 0; i < nw; ++i)
-    for (int y = 0; y < win; ++y)
-    {
+    for (int y = 0; y < win; ++y) {
       const LinearTap& t = up_taps[y];
       canvas (starts[i] + y, i * grid + t.i0) += t.w0;
       canvas (starts[i] + y, i * grid + t.i1) += t.w1;
@@ -286,8 +268,7 @@ axisWeights (int net, int out, int win, int up, int grid, const std::vector<int>
       canvas.row (y) /= static_cast<float> (count[y]);
   const auto out_taps = bilinearTaps (net, out);
   aw.taps.resize (out);
-  for (int r = 0; r < out; ++r)
-  {
+  for (int r = 0; r < out; ++r) {
     const LinearTap& t = out_taps[r];
     const Eigen::VectorXf row = t.w0 * canvas.row (t.i0).transpose () + t.w1 * canvas.row (t.i1).transpose ();
     for (int k = 0; k < aw.cells; ++k)
@@ -304,8 +285,7 @@ DenseWindows::pixel (const MatrixRM& values, int row, int col, float* out) const
   const Index C = values.cols ();
   std::fill (out, out + C, 0.f);
   for (const auto& [ia, wr] : rows.taps[row])
-    for (const auto& [jb, wc] : cols.taps[col])
-    {
+    for (const auto& [jb, wc] : cols.taps[col]) {
       const float w = wr * wc;
       const float* v = values.data () + cellRow (ia / grid_rows, jb / grid_cols, ia % grid_rows, jb % grid_cols) * C;
       for (Index c = 0; c < C; ++c)
@@ -322,21 +302,17 @@ DenseWindows::map (const MatrixRM& values) const
   {
     MatrixRM acc (cols.cells, C);
 #pragma omp for schedule(static)
-    for (int r = 0; r < out_height; ++r)
-    {
+    for (int r = 0; r < out_height; ++r) {
       acc.setZero ();
-      for (const auto& [ia, wr] : rows.taps[r])
-      {
+      for (const auto& [ia, wr] : rows.taps[r]) {
         const int i = ia / grid_rows, a = ia % grid_rows;
         for (int j = 0; j < window_cols; ++j)
           acc.middleRows (static_cast<Index> (j) * grid_cols, grid_cols) +=
               wr * values.middleRows (cellRow (i, j, a, 0), grid_cols);
       }
-      for (int c = 0; c < out_width; ++c)
-      {
+      for (int c = 0; c < out_width; ++c) {
         float* o = out.data () + (static_cast<std::size_t> (r) * out_width + c) * C;
-        for (const auto& [jb, wc] : cols.taps[c])
-        {
+        for (const auto& [jb, wc] : cols.taps[c]) {
           const float* v = acc.data () + static_cast<Index> (jb) * C;
           for (Index k = 0; k < C; ++k)
             o[k] += wc * v[k];
@@ -359,7 +335,8 @@ denseClipWindows (int width, int height, const DenseClipParams& params)
 }
 
 DenseWindows
-runDenseClip (const ClipModel& model, const ImageRGB8& net, int out_width, int out_height, const DenseClipParams& params)
+runDenseClip (const ClipModel& model, const io::ImageRGB8& net, int out_width, int out_height,
+              const DenseClipParams& params)
 {
   params.validate ();
   const int H = net.height, W = net.width, p = model.config ().vision.patch_size;
@@ -395,8 +372,7 @@ runDenseClip (const ClipModel& model, const ImageRGB8& net, int out_width, int o
   const int n = static_cast<int> (dw.windows.size ());
   const std::size_t per = static_cast<std::size_t> (3) * ph * pw;
   std::vector<float> batch (per * n, 0.f);
-  for (int t = 0; t < n; ++t)
-  {
+  for (int t = 0; t < n; ++t) {
     const auto& w = dw.windows[t];
     for (int c = 0; c < 3; ++c)
       for (int y = 0; y < wh; ++y)
@@ -409,8 +385,7 @@ runDenseClip (const ClipModel& model, const ImageRGB8& net, int out_width, int o
   const Index P = static_cast<Index> (dw.grid_rows) * dw.grid_cols, D = tok.cols ();
   dw.cells.resize (n * P, D);
   for (int t = 0; t < n; ++t)
-    for (Index k = 0; k < P; ++k)
-    {
+    for (Index k = 0; k < P; ++k) {
       const auto src = tok.row (t * (P + 1) + 1 + k);
       const float nrm = src.norm ();
       dw.cells.row (t * P + k) = src * (nrm > 0.f ? 1.f / nrm : 0.f);

@@ -37,15 +37,13 @@ axisBoxAverages (const AxisWeights& aw, const CropLevel& l, int ncrops)
 {
   const int n = static_cast<int> (aw.taps.size ());
   MatrixRM prefix = MatrixRM::Zero (n + 1, aw.cells);
-  for (int p = 0; p < n; ++p)
-  {
+  for (int p = 0; p < n; ++p) {
     prefix.row (p + 1) = prefix.row (p);
     for (const auto& [k, w] : aw.taps[p])
       prefix (p + 1, k) += w;
   }
   MatrixRM out (ncrops, aw.cells);
-  for (int g = 0; g < ncrops; ++g)
-  {
+  for (int g = 0; g < ncrops; ++g) {
     int a = 0, b = 0;
     cropRange (l, g, n, a, b);
     out.row (g) = (prefix.row (b) - prefix.row (a)) / static_cast<float> (std::max (1, b - a));
@@ -56,8 +54,7 @@ axisBoxAverages (const AxisWeights& aw, const CropLevel& l, int ncrops)
 void
 normalizeCells (float* data, std::size_t cells, int dim)
 {
-  for (std::size_t c = 0; c < cells; ++c)
-  {
+  for (std::size_t c = 0; c < cells; ++c) {
     float* v = data + c * dim;
     float n = 0.f;
     for (int k = 0; k < dim; ++k)
@@ -68,10 +65,10 @@ normalizeCells (float* data, std::size_t cells, int dim)
   }
 }
 
-GridImageFeatures::Grid
+features::GridImageFeatures::Grid
 levelGrid (const CropLevel& l, int dim)
 {
-  GridImageFeatures::Grid g;
+  features::GridImageFeatures::Grid g;
   g.width = l.nx;
   g.height = l.ny;
   g.stride = static_cast<float> (l.stride);
@@ -81,23 +78,21 @@ levelGrid (const CropLevel& l, int dim)
 }
 } // namespace
 
-GridImageFeatures::Grid
+features::GridImageFeatures::Grid
 poolDenseView (const DenseWindows& v, const CropLevel& l)
 {
   const int D = v.dim ();
-  GridImageFeatures::Grid g = levelGrid (l, D);
+  features::GridImageFeatures::Grid g = levelGrid (l, D);
   const MatrixRM RY = axisBoxAverages (v.rows, l, l.ny), RX = axisBoxAverages (v.cols, l, l.nx);
   const int gr = v.grid_rows, gc = v.grid_cols;
   MatrixRM T;
   for (int i = 0; i < v.window_rows; ++i)
-    for (int j = 0; j < v.window_cols; ++j)
-    {
+    for (int j = 0; j < v.window_cols; ++j) {
       // cells of window (i, j) as (rows, cols·D)
       Eigen::Map<const MatrixRM> C (v.cells.data () + v.cellRow (i, j, 0, 0) * D, gr, static_cast<Index> (gc) * D);
       T.noalias () = RY.middleCols (static_cast<Index> (i) * gr, gr) * C;
       const auto RXj = RX.middleCols (static_cast<Index> (j) * gc, gc);
-      for (int y = 0; y < l.ny; ++y)
-      {
+      for (int y = 0; y < l.ny; ++y) {
         Eigen::Map<const MatrixRM> Ty (T.data () + static_cast<Index> (y) * gc * D, gc, D);
         Eigen::Map<MatrixRM> G (g.data.data () + static_cast<std::size_t> (y) * l.nx * D, l.nx, D);
         G.noalias () += RXj * Ty;
@@ -113,30 +108,25 @@ poolMapSums (const float* hwc, int H, int W, int C, const CropLevel& l, float* s
   // rows first: A (ny x W x C) = sums over each crop's rows, then over its columns
   std::vector<float> A (static_cast<std::size_t> (l.ny) * W * C, 0.f);
 #pragma omp parallel for schedule(static)
-  for (int gy = 0; gy < l.ny; ++gy)
-  {
+  for (int gy = 0; gy < l.ny; ++gy) {
     int a = 0, b = 0;
     cropRange (l, gy, H, a, b);
     float* dst = A.data () + static_cast<std::size_t> (gy) * W * C;
-    for (int y = a; y < b; ++y)
-    {
+    for (int y = a; y < b; ++y) {
       const float* src = hwc + static_cast<std::size_t> (y) * W * C;
       for (std::size_t k = 0; k < static_cast<std::size_t> (W) * C; ++k)
         dst[k] += src[k];
     }
   }
-  for (int gy = 0; gy < l.ny; ++gy)
-  {
+  for (int gy = 0; gy < l.ny; ++gy) {
     int ya = 0, yb = 0;
     cropRange (l, gy, H, ya, yb);
-    for (int gx = 0; gx < l.nx; ++gx)
-    {
+    for (int gx = 0; gx < l.nx; ++gx) {
       int xa = 0, xb = 0;
       cropRange (l, gx, W, xa, xb);
       const float inv = 1.f / static_cast<float> (std::max (1, (yb - ya) * (xb - xa)));
       float* o = sums + (static_cast<std::size_t> (gy) * l.nx + gx) * ld;
-      for (int x = xa; x < xb; ++x)
-      {
+      for (int x = xa; x < xb; ++x) {
         const float* src = A.data () + (static_cast<std::size_t> (gy) * W + x) * C;
         for (int c = 0; c < C; ++c)
           o[c] += src[c] * inv;
@@ -151,7 +141,7 @@ poolMapSums (const float* hwc, int H, int W, int C, const CropLevel& l, float* s
 DenseMapFeatures::DenseMapFeatures (MatrixRM cells, int grid_rows, int grid_cols, int window_cols, AxisWeights rows,
                                     AxisWeights cols, float scale)
   : cells_ (std::move (cells)), grid_rows_ (grid_rows), grid_cols_ (grid_cols), window_cols_ (window_cols),
-    rows_ (std::move (rows)), cols_ (std::move (cols)), scales_ {scale}
+    rows_ (std::move (rows)), cols_ (std::move (cols)), scales_{scale}
 {
   if (cells_.cols () < 1 || grid_rows_ < 1 || grid_cols_ < 1 || window_cols_ < 1 || rows_.taps.empty () ||
       cols_.taps.empty () || rows_.cells % grid_rows_ != 0 || cols_.cells != window_cols_ * grid_cols_ ||
@@ -185,8 +175,7 @@ DenseMapFeatures::lookup (float u, float v, float, float* out) const
     for (const auto& [k, wt] : aw.taps[x0])
       w.emplace_back (k, (1.f - a) * wt);
     if (a > 0.f)
-      for (const auto& [k, wt] : aw.taps[x1])
-      {
+      for (const auto& [k, wt] : aw.taps[x1]) {
         auto it = std::find_if (w.begin (), w.end (), [k = k] (const auto& e) { return e.first == k; });
         if (it != w.end ())
           it->second += a * wt;
@@ -199,8 +188,7 @@ DenseMapFeatures::lookup (float u, float v, float, float* out) const
   axis (cols_, u, wc);
   std::fill (out, out + D, 0.f);
   for (const auto& [ia, a] : wr)
-    for (const auto& [jb, b] : wc)
-    {
+    for (const auto& [jb, b] : wc) {
       const int i = ia / grid_rows_, ra = ia % grid_rows_, j = jb / grid_cols_, cb = jb % grid_cols_;
       const Index row = ((static_cast<Index> (i) * window_cols_ + j) * grid_rows_ + ra) * grid_cols_ + cb;
       const float w = a * b;
@@ -224,12 +212,10 @@ putAxis (BinaryWriter& out, const AxisWeights& aw)
 {
   out.put<std::int32_t> (aw.cells);
   out.put<std::uint32_t> (static_cast<std::uint32_t> (aw.taps.size ()));
-  for (const auto& t : aw.taps)
-  {
+  for (const auto& t : aw.taps) {
     std::vector<std::int32_t> k;
     std::vector<float> w;
-    for (const auto& [a, b] : t)
-    {
+    for (const auto& [a, b] : t) {
       k.push_back (a);
       w.push_back (b);
     }
@@ -247,8 +233,7 @@ getAxis (BinaryReader& in)
   if (n > (1u << 20))
     in.fail ("dense map axis too long");
   aw.taps.resize (n);
-  for (auto& t : aw.taps)
-  {
+  for (auto& t : aw.taps) {
     const auto k = in.getVector<std::int32_t> (1 << 16);
     const auto w = in.getVector<float> (1 << 16);
     if (k.size () != w.size ())
@@ -292,13 +277,11 @@ DenseMapFeatures::deserialize (BinaryReader& in)
   MatrixRM cells (r, c);
   std::copy (data.begin (), data.end (), cells.data ());
   AxisWeights rows = getAxis (in), cols = getAxis (in);
-  try
-  {
+  try {
     return std::make_shared<const DenseMapFeatures> (std::move (cells), gr, gc, wc, std::move (rows), std::move (cols),
                                                      scale);
   }
-  catch (const InputError& e)
-  {
+  catch (const InputError& e) {
     in.fail (e.what ());
   }
 }
@@ -348,7 +331,7 @@ std::vector<float>
 DenseClipFeatureExtractor::scales () const
 {
   if (params_.scales > 0)
-    return lerfScales (params_.scales, params_.min_ratio, params_.max_ratio);
+    return features::lerfScales (params_.scales, params_.min_ratio, params_.max_ratio);
   // one scale: the window as a fraction of the resized image's short side
   const int w = params_.dense.window > 0 ? params_.dense.window : params_.dense.short_side;
   return {std::min (1.f, static_cast<float> (w) / static_cast<float> (params_.dense.short_side))};
@@ -361,38 +344,36 @@ DenseClipFeatureExtractor::forwards (int width, int height) const
 }
 
 DenseWindows
-DenseClipFeatureExtractor::view (const ImageRGB8& image) const
+DenseClipFeatureExtractor::view (const io::ImageRGB8& image) const
 {
   if (image.width <= 0 || image.height <= 0)
     throw InputError ("image", "empty image");
   int w = 0, h = 0;
   mmsegResizeSize (image.width, image.height, params_.dense.short_side, params_.dense.long_side, w, h);
-  const ImageRGB8 net = (w == image.width && h == image.height) ? image : resizeBilinear (image, w, h);
+  const io::ImageRGB8 net = (w == image.width && h == image.height) ? image : resizeBilinear (image, w, h);
   return runDenseClip (*model_, net, image.width, image.height, params_.dense);
 }
 
-ImageFeatures::ConstPtr
-DenseClipFeatureExtractor::extractFeatures (const ImageRGB8& image) const
+features::ImageFeatures::ConstPtr
+DenseClipFeatureExtractor::extractFeatures (const io::ImageRGB8& image) const
 {
   const DenseWindows v = view (image);
   const int D = v.dim ();
-  if (!v.params.pamr)
-  {
+  if (!v.params.pamr) {
     if (params_.scales == 0)
       return std::make_shared<const DenseMapFeatures> (v, scales ()[0]);
-    std::vector<GridImageFeatures::Grid> grids;
+    std::vector<features::GridImageFeatures::Grid> grids;
     for (const CropLevel& l : cropLevels (image.width, image.height, params_.scales, params_.min_ratio,
                                           params_.max_ratio, params_.stride_ratio))
       grids.push_back (poolDenseView (v, l));
-    return std::make_shared<const GridImageFeatures> (D, scales (), std::move (grids));
+    return std::make_shared<const features::GridImageFeatures> (D, scales (), std::move (grids));
   }
   // PAMR: the refined map, pamr_chunk channels at a time (PAMR is per channel), pooled or sampled.
   const int H = image.height, W = image.width;
   std::vector<CropLevel> levels;
   if (params_.scales > 0)
     levels = cropLevels (W, H, params_.scales, params_.min_ratio, params_.max_ratio, params_.stride_ratio);
-  else
-  {
+  else {
     CropLevel l; // every pamr_stride-th pixel, kernel 1
     l.ratio = scales ()[0];
     l.kernel = 1;
@@ -402,11 +383,10 @@ DenseClipFeatureExtractor::extractFeatures (const ImageRGB8& image) const
     l.ny = (H - 1) / l.stride + 1;
     levels.push_back (l);
   }
-  std::vector<GridImageFeatures::Grid> grids;
+  std::vector<features::GridImageFeatures::Grid> grids;
   for (const CropLevel& l : levels)
     grids.push_back (levelGrid (l, D));
-  for (int c0 = 0; c0 < D; c0 += params_.pamr_chunk)
-  {
+  for (int c0 = 0; c0 < D; c0 += params_.pamr_chunk) {
     const int nc = std::min (params_.pamr_chunk, D - c0);
     const MatrixRM vals = v.cells.middleCols (c0, nc);
     const std::vector<float> m = v.map (vals);
@@ -415,30 +395,30 @@ DenseClipFeatureExtractor::extractFeatures (const ImageRGB8& image) const
   }
   for (std::size_t s = 0; s < levels.size (); ++s)
     normalizeCells (grids[s].data.data (), static_cast<std::size_t> (levels[s].nx) * levels[s].ny, D);
-  return std::make_shared<const GridImageFeatures> (D, scales (), std::move (grids));
+  return std::make_shared<const features::GridImageFeatures> (D, scales (), std::move (grids));
 }
 
-std::shared_ptr<const GridImageFeatures>
-DenseClipFeatureExtractor::extractImage (const ImageRGB8& image) const
+std::shared_ptr<const features::GridImageFeatures>
+DenseClipFeatureExtractor::extractImage (const io::ImageRGB8& image) const
 {
   if (params_.scales == 0 && !params_.dense.pamr)
     throw std::logic_error ("DenseClipFeatureExtractor::extractImage: the single-scale map without PAMR is a "
                             "DenseMapFeatures; use extractFeatures");
-  return std::static_pointer_cast<const GridImageFeatures> (extractFeatures (image));
+  return std::static_pointer_cast<const features::GridImageFeatures> (extractFeatures (image));
 }
 
-ImageFeatures::ConstPtr
-DenseClipFeatureExtractor::extract (const PosedImageSet& images, std::size_t i) const
+features::ImageFeatures::ConstPtr
+DenseClipFeatureExtractor::extract (const io::PosedImageSet& images, std::size_t i) const
 {
   return extractFeatures (images.loadRGB (i));
 }
 
-ImageFeatures::ConstPtr
+features::ImageFeatures::ConstPtr
 DenseClipFeatureExtractor::deserialize (BinaryReader& in) const
 {
   if (params_.scales == 0 && !params_.dense.pamr)
     return DenseMapFeatures::deserialize (in);
-  return GridImageFeatures::deserialize (in);
+  return features::GridImageFeatures::deserialize (in);
 }
 
 } // namespace clip

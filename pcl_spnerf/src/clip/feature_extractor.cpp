@@ -26,8 +26,8 @@ ClipFeatureExtractor::ClipFeatureExtractor (std::shared_ptr<const ClipModel> mod
     throw std::invalid_argument (std::string (who) + ": no model");
 }
 
-ImageFeatures::ConstPtr
-ClipFeatureExtractor::extract (const PosedImageSet& images, std::size_t i) const
+features::ImageFeatures::ConstPtr
+ClipFeatureExtractor::extract (const io::PosedImageSet& images, std::size_t i) const
 {
   return extractImage (images.loadRGB (i));
 }
@@ -39,12 +39,11 @@ std::vector<CropLevel>
 cropLevels (int width, int height, int scales, float min_ratio, float max_ratio, float stride_ratio)
 {
   std::vector<CropLevel> out;
-  for (float r : lerfScales (scales, min_ratio, max_ratio))
-  {
+  for (float r : features::lerfScales (scales, min_ratio, max_ratio)) {
     CropLevel l;
     l.ratio = r;
     // LERF: stride ratio interpolated from 1 at 0.05 to stride_ratio at 0.15 and above.
-    const float sr = l.ratio <= 0.05f ? 1.f
+    const float sr = l.ratio <= 0.05f   ? 1.f
                      : l.ratio >= 0.15f ? stride_ratio
                                         : 1.f + (stride_ratio - 1.f) * (l.ratio - 0.05f) / 0.1f;
     l.kernel = std::max (1, static_cast<int> (height * l.ratio));
@@ -66,8 +65,8 @@ pyramidLevels (int width, int height, const PyramidExtractorParams& p)
 }
 } // namespace
 
-PyramidFeatureExtractor::PyramidFeatureExtractor (std::shared_ptr<const ClipModel> model,
-                                                  std::string model_id, PyramidExtractorParams params)
+PyramidFeatureExtractor::PyramidFeatureExtractor (std::shared_ptr<const ClipModel> model, std::string model_id,
+                                                  PyramidExtractorParams params)
   : ClipFeatureExtractor (std::move (model), std::move (model_id), "PyramidFeatureExtractor"), params_ (params)
 {
   if (params_.scales < 1 || params_.scales > 64)
@@ -85,16 +84,16 @@ PyramidFeatureExtractor::identity () const
 {
   std::ostringstream os;
   os << "clip features v1; extractor pyramid (lerf)"
-     << "; model " << model_id_ << " [" << model_->config ().describe () << "]; scales "
-     << params_.scales << "; ratios " << params_.min_ratio << ".." << params_.max_ratio
-     << "; stride " << params_.stride_ratio << "; resize pillow-bicubic";
+     << "; model " << model_id_ << " [" << model_->config ().describe () << "]; scales " << params_.scales
+     << "; ratios " << params_.min_ratio << ".." << params_.max_ratio << "; stride " << params_.stride_ratio
+     << "; resize pillow-bicubic";
   return os.str ();
 }
 
 std::vector<float>
 PyramidFeatureExtractor::scales () const
 {
-  return lerfScales (params_.scales, params_.min_ratio, params_.max_ratio);
+  return features::lerfScales (params_.scales, params_.min_ratio, params_.max_ratio);
 }
 
 int
@@ -106,8 +105,8 @@ PyramidFeatureExtractor::forwards (int width, int height) const
   return n;
 }
 
-std::shared_ptr<const GridImageFeatures>
-PyramidFeatureExtractor::extractImage (const ImageRGB8& image) const
+std::shared_ptr<const features::GridImageFeatures>
+PyramidFeatureExtractor::extractImage (const io::ImageRGB8& image) const
 {
   if (image.width <= 0 || image.height <= 0)
     throw InputError ("image", "empty image");
@@ -115,10 +114,9 @@ PyramidFeatureExtractor::extractImage (const ImageRGB8& image) const
   const int dim = model_->config ().embed_dim;
   const std::size_t per = static_cast<std::size_t> (3) * S * S;
   std::vector<float> ratios;
-  std::vector<GridImageFeatures::Grid> grids;
-  for (const CropLevel& l : pyramidLevels (image.width, image.height, params_))
-  {
-    GridImageFeatures::Grid g;
+  std::vector<features::GridImageFeatures::Grid> grids;
+  for (const CropLevel& l : pyramidLevels (image.width, image.height, params_)) {
+    features::GridImageFeatures::Grid g;
     g.width = l.nx;
     g.height = l.ny;
     g.stride = static_cast<float> (l.stride);
@@ -126,19 +124,16 @@ PyramidFeatureExtractor::extractImage (const ImageRGB8& image) const
     g.data.resize (static_cast<std::size_t> (l.nx) * l.ny * dim);
     const int n = l.nx * l.ny;
     std::vector<float> batch;
-    for (int b0 = 0; b0 < n; b0 += params_.batch)
-    {
+    for (int b0 = 0; b0 < n; b0 += params_.batch) {
       const int m = std::min (params_.batch, n - b0);
       batch.assign (per * m, 0.f);
 #pragma omp parallel for schedule(dynamic, 1)
-      for (int t = 0; t < m; ++t)
-      {
+      for (int t = 0; t < m; ++t) {
         const int idx = b0 + t, cy = idx / l.nx, cx = idx % l.nx;
         const int sx = cx * l.stride - l.padding, sy = cy * l.stride - l.padding;
-        ImageRGB8 crop (l.kernel, l.kernel, 0);
+        io::ImageRGB8 crop (l.kernel, l.kernel, 0);
         for (int y = 0; y < l.kernel; ++y)
-          for (int x = 0; x < l.kernel; ++x)
-          {
+          for (int x = 0; x < l.kernel; ++x) {
             const int ix = sx + x, iy = sy + y;
             if (ix >= 0 && iy >= 0 && ix < image.width && iy < image.height)
               for (int c = 0; c < 3; ++c)
@@ -152,7 +147,7 @@ PyramidFeatureExtractor::extractImage (const ImageRGB8& image) const
     ratios.push_back (l.ratio);
     grids.push_back (std::move (g));
   }
-  return std::make_shared<const GridImageFeatures> (dim, std::move (ratios), std::move (grids));
+  return std::make_shared<const features::GridImageFeatures> (dim, std::move (ratios), std::move (grids));
 }
 
 } // namespace clip

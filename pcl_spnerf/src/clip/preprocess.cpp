@@ -51,8 +51,7 @@ precompute (int in_size, int out_size)
   c.n.resize (out_size);
   c.k.assign (static_cast<std::size_t> (out_size) * c.ksize, 0);
   std::vector<double> w (c.ksize);
-  for (int i = 0; i < out_size; ++i)
-  {
+  for (int i = 0; i < out_size; ++i) {
     const double center = (i + 0.5) * scale;
     const double ss = 1.0 / fs;
     int xmin = static_cast<int> (center - support + 0.5);
@@ -63,13 +62,11 @@ precompute (int in_size, int out_size)
       xmax = in_size;
     xmax -= xmin;
     double ww = 0.0;
-    for (int x = 0; x < xmax; ++x)
-    {
+    for (int x = 0; x < xmax; ++x) {
       w[x] = bicubic ((x + xmin - center + 0.5) * ss);
       ww += w[x];
     }
-    for (int x = 0; x < xmax; ++x)
-    {
+    for (int x = 0; x < xmax; ++x) {
       const double v = ww != 0.0 ? w[x] / ww : w[x];
       c.k[static_cast<std::size_t> (i) * c.ksize + x] =
           v < 0 ? static_cast<std::int32_t> (-0.5 + v * (1 << kPrecisionBits))
@@ -92,23 +89,20 @@ clip8 (std::int32_t v)
 }
 } // namespace
 
-ImageRGB8
-resizeBicubic (const ImageRGB8& in, int ow, int oh)
+io::ImageRGB8
+resizeBicubic (const io::ImageRGB8& in, int ow, int oh)
 {
   if (in.width <= 0 || in.height <= 0 || ow <= 0 || oh <= 0)
     throw InputError ("image", "cannot resize an empty image or to an empty size");
-  ImageRGB8 cur = in;
-  if (ow != in.width)
-  {
+  io::ImageRGB8 cur = in;
+  if (ow != in.width) {
     const Coeffs c = precompute (in.width, ow);
-    ImageRGB8 out (ow, in.height);
+    io::ImageRGB8 out (ow, in.height);
 #pragma omp parallel for schedule(static) if (in.height > 64)
     for (int y = 0; y < in.height; ++y)
-      for (int x = 0; x < ow; ++x)
-      {
+      for (int x = 0; x < ow; ++x) {
         const std::int32_t* k = &c.k[static_cast<std::size_t> (x) * c.ksize];
-        for (int ch = 0; ch < 3; ++ch)
-        {
+        for (int ch = 0; ch < 3; ++ch) {
           std::int32_t ss = 1 << (kPrecisionBits - 1);
           for (int j = 0; j < c.n[x]; ++j)
             ss += static_cast<std::int32_t> (cur.at (c.lo[x] + j, y, ch)) * k[j];
@@ -117,17 +111,14 @@ resizeBicubic (const ImageRGB8& in, int ow, int oh)
       }
     cur = std::move (out);
   }
-  if (oh != in.height)
-  {
+  if (oh != in.height) {
     const Coeffs c = precompute (in.height, oh);
-    ImageRGB8 out (cur.width, oh);
+    io::ImageRGB8 out (cur.width, oh);
 #pragma omp parallel for schedule(static) if (oh > 64)
-    for (int y = 0; y < oh; ++y)
-    {
+    for (int y = 0; y < oh; ++y) {
       const std::int32_t* k = &c.k[static_cast<std::size_t> (y) * c.ksize];
       for (int x = 0; x < cur.width; ++x)
-        for (int ch = 0; ch < 3; ++ch)
-        {
+        for (int ch = 0; ch < 3; ++ch) {
           std::int32_t ss = 1 << (kPrecisionBits - 1);
           for (int j = 0; j < c.n[y]; ++j)
             ss += static_cast<std::int32_t> (cur.at (x, c.lo[y] + j, ch)) * k[j];
@@ -142,28 +133,25 @@ resizeBicubic (const ImageRGB8& in, int ow, int oh)
 void
 shortestSideSize (int w, int h, int size, int& ow, int& oh)
 {
-  if (w <= h)
-  {
+  if (w <= h) {
     ow = size;
     oh = static_cast<int> (static_cast<double> (size) * h / w);
   }
-  else
-  {
+  else {
     oh = size;
     ow = static_cast<int> (static_cast<double> (size) * w / h);
   }
 }
 
-ImageRGB8
-centerCrop (const ImageRGB8& in, int size)
+io::ImageRGB8
+centerCrop (const io::ImageRGB8& in, int size)
 {
   if (in.width < size || in.height < size)
-    throw InputError ("image", "image " + std::to_string (in.width) + "x" +
-                                   std::to_string (in.height) + " is smaller than the crop " +
-                                   std::to_string (size));
+    throw InputError ("image", "image " + std::to_string (in.width) + "x" + std::to_string (in.height) +
+                                   " is smaller than the crop " + std::to_string (size));
   const int left = static_cast<int> (std::nearbyint ((in.width - size) / 2.0));
   const int top = static_cast<int> (std::nearbyint ((in.height - size) / 2.0));
-  ImageRGB8 out (size, size);
+  io::ImageRGB8 out (size, size);
   for (int y = 0; y < size; ++y)
     for (int x = 0; x < size; ++x)
       for (int c = 0; c < 3; ++c)
@@ -171,8 +159,8 @@ centerCrop (const ImageRGB8& in, int size)
   return out;
 }
 
-ImageRGB8
-resizeAndCenterCrop (const ImageRGB8& in, int size)
+io::ImageRGB8
+resizeAndCenterCrop (const io::ImageRGB8& in, int size)
 {
   if (in.width <= 0 || in.height <= 0)
     throw InputError ("image", "empty image");
@@ -182,15 +170,13 @@ resizeAndCenterCrop (const ImageRGB8& in, int size)
 }
 
 void
-toNormalizedCHW (const ImageRGB8& img, float* chw)
+toNormalizedCHW (const io::ImageRGB8& img, float* chw)
 {
   const std::size_t n = img.pixels ();
-  for (int c = 0; c < 3; ++c)
-  {
+  for (int c = 0; c < 3; ++c) {
     const float m = kClipMean[c], s = kClipStd[c];
     float* dst = chw + c * n;
-    for (std::size_t i = 0; i < n; ++i)
-    {
+    for (std::size_t i = 0; i < n; ++i) {
       const float v = static_cast<float> (img.data[i * 3 + c]) / 255.f;
       dst[i] = (v - m) / s;
     }
@@ -198,9 +184,9 @@ toNormalizedCHW (const ImageRGB8& img, float* chw)
 }
 
 std::vector<float>
-preprocessImage (const ImageRGB8& img, int size)
+preprocessImage (const io::ImageRGB8& img, int size)
 {
-  const ImageRGB8 crop = resizeAndCenterCrop (img, size);
+  const io::ImageRGB8 crop = resizeAndCenterCrop (img, size);
   std::vector<float> out (static_cast<std::size_t> (3) * size * size);
   toNormalizedCHW (crop, out.data ());
   return out;
@@ -209,13 +195,11 @@ preprocessImage (const ImageRGB8& img, int size)
 std::vector<float>
 preprocessImageFile (const std::string& path, int size)
 {
-  const ImageRGB8 img = readImageRGB8 (path);
-  try
-  {
+  const io::ImageRGB8 img = io::readImageRGB8 (path);
+  try {
     return preprocessImage (img, size);
   }
-  catch (const InputError& e)
-  {
+  catch (const InputError& e) {
     throw InputError (path, e.what ());
   }
 }

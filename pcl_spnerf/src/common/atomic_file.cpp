@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -37,9 +38,8 @@ AtomicFile::AtomicFile (std::string path) : path_ (std::move (path))
   fs::path p (path_);
   const std::string name = p.filename ().string ();
   const fs::path dir = p.has_parent_path () ? p.parent_path () : fs::path (".");
-  tmp_ = (dir / ("." + name + ".tmp." + std::to_string (::getpid ()) + "." +
-                 std::to_string (g_tmp_counter++)))
-             .string ();
+  tmp_ =
+      (dir / ("." + name + ".tmp." + std::to_string (::getpid ()) + "." + std::to_string (g_tmp_counter++))).string ();
 }
 
 AtomicFile::~AtomicFile ()
@@ -98,13 +98,45 @@ readFile (const std::string& path, std::size_t max_bytes)
   if (n < 0)
     throw InputError (path, "cannot determine file size");
   if (std::size_t (n) > max_bytes)
-    throw InputError (path, "file is too large (" + std::to_string (n) + " bytes, limit " +
-                                std::to_string (max_bytes) + ")");
+    throw InputError (path,
+                      "file is too large (" + std::to_string (n) + " bytes, limit " + std::to_string (max_bytes) + ")");
   is.seekg (0, std::ios::beg);
   std::string s (std::size_t (n), '\0');
   if (n > 0 && !is.read (&s[0], n))
     throw InputError (path, "read failed");
   return s;
+}
+
+FileView::FileView (const std::string& path, std::size_t max_bytes)
+{
+  struct stat st;
+  const int fd = isDirectory (path) ? -1 : ::open (path.c_str (), O_RDONLY);
+  if (fd >= 0 && ::fstat (fd, &st) == 0 && S_ISREG (st.st_mode) && st.st_size > 0 &&
+      static_cast<std::size_t> (st.st_size) <= max_bytes) {
+    int flags = MAP_PRIVATE;
+#ifdef MAP_POPULATE
+    flags |= MAP_POPULATE;
+#endif
+    void* m = ::mmap (nullptr, static_cast<std::size_t> (st.st_size), PROT_READ, flags, fd, 0);
+    if (m != MAP_FAILED) {
+      map_ = m;
+      data_ = static_cast<const char*> (m);
+      size_ = static_cast<std::size_t> (st.st_size);
+    }
+  }
+  if (fd >= 0)
+    ::close (fd);
+  if (!map_) { // empty, special or unmappable files, and every error message: as readFile
+    copy_ = readFile (path, max_bytes);
+    data_ = copy_.data ();
+    size_ = copy_.size ();
+  }
+}
+
+FileView::~FileView ()
+{
+  if (map_)
+    ::munmap (map_, size_);
 }
 
 bool

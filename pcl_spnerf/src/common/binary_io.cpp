@@ -21,14 +21,12 @@ public:
   explicit AppendBuf (std::string& s) : s_ (s) {}
 
 protected:
-  std::streamsize
-  xsputn (const char* p, std::streamsize n) override
+  std::streamsize xsputn (const char* p, std::streamsize n) override
   {
     s_.append (p, std::size_t (n));
     return n;
   }
-  int_type
-  overflow (int_type c) override
+  int_type overflow (int_type c) override
   {
     if (!traits_type::eq_int_type (c, traits_type::eof ()))
       s_.push_back (traits_type::to_char_type (c));
@@ -195,8 +193,7 @@ remaining (std::istream& is)
   if (!is)
     return kUnknown;
   const std::streampos cur = is.tellg ();
-  if (cur == std::streampos (-1))
-  {
+  if (cur == std::streampos (-1)) {
     is.clear ();
     return kUnknown;
   }

@@ -110,7 +110,8 @@ checkShape (const nlohmann::json& user, const nlohmann::json& reference, const W
     for (const auto& kv : user.items ()) {
       if (!reference.contains (kv.key ())) {
         const std::string hint = closestName (kv.key (), names);
-        w.key (kv.key ()).fail ("unknown key" + (hint.empty () ? std::string () : ", did you mean " + w.key (hint).path + "?"));
+        w.key (kv.key ()).fail ("unknown key" +
+                                (hint.empty () ? std::string () : ", did you mean " + w.key (hint).path + "?"));
       }
       checkShape (kv.value (), reference[kv.key ()], w.key (kv.key ()), given);
     }

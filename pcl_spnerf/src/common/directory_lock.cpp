@@ -30,7 +30,8 @@ DirectoryLock::DirectoryLock (const std::string& dir)
     std::string owner = n > 0 ? std::string (buf, std::size_t (n)) : std::string ("?");
     while (!owner.empty () && (owner.back () == '\n' || owner.back () == ' '))
       owner.pop_back ();
-    throw InputError (dir, "another run is using this output folder (pid " + owner + "); wait for it or use another folder");
+    throw InputError (dir,
+                      "another run is using this output folder (pid " + owner + "); wait for it or use another folder");
   }
   const std::string pid = std::to_string (::getpid ()) + "\n";
   if (::ftruncate (fd_, 0) == 0)

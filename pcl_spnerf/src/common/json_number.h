@@ -24,16 +24,14 @@ jsonToInt (const Json& v, T& out)
 {
   static_assert (std::is_integral<T>::value && !std::is_same<T, bool>::value, "integer types only");
   using L = std::numeric_limits<T>;
-  if (v.is_number_unsigned ())
-  {
+  if (v.is_number_unsigned ()) {
     const std::uint64_t u = v.template get<std::uint64_t> ();
     if (u > static_cast<std::uint64_t> (L::max ()))
       return false;
     out = static_cast<T> (u);
     return true;
   }
-  if (v.is_number_integer ())
-  {
+  if (v.is_number_integer ()) {
     const std::int64_t i = v.template get<std::int64_t> ();
     if (i < 0 && !L::is_signed)
       return false;
@@ -42,8 +40,7 @@ jsonToInt (const Json& v, T& out)
     out = static_cast<T> (i);
     return true;
   }
-  if (v.is_number_float ())
-  {
+  if (v.is_number_float ()) {
     const double d = v.template get<double> ();
     // 2^63 and 2^64 are exact doubles; the bounds below keep the cast defined.
     if (!std::isfinite (d) || std::floor (d) != d || d < static_cast<double> (L::min ()) ||

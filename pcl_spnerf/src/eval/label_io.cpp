@@ -119,8 +119,8 @@ splitsFromJson (const ordered_json& obj, const std::string& path, int num_classe
     for (const auto& v : *ids) {
       const int c = jsonInt (v, path, "class id in split '" + it.key () + "'");
       if (c < 0 || c >= num_classes)
-        throw InputError (path, "split '" + it.key () + "': class " + std::to_string (c) +
-                          " out of range 0.." + std::to_string (num_classes - 1));
+        throw InputError (path, "split '" + it.key () + "': class " + std::to_string (c) + " out of range 0.." +
+                                    std::to_string (num_classes - 1));
       s.classes.push_back (c);
     }
     if (s.classes.empty ())
@@ -141,11 +141,10 @@ parseLabels (const std::string& text, const std::string& source)
     const std::string_view tok = trim (lines[i]);
     int v = 0;
     if (tok.empty ())
-      throw InputError (source, "line " + std::to_string (i + 1) +
-                        ": empty line (expected one integer label per line)");
+      throw InputError (source,
+                        "line " + std::to_string (i + 1) + ": empty line (expected one integer label per line)");
     if (!parseInt (tok, v))
-      throw InputError (source, "line " + std::to_string (i + 1) + ": " + shown (tok) +
-                        " is not an integer label");
+      throw InputError (source, "line " + std::to_string (i + 1) + ": " + shown (tok) + " is not an integer label");
     labels.push_back (v);
   }
   return labels;
@@ -169,8 +168,8 @@ ClassTable::mapRawToReduced (const std::vector<int>& raw, const std::string& sou
     }
     const auto it = raw_to_reduced.find (raw[i]);
     if (it == raw_to_reduced.end ())
-      throw InputError (source, "line " + std::to_string (i + 1) + ": raw class id " +
-                        std::to_string (raw[i]) + " is not in the class table");
+      throw InputError (source, "line " + std::to_string (i + 1) + ": raw class id " + std::to_string (raw[i]) +
+                                    " is not in the class table");
     out[i] = it->second;
   }
   return out;
@@ -200,8 +199,8 @@ parseClassTable (const std::string& text, const std::string& path)
   t.raw_ids.assign (t.num_classes, 0);
   std::vector<bool> seen (t.num_classes, false);
   for (const auto& c : classes) {
-    if (!c.is_object () || !c.contains ("reduced_id") || !c.contains ("raw_id") ||
-        !c.contains ("name") || !c["name"].is_string ())
+    if (!c.is_object () || !c.contains ("reduced_id") || !c.contains ("raw_id") || !c.contains ("name") ||
+        !c["name"].is_string ())
       throw InputError (path, "each entry of 'classes' needs reduced_id, raw_id and name");
     const int r = jsonInt (c["reduced_id"], path, "reduced_id");
     if (r < 0 || r >= t.num_classes || seen[r])
@@ -229,7 +228,7 @@ parseClassTable (const std::string& text, const std::string& path)
     const int red = jsonInt (it.value (), path, "raw_id_to_reduced_id[" + it.key () + "]");
     if (red != t.ignore_reduced_id && (red < 0 || red >= t.num_classes))
       throw InputError (path, "raw_id_to_reduced_id[" + it.key () + "] = " + std::to_string (red) +
-                        " is neither a class nor the ignore id");
+                                  " is neither a class nor the ignore id");
     t.raw_to_reduced[raw] = red;
   }
   for (int raw : t.ignore_raw_ids)
@@ -238,7 +237,7 @@ parseClassTable (const std::string& text, const std::string& path)
     const auto it = t.raw_to_reduced.find (t.raw_ids[r]);
     if (it == t.raw_to_reduced.end () || it->second != r)
       throw InputError (path, "class '" + t.names[r] + "': raw id " + std::to_string (t.raw_ids[r]) +
-                        " does not map to reduced id " + std::to_string (r));
+                                  " does not map to reduced id " + std::to_string (r));
   }
   if (j.contains ("splits"))
     t.splits = splitsFromJson (j["splits"], path, t.num_classes);
@@ -275,8 +274,8 @@ parseIdNames (const std::string& text, const std::string& path)
   for (const auto& e : list.entries) {
     if (!list.with_ids)
       if (e.line == list.first_plain_line)
-        throw InputError (path, "line " + std::to_string (e.line) + ": " + shown (e.name) +
-                          " is not '<integer id> <name>'");
+        throw InputError (path,
+                          "line " + std::to_string (e.line) + ": " + shown (e.name) + " is not '<integer id> <name>'");
     out.emplace_back (e.id, e.name);
   }
   return out;
@@ -306,8 +305,8 @@ readClassNames (const std::string& path, int num_classes, const ClassTable* tabl
     if (!list.empty_lines.empty ())
       throw InputError (path, "line " + std::to_string (list.empty_lines.front ()) + ": empty class name");
     if (static_cast<int> (list.entries.size ()) > num_classes)
-      throw InputError (path, std::to_string (list.entries.size ()) + " names for " +
-                        std::to_string (num_classes) + " classes");
+      throw InputError (path, std::to_string (list.entries.size ()) + " names for " + std::to_string (num_classes) +
+                                  " classes");
     for (const auto& e : list.entries)
       names[e.id] = e.name;
   }

@@ -94,32 +94,29 @@ numpyMean (const std::vector<double>& values)
 
 ConfusionMatrix::ConfusionMatrix (int num_classes) : n_ (num_classes)
 {
-  require (num_classes >= 1, "--num-classes", "must be at least 1, got " +
-           std::to_string (num_classes));
+  require (num_classes >= 1, "--num-classes", "must be at least 1, got " + std::to_string (num_classes));
   counts_.assign (static_cast<std::size_t> (n_) * n_, 0);
   no_feature_count_.assign (n_, 0);
 }
 
 void
-ConfusionMatrix::add (const std::vector<int>& gt, const std::vector<int>& pred,
-                      const std::string& source)
+ConfusionMatrix::add (const std::vector<int>& gt, const std::vector<int>& pred, const std::string& source)
 {
   if (gt.size () != pred.size ())
-    throw InputError (source, "ground truth has " + std::to_string (gt.size ()) +
-                      " labels but prediction has " + std::to_string (pred.size ()));
+    throw InputError (source, "ground truth has " + std::to_string (gt.size ()) + " labels but prediction has " +
+                                  std::to_string (pred.size ()));
   // Validate first so that a failed add leaves the matrix unchanged.
   for (std::size_t i = 0; i < gt.size (); ++i) {
     if (contains (ignore_, gt[i]))
       continue;
     if (gt[i] < 0 || gt[i] >= n_)
-      throw InputError (source, "line " + std::to_string (i + 1) + ": ground-truth label " +
-                        std::to_string (gt[i]) + " out of range 0.." + std::to_string (n_ - 1) +
-                        " and not ignored");
+      throw InputError (source, "line " + std::to_string (i + 1) + ": ground-truth label " + std::to_string (gt[i]) +
+                                    " out of range 0.." + std::to_string (n_ - 1) + " and not ignored");
     if (contains (no_feature_, pred[i]))
       continue;
     if (pred[i] < 0 || pred[i] >= n_)
-      throw InputError (source, "line " + std::to_string (i + 1) + ": predicted label " +
-                        std::to_string (pred[i]) + " out of range 0.." + std::to_string (n_ - 1));
+      throw InputError (source, "line " + std::to_string (i + 1) + ": predicted label " + std::to_string (pred[i]) +
+                                    " out of range 0.." + std::to_string (n_ - 1));
   }
   for (std::size_t i = 0; i < gt.size (); ++i) {
     if (contains (ignore_, gt[i])) {
@@ -137,8 +134,7 @@ ConfusionMatrix::add (const std::vector<int>& gt, const std::vector<int>& pred,
 void
 ConfusionMatrix::merge (const ConfusionMatrix& other, const std::string& source)
 {
-  require (other.n_ == n_, source,
-           "has " + std::to_string (other.n_) + " classes, expected " + std::to_string (n_));
+  require (other.n_ == n_, source, "has " + std::to_string (other.n_) + " classes, expected " + std::to_string (n_));
   for (std::size_t k = 0; k < counts_.size (); ++k)
     counts_[k] += other.counts_[k];
   for (int c = 0; c < n_; ++c)
@@ -157,8 +153,8 @@ ConfusionMatrix::fromCounts (int num_classes, const std::vector<std::int64_t>& c
            "has " + std::to_string (counts.size ()) + " counts for " + std::to_string (num_classes) +
                " classes (expected " + std::to_string (cm.counts_.size ()) + ")");
   require (no_feature.size () == std::size_t (num_classes), source,
-           "has " + std::to_string (no_feature.size ()) + " no-feature counts for " +
-               std::to_string (num_classes) + " classes");
+           "has " + std::to_string (no_feature.size ()) + " no-feature counts for " + std::to_string (num_classes) +
+               " classes");
   for (std::int64_t v : counts)
     require (v >= 0, source, "negative count " + std::to_string (v));
   for (std::int64_t v : no_feature)

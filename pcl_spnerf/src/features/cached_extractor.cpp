@@ -14,6 +14,9 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace features
+{
 namespace
 {
 constexpr char kMagic[8] = {'S', 'P', 'N', 'F', 'E', 'A', 'T', 'C'};
@@ -28,7 +31,8 @@ safeName (const std::string& s)
 }
 } // namespace
 
-CachedFeatureExtractor::CachedFeatureExtractor (FeatureExtractor::ConstPtr inner, std::string cache_dir, Invalid invalid)
+CachedFeatureExtractor::CachedFeatureExtractor (FeatureExtractor::ConstPtr inner, std::string cache_dir,
+                                                Invalid invalid)
   : inner_ (std::move (inner)), dir_ (std::move (cache_dir)), invalid_ (invalid)
 {
   if (!inner_)
@@ -42,7 +46,7 @@ CachedFeatureExtractor::CachedFeatureExtractor (FeatureExtractor::ConstPtr inner
 }
 
 std::string
-CachedFeatureExtractor::cachePath (const PosedImageSet& images, std::size_t i) const
+CachedFeatureExtractor::cachePath (const io::PosedImageSet& images, std::size_t i) const
 {
   return pathFor (inner_->identity (), inner_->frameIdentity (images, i));
 }
@@ -57,7 +61,7 @@ CachedFeatureExtractor::pathFor (const std::string& identity, const std::string&
 }
 
 ImageFeatures::ConstPtr
-CachedFeatureExtractor::extract (const PosedImageSet& images, std::size_t i) const
+CachedFeatureExtractor::extract (const io::PosedImageSet& images, std::size_t i) const
 {
   const std::string identity = inner_->identity ();
   const std::string frame = inner_->frameIdentity (images, i);
@@ -130,5 +134,6 @@ CachedFeatureExtractor::warnings () const
   return warnings_;
 }
 
+} // namespace features
 } // namespace spnerf
 } // namespace pcl

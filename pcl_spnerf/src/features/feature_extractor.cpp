@@ -15,14 +15,15 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace features
+{
 std::vector<float>
 lerfScales (int n, float lo, float hi)
 {
   std::vector<float> s;
   for (int i = 0; i < n; ++i)
-    s.push_back (i == 0 || n == 1 ? lo
-                 : i == n - 1     ? hi
-                                  : float (lo + (double (hi) - lo) * i / (n - 1)));
+    s.push_back (i == 0 || n == 1 ? lo : i == n - 1 ? hi : float (lo + (double (hi) - lo) * i / (n - 1)));
   return s;
 }
 
@@ -50,8 +51,7 @@ GridImageFeatures::GridImageFeatures (int dim, std::vector<float> scales, std::v
     throw InputError ("GridImageFeatures", "the feature dimension must be positive");
   if (scales_.empty () || scales_.size () != grids_.size ())
     throw InputError ("GridImageFeatures", "one grid per scale is needed");
-  for (const auto& g : grids_)
-  {
+  for (const auto& g : grids_) {
     // width x height x dim can exceed 2^64 for corrupt (cached) grids and wrap around to the
     // data size: compare cells, which cannot overflow (< 2^62).
     if (g.width <= 0 || g.height <= 0 || g.data.size () % std::size_t (dim_) != 0 ||
@@ -169,7 +169,8 @@ imageIdentity (const std::string& path, const void* data, std::size_t bytes, int
   if (data) {
     char hex[17];
     std::snprintf (hex, sizeof (hex), "%016llx", static_cast<unsigned long long> (fnv1a64 (data, bytes)));
-    return "mem:" + std::to_string (width) + "x" + std::to_string (height) + "x" + std::to_string (channels) + ":" + hex;
+    return "mem:" + std::to_string (width) + "x" + std::to_string (height) + "x" + std::to_string (channels) + ":" +
+           hex;
   }
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -185,9 +186,9 @@ imageIdentity (const std::string& path, const void* data, std::size_t bytes, int
 }
 
 std::string
-FeatureExtractor::frameIdentity (const PosedImageSet& images, std::size_t i) const
+FeatureExtractor::frameIdentity (const io::PosedImageSet& images, std::size_t i) const
 {
-  const Frame& f = images.frame (i);
+  const io::Frame& f = images.frame (i);
   if (f.rgb)
     return "rgb=" + imageIdentity ("", f.rgb->data.data (), f.rgb->data.size (), f.rgb->width, f.rgb->height, 3);
   return "rgb=" + imageIdentity (f.rgb_path);
@@ -199,5 +200,6 @@ FeatureExtractor::deserialize (BinaryReader& in) const
   return GridImageFeatures::deserialize (in);
 }
 
+} // namespace features
 } // namespace spnerf
 } // namespace pcl

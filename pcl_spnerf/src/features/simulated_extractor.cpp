@@ -15,6 +15,9 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace features
+{
 namespace
 {
 using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -65,8 +68,7 @@ public:
     : basis_ (std::move (basis)), scales_ (std::move (scales)),
       weights_ (int (basis_.rows ()), scales_, std::move (weights))
   {}
-  bool
-  serialize (BinaryWriter& out) const override
+  bool serialize (BinaryWriter& out) const override
   {
     out.putString ("simulated");
     out.put<std::int64_t> (basis_.rows ());
@@ -74,8 +76,7 @@ public:
     out.putArray (basis_.data (), std::size_t (basis_.size ()));
     return weights_.serialize (out);
   }
-  static ImageFeatures::ConstPtr
-  deserialize (BinaryReader& in)
+  static ImageFeatures::ConstPtr deserialize (BinaryReader& in)
   {
     if (in.getString (64) != "simulated")
       in.fail ("not simulated features");
@@ -94,8 +95,7 @@ public:
   }
   int dim () const override { return int (basis_.cols ()); }
   const std::vector<float>& scales () const override { return scales_; }
-  void
-  lookup (float u, float v, float scale_index, float* out) const override
+  void lookup (float u, float v, float scale_index, float* out) const override
   {
     Eigen::VectorXf w (basis_.rows ());
     weights_.lookup (u, v, scale_index, w.data ()); // normalised weights; the final normalise fixes the scale
@@ -248,19 +248,21 @@ std::vector<std::string>
 simulatedClassGroups (const std::string& class_name)
 {
   static const std::map<std::string, std::vector<std::string>> groups = {
-      {"furniture",
-       {"table", "chair", "cabinet", "sofa", "desk", "bed", "shelf", "shelves", "bookcase", "bookshelf", "bench", "stool",
-        "dresser", "nightstand", "counter", "wardrobe", "sideboard", "couch", "armchair", "ottoman"}},
+      {"furniture", {"table",   "chair",    "cabinet",   "sofa",  "desk",     "bed",     "shelf",
+                     "shelves", "bookcase", "bookshelf", "bench", "stool",    "dresser", "nightstand",
+                     "counter", "wardrobe", "sideboard", "couch", "armchair", "ottoman"}},
       {"soft furnishings",
-       {"sofa", "couch", "rug", "carpet", "mat", "curtain", "blinds", "pillow", "cushion", "blanket", "comforter", "bed",
-        "towel", "cloth", "armchair", "ottoman"}},
+       {"sofa", "couch", "rug", "carpet", "mat", "curtain", "blinds", "pillow", "cushion", "blanket", "comforter",
+        "bed", "towel", "cloth", "armchair", "ottoman"}},
       {"structure",
        {"wall", "floor", "ceiling", "door", "window", "rug", "carpet", "column", "pillar", "beam", "stairs", "panel",
         "vent", "wall-plug", "switch"}},
-      {"small objects",
-       {"lamp", "plant", "picture", "box", "ball", "vase", "book", "books", "bottle", "cup", "clock", "pot", "bag",
-        "basket", "bowl", "candle", "tv", "monitor", "screen", "tablet", "phone", "camera", "bin", "tissue-paper",
-        "kitchen-utensil", "utensil", "sculpture", "shoe", "toy", "pillar-candle"}}};
+      {"small objects", {"lamp",    "plant",     "picture", "box",          "ball",
+                         "vase",    "book",      "books",   "bottle",       "cup",
+                         "clock",   "pot",       "bag",     "basket",       "bowl",
+                         "candle",  "tv",        "monitor", "screen",       "tablet",
+                         "phone",   "camera",    "bin",     "tissue-paper", "kitchen-utensil",
+                         "utensil", "sculpture", "shoe",    "toy",          "pillar-candle"}}};
   std::string n = class_name;
   for (char& ch : n)
     ch = char (std::tolower (static_cast<unsigned char> (ch)));
@@ -285,7 +287,8 @@ simulatedNearClasses (const std::vector<std::string>& class_names)
         continue;
       bool shared = false;
       for (const auto& a : g[std::size_t (c)])
-        shared = shared || std::find (g[std::size_t (d)].begin (), g[std::size_t (d)].end (), a) != g[std::size_t (d)].end ();
+        shared = shared ||
+                 std::find (g[std::size_t (d)].begin (), g[std::size_t (d)].end (), a) != g[std::size_t (d)].end ();
       if (shared)
         near[std::size_t (c)].push_back (d);
     }
@@ -388,14 +391,14 @@ SimulatedFeatureExtractor::identity () const
   const bool v1 = params_.isV1Model ();
   s << (v1 ? "simulated-v1" : "simulated-v2 preset=" + params_.preset) << " classes=" << num_classes_
     << " dim=" << params_.dim << " seed=" << params_.seed << " generic=" << params_.generic_share
-    << " center=" << params_.center_weight << " view_noise=" << params_.view_noise << " pixel_noise=" << params_.pixel_noise
-    << " text=" << params_.text_alignment << "/" << params_.text_modality << "/" << params_.text_noise
-    << " stride=" << params_.grid_stride << " scales=";
+    << " center=" << params_.center_weight << " view_noise=" << params_.view_noise
+    << " pixel_noise=" << params_.pixel_noise << " text=" << params_.text_alignment << "/" << params_.text_modality
+    << "/" << params_.text_noise << " stride=" << params_.grid_stride << " scales=";
   for (float x : params_.scales)
     s << x << ",";
   if (!v1) {
-    s << " instance=" << params_.instance_noise << "/" << params_.instance_length << " part=" << params_.part_noise << "/"
-      << params_.part_length << " confusion=" << params_.confusion_rate << "/" << params_.confusion_strength
+    s << " instance=" << params_.instance_noise << "/" << params_.instance_length << " part=" << params_.part_noise
+      << "/" << params_.part_length << " confusion=" << params_.confusion_rate << "/" << params_.confusion_strength
       << " small_crop_generic=" << params_.small_crop_generic << "/" << params_.small_crop_scale << " names=";
     std::string names;
     for (const auto& n : class_names_)
@@ -410,7 +413,8 @@ SimulatedFeatureExtractor::textEmbeddings () const
 {
   RowMatrix t (num_classes_, params_.dim);
   for (int c = 0; c < num_classes_; ++c) {
-    Eigen::VectorXf v = params_.text_alignment * class_dirs_.row (c).transpose () + params_.text_modality * text_modality_ +
+    Eigen::VectorXf v = params_.text_alignment * class_dirs_.row (c).transpose () +
+                        params_.text_modality * text_modality_ +
                         params_.text_noise * randomUnit (5000 + std::uint64_t (c));
     t.row (c) = v.normalized ().transpose ();
   }
@@ -430,12 +434,13 @@ SimulatedFeatureExtractor::negativeEmbeddings (int k) const
 }
 
 std::string
-SimulatedFeatureExtractor::frameIdentity (const PosedImageSet& images, std::size_t i) const
+SimulatedFeatureExtractor::frameIdentity (const io::PosedImageSet& images, std::size_t i) const
 {
-  const Frame& f = images.frame (i);
-  const std::string labels = f.labels ? imageIdentity ("", f.labels->data.data (), f.labels->data.size () * sizeof (std::int32_t),
-                                                        f.labels->width, f.labels->height, 1)
-                                      : imageIdentity (f.label_path);
+  const io::Frame& f = images.frame (i);
+  const std::string labels =
+      f.labels ? imageIdentity ("", f.labels->data.data (), f.labels->data.size () * sizeof (std::int32_t),
+                                f.labels->width, f.labels->height, 1)
+               : imageIdentity (f.label_path);
   std::string id = "view=" + std::to_string (i) + " labels=" + labels;
   if (hasFields ()) {
     // the fields are evaluated at each cell's world point: depth and pose are inputs too
@@ -463,8 +468,9 @@ SimulatedFeatureExtractor::confusion (std::size_t view, int c) const
 {
   if (params_.confusion_rate <= 0.f || c < 0 || c >= num_classes_ || near_[std::size_t (c)].empty ())
     return -1;
-  const std::uint64_t key = mix (mix (params_.seed ^ 0xC0FFEE1234567ull) + 0x9E3779B97F4A7C15ull * (std::uint64_t (view) + 1) +
-                                 0xD1B54A32D192ED03ull * (std::uint64_t (c) + 1));
+  const std::uint64_t key =
+      mix (mix (params_.seed ^ 0xC0FFEE1234567ull) + 0x9E3779B97F4A7C15ull * (std::uint64_t (view) + 1) +
+           0xD1B54A32D192ED03ull * (std::uint64_t (c) + 1));
   if (!(uniform01 (key) < double (params_.confusion_rate)))
     return -1;
   const auto& near = near_[std::size_t (c)];
@@ -500,29 +506,31 @@ SimulatedFeatureExtractor::offsets (int c, const Eigen::Vector3f& x) const
 }
 
 ImageFeatures::ConstPtr
-SimulatedFeatureExtractor::extract (const PosedImageSet& images, std::size_t i) const
+SimulatedFeatureExtractor::extract (const io::PosedImageSet& images, std::size_t i) const
 {
   SimulatedMixture m = mixture (images, i);
   return std::make_shared<SimulatedImageFeatures> (std::move (m.basis), params_.scales, std::move (m.grids));
 }
 
 SimulatedMixture
-SimulatedFeatureExtractor::mixture (const PosedImageSet& images, std::size_t i) const
+SimulatedFeatureExtractor::mixture (const io::PosedImageSet& images, std::size_t i) const
 {
-  const LabelImage labels = images.loadLabels (i);
+  const io::LabelImage labels = images.loadLabels (i);
   const int W = labels.width, H = labels.height, C = num_classes_;
   const int K = C + 1; // classes + generic ("no label")
   const bool fields = hasFields ();
-  DepthImage depth;
+  io::DepthImage depth;
   if (fields) {
     if (!images.hasDepth ())
-      throw InputError ("simulated features", "instance_noise / part_noise need depth images (the world point of each cell); "
-                                              "the scene has none: set both to 0 or use preset v1");
+      throw InputError ("simulated features",
+                        "instance_noise / part_noise need depth images (the world point of each cell); "
+                        "the scene has none: set both to 0 or use preset v1");
     depth = images.loadDepth (i);
     if (depth.width != W || depth.height != H)
-      throw InputError ("simulated features", "frame " + std::to_string (i) + ": depth " + std::to_string (depth.width) + "x" +
-                                                  std::to_string (depth.height) + " differs from the labels " +
-                                                  std::to_string (W) + "x" + std::to_string (H));
+      throw InputError ("simulated features", "frame " + std::to_string (i) + ": depth " +
+                                                  std::to_string (depth.width) + "x" + std::to_string (depth.height) +
+                                                  " differs from the labels " + std::to_string (W) + "x" +
+                                                  std::to_string (H));
   }
   // Per-class integral images (counts), (H+1) x (W+1) x K.
   std::vector<int> integral (std::size_t (H + 1) * (W + 1) * K, 0);
@@ -535,8 +543,10 @@ SimulatedFeatureExtractor::mixture (const PosedImageSet& images, std::size_t i) 
         I (y + 1, x + 1, k) = I (y, x + 1, k) + I (y + 1, x, k) - I (y, x, k) + (k == l);
     }
   auto boxCounts = [&] (float cx, float cy, float half, float* out) {
-    const int x0 = std::clamp (int (std::floor (cx - half + 0.5f)), 0, W), x1 = std::clamp (int (std::floor (cx + half + 0.5f)), 0, W);
-    const int y0 = std::clamp (int (std::floor (cy - half + 0.5f)), 0, H), y1 = std::clamp (int (std::floor (cy + half + 0.5f)), 0, H);
+    const int x0 = std::clamp (int (std::floor (cx - half + 0.5f)), 0, W),
+              x1 = std::clamp (int (std::floor (cx + half + 0.5f)), 0, W);
+    const int y0 = std::clamp (int (std::floor (cy - half + 0.5f)), 0, H),
+              y1 = std::clamp (int (std::floor (cy + half + 0.5f)), 0, H);
     for (int k = 0; k < K; ++k)
       out[k] = float (I (y1, x1, k) - I (y0, x1, k) - I (y1, x0, k) + I (y0, x0, k));
   };
@@ -580,7 +590,7 @@ SimulatedFeatureExtractor::mixture (const PosedImageSet& images, std::size_t i) 
   // within half a stride), and the instance + part offsets there.
   std::vector<Eigen::VectorXf> cell_offsets;
   if (fields) {
-    const Frame& f = images.frame (i);
+    const io::Frame& f = images.frame (i);
     const Eigen::Matrix3f Rw = f.c2w.block<3, 3> (0, 0);
     const Eigen::Vector3f tw = f.c2w.block<3, 1> (0, 3);
     m.cell_points.assign (std::size_t (gw) * gh, Eigen::Vector3f::Zero ());
@@ -598,7 +608,8 @@ SimulatedFeatureExtractor::mixture (const PosedImageSet& images, std::size_t i) 
         for (int dy = -rad; dy <= rad; ++dy)
           for (int dx = -rad; dx <= rad; ++dx) {
             const int qx = px + dx, qy = py + dy, d2 = dx * dx + dy * dy;
-            if (qx < 0 || qy < 0 || qx >= W || qy >= H || d2 >= bd || labels.at (qx, qy) != c || !(depth.at (qx, qy) > 0.f))
+            if (qx < 0 || qy < 0 || qx >= W || qy >= H || d2 >= bd || labels.at (qx, qy) != c ||
+                !(depth.at (qx, qy) > 0.f))
               continue;
             bx = qx;
             by = qy;
@@ -647,7 +658,8 @@ SimulatedFeatureExtractor::mixture (const PosedImageSet& images, std::size_t i) 
         if (tot > 0.f)
           for (int k = 0; k < K; ++k)
             w[k] /= tot;
-        const std::uint64_t cell = mix (view_key ^ (std::uint64_t (s) << 48) ^ (std::uint64_t (y) << 24) ^ std::uint64_t (x));
+        const std::uint64_t cell =
+            mix (view_key ^ (std::uint64_t (s) << 48) ^ (std::uint64_t (y) << 24) ^ std::uint64_t (x));
         for (int b = 0; b < kNoiseBasis; ++b)
           w[K + b] = params_.pixel_noise * gauss (cell + std::uint64_t (b)) / std::sqrt (float (kNoiseBasis));
         if (fields) {
@@ -664,5 +676,6 @@ SimulatedFeatureExtractor::mixture (const PosedImageSet& images, std::size_t i) 
   return m;
 }
 
+} // namespace features
 } // namespace spnerf
 } // namespace pcl

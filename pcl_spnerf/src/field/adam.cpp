@@ -19,11 +19,16 @@ LrSchedule::factor (std::int64_t step) const
   double f = 1.0;
   const double iv = double (std::max<std::int64_t> (1, interval));
   const double t = double (hold_after > 0 ? std::min (step, hold_after) : step);
-  switch (type)
-  {
-  case Type::kExponential: f = std::pow (rate, t / iv); break;
-  case Type::kStep: f = std::pow (rate, std::floor (t / iv)); break;
-  case Type::kConstant: default: break;
+  switch (type) {
+    case Type::kExponential:
+      f = std::pow (rate, t / iv);
+      break;
+    case Type::kStep:
+      f = std::pow (rate, std::floor (t / iv));
+      break;
+    case Type::kConstant:
+    default:
+      break;
   }
   if (warmup_steps > 0)
     f *= std::min (1.0, double (step) / double (warmup_steps));
@@ -88,8 +93,7 @@ Adam<Scalar>::addGroup (const std::string& name, const std::vector<ParamView<Sca
   g.weight_decay = weight_decay;
   g.eps = eps;
   g.schedule = schedule;
-  for (const auto& v : views)
-  {
+  for (const auto& v : views) {
     g.m.emplace_back (v.size, Scalar (0));
     g.v.emplace_back (v.size, Scalar (0));
   }
@@ -111,12 +115,10 @@ Adam<Scalar>::step ()
   ++step_;
   const double b1 = config_.beta1, b2 = config_.beta2;
   const double c1 = 1.0 - std::pow (b1, double (step_)), c2 = 1.0 - std::pow (b2, double (step_));
-  for (auto& g : groups_)
-  {
+  for (auto& g : groups_) {
     const Scalar lr = Scalar (g.lr * g.schedule.factor (step_));
     const Scalar eps = Scalar (g.eps);
-    for (std::size_t k = 0; k < g.views.size (); ++k)
-    {
+    for (std::size_t k = 0; k < g.views.size (); ++k) {
       const ParamView<Scalar>& v = g.views[k];
       const Scalar wd = v.is_weight_matrix ? Scalar (g.weight_decay) : Scalar (0);
       Scalar* m = g.m[k].data ();
@@ -124,8 +126,7 @@ Adam<Scalar>::step ()
       const std::ptrdiff_t n = static_cast<std::ptrdiff_t> (v.size);
       const Scalar sb1 = Scalar (b1), sb2 = Scalar (b2), ic1 = Scalar (1.0 / c1), ic2 = Scalar (1.0 / c2);
 #pragma omp parallel for schedule(static) if (n > 65536)
-      for (std::ptrdiff_t i = 0; i < n; ++i)
-      {
+      for (std::ptrdiff_t i = 0; i < n; ++i) {
         const Scalar gr = v.grads[i] + wd * v.params[i];
         m[i] = sb1 * m[i] + (Scalar (1) - sb1) * gr;
         s[i] = sb2 * s[i] + (Scalar (1) - sb2) * gr * gr;
@@ -159,15 +160,12 @@ Adam<Scalar>::save (std::ostream& os) const
   bin::writeU32 (os, sizeof (Scalar));
   bin::writeU64 (os, static_cast<std::uint64_t> (step_));
   bin::writeU64 (os, groups_.size ());
-  for (const auto& g : groups_)
-  {
+  for (const auto& g : groups_) {
     bin::writeString (os, g.name);
     bin::writeU64 (os, g.views.size ());
-    for (std::size_t k = 0; k < g.views.size (); ++k)
-    {
+    for (std::size_t k = 0; k < g.views.size (); ++k) {
       bin::writeU64 (os, g.views[k].size);
-      for (const auto* vec : {&g.m[k], &g.v[k]})
-      {
+      for (const auto* vec : {&g.m[k], &g.v[k]}) {
         if (sizeof (Scalar) == 4)
           bin::writeFloats (os, reinterpret_cast<const float*> (vec->data ()), vec->size ());
         else
@@ -187,15 +185,12 @@ Adam<Scalar>::load (std::istream& is, const std::string& source)
   require (bin::readU32 (is, source) == sizeof (Scalar), source, "optimizer state has another scalar type");
   const std::int64_t step = static_cast<std::int64_t> (bin::readU64 (is, source));
   require (bin::readU64 (is, source) == groups_.size (), source, "optimizer state has a different number of groups");
-  for (auto& g : groups_)
-  {
+  for (auto& g : groups_) {
     require (bin::readString (is, source, 4096) == g.name, source, "optimizer group name mismatch (" + g.name + ")");
     require (bin::readU64 (is, source) == g.views.size (), source, "optimizer group " + g.name + " layout mismatch");
-    for (std::size_t k = 0; k < g.views.size (); ++k)
-    {
+    for (std::size_t k = 0; k < g.views.size (); ++k) {
       require (bin::readU64 (is, source) == g.views[k].size, source, "optimizer group " + g.name + " size mismatch");
-      for (auto* vec : {&g.m[k], &g.v[k]})
-      {
+      for (auto* vec : {&g.m[k], &g.v[k]}) {
         if (sizeof (Scalar) == 4)
           bin::readFloats (is, reinterpret_cast<float*> (vec->data ()), vec->size (), source);
         else

@@ -49,12 +49,10 @@ struct LevelGeometry
   LevelGeometry (const HashGrid<Scalar>& g, int l)
     : res (g.levelResolution (l)), dense (g.levelDense (l)), stride (std::uint32_t (res + 1)),
       mask (g.levelSize (l) - 1u)
-  {
-  }
+  {}
   /** Table entry of grid vertex (X, Y, Z): dense levels index the (res+1)^3 vertices directly,
     * the others hash them, (X ^ Y*p1 ^ Z*p2) mod T (instant-ngp, T a power of two). */
-  std::uint32_t
-  index (std::uint32_t X, std::uint32_t Y, std::uint32_t Z) const
+  std::uint32_t index (std::uint32_t X, std::uint32_t Y, std::uint32_t Z) const
   {
     return dense ? X + stride * (Y + stride * Z) : (X ^ (Y * kPrime1) ^ (Z * kPrime2)) & mask;
   }
@@ -69,8 +67,7 @@ struct BlockFractions
 };
 template <typename Scalar>
 struct BlockFractions<Scalar, false>
-{
-};
+{};
 
 /** Corner entries and trilinear weights of a block of points at one level: the one place of
   * the grid's index and weight formulas (the reference in the tests recomputes them
@@ -85,18 +82,15 @@ struct CornerBlock
   Scalar w[kChunk][8];
   BlockFractions<Scalar, kKeepFractions> fr;
 
-  void
-  compute (const LevelGeometry<Scalar>& geo, const Eigen::Ref<const Mat3X<Scalar>>& x, Eigen::Index i0,
-           Eigen::Index i1, const Scalar* table, int F)
+  void compute (const LevelGeometry<Scalar>& geo, const Eigen::Ref<const Mat3X<Scalar>>& x, Eigen::Index i0,
+                Eigen::Index i1, const Scalar* table, int F)
   {
-    for (Eigen::Index i = i0; i < i1; ++i)
-    {
+    for (Eigen::Index i = i0; i < i1; ++i) {
       std::uint32_t c[3];
       Scalar f_local[3], d_local[3];
       Scalar* f = f_local;
       Scalar* d = d_local;
-      if constexpr (kKeepFractions)
-      {
+      if constexpr (kKeepFractions) {
         f = fr.f[i - i0];
         d = fr.d[i - i0];
       }
@@ -105,8 +99,7 @@ struct CornerBlock
       axisCell (x (2, i), geo.res, c[2], f[2], d[2]);
       std::uint32_t* id = idx[i - i0];
       Scalar* wk = w[i - i0];
-      for (int k = 0; k < 8; ++k)
-      {
+      for (int k = 0; k < 8; ++k) {
         const std::uint32_t b0 = k & 1, b1 = (k >> 1) & 1, b2 = (k >> 2) & 1;
         id[k] = geo.index (c[0] + b0, c[1] + b1, c[2] + b2);
         wk[k] = (b0 ? f[0] : Scalar (1) - f[0]) * (b1 ? f[1] : Scalar (1) - f[1]) * (b2 ? f[2] : Scalar (1) - f[2]);
@@ -149,8 +142,7 @@ HashGridConfig::paramCount () const
   const double b = growthFactor ();
   const std::uint64_t table = std::uint64_t (1) << log2_hashmap_size;
   std::uint64_t n = 0;
-  for (int l = 0; l < n_levels; ++l)
-  {
+  for (int l = 0; l < n_levels; ++l) {
     int res = static_cast<int> (std::floor (base_resolution * std::pow (b, l) + 1e-9));
     res = std::max (res, 1);
     const std::uint64_t verts = std::uint64_t (res + 1) * (res + 1) * (res + 1);
@@ -171,40 +163,42 @@ HashGridConfig::placeholder ()
   return g;
 }
 
+const config::Table<HashGridConfig>&
+HashGridConfig::table ()
+{
+  using S = HashGridConfig;
+  static const config::Table<S> t ({
+      config::constant<S> ("otype", "HashGrid", "encoding type (tiny-cuda-nn's name)"),
+      config::field ("n_levels", &S::n_levels, "L"),
+      config::field ("n_features_per_level", &S::n_features_per_level, "F"),
+      config::field ("log2_hashmap_size", &S::log2_hashmap_size, "T: at most 2^T entries per level"),
+      config::field ("base_resolution", &S::base_resolution, "N_min, cells per side at level 0"),
+      config::field ("max_resolution", &S::max_resolution, "N_max, cells per side at level L-1"),
+      config::field ("init_scale", &S::init_scale, "entries start uniform in [-init_scale, init_scale]"),
+      config::field ("seed", &S::seed, "initialisation seed"),
+  });
+  return t;
+}
+
+HashGridConfig
+HashGridConfig::fromJson (const nlohmann::json& j, const config::Where& where)
+{
+  HashGridConfig c;
+  table ().read (c, j, where);
+  c.validate ();
+  return c;
+}
+
 HashGridConfig
 HashGridConfig::fromJson (const nlohmann::json& j)
 {
-  const std::string ctx = "hash grid config";
-  HashGridConfig c;
-  c.n_levels = jsonGet (j, "n_levels", c.n_levels, ctx);
-  c.n_features_per_level = jsonGet (j, "n_features_per_level", c.n_features_per_level, ctx);
-  c.log2_hashmap_size = jsonGet (j, "log2_hashmap_size", c.log2_hashmap_size, ctx);
-  c.base_resolution = jsonGet (j, "base_resolution", c.base_resolution, ctx);
-  if (j.is_object () && j.contains ("per_level_scale") && !j.contains ("max_resolution"))
-  {
-    const double b = jsonGet (j, "per_level_scale", 2.0, ctx);
-    require (b >= 1.0 && b < 16.0, ctx, "per_level_scale must be in [1, 16)");
-    c.max_resolution = static_cast<int> (std::lround (c.base_resolution * std::pow (b, c.n_levels - 1)));
-  }
-  else
-    c.max_resolution = jsonGet (j, "max_resolution", c.max_resolution, ctx);
-  c.init_scale = jsonGet (j, "init_scale", c.init_scale, ctx);
-  c.seed = jsonGet (j, "seed", c.seed, ctx);
-  c.validate ();
-  return c;
+  return fromJson (j, config::Where{"hash grid config", ""});
 }
 
 nlohmann::json
 HashGridConfig::toJson () const
 {
-  return {{"otype", "HashGrid"},
-          {"n_levels", n_levels},
-          {"n_features_per_level", n_features_per_level},
-          {"log2_hashmap_size", log2_hashmap_size},
-          {"base_resolution", base_resolution},
-          {"max_resolution", max_resolution},
-          {"init_scale", init_scale},
-          {"seed", seed}};
+  return table ().write (*this);
 }
 
 template <typename Scalar>
@@ -214,8 +208,7 @@ HashGrid<Scalar>::HashGrid (const HashGridConfig& config) : config_ (config)
   const double b = config_.growthFactor ();
   const std::uint64_t table = std::uint64_t (1) << config_.log2_hashmap_size;
   std::size_t offset = 0;
-  for (int l = 0; l < config_.n_levels; ++l)
-  {
+  for (int l = 0; l < config_.n_levels; ++l) {
     // 1e-9 keeps floor(16 * b^(L-1)) == max_resolution despite rounding in pow.
     int res = static_cast<int> (std::floor (config_.base_resolution * std::pow (b, l) + 1e-9));
     res = std::max (res, 1);
@@ -277,26 +270,21 @@ HashGrid<Scalar>::forward (const Eigen::Ref<const Mat3X<Scalar>>& x, MatX<Scalar
   out.resize (L * F, n);
   const Eigen::Index n_chunks = (n + kChunk - 1) / kChunk;
 #pragma omp parallel for schedule(static)
-  for (Eigen::Index ch = 0; ch < n_chunks; ++ch)
-  {
+  for (Eigen::Index ch = 0; ch < n_chunks; ++ch) {
     const Eigen::Index i0 = ch * kChunk, i1 = std::min (n, i0 + kChunk);
     CornerBlock<Scalar> cb;
-    for (int l = 0; l < L; ++l)
-    {
+    for (int l = 0; l < L; ++l) {
       const Scalar* table = params_.data () + offsets_[l] * F;
       // Two passes per level: all corner indices of the chunk first (prefetching their table
       // lines, so that the chunk's random reads overlap), then the gathers.
       cb.compute (LevelGeometry (*this, l), x, i0, i1, table, F);
-      for (Eigen::Index i = i0; i < i1; ++i)
-      {
+      for (Eigen::Index i = i0; i < i1; ++i) {
         const std::uint32_t* idx = cb.idx[i - i0];
         const Scalar* w = cb.w[i - i0];
         Scalar* o = out.data () + i * out.rows () + l * F;
-        if (F == 2)
-        {
+        if (F == 2) {
           Scalar a0 = 0, a1 = 0;
-          for (int k = 0; k < 8; ++k)
-          {
+          for (int k = 0; k < 8; ++k) {
             const Scalar* e = table + std::size_t (idx[k]) * 2;
             a0 += w[k] * e[0];
             a1 += w[k] * e[1];
@@ -304,12 +292,10 @@ HashGrid<Scalar>::forward (const Eigen::Ref<const Mat3X<Scalar>>& x, MatX<Scalar
           o[0] = a0;
           o[1] = a1;
         }
-        else
-        {
+        else {
           for (int c = 0; c < F; ++c)
             o[c] = 0;
-          for (int k = 0; k < 8; ++k)
-          {
+          for (int k = 0; k < 8; ++k) {
             const Scalar* e = table + std::size_t (idx[k]) * F;
             for (int c = 0; c < F; ++c)
               o[c] += w[k] * e[c];
@@ -328,26 +314,20 @@ HashGrid<Scalar>::backwardLevelRange (int l0, int l1, const Eigen::Ref<const Mat
 {
   const int F = config_.n_features_per_level;
   CornerBlock<Scalar> cb;
-  for (int l = l0; l < l1; ++l)
-  {
+  for (int l = l0; l < l1; ++l) {
     Scalar* table = g + offsets_[l] * F;
     const LevelGeometry<Scalar> geo (*this, l);
-    for (Eigen::Index b0 = i0; b0 < i1; b0 += kChunk)
-    {
+    for (Eigen::Index b0 = i0; b0 < i1; b0 += kChunk) {
       const Eigen::Index b1 = std::min (i1, b0 + kChunk);
       cb.compute (geo, x, b0, b1, table, F); // indices first, prefetching the entries to update
-      for (Eigen::Index i = b0; i < b1; ++i)
-      {
+      for (Eigen::Index i = b0; i < b1; ++i) {
         const std::uint32_t* idx = cb.idx[i - b0];
         const Scalar* w = cb.w[i - b0];
-        for (int k = 0; k < 8; ++k)
-        {
+        for (int k = 0; k < 8; ++k) {
           Scalar* e = table + std::size_t (idx[k]) * F;
-          for (int c = 0; c < F; ++c)
-          {
+          for (int c = 0; c < F; ++c) {
             const Scalar v = w[k] * dout (l * F + c, i);
-            if (atomic)
-            {
+            if (atomic) {
 #pragma omp atomic
               e[c] += v;
             }
@@ -368,90 +348,77 @@ HashGrid<Scalar>::backward (const Eigen::Ref<const Mat3X<Scalar>>& x, const Eige
   const Eigen::Index n = x.cols ();
   const int L = config_.n_levels, F = config_.n_features_per_level;
   require (dout.rows () == L * F && dout.cols () == n, "hash grid", "backward: dout has the wrong shape");
-  switch (scatter_mode)
-  {
-  case ScatterMode::kLevelPartition:
-  {
+  switch (scatter_mode) {
+    case ScatterMode::kLevelPartition: {
 #pragma omp parallel for schedule(dynamic, 1)
-    for (int l = 0; l < L; ++l)
-      backwardLevelRange (l, l + 1, x, dout, grads_.data (), false, 0, n);
-    break;
-  }
-  case ScatterMode::kAtomic:
-  {
-    const Eigen::Index n_chunks = (n + kChunk - 1) / kChunk;
+      for (int l = 0; l < L; ++l)
+        backwardLevelRange (l, l + 1, x, dout, grads_.data (), false, 0, n);
+      break;
+    }
+    case ScatterMode::kAtomic: {
+      const Eigen::Index n_chunks = (n + kChunk - 1) / kChunk;
 #pragma omp parallel for schedule(static)
-    for (Eigen::Index ch = 0; ch < n_chunks; ++ch)
-      backwardLevelRange (0, L, x, dout, grads_.data (), true, ch * kChunk, std::min (n, (ch + 1) * kChunk));
-    break;
-  }
-  case ScatterMode::kPerThreadBuffer:
-  {
-    const int T = numThreads ();
-    std::vector<std::vector<Scalar>> buf (std::size_t (T > 1 ? T : 0));
+      for (Eigen::Index ch = 0; ch < n_chunks; ++ch)
+        backwardLevelRange (0, L, x, dout, grads_.data (), true, ch * kChunk, std::min (n, (ch + 1) * kChunk));
+      break;
+    }
+    case ScatterMode::kPerThreadBuffer: {
+      const int T = numThreads ();
+      std::vector<std::vector<Scalar>> buf (std::size_t (T > 1 ? T : 0));
 #pragma omp parallel num_threads(T)
-    {
+      {
 #ifdef _OPENMP
-      const int t = omp_get_thread_num ();
-      const int nt = omp_get_num_threads ();
+        const int t = omp_get_thread_num ();
+        const int nt = omp_get_num_threads ();
 #else
-      const int t = 0, nt = 1;
+        const int t = 0, nt = 1;
 #endif
-      const Eigen::Index i0 = n * t / nt, i1 = n * (t + 1) / nt;
-      if (nt == 1)
-        backwardLevelRange (0, L, x, dout, grads_.data (), false, i0, i1);
-      else
-      {
-        buf[t].assign (params_.size (), Scalar (0));
-        backwardLevelRange (0, L, x, dout, buf[t].data (), false, i0, i1);
+        const Eigen::Index i0 = n * t / nt, i1 = n * (t + 1) / nt;
+        if (nt == 1)
+          backwardLevelRange (0, L, x, dout, grads_.data (), false, i0, i1);
+        else {
+          buf[t].assign (params_.size (), Scalar (0));
+          backwardLevelRange (0, L, x, dout, buf[t].data (), false, i0, i1);
+        }
       }
-    }
-    if (T > 1)
-    {
-      const std::ptrdiff_t m = static_cast<std::ptrdiff_t> (params_.size ());
+      if (T > 1) {
+        const std::ptrdiff_t m = static_cast<std::ptrdiff_t> (params_.size ());
 #pragma omp parallel for schedule(static)
-      for (std::ptrdiff_t p = 0; p < m; ++p)
-      {
-        Scalar s = grads_[p];
-        for (int t = 0; t < T; ++t)
-          if (!buf[t].empty ())
-            s += buf[t][p];
-        grads_[p] = s;
+        for (std::ptrdiff_t p = 0; p < m; ++p) {
+          Scalar s = grads_[p];
+          for (int t = 0; t < T; ++t)
+            if (!buf[t].empty ())
+              s += buf[t][p];
+          grads_[p] = s;
+        }
       }
+      break;
     }
-    break;
-  }
   }
 
-  if (dx)
-  {
+  if (dx) {
     dx->resize (3, n);
     const Eigen::Index n_chunks = (n + kChunk - 1) / kChunk;
 #pragma omp parallel for schedule(static)
-    for (Eigen::Index ch = 0; ch < n_chunks; ++ch)
-    {
+    for (Eigen::Index ch = 0; ch < n_chunks; ++ch) {
       const Eigen::Index i0 = ch * kChunk, i1 = std::min (n, i0 + kChunk);
       CornerBlock<Scalar, true> cb;
       Scalar gx[kChunk][3] = {};
-      for (int l = 0; l < L; ++l)
-      {
+      for (int l = 0; l < L; ++l) {
         const Scalar* table = params_.data () + offsets_[l] * F;
         cb.compute (LevelGeometry (*this, l), x, i0, i1, table, F);
-        for (Eigen::Index i = i0; i < i1; ++i)
-        {
+        for (Eigen::Index i = i0; i < i1; ++i) {
           const std::uint32_t* idx = cb.idx[i - i0];
           const Scalar* f = cb.fr.f[i - i0];
           const Scalar* d = cb.fr.d[i - i0];
           Scalar* g = gx[i - i0];
-          for (int k = 0; k < 8; ++k)
-          {
+          for (int k = 0; k < 8; ++k) {
             Scalar s = 0; // dL/dw_k
             const Scalar* e = table + std::size_t (idx[k]) * F;
             for (int c = 0; c < F; ++c)
               s += e[c] * dout (l * F + c, i);
             const int b[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
-            for (int a = 0; a < 3; ++a)
-            {
+            for (int a = 0; a < 3; ++a) {
               // dw_k / df_a = (b_a ? 1 : -1) * prod_{other axes} weight factors
               Scalar p = b[a] ? Scalar (1) : Scalar (-1);
               for (int o = 0; o < 3; ++o)
@@ -494,13 +461,11 @@ HashGrid<Scalar>::forwardReference (const Eigen::Ref<const Mat3X<Scalar>>& x, Ma
   const int L = config_.n_levels, F = config_.n_features_per_level;
   out.setZero (L * F, x.cols ());
   for (Eigen::Index i = 0; i < x.cols (); ++i)
-    for (int l = 0; l < L; ++l)
-    {
+    for (int l = 0; l < L; ++l) {
       const Scalar res = Scalar (res_[l]);
       std::uint64_t c[3];
       Scalar f[3];
-      for (int a = 0; a < 3; ++a)
-      {
+      for (int a = 0; a < 3; ++a) {
         Scalar p = std::min (std::max (x (a, i), Scalar (0)), Scalar (1)) * res;
         Scalar fl = std::floor (p);
         if (fl >= res)
@@ -510,8 +475,7 @@ HashGrid<Scalar>::forwardReference (const Eigen::Ref<const Mat3X<Scalar>>& x, Ma
       }
       for (int dz = 0; dz < 2; ++dz)
         for (int dy = 0; dy < 2; ++dy)
-          for (int dxx = 0; dxx < 2; ++dxx)
-          {
+          for (int dxx = 0; dxx < 2; ++dxx) {
             const Scalar w = (dxx ? f[0] : 1 - f[0]) * (dy ? f[1] : 1 - f[1]) * (dz ? f[2] : 1 - f[2]);
             const std::uint64_t e = offsets_[l] + referenceIndex (*this, l, c[0] + dxx, c[1] + dy, c[2] + dz);
             for (int k = 0; k < F; ++k)
@@ -529,13 +493,11 @@ HashGrid<Scalar>::backwardReference (const Eigen::Ref<const Mat3X<Scalar>>& x,
   if (dx)
     dx->setZero (3, x.cols ());
   for (Eigen::Index i = 0; i < x.cols (); ++i)
-    for (int l = 0; l < L; ++l)
-    {
+    for (int l = 0; l < L; ++l) {
       const Scalar res = Scalar (res_[l]);
       std::uint64_t c[3];
       Scalar f[3], dfdx[3];
-      for (int a = 0; a < 3; ++a)
-      {
+      for (int a = 0; a < 3; ++a) {
         const Scalar xa = x (a, i);
         Scalar p = std::min (std::max (xa, Scalar (0)), Scalar (1)) * res;
         Scalar fl = std::floor (p);
@@ -547,18 +509,15 @@ HashGrid<Scalar>::backwardReference (const Eigen::Ref<const Mat3X<Scalar>>& x,
       }
       for (int dz = 0; dz < 2; ++dz)
         for (int dy = 0; dy < 2; ++dy)
-          for (int dxx = 0; dxx < 2; ++dxx)
-          {
+          for (int dxx = 0; dxx < 2; ++dxx) {
             const Scalar wx = dxx ? f[0] : 1 - f[0], wy = dy ? f[1] : 1 - f[1], wz = dz ? f[2] : 1 - f[2];
             const std::uint64_t e = offsets_[l] + referenceIndex (*this, l, c[0] + dxx, c[1] + dy, c[2] + dz);
             Scalar s = 0;
-            for (int k = 0; k < F; ++k)
-            {
+            for (int k = 0; k < F; ++k) {
               grads_[e * F + k] += wx * wy * wz * dout (l * F + k, i);
               s += params_[e * F + k] * dout (l * F + k, i);
             }
-            if (dx)
-            {
+            if (dx) {
               (*dx) (0, i) += s * (dxx ? 1 : -1) * wy * wz * dfdx[0];
               (*dx) (1, i) += s * (dy ? 1 : -1) * wx * wz * dfdx[1];
               (*dx) (2, i) += s * (dz ? 1 : -1) * wx * wy * dfdx[2];

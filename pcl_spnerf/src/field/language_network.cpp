@@ -30,8 +30,8 @@ void
 readParams (std::istream& is, std::vector<Scalar>& v, const std::string& source, const std::string& what)
 {
   const std::uint64_t n = bin::readU64 (is, source);
-  require (n == v.size (), source, what + ": " + std::to_string (n) + " parameters, the architecture needs " +
-                                       std::to_string (v.size ()));
+  require (n == v.size (), source,
+           what + ": " + std::to_string (n) + " parameters, the architecture needs " + std::to_string (v.size ()));
   if constexpr (std::is_same<Scalar, float>::value)
     bin::readFloats (is, v.data (), v.size (), source);
   else
@@ -75,43 +75,75 @@ LanguageNetworkConfig::placeholder ()
   return c;
 }
 
+const config::Table<LanguageNetworkConfig>&
+LanguageNetworkConfig::table ()
+{
+  using S = LanguageNetworkConfig;
+  config::Field<S> grids;
+  grids.name = "grids";
+  grids.doc = "the hash grids (a non-empty array of HashGrid configs)";
+  grids.read = [] (S& s, const nlohmann::json& v, const config::Where& w, std::set<std::string>* given) {
+    if (!v.is_array () || v.empty ())
+      w.fail ("must be a non-empty array of HashGrid configs, got " + v.dump ());
+    s.grids.clear ();
+    for (std::size_t i = 0; i < v.size (); ++i) {
+      HashGridConfig g;
+      HashGridConfig::table ().read (g, v[i], w.index (i), nullptr);
+      s.grids.push_back (g);
+    }
+    if (given)
+      given->insert (w.path);
+  };
+  grids.write = [] (const S& s) {
+    nlohmann::json a = nlohmann::json::array ();
+    for (const auto& g : s.grids)
+      a.push_back (g.toJson ());
+    return a;
+  };
+  grids.subkeys = [] {
+    std::vector<std::string> k;
+    for (const auto& g : HashGridConfig::table ().keys ())
+      k.push_back ("[]." + g);
+    return k;
+  };
+  static const config::Table<S> network ({
+      config::field ("n_neurons", &S::n_neurons, "width"),
+      config::field ("n_hidden_layers", &S::n_hidden_layers, "hidden layers"),
+  });
+  static const config::Table<S> t ({
+      grids,
+      config::group ("network", network, "the MLP"),
+      config::field ("out_dim", &S::out_dim, "embedding dimension D"),
+      config::field ("seed", &S::seed, "initialisation seed"),
+  });
+  return t;
+}
+
 LanguageNetworkConfig
 LanguageNetworkConfig::fromJson (const nlohmann::json& j)
 {
-  LanguageNetworkConfig c;
+  const config::Where w{"language network config", ""};
   if (!j.is_object ())
-    throw InputError ("language network config", "expected a JSON object");
-  if (j.contains ("grids")) {
-    if (!j["grids"].is_array () || j["grids"].empty ())
-      throw InputError ("language network config", "\"grids\" must be a non-empty array of HashGrid configs");
-    c.grids.clear ();
-    for (const auto& g : j["grids"])
-      c.grids.push_back (HashGridConfig::fromJson (g));
-  }
-  if (j.contains ("network")) {
-    const auto& n = j["network"];
-    c.n_neurons = jsonGet<int> (n, "n_neurons", c.n_neurons, "language network config");
-    c.n_hidden_layers = jsonGet<int> (n, "n_hidden_layers", c.n_hidden_layers, "language network config");
-  }
-  c.out_dim = jsonGet<int> (j, "out_dim", c.out_dim, "language network config");
-  c.seed = jsonGet<std::uint64_t> (j, "seed", c.seed, "language network config");
-  if (c.out_dim < 1 || c.out_dim > 8192 || c.n_neurons < 1 || c.n_neurons > 4096 || c.n_hidden_layers < 0 ||
-      c.n_hidden_layers > 16)
-    throw InputError ("language network config", "out_dim, n_neurons or n_hidden_layers out of range");
+    w.fail ("expected a JSON object");
+  LanguageNetworkConfig c;
+  table ().read (c, j, w);
+  c.validate ();
   return c;
+}
+
+void
+LanguageNetworkConfig::validate () const
+{
+  for (const auto& g : grids)
+    g.validate ();
+  if (out_dim < 1 || out_dim > 8192 || n_neurons < 1 || n_neurons > 4096 || n_hidden_layers < 0 || n_hidden_layers > 16)
+    throw InputError ("language network config", "out_dim, n_neurons or n_hidden_layers out of range");
 }
 
 nlohmann::json
 LanguageNetworkConfig::toJson () const
 {
-  nlohmann::json j;
-  j["grids"] = nlohmann::json::array ();
-  for (const auto& g : grids)
-    j["grids"].push_back (g.toJson ());
-  j["network"] = {{"n_neurons", n_neurons}, {"n_hidden_layers", n_hidden_layers}};
-  j["out_dim"] = out_dim;
-  j["seed"] = seed;
-  return j;
+  return table ().write (*this);
 }
 
 namespace
@@ -250,7 +282,8 @@ LanguageNetwork<Scalar>::renderRaysBackward (const LanguageNetworkContext<Scalar
 {
   const int R = static_cast<int> (ctx.offsets.size ()) - 1;
   if (R < 0 || ctx.hidden_rays.cols () != R || dout.cols () != R || dout.rows () != config_.out_dim)
-    throw std::invalid_argument ("LanguageNetwork::renderRaysBackward: context not from renderRays() or dout shape wrong");
+    throw std::invalid_argument (
+        "LanguageNetwork::renderRaysBackward: context not from renderRays() or dout shape wrong");
   MatX<Scalar> dH;
   mlp_.applyOutputBackward (ctx.hidden_rays, ctx.weight_sums, dout, &dH);
   // dh_i = w_i dL/dH_r for sample i of ray r.

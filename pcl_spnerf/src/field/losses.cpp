@@ -32,16 +32,13 @@ huberLoss (const MatX<Scalar>& pred, const MatX<Scalar>& target, Scalar delta, M
   const Scalar m = Scalar (std::max<Eigen::Index> (1, pred.size ()));
   grad.resize (pred.rows (), pred.cols ());
   Scalar L = 0;
-  for (Eigen::Index e = 0; e < pred.size (); ++e)
-  {
+  for (Eigen::Index e = 0; e < pred.size (); ++e) {
     const Scalar d = pred (e) - target (e), a = std::abs (d);
-    if (a <= delta)
-    {
+    if (a <= delta) {
       L += Scalar (0.5) * d * d;
       grad (e) = d / m;
     }
-    else
-    {
+    else {
       L += delta * (a - Scalar (0.5) * delta);
       grad (e) = (d > 0 ? delta : -delta) / m;
     }
@@ -61,18 +58,15 @@ depthLoss (const VecX<Scalar>& pred, const VecX<Scalar>& target, DepthLossType t
   if (v == 0)
     return Scalar (0);
   Scalar L = 0;
-  for (Eigen::Index i = 0; i < pred.size (); ++i)
-  {
+  for (Eigen::Index i = 0; i < pred.size (); ++i) {
     if (!(target (i) > Scalar (0)))
       continue;
     const Scalar d = pred (i) - target (i);
-    if (type == DepthLossType::kL1)
-    {
+    if (type == DepthLossType::kL1) {
       L += std::abs (d);
       grad (i) = (d > 0 ? Scalar (1) : (d < 0 ? Scalar (-1) : Scalar (0))) / Scalar (v);
     }
-    else
-    {
+    else {
       L += d * d;
       grad (i) = Scalar (2) * d / Scalar (v);
     }
@@ -90,17 +84,14 @@ densityLoss (const VecX<Scalar>& density, DensityLossMode mode, Scalar delta, Ve
     return Scalar (0);
   require (mode == DensityLossMode::kRaw || delta > Scalar (0), "density loss", "delta must be positive");
   Scalar L = 0;
-  for (Eigen::Index i = 0; i < n; ++i)
-  {
-    if (mode == DensityLossMode::kOccupancy)
-    {
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (mode == DensityLossMode::kOccupancy) {
       // 1 - alpha = exp(-sigma delta): L_i = exp(-2 sigma delta), dL_i/dsigma = -2 delta exp(-2 sigma delta)
       const Scalar e = std::exp (Scalar (-2) * density (i) * delta);
       L += e;
       grad (i) = Scalar (-2) * delta * e / Scalar (n);
     }
-    else
-    {
+    else {
       const Scalar r = Scalar (1) - density (i);
       L += r * r;
       grad (i) = Scalar (-2) * r / Scalar (n);
@@ -121,17 +112,14 @@ pairHuberLoss (const MatX<Scalar>& fi, const MatX<Scalar>& fj, Scalar delta, Mat
   if (P == 0)
     return Scalar (0);
   Scalar L = 0;
-  for (Eigen::Index p = 0; p < P; ++p)
-  {
+  for (Eigen::Index p = 0; p < P; ++p) {
     const VecX<Scalar> d = fi.col (p) - fj.col (p);
     const Scalar nd = d.norm ();
-    if (nd <= delta)
-    {
+    if (nd <= delta) {
       L += Scalar (0.5) * nd * nd;
       gi.col (p) = d / Scalar (P);
     }
-    else
-    {
+    else {
       L += delta * nd - Scalar (0.5) * delta * delta;
       gi.col (p) = d * (delta / nd / Scalar (P));
     }
@@ -148,11 +136,11 @@ psnrFromMse (double mse)
   return -10.0 * std::log10 (mse);
 }
 
-#define PCL_SPNERF_INSTANTIATE_LOSSES(S)                                                                  \
-  template S mseLoss<S> (const MatX<S>&, const MatX<S>&, MatX<S>&);                                      \
-  template S huberLoss<S> (const MatX<S>&, const MatX<S>&, S, MatX<S>&);                                 \
-  template S depthLoss<S> (const VecX<S>&, const VecX<S>&, DepthLossType, VecX<S>&);                    \
-  template S densityLoss<S> (const VecX<S>&, DensityLossMode, S, VecX<S>&);                              \
+#define PCL_SPNERF_INSTANTIATE_LOSSES(S)                                             \
+  template S mseLoss<S> (const MatX<S>&, const MatX<S>&, MatX<S>&);                  \
+  template S huberLoss<S> (const MatX<S>&, const MatX<S>&, S, MatX<S>&);             \
+  template S depthLoss<S> (const VecX<S>&, const VecX<S>&, DepthLossType, VecX<S>&); \
+  template S densityLoss<S> (const VecX<S>&, DensityLossMode, S, VecX<S>&);          \
   template S pairHuberLoss<S> (const MatX<S>&, const MatX<S>&, S, MatX<S>&, MatX<S>&);
 PCL_SPNERF_INSTANTIATE_LOSSES (float)
 PCL_SPNERF_INSTANTIATE_LOSSES (double)

@@ -14,30 +14,45 @@ namespace spnerf
 {
 namespace field
 {
+const config::Table<MarchConfig>&
+MarchConfig::table ()
+{
+  using S = MarchConfig;
+  static const config::Table<S> t ({
+      config::field ("step", &S::step, "base step dt"),
+      config::field ("cone_angle", &S::cone_angle,
+                     "> 0: exponential stepping dt = clamp(t * cone_angle, step, max_step)"),
+      config::field ("max_step", &S::max_step, "largest step"),
+      config::field ("near", &S::near, "smallest t"),
+      config::field ("max_samples_per_ray", &S::max_samples_per_ray, "samples per ray at most"),
+      config::field ("depth_band", &S::depth_band, "depth-guided sampling: half-width of the band around the depth"),
+      config::field ("depth_fine_samples", &S::depth_fine_samples, "depth-guided sampling: samples in the band"),
+  });
+  return t;
+}
+
 MarchConfig
 MarchConfig::fromJson (const nlohmann::json& j)
 {
-  const std::string ctx = "march config";
   MarchConfig c;
-  c.step = jsonGet (j, "step", c.step, ctx);
-  c.cone_angle = jsonGet (j, "cone_angle", c.cone_angle, ctx);
-  c.max_step = jsonGet (j, "max_step", c.max_step, ctx);
-  c.near = jsonGet (j, "near", c.near, ctx);
-  c.max_samples_per_ray = jsonGet (j, "max_samples_per_ray", c.max_samples_per_ray, ctx);
-  c.depth_band = jsonGet (j, "depth_band", c.depth_band, ctx);
-  c.depth_fine_samples = jsonGet (j, "depth_fine_samples", c.depth_fine_samples, ctx);
-  require (c.step > 0 && c.max_step >= c.step && c.cone_angle >= 0, ctx, "need step > 0, max_step >= step, cone_angle >= 0");
-  require (c.max_samples_per_ray >= 1 && c.depth_fine_samples >= 1 && c.depth_band > 0, ctx,
-           "max_samples_per_ray, depth_fine_samples and depth_band must be positive");
+  table ().read (c, j, config::Where{"march config", ""});
+  c.validate ();
   return c;
+}
+
+void
+MarchConfig::validate () const
+{
+  const std::string ctx = "march config";
+  require (step > 0 && max_step >= step && cone_angle >= 0, ctx, "need step > 0, max_step >= step, cone_angle >= 0");
+  require (max_samples_per_ray >= 1 && depth_fine_samples >= 1 && depth_band > 0, ctx,
+           "max_samples_per_ray, depth_fine_samples and depth_band must be positive");
 }
 
 nlohmann::json
 MarchConfig::toJson () const
 {
-  return {{"step", step}, {"cone_angle", cone_angle}, {"max_step", max_step}, {"near", near},
-          {"max_samples_per_ray", max_samples_per_ray}, {"depth_band", depth_band},
-          {"depth_fine_samples", depth_fine_samples}};
+  return table ().write (*this);
 }
 
 OccupancyGrid::OccupancyGrid (int resolution) : res_ (resolution)
@@ -77,8 +92,7 @@ OccupancyGrid::initFromPoints (const Eigen::Ref<const Mat3X<float>>& points, int
 {
   require (dilation >= 0 && dilation <= res_, "occupancy grid", "dilation must be in [0, resolution]");
   std::vector<std::uint8_t> seed (bits_.size (), 0);
-  for (Eigen::Index i = 0; i < points.cols (); ++i)
-  {
+  for (Eigen::Index i = 0; i < points.cols (); ++i) {
     const Eigen::Vector3f p = points.col (i);
     if (!p.allFinite () || (p.array () < 0.f).any () || (p.array () > 1.f).any ())
       continue;
@@ -88,15 +102,13 @@ OccupancyGrid::initFromPoints (const Eigen::Ref<const Mat3X<float>>& points, int
   const int R = res_;
   // Separable cube dilation: along x, then y, then z.
   std::vector<std::uint8_t> tmp = seed;
-  for (int axis = 0; axis < 3; ++axis)
-  {
+  for (int axis = 0; axis < 3; ++axis) {
     std::vector<std::uint8_t> out (tmp.size (), 0);
     const std::size_t stride = axis == 0 ? 1 : axis == 1 ? std::size_t (R) : std::size_t (R) * R;
 #pragma omp parallel for schedule(static)
     for (int z = 0; z < R; ++z)
       for (int y = 0; y < R; ++y)
-        for (int x = 0; x < R; ++x)
-        {
+        for (int x = 0; x < R; ++x) {
           const std::size_t idx = x + std::size_t (R) * (y + std::size_t (R) * z);
           if (!tmp[idx])
             continue;
@@ -125,14 +137,12 @@ OccupancyGrid::update (const std::function<void (const Mat3X<float>&, VecX<float
            "update: need decay in [0,1], dt > 0, fraction in (0,1]");
   const std::size_t n = values_.size ();
   std::vector<std::size_t> cells;
-  if (fraction >= 1.f)
-  {
+  if (fraction >= 1.f) {
     cells.resize (n);
     for (std::size_t i = 0; i < n; ++i)
       cells[i] = i;
   }
-  else
-  {
+  else {
     const std::size_t m = std::max<std::size_t> (1, std::size_t (double (n) * fraction));
     std::uniform_int_distribution<std::size_t> pick (0, n - 1);
     cells.resize (m);
@@ -140,17 +150,16 @@ OccupancyGrid::update (const std::function<void (const Mat3X<float>&, VecX<float
       c = pick (rng);
   }
   if (!mask_.empty ())
-    cells.erase (std::remove_if (cells.begin (), cells.end (), [this] (std::size_t c) { return !mask_[c]; }), cells.end ());
+    cells.erase (std::remove_if (cells.begin (), cells.end (), [this] (std::size_t c) { return !mask_[c]; }),
+                 cells.end ());
   std::uniform_real_distribution<float> u (0.f, 1.f);
   const std::size_t batch = 1 << 16;
   Mat3X<float> pts;
   VecX<float> sig;
-  for (std::size_t b0 = 0; b0 < cells.size (); b0 += batch)
-  {
+  for (std::size_t b0 = 0; b0 < cells.size (); b0 += batch) {
     const std::size_t nb = std::min (batch, cells.size () - b0);
     pts.resize (3, Eigen::Index (nb));
-    for (std::size_t k = 0; k < nb; ++k)
-    {
+    for (std::size_t k = 0; k < nb; ++k) {
       const std::size_t c = cells[b0 + k];
       const std::size_t x = c % res_, y = (c / res_) % res_, z = c / (std::size_t (res_) * res_);
       pts (0, k) = (float (x) + u (rng)) / res_;
@@ -160,8 +169,7 @@ OccupancyGrid::update (const std::function<void (const Mat3X<float>&, VecX<float
     density (pts, sig);
     require (sig.size () == Eigen::Index (nb), "occupancy grid", "density function returned the wrong size");
     // Cells are visited in order; duplicates (random subset) apply one after the other.
-    for (std::size_t k = 0; k < nb; ++k)
-    {
+    for (std::size_t k = 0; k < nb; ++k) {
       const std::size_t c = cells[b0 + k];
       const float a = 1.f - std::exp (-std::max (sig (k), 0.f) * dt);
       values_[c] = std::max (decay * values_[c], a);
@@ -170,8 +178,7 @@ OccupancyGrid::update (const std::function<void (const Mat3X<float>&, VecX<float
   double mean = 0;
   std::size_t counted = 0;
   for (std::size_t i = 0; i < n; ++i)
-    if (mask_.empty () || mask_[i])
-    {
+    if (mask_.empty () || mask_[i]) {
       mean += values_[i];
       ++counted;
     }
@@ -183,8 +190,8 @@ OccupancyGrid::update (const std::function<void (const Mat3X<float>&, VecX<float
 
 template <typename Emit>
 int
-OccupancyGrid::marchRay (const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t0, float t1,
-                         const MarchConfig& cfg, float jitter, float depth_t, Emit&& emit) const
+OccupancyGrid::marchRay (const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t0, float t1, const MarchConfig& cfg,
+                         float jitter, float depth_t, Emit&& emit) const
 {
   int count = 0;
   if (!(t1 > t0))
@@ -200,10 +207,8 @@ OccupancyGrid::marchRay (const Eigen::Vector3f& o, const Eigen::Vector3f& d, flo
   if (guided && t0 >= band0)
     t = t0 + jitter * fine;
   const float inv_res = 1.f / float (res_);
-  while (t < t_end && count < cfg.max_samples_per_ray)
-  {
-    if (guided && t >= band0)
-    {
+  while (t < t_end && count < cfg.max_samples_per_ray) {
+    if (guided && t >= band0) {
       const float dt = std::min (fine, t_end - t);
       if (dt <= 0.f)
         break;
@@ -217,8 +222,7 @@ OccupancyGrid::marchRay (const Eigen::Vector3f& o, const Eigen::Vector3f& d, flo
       dt = band0 - t; // shorten the last coarse step so it ends where the band starts
     const Eigen::Vector3f p = o + (t + 0.5f * dt) * d;
     const std::size_t idx = cellIndex (p);
-    if (bits_[idx])
-    {
+    if (bits_[idx]) {
       emit (t, std::min (dt, t_end - t));
       ++count;
       t += dt;
@@ -228,8 +232,7 @@ OccupancyGrid::marchRay (const Eigen::Vector3f& o, const Eigen::Vector3f& d, flo
     float t_exit = std::numeric_limits<float>::infinity ();
     const std::size_t cx = idx % res_, cy = (idx / res_) % res_, cz = idx / (std::size_t (res_) * res_);
     const std::size_t c[3] = {cx, cy, cz};
-    for (int a = 0; a < 3; ++a)
-    {
+    for (int a = 0; a < 3; ++a) {
       if (d[a] == 0.f)
         continue;
       const float bound = (float (c[a]) + (d[a] > 0.f ? 1.f : 0.f)) * inv_res;
@@ -245,8 +248,8 @@ OccupancyGrid::marchRay (const Eigen::Vector3f& o, const Eigen::Vector3f& d, flo
 }
 
 void
-OccupancyGrid::march (const RayBatch& rays, const VecX<float>& t_near, const VecX<float>& t_far,
-                      const MarchConfig& cfg, const float* jitter, const float* depth_t, PackedSamples& out) const
+OccupancyGrid::march (const RayBatch& rays, const VecX<float>& t_near, const VecX<float>& t_far, const MarchConfig& cfg,
+                      const float* jitter, const float* depth_t, PackedSamples& out) const
 {
   const int R = static_cast<int> (rays.size ());
   require (t_near.size () == R && t_far.size () == R, "ray marching", "t_near / t_far must have one entry per ray");
@@ -265,8 +268,7 @@ OccupancyGrid::march (const RayBatch& rays, const VecX<float>& t_near, const Vec
   out.dirs.resize (3, S);
   out.ray_index.resize (S);
 #pragma omp parallel for schedule(dynamic, 64)
-  for (int r = 0; r < R; ++r)
-  {
+  for (int r = 0; r < R; ++r) {
     int k = out.offsets[r];
     const Eigen::Vector3f o = rays.origins.col (r), d = rays.dirs.col (r);
     marchRay (o, d, std::max (t_near (r), cfg.near), t_far (r), cfg, jitter ? jitter[r] : 0.f,

@@ -63,42 +63,53 @@ RadianceFieldConfig::placeholder ()
   return c;
 }
 
+const config::Table<RadianceFieldConfig>&
+RadianceFieldConfig::table ()
+{
+  using S = RadianceFieldConfig;
+  static const config::Table<S> density ({
+      config::field ("n_neurons", &S::density_neurons, "width"),
+      config::field ("n_hidden_layers", &S::density_hidden_layers, "hidden layers"),
+  });
+  static const config::Table<S> color ({
+      config::field ("n_neurons", &S::color_neurons, "width"),
+      config::field ("n_hidden_layers", &S::color_hidden_layers, "hidden layers"),
+  });
+  static const config::Table<S> t ({
+      config::section ("encoding", &S::encoding, HashGridConfig::table (), "the position encoding"),
+      config::field ("n_geo_features", &S::n_geo_features, "the density MLP outputs 1 + n_geo_features"),
+      config::field ("sh_degree", &S::sh_degree, "spherical-harmonics degree of the view directions"),
+      config::field ("seed", &S::seed, "seeds all three parts"),
+      config::group ("density_network", density, "the density MLP"),
+      config::group ("color_network", color, "the colour MLP"),
+  });
+  return t;
+}
+
 RadianceFieldConfig
 RadianceFieldConfig::fromJson (const nlohmann::json& j)
 {
-  const std::string ctx = "radiance field config";
   RadianceFieldConfig c;
-  if (j.is_object () && j.contains ("encoding"))
-    c.encoding = HashGridConfig::fromJson (j.at ("encoding"));
-  c.n_geo_features = jsonGet (j, "n_geo_features", c.n_geo_features, ctx);
-  c.sh_degree = jsonGet (j, "sh_degree", c.sh_degree, ctx);
-  c.seed = jsonGet (j, "seed", c.seed, ctx);
-  if (j.is_object () && j.contains ("density_network"))
-  {
-    c.density_neurons = jsonGet (j.at ("density_network"), "n_neurons", c.density_neurons, ctx);
-    c.density_hidden_layers = jsonGet (j.at ("density_network"), "n_hidden_layers", c.density_hidden_layers, ctx);
-  }
-  if (j.is_object () && j.contains ("color_network"))
-  {
-    c.color_neurons = jsonGet (j.at ("color_network"), "n_neurons", c.color_neurons, ctx);
-    c.color_hidden_layers = jsonGet (j.at ("color_network"), "n_hidden_layers", c.color_hidden_layers, ctx);
-  }
-  require (c.n_geo_features >= 0 && c.n_geo_features <= 256, ctx, "n_geo_features must be in [0, 256]");
-  require (c.sh_degree >= 1 && c.sh_degree <= 4, ctx, "sh_degree must be in [1, 4]");
-  densityConfig (c).validate ();
-  colorConfig (c).validate ();
+  table ().read (c, j, config::Where{"radiance field config", ""});
+  c.validate ();
   return c;
+}
+
+void
+RadianceFieldConfig::validate () const
+{
+  const std::string ctx = "radiance field config";
+  encoding.validate ();
+  require (n_geo_features >= 0 && n_geo_features <= 256, ctx, "n_geo_features must be in [0, 256]");
+  require (sh_degree >= 1 && sh_degree <= 4, ctx, "sh_degree must be in [1, 4]");
+  densityConfig (*this).validate ();
+  colorConfig (*this).validate ();
 }
 
 nlohmann::json
 RadianceFieldConfig::toJson () const
 {
-  return {{"encoding", encoding.toJson ()},
-          {"n_geo_features", n_geo_features},
-          {"sh_degree", sh_degree},
-          {"seed", seed},
-          {"density_network", {{"n_neurons", density_neurons}, {"n_hidden_layers", density_hidden_layers}}},
-          {"color_network", {{"n_neurons", color_neurons}, {"n_hidden_layers", color_hidden_layers}}}};
+  return table ().write (*this);
 }
 
 template <typename Scalar>
@@ -118,8 +129,7 @@ RadianceField<Scalar>::density (const Mat3X<Scalar>& positions, VecX<Scalar>& si
   grid_.forward (positions, c.encoding);
   density_.forward (c.encoding, c.density_out, ctx ? &c.density_ctx : nullptr);
   sigma = c.density_out.row (0).transpose ().unaryExpr ([] (Scalar v) { return activate (Activation::kTruncExp, v); });
-  if (ctx)
-  {
+  if (ctx) {
     c.positions = positions;
     c.has_color = false;
   }
@@ -178,16 +188,14 @@ RadianceField<Scalar>::backward (const RadianceFieldContext<Scalar>& ctx, const 
   const Eigen::Index n = ctx.positions.cols ();
   require (dsigma.size () == n, "radiance field", "backward: dsigma must have one entry per sample");
   MatX<Scalar> dout = MatX<Scalar>::Zero (ctx.density_out.rows (), n);
-  if (drgb.size ())
-  {
+  if (drgb.size ()) {
     require (ctx.has_color && drgb.rows () == 3 && drgb.cols () == n, "radiance field",
              "backward: drgb needs a forward() context and 3 x N values");
     MatX<Scalar> dcolor_in;
     color_.backward (ctx.color_ctx, drgb, &dcolor_in);
     dout = dcolor_in.bottomRows (ctx.density_out.rows ());
   }
-  for (Eigen::Index i = 0; i < n; ++i)
-  {
+  for (Eigen::Index i = 0; i < n; ++i) {
     const Scalar z = ctx.density_out (0, i);
     dout (0, i) += activateBackward (Activation::kTruncExp, z, std::exp (z), dsigma (i));
   }
@@ -268,12 +276,10 @@ RadianceField<Scalar>::load (std::istream& is, const std::string& source)
   require (ver == kFieldVersion, source, "unsupported radiance field version " + std::to_string (ver));
   require (bin::readU32 (is, source) == sizeof (Scalar), source, "radiance field stored with another scalar type");
   nlohmann::json j;
-  try
-  {
+  try {
     j = nlohmann::json::parse (bin::readString (is, source, 1 << 20));
   }
-  catch (const nlohmann::json::exception& e)
-  {
+  catch (const nlohmann::json::exception& e) {
     throw InputError (source, std::string ("bad config JSON: ") + e.what ());
   }
   const RadianceFieldConfig cfg = RadianceFieldConfig::fromJson (j);
@@ -284,7 +290,8 @@ RadianceField<Scalar>::load (std::istream& is, const std::string& source)
   const std::uint64_t left = bin::remaining (is);
   require (n_params <= (left / sizeof (Scalar)), source,
            "truncated radiance field: its config needs " + std::to_string (n_params) + " parameters (" +
-               std::to_string (n_params * sizeof (Scalar)) + " bytes) but " + std::to_string (left) + " bytes are left");
+               std::to_string (n_params * sizeof (Scalar)) + " bytes) but " + std::to_string (left) +
+               " bytes are left");
   RadianceField<Scalar> f (cfg);
   readArray (is, f.grid_.params (), source, "the encoding");
   readArray (is, f.density_.params (), source, "the density network");
@@ -310,7 +317,6 @@ RadianceField<Scalar>::loadFile (const std::string& path)
 
 template class RadianceField<float>;
 template class RadianceField<double>;
-
 
 } // namespace field
 } // namespace spnerf

@@ -18,8 +18,7 @@ UnitCubeTransform
 UnitCubeTransform::fromBounds (const Eigen::Vector3f& bmin, const Eigen::Vector3f& bmax, float margin)
 {
   require (bmin.allFinite () && bmax.allFinite (), "scene bounds", "non-finite bounding box");
-  require ((bmax - bmin).minCoeff () >= 0.f && (bmax - bmin).maxCoeff () > 0.f, "scene bounds",
-           "empty bounding box");
+  require ((bmax - bmin).minCoeff () >= 0.f && (bmax - bmin).maxCoeff () > 0.f, "scene bounds", "empty bounding box");
   require (margin >= 0.f && margin < 0.5f, "scene bounds", "margin must be in [0, 0.5)");
   UnitCubeTransform t;
   t.scale = (1.f - 2.f * margin) / (bmax - bmin).maxCoeff ();
@@ -38,15 +37,13 @@ UnitCubeTransform
 UnitCubeTransform::fromJson (const nlohmann::json& j)
 {
   UnitCubeTransform t;
-  try
-  {
+  try {
     t.scale = j.at ("scale").get<float> ();
     const auto o = j.at ("offset");
     require (o.is_array () && o.size () == 3, "unit cube transform", "offset must have 3 numbers");
     t.offset = Eigen::Vector3f (o[0].get<float> (), o[1].get<float> (), o[2].get<float> ());
   }
-  catch (const nlohmann::json::exception& e)
-  {
+  catch (const nlohmann::json::exception& e) {
     throw InputError ("unit cube transform", std::string ("bad JSON: ") + e.what ());
   }
   require (std::isfinite (t.scale) && t.scale > 0.f && t.offset.allFinite (), "unit cube transform",
@@ -55,7 +52,7 @@ UnitCubeTransform::fromJson (const nlohmann::json& j)
 }
 
 void
-pixelRay (const PinholeCamera& cam, const Pose& c2w, const UnitCubeTransform& tf, float u, float v,
+pixelRay (const io::PinholeCamera& cam, const io::Pose& c2w, const UnitCubeTransform& tf, float u, float v,
           Eigen::Vector3f& origin, Eigen::Vector3f& dir, float& t_to_depth)
 {
   const Eigen::Vector3f dc = cam.direction (u, v);
@@ -67,13 +64,12 @@ pixelRay (const PinholeCamera& cam, const Pose& c2w, const UnitCubeTransform& tf
 }
 
 void
-generateRays (const PinholeCamera& cam, const Pose& c2w, const UnitCubeTransform& tf,
+generateRays (const io::PinholeCamera& cam, const io::Pose& c2w, const UnitCubeTransform& tf,
               const Eigen::Ref<const Eigen::Matrix2Xf>& uv, RayBatch& rays)
 {
   const Eigen::Index n = uv.cols ();
   rays.resize (n);
-  for (Eigen::Index i = 0; i < n; ++i)
-  {
+  for (Eigen::Index i = 0; i < n; ++i) {
     Eigen::Vector3f o, d;
     float k;
     pixelRay (cam, c2w, tf, uv (0, i), uv (1, i), o, d, k);
@@ -88,10 +84,8 @@ intersectAabb (const Eigen::Vector3f& o, const Eigen::Vector3f& d, const Eigen::
                const Eigen::Vector3f& bmax, float& t_near, float& t_far)
 {
   float t0 = 0.f, t1 = std::numeric_limits<float>::infinity ();
-  for (int a = 0; a < 3; ++a)
-  {
-    if (d[a] == 0.f)
-    {
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0.f) {
       if (o[a] < bmin[a] || o[a] > bmax[a])
         return false;
       continue;
@@ -115,11 +109,9 @@ intersectUnitCube (const RayBatch& rays, float near_t, VecX<float>& t_near, VecX
   t_near.resize (n);
   t_far.resize (n);
   const Eigen::Vector3f lo = Eigen::Vector3f::Zero (), hi = Eigen::Vector3f::Ones ();
-  for (Eigen::Index i = 0; i < n; ++i)
-  {
+  for (Eigen::Index i = 0; i < n; ++i) {
     float a, b;
-    if (intersectAabb (rays.origins.col (i), rays.dirs.col (i), lo, hi, a, b) && b > near_t)
-    {
+    if (intersectAabb (rays.origins.col (i), rays.dirs.col (i), lo, hi, a, b) && b > near_t) {
       t_near (i) = std::max (a, near_t);
       t_far (i) = b;
     }

@@ -32,8 +32,7 @@ renderTrainedField (const RadianceField<float>& field, const OccupancyGrid& grid
   const Eigen::Index n = Eigen::Index (kept.size ());
   VecX<float> sigma (n);
   MatX<float> h (h_all.rows (), n);
-  for (Eigen::Index j = 0; j < n; ++j)
-  {
+  for (Eigen::Index j = 0; j < n; ++j) {
     sigma (j) = sigma_all (kept[std::size_t (j)]);
     h.col (j) = h_all.col (kept[std::size_t (j)]);
   }

@@ -28,8 +28,7 @@ SHEncoding::forward (const Mat3X<Scalar>& dirs, MatX<Scalar>& out) const
   const Eigen::Index n = dirs.cols ();
   out.resize (outputDims (), n);
 #pragma omp parallel for schedule(static)
-  for (Eigen::Index i = 0; i < n; ++i)
-  {
+  for (Eigen::Index i = 0; i < n; ++i) {
     const Scalar x = dirs (0, i), y = dirs (1, i), z = dirs (2, i);
     Scalar* o = out.data () + i * out.rows ();
     o[0] = Scalar (C0);
@@ -60,28 +59,24 @@ SHEncoding::forward (const Mat3X<Scalar>& dirs, MatX<Scalar>& out) const
 
 template <typename Scalar>
 void
-SHEncoding::backward (const Mat3X<Scalar>& dirs, const MatX<Scalar>& dout,
-                      Mat3X<Scalar>& ddirs) const
+SHEncoding::backward (const Mat3X<Scalar>& dirs, const MatX<Scalar>& dout, Mat3X<Scalar>& ddirs) const
 {
   require (dout.rows () == outputDims () && dout.cols () == dirs.cols (), "sh encoding",
            "backward: dout has the wrong shape");
   const Eigen::Index n = dirs.cols ();
   ddirs.resize (3, n);
 #pragma omp parallel for schedule(static)
-  for (Eigen::Index i = 0; i < n; ++i)
-  {
+  for (Eigen::Index i = 0; i < n; ++i) {
     const Scalar x = dirs (0, i), y = dirs (1, i), z = dirs (2, i);
     const Scalar xx = x * x, yy = y * y, zz = z * z;
     const Scalar* g = dout.data () + i * dout.rows ();
     Scalar gx = 0, gy = 0, gz = 0;
-    if (degree >= 2)
-    {
+    if (degree >= 2) {
       gy += Scalar (-C1) * g[1];
       gz += Scalar (C1) * g[2];
       gx += Scalar (-C1) * g[3];
     }
-    if (degree >= 3)
-    {
+    if (degree >= 3) {
       Scalar k = Scalar (C2[0]) * g[4];
       gx += k * y, gy += k * x;
       k = Scalar (C2[1]) * g[5];
@@ -93,8 +88,7 @@ SHEncoding::backward (const Mat3X<Scalar>& dirs, const MatX<Scalar>& dout,
       k = Scalar (C2[4]) * g[8];
       gx += 2 * k * x, gy += -2 * k * y;
     }
-    if (degree >= 4)
-    {
+    if (degree >= 4) {
       Scalar k = Scalar (C3[0]) * g[9];
       gx += 6 * k * x * y, gy += k * (3 * xx - 3 * yy);
       k = Scalar (C3[1]) * g[10];
@@ -116,12 +110,14 @@ SHEncoding::backward (const Mat3X<Scalar>& dirs, const MatX<Scalar>& dout,
   }
 }
 
-template void SHEncoding::forward<float> (const Mat3X<float>&, MatX<float>&) const;
-template void SHEncoding::forward<double> (const Mat3X<double>&, MatX<double>&) const;
-template void SHEncoding::backward<float> (const Mat3X<float>&, const MatX<float>&,
-                                           Mat3X<float>&) const;
-template void SHEncoding::backward<double> (const Mat3X<double>&,
-                                            const MatX<double>&, Mat3X<double>&) const;
+template void
+SHEncoding::forward<float> (const Mat3X<float>&, MatX<float>&) const;
+template void
+SHEncoding::forward<double> (const Mat3X<double>&, MatX<double>&) const;
+template void
+SHEncoding::backward<float> (const Mat3X<float>&, const MatX<float>&, Mat3X<float>&) const;
+template void
+SHEncoding::backward<double> (const Mat3X<double>&, const MatX<double>&, Mat3X<double>&) const;
 
 } // namespace field
 } // namespace spnerf

@@ -19,69 +19,72 @@ namespace spnerf
 {
 namespace field
 {
+const config::Table<TrainerConfig>&
+TrainerConfig::table ()
+{
+  using S = TrainerConfig;
+  static const config::Table<S> t ({
+      config::field ("rays_per_batch", &S::rays_per_batch, "RGB rays per step"),
+      config::field ("lr", &S::lr, "Adam learning rate of all groups"),
+      config::field ("lr_decay_to", &S::lr_decay_to, "exponential decay: lr * lr_decay_to^(step / steps_for_decay)"),
+      config::field ("steps_for_decay", &S::steps_for_decay, "see lr_decay_to"),
+      config::field ("weight_decay", &S::weight_decay, "L2 on MLP weights"),
+      config::field ("eps_encoding", &S::eps_encoding, "Adam epsilon of the grids"),
+      config::field ("eps_network", &S::eps_network, "Adam epsilon of the MLPs"),
+      config::field ("background", &S::background, "background colour of renders and evaluation"),
+      config::field ("random_background", &S::random_background, "composite each training ray over a random colour"),
+      config::field ("huber_rgb", &S::huber_rgb, "Huber (delta 0.1) instead of MSE on colour"),
+      config::field ("depth_weight", &S::depth_weight, "> 0 with depth: + w * depth L1"),
+      config::field ("density_weight", &S::density_weight, "> 0 with cloud points: + w * density loss (eq. 5)"),
+      config::field ("density_points_per_batch", &S::density_points_per_batch,
+                     "cloud points per step of the density loss"),
+      config::choice<S, DensityLossMode> (
+          "density_mode", [] (S& s) -> DensityLossMode& { return s.density_mode; },
+          {{"occupancy", DensityLossMode::kOccupancy}, {"raw", DensityLossMode::kRaw}},
+          "density loss on the occupancy-filtered or the raw density"),
+      config::field ("occupancy_resolution", &S::occupancy_resolution, "occupancy grid cells per side"),
+      config::field ("occupancy_dilation", &S::occupancy_dilation,
+                     "cells around cloud points marked occupied at start"),
+      config::field ("occupancy_update_every", &S::occupancy_update_every, "steps between occupancy updates"),
+      config::field ("occupancy_update_fraction", &S::occupancy_update_fraction, "cells re-sampled per update"),
+      config::field ("occupancy_warmup", &S::occupancy_warmup, "first occupancy update at this step"),
+      config::field ("occupancy_decay", &S::occupancy_decay, "EMA decay of the cell values"),
+      config::field ("occupancy_threshold", &S::occupancy_threshold, "a cell is occupied above this value"),
+      config::field ("depth_guided", &S::depth_guided, "with depth: depth-guided sampling"),
+      config::field ("pixel_jitter", &S::pixel_jitter, "jitter rays within the pixel"),
+      config::section ("march", &S::march, MarchConfig::table (), "ray marching"),
+      config::field ("transmittance_threshold", &S::transmittance_threshold, "early ray termination"),
+      config::field ("occupancy_within_cloud", &S::occupancy_within_cloud,
+                     "with a cloud: occupancy stays in its cells"),
+      config::field ("seed", &S::seed, "sampling seed"),
+  });
+  return t;
+}
+
 TrainerConfig
 TrainerConfig::fromJson (const nlohmann::json& j)
 {
-  const std::string ctx = "trainer config";
   TrainerConfig c;
-  c.rays_per_batch = jsonGet (j, "rays_per_batch", c.rays_per_batch, ctx);
-  c.lr = jsonGet (j, "lr", c.lr, ctx);
-  c.lr_decay_to = jsonGet (j, "lr_decay_to", c.lr_decay_to, ctx);
-  c.steps_for_decay = jsonGet (j, "steps_for_decay", c.steps_for_decay, ctx);
-  c.weight_decay = jsonGet (j, "weight_decay", c.weight_decay, ctx);
-  c.eps_encoding = jsonGet (j, "eps_encoding", c.eps_encoding, ctx);
-  c.eps_network = jsonGet (j, "eps_network", c.eps_network, ctx);
-  if (j.is_object () && j.contains ("background"))
-  {
-    const auto& b = j.at ("background");
-    require (b.is_array () && b.size () == 3, ctx, "background must be [r, g, b]");
-    c.background = Eigen::Vector3f (b[0].get<float> (), b[1].get<float> (), b[2].get<float> ());
-  }
-  c.random_background = jsonGet (j, "random_background", c.random_background, ctx);
-  c.huber_rgb = jsonGet (j, "huber_rgb", c.huber_rgb, ctx);
-  c.depth_weight = jsonGet (j, "depth_weight", c.depth_weight, ctx);
-  c.density_weight = jsonGet (j, "density_weight", c.density_weight, ctx);
-  c.density_points_per_batch = jsonGet (j, "density_points_per_batch", c.density_points_per_batch, ctx);
-  const std::string dm = jsonGet<std::string> (j, "density_mode", "occupancy", ctx);
-  require (dm == "occupancy" || dm == "raw", ctx, "density_mode must be \"occupancy\" or \"raw\"");
-  c.density_mode = dm == "raw" ? DensityLossMode::kRaw : DensityLossMode::kOccupancy;
-  c.occupancy_resolution = jsonGet (j, "occupancy_resolution", c.occupancy_resolution, ctx);
-  c.occupancy_dilation = jsonGet (j, "occupancy_dilation", c.occupancy_dilation, ctx);
-  c.occupancy_update_every = jsonGet (j, "occupancy_update_every", c.occupancy_update_every, ctx);
-  c.occupancy_update_fraction = jsonGet (j, "occupancy_update_fraction", c.occupancy_update_fraction, ctx);
-  c.occupancy_warmup = jsonGet (j, "occupancy_warmup", c.occupancy_warmup, ctx);
-  c.occupancy_decay = jsonGet (j, "occupancy_decay", c.occupancy_decay, ctx);
-  c.occupancy_threshold = jsonGet (j, "occupancy_threshold", c.occupancy_threshold, ctx);
-  c.depth_guided = jsonGet (j, "depth_guided", c.depth_guided, ctx);
-  c.pixel_jitter = jsonGet (j, "pixel_jitter", c.pixel_jitter, ctx);
-  if (j.is_object () && j.contains ("march"))
-    c.march = MarchConfig::fromJson (j.at ("march"));
-  c.transmittance_threshold = jsonGet (j, "transmittance_threshold", c.transmittance_threshold, ctx);
-  c.occupancy_within_cloud = jsonGet (j, "occupancy_within_cloud", c.occupancy_within_cloud, ctx);
-  c.seed = jsonGet (j, "seed", c.seed, ctx);
-  require (c.rays_per_batch >= 1 && c.lr > 0 && c.lr_decay_to > 0 && c.lr_decay_to <= 1 && c.steps_for_decay >= 1,
-           ctx, "need rays_per_batch >= 1, lr > 0, lr_decay_to in (0, 1], steps_for_decay >= 1");
-  require (c.occupancy_update_every >= 1 && c.occupancy_update_fraction > 0 && c.occupancy_update_fraction <= 1, ctx,
-           "need occupancy_update_every >= 1 and occupancy_update_fraction in (0, 1]");
+  table ().read (c, j, config::Where{"trainer config", ""});
+  c.validate ();
   return c;
+}
+
+void
+TrainerConfig::validate () const
+{
+  const std::string ctx = "trainer config";
+  march.validate ();
+  require (rays_per_batch >= 1 && lr > 0 && lr_decay_to > 0 && lr_decay_to <= 1 && steps_for_decay >= 1, ctx,
+           "need rays_per_batch >= 1, lr > 0, lr_decay_to in (0, 1], steps_for_decay >= 1");
+  require (occupancy_update_every >= 1 && occupancy_update_fraction > 0 && occupancy_update_fraction <= 1, ctx,
+           "need occupancy_update_every >= 1 and occupancy_update_fraction in (0, 1]");
 }
 
 nlohmann::json
 TrainerConfig::toJson () const
 {
-  return {{"rays_per_batch", rays_per_batch}, {"lr", lr}, {"lr_decay_to", lr_decay_to},
-          {"steps_for_decay", steps_for_decay}, {"weight_decay", weight_decay}, {"eps_encoding", eps_encoding},
-          {"eps_network", eps_network}, {"background", {background.x (), background.y (), background.z ()}},
-          {"random_background", random_background},
-          {"huber_rgb", huber_rgb}, {"depth_weight", depth_weight}, {"density_weight", density_weight},
-          {"density_points_per_batch", density_points_per_batch},
-          {"density_mode", density_mode == DensityLossMode::kRaw ? "raw" : "occupancy"},
-          {"occupancy_resolution", occupancy_resolution}, {"occupancy_dilation", occupancy_dilation},
-          {"occupancy_update_every", occupancy_update_every}, {"occupancy_update_fraction", occupancy_update_fraction},
-          {"occupancy_warmup", occupancy_warmup}, {"occupancy_decay", occupancy_decay},
-          {"occupancy_threshold", occupancy_threshold}, {"depth_guided", depth_guided}, {"pixel_jitter", pixel_jitter}, {"march", march.toJson ()},
-          {"transmittance_threshold", transmittance_threshold},
-          {"occupancy_within_cloud", occupancy_within_cloud}, {"seed", seed}};
+  return table ().write (*this);
 }
 
 struct RadianceFieldTrainer::Batch
@@ -93,17 +96,16 @@ struct RadianceFieldTrainer::Batch
   RenderResult<float> res;
 };
 
-RadianceFieldTrainer::RadianceFieldTrainer (const PosedImageSet& images, const UnitCubeTransform& tf,
+RadianceFieldTrainer::RadianceFieldTrainer (const io::PosedImageSet& images, const UnitCubeTransform& tf,
                                             const RadianceFieldConfig& field_config, const TrainerConfig& config)
   : config_ (config), tf_ (tf), grid_ (config.occupancy_resolution), rng_ (config.seed)
 {
   require (!images.empty (), "trainer", "no training images");
-  for (std::size_t i = 0; i < images.size (); ++i)
-  {
-    const Frame& f = images.frame (i);
+  for (std::size_t i = 0; i < images.size (); ++i) {
+    const io::Frame& f = images.frame (i);
     cams_.push_back (f.camera);
     poses_.push_back (f.c2w);
-    const ImageRGB8 img = images.loadRGB (i);
+    const io::ImageRGB8 img = images.loadRGB (i);
     std::vector<float> v (img.data.size ());
     for (std::size_t k = 0; k < v.size (); ++k)
       v[k] = img.data[k] / 255.f;
@@ -132,8 +134,7 @@ RadianceFieldTrainer::setCloud (const std::vector<Eigen::Vector3f>& world_points
   cloud_unit_.resize (3, static_cast<Eigen::Index> (world_points.size ()));
   for (std::size_t i = 0; i < world_points.size (); ++i)
     cloud_unit_.col (i) = tf_.toUnit (world_points[i]);
-  if (!world_points.empty ())
-  {
+  if (!world_points.empty ()) {
     grid_.initFromPoints (cloud_unit_, config_.occupancy_dilation);
     if (config_.occupancy_within_cloud)
       grid_.restrictToOccupied ();
@@ -163,10 +164,9 @@ RadianceFieldTrainer::step ()
   std::uniform_int_distribution<std::size_t> pick_img (0, cams_.size () - 1);
   std::uniform_real_distribution<float> u01 (0.f, 1.f);
   bool any_depth = false;
-  for (int r = 0; r < R; ++r)
-  {
+  for (int r = 0; r < R; ++r) {
     const std::size_t i = pick_img (rng_);
-    const PinholeCamera& cam = cams_[i];
+    const io::PinholeCamera& cam = cams_[i];
     const int px = std::min (cam.width - 1, int (u01 (rng_) * cam.width));
     const int py = std::min (cam.height - 1, int (u01 (rng_) * cam.height));
     const float ju0 = u01 (rng_) - 0.5f, jv0 = u01 (rng_) - 0.5f; // always drawn: same stream either way
@@ -181,8 +181,7 @@ RadianceFieldTrainer::step ()
     const std::size_t pix = std::size_t (py) * cam.width + px;
     for (int c = 0; c < 3; ++c)
       target (c, r) = rgb_[i][pix * 3 + c];
-    if (!depth_[i].empty ())
-    {
+    if (!depth_[i].empty ()) {
       depth_m[r] = depth_[i][pix];
       depth_t[r] = depth_m[r] / k;
       any_depth = any_depth || depth_m[r] > 0.f;
@@ -190,14 +189,14 @@ RadianceFieldTrainer::step ()
   }
   // Random background: rendered over black, then composited per ray (compositeBackground).
   MatX<float> bg_r;
-  if (config_.random_background)
-  {
+  if (config_.random_background) {
     bg_r.resize (3, R);
     for (int r = 0; r < R; ++r)
       for (int c = 0; c < 3; ++c)
         bg_r (c, r) = u01 (rng_);
   }
-  const VecX<float> bg = config_.random_background ? VecX<float> (VecX<float>::Zero (3)) : VecX<float> (config_.background);
+  const VecX<float> bg =
+      config_.random_background ? VecX<float> (VecX<float>::Zero (3)) : VecX<float> (config_.background);
   Batch b;
   renderRays (rays, jitter.data (), (config_.depth_guided && any_depth) ? depth_t.data () : nullptr, b, bg);
 
@@ -208,8 +207,7 @@ RadianceFieldTrainer::step ()
   st.loss = config_.huber_rgb ? huberLoss (pred, target, 0.1f, dV) : mseLoss (pred, target, dV);
   st.psnr = psnrFromMse (st.rgb_mse);
   VecX<float> ddepth;
-  if (config_.depth_weight > 0.f && any_depth)
-  {
+  if (config_.depth_weight > 0.f && any_depth) {
     VecX<float> pm = b.res.depth.cwiseProduct (rays.t_to_depth), gm;
     const VecX<float> gt = Eigen::Map<const VecX<float>> (depth_m.data (), R);
     st.loss += config_.depth_weight * depthLoss (pm, gt, DepthLossType::kL1, gm);
@@ -219,16 +217,16 @@ RadianceFieldTrainer::step ()
   MatX<float> drgb;
   if (config_.random_background)
     dopacity = compositeBackgroundOpacityGrad (dV, bg_r);
-  renderBackward<float> (b.samples.offsets, b.sigma.data (), b.samples.dt.data (), b.samples.t.data (), b.rgb, bg, b.res,
-                         dV, dopacity.size () ? &dopacity : nullptr, ddepth.size () ? &ddepth : nullptr, dsigma, &drgb);
+  renderBackward<float> (b.samples.offsets, b.sigma.data (), b.samples.dt.data (), b.samples.t.data (), b.rgb, bg,
+                         b.res, dV, dopacity.size () ? &dopacity : nullptr, ddepth.size () ? &ddepth : nullptr, dsigma,
+                         &drgb);
   if (b.samples.numSamples () > 0)
     field_->backward (b.ctx, dsigma, drgb);
   st.samples = b.samples.numSamples ();
   for (int n : b.res.n_used)
     st.samples_used += n;
 
-  if (config_.density_weight > 0.f && cloud_unit_.cols () > 0)
-  {
+  if (config_.density_weight > 0.f && cloud_unit_.cols () > 0) {
     const int B = config_.density_points_per_batch;
     Mat3X<float> pts (3, B);
     std::uniform_int_distribution<Eigen::Index> pick (0, cloud_unit_.cols () - 1);
@@ -244,8 +242,7 @@ RadianceFieldTrainer::step ()
   opt_->step ();
   opt_->zeroGrad ();
   ++step_;
-  if (step_ >= config_.occupancy_warmup && step_ % config_.occupancy_update_every == 0)
-  {
+  if (step_ >= config_.occupancy_warmup && step_ % config_.occupancy_update_every == 0) {
     const RadianceField<float>& f = *field_;
     grid_.update ([&f] (const Mat3X<float>& p, VecX<float>& s) { f.density (p, s); }, config_.occupancy_decay,
                   config_.occupancy_threshold, config_.march.step, rng_, config_.occupancy_update_fraction);
@@ -260,8 +257,7 @@ RadianceFieldTrainer::train (std::int64_t steps, double max_seconds,
                              const std::function<bool (const TrainStats&)>& callback)
 {
   const auto t0 = std::chrono::steady_clock::now ();
-  while (step_ < steps)
-  {
+  while (step_ < steps) {
     const TrainStats st = step ();
     if (callback && !callback (st))
       break;
@@ -272,7 +268,7 @@ RadianceFieldTrainer::train (std::int64_t steps, double max_seconds,
 }
 
 RenderedView
-RadianceFieldTrainer::render (const PinholeCamera& cam, const Pose& c2w) const
+RadianceFieldTrainer::render (const io::PinholeCamera& cam, const io::Pose& c2w) const
 {
   RenderedView v;
   v.width = cam.width;
@@ -282,12 +278,10 @@ RadianceFieldTrainer::render (const PinholeCamera& cam, const Pose& c2w) const
   v.depth.assign (n, 0.f);
   v.opacity.assign (n, 0.f);
   const std::size_t chunk = 2048; // rays per batch (each with all its marched samples)
-  for (std::size_t p0 = 0; p0 < n; p0 += chunk)
-  {
+  for (std::size_t p0 = 0; p0 < n; p0 += chunk) {
     const std::size_t m = std::min (chunk, n - p0);
     Eigen::Matrix2Xf uv (2, Eigen::Index (m));
-    for (std::size_t k = 0; k < m; ++k)
-    {
+    for (std::size_t k = 0; k < m; ++k) {
       uv (0, k) = float ((p0 + k) % cam.width);
       uv (1, k) = float ((p0 + k) / cam.width);
     }
@@ -296,8 +290,7 @@ RadianceFieldTrainer::render (const PinholeCamera& cam, const Pose& c2w) const
     RenderResult<float> res;
     renderTrainedField (*field_, grid_, rays, config_.march, config_.transmittance_threshold,
                         VecX<float> (config_.background), res);
-    for (std::size_t k = 0; k < m; ++k)
-    {
+    for (std::size_t k = 0; k < m; ++k) {
       for (int c = 0; c < 3; ++c)
         v.rgb[(p0 + k) * 3 + c] = res.values (c, k);
       v.depth[p0 + k] = res.depth (k) * rays.t_to_depth (k);
@@ -308,19 +301,18 @@ RadianceFieldTrainer::render (const PinholeCamera& cam, const Pose& c2w) const
 }
 
 double
-RadianceFieldTrainer::evaluatePsnr (const PosedImageSet& set, std::vector<double>* per_view,
-                                    const std::function<void (std::size_t, const ImageRGB8&, const RenderedView&)>& on_view) const
+RadianceFieldTrainer::evaluatePsnr (
+    const io::PosedImageSet& set, std::vector<double>* per_view,
+    const std::function<void (std::size_t, const io::ImageRGB8&, const RenderedView&)>& on_view) const
 {
   double sum = 0;
   if (per_view)
     per_view->clear ();
-  for (std::size_t i = 0; i < set.size (); ++i)
-  {
-    const ImageRGB8 img = set.loadRGB (i);
+  for (std::size_t i = 0; i < set.size (); ++i) {
+    const io::ImageRGB8 img = set.loadRGB (i);
     const RenderedView v = render (set.frame (i).camera, set.frame (i).c2w);
     double se = 0;
-    for (std::size_t k = 0; k < img.data.size (); ++k)
-    {
+    for (std::size_t k = 0; k < img.data.size (); ++k) {
       const double d = double (std::min (1.f, std::max (0.f, v.rgb[k]))) - img.data[k] / 255.0;
       se += d * d;
     }
@@ -384,13 +376,15 @@ RadianceFieldTrainer::loadState (std::istream& is, const std::string& path)
   tmp.load (is, path);
   // Copy into the existing arrays: the optimizer holds pointers to them.
   require (tmp.encoding ().numParams () == field_->encoding ().numParams () &&
-             tmp.densityNet ().numParams () == field_->densityNet ().numParams () &&
-             tmp.colorNet ().numParams () == field_->colorNet ().numParams (),
+               tmp.densityNet ().numParams () == field_->densityNet ().numParams () &&
+               tmp.colorNet ().numParams () == field_->colorNet ().numParams (),
            path, "checkpoint architecture differs from the trainer's");
-  std::copy (tmp.encoding ().params ().begin (), tmp.encoding ().params ().end (), field_->encoding ().params ().begin ());
+  std::copy (tmp.encoding ().params ().begin (), tmp.encoding ().params ().end (),
+             field_->encoding ().params ().begin ());
   std::copy (tmp.densityNet ().params ().begin (), tmp.densityNet ().params ().end (),
              field_->densityNet ().params ().begin ());
-  std::copy (tmp.colorNet ().params ().begin (), tmp.colorNet ().params ().end (), field_->colorNet ().params ().begin ());
+  std::copy (tmp.colorNet ().params ().begin (), tmp.colorNet ().params ().end (),
+             field_->colorNet ().params ().begin ());
   opt_->load (is, path);
   grid_.load (is, path);
   rng_ = rng;

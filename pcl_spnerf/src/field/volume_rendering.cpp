@@ -30,12 +30,10 @@ renderForward (const std::vector<int>& offsets, const Scalar* sigma, const Scala
   out.transmittance.setZero (S);
   out.n_used.assign (R, 0);
 #pragma omp parallel for schedule(static, 64)
-  for (int r = 0; r < R; ++r)
-  {
+  for (int r = 0; r < R; ++r) {
     Scalar T = 1, A = 0, dep = 0;
     int i = offsets[r];
-    for (; i < offsets[r + 1]; ++i)
-    {
+    for (; i < offsets[r + 1]; ++i) {
       if (T < t_threshold)
         break;
       const Scalar decay = std::exp (-sigma[i] * dt[i]);
@@ -71,8 +69,7 @@ renderBackward (const std::vector<int>& offsets, const Scalar* sigma, const Scal
   if (dsample_values)
     dsample_values->setZero (D, S);
 #pragma omp parallel for schedule(static, 64)
-  for (int r = 0; r < R; ++r)
-  {
+  for (int r = 0; r < R; ++r) {
     const int b = offsets[r], m = b + fwd.n_used[r];
     const auto g = dvalues.col (r);
     const Scalar gA = dopacity ? (*dopacity) (r) : Scalar (0);
@@ -80,8 +77,7 @@ renderBackward (const std::vector<int>& offsets, const Scalar* sigma, const Scal
     const Scalar c = gA - (bg.size () ? g.dot (bg) : Scalar (0));
     // Walk back to front keeping suffix = sum_{i>k} w_i s_i.
     Scalar suffix = 0;
-    for (int k = m - 1; k >= b; --k)
-    {
+    for (int k = m - 1; k >= b; --k) {
       const Scalar w = fwd.weights (k);
       const Scalar s = g.dot (values.col (k)) + (t ? gd * t[k] : Scalar (0)) + c;
       const Scalar T_next = fwd.transmittance (k) * std::exp (-sigma[k] * dt[k]);
@@ -116,8 +112,7 @@ compactSamples (const PackedSamples& s, const std::vector<int>& n_used, std::vec
   require (static_cast<int> (n_used.size ()) == R, "volume rendering", "compactSamples: one n_used entry per ray");
   PackedSamples c;
   c.offsets.assign (std::size_t (R) + 1, 0);
-  for (int r = 0; r < R; ++r)
-  {
+  for (int r = 0; r < R; ++r) {
     require (n_used[r] >= 0 && n_used[r] <= s.offsets[r + 1] - s.offsets[r], "volume rendering",
              "compactSamples: n_used exceeds the ray's samples");
     c.offsets[r + 1] = c.offsets[r] + n_used[r];
@@ -133,8 +128,7 @@ compactSamples (const PackedSamples& s, const std::vector<int>& n_used, std::vec
   if (kept)
     kept->resize (std::size_t (S));
   for (int r = 0; r < R; ++r)
-    for (int k = 0; k < n_used[r]; ++k)
-    {
+    for (int k = 0; k < n_used[r]; ++k) {
       const int i = s.offsets[r] + k, j = c.offsets[r] + k;
       c.t[j] = s.t[i];
       c.dt[j] = s.dt[i];
@@ -149,11 +143,11 @@ compactSamples (const PackedSamples& s, const std::vector<int>& n_used, std::vec
 }
 
 #define PCL_SPNERF_INSTANTIATE_RENDER(S)                                                                   \
-  template void renderForward<S> (const std::vector<int>&, const S*, const S*, const S*, const MatX<S>&,    \
-                                  const VecX<S>&, S, RenderResult<S>&);                                     \
-  template void renderBackward<S> (const std::vector<int>&, const S*, const S*, const S*, const MatX<S>&,   \
-                                   const VecX<S>&, const RenderResult<S>&, const MatX<S>&, const VecX<S>*,  \
-                                   const VecX<S>*, VecX<S>&, MatX<S>*);                                     \
+  template void renderForward<S> (const std::vector<int>&, const S*, const S*, const S*, const MatX<S>&,   \
+                                  const VecX<S>&, S, RenderResult<S>&);                                    \
+  template void renderBackward<S> (const std::vector<int>&, const S*, const S*, const S*, const MatX<S>&,  \
+                                   const VecX<S>&, const RenderResult<S>&, const MatX<S>&, const VecX<S>*, \
+                                   const VecX<S>*, VecX<S>&, MatX<S>*);                                    \
   template void renderFeatures<S> (const std::vector<int>&, const VecX<S>&, const MatX<S>&, MatX<S>&);
 PCL_SPNERF_INSTANTIATE_RENDER (float)
 PCL_SPNERF_INSTANTIATE_RENDER (double)

@@ -8,6 +8,9 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace io
+{
 PinholeCamera
 PinholeCamera::scaled (int w, int h) const
 {
@@ -51,8 +54,7 @@ validatePose (const Pose& c2w, const std::string& source, float tol)
   const float det = R.determinant ();
   if (orth > tol || std::fabs (det - 1.f) > tol) {
     std::ostringstream s;
-    s << "pose is not rigid (rotation block is not orthonormal: |R^T R - I| = " << orth
-      << ", det = " << det << ")";
+    s << "pose is not rigid (rotation block is not orthonormal: |R^T R - I| = " << orth << ", det = " << det << ")";
     throw InputError (source, s.str ());
   }
 }
@@ -66,5 +68,6 @@ openGLToOpenCV (const Pose& c2w_gl)
   return p;
 }
 
+} // namespace io
 } // namespace spnerf
 } // namespace pcl

@@ -27,12 +27,18 @@ parseDatasetFormat (const std::string& name)
 {
   std::string n = name;
   std::transform (n.begin (), n.end (), n.begin (), [] (unsigned char c) { return char (std::tolower (c)); });
-  if (n == "replica") return DatasetFormat::Replica;
-  if (n == "icl" || n == "icl-nuim" || n == "open3d") return DatasetFormat::ICL;
-  if (n == "nerfstudio" || n == "instant-ngp" || n == "transforms") return DatasetFormat::Nerfstudio;
-  if (n == "scannet") return DatasetFormat::ScanNet;
-  if (n == "colmap") return DatasetFormat::Colmap;
-  if (n == "synthetic" || n == "demo") return DatasetFormat::Synthetic;
+  if (n == "replica")
+    return DatasetFormat::Replica;
+  if (n == "icl" || n == "icl-nuim" || n == "open3d")
+    return DatasetFormat::ICL;
+  if (n == "nerfstudio" || n == "instant-ngp" || n == "transforms")
+    return DatasetFormat::Nerfstudio;
+  if (n == "scannet")
+    return DatasetFormat::ScanNet;
+  if (n == "colmap")
+    return DatasetFormat::Colmap;
+  if (n == "synthetic" || n == "demo")
+    return DatasetFormat::Synthetic;
   throw InputError ("--format", "unknown dataset format '" + name +
                                     "' (expected replica, icl, nerfstudio, scannet, colmap or synthetic)");
 }
@@ -41,12 +47,18 @@ std::string
 toString (DatasetFormat f)
 {
   switch (f) {
-  case DatasetFormat::Replica: return "replica";
-  case DatasetFormat::ICL: return "icl";
-  case DatasetFormat::Nerfstudio: return "nerfstudio";
-  case DatasetFormat::ScanNet: return "scannet";
-  case DatasetFormat::Colmap: return "colmap";
-  case DatasetFormat::Synthetic: return "synthetic";
+    case DatasetFormat::Replica:
+      return "replica";
+    case DatasetFormat::ICL:
+      return "icl";
+    case DatasetFormat::Nerfstudio:
+      return "nerfstudio";
+    case DatasetFormat::ScanNet:
+      return "scannet";
+    case DatasetFormat::Colmap:
+      return "colmap";
+    case DatasetFormat::Synthetic:
+      return "synthetic";
   }
   return "?";
 }
@@ -93,8 +105,8 @@ parseNumbers (const std::string& line, const std::string& name, std::size_t line
     char* e = nullptr;
     const double x = std::strtod (p, &e);
     if (e == p)
-      throw InputError (name, "line " + std::to_string (lineno) + ": not a number: '" +
-                                  std::string (p).substr (0, 20) + "'");
+      throw InputError (name,
+                        "line " + std::to_string (lineno) + ": not a number: '" + std::string (p).substr (0, 20) + "'");
     v.push_back (x);
     p = e;
   }
@@ -126,8 +138,10 @@ parseReplicaTrajectory (const std::string& text, const std::string& name)
   for (std::size_t i = 0; i < lines.size (); ++i) {
     const auto v = parseNumbers (lines[i], name, i + 1);
     if (v.size () != 16)
-      throw InputError (name, "line " + std::to_string (i + 1) + ": expected 16 numbers (a 4x4 "
-                                  "camera-to-world matrix, row-major), found " + std::to_string (v.size ()));
+      throw InputError (name, "line " + std::to_string (i + 1) +
+                                  ": expected 16 numbers (a 4x4 "
+                                  "camera-to-world matrix, row-major), found " +
+                                  std::to_string (v.size ()));
     poses.push_back (poseFromRowMajor (v.data ()));
     validatePose (poses.back (), frameName (name, i));
   }
@@ -149,11 +163,13 @@ parseTrajectoryLog (const std::string& text, const std::string& name)
     }
     const auto head = parseNumbers (lines[i], name, i + 1);
     if (head.size () != 3)
-      throw InputError (name, "line " + std::to_string (i + 1) + ": expected a header of 3 integers "
-                                  "('id id id+1'), found " + std::to_string (head.size ()) + " numbers");
+      throw InputError (name, "line " + std::to_string (i + 1) +
+                                  ": expected a header of 3 integers "
+                                  "('id id id+1'), found " +
+                                  std::to_string (head.size ()) + " numbers");
     if (i + 4 >= lines.size ())
-      throw InputError (name, "truncated: the entry at line " + std::to_string (i + 1) +
-                                    " has fewer than 4 matrix rows");
+      throw InputError (name,
+                        "truncated: the entry at line " + std::to_string (i + 1) + " has fewer than 4 matrix rows");
     double m[16];
     for (int r = 0; r < 4; ++r) {
       const auto row = parseNumbers (lines[i + 1 + r], name, i + 2 + r);
@@ -382,8 +398,7 @@ loadReplica (const std::string& path, const SceneLoadOptions& o)
     scene_dir = root;
     cam_path = firstExisting ({root / "cam_params.json", root.parent_path () / "cam_params.json"});
     if (cam_path.empty ())
-      throw InputError ((root / "cam_params.json").string (),
-                        "missing (looked in the scene folder and its parent)");
+      throw InputError ((root / "cam_params.json").string (), "missing (looked in the scene folder and its parent)");
   }
   else {
     cam_path = (root / "cam_params.json").string ();
@@ -406,7 +421,8 @@ loadReplica (const std::string& path, const SceneLoadOptions& o)
       throw InputError (path, "no scene folder with a traj.txt found");
     else {
       std::string list;
-      for (const auto& s : scenes) list += " " + s;
+      for (const auto& s : scenes)
+        list += " " + s;
       throw InputError (path, "several scenes found, choose one with --scene:" + list);
     }
   }
@@ -453,12 +469,12 @@ loadReplica (const std::string& path, const SceneLoadOptions& o)
     s.images.add (std::move (f));
   }
   const fs::path dataset_root = (scene_dir == root) ? root.parent_path () : root;
-  s.cloud_path = firstExisting ({scene_dir / "points.ply", dataset_root / (s.name + "_points.ply"),
-                                 dataset_root / "points.ply"});
-  s.mesh_path = firstExisting ({scene_dir / (s.name + "_mesh.ply"), dataset_root / (s.name + "_mesh.ply"),
-                                scene_dir / "mesh.ply"});
-  s.point_labels_path = firstExisting ({scene_dir / ("semantic_labels_" + s.name + ".txt"),
-                                        dataset_root / ("semantic_labels_" + s.name + ".txt")});
+  s.cloud_path =
+      firstExisting ({scene_dir / "points.ply", dataset_root / (s.name + "_points.ply"), dataset_root / "points.ply"});
+  s.mesh_path = firstExisting (
+      {scene_dir / (s.name + "_mesh.ply"), dataset_root / (s.name + "_mesh.ply"), scene_dir / "mesh.ply"});
+  s.point_labels_path = firstExisting (
+      {scene_dir / ("semantic_labels_" + s.name + ".txt"), dataset_root / ("semantic_labels_" + s.name + ".txt")});
   s.class_names_path = firstExisting ({scene_dir / "class_names.txt", dataset_root / "class_names.txt"});
   finishScene (s, o);
   return s;
@@ -510,7 +526,8 @@ parseOpen3DIntrinsic (const std::string& text, const std::string& path)
       !j["intrinsic_matrix"].is_array () || j["intrinsic_matrix"].size () != 9)
     throw InputError (path, "expected Open3D PinholeCameraIntrinsic JSON (width, height, intrinsic_matrix[9])");
   PinholeCamera c;
-  if (!::pcl::spnerf::detail::jsonToInt (j["width"], c.width) || !::pcl::spnerf::detail::jsonToInt (j["height"], c.height))
+  if (!::pcl::spnerf::detail::jsonToInt (j["width"], c.width) ||
+      !::pcl::spnerf::detail::jsonToInt (j["height"], c.height))
     throw InputError (path, "width and height must be integers");
   try {
     const auto& m = j["intrinsic_matrix"]; // column-major 3x3
@@ -536,8 +553,8 @@ loadICL (const std::string& path, const SceneLoadOptions& o)
   s.root = path;
   s.name = root.filename ().string ();
   s.format = DatasetFormat::ICL;
-  const std::string traj = firstExisting ({root / "trajectory.log", root / "test_scene" / "trajectory.log",
-                                           root / "scene" / "trajectory.log"});
+  const std::string traj = firstExisting (
+      {root / "trajectory.log", root / "test_scene" / "trajectory.log", root / "scene" / "trajectory.log"});
   if (traj.empty ())
     throw InputError ((root / "trajectory.log").string (), "missing (also looked in test_scene/ and scene/)");
   const auto poses = parseTrajectoryLog (readFile (traj), traj);
@@ -547,12 +564,11 @@ loadICL (const std::string& path, const SceneLoadOptions& o)
   if (colors.empty ())
     throw InputError ((root / "image").string (), "no colour images (looked in image/ and color/)");
   if (colors.size () != poses.size ())
-    throw InputError (traj, "has " + std::to_string (poses.size ()) + " poses but " + color_dir.string () +
-                                " holds " + std::to_string (colors.size ()) + " images");
+    throw InputError (traj, "has " + std::to_string (poses.size ()) + " poses but " + color_dir.string () + " holds " +
+                                std::to_string (colors.size ()) + " images");
   if (!depths.empty () && depths.size () != colors.size ())
-    throw InputError ((root / "depth").string (), "holds " + std::to_string (depths.size ()) +
-                                                      " depth images for " + std::to_string (colors.size ()) +
-                                                      " colour images");
+    throw InputError ((root / "depth").string (), "holds " + std::to_string (depths.size ()) + " depth images for " +
+                                                      std::to_string (colors.size ()) + " colour images");
   PinholeCamera cam;
   const std::string intr = firstExisting ({root / "intrinsic.json", root / "camera_intrinsic.json"});
   if (!intr.empty ())
@@ -591,12 +607,24 @@ loadScene (const std::string& path, DatasetFormat format, const SceneLoadOptions
 {
   Scene s;
   switch (format) {
-  case DatasetFormat::Replica: s = loadReplica (path, options); break;
-  case DatasetFormat::Synthetic: s = loadReplica (path, options); break;
-  case DatasetFormat::ICL: s = loadICL (path, options); break;
-  case DatasetFormat::Nerfstudio: s = loadNerfstudio (path, options); break;
-  case DatasetFormat::ScanNet: s = loadScanNet (path, options); break;
-  case DatasetFormat::Colmap: s = loadColmap (path, options); break;
+    case DatasetFormat::Replica:
+      s = loadReplica (path, options);
+      break;
+    case DatasetFormat::Synthetic:
+      s = loadReplica (path, options);
+      break;
+    case DatasetFormat::ICL:
+      s = loadICL (path, options);
+      break;
+    case DatasetFormat::Nerfstudio:
+      s = loadNerfstudio (path, options);
+      break;
+    case DatasetFormat::ScanNet:
+      s = loadScanNet (path, options);
+      break;
+    case DatasetFormat::Colmap:
+      s = loadColmap (path, options);
+      break;
   }
   s.format = format;
   return s;
@@ -634,7 +662,8 @@ depthReprojectionError (const PosedImageSet& images, const std::vector<std::pair
         // Bilinear depth where the 4 neighbours agree (no depth jump), else skip.
         const int x0 = int (std::floor (px.x ())), y0 = int (std::floor (px.y ()));
         const float ax = px.x () - x0, ay = px.y () - y0;
-        const float d00 = dj.at (x0, y0), d10 = dj.at (x0 + 1, y0), d01 = dj.at (x0, y0 + 1), d11 = dj.at (x0 + 1, y0 + 1);
+        const float d00 = dj.at (x0, y0), d10 = dj.at (x0 + 1, y0), d01 = dj.at (x0, y0 + 1),
+                    d11 = dj.at (x0 + 1, y0 + 1);
         const float dmin = std::min (std::min (d00, d10), std::min (d01, d11));
         const float dmax = std::max (std::max (d00, d10), std::max (d01, d11));
         if (!(dmin > 0.f) || dmax - dmin > 0.05f)

@@ -82,15 +82,20 @@ nerfstudioFromJson (const nlohmann::json& j, const fs::path& json_path, const st
   s.root = root;
   s.name = dir.filename ().string ();
   s.format = DatasetFormat::Nerfstudio;
-  const double depth_unit = j.contains ("depth_unit_scale_factor") ? (j["depth_unit_scale_factor"].is_number () ? j["depth_unit_scale_factor"].get<double> () : -1.0) : 1e-3; // metres per depth-PNG unit
+  const double depth_unit =
+      j.contains ("depth_unit_scale_factor")
+          ? (j["depth_unit_scale_factor"].is_number () ? j["depth_unit_scale_factor"].get<double> () : -1.0)
+          : 1e-3; // metres per depth-PNG unit
   if (!(depth_unit > 0.0 && depth_unit < 1e30))
     throw InputError (jp, "\"depth_unit_scale_factor\" must be a positive number");
 
   // Intrinsics: per frame or shared; fl_x/fl_y or camera_angle_x/_y (instant-ngp).
   auto intrinsics = [&] (const nlohmann::json& f, const std::string& where, int img_w, int img_h) {
     auto get = [&] (const char* k) -> const nlohmann::json* {
-      if (f.contains (k) && f[k].is_number ()) return &f[k];
-      if (j.contains (k) && j[k].is_number ()) return &j[k];
+      if (f.contains (k) && f[k].is_number ())
+        return &f[k];
+      if (j.contains (k) && j[k].is_number ())
+        return &j[k];
       return nullptr;
     };
     PinholeCamera c;
@@ -235,8 +240,8 @@ loadScanNet (const std::string& path, const SceneLoadOptions& o)
   std::sort (ids.begin (), ids.end ());
   if (ids.empty ())
     throw InputError ((root / "color").string (), "no colour frames (<i>.jpg)");
-  const std::string c0 = firstExisting ({root / "color" / (std::to_string (ids[0]) + ".jpg"),
-                                         root / "color" / (std::to_string (ids[0]) + ".png")});
+  const std::string c0 = firstExisting (
+      {root / "color" / (std::to_string (ids[0]) + ".jpg"), root / "color" / (std::to_string (ids[0]) + ".png")});
   int cw, ch, cc, cb;
   readImageInfo (c0, cw, ch, cc, cb);
   const PinholeCamera color_cam = readK ("intrinsic_color.txt", cw, ch);
@@ -267,13 +272,13 @@ loadScanNet (const std::string& path, const SceneLoadOptions& o)
     f.camera = color_cam;
     f.c2w = T;
     f.name = std::to_string (id);
-    f.rgb_path = firstExisting ({root / "color" / (std::to_string (id) + ".jpg"),
-                                 root / "color" / (std::to_string (id) + ".png")});
+    f.rgb_path = firstExisting (
+        {root / "color" / (std::to_string (id) + ".jpg"), root / "color" / (std::to_string (id) + ".png")});
     if (has_depth) {
       f.depth_path = (root / "depth" / (std::to_string (id) + ".png")).string ();
       f.depth_scale = 1000.f;
-      if (depth_cam.width != color_cam.width || depth_cam.height != color_cam.height ||
-          depth_cam.fx != color_cam.fx || depth_cam.fy != color_cam.fy)
+      if (depth_cam.width != color_cam.width || depth_cam.height != color_cam.height || depth_cam.fx != color_cam.fx ||
+          depth_cam.fy != color_cam.fy)
         f.depth_camera = depth_cam;
     }
     s.images.add (std::move (f));
@@ -335,19 +340,42 @@ parseColmapCameras (const std::string& text, const std::string& cam_path)
     c.width = int (w);
     c.height = int (h);
     std::size_t n_dist_start = 0;
-    if (m == "SIMPLE_PINHOLE" && p.size () == 3) { c.fx = c.fy = float (p[0]); c.cx = float (p[1]); c.cy = float (p[2]); n_dist_start = 3; }
-    else if (m == "PINHOLE" && p.size () == 4) { c.fx = float (p[0]); c.fy = float (p[1]); c.cx = float (p[2]); c.cy = float (p[3]); n_dist_start = 4; }
+    if (m == "SIMPLE_PINHOLE" && p.size () == 3) {
+      c.fx = c.fy = float (p[0]);
+      c.cx = float (p[1]);
+      c.cy = float (p[2]);
+      n_dist_start = 3;
+    }
+    else if (m == "PINHOLE" && p.size () == 4) {
+      c.fx = float (p[0]);
+      c.fy = float (p[1]);
+      c.cx = float (p[2]);
+      c.cy = float (p[3]);
+      n_dist_start = 4;
+    }
     else if ((m == "SIMPLE_RADIAL" && p.size () == 4) || (m == "RADIAL" && p.size () == 5)) {
-      c.fx = c.fy = float (p[0]); c.cx = float (p[1]); c.cy = float (p[2]); n_dist_start = 3; }
-    else if (m == "OPENCV" && p.size () == 8) { c.fx = float (p[0]); c.fy = float (p[1]); c.cx = float (p[2]); c.cy = float (p[3]); n_dist_start = 4; }
+      c.fx = c.fy = float (p[0]);
+      c.cx = float (p[1]);
+      c.cy = float (p[2]);
+      n_dist_start = 3;
+    }
+    else if (m == "OPENCV" && p.size () == 8) {
+      c.fx = float (p[0]);
+      c.fy = float (p[1]);
+      c.cx = float (p[2]);
+      c.cy = float (p[3]);
+      n_dist_start = 4;
+    }
     else
       throw InputError (cam_path, "line " + std::to_string (ln) + ": unsupported camera model '" + m + "' with " +
-                                      std::to_string (p.size ()) + " parameters (use PINHOLE/SIMPLE_PINHOLE, "
+                                      std::to_string (p.size ()) +
+                                      " parameters (use PINHOLE/SIMPLE_PINHOLE, "
                                       "or undistort with `colmap image_undistorter`)");
     for (std::size_t k = n_dist_start; k < p.size (); ++k)
       if (std::fabs (p[k]) > 1e-6)
-        throw InputError (cam_path, "line " + std::to_string (ln) + ": camera " + std::to_string (id) +
-                                        " has lens distortion; undistort the images first (`colmap image_undistorter`)");
+        throw InputError (cam_path,
+                          "line " + std::to_string (ln) + ": camera " + std::to_string (id) +
+                              " has lens distortion; undistort the images first (`colmap image_undistorter`)");
     // COLMAP's image coordinates put the centre of the top-left pixel at (0.5, 0.5).
     c.cx -= 0.5f;
     c.cy -= 0.5f;
@@ -367,14 +395,17 @@ parseColmapImages (const std::string& text, const std::string& img_path, const s
   std::vector<ColmapImage> entries;
   for (std::size_t i = 0; i < lines.size ();) {
     const auto& [ln, line] = lines[i];
-    if (line.find_first_not_of (" \t") == std::string::npos) { ++i; continue; }
+    if (line.find_first_not_of (" \t") == std::string::npos) {
+      ++i;
+      continue;
+    }
     std::istringstream ls (line);
     long id, cam_id;
     double qw, qx, qy, qz, tx, ty, tz;
     std::string name;
     if (!(ls >> id >> qw >> qx >> qy >> qz >> tx >> ty >> tz >> cam_id >> name))
-      throw InputError (img_path, "line " + std::to_string (ln) +
-                                      ": expected 'IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME'");
+      throw InputError (img_path,
+                        "line " + std::to_string (ln) + ": expected 'IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME'");
     if (!cams.count (cam_id))
       throw InputError (img_path, "line " + std::to_string (ln) + ": unknown camera id " + std::to_string (cam_id));
     Eigen::Quaterniond q (qw, qx, qy, qz);
@@ -448,7 +479,8 @@ loadColmap (const std::string& path, const SceneLoadOptions& o)
       long id;
       double x, y, z;
       if (!(ls >> id >> x >> y >> z))
-        throw InputError (pts_path, "line " + std::to_string (ln) + ": expected 'POINT3D_ID X Y Z R G B ERROR TRACK[]'");
+        throw InputError (pts_path,
+                          "line " + std::to_string (ln) + ": expected 'POINT3D_ID X Y Z R G B ERROR TRACK[]'");
       s.sparse_points.emplace_back (float (x), float (y), float (z));
     }
   s.cloud_path = firstExisting ({root / "points.ply", root / "dense" / "fused.ply"});

@@ -39,6 +39,9 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace io
+{
 namespace
 {
 constexpr std::size_t kMaxImageFileBytes = std::size_t (1) << 31;
@@ -98,7 +101,8 @@ be32 (const std::string& b, std::size_t at)
 {
   return (std::uint32_t (static_cast<unsigned char> (b[at])) << 24) |
          (std::uint32_t (static_cast<unsigned char> (b[at + 1])) << 16) |
-         (std::uint32_t (static_cast<unsigned char> (b[at + 2])) << 8) | std::uint32_t (static_cast<unsigned char> (b[at + 3]));
+         (std::uint32_t (static_cast<unsigned char> (b[at + 2])) << 8) |
+         std::uint32_t (static_cast<unsigned char> (b[at + 3]));
 }
 
 /** Refuses headers announcing far more pixels than the file can hold, before stb_image
@@ -166,8 +170,8 @@ checkJpegHuffmanTables (const std::string& b, const std::string& path)
         for (std::size_t i = 1; i <= 16; ++i)
           n += q + i < b.size () ? u8 (q + i) : 0u;
         if (n > 256)
-          throw InputError (path, "corrupt JPEG: a Huffman table declares " + std::to_string (n) +
-                                      " codes (at most 256)");
+          throw InputError (path,
+                            "corrupt JPEG: a Huffman table declares " + std::to_string (n) + " codes (at most 256)");
         q += 17 + n;
         left -= long (17 + n);
       }
@@ -329,8 +333,7 @@ decodeGray16 (const Decoded& d, const std::string& path)
   if (!d.is16)
     throw InputError (path, "expected a 16-bit single-channel PNG, found an 8-bit image");
   if (d.c != 1)
-    throw InputError (path, "expected a 16-bit single-channel PNG, found " + std::to_string (d.c) +
-                                " channels");
+    throw InputError (path, "expected a 16-bit single-channel PNG, found " + std::to_string (d.c) + " channels");
   int w, h, c;
   stbi_us* px = stbi_load_16_from_memory (reinterpret_cast<const stbi_uc*> (d.bytes.data ()),
                                           static_cast<int> (d.bytes.size ()), &w, &h, &c, 1);
@@ -418,8 +421,14 @@ encodePNG (const void* pixels, int width, int height, int channels, int bit_dept
   std::vector<std::uint8_t> out = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
   std::uint8_t ihdr[13];
   const std::uint32_t w = width, h = height;
-  ihdr[0] = w >> 24; ihdr[1] = w >> 16; ihdr[2] = w >> 8; ihdr[3] = w;
-  ihdr[4] = h >> 24; ihdr[5] = h >> 16; ihdr[6] = h >> 8; ihdr[7] = h;
+  ihdr[0] = w >> 24;
+  ihdr[1] = w >> 16;
+  ihdr[2] = w >> 8;
+  ihdr[3] = w;
+  ihdr[4] = h >> 24;
+  ihdr[5] = h >> 16;
+  ihdr[6] = h >> 8;
+  ihdr[7] = h;
   ihdr[8] = std::uint8_t (bit_depth);
   ihdr[9] = channels == 1 ? 0 : channels == 3 ? 2 : 6;
   ihdr[10] = ihdr[11] = ihdr[12] = 0;
@@ -466,11 +475,11 @@ writeJPEG (const std::string& path, const ImageRGB8& img, int quality)
     auto* v = static_cast<std::vector<std::uint8_t>*> (ctx);
     v->insert (v->end (), static_cast<std::uint8_t*> (data), static_cast<std::uint8_t*> (data) + size);
   };
-  if (!stbi_write_jpg_to_func (sink, &bytes, img.width, img.height, 3, img.data.data (),
-                               std::clamp (quality, 1, 100)))
+  if (!stbi_write_jpg_to_func (sink, &bytes, img.width, img.height, 3, img.data.data (), std::clamp (quality, 1, 100)))
     throw std::runtime_error (path + ": JPEG encoding failed");
   writeBytes (path, bytes);
 }
 
+} // namespace io
 } // namespace spnerf
 } // namespace pcl

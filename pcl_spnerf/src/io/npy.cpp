@@ -15,6 +15,9 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace io
+{
 namespace
 {
 const char kMagic[] = "\x93NUMPY";
@@ -25,33 +28,28 @@ struct HeaderParser
   const std::string& name;
   std::size_t p = 0;
 
-  void
-  skipWs ()
+  void skipWs ()
   {
     while (p < s.size () && (s[p] == ' ' || s[p] == '\t' || s[p] == '\n' || s[p] == '\r'))
       ++p;
   }
-  [[noreturn]] void
-  fail (const std::string& what) const
+  [[noreturn]] void fail (const std::string& what) const
   {
     throw InputError (name, "malformed .npy header (" + what + "): " + s);
   }
-  void
-  expect (char c)
+  void expect (char c)
   {
     skipWs ();
     if (p >= s.size () || s[p] != c)
       fail (std::string ("expected '") + c + "'");
     ++p;
   }
-  bool
-  peek (char c)
+  bool peek (char c)
   {
     skipWs ();
     return p < s.size () && s[p] == c;
   }
-  std::string
-  quoted ()
+  std::string quoted ()
   {
     skipWs ();
     if (p >= s.size () || (s[p] != '\'' && s[p] != '"'))
@@ -64,8 +62,7 @@ struct HeaderParser
     p = e + 1;
     return out;
   }
-  std::string
-  word ()
+  std::string word ()
   {
     skipWs ();
     const std::size_t b = p;
@@ -92,23 +89,43 @@ parseDescr (const std::string& d, const std::string& name)
     return NpyDtype::UInt8;
   if (d == "|b1")
     return NpyDtype::Bool;
-  throw InputError (name, "unsupported .npy dtype '" + d +
-                              "' (supported: <f4, <f8, <i8, <i4, |u1, |b1; little-endian only)");
+  throw InputError (name,
+                    "unsupported .npy dtype '" + d + "' (supported: <f4, <f8, <i8, <i4, |u1, |b1; little-endian only)");
 }
 
 template <typename T>
 bool
 dtypeMatches (NpyDtype d);
 template <>
-bool dtypeMatches<float> (NpyDtype d) { return d == NpyDtype::Float32; }
+bool
+dtypeMatches<float> (NpyDtype d)
+{
+  return d == NpyDtype::Float32;
+}
 template <>
-bool dtypeMatches<double> (NpyDtype d) { return d == NpyDtype::Float64; }
+bool
+dtypeMatches<double> (NpyDtype d)
+{
+  return d == NpyDtype::Float64;
+}
 template <>
-bool dtypeMatches<std::int64_t> (NpyDtype d) { return d == NpyDtype::Int64; }
+bool
+dtypeMatches<std::int64_t> (NpyDtype d)
+{
+  return d == NpyDtype::Int64;
+}
 template <>
-bool dtypeMatches<std::int32_t> (NpyDtype d) { return d == NpyDtype::Int32; }
+bool
+dtypeMatches<std::int32_t> (NpyDtype d)
+{
+  return d == NpyDtype::Int32;
+}
 template <>
-bool dtypeMatches<std::uint8_t> (NpyDtype d) { return d == NpyDtype::UInt8 || d == NpyDtype::Bool; }
+bool
+dtypeMatches<std::uint8_t> (NpyDtype d)
+{
+  return d == NpyDtype::UInt8 || d == NpyDtype::Bool;
+}
 
 template <typename T>
 T
@@ -123,14 +140,19 @@ loadAt (const std::uint8_t* p, std::size_t i)
 std::size_t
 npyDtypeSize (NpyDtype dtype)
 {
-  switch (dtype)
-  {
-  case NpyDtype::Float32: return 4;
-  case NpyDtype::Float64: return 8;
-  case NpyDtype::Int64: return 8;
-  case NpyDtype::Int32: return 4;
-  case NpyDtype::UInt8: return 1;
-  case NpyDtype::Bool: return 1;
+  switch (dtype) {
+    case NpyDtype::Float32:
+      return 4;
+    case NpyDtype::Float64:
+      return 8;
+    case NpyDtype::Int64:
+      return 8;
+    case NpyDtype::Int32:
+      return 4;
+    case NpyDtype::UInt8:
+      return 1;
+    case NpyDtype::Bool:
+      return 1;
   }
   return 1;
 }
@@ -138,14 +160,19 @@ npyDtypeSize (NpyDtype dtype)
 const char*
 npyDtypeDescr (NpyDtype dtype)
 {
-  switch (dtype)
-  {
-  case NpyDtype::Float32: return "<f4";
-  case NpyDtype::Float64: return "<f8";
-  case NpyDtype::Int64: return "<i8";
-  case NpyDtype::Int32: return "<i4";
-  case NpyDtype::UInt8: return "|u1";
-  case NpyDtype::Bool: return "|b1";
+  switch (dtype) {
+    case NpyDtype::Float32:
+      return "<f4";
+    case NpyDtype::Float64:
+      return "<f8";
+    case NpyDtype::Int64:
+      return "<i8";
+    case NpyDtype::Int32:
+      return "<i4";
+    case NpyDtype::UInt8:
+      return "|u1";
+    case NpyDtype::Bool:
+      return "|b1";
   }
   return "?";
 }
@@ -167,11 +194,16 @@ NpyArray::data () const
     throw std::logic_error (std::string ("NpyArray::data: array holds ") + npyDtypeDescr (dtype));
   return reinterpret_cast<const T*> (bytes.data ());
 }
-template const float* NpyArray::data<float> () const;
-template const double* NpyArray::data<double> () const;
-template const std::int64_t* NpyArray::data<std::int64_t> () const;
-template const std::int32_t* NpyArray::data<std::int32_t> () const;
-template const std::uint8_t* NpyArray::data<std::uint8_t> () const;
+template const float*
+NpyArray::data<float> () const;
+template const double*
+NpyArray::data<double> () const;
+template const std::int64_t*
+NpyArray::data<std::int64_t> () const;
+template const std::int32_t*
+NpyArray::data<std::int32_t> () const;
+template const std::uint8_t*
+NpyArray::data<std::uint8_t> () const;
 
 std::vector<float>
 NpyArray::toFloat () const
@@ -179,16 +211,24 @@ NpyArray::toFloat () const
   const std::size_t n = size ();
   std::vector<float> out (n);
   const std::uint8_t* p = bytes.data ();
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    switch (dtype)
-    {
-    case NpyDtype::Float32: out[i] = loadAt<float> (p, i); break;
-    case NpyDtype::Float64: out[i] = static_cast<float> (loadAt<double> (p, i)); break;
-    case NpyDtype::Int64: out[i] = static_cast<float> (loadAt<std::int64_t> (p, i)); break;
-    case NpyDtype::Int32: out[i] = static_cast<float> (loadAt<std::int32_t> (p, i)); break;
-    case NpyDtype::UInt8:
-    case NpyDtype::Bool: out[i] = p[i]; break;
+  for (std::size_t i = 0; i < n; ++i) {
+    switch (dtype) {
+      case NpyDtype::Float32:
+        out[i] = loadAt<float> (p, i);
+        break;
+      case NpyDtype::Float64:
+        out[i] = static_cast<float> (loadAt<double> (p, i));
+        break;
+      case NpyDtype::Int64:
+        out[i] = static_cast<float> (loadAt<std::int64_t> (p, i));
+        break;
+      case NpyDtype::Int32:
+        out[i] = static_cast<float> (loadAt<std::int32_t> (p, i));
+        break;
+      case NpyDtype::UInt8:
+      case NpyDtype::Bool:
+        out[i] = p[i];
+        break;
     }
   }
   return out;
@@ -200,15 +240,20 @@ NpyArray::toInt64 () const
   const std::size_t n = size ();
   std::vector<std::int64_t> out (n);
   const std::uint8_t* p = bytes.data ();
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    switch (dtype)
-    {
-    case NpyDtype::Int64: out[i] = loadAt<std::int64_t> (p, i); break;
-    case NpyDtype::Int32: out[i] = loadAt<std::int32_t> (p, i); break;
-    case NpyDtype::UInt8:
-    case NpyDtype::Bool: out[i] = p[i]; break;
-    default: throw std::logic_error ("NpyArray::toInt64: floating-point array");
+  for (std::size_t i = 0; i < n; ++i) {
+    switch (dtype) {
+      case NpyDtype::Int64:
+        out[i] = loadAt<std::int64_t> (p, i);
+        break;
+      case NpyDtype::Int32:
+        out[i] = loadAt<std::int32_t> (p, i);
+        break;
+      case NpyDtype::UInt8:
+      case NpyDtype::Bool:
+        out[i] = p[i];
+        break;
+      default:
+        throw std::logic_error ("NpyArray::toInt64: floating-point array");
     }
   }
   return out;
@@ -221,13 +266,11 @@ parseNpy (const std::string& bytes, const std::string& name)
     throw InputError (name, "not a .npy file (bad magic or shorter than the preamble)");
   const int major = static_cast<unsigned char> (bytes[6]);
   std::size_t header_len = 0, header_start = 0;
-  if (major == 1)
-  {
+  if (major == 1) {
     header_len = static_cast<unsigned char> (bytes[8]) | (static_cast<unsigned char> (bytes[9]) << 8);
     header_start = 10;
   }
-  else if (major == 2 || major == 3)
-  {
+  else if (major == 2 || major == 3) {
     if (bytes.size () < 12)
       throw InputError (name, "truncated .npy preamble");
     header_len = 0;
@@ -246,17 +289,14 @@ parseNpy (const std::string& bytes, const std::string& name)
   hp.expect ('{');
   bool have_descr = false, have_fortran = false, have_shape = false;
   NpyArray arr;
-  while (!hp.peek ('}'))
-  {
+  while (!hp.peek ('}')) {
     const std::string key = hp.quoted ();
     hp.expect (':');
-    if (key == "descr")
-    {
+    if (key == "descr") {
       arr.dtype = parseDescr (hp.quoted (), name);
       have_descr = true;
     }
-    else if (key == "fortran_order")
-    {
+    else if (key == "fortran_order") {
       const std::string v = hp.word ();
       if (v == "True")
         throw InputError (name, "Fortran-order .npy arrays are not supported");
@@ -264,11 +304,9 @@ parseNpy (const std::string& bytes, const std::string& name)
         hp.fail ("fortran_order must be True or False");
       have_fortran = true;
     }
-    else if (key == "shape")
-    {
+    else if (key == "shape") {
       hp.expect ('(');
-      while (!hp.peek (')'))
-      {
+      while (!hp.peek (')')) {
         const std::string v = hp.word ();
         for (char c : v)
           if (!std::isdigit (static_cast<unsigned char> (c)))
@@ -296,8 +334,7 @@ parseNpy (const std::string& bytes, const std::string& name)
   // Element count with overflow checks.
   const std::size_t esize = npyDtypeSize (arr.dtype);
   std::size_t n = 1;
-  for (const auto d : arr.shape)
-  {
+  for (const auto d : arr.shape) {
     const auto ud = static_cast<std::size_t> (d);
     if (ud != 0 && n > std::numeric_limits<std::size_t>::max () / ud / esize)
       throw InputError (name, "shape too large");
@@ -309,8 +346,7 @@ parseNpy (const std::string& bytes, const std::string& name)
     throw InputError (name, "truncated .npy data: shape needs " + std::to_string (n * esize) +
                                 " bytes, the file holds " + std::to_string (have));
   if (have > n * esize)
-    throw InputError (name, "unexpected " + std::to_string (have - n * esize) +
-                                " trailing bytes after the .npy data");
+    throw InputError (name, "unexpected " + std::to_string (have - n * esize) + " trailing bytes after the .npy data");
   arr.bytes.assign (bytes.begin () + static_cast<std::ptrdiff_t> (data_start), bytes.end ());
   return arr;
 }
@@ -324,11 +360,9 @@ readNpy (const std::string& path)
 std::string
 encodeNpy (NpyDtype dtype, const std::vector<std::int64_t>& shape, const void* data)
 {
-  std::string dict = std::string ("{'descr': '") + npyDtypeDescr (dtype) +
-                     "', 'fortran_order': False, 'shape': (";
+  std::string dict = std::string ("{'descr': '") + npyDtypeDescr (dtype) + "', 'fortran_order': False, 'shape': (";
   std::size_t n = 1;
-  for (std::size_t i = 0; i < shape.size (); ++i)
-  {
+  for (std::size_t i = 0; i < shape.size (); ++i) {
     if (shape[i] < 0)
       throw std::invalid_argument ("encodeNpy: negative dimension");
     dict += std::to_string (shape[i]);
@@ -340,8 +374,7 @@ encodeNpy (NpyDtype dtype, const std::vector<std::int64_t>& shape, const void* d
   // Pad with spaces so that the data starts at a multiple of 64, ending with '\n'.
   std::size_t pre = 10;
   int major = 1;
-  if (dict.size () + 1 + pre > 65535)
-  {
+  if (dict.size () + 1 + pre > 65535) {
     pre = 12;
     major = 2;
   }
@@ -352,8 +385,7 @@ encodeNpy (NpyDtype dtype, const std::vector<std::int64_t>& shape, const void* d
   out += static_cast<char> (major);
   out += '\0';
   const std::size_t hl = dict.size ();
-  if (major == 1)
-  {
+  if (major == 1) {
     out += static_cast<char> (hl & 0xff);
     out += static_cast<char> ((hl >> 8) & 0xff);
   }
@@ -366,14 +398,13 @@ encodeNpy (NpyDtype dtype, const std::vector<std::int64_t>& shape, const void* d
 }
 
 void
-writeNpy (const std::string& path, NpyDtype dtype, const std::vector<std::int64_t>& shape,
-          const void* data)
+writeNpy (const std::string& path, NpyDtype dtype, const std::vector<std::int64_t>& shape, const void* data)
 {
   const std::string bytes = encodeNpy (dtype, shape, data);
-  writeFileAtomic (path, [&] (std::ostream& os) {
-    os.write (bytes.data (), static_cast<std::streamsize> (bytes.size ()));
-  });
+  writeFileAtomic (path,
+                   [&] (std::ostream& os) { os.write (bytes.data (), static_cast<std::streamsize> (bytes.size ())); });
 }
 
+} // namespace io
 } // namespace spnerf
 } // namespace pcl

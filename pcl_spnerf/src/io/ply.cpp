@@ -15,17 +15,37 @@ namespace io
 {
 namespace
 {
-enum class PType { I8, U8, I16, U16, I32, U32, F32, F64, None };
+enum class PType
+{
+  I8,
+  U8,
+  I16,
+  U16,
+  I32,
+  U32,
+  F32,
+  F64,
+  None
+};
 
 std::size_t
 typeSize (PType t)
 {
   switch (t) {
-  case PType::I8: case PType::U8: return 1;
-  case PType::I16: case PType::U16: return 2;
-  case PType::I32: case PType::U32: case PType::F32: return 4;
-  case PType::F64: return 8;
-  default: return 0;
+    case PType::I8:
+    case PType::U8:
+      return 1;
+    case PType::I16:
+    case PType::U16:
+      return 2;
+    case PType::I32:
+    case PType::U32:
+    case PType::F32:
+      return 4;
+    case PType::F64:
+      return 8;
+    default:
+      return 0;
   }
 }
 
@@ -36,13 +56,20 @@ fitsIntegerType (double v, PType t)
   if (!(v == std::floor (v)))
     return false; // NaN, infinities and fractions
   switch (t) {
-  case PType::I8: return v >= -128 && v <= 127;
-  case PType::U8: return v >= 0 && v <= 255;
-  case PType::I16: return v >= -32768 && v <= 32767;
-  case PType::U16: return v >= 0 && v <= 65535;
-  case PType::I32: return v >= -2147483648.0 && v <= 2147483647.0;
-  case PType::U32: return v >= 0 && v <= 4294967295.0;
-  default: return true;
+    case PType::I8:
+      return v >= -128 && v <= 127;
+    case PType::U8:
+      return v >= 0 && v <= 255;
+    case PType::I16:
+      return v >= -32768 && v <= 32767;
+    case PType::U16:
+      return v >= 0 && v <= 65535;
+    case PType::I32:
+      return v >= -2147483648.0 && v <= 2147483647.0;
+    case PType::U32:
+      return v >= 0 && v <= 4294967295.0;
+    default:
+      return true;
   }
 }
 
@@ -50,15 +77,24 @@ std::string
 typeName (PType t)
 {
   switch (t) {
-  case PType::I8: return "int8";
-  case PType::U8: return "uint8";
-  case PType::I16: return "int16";
-  case PType::U16: return "uint16";
-  case PType::I32: return "int32";
-  case PType::U32: return "uint32";
-  case PType::F32: return "float32";
-  case PType::F64: return "float64";
-  default: return "unknown";
+    case PType::I8:
+      return "int8";
+    case PType::U8:
+      return "uint8";
+    case PType::I16:
+      return "int16";
+    case PType::U16:
+      return "uint16";
+    case PType::I32:
+      return "int32";
+    case PType::U32:
+      return "uint32";
+    case PType::F32:
+      return "float32";
+    case PType::F64:
+      return "float64";
+    default:
+      return "unknown";
   }
 }
 
@@ -77,14 +113,22 @@ formatValue (double v)
 PType
 parseType (const std::string& s)
 {
-  if (s == "char" || s == "int8") return PType::I8;
-  if (s == "uchar" || s == "uint8") return PType::U8;
-  if (s == "short" || s == "int16") return PType::I16;
-  if (s == "ushort" || s == "uint16") return PType::U16;
-  if (s == "int" || s == "int32") return PType::I32;
-  if (s == "uint" || s == "uint32") return PType::U32;
-  if (s == "float" || s == "float32") return PType::F32;
-  if (s == "double" || s == "float64") return PType::F64;
+  if (s == "char" || s == "int8")
+    return PType::I8;
+  if (s == "uchar" || s == "uint8")
+    return PType::U8;
+  if (s == "short" || s == "int16")
+    return PType::I16;
+  if (s == "ushort" || s == "uint16")
+    return PType::U16;
+  if (s == "int" || s == "int32")
+    return PType::I32;
+  if (s == "uint" || s == "uint32")
+    return PType::U32;
+  if (s == "float" || s == "float32")
+    return PType::F32;
+  if (s == "double" || s == "float64")
+    return PType::F64;
   return PType::None;
 }
 
@@ -103,42 +147,85 @@ struct Element
   std::vector<Property> props;
 };
 
-enum class Format { Ascii, BinLE, BinBE };
+enum class Format
+{
+  Ascii,
+  BinLE,
+  BinBE
+};
+
+/** One binary value at p (no bounds check: the caller has checked the whole run), as
+  * Cursor::read returns it. */
+inline double
+loadBinary (const char* p, PType t, bool swap)
+{
+  unsigned char tmp[8];
+  const std::size_t n = typeSize (t);
+  std::memcpy (tmp, p, n);
+  if (swap)
+    for (std::size_t i = 0; i < n / 2; ++i)
+      std::swap (tmp[i], tmp[n - 1 - i]);
+  switch (t) {
+    case PType::I8: {
+      std::int8_t v;
+      std::memcpy (&v, tmp, 1);
+      return v;
+    }
+    case PType::U8:
+      return tmp[0];
+    case PType::I16: {
+      std::int16_t v;
+      std::memcpy (&v, tmp, 2);
+      return v;
+    }
+    case PType::U16: {
+      std::uint16_t v;
+      std::memcpy (&v, tmp, 2);
+      return v;
+    }
+    case PType::I32: {
+      std::int32_t v;
+      std::memcpy (&v, tmp, 4);
+      return v;
+    }
+    case PType::U32: {
+      std::uint32_t v;
+      std::memcpy (&v, tmp, 4);
+      return v;
+    }
+    case PType::F32: {
+      float v;
+      std::memcpy (&v, tmp, 4);
+      return v;
+    }
+    case PType::F64: {
+      double v;
+      std::memcpy (&v, tmp, 8);
+      return v;
+    }
+    default:
+      return std::numeric_limits<double>::quiet_NaN (); // PType::None: never parsed from a header
+  }
+}
 
 /** Reads values of the body, binary or ASCII, with bounds checks. */
 class Cursor
 {
 public:
-  Cursor (const std::string& bytes, std::size_t pos, Format fmt, const std::string& name)
+  Cursor (std::string_view bytes, std::size_t pos, Format fmt, const std::string& name)
     : b_ (bytes), pos_ (pos), fmt_ (fmt), name_ (name)
   {}
 
-  double
-  read (PType t)
+  double read (PType t)
   {
     if (fmt_ == Format::Ascii)
       return readAscii (t);
     const std::size_t n = typeSize (t);
     if (pos_ + n > b_.size ())
-      throw InputError (name_, "truncated PLY body (unexpected end of file at byte " +
-                                   std::to_string (pos_) + ")");
-    unsigned char tmp[8];
-    std::memcpy (tmp, b_.data () + pos_, n);
+      throw InputError (name_, "truncated PLY body (unexpected end of file at byte " + std::to_string (pos_) + ")");
+    const double v = loadBinary (b_.data () + pos_, t, fmt_ == Format::BinBE);
     pos_ += n;
-    if (fmt_ == Format::BinBE)
-      for (std::size_t i = 0; i < n / 2; ++i)
-        std::swap (tmp[i], tmp[n - 1 - i]);
-    switch (t) {
-    case PType::I8: { std::int8_t v; std::memcpy (&v, tmp, 1); return v; }
-    case PType::U8: { std::uint8_t v; std::memcpy (&v, tmp, 1); return v; }
-    case PType::I16: { std::int16_t v; std::memcpy (&v, tmp, 2); return v; }
-    case PType::U16: { std::uint16_t v; std::memcpy (&v, tmp, 2); return v; }
-    case PType::I32: { std::int32_t v; std::memcpy (&v, tmp, 4); return v; }
-    case PType::U32: { std::uint32_t v; std::memcpy (&v, tmp, 4); return v; }
-    case PType::F32: { float v; std::memcpy (&v, tmp, 4); return v; }
-    case PType::F64: { double v; std::memcpy (&v, tmp, 8); return v; }
-    default: throw InputError (name_, "bad property type");
-    }
+    return v;
   }
 
   std::size_t pos () const { return pos_; }
@@ -146,8 +233,7 @@ public:
   void skip (std::size_t n) { pos_ += n; }
 
 private:
-  double
-  readAscii (PType t)
+  double readAscii (PType t)
   {
     while (pos_ < b_.size () && std::isspace (static_cast<unsigned char> (b_[pos_])))
       ++pos_;
@@ -156,7 +242,7 @@ private:
     std::size_t end = pos_;
     while (end < b_.size () && !std::isspace (static_cast<unsigned char> (b_[end])))
       ++end;
-    const std::string tok = b_.substr (pos_, std::min<std::size_t> (end - pos_, 64));
+    const std::string tok (b_.substr (pos_, std::min<std::size_t> (end - pos_, 64)));
     pos_ = end;
     char* e = nullptr;
     const double v = std::strtod (tok.c_str (), &e);
@@ -167,7 +253,7 @@ private:
     return v;
   }
 
-  const std::string& b_;
+  std::string_view b_;
   std::size_t pos_;
   Format fmt_;
   const std::string& name_;
@@ -183,22 +269,25 @@ isNormalName (const std::string& n, int axis)
 int
 colorAxis (const std::string& n)
 {
-  if (n == "red" || n == "r" || n == "diffuse_red") return 0;
-  if (n == "green" || n == "g" || n == "diffuse_green") return 1;
-  if (n == "blue" || n == "b" || n == "diffuse_blue") return 2;
+  if (n == "red" || n == "r" || n == "diffuse_red")
+    return 0;
+  if (n == "green" || n == "g" || n == "diffuse_green")
+    return 1;
+  if (n == "blue" || n == "b" || n == "diffuse_blue")
+    return 2;
   return -1;
 }
 
 bool
 isLabelName (const std::string& n)
 {
-  return n == "label" || n == "objectId" || n == "semantic" || n == "semantic_label" ||
-         n == "class" || n == "category_id";
+  return n == "label" || n == "objectId" || n == "semantic" || n == "semantic_label" || n == "class" ||
+         n == "category_id";
 }
 } // namespace
 
 PlyMesh
-parsePly (const std::string& bytes, const std::string& name, const PlyReadOptions& options)
+parsePly (std::string_view bytes, const std::string& name, const PlyReadOptions& options)
 {
   // ---- header ----
   if (bytes.size () < 4 || bytes.compare (0, 3, "ply") != 0 || (bytes[3] != '\n' && bytes[3] != '\r'))
@@ -214,7 +303,7 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
   else if (body < bytes.size ())
     throw InputError (name, "PLY header: 'end_header' is not followed by a newline");
 
-  std::istringstream hs (bytes.substr (0, hend));
+  std::istringstream hs (std::string (bytes.substr (0, hend)));
   std::string line;
   std::getline (hs, line); // "ply"
   Format fmt = Format::Ascii;
@@ -234,10 +323,14 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
     if (kw == "format") {
       std::string f, ver;
       ls >> f >> ver;
-      if (f == "ascii") fmt = Format::Ascii;
-      else if (f == "binary_little_endian") fmt = Format::BinLE;
-      else if (f == "binary_big_endian") fmt = Format::BinBE;
-      else throw InputError (name, where + ": unknown format");
+      if (f == "ascii")
+        fmt = Format::Ascii;
+      else if (f == "binary_little_endian")
+        fmt = Format::BinLE;
+      else if (f == "binary_big_endian")
+        fmt = Format::BinBE;
+      else
+        throw InputError (name, where + ": unknown format");
       have_format = true;
     }
     else if (kw == "element") {
@@ -290,8 +383,12 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
     std::size_t min_item = 0;
     bool fixed = true;
     for (const Property& p : e.props) {
-      if (p.list) { min_item += typeSize (p.count_type); fixed = false; }
-      else min_item += typeSize (p.type);
+      if (p.list) {
+        min_item += typeSize (p.count_type);
+        fixed = false;
+      }
+      else
+        min_item += typeSize (p.type);
     }
     if (fmt == Format::Ascii)
       min_item = std::max<std::size_t> (e.props.size () * 2, 1) / 1; // at least "0 " per value
@@ -303,15 +400,24 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
       int ix = -1, iy = -1, iz = -1, in[3] = {-1, -1, -1}, ic[3] = {-1, -1, -1}, il = -1;
       for (int k = 0; k < int (e.props.size ()); ++k) {
         const std::string& n = e.props[k].name;
-        if (e.props[k].list) continue;
-        if (n == "x") ix = k;
-        else if (n == "y") iy = k;
-        else if (n == "z") iz = k;
-        else if (isNormalName (n, 0)) in[0] = k;
-        else if (isNormalName (n, 1)) in[1] = k;
-        else if (isNormalName (n, 2)) in[2] = k;
-        else if (colorAxis (n) >= 0) ic[colorAxis (n)] = k;
-        else if (isLabelName (n) && il < 0) il = k;
+        if (e.props[k].list)
+          continue;
+        if (n == "x")
+          ix = k;
+        else if (n == "y")
+          iy = k;
+        else if (n == "z")
+          iz = k;
+        else if (isNormalName (n, 0))
+          in[0] = k;
+        else if (isNormalName (n, 1))
+          in[1] = k;
+        else if (isNormalName (n, 2))
+          in[2] = k;
+        else if (colorAxis (n) >= 0)
+          ic[colorAxis (n)] = k;
+        else if (isLabelName (n) && il < 0)
+          il = k;
       }
       if (ix < 0 || iy < 0 || iz < 0)
         throw InputError (name, "PLY vertex element has no x/y/z properties");
@@ -319,43 +425,63 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
       const bool has_c = ic[0] >= 0 && ic[1] >= 0 && ic[2] >= 0;
       const bool float_color = has_c && (e.props[ic[0]].type == PType::F32 || e.props[ic[0]].type == PType::F64);
       mesh.positions.resize (e.count);
-      if (has_n) mesh.normals.resize (e.count);
-      if (has_c) mesh.colors.resize (e.count);
-      if (il >= 0) mesh.labels.resize (e.count);
+      if (has_n)
+        mesh.normals.resize (e.count);
+      if (has_c)
+        mesh.colors.resize (e.count);
+      if (il >= 0)
+        mesh.labels.resize (e.count);
       std::vector<int> extra_slot (e.props.size (), -1);
       std::vector<std::vector<float>*> extra_vec;
       for (int k = 0; k < int (e.props.size ()); ++k) {
-        if (e.props[k].list || k == ix || k == iy || k == iz || k == il) continue;
-        if (has_n && (k == in[0] || k == in[1] || k == in[2])) continue;
-        if (has_c && (k == ic[0] || k == ic[1] || k == ic[2])) continue;
+        if (e.props[k].list || k == ix || k == iy || k == iz || k == il)
+          continue;
+        if (has_n && (k == in[0] || k == in[1] || k == in[2]))
+          continue;
+        if (has_c && (k == ic[0] || k == ic[1] || k == ic[2]))
+          continue;
         auto& v = mesh.extra[e.props[k].name];
         v.resize (e.count);
         extra_slot[k] = int (extra_vec.size ());
         extra_vec.push_back (&v);
       }
       std::vector<double> vals (e.props.size ());
-      const bool le_fast = fmt == Format::BinLE && fixed;
+      // Binary and fixed-size (no list property): the count check above bounds the whole
+      // element, so values are loaded at precomputed offsets without a check per value.
+      const bool fast = fmt != Format::Ascii && fixed;
+      std::vector<std::size_t> offset (e.props.size (), 0);
+      std::size_t stride = 0;
+      for (std::size_t k = 0; k < e.props.size (); ++k) {
+        offset[k] = stride;
+        stride += e.props[k].list ? 0 : typeSize (e.props[k].type);
+      }
+      const char* const fast_base = fast ? bytes.data () + cur.pos () : nullptr;
       for (std::size_t i = 0; i < e.count; ++i) {
         for (std::size_t k = 0; k < e.props.size (); ++k) {
           const Property& p = e.props[k];
-          if (p.list) {
+          if (fast)
+            vals[k] = loadBinary (fast_base + i * stride + offset[k], p.type, fmt == Format::BinBE);
+          else if (p.list) {
             const double c = cur.read (p.count_type);
-            if (c < 0 || c > 1e6) throw InputError (name, "bad list length in vertex element");
-            for (int j = 0; j < int (c); ++j) cur.read (p.type);
+            if (c < 0 || c > 1e6)
+              throw InputError (name, "bad list length in vertex element");
+            for (int j = 0; j < int (c); ++j)
+              cur.read (p.type);
             vals[k] = 0;
           }
           else
             vals[k] = cur.read (p.type);
         }
-        (void)le_fast;
         mesh.positions[i] = Eigen::Vector3f (float (vals[ix]), float (vals[iy]), float (vals[iz]));
         if (has_n)
           mesh.normals[i] = Eigen::Vector3f (float (vals[in[0]]), float (vals[in[1]]), float (vals[in[2]]));
         if (has_c)
           for (int a = 0; a < 3; ++a) {
             double v = vals[ic[a]];
-            if (float_color) v *= 255.0;
-            mesh.colors[i][a] = std::uint8_t (std::lround (std::min (255.0, std::max (0.0, std::isfinite (v) ? v : 0.0))));
+            if (float_color)
+              v *= 255.0;
+            mesh.colors[i][a] =
+                std::uint8_t (std::lround (std::min (255.0, std::max (0.0, std::isfinite (v) ? v : 0.0))));
           }
         if (il >= 0) {
           const double v = vals[il];
@@ -365,6 +491,8 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
           if (extra_slot[k] >= 0)
             (*extra_vec[extra_slot[k]])[i] = float (vals[k]);
       }
+      if (fast)
+        cur.skip (e.count * stride);
     }
     else if (e.name == "face" && options.read_faces) {
       int iv = -1;
@@ -375,16 +503,52 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
         throw InputError (name, "PLY face element has no vertex_indices list");
       mesh.triangles.reserve (e.count);
       const double nv = double (mesh.positions.size ());
-      for (std::size_t f = 0; f < e.count; ++f) {
+      std::size_t f_begin = 0;
+      // Binary faces with only the index list (integer indices): read directly while each face
+      // is a triangle with in-range indices and fits in the body; the first face that is not
+      // (a polygon, a bad index, the end of the file) and all after it go through the checked
+      // loop below, so the results and messages are the same.
+      if (fmt != Format::Ascii && iv == 0 && e.props.size () == 1 && e.props[0].type != PType::F32 &&
+          e.props[0].type != PType::F64) {
+        const Property& p = e.props[0];
+        const std::size_t cs = typeSize (p.count_type), is = typeSize (p.type);
+        const std::size_t face_bytes = cs + 3 * is;
+        const bool swap = fmt == Format::BinBE;
+        const char* const data = bytes.data ();
+        std::size_t pos = cur.pos ();
+        const std::size_t end = bytes.size ();
+        const std::int64_t n_vertices = static_cast<std::int64_t> (mesh.positions.size ());
+        for (; f_begin < e.count && end - pos >= face_bytes; ++f_begin) {
+          if (loadBinary (data + pos, p.count_type, swap) != 3.0)
+            break;
+          std::int64_t idx[3];
+          for (int j = 0; j < 3; ++j)
+            idx[j] = static_cast<std::int64_t> (loadBinary (data + pos + cs + j * is, p.type, swap));
+          if (idx[0] < 0 || idx[0] >= n_vertices || idx[1] < 0 || idx[1] >= n_vertices || idx[2] < 0 ||
+              idx[2] >= n_vertices)
+            break;
+          mesh.triangles.push_back ({std::int32_t (idx[0]), std::int32_t (idx[1]), std::int32_t (idx[2])});
+          pos += face_bytes;
+        }
+        cur.skip (pos - cur.pos ());
+      }
+      for (std::size_t f = f_begin; f < e.count; ++f) {
         std::int32_t idx[64];
         int n = 0;
         for (int k = 0; k < int (e.props.size ()); ++k) {
           const Property& p = e.props[k];
-          if (!p.list) { cur.read (p.type); continue; }
+          if (!p.list) {
+            cur.read (p.type);
+            continue;
+          }
           const double c = cur.read (p.count_type);
           if (!(c >= 0) || c > 1e6)
             throw InputError (name, "face " + std::to_string (f) + ": bad vertex count");
-          if (k != iv) { for (int j = 0; j < int (c); ++j) cur.read (p.type); continue; }
+          if (k != iv) {
+            for (int j = 0; j < int (c); ++j)
+              cur.read (p.type);
+            continue;
+          }
           if (c < 3 || (c > 3 && !options.allow_polygons) || c > 64)
             throw InputError (name, "face " + std::to_string (f) + " has " + std::to_string (int (c)) +
                                         " vertices; only triangle meshes are supported");
@@ -392,9 +556,9 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
           for (int j = 0; j < n; ++j) {
             const double v = cur.read (p.type);
             if (!(v >= 0 && v < nv && v == std::floor (v)))
-              throw InputError (name, "face " + std::to_string (f) + " references vertex " +
-                                          formatValue (v) + ", but the mesh has " +
-                                          std::to_string (mesh.positions.size ()) + " vertices");
+              throw InputError (name, "face " + std::to_string (f) + " references vertex " + formatValue (v) +
+                                          ", but the mesh has " + std::to_string (mesh.positions.size ()) +
+                                          " vertices");
             idx[j] = std::int32_t (v);
           }
         }
@@ -412,7 +576,8 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
         for (const Property& p : e.props) {
           if (p.list) {
             const double c = cur.read (p.count_type);
-            if (!(c >= 0) || c > 1e6) throw InputError (name, "bad list length in element '" + e.name + "'");
+            if (!(c >= 0) || c > 1e6)
+              throw InputError (name, "bad list length in element '" + e.name + "'");
             if (fmt != Format::Ascii) {
               const std::size_t skip = std::size_t (c) * typeSize (p.type);
               if (skip > cur.remaining ())
@@ -420,7 +585,8 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
               cur.skip (skip);
             }
             else
-              for (int j = 0; j < int (c); ++j) cur.read (p.type);
+              for (int j = 0; j < int (c); ++j)
+                cur.read (p.type);
           }
           else
             cur.read (p.type);
@@ -435,7 +601,8 @@ parsePly (const std::string& bytes, const std::string& name, const PlyReadOption
 PlyMesh
 readPly (const std::string& path, const PlyReadOptions& options)
 {
-  return parsePly (readFile (path), path, options);
+  const FileView file (path);
+  return parsePly (file.bytes (), path, options);
 }
 
 void
@@ -460,10 +627,14 @@ writePly (const std::string& path, const PlyMesh& mesh, const PlyWriteOptions& o
   if (!o.comment.empty ())
     h << "comment " << o.comment << "\n";
   h << "element vertex " << n << "\nproperty float x\nproperty float y\nproperty float z\n";
-  if (wn) h << "property float nx\nproperty float ny\nproperty float nz\n";
-  if (wc) h << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
-  if (wl) h << "property int label\n";
-  for (const auto& e : extra) h << "property float " << e.first << "\n";
+  if (wn)
+    h << "property float nx\nproperty float ny\nproperty float nz\n";
+  if (wc)
+    h << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  if (wl)
+    h << "property int label\n";
+  for (const auto& e : extra)
+    h << "property float " << e.first << "\n";
   if (!mesh.triangles.empty ())
     h << "element face " << mesh.triangles.size () << "\nproperty list uchar int vertex_indices\n";
   h << "end_header\n";
@@ -476,17 +647,27 @@ writePly (const std::string& path, const PlyMesh& mesh, const PlyWriteOptions& o
       for (std::size_t i = 0; i < n; ++i) {
         auto put = [&] (const void* p, std::size_t s) { buf.append (static_cast<const char*> (p), s); };
         put (mesh.positions[i].data (), 12);
-        if (wn) put (mesh.normals[i].data (), 12);
-        if (wc) put (mesh.colors[i].data (), 3);
-        if (wl) put (&mesh.labels[i], 4);
-        for (const auto& e : extra) put (&(*e.second)[i], 4);
-        if (buf.size () > (1u << 20)) { os.write (buf.data (), std::streamsize (buf.size ())); buf.clear (); }
+        if (wn)
+          put (mesh.normals[i].data (), 12);
+        if (wc)
+          put (mesh.colors[i].data (), 3);
+        if (wl)
+          put (&mesh.labels[i], 4);
+        for (const auto& e : extra)
+          put (&(*e.second)[i], 4);
+        if (buf.size () > (1u << 20)) {
+          os.write (buf.data (), std::streamsize (buf.size ()));
+          buf.clear ();
+        }
       }
       for (const auto& t : mesh.triangles) {
         const std::uint8_t three = 3;
         buf.append (reinterpret_cast<const char*> (&three), 1);
         buf.append (reinterpret_cast<const char*> (t.data ()), 12);
-        if (buf.size () > (1u << 20)) { os.write (buf.data (), std::streamsize (buf.size ())); buf.clear (); }
+        if (buf.size () > (1u << 20)) {
+          os.write (buf.data (), std::streamsize (buf.size ()));
+          buf.clear ();
+        }
       }
       os.write (buf.data (), std::streamsize (buf.size ()));
     }
@@ -494,10 +675,14 @@ writePly (const std::string& path, const PlyMesh& mesh, const PlyWriteOptions& o
       os.precision (9);
       for (std::size_t i = 0; i < n; ++i) {
         os << mesh.positions[i].x () << ' ' << mesh.positions[i].y () << ' ' << mesh.positions[i].z ();
-        if (wn) os << ' ' << mesh.normals[i].x () << ' ' << mesh.normals[i].y () << ' ' << mesh.normals[i].z ();
-        if (wc) os << ' ' << int (mesh.colors[i][0]) << ' ' << int (mesh.colors[i][1]) << ' ' << int (mesh.colors[i][2]);
-        if (wl) os << ' ' << mesh.labels[i];
-        for (const auto& e : extra) os << ' ' << (*e.second)[i];
+        if (wn)
+          os << ' ' << mesh.normals[i].x () << ' ' << mesh.normals[i].y () << ' ' << mesh.normals[i].z ();
+        if (wc)
+          os << ' ' << int (mesh.colors[i][0]) << ' ' << int (mesh.colors[i][1]) << ' ' << int (mesh.colors[i][2]);
+        if (wl)
+          os << ' ' << mesh.labels[i];
+        for (const auto& e : extra)
+          os << ' ' << (*e.second)[i];
         os << '\n';
       }
       for (const auto& t : mesh.triangles)

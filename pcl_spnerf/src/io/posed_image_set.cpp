@@ -8,6 +8,9 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace io
+{
 namespace
 {
 /** The one size check of every image against its intrinsics. */
@@ -125,8 +128,8 @@ PosedImageSet::validate () const
       readImageInfo (path, w, h, c, bits);
       checkDims (w, h, cam, path);
       if (want_bits == 16 && (bits != 16 || c != 1))
-        throw InputError (path, "expected a 16-bit single-channel PNG, found " + std::to_string (bits) +
-                                    "-bit with " + std::to_string (c) + " channel(s)");
+        throw InputError (path, "expected a 16-bit single-channel PNG, found " + std::to_string (bits) + "-bit with " +
+                                    std::to_string (c) + " channel(s)");
       if (want_bits == 8 && bits != 8)
         throw InputError (path, "expected an 8-bit colour image, found a 16-bit image");
     };
@@ -162,5 +165,6 @@ PosedImageSet::splitHoldout (int every, const std::string& source) const
   return {subset (train_ids), subset (test_ids)};
 }
 
+} // namespace io
 } // namespace spnerf
 } // namespace pcl

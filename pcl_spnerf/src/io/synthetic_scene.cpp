@@ -35,8 +35,7 @@ public:
     next ();
   }
 
-  std::uint32_t
-  next ()
+  std::uint32_t next ()
   {
     const std::uint64_t old = state_;
     state_ = old * 6364136223846793005ULL + inc_;
@@ -46,25 +45,13 @@ public:
   }
 
   /** \brief Uniform in [0, 1) with 24 bits. */
-  float
-  uniform ()
-  {
-    return static_cast<float> (next () >> 8) * (1.f / 16777216.f);
-  }
+  float uniform () { return static_cast<float> (next () >> 8) * (1.f / 16777216.f); }
 
   /** \brief Uniform in [a, b). */
-  float
-  uniform (float a, float b)
-  {
-    return a + (b - a) * uniform ();
-  }
+  float uniform (float a, float b) { return a + (b - a) * uniform (); }
 
   /** \brief Integer uniform in [0, n). */
-  int
-  below (int n)
-  {
-    return std::min (n - 1, static_cast<int> (uniform () * static_cast<float> (n)));
-  }
+  int below (int n) { return std::min (n - 1, static_cast<int> (uniform () * static_cast<float> (n))); }
 
 private:
   std::uint64_t state_ = 0;
@@ -186,61 +173,64 @@ albedo (const SyntheticPrimitive& p, const Eigen::Vector3f& q, const Eigen::Vect
 {
   const std::uint32_t s = p.texture_seed;
   switch (p.texture) {
-  case SyntheticTexture::Plain:
-  case SyntheticTexture::Emissive:
-    return p.color * (0.94f + 0.12f * valueNoise (q * 9.f, s));
-  case SyntheticTexture::Wood: {
-    const float warp = 2.5f * fbm (Eigen::Vector3f (q.x () * 1.5f, q.y () * 9.f, q.z () * 9.f), s);
-    const float ring = 0.5f + 0.5f * std::sin (2.f * kPi * ((q.y () + 0.6f * q.z ()) / p.scale + warp));
-    return mix (p.color, p.color2, ring * ring * ring) * (0.92f + 0.16f * valueNoise (q * 25.f, s + 7u));
-  }
-  case SyntheticTexture::Planks: {
-    const Eigen::Vector2f uv = faceCoords (q, n);
-    const float w = p.scale, len = 1.3f;
-    const float row = std::floor (uv.y () / w);
-    const float offset = hashFloat (static_cast<std::int32_t> (row), 3, 7, s) * len;
-    const float col = std::floor ((uv.x () + offset) / len);
-    const float fu = fract ((uv.x () + offset) / len) * len, fv = fract (uv.y () / w) * w;
-    const float tone = 0.8f + 0.35f * hashFloat (static_cast<std::int32_t> (row), static_cast<std::int32_t> (col), 1, s);
-    const float warp = 2.f * fbm (Eigen::Vector3f (uv.x () * 1.2f, uv.y () * 14.f, row), s + 3u);
-    const float grain = 0.5f + 0.5f * std::sin (2.f * kPi * (uv.y () * 22.f + warp));
-    Eigen::Vector3f c = mix (p.color, p.color2, grain * grain) * tone;
-    if (fu < 0.004f || fv < 0.003f)
-      c *= 0.45f; // seams
-    return c;
-  }
-  case SyntheticTexture::Checker: {
-    Eigen::Vector2f uv = faceCoords (q, n);
-    int parity;
-    if (p.shape == SyntheticShape::Box)
-      parity = (static_cast<int> (std::floor (uv.x () / p.scale)) + static_cast<int> (std::floor (uv.y () / p.scale))) & 1;
-    else {
-      // on round shapes: slices around the local z axis (a beach ball)
-      const float a = std::atan2 (q.y (), q.x ());
-      parity = static_cast<int> (std::floor ((a + kPi) / (2.f * kPi) * 6.f)) & 1;
+    case SyntheticTexture::Plain:
+    case SyntheticTexture::Emissive:
+      return p.color * (0.94f + 0.12f * valueNoise (q * 9.f, s));
+    case SyntheticTexture::Wood: {
+      const float warp = 2.5f * fbm (Eigen::Vector3f (q.x () * 1.5f, q.y () * 9.f, q.z () * 9.f), s);
+      const float ring = 0.5f + 0.5f * std::sin (2.f * kPi * ((q.y () + 0.6f * q.z ()) / p.scale + warp));
+      return mix (p.color, p.color2, ring * ring * ring) * (0.92f + 0.16f * valueNoise (q * 25.f, s + 7u));
     }
-    const Eigen::Vector3f c = parity ? p.color2 : p.color;
-    return c * (0.93f + 0.1f * valueNoise (q * 12.f, s));
-  }
-  case SyntheticTexture::Noise: {
-    const float t = fbm (q / p.scale, s);
-    return mix (p.color, p.color2, std::clamp (1.6f * t - 0.3f, 0.f, 1.f));
-  }
-  case SyntheticTexture::Fabric: {
-    const Eigen::Vector2f uv = faceCoords (q, n);
-    const float weave = 0.5f + 0.25f * (std::sin (uv.x () * 2.f * kPi / p.scale) + std::sin (uv.y () * 2.f * kPi / p.scale));
-    return mix (p.color, p.color2, 0.35f * weave + 0.4f * fbm (q * 6.f, s));
-  }
-  case SyntheticTexture::Painting: {
-    // canvas on the local +y face, inside a frame of width 0.04 m
-    const float border = 0.045f;
-    if (n.y () > 0.5f && std::abs (q.x ()) < p.half.x () - border && std::abs (q.z ()) < p.half.z () - border) {
-      const float u = (q.x () + p.half.x () - border) / (2.f * (p.half.x () - border));
-      const float v = (q.z () + p.half.z () - border) / (2.f * (p.half.z () - border));
-      return paintingAlbedo (p, u, v);
+    case SyntheticTexture::Planks: {
+      const Eigen::Vector2f uv = faceCoords (q, n);
+      const float w = p.scale, len = 1.3f;
+      const float row = std::floor (uv.y () / w);
+      const float offset = hashFloat (static_cast<std::int32_t> (row), 3, 7, s) * len;
+      const float col = std::floor ((uv.x () + offset) / len);
+      const float fu = fract ((uv.x () + offset) / len) * len, fv = fract (uv.y () / w) * w;
+      const float tone =
+          0.8f + 0.35f * hashFloat (static_cast<std::int32_t> (row), static_cast<std::int32_t> (col), 1, s);
+      const float warp = 2.f * fbm (Eigen::Vector3f (uv.x () * 1.2f, uv.y () * 14.f, row), s + 3u);
+      const float grain = 0.5f + 0.5f * std::sin (2.f * kPi * (uv.y () * 22.f + warp));
+      Eigen::Vector3f c = mix (p.color, p.color2, grain * grain) * tone;
+      if (fu < 0.004f || fv < 0.003f)
+        c *= 0.45f; // seams
+      return c;
     }
-    return p.color2 * (0.9f + 0.2f * valueNoise (q * 40.f, s));
-  }
+    case SyntheticTexture::Checker: {
+      Eigen::Vector2f uv = faceCoords (q, n);
+      int parity;
+      if (p.shape == SyntheticShape::Box)
+        parity =
+            (static_cast<int> (std::floor (uv.x () / p.scale)) + static_cast<int> (std::floor (uv.y () / p.scale))) & 1;
+      else {
+        // on round shapes: slices around the local z axis (a beach ball)
+        const float a = std::atan2 (q.y (), q.x ());
+        parity = static_cast<int> (std::floor ((a + kPi) / (2.f * kPi) * 6.f)) & 1;
+      }
+      const Eigen::Vector3f c = parity ? p.color2 : p.color;
+      return c * (0.93f + 0.1f * valueNoise (q * 12.f, s));
+    }
+    case SyntheticTexture::Noise: {
+      const float t = fbm (q / p.scale, s);
+      return mix (p.color, p.color2, std::clamp (1.6f * t - 0.3f, 0.f, 1.f));
+    }
+    case SyntheticTexture::Fabric: {
+      const Eigen::Vector2f uv = faceCoords (q, n);
+      const float weave =
+          0.5f + 0.25f * (std::sin (uv.x () * 2.f * kPi / p.scale) + std::sin (uv.y () * 2.f * kPi / p.scale));
+      return mix (p.color, p.color2, 0.35f * weave + 0.4f * fbm (q * 6.f, s));
+    }
+    case SyntheticTexture::Painting: {
+      // canvas on the local +y face, inside a frame of width 0.04 m
+      const float border = 0.045f;
+      if (n.y () > 0.5f && std::abs (q.x ()) < p.half.x () - border && std::abs (q.z ()) < p.half.z () - border) {
+        const float u = (q.x () + p.half.x () - border) / (2.f * (p.half.x () - border));
+        const float v = (q.z () + p.half.z () - border) / (2.f * (p.half.z () - border));
+        return paintingAlbedo (p, u, v);
+      }
+      return p.color2 * (0.9f + 0.2f * valueNoise (q * 40.f, s));
+    }
   }
   return p.color;
 }
@@ -257,17 +247,17 @@ struct Light
 struct LightCone
 {
   Eigen::Vector3f dir = Eigen::Vector3f::UnitZ (); ///< unit, light -> sphere centre
-  float cos_half = -1.f;                            ///< rays from the light with w . dir below this miss
-  float near = 0.f;                                 ///< the sphere's nearest distance to the light
-  bool always = true;                               ///< the light is inside the sphere: always test
+  float cos_half = -1.f;                           ///< rays from the light with w . dir below this miss
+  float near = 0.f;                                ///< the sphere's nearest distance to the light
+  bool always = true;                              ///< the light is inside the sphere: always test
 };
 
 /** \brief What shadow rays need: the primitives and, per light, each primitive's cone. */
 struct ShadowCaster
 {
   const std::vector<SyntheticPrimitive>* prims = nullptr;
-  std::vector<Eigen::Matrix3f> Rt;            ///< world-to-local rotations
-  std::vector<std::vector<LightCone>> cones;  ///< [light][primitive]
+  std::vector<Eigen::Matrix3f> Rt;           ///< world-to-local rotations
+  std::vector<std::vector<LightCone>> cones; ///< [light][primitive]
 };
 
 ShadowCaster
@@ -319,83 +309,83 @@ shade (const SyntheticPrimitive& p, const Eigen::Vector3f& world, const Eigen::V
 /** \brief Ray/primitive intersection in the local frame: nearest t > t_min (the ray origin
   * outside the primitive); the local normal at the hit. */
 bool
-intersectLocal (const SyntheticPrimitive& p, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
-                float t_min, float& t_hit, Eigen::Vector3f& n)
+intersectLocal (const SyntheticPrimitive& p, const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_min,
+                float& t_hit, Eigen::Vector3f& n)
 {
   const Eigen::Vector3f& h = p.half;
   switch (p.shape) {
-  case SyntheticShape::Box: {
-    float tn = -std::numeric_limits<float>::infinity (), tf = std::numeric_limits<float>::infinity ();
-    int axis = -1;
-    for (int k = 0; k < 3; ++k) {
-      if (d[k] == 0.f) {
-        if (o[k] < -h[k] || o[k] > h[k])
-          return false;
-        continue;
+    case SyntheticShape::Box: {
+      float tn = -std::numeric_limits<float>::infinity (), tf = std::numeric_limits<float>::infinity ();
+      int axis = -1;
+      for (int k = 0; k < 3; ++k) {
+        if (d[k] == 0.f) {
+          if (o[k] < -h[k] || o[k] > h[k])
+            return false;
+          continue;
+        }
+        const float inv = 1.f / d[k];
+        float t1 = (-h[k] - o[k]) * inv, t2 = (h[k] - o[k]) * inv;
+        if (t1 > t2)
+          std::swap (t1, t2);
+        if (t1 > tn) {
+          tn = t1;
+          axis = k;
+        }
+        tf = std::min (tf, t2);
       }
-      const float inv = 1.f / d[k];
-      float t1 = (-h[k] - o[k]) * inv, t2 = (h[k] - o[k]) * inv;
-      if (t1 > t2)
-        std::swap (t1, t2);
-      if (t1 > tn) {
-        tn = t1;
-        axis = k;
-      }
-      tf = std::min (tf, t2);
+      if (tn > tf || tn <= t_min || axis < 0)
+        return false;
+      t_hit = tn;
+      n = Eigen::Vector3f::Zero ();
+      n[axis] = d[axis] > 0.f ? -1.f : 1.f;
+      return true;
     }
-    if (tn > tf || tn <= t_min || axis < 0)
-      return false;
-    t_hit = tn;
-    n = Eigen::Vector3f::Zero ();
-    n[axis] = d[axis] > 0.f ? -1.f : 1.f;
-    return true;
-  }
-  case SyntheticShape::Ellipsoid: {
-    const Eigen::Vector3f os = o.cwiseQuotient (h), ds = d.cwiseQuotient (h);
-    const float a = ds.squaredNorm (), b = os.dot (ds), c = os.squaredNorm () - 1.f;
-    const float disc = b * b - a * c;
-    if (disc < 0.f)
-      return false;
-    const float t = (-b - std::sqrt (disc)) / a;
-    if (t <= t_min)
-      return false;
-    t_hit = t;
-    n = (o + t * d).cwiseQuotient (h.cwiseProduct (h)).normalized ();
-    return true;
-  }
-  case SyntheticShape::Cylinder: {
-    const float r = h.x (), hz = h.z ();
-    float best = std::numeric_limits<float>::infinity ();
-    const float a = d.x () * d.x () + d.y () * d.y ();
-    if (a > 0.f) {
-      const float b = o.x () * d.x () + o.y () * d.y ();
-      const float c = o.x () * o.x () + o.y () * o.y () - r * r;
+    case SyntheticShape::Ellipsoid: {
+      const Eigen::Vector3f os = o.cwiseQuotient (h), ds = d.cwiseQuotient (h);
+      const float a = ds.squaredNorm (), b = os.dot (ds), c = os.squaredNorm () - 1.f;
       const float disc = b * b - a * c;
-      if (disc >= 0.f) {
-        const float t = (-b - std::sqrt (disc)) / a;
-        const float z = o.z () + t * d.z ();
-        if (t > t_min && std::abs (z) <= hz) {
-          best = t;
-          n = Eigen::Vector3f (o.x () + t * d.x (), o.y () + t * d.y (), 0.f) / r;
+      if (disc < 0.f)
+        return false;
+      const float t = (-b - std::sqrt (disc)) / a;
+      if (t <= t_min)
+        return false;
+      t_hit = t;
+      n = (o + t * d).cwiseQuotient (h.cwiseProduct (h)).normalized ();
+      return true;
+    }
+    case SyntheticShape::Cylinder: {
+      const float r = h.x (), hz = h.z ();
+      float best = std::numeric_limits<float>::infinity ();
+      const float a = d.x () * d.x () + d.y () * d.y ();
+      if (a > 0.f) {
+        const float b = o.x () * d.x () + o.y () * d.y ();
+        const float c = o.x () * o.x () + o.y () * o.y () - r * r;
+        const float disc = b * b - a * c;
+        if (disc >= 0.f) {
+          const float t = (-b - std::sqrt (disc)) / a;
+          const float z = o.z () + t * d.z ();
+          if (t > t_min && std::abs (z) <= hz) {
+            best = t;
+            n = Eigen::Vector3f (o.x () + t * d.x (), o.y () + t * d.y (), 0.f) / r;
+          }
         }
       }
-    }
-    if (d.z () != 0.f) {
-      const float zc = d.z () > 0.f ? -hz : hz; // the cap facing the ray
-      const float t = (zc - o.z ()) / d.z ();
-      if (t > t_min && t < best) {
-        const float x = o.x () + t * d.x (), y = o.y () + t * d.y ();
-        if (x * x + y * y <= r * r) {
-          best = t;
-          n = Eigen::Vector3f (0.f, 0.f, zc > 0.f ? 1.f : -1.f);
+      if (d.z () != 0.f) {
+        const float zc = d.z () > 0.f ? -hz : hz; // the cap facing the ray
+        const float t = (zc - o.z ()) / d.z ();
+        if (t > t_min && t < best) {
+          const float x = o.x () + t * d.x (), y = o.y () + t * d.y ();
+          if (x * x + y * y <= r * r) {
+            best = t;
+            n = Eigen::Vector3f (0.f, 0.f, zc > 0.f ? 1.f : -1.f);
+          }
         }
       }
+      if (!std::isfinite (best))
+        return false;
+      t_hit = best;
+      return true;
     }
-    if (!std::isfinite (best))
-      return false;
-    t_hit = best;
-    return true;
-  }
   }
   return false;
 }
@@ -406,12 +396,12 @@ insideLocal (const SyntheticPrimitive& p, const Eigen::Vector3f& q)
 {
   const Eigen::Vector3f& h = p.half;
   switch (p.shape) {
-  case SyntheticShape::Box:
-    return std::abs (q.x ()) < h.x () && std::abs (q.y ()) < h.y () && std::abs (q.z ()) < h.z ();
-  case SyntheticShape::Ellipsoid:
-    return q.cwiseQuotient (h).squaredNorm () < 1.f;
-  case SyntheticShape::Cylinder:
-    return std::abs (q.z ()) < h.z () && q.x () * q.x () + q.y () * q.y () < h.x () * h.x ();
+    case SyntheticShape::Box:
+      return std::abs (q.x ()) < h.x () && std::abs (q.y ()) < h.y () && std::abs (q.z ()) < h.z ();
+    case SyntheticShape::Ellipsoid:
+      return q.cwiseQuotient (h).squaredNorm () < 1.f;
+    case SyntheticShape::Cylinder:
+      return std::abs (q.z ()) < h.z () && q.x () * q.x () + q.y () * q.y () < h.x () * h.x ();
   }
   return false;
 }
@@ -519,10 +509,10 @@ sceneLights (const SyntheticScene& scene)
   const Eigen::Vector3f size = scene.room_max - scene.room_min;
   const float z = scene.room_max.z () - 0.35f;
   return {
-    {scene.room_min + Eigen::Vector3f (0.32f * size.x (), 0.45f * size.y (), 0.f) + Eigen::Vector3f (0, 0, z),
-     Eigen::Vector3f (1.45f, 1.32f, 1.12f)},
-    {scene.room_min + Eigen::Vector3f (0.74f * size.x (), 0.6f * size.y (), 0.f) + Eigen::Vector3f (0, 0, z),
-     Eigen::Vector3f (1.05f, 1.1f, 1.25f)},
+      {scene.room_min + Eigen::Vector3f (0.32f * size.x (), 0.45f * size.y (), 0.f) + Eigen::Vector3f (0, 0, z),
+       Eigen::Vector3f (1.45f, 1.32f, 1.12f)},
+      {scene.room_min + Eigen::Vector3f (0.74f * size.x (), 0.6f * size.y (), 0.f) + Eigen::Vector3f (0, 0, z),
+       Eigen::Vector3f (1.05f, 1.1f, 1.25f)},
   };
 }
 
@@ -561,17 +551,16 @@ public:
   Builder (std::vector<SyntheticPrimitive>& prims, Pcg32& rng) : prims_ (prims), rng_ (rng) {}
 
   /** \brief Sets the current object frame. */
-  void
-  frame (const Eigen::Vector3f& origin, float yaw)
+  void frame (const Eigen::Vector3f& origin, float yaw)
   {
     origin_ = origin;
     R_ = rotZ (yaw);
   }
 
-  SyntheticPrimitive&
-  add (SyntheticShape shape, int label, const Eigen::Vector3f& local_center, const Eigen::Vector3f& half,
-       SyntheticTexture tex, const Eigen::Vector3f& c1, const Eigen::Vector3f& c2 = Eigen::Vector3f::Zero (),
-       float scale = 0.1f, const Eigen::Matrix3f& local_R = Eigen::Matrix3f::Identity ())
+  SyntheticPrimitive& add (SyntheticShape shape, int label, const Eigen::Vector3f& local_center,
+                           const Eigen::Vector3f& half, SyntheticTexture tex, const Eigen::Vector3f& c1,
+                           const Eigen::Vector3f& c2 = Eigen::Vector3f::Zero (), float scale = 0.1f,
+                           const Eigen::Matrix3f& local_R = Eigen::Matrix3f::Identity ())
   {
     SyntheticPrimitive p;
     p.shape = shape;
@@ -588,32 +577,31 @@ public:
     return prims_.back ();
   }
 
-  SyntheticPrimitive&
-  box (int label, const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, SyntheticTexture tex,
-       const Eigen::Vector3f& c1, const Eigen::Vector3f& c2 = Eigen::Vector3f::Zero (), float scale = 0.1f)
+  SyntheticPrimitive& box (int label, const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, SyntheticTexture tex,
+                           const Eigen::Vector3f& c1, const Eigen::Vector3f& c2 = Eigen::Vector3f::Zero (),
+                           float scale = 0.1f)
   {
     return add (SyntheticShape::Box, label, 0.5f * (lo + hi), 0.5f * (hi - lo), tex, c1, c2, scale);
   }
 
   /** \brief A cylinder standing on local z from z0 to z1. */
-  SyntheticPrimitive&
-  cylinder (int label, float x, float y, float z0, float z1, float r, SyntheticTexture tex,
-            const Eigen::Vector3f& c1, const Eigen::Vector3f& c2 = Eigen::Vector3f::Zero (), float scale = 0.1f)
+  SyntheticPrimitive& cylinder (int label, float x, float y, float z0, float z1, float r, SyntheticTexture tex,
+                                const Eigen::Vector3f& c1, const Eigen::Vector3f& c2 = Eigen::Vector3f::Zero (),
+                                float scale = 0.1f)
   {
     return add (SyntheticShape::Cylinder, label, Eigen::Vector3f (x, y, 0.5f * (z0 + z1)),
                 Eigen::Vector3f (r, r, 0.5f * (z1 - z0)), tex, c1, c2, scale);
   }
 
-  SyntheticPrimitive&
-  ellipsoid (int label, const Eigen::Vector3f& c, const Eigen::Vector3f& semi, SyntheticTexture tex,
-             const Eigen::Vector3f& c1, const Eigen::Vector3f& c2 = Eigen::Vector3f::Zero (), float scale = 0.1f)
+  SyntheticPrimitive& ellipsoid (int label, const Eigen::Vector3f& c, const Eigen::Vector3f& semi, SyntheticTexture tex,
+                                 const Eigen::Vector3f& c1, const Eigen::Vector3f& c2 = Eigen::Vector3f::Zero (),
+                                 float scale = 0.1f)
   {
     return add (SyntheticShape::Ellipsoid, label, c, semi, tex, c1, c2, scale);
   }
 
   /** \brief Colour jitter: multiplies each channel by 1 +- amount. */
-  Eigen::Vector3f
-  jitter (const Eigen::Vector3f& c, float amount = 0.08f)
+  Eigen::Vector3f jitter (const Eigen::Vector3f& c, float amount = 0.08f)
   {
     Eigen::Vector3f out;
     for (int k = 0; k < 3; ++k)
@@ -637,7 +625,8 @@ addTable (Builder& b, const V3& at, float yaw, float lx, float ly, float height)
 {
   b.frame (at, yaw);
   const V3 wood = b.jitter (V3 (0.55f, 0.33f, 0.17f)), dark = b.jitter (V3 (0.32f, 0.17f, 0.08f));
-  b.box (kTable, V3 (-lx / 2, -ly / 2, height - 0.04f), V3 (lx / 2, ly / 2, height), SyntheticTexture::Wood, wood, dark, 0.045f);
+  b.box (kTable, V3 (-lx / 2, -ly / 2, height - 0.04f), V3 (lx / 2, ly / 2, height), SyntheticTexture::Wood, wood, dark,
+         0.045f);
   const float ix = lx / 2 - 0.07f, iy = ly / 2 - 0.07f;
   for (int sx = -1; sx <= 1; sx += 2)
     for (int sy = -1; sy <= 1; sy += 2)
@@ -654,7 +643,8 @@ addChair (Builder& b, const V3& at, float yaw, const V3& color)
   const float s = 0.22f, seat = 0.46f;
   const V3 leg = b.jitter (V3 (0.22f, 0.2f, 0.2f));
   b.box (kChair, V3 (-s, -s, seat - 0.05f), V3 (s, s, seat), SyntheticTexture::Fabric, color, 0.7f * color, 0.012f);
-  b.box (kChair, V3 (-s, -s, seat), V3 (-s + 0.05f, s, seat + 0.48f), SyntheticTexture::Fabric, color, 0.7f * color, 0.012f);
+  b.box (kChair, V3 (-s, -s, seat), V3 (-s + 0.05f, s, seat + 0.48f), SyntheticTexture::Fabric, color, 0.7f * color,
+         0.012f);
   const float l = s - 0.03f;
   for (int sx = -1; sx <= 1; sx += 2)
     for (int sy = -1; sy <= 1; sy += 2)
@@ -677,12 +667,14 @@ addSofa (Builder& b, const V3& at, float yaw, float length)
   const float w = (length - 0.36f) / cushions;
   for (int i = 0; i < cushions; ++i) {
     const float y = -hl + 0.18f + w * (i + 0.5f);
-    b.ellipsoid (kSofa, V3 (0.02f, y, 0.45f), V3 (0.34f, 0.48f * w, 0.07f), SyntheticTexture::Fabric, 1.12f * c, c, 0.015f);
+    b.ellipsoid (kSofa, V3 (0.02f, y, 0.45f), V3 (0.34f, 0.48f * w, 0.07f), SyntheticTexture::Fabric, 1.12f * c, c,
+                 0.015f);
   }
   // feet
   for (int sx = -1; sx <= 1; sx += 2)
     for (int sy = -1; sy <= 1; sy += 2)
-      b.cylinder (kSofa, sx * (d / 2 - 0.06f), sy * (hl - 0.06f), 0.f, 0.08f, 0.03f, SyntheticTexture::Plain, V3 (0.1f, 0.07f, 0.05f));
+      b.cylinder (kSofa, sx * (d / 2 - 0.06f), sy * (hl - 0.06f), 0.f, 0.08f, 0.03f, SyntheticTexture::Plain,
+                  V3 (0.1f, 0.07f, 0.05f));
 }
 
 void
@@ -731,8 +723,8 @@ addPlant (Builder& b, const V3& at)
     const float z = r.uniform (0.62f, 1.05f);
     const float s = r.uniform (0.1f, 0.16f);
     const V3 g = b.jitter (V3 (0.12f, 0.42f, 0.1f), 0.25f);
-    b.ellipsoid (kPlant, V3 (rr * std::cos (a), rr * std::sin (a), z), V3 (s, 0.8f * s, 0.65f * s), SyntheticTexture::Noise,
-                 g, 0.5f * g, 0.04f);
+    b.ellipsoid (kPlant, V3 (rr * std::cos (a), rr * std::sin (a), z), V3 (s, 0.8f * s, 0.65f * s),
+                 SyntheticTexture::Noise, g, 0.5f * g, 0.04f);
   }
 }
 
@@ -748,7 +740,8 @@ addBoxes (Builder& b, const V3& at, int count)
     const V3 c = b.jitter (V3 (0.62f, 0.45f, 0.26f), 0.12f);
     b.box (kBox, V3 (-sx, -sy, 0.f), V3 (sx, sy, 2.f * sz), SyntheticTexture::Noise, c, 0.8f * c, 0.03f);
     // a tape strip on top
-    b.box (kBox, V3 (-sx, -0.03f, 2.f * sz), V3 (sx, 0.03f, 2.f * sz + 0.003f), SyntheticTexture::Plain, V3 (0.75f, 0.65f, 0.45f));
+    b.box (kBox, V3 (-sx, -0.03f, 2.f * sz), V3 (sx, 0.03f, 2.f * sz + 0.003f), SyntheticTexture::Plain,
+           V3 (0.75f, 0.65f, 0.45f));
     z += 2.f * sz + 0.003f;
   }
 }
@@ -832,7 +825,8 @@ buildLayout (SyntheticScene& scene, const SyntheticSceneConfig& cfg, Pcg32& rng)
     b.box (kDoor, V3 (-0.5f, -0.01f, 0.f), V3 (0.5f, 0.025f, 2.1f), SyntheticTexture::Plain, V3 (0.95f, 0.95f, 0.93f));
     b.box (kDoor, V3 (-0.45f, 0.f, 0.f), V3 (0.45f, 0.04f, 2.04f), SyntheticTexture::Wood, V3 (0.5f, 0.3f, 0.16f),
            V3 (0.36f, 0.2f, 0.1f), 0.05f);
-    b.ellipsoid (kDoor, V3 (0.36f, 0.07f, 1.f), V3 (0.03f, 0.03f, 0.03f), SyntheticTexture::Plain, V3 (0.8f, 0.7f, 0.3f));
+    b.ellipsoid (kDoor, V3 (0.36f, 0.07f, 1.f), V3 (0.03f, 0.03f, 0.03f), SyntheticTexture::Plain,
+                 V3 (0.8f, 0.7f, 0.3f));
   }
   else {
     // office: desk against the +x wall, two chairs, tall bookcase on the +y wall, small sofa
@@ -840,8 +834,8 @@ buildLayout (SyntheticScene& scene, const SyntheticSceneConfig& cfg, Pcg32& rng)
     // plant and lamp in the -y corners, ball under the desk
     b.frame (V3::Zero (), 0.f);
     const V3 rc (0.45f * lx + j (0.1f), 0.45f * ly + j (0.1f), 0.f);
-    b.box (kRug, rc + V3 (-1.f, -0.8f, 0.f), rc + V3 (1.f, 0.8f, 0.012f), SyntheticTexture::Fabric, V3 (0.2f, 0.35f, 0.3f),
-           V3 (0.1f, 0.2f, 0.18f), 0.03f);
+    b.box (kRug, rc + V3 (-1.f, -0.8f, 0.f), rc + V3 (1.f, 0.8f, 0.012f), SyntheticTexture::Fabric,
+           V3 (0.2f, 0.35f, 0.3f), V3 (0.1f, 0.2f, 0.18f), 0.03f);
     const V3 dc (lx - 0.42f, 0.5f * ly + j (0.3f), 0.f);
     addTable (b, dc, 0.5f * kPi, 1.6f, 0.75f, 0.74f);
     const int chairs = 2 + rng.below (2);
@@ -862,7 +856,8 @@ buildLayout (SyntheticScene& scene, const SyntheticSceneConfig& cfg, Pcg32& rng)
     b.frame (V3 (lx - 1.0f + j (0.1f), ly, 0.f), kPi);
     b.box (kDoor, V3 (-0.5f, -0.01f, 0.f), V3 (0.5f, 0.025f, 2.1f), SyntheticTexture::Plain, V3 (0.3f, 0.3f, 0.32f));
     b.box (kDoor, V3 (-0.45f, 0.f, 0.f), V3 (0.45f, 0.04f, 2.04f), SyntheticTexture::Plain, V3 (0.78f, 0.8f, 0.82f));
-    b.ellipsoid (kDoor, V3 (0.36f, 0.07f, 1.f), V3 (0.03f, 0.03f, 0.03f), SyntheticTexture::Plain, V3 (0.6f, 0.6f, 0.62f));
+    b.ellipsoid (kDoor, V3 (0.36f, 0.07f, 1.f), V3 (0.03f, 0.03f, 0.03f), SyntheticTexture::Plain,
+                 V3 (0.6f, 0.6f, 0.62f));
   }
   for (SyntheticPrimitive& p : prims)
     computeBounds (p);
@@ -891,8 +886,8 @@ cameraPath (const SyntheticScene& scene, int views, Pcg32& rng)
   const V3 size = scene.room_max - scene.room_min;
   const V3 c = scene.room_min + 0.5f * size;
   const float rx = 0.33f * size.x (), ry = 0.3f * size.y ();
-  const float phase = rng.uniform (0.f, 2.f * kPi), p1 = rng.uniform (0.f, 2.f * kPi), p2 = rng.uniform (0.f, 2.f * kPi),
-              p3 = rng.uniform (0.f, 2.f * kPi);
+  const float phase = rng.uniform (0.f, 2.f * kPi), p1 = rng.uniform (0.f, 2.f * kPi),
+              p2 = rng.uniform (0.f, 2.f * kPi), p3 = rng.uniform (0.f, 2.f * kPi);
   std::vector<Pose> poses;
   poses.reserve (views);
   for (int i = 0; i < views; ++i) {
@@ -936,21 +931,21 @@ surfaces (const SyntheticScene& scene)
     const SyntheticPrimitive& p = scene.primitives[i];
     const V3& h = p.half;
     switch (p.shape) {
-    case SyntheticShape::Box:
-      for (int axis = 0; axis < 3; ++axis) {
-        const float area = 4.f * h[(axis + 1) % 3] * h[(axis + 2) % 3];
-        out.push_back ({i, 2 * axis, area});
-        out.push_back ({i, 2 * axis + 1, area});
-      }
-      break;
-    case SyntheticShape::Cylinder:
-      out.push_back ({i, 0, 2.f * kPi * h.x () * 2.f * h.z ()});
-      out.push_back ({i, 1, kPi * h.x () * h.x ()});
-      out.push_back ({i, 2, kPi * h.x () * h.x ()});
-      break;
-    case SyntheticShape::Ellipsoid:
-      out.push_back ({i, 0, ellipsoidArea (h)});
-      break;
+      case SyntheticShape::Box:
+        for (int axis = 0; axis < 3; ++axis) {
+          const float area = 4.f * h[(axis + 1) % 3] * h[(axis + 2) % 3];
+          out.push_back ({i, 2 * axis, area});
+          out.push_back ({i, 2 * axis + 1, area});
+        }
+        break;
+      case SyntheticShape::Cylinder:
+        out.push_back ({i, 0, 2.f * kPi * h.x () * 2.f * h.z ()});
+        out.push_back ({i, 1, kPi * h.x () * h.x ()});
+        out.push_back ({i, 2, kPi * h.x () * h.x ()});
+        break;
+      case SyntheticShape::Ellipsoid:
+        out.push_back ({i, 0, ellipsoidArea (h)});
+        break;
     }
   }
   return out;
@@ -962,45 +957,45 @@ sampleSurface (const SyntheticPrimitive& p, int part, Pcg32& rng, V3& q, V3& n)
 {
   const V3& h = p.half;
   switch (p.shape) {
-  case SyntheticShape::Box: {
-    const int axis = part / 2, a = (axis + 1) % 3, b = (axis + 2) % 3;
-    const float s = (part & 1) ? 1.f : -1.f;
-    q[axis] = s * h[axis];
-    q[a] = rng.uniform (-h[a], h[a]);
-    q[b] = rng.uniform (-h[b], h[b]);
-    n = V3::Zero ();
-    n[axis] = s;
-    return;
-  }
-  case SyntheticShape::Cylinder: {
-    if (part == 0) {
-      const float phi = rng.uniform (0.f, 2.f * kPi);
-      n = V3 (std::cos (phi), std::sin (phi), 0.f);
-      q = V3 (h.x () * n.x (), h.x () * n.y (), rng.uniform (-h.z (), h.z ()));
+    case SyntheticShape::Box: {
+      const int axis = part / 2, a = (axis + 1) % 3, b = (axis + 2) % 3;
+      const float s = (part & 1) ? 1.f : -1.f;
+      q[axis] = s * h[axis];
+      q[a] = rng.uniform (-h[a], h[a]);
+      q[b] = rng.uniform (-h[b], h[b]);
+      n = V3::Zero ();
+      n[axis] = s;
+      return;
     }
-    else {
-      const float phi = rng.uniform (0.f, 2.f * kPi), r = h.x () * std::sqrt (rng.uniform ());
-      const float s = part == 1 ? 1.f : -1.f;
-      q = V3 (r * std::cos (phi), r * std::sin (phi), s * h.z ());
-      n = V3 (0.f, 0.f, s);
+    case SyntheticShape::Cylinder: {
+      if (part == 0) {
+        const float phi = rng.uniform (0.f, 2.f * kPi);
+        n = V3 (std::cos (phi), std::sin (phi), 0.f);
+        q = V3 (h.x () * n.x (), h.x () * n.y (), rng.uniform (-h.z (), h.z ()));
+      }
+      else {
+        const float phi = rng.uniform (0.f, 2.f * kPi), r = h.x () * std::sqrt (rng.uniform ());
+        const float s = part == 1 ? 1.f : -1.f;
+        q = V3 (r * std::cos (phi), r * std::sin (phi), s * h.z ());
+        n = V3 (0.f, 0.f, s);
+      }
+      return;
     }
-    return;
-  }
-  case SyntheticShape::Ellipsoid: {
-    // uniform direction, then rejection on the area element of the map u -> h .* u
-    const float min_h = h.minCoeff ();
-    for (int tries = 0; tries < 64; ++tries) {
-      const float z = rng.uniform (-1.f, 1.f), phi = rng.uniform (0.f, 2.f * kPi);
-      const float rr = std::sqrt (std::max (0.f, 1.f - z * z));
-      const V3 u (rr * std::cos (phi), rr * std::sin (phi), z);
-      const float w = u.cwiseQuotient (h).norm () * min_h; // in (0, 1]
-      q = u.cwiseProduct (h);
-      n = u.cwiseQuotient (h).normalized ();
-      if (rng.uniform () < w)
-        return;
+    case SyntheticShape::Ellipsoid: {
+      // uniform direction, then rejection on the area element of the map u -> h .* u
+      const float min_h = h.minCoeff ();
+      for (int tries = 0; tries < 64; ++tries) {
+        const float z = rng.uniform (-1.f, 1.f), phi = rng.uniform (0.f, 2.f * kPi);
+        const float rr = std::sqrt (std::max (0.f, 1.f - z * z));
+        const V3 u (rr * std::cos (phi), rr * std::sin (phi), z);
+        const float w = u.cwiseQuotient (h).norm () * min_h; // in (0, 1]
+        q = u.cwiseProduct (h);
+        n = u.cwiseQuotient (h).normalized ();
+        if (rng.uniform () < w)
+          return;
+      }
+      return;
     }
-    return;
-  }
   }
 }
 
@@ -1030,7 +1025,8 @@ sampleCloud (SyntheticScene& scene, int count, Pcg32& rng)
     if (++tries > max_tries)
       throw InputError (kSource, "could not sample enough visible surface points");
     const double r = static_cast<double> (rng.next ()) / 4294967296.0 * total;
-    const std::size_t k = std::min (surf.size () - 1, static_cast<std::size_t> (std::upper_bound (cdf.begin (), cdf.end (), r) - cdf.begin ()));
+    const std::size_t k = std::min (
+        surf.size () - 1, static_cast<std::size_t> (std::upper_bound (cdf.begin (), cdf.end (), r) - cdf.begin ()));
     const SyntheticPrimitive& p = scene.primitives[surf[k].prim];
     V3 q = V3::Zero (), nl = V3::Zero ();
     sampleSurface (p, surf[k].part, rng, q, nl);
@@ -1051,9 +1047,9 @@ sampleCloud (SyntheticScene& scene, int count, Pcg32& rng)
   * skipped, and triangles whose centroid is hidden are dropped. */
 template <typename F>
 void
-appendGrid (const SyntheticScene& scene, std::size_t self, int nu, int nv, F f, bool wrap_u,
-            bool collapse_v0, bool collapse_v1, std::vector<V3>& pos, std::vector<V3>& nrm,
-            std::vector<V3>& q_local, std::vector<V3>& n_local, std::vector<std::array<std::int32_t, 3>>& tri)
+appendGrid (const SyntheticScene& scene, std::size_t self, int nu, int nv, F f, bool wrap_u, bool collapse_v0,
+            bool collapse_v1, std::vector<V3>& pos, std::vector<V3>& nrm, std::vector<V3>& q_local,
+            std::vector<V3>& n_local, std::vector<std::array<std::int32_t, 3>>& tri)
 {
   const SyntheticPrimitive& p = scene.primitives[self];
   const auto base = static_cast<std::int32_t> (pos.size ());
@@ -1097,60 +1093,60 @@ tessellate (SyntheticScene& scene, float res)
     const SyntheticPrimitive& p = scene.primitives[pi];
     const V3& h = p.half;
     switch (p.shape) {
-    case SyntheticShape::Box:
-      for (int axis = 0; axis < 3; ++axis)
-        for (int sgn = -1; sgn <= 1; sgn += 2) {
-          // tangents with a x b = normal, so triangles wind counter-clockwise seen from outside
-          int a = (axis + 1) % 3, b = (axis + 2) % 3;
-          if (sgn < 0)
-            std::swap (a, b);
-          appendGrid (
-              scene, pi, steps (2.f * h[a], 1), steps (2.f * h[b], 1),
-              [&] (float u, float v, V3& q, V3& n) {
-                q[axis] = sgn * h[axis];
-                q[a] = (2.f * u - 1.f) * h[a];
-                q[b] = (2.f * v - 1.f) * h[b];
-                n = V3::Zero ();
-                n[axis] = static_cast<float> (sgn);
-              },
-              false, false, false, pos, nrm, ql, nl, tri);
-        }
-      break;
-    case SyntheticShape::Cylinder: {
-      const int na = steps (2.f * kPi * h.x (), 12);
-      appendGrid (
-          scene, pi, na, steps (2.f * h.z (), 1),
-          [&] (float u, float v, V3& q, V3& n) {
-            const float phi = 2.f * kPi * u;
-            n = V3 (std::cos (phi), std::sin (phi), 0.f);
-            q = V3 (h.x () * n.x (), h.x () * n.y (), (2.f * v - 1.f) * h.z ());
-          },
-          true, false, false, pos, nrm, ql, nl, tri);
-      for (int sgn = -1; sgn <= 1; sgn += 2)
+      case SyntheticShape::Box:
+        for (int axis = 0; axis < 3; ++axis)
+          for (int sgn = -1; sgn <= 1; sgn += 2) {
+            // tangents with a x b = normal, so triangles wind counter-clockwise seen from outside
+            int a = (axis + 1) % 3, b = (axis + 2) % 3;
+            if (sgn < 0)
+              std::swap (a, b);
+            appendGrid (
+                scene, pi, steps (2.f * h[a], 1), steps (2.f * h[b], 1),
+                [&] (float u, float v, V3& q, V3& n) {
+                  q[axis] = sgn * h[axis];
+                  q[a] = (2.f * u - 1.f) * h[a];
+                  q[b] = (2.f * v - 1.f) * h[b];
+                  n = V3::Zero ();
+                  n[axis] = static_cast<float> (sgn);
+                },
+                false, false, false, pos, nrm, ql, nl, tri);
+          }
+        break;
+      case SyntheticShape::Cylinder: {
+        const int na = steps (2.f * kPi * h.x (), 12);
         appendGrid (
-            scene, pi, na, steps (h.x (), 1),
+            scene, pi, na, steps (2.f * h.z (), 1),
             [&] (float u, float v, V3& q, V3& n) {
-              // v = 0 at the centre, v = 1 on the rim; orientation flips with the cap
-              const float phi = 2.f * kPi * (sgn > 0 ? 1.f - u : u);
-              q = V3 (v * h.x () * std::cos (phi), v * h.x () * std::sin (phi), sgn * h.z ());
-              n = V3 (0.f, 0.f, static_cast<float> (sgn));
+              const float phi = 2.f * kPi * u;
+              n = V3 (std::cos (phi), std::sin (phi), 0.f);
+              q = V3 (h.x () * n.x (), h.x () * n.y (), (2.f * v - 1.f) * h.z ());
             },
-            true, true, false, pos, nrm, ql, nl, tri);
-      break;
-    }
-    case SyntheticShape::Ellipsoid: {
-      const int na = steps (2.f * kPi * std::max (h.x (), h.y ()), 12), nz = steps (kPi * h.z (), 6);
-      appendGrid (
-          scene, pi, na, nz,
-          [&] (float u, float v, V3& q, V3& n) {
-            const float phi = 2.f * kPi * u, theta = kPi * (1.f - v); // v = 0: south pole
-            const V3 d (std::sin (theta) * std::cos (phi), std::sin (theta) * std::sin (phi), std::cos (theta));
-            q = d.cwiseProduct (h);
-            n = d.cwiseQuotient (h).normalized ();
-          },
-          true, true, true, pos, nrm, ql, nl, tri);
-      break;
-    }
+            true, false, false, pos, nrm, ql, nl, tri);
+        for (int sgn = -1; sgn <= 1; sgn += 2)
+          appendGrid (
+              scene, pi, na, steps (h.x (), 1),
+              [&] (float u, float v, V3& q, V3& n) {
+                // v = 0 at the centre, v = 1 on the rim; orientation flips with the cap
+                const float phi = 2.f * kPi * (sgn > 0 ? 1.f - u : u);
+                q = V3 (v * h.x () * std::cos (phi), v * h.x () * std::sin (phi), sgn * h.z ());
+                n = V3 (0.f, 0.f, static_cast<float> (sgn));
+              },
+              true, true, false, pos, nrm, ql, nl, tri);
+        break;
+      }
+      case SyntheticShape::Ellipsoid: {
+        const int na = steps (2.f * kPi * std::max (h.x (), h.y ()), 12), nz = steps (kPi * h.z (), 6);
+        appendGrid (
+            scene, pi, na, nz,
+            [&] (float u, float v, V3& q, V3& n) {
+              const float phi = 2.f * kPi * u, theta = kPi * (1.f - v); // v = 0: south pole
+              const V3 d (std::sin (theta) * std::cos (phi), std::sin (theta) * std::sin (phi), std::cos (theta));
+              q = d.cwiseProduct (h);
+              n = d.cwiseQuotient (h).normalized ();
+            },
+            true, true, true, pos, nrm, ql, nl, tri);
+        break;
+      }
     }
     owner.resize (pos.size (), static_cast<int> (pi));
   }
@@ -1209,11 +1205,13 @@ degradeDepth (DepthImage& d, float sigma1, float holes, Pcg32& rng)
       if (d.data[p] > 0.f)
         v.emplace_back (valueNoise (Eigen::Vector3f (x / 6.f, y / 6.f, 0.5f), seed), p);
     }
-  const std::size_t k = std::min (v.size (), static_cast<std::size_t> (std::lround (double (holes) * double (v.size ()))));
+  const std::size_t k =
+      std::min (v.size (), static_cast<std::size_t> (std::lround (double (holes) * double (v.size ()))));
   if (k == 0)
     return;
-  std::nth_element (v.begin (), v.begin () + std::ptrdiff_t (k - 1), v.end (),
-                    [] (const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+  std::nth_element (v.begin (), v.begin () + std::ptrdiff_t (k - 1), v.end (), [] (const auto& a, const auto& b) {
+    return a.first > b.first || (a.first == b.first && a.second < b.second);
+  });
   for (std::size_t j = 0; j < k; ++j)
     d.data[v[j].second] = 0.f;
 }
@@ -1242,7 +1240,7 @@ std::vector<std::string>
 syntheticClassNames ()
 {
   return {"wall", "floor", "ceiling", "table", "chair", "cabinet", "sofa",
-          "lamp", "plant", "picture", "door", "box", "ball", "rug"};
+          "lamp", "plant", "picture", "door",  "box",   "ball",    "rug"};
 }
 
 void
@@ -1302,7 +1300,7 @@ renderSyntheticView (const SyntheticScene& scene, const PinholeCamera& camera, c
           tile_prims[static_cast<std::size_t> (ty) * tiles_x + tx].push_back (i);
       }
   }
-#pragma omp parallel for schedule(dynamic, 4) if (std::size_t (w) * std::size_t (h) > 4096)
+#pragma omp parallel for schedule(dynamic, 4) if (std::size_t(w) * std::size_t(h) > 4096)
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const V3 d = R * camera.direction (static_cast<float> (x), static_cast<float> (y));
@@ -1355,7 +1353,8 @@ generateSyntheticScene (const SyntheticSceneConfig& config)
            "mesh_resolution must be in [0.005, 1] m");
   require (!config.name.empty () && config.name.find ('/') == std::string::npos, kSource,
            "the scene name must be a non-empty file name");
-  require (config.depth_noise >= 0.f && config.depth_noise <= 1.f, kSource, "depth_noise must be in [0, 1] m (std at 1 m)");
+  require (config.depth_noise >= 0.f && config.depth_noise <= 1.f, kSource,
+           "depth_noise must be in [0, 1] m (std at 1 m)");
   require (config.depth_holes >= 0.f && config.depth_holes < 1.f, kSource, "depth_holes must be in [0, 1)");
   require (config.pose_jitter_translation >= 0.f && config.pose_jitter_translation <= 1.f, kSource,
            "pose_jitter_translation must be in [0, 1] m");

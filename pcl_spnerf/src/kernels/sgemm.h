@@ -21,7 +21,8 @@ namespace kernels
   * Eigen recommends for writable expression arguments.) */
 template <typename DA, typename DB, typename DC>
 void
-matmul (const Eigen::MatrixBase<DA>& A, const Eigen::MatrixBase<DB>& B, const Eigen::MatrixBase<DC>& C_, bool accumulate)
+matmul (const Eigen::MatrixBase<DA>& A, const Eigen::MatrixBase<DB>& B, const Eigen::MatrixBase<DC>& C_,
+        bool accumulate)
 {
   auto& C = const_cast<Eigen::MatrixBase<DC>&> (C_);
   eigen_assert (A.cols () == B.rows () && C.rows () == A.rows () && C.cols () == B.cols ());
@@ -29,8 +30,7 @@ matmul (const Eigen::MatrixBase<DA>& A, const Eigen::MatrixBase<DB>& B, const Ei
                           (int (Eigen::internal::traits<DB>::Flags) & Eigen::DirectAccessBit) &&
                           (int (Eigen::internal::traits<DC>::Flags) & Eigen::DirectAccessBit);
   if constexpr (direct && std::is_same_v<typename DA::Scalar, float> && std::is_same_v<typename DB::Scalar, float> &&
-                std::is_same_v<typename DC::Scalar, float>)
-  {
+                std::is_same_v<typename DC::Scalar, float>) {
     const DA& a = A.derived ();
     const DB& b = B.derived ();
     DC& c = C.derived ();
@@ -39,8 +39,7 @@ matmul (const Eigen::MatrixBase<DA>& A, const Eigen::MatrixBase<DB>& B, const Ei
            static_cast<long> (b.rowStride ()), static_cast<long> (b.colStride ()), c.data (),
            static_cast<long> (c.rowStride ()), static_cast<long> (c.colStride ()));
   }
-  else
-  {
+  else {
     if (accumulate)
       C.derived ().noalias () += A * B;
     else

@@ -41,7 +41,7 @@ layoutOf (const char* name, long rows, long cols, long rs, long cs)
   if (rs == 1)
     return {false, cols > 1 ? cs : rows};
   if (rows == 1)
-    return {false, cs};  // one row: consecutive columns cs apart = column-major, leading dim cs
+    return {false, cs}; // one row: consecutive columns cs apart = column-major, leading dim cs
   if (cols == 1)
     return {true, rs};
   throw std::invalid_argument (std::string ("sgemm: matrix ") + name + " has no unit stride (rs " +
@@ -78,8 +78,8 @@ runC (bool acc, bool c_row, long M, long N, long K, const float* A, long la, con
 
 template <int OA>
 void
-runBC (bool acc, bool b_row, bool c_row, long M, long N, long K, const float* A, long la, const float* B, long lb, float* C,
-       long lc)
+runBC (bool acc, bool b_row, bool c_row, long M, long N, long K, const float* A, long la, const float* B, long lb,
+       float* C, long lc)
 {
   if (b_row)
     runC<OA, E::RowMajor> (acc, c_row, M, N, K, A, la, B, lb, C, lc);
@@ -95,8 +95,7 @@ sgemm (bool accumulate, long M, long N, long K, const float* A, long a_rs, long 
   if (M <= 0 || N <= 0)
     return;
   const Layout lc = layoutOf ("C", M, N, c_rs, c_cs);
-  if (K <= 0)
-  {
+  if (K <= 0) {
     if (!accumulate)
       for (long i = 0; i < M; ++i)
         for (long j = 0; j < N; ++j)

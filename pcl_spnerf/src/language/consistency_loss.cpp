@@ -111,16 +111,22 @@ consistencyLoss (field::LanguageNetwork<Scalar>& net, const field::Mat3X<Scalar>
   return L;
 }
 
-template float consistencyLoss<float> (field::LanguageNetwork<float>&, const field::Mat3X<float>&,
-                                       const field::Mat3X<float>&, const std::vector<float>&, float, float, bool);
-template double consistencyLoss<double> (field::LanguageNetwork<double>&, const field::Mat3X<double>&,
-                                         const field::Mat3X<double>&, const std::vector<double>&, double, double, bool);
-template void normalizeColumns<float> (const field::MatX<float>&, field::MatX<float>&, field::VecX<float>&);
-template void normalizeColumns<double> (const field::MatX<double>&, field::MatX<double>&, field::VecX<double>&);
-template void normalizeColumnsBackward<float> (const field::MatX<float>&, const field::VecX<float>&,
-                                               const field::MatX<float>&, field::MatX<float>&);
-template void normalizeColumnsBackward<double> (const field::MatX<double>&, const field::VecX<double>&,
-                                                const field::MatX<double>&, field::MatX<double>&);
+template float
+consistencyLoss<float> (field::LanguageNetwork<float>&, const field::Mat3X<float>&, const field::Mat3X<float>&,
+                        const std::vector<float>&, float, float, bool);
+template double
+consistencyLoss<double> (field::LanguageNetwork<double>&, const field::Mat3X<double>&, const field::Mat3X<double>&,
+                         const std::vector<double>&, double, double, bool);
+template void
+normalizeColumns<float> (const field::MatX<float>&, field::MatX<float>&, field::VecX<float>&);
+template void
+normalizeColumns<double> (const field::MatX<double>&, field::MatX<double>&, field::VecX<double>&);
+template void
+normalizeColumnsBackward<float> (const field::MatX<float>&, const field::VecX<float>&, const field::MatX<float>&,
+                                 field::MatX<float>&);
+template void
+normalizeColumnsBackward<double> (const field::MatX<double>&, const field::VecX<double>&, const field::MatX<double>&,
+                                  field::MatX<double>&);
 
 } // namespace language
 } // namespace spnerf

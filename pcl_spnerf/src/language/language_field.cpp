@@ -71,7 +71,7 @@ LanguageField::density (const std::vector<Eigen::Vector3f>& world_points) const
 }
 
 LanguageField::View
-LanguageField::render (const PinholeCamera& cam, const Pose& c2w, bool with_features, float crop) const
+LanguageField::render (const io::PinholeCamera& cam, const io::Pose& c2w, bool with_features, float crop) const
 {
   View v;
   v.width = cam.width;
@@ -125,10 +125,13 @@ LanguageField::render (const PinholeCamera& cam, const Pose& c2w, bool with_feat
 void
 LanguageField::save (const std::string& path) const
 {
-  nlohmann::json meta = {{"feature_identity", info_.feature_identity}, {"clip_model", info_.clip_model},
-                         {"dim", info_.dim},       {"crop_scales", info_.crop_scales},
+  nlohmann::json meta = {{"feature_identity", info_.feature_identity},
+                         {"clip_model", info_.clip_model},
+                         {"dim", info_.dim},
+                         {"crop_scales", info_.crop_scales},
                          {"typical_height_over_fy", info_.typical_height_over_fy},
-                         {"steps", info_.steps},   {"transform", tf_.toJson ()},
+                         {"steps", info_.steps},
+                         {"transform", tf_.toJson ()},
                          {"march", march_.toJson ()}};
   BinaryWriter w;
   w.putString (meta.dump ());
@@ -158,9 +161,9 @@ LanguageField::parsePayload (const std::string& payload, const std::string& path
   std::istringstream is (payload, std::ios::binary);
   const std::string m = bin::readString (is, path, payload.size ()); // the metadata (putString)
   // Placeholder parts (the smallest valid ones), replaced by what the file holds.
-  LanguageField f (field::UnitCubeTransform (), field::RadianceField<float> (field::RadianceFieldConfig::placeholder ()),
-                   field::OccupancyGrid (1), field::LanguageNetwork<float> (field::LanguageNetworkConfig::placeholder ()),
-                   LanguageFieldInfo ());
+  LanguageField f (field::UnitCubeTransform (),
+                   field::RadianceField<float> (field::RadianceFieldConfig::placeholder ()), field::OccupancyGrid (1),
+                   field::LanguageNetwork<float> (field::LanguageNetworkConfig::placeholder ()), LanguageFieldInfo ());
   try {
     const auto j = nlohmann::json::parse (m);
     f.info_.feature_identity = j.at ("feature_identity").get<std::string> ();

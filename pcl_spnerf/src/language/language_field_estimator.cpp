@@ -30,7 +30,7 @@ fileStamp (const std::string& path)
 
 std::string
 describeTrainingInputs (const std::vector<Eigen::Vector3f>& points, const std::vector<int>& labels,
-                        const PosedImageSet& images)
+                        const io::PosedImageSet& images)
 {
   std::string pts (reinterpret_cast<const char*> (points.data ()), points.size () * sizeof (Eigen::Vector3f));
   std::string lab (reinterpret_cast<const char*> (labels.data ()), labels.size () * sizeof (int));
@@ -38,7 +38,7 @@ describeTrainingInputs (const std::vector<Eigen::Vector3f>& points, const std::v
   for (const auto& f : images.frames ()) {
     frames += f.name + "|" + fileStamp (f.rgb_path) + "|" + fileStamp (f.depth_path) + "|" + fileStamp (f.label_path) +
               "|" + (f.rgb || f.depth || f.labels ? "in-memory" : "") + "|";
-    const PinholeCamera& c = f.camera;
+    const io::PinholeCamera& c = f.camera;
     for (float v : {float (c.width), float (c.height), c.fx, c.fy, c.cx, c.cy})
       frames += std::to_string (v) + ",";
     for (int r = 0; r < 3; ++r)

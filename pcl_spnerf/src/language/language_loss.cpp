@@ -12,9 +12,10 @@ namespace language
 {
 template <typename Scalar>
 Scalar
-languageLoss (field::LanguageNetwork<Scalar>& net, const std::vector<int>& offsets, const field::Mat3X<Scalar>& positions,
-              const field::VecX<Scalar>& scales, const field::VecX<Scalar>& weights, const field::MatX<Scalar>& targets,
-              const LanguageLossParams& params, bool backward, field::MatX<Scalar>* rendered)
+languageLoss (field::LanguageNetwork<Scalar>& net, const std::vector<int>& offsets,
+              const field::Mat3X<Scalar>& positions, const field::VecX<Scalar>& scales,
+              const field::VecX<Scalar>& weights, const field::MatX<Scalar>& targets, const LanguageLossParams& params,
+              bool backward, field::MatX<Scalar>* rendered)
 {
   const Eigen::Index R = Eigen::Index (offsets.size ()) - 1;
   const Eigen::Index S = positions.cols ();
@@ -60,12 +61,14 @@ languageLoss (field::LanguageNetwork<Scalar>& net, const std::vector<int>& offse
   return L;
 }
 
-template float languageLoss<float> (field::LanguageNetwork<float>&, const std::vector<int>&, const field::Mat3X<float>&,
-                                    const field::VecX<float>&, const field::VecX<float>&, const field::MatX<float>&,
-                                    const LanguageLossParams&, bool, field::MatX<float>*);
-template double languageLoss<double> (field::LanguageNetwork<double>&, const std::vector<int>&,
-                                      const field::Mat3X<double>&, const field::VecX<double>&, const field::VecX<double>&,
-                                      const field::MatX<double>&, const LanguageLossParams&, bool, field::MatX<double>*);
+template float
+languageLoss<float> (field::LanguageNetwork<float>&, const std::vector<int>&, const field::Mat3X<float>&,
+                     const field::VecX<float>&, const field::VecX<float>&, const field::MatX<float>&,
+                     const LanguageLossParams&, bool, field::MatX<float>*);
+template double
+languageLoss<double> (field::LanguageNetwork<double>&, const std::vector<int>&, const field::Mat3X<double>&,
+                      const field::VecX<double>&, const field::VecX<double>&, const field::MatX<double>&,
+                      const LanguageLossParams&, bool, field::MatX<double>*);
 
 } // namespace language
 } // namespace spnerf

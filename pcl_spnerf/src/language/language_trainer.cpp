@@ -26,71 +26,78 @@ uniform01 (std::mt19937_64& rng)
 }
 } // namespace
 
+const config::Table<LanguageTrainerConfig>&
+LanguageTrainerConfig::table ()
+{
+  using S = LanguageTrainerConfig;
+  const auto nonNegative = config::atLeast<std::int64_t> (0);
+  static const config::Table<S> t ({
+      config::section ("radiance", &S::radiance, field::RadianceFieldConfig::table (), "the radiance field"),
+      config::section ("trainer", &S::trainer, field::TrainerConfig::table (), "the RGB / occupancy training"),
+      config::section ("language", &S::language, field::LanguageNetworkConfig::table (), "the language field"),
+      config::field ("steps", &S::steps, "total steps", nonNegative),
+      config::field ("language_start", &S::language_start, "stage 2 starts (L_lang joins)", nonNegative),
+      config::field ("consistency_start", &S::consistency_start, "stage 3 starts (L_c_batch and L_density join)",
+                     nonNegative),
+      config::field ("language_rays_per_batch", &S::language_rays_per_batch, "language rays per step"),
+      config::field ("language_lr", &S::language_lr, "learning rate of the language field"),
+      config::field ("language_lr_decay_steps", &S::language_lr_decay_steps,
+                     "0: decays like the radiance field's; > 0: LERF's schedule", nonNegative),
+      config::choice<S, LanguageLossType> (
+          "language_loss", [] (S& s) -> LanguageLossType& { return s.language_loss.type; },
+          {{"cosine", LanguageLossType::Cosine}, {"huber", LanguageLossType::Huber}}, "the language loss"),
+      config::fieldAt<S, float> (
+          "language_weight", [] (S& s) -> float& { return s.language_loss.weight; }, "lambda_lang"),
+      config::fieldAt<S, float> (
+          "language_huber_delta", [] (S& s) -> float& { return s.language_loss.delta; }, "Huber threshold (LERF)"),
+      config::field ("use_consistency", &S::use_consistency, "the w/o consistency ablation turns it off"),
+      config::field ("consistency_weight", &S::consistency_weight, "weight of eq. 4"),
+      config::field ("consistency_delta", &S::consistency_delta, "delta of eq. 3"),
+      config::field ("consistency_pairs", &S::consistency_pairs, "point pairs per step"),
+      config::field ("consistency_scales", &S::consistency_scales, "S of eq. 4"),
+      config::field ("density_weight", &S::density_weight, "lambda of eq. 5 (0 disables it)"),
+      config::field ("feature_views", &S::feature_views, "language rays from this many evenly spaced views (0 = all)"),
+      config::field ("seed", &S::seed, "training seed"),
+  });
+  return t;
+}
+
+LanguageTrainerConfig
+LanguageTrainerConfig::fromJson (const nlohmann::json& j, const config::Where& where)
+{
+  if (!j.is_object ())
+    where.fail ("expected a JSON object");
+  LanguageTrainerConfig c;
+  table ().read (c, j, where);
+  c.validate ();
+  return c;
+}
+
 LanguageTrainerConfig
 LanguageTrainerConfig::fromJson (const nlohmann::json& j)
 {
+  return fromJson (j, config::Where{"language trainer config", ""});
+}
+
+void
+LanguageTrainerConfig::validate () const
+{
   const std::string ctx = "language trainer config";
-  LanguageTrainerConfig c;
-  if (!j.is_object ())
-    throw InputError (ctx, "expected a JSON object");
-  if (j.contains ("radiance"))
-    c.radiance = field::RadianceFieldConfig::fromJson (j["radiance"]);
-  if (j.contains ("trainer"))
-    c.trainer = field::TrainerConfig::fromJson (j["trainer"]);
-  if (j.contains ("language"))
-    c.language = field::LanguageNetworkConfig::fromJson (j["language"]);
-  c.steps = field::jsonGet<std::uint64_t> (j, "steps", std::uint64_t (c.steps), ctx);
-  c.language_start = field::jsonGet<std::uint64_t> (j, "language_start", std::uint64_t (c.language_start), ctx);
-  c.consistency_start = field::jsonGet<std::uint64_t> (j, "consistency_start", std::uint64_t (c.consistency_start), ctx);
-  c.language_rays_per_batch = field::jsonGet (j, "language_rays_per_batch", c.language_rays_per_batch, ctx);
-  c.language_lr = field::jsonGet (j, "language_lr", c.language_lr, ctx);
-  c.language_lr_decay_steps =
-      field::jsonGet<std::uint64_t> (j, "language_lr_decay_steps", std::uint64_t (c.language_lr_decay_steps), ctx);
-  const std::string lt = field::jsonGet<std::string> (j, "language_loss", "cosine", ctx);
-  require (lt == "cosine" || lt == "huber", ctx, "language_loss must be \"cosine\" or \"huber\"");
-  c.language_loss.type = lt == "huber" ? LanguageLossType::Huber : LanguageLossType::Cosine;
-  c.language_loss.weight = field::jsonGet (j, "language_weight", c.language_loss.weight, ctx);
-  c.language_loss.delta = field::jsonGet (j, "language_huber_delta", c.language_loss.delta, ctx);
-  c.use_consistency = field::jsonGet (j, "use_consistency", c.use_consistency, ctx);
-  c.consistency_weight = field::jsonGet (j, "consistency_weight", c.consistency_weight, ctx);
-  c.consistency_delta = field::jsonGet (j, "consistency_delta", c.consistency_delta, ctx);
-  c.consistency_pairs = field::jsonGet (j, "consistency_pairs", c.consistency_pairs, ctx);
-  c.consistency_scales = field::jsonGet (j, "consistency_scales", c.consistency_scales, ctx);
-  c.density_weight = field::jsonGet (j, "density_weight", c.density_weight, ctx);
-  c.feature_views = field::jsonGet (j, "feature_views", c.feature_views, ctx);
-  c.seed = field::jsonGet (j, "seed", c.seed, ctx);
-  require (c.feature_views >= 0, ctx, "feature_views must be >= 0 (0 = every view)");
-  require (c.language_start <= c.consistency_start && c.consistency_start <= c.steps, ctx,
+  radiance.validate ();
+  trainer.validate ();
+  language.validate ();
+  require (feature_views >= 0, ctx, "feature_views must be >= 0 (0 = every view)");
+  require (language_start <= consistency_start && consistency_start <= steps, ctx,
            "need language_start <= consistency_start <= steps");
-  require (c.language_rays_per_batch >= 1 && c.consistency_pairs >= 1 && c.consistency_scales >= 1 &&
-               c.language_lr > 0 && c.consistency_delta > 0,
+  require (language_rays_per_batch >= 1 && consistency_pairs >= 1 && consistency_scales >= 1 && language_lr > 0 &&
+               consistency_delta > 0,
            ctx, "rays, pairs, scales, learning rate and delta must be positive");
-  return c;
 }
 
 nlohmann::json
 LanguageTrainerConfig::toJson () const
 {
-  return {{"radiance", radiance.toJson ()},
-          {"trainer", trainer.toJson ()},
-          {"language", language.toJson ()},
-          {"steps", steps},
-          {"language_start", language_start},
-          {"consistency_start", consistency_start},
-          {"language_rays_per_batch", language_rays_per_batch},
-          {"language_lr", language_lr},
-          {"language_lr_decay_steps", language_lr_decay_steps},
-          {"language_loss", language_loss.type == LanguageLossType::Huber ? "huber" : "cosine"},
-          {"language_weight", language_loss.weight},
-          {"language_huber_delta", language_loss.delta},
-          {"use_consistency", use_consistency},
-          {"consistency_weight", consistency_weight},
-          {"consistency_delta", consistency_delta},
-          {"consistency_pairs", consistency_pairs},
-          {"consistency_scales", consistency_scales},
-          {"density_weight", density_weight},
-          {"feature_views", feature_views},
-          {"seed", seed}};
+  return table ().write (*this);
 }
 
 std::vector<std::size_t>
@@ -108,7 +115,7 @@ featureViews (std::size_t n, int k)
 }
 
 field::UnitCubeTransform
-sceneTransform (const std::vector<Eigen::Vector3f>& cloud, const PosedImageSet& images)
+sceneTransform (const std::vector<Eigen::Vector3f>& cloud, const io::PosedImageSet& images)
 {
   Eigen::Vector3f lo = Eigen::Vector3f::Constant (std::numeric_limits<float>::infinity ());
   Eigen::Vector3f hi = -lo;
@@ -125,20 +132,20 @@ sceneTransform (const std::vector<Eigen::Vector3f>& cloud, const PosedImageSet& 
   return field::UnitCubeTransform::fromBounds (lo, hi, 0.05f);
 }
 
-LanguageTrainer::LanguageTrainer (const PosedImageSet& images, const std::vector<Eigen::Vector3f>& cloud,
-                                  const std::vector<int>& superpoint_labels, FeatureExtractor::ConstPtr extractor,
-                                  const LanguageTrainerConfig& config)
+LanguageTrainer::LanguageTrainer (const io::PosedImageSet& images, const std::vector<Eigen::Vector3f>& cloud,
+                                  const std::vector<int>& superpoint_labels,
+                                  features::FeatureExtractor::ConstPtr extractor, const LanguageTrainerConfig& config)
   : config_ (config), images_ (images), tf_ (sceneTransform (cloud, images)), extractor_ (std::move (extractor)),
     net_ (config.language), pairs_ (superpoint_labels), rng_ (config.seed ^ 0x9E3779B97F4A7C15ull)
 {
   require (!images.empty (), "language trainer", "no training images");
   require (bool (extractor_), "language trainer", "no feature extractor");
   require (superpoint_labels.size () == cloud.size (), "language trainer",
-           "one superpoint label per cloud point is needed (" + std::to_string (superpoint_labels.size ()) + " labels, " +
-               std::to_string (cloud.size ()) + " points)");
+           "one superpoint label per cloud point is needed (" + std::to_string (superpoint_labels.size ()) +
+               " labels, " + std::to_string (cloud.size ()) + " points)");
   require (extractor_->dim () == config.language.out_dim, "language trainer",
-           "the language network outputs " + std::to_string (config.language.out_dim) + " dimensions but the features have " +
-               std::to_string (extractor_->dim ()));
+           "the language network outputs " + std::to_string (config.language.out_dim) +
+               " dimensions but the features have " + std::to_string (extractor_->dim ()));
   field::TrainerConfig tc = config.trainer;
   tc.seed = config.seed;
   tc.density_weight = 0.f; // joins in stage 3
@@ -172,8 +179,9 @@ LanguageTrainer::LanguageTrainer (const PosedImageSet& images, const std::vector
   height_over_fy_ = hf[hf.size () / 2];
   const int S = config.consistency_scales;
   for (int k = 0; k < S; ++k) {
-    const float c = S == 1 ? 0.5f * (crop_scales_.front () + crop_scales_.back ())
-                           : crop_scales_.front () + (crop_scales_.back () - crop_scales_.front ()) * float (k) / float (S - 1);
+    const float c =
+        S == 1 ? 0.5f * (crop_scales_.front () + crop_scales_.back ())
+               : crop_scales_.front () + (crop_scales_.back () - crop_scales_.front ()) * float (k) / float (S - 1);
     query_scales_.push_back (c * height_over_fy_ * d_typ);
   }
 
@@ -223,7 +231,7 @@ LanguageTrainer::step ()
     std::vector<float> jitter (R), crop (R), hfy (R);
     for (int r = 0; r < R; ++r) {
       const std::size_t i = feature_frames_[std::size_t (rng_ () % feature_frames_.size ())];
-      const PinholeCamera& cam = images_.frame (i).camera;
+      const io::PinholeCamera& cam = images_.frame (i).camera;
       const float u = uniform01 (rng_) * float (cam.width) - 0.5f;
       const float v = uniform01 (rng_) * float (cam.height) - 0.5f;
       const float k = uniform01 (rng_) * S1;
@@ -231,7 +239,8 @@ LanguageTrainer::step ()
       features_[i]->lookup (u, v, k, targets.col (r).data ());
       const int k0 = std::min (int (k), int (S1));
       const float a = k - float (k0);
-      crop[r] = k0 + 1 < int (crop_scales_.size ()) ? (1 - a) * crop_scales_[k0] + a * crop_scales_[k0 + 1] : crop_scales_[k0];
+      crop[r] = k0 + 1 < int (crop_scales_.size ()) ? (1 - a) * crop_scales_[k0] + a * crop_scales_[k0 + 1]
+                                                    : crop_scales_[k0];
       hfy[r] = float (cam.height) / cam.fy;
       Eigen::Vector3f o, d;
       float t2d;
@@ -290,7 +299,8 @@ LanguageTrainer::train (const std::function<bool (const LanguageTrainStats&)>& c
     const LanguageTrainStats st = step ();
     if (callback && !callback (st))
       break;
-    if (max_seconds > 0 && std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count () > max_seconds)
+    if (max_seconds > 0 &&
+        std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count () > max_seconds)
       break;
   }
 }

@@ -15,6 +15,8 @@ namespace pcl
 {
 namespace spnerf
 {
+namespace merging
+{
 namespace baselines
 {
 namespace
@@ -36,13 +38,15 @@ struct WorldToCamera
 {
   Eigen::Matrix3f Rt;
   Eigen::Vector3f t;
-  explicit WorldToCamera (const Pose& c2w) : Rt (c2w.topLeftCorner<3, 3> ().transpose ()), t (c2w.topRightCorner<3, 1> ()) {}
+  explicit WorldToCamera (const io::Pose& c2w)
+    : Rt (c2w.topLeftCorner<3, 3> ().transpose ()), t (c2w.topRightCorner<3, 1> ())
+  {}
   Eigen::Vector3f operator() (const Eigen::Vector3f& X) const { return Rt * (X - t); }
 };
 
 /** Nearest pixel of a camera-frame point; false when behind the camera or outside. */
 bool
-pixelOf (const PinholeCamera& cam, const Eigen::Vector3f& pc, int& px, int& py, float& u, float& v)
+pixelOf (const io::PinholeCamera& cam, const Eigen::Vector3f& pc, int& px, int& py, float& u, float& v)
 {
   if (!(pc.z () > 0.f))
     return false;
@@ -165,7 +169,7 @@ pointwise (const std::vector<Eigen::Vector3f>& points, const LanguageField& fiel
 // ---------------------------------------------------------------------------------------
 
 BaselineResult
-renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& views, const RenderFunction& render,
+renderProject (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& views, const RenderFunction& render,
                const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const RenderProjectParams& params)
 {
   const char* who = "baselines::renderProject";
@@ -181,8 +185,8 @@ renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& 
   out.views.assign (N, 0);
   std::vector<int> pixel (N);
   for (std::size_t vi : selectViews (views.size (), params.view_stride, who)) {
-    const Frame& fr = views.frame (vi);
-    PinholeCamera cam = fr.camera;
+    const io::Frame& fr = views.frame (vi);
+    io::PinholeCamera cam = fr.camera;
     if (params.resolution < 1.f)
       cam = cam.scaled (std::max (1, int (std::lround (cam.width * params.resolution))),
                         std::max (1, int (std::lround (cam.height * params.resolution))));
@@ -236,7 +240,7 @@ renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& 
 }
 
 BaselineResult
-renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& views, const LanguageField& field,
+renderProject (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& views, const LanguageField& field,
                const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const RenderProjectParams& params)
 {
   checkQueries (queries, negatives, field.info ().dim, "baselines::renderProject");
@@ -246,7 +250,7 @@ renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& 
     crop = cs.empty () ? 0.2f : 0.5f * (cs.front () + cs.back ());
   }
   const float min_opacity = params.min_opacity;
-  RenderFunction render = [&field, crop, min_opacity] (const PinholeCamera& cam, const Pose& c2w) {
+  RenderFunction render = [&field, crop, min_opacity] (const io::PinholeCamera& cam, const io::Pose& c2w) {
     LanguageField::View v = field.render (cam, c2w, true, crop);
     for (std::size_t p = 0; p < v.depth.size (); ++p)
       if (v.opacity[p] < min_opacity)
@@ -261,8 +265,8 @@ renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& 
 // ---------------------------------------------------------------------------------------
 
 EmbeddingMatrix
-fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& images,
-                  const FeatureExtractor& extractor, const Fusion2DParams& params, std::vector<int>& views)
+fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& images,
+                  const features::FeatureExtractor& extractor, const Fusion2DParams& params, std::vector<int>& views)
 {
   const char* who = "baselines::fusion2d";
   const int D = extractor.dim ();
@@ -275,8 +279,8 @@ fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const PosedImageSe
   std::vector<int> pix (N);
   std::vector<float> uu (N), vv (N);
   for (std::size_t vi : selectViews (images.size (), params.view_stride, who)) {
-    const Frame& fr = images.frame (vi);
-    const PinholeCamera& cam = fr.camera;
+    const io::Frame& fr = images.frame (vi);
+    const io::PinholeCamera& cam = fr.camera;
     const std::size_t W = std::size_t (cam.width), P = W * std::size_t (cam.height);
     const WorldToCamera w2c (fr.c2w);
 #pragma omp parallel for schedule(static)
@@ -298,7 +302,7 @@ fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const PosedImageSe
       use_depth = bool (fr.depth) || !fr.depth_path.empty ();
     std::vector<float> surface;
     if (use_depth) {
-      const DepthImage d = images.loadDepth (vi);
+      const io::DepthImage d = images.loadDepth (vi);
       require (d.width == cam.width && d.height == cam.height, who, "depth image size differs from the camera");
       surface.assign (d.data.begin (), d.data.end ());
     }
@@ -320,7 +324,7 @@ fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const PosedImageSe
           z = 0.f;
     }
 
-    const ImageFeatures::ConstPtr feats = extractor.extract (images, vi);
+    const features::ImageFeatures::ConstPtr feats = extractor.extract (images, vi);
     require (bool (feats) && feats->dim () == D, who, "the extractor returned no features / another dimension");
     const float max_index = float (std::max<std::size_t> (feats->scales ().size (), 1) - 1);
     const float si = std::min (std::max (params.scale_index, 0.f), max_index);
@@ -330,8 +334,8 @@ fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const PosedImageSe
 #pragma omp for schedule(static)
       for (std::ptrdiff_t i = 0; i < std::ptrdiff_t (N); ++i) {
         const std::size_t k = std::size_t (i);
-        if (pix[k] < 0 || !passesDepthTest (pc[k].z (), surface[std::size_t (pix[k])], params.depth_tol_abs,
-                                            params.depth_tol_rel))
+        if (pix[k] < 0 ||
+            !passesDepthTest (pc[k].z (), surface[std::size_t (pix[k])], params.depth_tol_abs, params.depth_tol_rel))
           continue;
         feats->lookup (uu[k], vv[k], si, f.data ());
         sum.row (i) += Eigen::Map<const Eigen::RowVectorXf> (f.data (), D);
@@ -343,8 +347,9 @@ fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const PosedImageSe
 }
 
 BaselineResult
-fusion2d (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& images, const FeatureExtractor& extractor,
-          const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const Fusion2DParams& params)
+fusion2d (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& images,
+          const features::FeatureExtractor& extractor, const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives,
+          const Fusion2DParams& params)
 {
   checkQueries (queries, negatives, extractor.dim (), "baselines::fusion2d");
   const std::size_t N = points.size ();
@@ -364,14 +369,16 @@ fusion2d (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& image
 // ---------------------------------------------------------------------------------------
 
 BaselineResult
-superpointVote (const EmbeddingMatrix& point_features, const std::vector<int>& views, const std::vector<int>& superpoints,
-                const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const SuperpointVoteParams& params)
+superpointVote (const EmbeddingMatrix& point_features, const std::vector<int>& views,
+                const std::vector<int>& superpoints, const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives,
+                const SuperpointVoteParams& params)
 {
   const char* who = "baselines::superpointVote";
   const std::size_t N = std::size_t (point_features.rows ());
   const int D = int (point_features.cols ());
   checkQueries (queries, negatives, D, who);
-  require (views.size () == N && superpoints.size () == N, who, "one view count and one superpoint per point are needed");
+  require (views.size () == N && superpoints.size () == N, who,
+           "one view count and one superpoint per point are needed");
   require (!params.use_affinity || params.affinity_count >= 1, who, "affinity_count must be >= 1");
   int nsp = 0;
   for (int s : superpoints)
@@ -401,8 +408,8 @@ superpointVote (const EmbeddingMatrix& point_features, const std::vector<int>& v
     emb.row (k) = sp_sum.row (live[std::size_t (k)]);
   merging::normalizeRows (emb);
   const int C = int (queries.rows ());
-  Eigen::MatrixXf rel = L > 0 ? merging::relevancy (emb, queries, negatives, params.temperature, true)
-                              : Eigen::MatrixXf (0, C);
+  Eigen::MatrixXf rel =
+      L > 0 ? merging::relevancy (emb, queries, negatives, params.temperature, true) : Eigen::MatrixXf (0, C);
   if (params.use_affinity && L > 0)
     for (int c = 0; c < C; ++c)
       rel.col (c) = merging::affinity (rel.col (c), emb, params.affinity_count, params.affinity_weight,
@@ -429,8 +436,9 @@ superpointVote (const EmbeddingMatrix& point_features, const std::vector<int>& v
 
 BaselineResult
 fusion2dSuperpoints (const std::vector<Eigen::Vector3f>& points, const std::vector<int>& superpoints,
-                     const PosedImageSet& images, const FeatureExtractor& extractor, const EmbeddingMatrix& queries,
-                     const EmbeddingMatrix& negatives, const Fusion2DParams& fusion, const SuperpointVoteParams& vote)
+                     const io::PosedImageSet& images, const features::FeatureExtractor& extractor,
+                     const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const Fusion2DParams& fusion,
+                     const SuperpointVoteParams& vote)
 {
   const char* who = "baselines::fusion2dSuperpoints";
   checkQueries (queries, negatives, extractor.dim (), who);
@@ -463,5 +471,6 @@ labelsForEvaluation (const std::vector<int>& labels, const std::vector<int>& gt,
 }
 
 } // namespace baselines
+} // namespace merging
 } // namespace spnerf
 } // namespace pcl

@@ -19,8 +19,9 @@ constexpr std::uint32_t kVersion = 1;
 } // namespace
 
 SuperpointEmbeddings
-computeSuperpointEmbeddings (const std::vector<Eigen::Vector3f>& points, const std::vector<std::vector<int>>& superpoints,
-                             int samples_per_superpoint, const std::vector<float>& scales, const EmbedFunction& embed)
+computeSuperpointEmbeddings (const std::vector<Eigen::Vector3f>& points,
+                             const std::vector<std::vector<int>>& superpoints, int samples_per_superpoint,
+                             const std::vector<float>& scales, const EmbedFunction& embed)
 {
   if (scales.empty ())
     throw InputError ("computeSuperpointEmbeddings", "no scales");
@@ -111,8 +112,8 @@ mergeSuperpoints (const SuperpointEmbeddings& cache, const EmbeddingMatrix& quer
   if (S == 0 || C == 0)
     throw InputError ("mergeSuperpoints", "no scales or no queries");
   if (queries.cols () != cache.dim () || negatives.cols () != cache.dim ())
-    throw InputError ("mergeSuperpoints", "query / negative dimension differs from the field's (" +
-                                               std::to_string (cache.dim ()) + ")");
+    throw InputError ("mergeSuperpoints",
+                      "query / negative dimension differs from the field's (" + std::to_string (cache.dim ()) + ")");
   EmbeddingMatrix q = queries, neg = negatives;
   normalizeRows (q);
   normalizeRows (neg);

@@ -45,7 +45,8 @@ namespace
 {
 /** Options whose value is a file or folder: resolved against the manifest's folder. Those in
   * kMustExist are checked before anything runs. */
-const std::set<std::string> kPathOptions = {"classes", "cloud", "gt", "clip-weights", "clip-config", "config", "feature-cache"};
+const std::set<std::string> kPathOptions = {"classes",     "cloud",  "gt",           "clip-weights",
+                                            "clip-config", "config", "feature-cache"};
 const std::set<std::string> kMustExist = {"classes", "cloud", "gt", "clip-weights", "clip-config", "config"};
 /** Set by the batch itself, never by a manifest. */
 const std::set<std::string> kReserved = {"out", "demo", "help", "list-options", "estimate-memory", "resume", "force"};
@@ -88,8 +89,8 @@ struct OptionChecker
   std::map<std::string, bool> known; ///< dashed name → takes a value
   std::vector<std::string> names;
 
-  void
-  add (const std::string& where, const std::string& key, const json& value, std::map<std::string, json>& into) const
+  void add (const std::string& where, const std::string& key, const json& value,
+            std::map<std::string, json>& into) const
   {
     const std::string name = dashed (key);
     if (kReserved.count (name))
@@ -238,7 +239,8 @@ parseBatchManifest (const std::string& path, const std::vector<SegmentOptionSpec
   BatchManifest m;
   m.path = fs::absolute (path).lexically_normal ().string ();
   const fs::path base = fs::path (m.path).parent_path ();
-  require (j.contains ("output_root") && j["output_root"].is_string () && !j["output_root"].get<std::string> ().empty (),
+  require (j.contains ("output_root") && j["output_root"].is_string () &&
+               !j["output_root"].get<std::string> ().empty (),
            path, "output_root: required, a folder path string");
   m.output_root = absoluteFrom (base, j["output_root"].get<std::string> ());
 
@@ -310,8 +312,8 @@ parseBatchManifest (const std::string& path, const std::vector<SegmentOptionSpec
 json
 statusToJson (const SceneStatus& s)
 {
-  return {{"name", s.name},       {"status", s.status}, {"exit_code", s.exit_code}, {"seconds", s.seconds},
-          {"peak_mib", s.peak_mib}, {"log", s.log},     {"error", s.error},         {"command", s.command}};
+  return {{"name", s.name},         {"status", s.status}, {"exit_code", s.exit_code}, {"seconds", s.seconds},
+          {"peak_mib", s.peak_mib}, {"log", s.log},       {"error", s.error},         {"command", s.command}};
 }
 
 SceneStatus
@@ -466,8 +468,8 @@ writeBatchReport (const BatchManifest& m, const BatchReportOptions& o)
   int done = 0;
   for (std::size_t i = 0; i < m.scenes.size (); ++i) {
     const SceneStatus st = readSceneStatus (m, i);
-    json row = {{"name", st.name}, {"status", st.status}, {"log", st.log}, {"miou", nullptr}, {"macc", nullptr},
-                {"seconds", nullptr}, {"peak_mib", nullptr}, {"reason", nullptr}};
+    json row = {{"name", st.name}, {"status", st.status}, {"log", st.log},       {"miou", nullptr},
+                {"macc", nullptr}, {"seconds", nullptr},  {"peak_mib", nullptr}, {"reason", nullptr}};
     if (st.status != "missing") {
       row["seconds"] = st.seconds;
       row["peak_mib"] = st.peak_mib;
@@ -500,7 +502,8 @@ writeBatchReport (const BatchManifest& m, const BatchReportOptions& o)
           names_from = rp;
           pooled = std::make_unique<eval::ConfusionMatrix> (cm.numClasses ());
         }
-        require (names == class_names, rp, "its classes differ from those of " + names_from + " (pool scenes of one class list)");
+        require (names == class_names, rp,
+                 "its classes differ from those of " + names_from + " (pool scenes of one class list)");
         pooled->merge (cm, rp);
         const eval::Metrics sm = eval::computeMetrics (cm, protocol);
         row["miou"] = numberOrNull (sm.miou);
@@ -565,7 +568,8 @@ writeBatchReport (const BatchManifest& m, const BatchReportOptions& o)
       for (double x : pm.iou)
         v.push_back (std::isfinite (x) ? float (x) : 0.f);
       const std::string png = (fs::path (m.output_root) / "per_class_iou.png").string ();
-      writePNG (png, viz::barChart (v, class_names, "pooled per-class IoU (" + eval::protocolName (protocol) + ")"));
+      io::writePNG (png,
+                    viz::barChart (v, class_names, "pooled per-class IoU (" + eval::protocolName (protocol) + ")"));
       md << "\n![per-class IoU](per_class_iou.png)\n";
       out["plot"] = png;
     }
@@ -580,13 +584,18 @@ formatBatchTable (const json& report)
 {
   std::ostringstream os;
   char line[512];
-  std::snprintf (line, sizeof line, "%-20s %-7s %7s %7s %9s %9s  %s\n", "scene", "status", "mIoU", "mAcc", "seconds", "peak MiB",
-                 "reason / log");
+  std::snprintf (line, sizeof line, "%-20s %-7s %7s %7s %9s %9s  %s\n", "scene", "status", "mIoU", "mAcc", "seconds",
+                 "peak MiB", "reason / log");
   os << line;
-  auto pct = [] (const json& v) { return v.is_number () ? std::to_string (100 * v.get<double> ()).substr (0, 5) : std::string ("-"); };
-  auto num = [] (const json& v) { return v.is_number () ? std::to_string (int (std::lround (v.get<double> ()))) : std::string ("-"); };
+  auto pct = [] (const json& v) {
+    return v.is_number () ? std::to_string (100 * v.get<double> ()).substr (0, 5) : std::string ("-");
+  };
+  auto num = [] (const json& v) {
+    return v.is_number () ? std::to_string (int (std::lround (v.get<double> ()))) : std::string ("-");
+  };
   for (const json& s : report.at ("scenes")) {
-    const std::string why = s["reason"].is_string () ? s["reason"].get<std::string> () + "  (" + s["log"].get<std::string> () + ")" : "";
+    const std::string why =
+        s["reason"].is_string () ? s["reason"].get<std::string> () + "  (" + s["log"].get<std::string> () + ")" : "";
     std::snprintf (line, sizeof line, "%-20s %-7s %7s %7s %9s %9s  %s\n", s["name"].get<std::string> ().c_str (),
                    s["status"].get<std::string> ().c_str (), pct (s["miou"]).c_str (), pct (s["macc"]).c_str (),
                    num (s["seconds"]).c_str (), num (s["peak_mib"]).c_str (), why.c_str ());

@@ -44,8 +44,7 @@ estimateMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const 
   const auto& cam = in.scene.images.frame (0).camera;
   const double frames = double (in.scene.images.size ());
   const double pixels = double (cam.width) * double (cam.height);
-  const bool keeps_depth =
-      in.scene.images.hasDepth () && (tc.trainer.depth_weight > 0.f || tc.trainer.depth_guided);
+  const bool keeps_depth = in.scene.images.hasDepth () && (tc.trainer.depth_weight > 0.f || tc.trainer.depth_guided);
   const double images = frames * pixels * (12.0 + (keeps_depth ? 4.0 : 0.0));
   const double features = frames * double (feature_bytes_per_frame);
   auto gridBytes = [] (const field::HashGridConfig& g) {
@@ -68,7 +67,7 @@ estimateMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const 
 /** Memory of one frame's features: the size of their serialized form (grid and simulated
   * features serialize for the cache; 0 for a type that does not). */
 std::size_t
-featureBytes (const ImageFeatures& f)
+featureBytes (const features::ImageFeatures& f)
 {
   BinaryWriter w;
   return f.serialize (w) ? w.bytes ().size () : 0;
@@ -88,7 +87,7 @@ namespace
 {
 /** Prints the estimated feature time of the scene from one measured 224 x 224 forward. */
 void
-printFeatureEstimate (const std::string& name, const clip::ClipModel& model, const FeatureExtractor& ex,
+printFeatureEstimate (const std::string& name, const clip::ClipModel& model, const features::FeatureExtractor& ex,
                       const Inputs& in, int feature_views, std::ostream& log)
 {
   const auto* ce = dynamic_cast<const clip::ClipFeatureExtractor*> (&ex);
@@ -99,16 +98,16 @@ printFeatureEstimate (const std::string& name, const clip::ClipModel& model, con
   const auto t0 = Clock::now ();
   model.encodeImage (img.data (), 1);
   const double fwd = since (t0);
-  const PinholeCamera& cam = in.scene.images.frame (0).camera;
+  const io::PinholeCamera& cam = in.scene.images.frame (0).camera;
   const int n = ce->forwards (cam.width, cam.height);
   const std::size_t views = language::featureViews (in.scene.images.size (), feature_views).size ();
   const double total = fwd * n * double (views);
   const auto* dense = dynamic_cast<const clip::DenseClipFeatureExtractor*> (&ex);
-  log << "[features] " << name << ": " << n << " ViT forwards per " << cam.width << "x" << cam.height
-      << " view; one " << S << "x" << S << " forward measured " << std::fixed << std::setprecision (3) << fwd
-      << std::defaultfloat << " s -> about "
-      << ProgressBar::formatDuration (total) << " for " << views
-      << (views < in.scene.images.size () ? " feature views of " + std::to_string (in.scene.images.size ()) : std::string (" views"))
+  log << "[features] " << name << ": " << n << " ViT forwards per " << cam.width << "x" << cam.height << " view; one "
+      << S << "x" << S << " forward measured " << std::fixed << std::setprecision (3) << fwd << std::defaultfloat
+      << " s -> about " << ProgressBar::formatDuration (total) << " for " << views
+      << (views < in.scene.images.size () ? " feature views of " + std::to_string (in.scene.images.size ())
+                                          : std::string (" views"))
       << " (cached frames cost nothing)"
       << (dense && dense->params ().dense.pamr ? "; plus PAMR, not in the estimate (doc/clip.md)" : "") << "\n";
 }
@@ -118,10 +117,10 @@ makeFeatures (const SegmentOptions& o, const SegmentConfig& cfg, const Inputs& i
 {
   Features f;
   if (o.features == "simulated") {
-    const SimulatedFeatureParams& p = cfg.simulated;
+    const features::SimulatedFeatureParams& p = cfg.simulated;
     require (in.scene.images.hasLabels (), o.scene_dir,
              "--features simulated needs per-pixel label images (the demo scene has them)");
-    auto sim_ex = std::make_shared<SimulatedFeatureExtractor> (in.class_names, p);
+    auto sim_ex = std::make_shared<features::SimulatedFeatureExtractor> (in.class_names, p);
     f.text.model = "simulated:" + sim_ex->identity ();
     f.text.names = in.class_names;
     f.text.classes = sim_ex->textEmbeddings ();
@@ -139,8 +138,9 @@ makeFeatures (const SegmentOptions& o, const SegmentConfig& cfg, const Inputs& i
   }
   if (name == "pyramid" || name == "maskclip" || name == "clearclip" || name == "sclip" || name == "naclip") {
     require (!o.clip_weights.empty (), "--clip-weights",
-             "--features " + o.features + " needs the OpenCLIP weights (open_clip_model.safetensors, see doc/clip.md); "
-             "--features simulated runs without them (simulation, not CLIP)");
+             "--features " + o.features +
+                 " needs the OpenCLIP weights (open_clip_model.safetensors, see doc/clip.md); "
+                 "--features simulated runs without them (simulation, not CLIP)");
     auto model = std::make_shared<clip::ClipModel> (clip::ClipModel::load (o.clip_weights, o.clip_config));
     clip::ClipTokenizer tok;
     f.text.model = "clip:" + fileIdentity (o.clip_weights);
@@ -148,16 +148,15 @@ makeFeatures (const SegmentOptions& o, const SegmentConfig& cfg, const Inputs& i
     f.text.classes = encodeTexts (*model, tok, in.class_names);
     f.text.negative_names = canonicalNegatives ();
     f.text.negatives = encodeTexts (*model, tok, canonicalNegatives ());
-    const auto inner = makeClipExtractor (name, model,
-                                          fs::path (o.clip_weights).filename ().string () + ":" +
-                                              std::to_string (fileSize (o.clip_weights)),
-                                          cfg.clip);
+    const auto inner = makeClipExtractor (
+        name, model, fs::path (o.clip_weights).filename ().string () + ":" + std::to_string (fileSize (o.clip_weights)),
+        cfg.clip);
     const std::string cache =
         !o.feature_cache.empty () ? o.feature_cache : (fs::path (o.out_dir) / "cache" / "features").string ();
     fs::create_directories (cache);
     const int fv = o.feature_views > 0 ? o.feature_views : cfg.train.feature_views;
     printFeatureEstimate (name, *model, *inner, in, fv, log);
-    f.extractor = std::make_shared<CachedFeatureExtractor> (inner, cache);
+    f.extractor = std::make_shared<features::CachedFeatureExtractor> (inner, cache);
     return f;
   }
   throw InputError ("--features", "unknown feature extractor \"" + o.features +
@@ -175,7 +174,7 @@ featureStage (Job& job, const Inputs& in)
   job.report["stages"]["text"] = {{"seconds", since (t0)}};
   job.report["feature_identity"] = feats.extractor->identity ();
   if (feats.simulated) {
-    const auto& sp = std::static_pointer_cast<const SimulatedFeatureExtractor> (feats.extractor)->params ();
+    const auto& sp = std::static_pointer_cast<const features::SimulatedFeatureExtractor> (feats.extractor)->params ();
     job.report["simulated_preset"] = sp.preset;
     job.report["simulated_params"] = sp.toJson ();
   }

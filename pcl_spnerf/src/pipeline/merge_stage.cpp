@@ -19,7 +19,6 @@ namespace pipeline
 {
 using json = nlohmann::json;
 
-
 Labels
 mergeStage (Job& job, const Inputs& in, const Features& feats, const Superpoints& sp, const Trained& trained)
 {
@@ -62,19 +61,21 @@ mergeStage (Job& job, const Inputs& in, const Features& feats, const Superpoints
   for (std::size_t i = 0; i < in.cloud.size (); ++i)
     if (sp.labels[i] >= 0 && sp.labels[i] < scaled.rows ())
       out.relevancy.row (Eigen::Index (i)) = scaled.row (sp.labels[i]);
-  job.report["merge_params"] = {{"samples_per_superpoint", samples},
-                                {"affinity", mp.use_affinity},
-                                {"affinity_count", mp.affinity_count},
-                                {"affinity_weight", mp.affinity_weight},
-                                {"affinity_scaling", mp.scaling == merging::AffinityScaling::Weighted ? "weighted" : "paper"},
-                                {"temperature", mp.temperature},
-                                {"scale_selection", mp.scale_selection == merging::ScaleSelection::Mean ? "mean" : "best"},
-                                {"query_scales", trained.query_scales}};
+  job.report["merge_params"] = {
+      {"samples_per_superpoint", samples},
+      {"affinity", mp.use_affinity},
+      {"affinity_count", mp.affinity_count},
+      {"affinity_weight", mp.affinity_weight},
+      {"affinity_scaling", mp.scaling == merging::AffinityScaling::Weighted ? "weighted" : "paper"},
+      {"temperature", mp.temperature},
+      {"scale_selection", mp.scale_selection == merging::ScaleSelection::Mean ? "mean" : "best"},
+      {"query_scales", trained.query_scales}};
   if (mp.use_affinity && mp.scaling == merging::AffinityScaling::Paper && mp.affinity_weight != 1.f)
     job.log << "note: merge.affinity_weight multiplies every class alike in the paper's scaling and changes no label; "
                "merge.affinity_scaling \"weighted\" makes it set how strongly affinity re-ranks\n";
   job.log << "[merge] " << sp.clusters.size () << " superpoints x " << in.class_names.size () << " classes ("
-          << (mp.use_affinity ? "with" : "without") << " affinity) in " << ProgressBar::formatDuration (since (t0)) << "\n";
+          << (mp.use_affinity ? "with" : "without") << " affinity) in " << ProgressBar::formatDuration (since (t0))
+          << "\n";
   job.report["stages"]["merge"] = {{"seconds", since (t0)}};
   return out;
 }
@@ -97,7 +98,8 @@ baselineStage (Job& job, const Inputs& in, const Features& feats, const Superpoi
   const BaselineOutput bo = runBaseline (job.options.method, bi, job.log);
   Labels out{bo.labels, bo.relevancy};
   job.report["baseline_params"] = bo.params;
-  job.log << "[" << methodName (job.options.method) << "] labels in " << ProgressBar::formatDuration (since (t0)) << "\n";
+  job.log << "[" << methodName (job.options.method) << "] labels in " << ProgressBar::formatDuration (since (t0))
+          << "\n";
   job.report["stages"]["merge"] = {{"seconds", since (t0)}};
   return out;
 }
@@ -114,8 +116,8 @@ evaluate (Job& job, const Inputs& in, const Labels& labels)
       ignore.push_back (g);
   cm.setIgnoreLabels (ignore);
   // Points without a prediction (−1) count as wrong, as in OpenNeRF's protocol.
-  const std::vector<int> pred = baselines::labelsForEvaluation (labels.labels, in.gt, int (in.class_names.size ()),
-                                                                baselines::Unlabelled::AsWrong);
+  const std::vector<int> pred = merging::baselines::labelsForEvaluation (
+      labels.labels, in.gt, int (in.class_names.size ()), merging::baselines::Unlabelled::AsWrong);
   cm.add (in.gt, pred, in.gt_source);
   const eval::Metrics met = eval::computeMetrics (cm, eval::Protocol::OpenNeRF);
   json metrics = metricsToJson (met, in.class_names);

@@ -69,7 +69,8 @@ confusionToJson (const eval::ConfusionMatrix& cm)
   std::vector<std::int64_t> nf (std::size_t (cm.numClasses ()));
   for (int c = 0; c < cm.numClasses (); ++c)
     nf[std::size_t (c)] = cm.noFeatureCount (c);
-  return {{"num_classes", cm.numClasses ()}, {"counts", cm.counts ()}, {"no_feature", nf}, {"ignored", cm.ignoredCount ()}};
+  return {
+      {"num_classes", cm.numClasses ()}, {"counts", cm.counts ()}, {"no_feature", nf}, {"ignored", cm.ignoredCount ()}};
 }
 
 eval::ConfusionMatrix
@@ -77,7 +78,8 @@ confusionFromJson (const json& j, const std::string& source)
 {
   try {
     require (j.is_object (), source, "metrics.confusion is not an object");
-    return eval::ConfusionMatrix::fromCounts (j.at ("num_classes").get<int> (), j.at ("counts").get<std::vector<std::int64_t>> (),
+    return eval::ConfusionMatrix::fromCounts (j.at ("num_classes").get<int> (),
+                                              j.at ("counts").get<std::vector<std::int64_t>> (),
                                               j.at ("no_feature").get<std::vector<std::int64_t>> (),
                                               j.at ("ignored").get<std::int64_t> (), source + ": metrics.confusion");
   }
@@ -90,8 +92,8 @@ std::string
 formatMetricsTable (const eval::Metrics& m, const std::vector<std::string>& names, bool simulated)
 {
   std::ostringstream os;
-  os << "[eval] " << eval::protocolName (m.protocol) << " protocol" << (simulated ? " — SIMULATED features, not CLIP" : "")
-     << "\n";
+  os << "[eval] " << eval::protocolName (m.protocol) << " protocol"
+     << (simulated ? " — SIMULATED features, not CLIP" : "") << "\n";
   char line[160];
   std::snprintf (line, sizeof line, "       %-16s %8s %8s %10s\n", "class", "IoU", "Acc", "points");
   os << line;
@@ -137,7 +139,8 @@ writeOutputs (const OutputContext& ctx, json& report, std::ostream& log)
   sp.labels.assign (ctx.superpoints.begin (), ctx.superpoints.end ());
   sp.colors.resize (n);
   for (std::size_t i = 0; i < n; ++i)
-    sp.colors[i] = ctx.superpoints[i] < 0 ? std::array<std::uint8_t, 3>{{0, 0, 0}} : viz::superpointColor (ctx.superpoints[i]);
+    sp.colors[i] =
+        ctx.superpoints[i] < 0 ? std::array<std::uint8_t, 3>{{0, 0, 0}} : viz::superpointColor (ctx.superpoints[i]);
   sp.triangles = ctx.cloud.triangles;
   io::writePly (path (ctx, OutputLayout::kSuperpointsPly), sp);
 
@@ -192,8 +195,8 @@ writeReports (const OutputContext& ctx, const json& report)
   if (report.contains ("stages"))
     for (const auto& kv : report["stages"].items ()) {
       std::snprintf (buf, sizeof buf, "%.2f", kv.value ().value ("seconds", 0.0));
-      md << "| " << kv.key () << " | " << buf << " | " << (kv.value ().value ("skipped", false) ? "up to date, skipped" : "")
-         << " |\n";
+      md << "| " << kv.key () << " | " << buf << " | "
+         << (kv.value ().value ("skipped", false) ? "up to date, skipped" : "") << " |\n";
     }
   md << "\n";
 

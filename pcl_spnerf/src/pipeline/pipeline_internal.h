@@ -31,7 +31,7 @@ namespace pipeline
 {
 /** The CLIP extractor of a name ("pyramid", "maskclip", "clearclip", "sclip", "naclip"), parameters from config "clip"
   * (unset ones: the extractor's defaults). */
-FeatureExtractor::ConstPtr
+features::FeatureExtractor::ConstPtr
 makeClipExtractor (const std::string& name, std::shared_ptr<const clip::ClipModel> model, const std::string& model_id,
                    const ClipConfig& params);
 
@@ -39,22 +39,22 @@ makeClipExtractor (const std::string& name, std::shared_ptr<const clip::ClipMode
 struct BaselineInputs
 {
   const std::vector<Eigen::Vector3f>& points;
-  const PosedImageSet& images;
-  const FeatureExtractor* extractor;
-  const LanguageField* field;        ///< null for fusion2d
+  const io::PosedImageSet& images;
+  const features::FeatureExtractor* extractor;
+  const LanguageField* field; ///< null for fusion2d
   const std::vector<float>& query_scales;
   const merging::EmbeddingMatrix& queries;
   const merging::EmbeddingMatrix& negatives;
-  const BaselineConfig& params;      ///< config "baseline"
+  const BaselineConfig& params;        ///< config "baseline"
   const std::vector<int>* superpoints; ///< per point (−1 none); fusion2d-superpoints
-  const MergeConfig& merge;          ///< config "merge" (affinity keys of fusion2d-superpoints)
+  const MergeConfig& merge;            ///< config "merge" (affinity keys of fusion2d-superpoints)
 };
 
 struct BaselineOutput
 {
-  std::vector<int> labels;    ///< per point, −1 = no evidence
-  Eigen::MatrixXf relevancy;  ///< points × classes
-  nlohmann::json params;      ///< the parameters used (for the report)
+  std::vector<int> labels;   ///< per point, −1 = no evidence
+  Eigen::MatrixXf relevancy; ///< points × classes
+  nlohmann::json params;     ///< the parameters used (for the report)
 };
 
 BaselineOutput
@@ -88,10 +88,10 @@ struct OutputContext
   const std::vector<int>& superpoints; ///< per point
   const std::vector<int>& labels;      ///< per point
   const TextEmbeddings& text;
-  const LanguageField* field;          ///< null for fusion2d
-  const PosedImageSet* images;
-  const nlohmann::json& curve;         ///< training curve entries
-  const Eigen::MatrixXf& relevancy;    ///< points × classes (empty when the method has none)
+  const LanguageField* field; ///< null for fusion2d
+  const io::PosedImageSet* images;
+  const nlohmann::json& curve;      ///< training curve entries
+  const Eigen::MatrixXf& relevancy; ///< points × classes (empty when the method has none)
 };
 
 /** labels.txt, labeled.ply, superpoints.ply, classes.txt and renders/ (pictures are listed in

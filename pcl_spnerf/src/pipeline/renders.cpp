@@ -73,10 +73,10 @@ classColors (const std::vector<int>& labels)
 void
 viewsFigure (const OutputContext& ctx, const std::string& file)
 {
-  const PosedImageSet& images = *ctx.images;
+  const io::PosedImageSet& images = *ctx.images;
   const int n = int (images.size ());
   const int shown = std::min (3, n);
-  std::vector<ImageRGB8> tiles;
+  std::vector<io::ImageRGB8> tiles;
   std::vector<std::string> captions;
   for (int k = 0; k < shown; ++k) {
     const std::size_t i = std::size_t ((k * 2 + 1) * n / (2 * shown));
@@ -89,7 +89,7 @@ viewsFigure (const OutputContext& ctx, const std::string& file)
     const std::string id = "view " + std::to_string (i);
     captions.insert (captions.end (), {id + " input", "rendered RGB", "rendered depth", "language PCA"});
   }
-  writePNG (file, viz::composeGrid (tiles, 4, captions));
+  io::writePNG (file, viz::composeGrid (tiles, 4, captions));
 }
 } // namespace
 
@@ -148,9 +148,8 @@ writeRenders (const OutputContext& ctx, std::ostream& log)
     const std::vector<int> gt = pick (ctx.gt, shown);
     std::vector<int> both = gt;
     both.insert (both.end (), labels.begin (), labels.end ());
-    viz::renderSideBySidePNG (pts, classColors (gt), classColors (labels), "ground truth",
-                              "prediction" + suffix, viz::classLegend (both, ctx.class_names), so,
-                              (dir / "gt_vs_prediction.png").string ());
+    viz::renderSideBySidePNG (pts, classColors (gt), classColors (labels), "ground truth", "prediction" + suffix,
+                              viz::classLegend (both, ctx.class_names), so, (dir / "gt_vs_prediction.png").string ());
     out["ground truth vs prediction"] = rel ("gt_vs_prediction.png");
   }
 

@@ -28,7 +28,8 @@ SuperpointsConfig::table ()
              ifSet (config::atLeast (0))),
       field ("max_segment_fraction", &S::max_segment_fraction,
              "point clouds: the cap as a fraction of the points when max_segment_size is unset (0 = no cap)",
-             ifSet (config::Check<double> ([] (const double& f) { return f >= 0.0 && f <= 1.0 ? "" : "must be in [0, 1] (0 = no cap)"; }))),
+             ifSet (config::Check<double> (
+                 [] (const double& f) { return f >= 0.0 && f <= 1.0 ? "" : "must be in [0, 1] (0 = no cap)"; }))),
   });
   return t;
 }
@@ -51,7 +52,8 @@ MergeConfig::table ()
   static const config::Table<S> t ({
       field ("samples_per_superpoint", &S::samples_per_superpoint, "N_p: farthest-point samples per superpoint",
              config::atLeast (1)),
-      field ("affinity_count", &S::affinity_count, "N_a: top / bottom superpoints per class (eq. 8-9)", config::atLeast (1)),
+      field ("affinity_count", &S::affinity_count, "N_a: top / bottom superpoints per class (eq. 8-9)",
+             config::atLeast (1)),
       field ("affinity_weight", &S::affinity_weight, "w of eq. 10"),
       field ("affinity_scaling", &S::affinity_scaling, "paper (eq. 10 as printed) or weighted",
              config::oneOf ({"paper", "weighted"})),
@@ -132,7 +134,8 @@ RendersConfig::table ()
 
 namespace
 {
-/** "train": the keys and kinds of LanguageTrainerConfig's JSON form, then its fromJson. */
+/** "train": LanguageTrainerConfig's table (strict, with its sections), then its range checks;
+  * the seed follows --seed unless the file sets train.seed. */
 config::Field<SegmentConfig>
 trainField ()
 {
@@ -140,9 +143,9 @@ trainField ()
   f.name = "train";
   f.doc = "LanguageTrainerConfig";
   f.read = [] (SegmentConfig& s, const json& v, const config::Where& w, std::set<std::string>* given) {
-    config::checkShape (v, language::LanguageTrainerConfig ().toJson (), w, given);
+    language::LanguageTrainerConfig::table ().read (s.train, v, w, given);
     try {
-      s.train = language::LanguageTrainerConfig::fromJson (v);
+      s.train.validate ();
     }
     catch (const InputError& e) { // a value out of range
       w.fail (e.what ());
@@ -151,7 +154,7 @@ trainField ()
       s.train.seed = s.run_seed;
   };
   f.write = [] (const SegmentConfig& s) { return s.train.toJson (); };
-  f.subkeys = [] { return config::leafKeys (language::LanguageTrainerConfig ().toJson ()); };
+  f.subkeys = [] { return language::LanguageTrainerConfig::table ().keys (); };
   return f;
 }
 
@@ -162,13 +165,13 @@ simulatedField ()
   f.name = "simulated";
   f.doc = "SimulatedFeatureParams";
   f.read = [] (SegmentConfig& s, const json& v, const config::Where& w, std::set<std::string>* given) {
-    s.simulated = SimulatedFeatureParams::fromJson (v, s.run_seed + 1, w);
+    s.simulated = features::SimulatedFeatureParams::fromJson (v, s.run_seed + 1, w);
     if (given)
       for (const auto& kv : v.items ())
         given->insert (w.key (kv.key ()).path);
   };
   f.write = [] (const SegmentConfig& s) { return s.simulated.toJson (); };
-  f.subkeys = [] { return SimulatedFeatureParams::table ().keys (); };
+  f.subkeys = [] { return features::SimulatedFeatureParams::table ().keys (); };
   return f;
 }
 } // namespace
@@ -201,7 +204,7 @@ SegmentConfig::fromJson (const json& j, const std::string& source, std::uint64_t
   // Defaults of the sections the JSON leaves out: the same as an empty section.
   c.train = language::LanguageTrainerConfig::fromJson (json::object ());
   c.train.seed = run_seed;
-  c.simulated = SimulatedFeatureParams::fromJson (json::object (), run_seed + 1, w.key ("simulated"));
+  c.simulated = features::SimulatedFeatureParams::fromJson (json::object (), run_seed + 1, w.key ("simulated"));
   table ().read (c, c.raw, w, &c.given);
   return c;
 }

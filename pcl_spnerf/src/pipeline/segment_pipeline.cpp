@@ -21,14 +21,13 @@ namespace pipeline
 {
 namespace
 {
-const std::pair<Method, const char*> kMethods[] = {
-    {Method::SPNeRF, "spnerf"},
-    {Method::Pointwise, "pointwise"},
-    {Method::RenderProject, "render-project"},
-    {Method::Fusion2D, "fusion2d"},
-    {Method::LerfRenderProject, "lerf-render-project"},
-    {Method::LerfPointwise, "lerf-pointwise"},
-    {Method::Fusion2DSuperpoints, "fusion2d-superpoints"}};
+const std::pair<Method, const char*> kMethods[] = {{Method::SPNeRF, "spnerf"},
+                                                   {Method::Pointwise, "pointwise"},
+                                                   {Method::RenderProject, "render-project"},
+                                                   {Method::Fusion2D, "fusion2d"},
+                                                   {Method::LerfRenderProject, "lerf-render-project"},
+                                                   {Method::LerfPointwise, "lerf-pointwise"},
+                                                   {Method::Fusion2DSuperpoints, "fusion2d-superpoints"}};
 } // namespace
 
 Method
@@ -56,13 +55,16 @@ Recipe
 trainingRecipe (Method m)
 {
   switch (m) {
-  case Method::SPNeRF:
-  case Method::Pointwise:
-  case Method::RenderProject: return Recipe::SPNeRF;
-  case Method::LerfRenderProject:
-  case Method::LerfPointwise: return Recipe::LERF;
-  case Method::Fusion2D:
-  case Method::Fusion2DSuperpoints: return Recipe::None;
+    case Method::SPNeRF:
+    case Method::Pointwise:
+    case Method::RenderProject:
+      return Recipe::SPNeRF;
+    case Method::LerfRenderProject:
+    case Method::LerfPointwise:
+      return Recipe::LERF;
+    case Method::Fusion2D:
+    case Method::Fusion2DSuperpoints:
+      return Recipe::None;
   }
   return Recipe::None;
 }
@@ -104,8 +106,9 @@ checkAblation (Method m, const Ablation& a)
                                         " (no field is trained; the superpoint vote's affinity is the config key "
                                         "baseline.superpoint_affinity)");
   if (a.no_affinity && m != Method::SPNeRF)
-    throw InputError ("--ablation", ablationName (a) + " does not apply to --method " + methodName (m) +
-                                        ": it has no affinity step (no-consistency selects the field without L_c_batch)");
+    throw InputError ("--ablation",
+                      ablationName (a) + " does not apply to --method " + methodName (m) +
+                          ": it has no affinity step (no-consistency selects the field without L_c_batch)");
 }
 
 std::string
@@ -150,8 +153,17 @@ writeResults (Job& job, const Inputs& in, const Features& feats, const Superpoin
 {
   static const nlohmann::json no_curve = nlohmann::json::array ();
   const auto t0 = Clock::now ();
-  OutputContext ctx{job.options, job.config, in.cloud, in.class_names, in.gt, sp.labels, labels.labels, feats.text,
-                    trained ? &trained->field : nullptr, &in.scene.images, trained ? trained->curve : no_curve,
+  OutputContext ctx{job.options,
+                    job.config,
+                    in.cloud,
+                    in.class_names,
+                    in.gt,
+                    sp.labels,
+                    labels.labels,
+                    feats.text,
+                    trained ? &trained->field : nullptr,
+                    &in.scene.images,
+                    trained ? trained->curve : no_curve,
                     labels.relevancy};
   nlohmann::json& report = job.report;
   writeOutputs (ctx, report, job.log);
@@ -175,7 +187,8 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   require (!o.out_dir.empty (), "--out", "an output folder is required");
   checkAblation (o.method, o.ablation);
   // Parsed once, strictly: a bad config fails before anything is written.
-  const SegmentConfig cfg = SegmentConfig::fromJson (o.config, o.config_source.empty () ? "config" : o.config_source, o.seed);
+  const SegmentConfig cfg =
+      SegmentConfig::fromJson (o.config, o.config_source.empty () ? "config" : o.config_source, o.seed);
   const auto t_all = Clock::now ();
   DirectoryLock lock (o.out_dir);
   removeStaleTemporaries (o.out_dir, log);
@@ -187,8 +200,8 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   // The composition: SupervoxelGraphCut -> LanguageFieldEstimator -> LanguageField ->
   // AffinityMerger (or a baseline); each stage skipped when its key and outputs are there.
   const Inputs in = loadInputs (job);
-  const Superpoints sp = superpointStage (job, in);  // SupervoxelGraphCut
-  const Features feats = featureStage (job, in);     // image features, text embeddings
+  const Superpoints sp = superpointStage (job, in); // SupervoxelGraphCut
+  const Features feats = featureStage (job, in);    // image features, text embeddings
   SegmentResult result;
   result.class_names = in.class_names;
   if (o.estimate_only) { // pcl_spnerf_segment --estimate-memory: the training's estimate, nothing trained
@@ -196,7 +209,7 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
     result.report = job.report;
     return result;
   }
-  std::optional<Trained> trained;                    // LanguageFieldEstimator -> LanguageField
+  std::optional<Trained> trained; // LanguageFieldEstimator -> LanguageField
   if (trainingRecipe (o.method) != Recipe::None)
     trained = trainStage (job, in, feats, sp);
   const Labels labels = o.method == Method::SPNeRF ? mergeStage (job, in, feats, sp, *trained) // AffinityMerger

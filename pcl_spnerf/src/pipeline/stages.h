@@ -40,7 +40,7 @@ struct Inputs
   std::vector<int> gt; ///< per point, empty when there is no ground truth
   std::string gt_source;
   Cloud::Ptr pcl_cloud{new Cloud};
-  PosedImageSet heldout; ///< --holdout-every: views no stage sees, for the radiance field's held-out PSNR
+  io::PosedImageSet heldout; ///< --holdout-every: views no stage sees, for the radiance field's held-out PSNR
 };
 
 /** The scene, its cloud, class names and ground truth; --holdout-every's split. */
@@ -50,9 +50,9 @@ loadInputs (Job& job);
 /** The superpoints of the cloud. */
 struct Superpoints
 {
-  std::vector<int> labels;                   ///< per point (−1 for skipped points)
-  std::vector<pcl::PointIndices> clusters;   ///< per superpoint
-  std::string key;                           ///< the stage key (the training's key depends on it)
+  std::vector<int> labels;                 ///< per point (−1 for skipped points)
+  std::vector<pcl::PointIndices> clusters; ///< per superpoint
+  std::string key;                         ///< the stage key (the training's key depends on it)
 };
 
 /** SupervoxelGraphCut over the cloud (its mesh graph when it has faces); cache/superpoints.txt. */
@@ -62,7 +62,7 @@ superpointStage (Job& job, const Inputs& in);
 /** The image features and the text embeddings of the classes. */
 struct Features
 {
-  FeatureExtractor::ConstPtr extractor;
+  features::FeatureExtractor::ConstPtr extractor;
   TextEmbeddings text;
   bool simulated = false;
 };

@@ -10,6 +10,7 @@
 #include <pcl/spnerf/supervoxel_graph_cut.h>
 
 #include <filesystem>
+#include <memory>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -39,9 +40,8 @@ computeSuperpoints (const SuperpointsConfig& sp, const Inputs& in)
   cut.setInputCloud (in.pcl_cloud);
   if (!in.cloud.normals.empty ())
     cut.setInputNormals (in.pcl_cloud);
-  if (in.cloud.hasFaces ()) {
-    cut.setPolygons (io::toPolygons (in.cloud));
-  }
+  if (in.cloud.hasFaces ()) // flat triangles, not one pcl::Vertices per face (same graph)
+    cut.setTriangles (std::make_shared<const SupervoxelGraphCut<PointT, PointT>::Triangles> (in.cloud.triangles));
   sp.applyTo (cut, in.cloud.size (), in.cloud.hasFaces ());
   std::vector<pcl::PointIndices> clusters;
   cut.segment (clusters);
@@ -61,8 +61,8 @@ superpointStage (Job& job, const Inputs& in)
   Stage<std::vector<int>> stage;
   stage.name = "superpoints";
   const int max_size = job.config.superpoints.effectiveMaxSegmentSize (in.cloud.size (), in.cloud.hasFaces ());
-  stage.key = hashKey (fileIdentity (in.cloud_path) + "|" + superpointParamsKey (job.config) + "|mesh=" +
-                       std::to_string (in.cloud.hasFaces ()) + "|max=" + std::to_string (max_size));
+  stage.key = hashKey (fileIdentity (in.cloud_path) + "|" + superpointParamsKey (job.config) +
+                       "|mesh=" + std::to_string (in.cloud.hasFaces ()) + "|max=" + std::to_string (max_size));
   stage.outputs = {cache};
   stage.load = [&] (const json& entry) -> std::optional<std::vector<int>> {
     std::vector<int> labels = eval::readLabelFile (cache);

@@ -112,7 +112,8 @@ TextEmbeddings::load (const std::string& path)
   t.classes = getMatrix (r);
   t.negative_names = getNames (r);
   t.negatives = getMatrix (r);
-  if (std::size_t (t.classes.rows ()) != t.names.size () || std::size_t (t.negatives.rows ()) != t.negative_names.size () ||
+  if (std::size_t (t.classes.rows ()) != t.names.size () ||
+      std::size_t (t.negatives.rows ()) != t.negative_names.size () ||
       (t.negatives.rows () > 0 && t.negatives.cols () != t.classes.cols ()))
     r.fail ("names and embeddings do not match");
   return t;

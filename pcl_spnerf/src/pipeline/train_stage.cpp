@@ -57,12 +57,11 @@ trainerConfig (const Job& job, int dim)
   return c;
 }
 
-
 namespace
 {
 /** The frames as the training key sees them: their files and poses. */
 std::string
-framesIdentity (const PosedImageSet& images)
+framesIdentity (const io::PosedImageSet& images)
 {
   std::string frames;
   for (const auto& f : images.frames ()) {
@@ -76,19 +75,10 @@ framesIdentity (const PosedImageSet& images)
 
 using Estimator = LanguageFieldEstimator<PointT>;
 
-json
-curveJson (const std::vector<Estimator::CurvePoint>& curve)
-{
-  json a = json::array ();
-  for (const auto& c : curve)
-    a.push_back ({{"step", c.step}, {"stage", c.stage}, {"loss_rgb", c.loss_rgb}, {"psnr", c.psnr},
-                  {"loss_language", c.loss_language}, {"loss_consistency", c.loss_consistency}});
-  return a;
-}
-
 /** The memory check before the feature maps of every frame are loaded. */
 void
-checkMemory (Job& job, const Inputs& in, const Features& feats, const language::LanguageTrainerConfig& tc, double& estimate)
+checkMemory (Job& job, const Inputs& in, const Features& feats, const language::LanguageTrainerConfig& tc,
+             double& estimate)
 {
   const SegmentOptions& o = job.options;
   estimate = trainingMemoryMiB (in, feats, tc);
@@ -99,7 +89,8 @@ checkMemory (Job& job, const Inputs& in, const Features& feats, const language::
     throw InputError (o.scene_dir, "training needs about " + std::to_string (int (estimate)) + " MiB (" +
                                        std::to_string (in.scene.images.size ()) + " frames of features), more than " +
                                        (o.max_memory_mib > 0 ? "--max-memory " : "the available ") +
-                                       std::to_string (int (limit)) + " MiB; use fewer frames (--stride / --max-frames)");
+                                       std::to_string (int (limit)) +
+                                       " MiB; use fewer frames (--stride / --max-frames)");
 }
 
 /** Trains with the estimator: a progress bar, the checkpoint's fate in the log. */
@@ -118,8 +109,8 @@ train (Job& job, const Inputs& in, const Features& feats, Estimator& est, json& 
   else
     log << " (RGB to " << tc.language_start << ", + language to " << tc.consistency_start << ", then + consistency"
         << (tc.use_consistency ? "" : " [off: ablation]") << " and density)";
-  log << "; features: " << feats.extractor->identity ()
-      << (feats.simulated ? "  [SIMULATED, not CLIP]" : "") << "; memory estimate " << int (estimate) << " MiB\n";
+  log << "; features: " << feats.extractor->identity () << (feats.simulated ? "  [SIMULATED, not CLIP]" : "")
+      << "; memory estimate " << int (estimate) << " MiB\n";
 
   const std::string ckpt = job.path ("cache/train_checkpoint.bin");
   est.setCheckpoint (ckpt, o.checkpoint_every);
@@ -161,7 +152,7 @@ train (Job& job, const Inputs& in, const Features& feats, Estimator& est, json& 
   if (bar)
     bar->finish ();
   t.query_scales = est.getQueryScales ();
-  t.curve = curveJson (est.getTrainingCurve ());
+  t.curve = Estimator::curveToJson (est.getTrainingCurve ());
   t.field.save (job.path (OutputLayout::kField));
   entry["query_scales"] = t.query_scales;
   entry["curve"] = t.curve;

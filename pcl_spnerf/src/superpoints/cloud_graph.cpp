@@ -47,16 +47,15 @@ dot3 (const float* a, const float* b)
 struct Neighbours
 {
   int stride = 0;
-  std::vector<std::int32_t> idx;     // n * stride, -1 padded
-  std::vector<std::int32_t> count;   // n
+  std::vector<std::int32_t> idx;   // n * stride, -1 padded
+  std::vector<std::int32_t> count; // n
 
   const std::int32_t* of (std::size_t i) const { return idx.data () + i * stride; }
 };
 
 Neighbours
-searchNeighbours (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
-                  const pcl::search::KdTree<pcl::PointXYZ>& tree, const CloudGraphOptions& opt,
-                  int want, int nt)
+searchNeighbours (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud, const pcl::search::KdTree<pcl::PointXYZ>& tree,
+                  const CloudGraphOptions& opt, int want, int nt)
 {
   const std::size_t n = cloud->size ();
   Neighbours nb;
@@ -65,7 +64,7 @@ searchNeighbours (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
   nb.count.assign (n, 0);
   const bool radius = opt.graph == GraphType::Radius;
   const double r = opt.radius;
-  if (opt.search) {  // the caller's search (setSearchMethod)
+  if (opt.search) { // the caller's search (setSearchMethod)
 #pragma omp parallel num_threads(nt)
     {
       std::vector<std::int32_t> found;
@@ -76,8 +75,7 @@ searchNeighbours (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
         std::int32_t* out = nb.idx.data () + static_cast<std::size_t> (i) * want;
         int c = 0;
         for (std::size_t j = 0; j < found.size () && c < want; ++j)
-          if (found[j] != static_cast<std::int32_t> (i) && found[j] >= 0 &&
-              static_cast<std::size_t> (found[j]) < n)
+          if (found[j] != static_cast<std::int32_t> (i) && found[j] >= 0 && static_cast<std::size_t> (found[j]) < n)
             out[c++] = found[j];
         nb.count[i] = c;
       }
@@ -107,8 +105,8 @@ searchNeighbours (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
 }
 
 void
-estimateNormals (const pcl::PointCloud<pcl::PointXYZ>& cloud, const Neighbours& nb, int normal_k,
-                 int nt, std::vector<float>& normals, std::size_t& undefined)
+estimateNormals (const pcl::PointCloud<pcl::PointXYZ>& cloud, const Neighbours& nb, int normal_k, int nt,
+                 std::vector<float>& normals, std::size_t& undefined)
 {
   const std::size_t n = cloud.size ();
   normals.assign (3 * n, std::numeric_limits<float>::quiet_NaN ());
@@ -121,7 +119,7 @@ estimateNormals (const pcl::PointCloud<pcl::PointXYZ>& cloud, const Neighbours& 
 #pragma omp for schedule(dynamic, 4096)
     for (std::int64_t i = 0; i < static_cast<std::int64_t> (n); ++i) {
       const int c = std::min (nb.count[i], normal_k);
-      if (c < 2) {  // with the point itself fewer than 3 points: no plane
+      if (c < 2) { // with the point itself fewer than 3 points: no plane
         ++bad;
         continue;
       }
@@ -149,8 +147,7 @@ estimateNormals (const pcl::PointCloud<pcl::PointXYZ>& cloud, const Neighbours& 
 }
 
 void
-orientTowardsViewpoints (const float* xyz, std::size_t n,
-                         const std::vector<std::array<float, 3>>& viewpoints, int nt,
+orientTowardsViewpoints (const float* xyz, std::size_t n, const std::vector<std::array<float, 3>>& viewpoints, int nt,
                          std::vector<float>& normals)
 {
   pcl::PointCloud<pcl::PointXYZ>::Ptr vp (new pcl::PointCloud<pcl::PointXYZ>);
@@ -187,8 +184,7 @@ orientTowardsViewpoints (const float* xyz, std::size_t n,
   * with the one it was reached from. Parts not reached are seeded again (farthest from the
   * centroid first, normal facing the centroid). */
 void
-propagateOrientation (const float* xyz, std::size_t n, const Neighbours& nb, int max_links,
-                      std::vector<float>& normals)
+propagateOrientation (const float* xyz, std::size_t n, const Neighbours& nb, int max_links, std::vector<float>& normals)
 {
   double c[3] = {0, 0, 0};
   std::size_t valid = 0;
@@ -278,7 +274,7 @@ buildCloudEdges (std::size_t n, const Neighbours& nb, int nt)
   for (std::int64_t i = 0; i < static_cast<std::int64_t> (n); ++i) {
     const std::int32_t* l = nb.of (static_cast<std::size_t> (i));
     std::int64_t c = 0;
-    for (int t = 0; t < nb.count[i]; ++t)  // FLANN lists hold distinct indices
+    for (int t = 0; t < nb.count[i]; ++t) // FLANN lists hold distinct indices
       if (keep (static_cast<std::size_t> (i), l[t]))
         ++c;
     start[i + 1] = c;
@@ -313,8 +309,7 @@ segmentCloud (const float* xyz, std::size_t n, const float* normals,
   if (graph.k < 1)
     throw InputError ("k", "must be at least 1 (got " + std::to_string (graph.k) + ")");
   if (graph.graph == GraphType::Radius && !(graph.radius > 0.0f && std::isfinite (graph.radius)))
-    throw InputError ("radius", "the radius graph needs a radius > 0 (got " +
-                                    std::to_string (graph.radius) + ")");
+    throw InputError ("radius", "the radius graph needs a radius > 0 (got " + std::to_string (graph.radius) + ")");
   if (graph.normal_k < 0)
     throw InputError ("normal_k", "must be >= 0");
   for (std::size_t i = 0; i < 3 * n; ++i)
@@ -344,15 +339,14 @@ segmentCloud (const float* xyz, std::size_t n, const float* normals,
   else {
     out.normals.assign (normals, normals + 3 * n);
     for (std::size_t i = 0; i < n; ++i)
-      if (!std::isfinite (normals[3 * i]) || !std::isfinite (normals[3 * i + 1]) ||
-          !std::isfinite (normals[3 * i + 2]))
+      if (!std::isfinite (normals[3 * i]) || !std::isfinite (normals[3 * i + 1]) || !std::isfinite (normals[3 * i + 2]))
         ++out.undefined_normals;
   }
   out.pca_s = secondsSince (t1);
   t1 = Clock::now ();
   Neighbours graph_nb;
   const Neighbours* g = &nb;
-  if (want > graph.k) {  // graph uses the first k neighbours only
+  if (want > graph.k) { // graph uses the first k neighbours only
     graph_nb.stride = nb.stride;
     graph_nb.idx = nb.idx;
     graph_nb.count.resize (n);

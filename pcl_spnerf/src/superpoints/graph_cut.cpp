@@ -21,6 +21,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <map>
 #include <numeric>
 #include <string>
@@ -61,8 +62,7 @@ public:
     std::iota (parent_.begin (), parent_.end (), 0);
   }
 
-  std::int32_t
-  find (std::int32_t x)
+  std::int32_t find (std::int32_t x)
   {
     std::int32_t y = x;
     while (y != parent_[y])
@@ -71,8 +71,7 @@ public:
     return y;
   }
 
-  void
-  join (std::int32_t x, std::int32_t y)
+  void join (std::int32_t x, std::int32_t y)
   {
     if (rank_[x] > rank_[y]) {
       parent_[y] = x;
@@ -94,7 +93,6 @@ private:
   std::vector<std::int32_t> size_;
 };
 
-
 /** Order-preserving map of a non-NaN float to uint32 (-0 and +0 map alike, as they compare
   * equal). */
 inline std::uint32_t
@@ -111,15 +109,15 @@ floatKey (float f)
   * contiguous chunks, scattered in chunk order), so the result is exactly std::stable_sort
   * with a.w < b.w for any thread count. */
 void
-radixSortStable (std::vector<Edge>& edges, std::size_t n, int nt)
+radixSortStable (Edge* edges, std::size_t n, int nt)
 {
   constexpr int kBits[3] = {11, 11, 10};
   constexpr int kShift[3] = {0, 11, 22};
   constexpr int kRadix = 2048;
   nt = std::max (1, std::min<int> (nt, static_cast<int> (n / 16384) + 1));
-  std::vector<Edge> tmp (n);
-  Edge* src = edges.data ();
-  Edge* dst = tmp.data ();
+  std::unique_ptr<Edge[]> tmp (new Edge[n]); // Edge is trivial: left uninitialised, every slot is written
+  Edge* src = edges;
+  Edge* dst = tmp.get ();
   std::vector<std::size_t> bounds (nt + 1);
   for (int t = 0; t <= nt; ++t)
     bounds[t] = n * static_cast<std::size_t> (t) / static_cast<std::size_t> (nt);
@@ -160,8 +158,26 @@ radixSortStable (std::vector<Edge>& edges, std::size_t n, int nt)
     }
     std::swap (src, dst);
   }
-  if (src != edges.data ())
-    std::copy (src, src + n, edges.data ());
+  if (src != edges)
+    std::copy (src, src + n, edges);
+}
+
+/** edgeWeight, inlinable: the exported function of a shared library is not inlined by GCC
+  * (it could be interposed), and the call cost ~7 % of the superpoints app. */
+inline float
+edgeWeightInline (const float* pa, const float* pb, const float* na, const float* nb)
+{
+  float dx = pb[0] - pa[0], dy = pb[1] - pa[1], dz = pb[2] - pa[2];
+  const float len = std::sqrt (dx * dx + dy * dy + dz * dz);
+  dx = dx / len;
+  dy = dy / len;
+  dz = dz / len;
+  const float dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
+  float w = 1.0f - dot;
+  const float convex = nb[0] * dx + nb[1] * dy + nb[2] * dz;
+  if (convex > 0.0f)
+    w = w * w;
+  return w;
 }
 
 } // namespace
@@ -212,20 +228,28 @@ buildMeshEdges (const std::int32_t* tri, std::size_t m)
   return edges;
 }
 
+void
+fillMeshEdges (const float* xyz, const float* normals, const std::int32_t* tri, std::size_t m, Edge* out,
+               int num_threads)
+{
+  const std::int64_t nf = static_cast<std::int64_t> (m);
+  const int nt = threadCount (num_threads);
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (std::int64_t f = 0; f < nf; ++f) {
+    const std::int32_t i1 = tri[3 * f], i2 = tri[3 * f + 1], i3 = tri[3 * f + 2];
+    const std::int32_t ends[3][2] = {{i1, i2}, {i1, i3}, {i3, i2}};
+    for (int k = 0; k < 3; ++k) {
+      const std::size_t a = static_cast<std::size_t> (ends[k][0]), b = static_cast<std::size_t> (ends[k][1]);
+      out[3 * f + k] =
+          Edge{edgeWeightInline (xyz + 3 * a, xyz + 3 * b, normals + 3 * a, normals + 3 * b), ends[k][0], ends[k][1]};
+    }
+  }
+}
+
 float
 edgeWeight (const float* pa, const float* pb, const float* na, const float* nb)
 {
-  float dx = pb[0] - pa[0], dy = pb[1] - pa[1], dz = pb[2] - pa[2];
-  const float len = std::sqrt (dx * dx + dy * dy + dz * dz);
-  dx = dx / len;
-  dy = dy / len;
-  dz = dz / len;
-  const float dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
-  float w = 1.0f - dot;
-  const float convex = nb[0] * dx + nb[1] * dy + nb[2] * dz;
-  if (convex > 0.0f)
-    w = w * w;
-  return w;
+  return edgeWeightInline (pa, pb, na, nb);
 }
 
 void
@@ -237,43 +261,57 @@ computeEdgeWeights (const float* xyz, const float* normals, std::vector<Edge>& e
   for (std::int64_t e = 0; e < ne; ++e) {
     Edge& ed = edges[e];
     const std::size_t a = static_cast<std::size_t> (ed.a), b = static_cast<std::size_t> (ed.b);
-    ed.w = edgeWeight (xyz + 3 * a, xyz + 3 * b, normals + 3 * a, normals + 3 * b);
+    ed.w = edgeWeightInline (xyz + 3 * a, xyz + 3 * b, normals + 3 * a, normals + 3 * b);
   }
 }
 
 std::size_t
-sortEdges (std::vector<Edge>& edges, SortMode mode, int num_threads)
+sortEdges (Edge* edges, std::size_t n, SortMode mode, int num_threads)
 {
+  Edge* const end = edges + n;
   std::size_t nan_count = 0;
-  for (const Edge& e : edges)
-    nan_count += std::isnan (e.w) ? 1 : 0;
-  auto finite_end = edges.end ();
+  for (const Edge* e = edges; e != end; ++e)
+    nan_count += std::isnan (e->w) ? 1 : 0;
+  Edge* finite_end = end;
   if (nan_count > 0)
-    finite_end = std::stable_partition (edges.begin (), edges.end (),
-                                        [] (const Edge& e) { return !std::isnan (e.w); });
-  const std::size_t nf = static_cast<std::size_t> (finite_end - edges.begin ());
+    finite_end = std::stable_partition (edges, end, [] (const Edge& e) { return !std::isnan (e.w); });
+  const std::size_t nf = static_cast<std::size_t> (finite_end - edges);
 
   if (mode == SortMode::Exact) {
-    std::sort (edges.begin (), finite_end, weightLess);
+    std::sort (edges, finite_end, weightLess);
     return nan_count;
   }
 
   if (nf < 4096) {
-    std::stable_sort (edges.begin (), finite_end, weightLess);
+    std::stable_sort (edges, finite_end, weightLess);
     return nan_count;
   }
   radixSortStable (edges, nf, threadCount (num_threads));
   return nan_count;
 }
 
+std::size_t
+sortEdges (std::vector<Edge>& edges, SortMode mode, int num_threads)
+{
+  return sortEdges (edges.data (), edges.size (), mode, num_threads);
+}
+
 std::vector<std::int32_t>
 segmentSortedEdges (std::size_t n, const std::vector<Edge>& edges, const GraphCutOptions& options)
 {
+  return segmentSortedEdges (n, edges.data (), edges.size (), options);
+}
+
+std::vector<std::int32_t>
+segmentSortedEdges (std::size_t n, const Edge* edges_begin, std::size_t num_edges, const GraphCutOptions& options)
+{
+  const Edge* const edges_end = edges_begin + num_edges;
   Universe u (n);
   const float k = options.k_threshold;
   const std::int64_t max_size = options.max_segment_size;
   std::vector<float> threshold (n, k / 1.0f);
-  for (const Edge& e : edges) {
+  for (const Edge* pe = edges_begin; pe != edges_end; ++pe) {
+    const Edge& e = *pe;
     std::int32_t a = u.find (e.a);
     std::int32_t b = u.find (e.b);
     if (a != b && e.w <= threshold[a] && e.w <= threshold[b]) {
@@ -286,7 +324,8 @@ segmentSortedEdges (std::size_t n, const std::vector<Edge>& edges, const GraphCu
   }
   const std::int32_t min_size = options.min_segment_size;
   if (min_size > 1) {
-    for (const Edge& e : edges) {
+    for (const Edge* pe = edges_begin; pe != edges_end; ++pe) {
+      const Edge& e = *pe;
       const std::int32_t a = u.find (e.a);
       const std::int32_t b = u.find (e.b);
       if (a != b && (u.size (a) < min_size || u.size (b) < min_size)) {
@@ -303,14 +342,13 @@ segmentSortedEdges (std::size_t n, const std::vector<Edge>& edges, const GraphCu
 }
 
 std::vector<std::int32_t>
-segmentMesh (const float* xyz, std::size_t n, const std::int32_t* tri, std::size_t m,
-             const GraphCutOptions& options, PhaseTimes* times)
+segmentMesh (const float* xyz, std::size_t n, const std::int32_t* tri, std::size_t m, const GraphCutOptions& options,
+             PhaseTimes* times)
 {
   for (std::size_t i = 0; i < 3 * m; ++i)
     if (tri[i] < 0 || static_cast<std::size_t> (tri[i]) >= n)
       throw InputError ("polygons", "triangle " + std::to_string (i / 3) + " has vertex index " +
-                                        std::to_string (tri[i]) + " outside [0, " +
-                                        std::to_string (n) + ")");
+                                        std::to_string (tri[i]) + " outside [0, " + std::to_string (n) + ")");
   PhaseTimes t;
   auto t0 = Clock::now ();
   std::vector<float> normals;
@@ -318,16 +356,19 @@ segmentMesh (const float* xyz, std::size_t n, const std::int32_t* tri, std::size
   t.normals = secondsSince (t0);
 
   t0 = Clock::now ();
-  std::vector<Edge> edges = buildMeshEdges (tri, m);
-  computeEdgeWeights (xyz, normals.data (), edges, options.num_threads);
+  // Not a std::vector: its value-initialisation would zero 12 bytes per edge on one thread
+  // before the (parallel) fill writes them.
+  const std::size_t ne = 3 * m;
+  std::unique_ptr<Edge[]> edges (new Edge[ne]);
+  fillMeshEdges (xyz, normals.data (), tri, m, edges.get (), options.num_threads);
   t.graph = secondsSince (t0);
 
   t0 = Clock::now ();
-  sortEdges (edges, options.sort_mode, options.num_threads);
+  sortEdges (edges.get (), ne, options.sort_mode, options.num_threads);
   t.sort = secondsSince (t0);
 
   t0 = Clock::now ();
-  std::vector<std::int32_t> roots = segmentSortedEdges (n, edges, options);
+  std::vector<std::int32_t> roots = segmentSortedEdges (n, edges.get (), ne, options);
   t.merge = secondsSince (t0);
   if (times)
     *times = t;
@@ -335,15 +376,13 @@ segmentMesh (const float* xyz, std::size_t n, const std::int32_t* tri, std::size
 }
 
 std::vector<std::int32_t>
-segmentMesh (const std::vector<std::array<float, 3>>& xyz,
-             const std::vector<std::array<std::int32_t, 3>>& triangles,
+segmentMesh (const std::vector<std::array<float, 3>>& xyz, const std::vector<std::array<std::int32_t, 3>>& triangles,
              const GraphCutOptions& options, PhaseTimes* times)
 {
   static_assert (sizeof (std::array<float, 3>) == 3 * sizeof (float), "packed xyz");
   static_assert (sizeof (std::array<std::int32_t, 3>) == 3 * sizeof (std::int32_t), "packed tri");
   return segmentMesh (xyz.empty () ? nullptr : xyz[0].data (), xyz.size (),
-                      triangles.empty () ? nullptr : triangles[0].data (), triangles.size (),
-                      options, times);
+                      triangles.empty () ? nullptr : triangles[0].data (), triangles.size (), options, times);
 }
 
 std::int32_t
@@ -384,8 +423,8 @@ std::size_t
 differingVertices (const std::vector<std::int32_t>& a, const std::vector<std::int32_t>& b)
 {
   if (a.size () != b.size ())
-    throw InputError ("labels", "labelings of different sizes (" + std::to_string (a.size ()) +
-                                    " and " + std::to_string (b.size ()) + ")");
+    throw InputError ("labels", "labelings of different sizes (" + std::to_string (a.size ()) + " and " +
+                                    std::to_string (b.size ()) + ")");
   std::int32_t na = 0, nb = 0;
   const std::vector<std::int32_t> ca = consecutiveSorted (a, na), cb = consecutiveSorted (b, nb);
   std::map<std::pair<std::int32_t, std::int32_t>, std::size_t> pairs;
@@ -424,8 +463,7 @@ samePartition (const std::vector<std::int32_t>& a, const std::vector<std::int32_
   for (std::size_t i = 0; i < a.size (); ++i)
     pairs[i] = {ca[i], cb[i]};
   std::sort (pairs.begin (), pairs.end ());
-  const std::size_t distinct =
-      static_cast<std::size_t> (std::unique (pairs.begin (), pairs.end ()) - pairs.begin ());
+  const std::size_t distinct = static_cast<std::size_t> (std::unique (pairs.begin (), pairs.end ()) - pairs.begin ());
   return distinct == static_cast<std::size_t> (na) && distinct == static_cast<std::size_t> (nb);
 }
 

@@ -9,6 +9,6 @@
 
 #include <boost/preprocessor/seq/for_each.hpp>
 
-PCL_INSTANTIATE_PRODUCT (SupervoxelGraphCut, (PCL_SPNERF_POINT_TYPES)((pcl::Normal)))
+PCL_INSTANTIATE_PRODUCT (SupervoxelGraphCut, (PCL_SPNERF_POINT_TYPES) ((pcl::Normal)))
 #define PCL_SPNERF_INSTANTIATE_OWN_NORMALS(r, data, T) PCL_INSTANTIATE_SupervoxelGraphCut (T, T)
 BOOST_PP_SEQ_FOR_EACH (PCL_SPNERF_INSTANTIATE_OWN_NORMALS, _, PCL_SPNERF_POINT_NORMAL_TYPES)

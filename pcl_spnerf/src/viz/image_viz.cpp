@@ -26,14 +26,13 @@ namespace
 {
 // ScanNet's create_color_palette() (NYU40 classes 1..40), without entry 0 (unannotated).
 constexpr std::uint8_t kNyu40[40][3] = {
-  {174, 199, 232}, {152, 223, 138}, {31, 119, 180},  {255, 187, 120}, {188, 189, 34},
-  {140, 86, 75},   {255, 152, 150}, {214, 39, 40},   {197, 176, 213}, {148, 103, 189},
-  {196, 156, 148}, {23, 190, 207},  {178, 76, 76},   {247, 182, 210}, {66, 188, 102},
-  {219, 219, 141}, {140, 57, 197},  {202, 185, 52},  {51, 176, 203},  {200, 54, 131},
-  {92, 193, 61},   {78, 71, 183},   {172, 114, 82},  {255, 127, 14},  {91, 163, 138},
-  {153, 98, 156},  {140, 153, 101}, {158, 218, 229}, {100, 125, 154}, {178, 127, 135},
-  {120, 185, 128}, {146, 111, 194}, {44, 160, 44},   {112, 128, 144}, {96, 207, 209},
-  {227, 119, 194}, {213, 92, 176},  {94, 106, 211},  {82, 84, 163},   {100, 85, 144}};
+    {174, 199, 232}, {152, 223, 138}, {31, 119, 180},  {255, 187, 120}, {188, 189, 34},  {140, 86, 75},
+    {255, 152, 150}, {214, 39, 40},   {197, 176, 213}, {148, 103, 189}, {196, 156, 148}, {23, 190, 207},
+    {178, 76, 76},   {247, 182, 210}, {66, 188, 102},  {219, 219, 141}, {140, 57, 197},  {202, 185, 52},
+    {51, 176, 203},  {200, 54, 131},  {92, 193, 61},   {78, 71, 183},   {172, 114, 82},  {255, 127, 14},
+    {91, 163, 138},  {153, 98, 156},  {140, 153, 101}, {158, 218, 229}, {100, 125, 154}, {178, 127, 135},
+    {120, 185, 128}, {146, 111, 194}, {44, 160, 44},   {112, 128, 144}, {96, 207, 209},  {227, 119, 194},
+    {213, 92, 176},  {94, 106, 211},  {82, 84, 163},   {100, 85, 144}};
 
 std::uint32_t
 mix (std::uint32_t h)
@@ -54,14 +53,31 @@ hsvColor (float h, float s, float v)
   const float hp = h * 6.0f;
   const float x = c * (1.0f - std::fabs (std::fmod (hp, 2.0f) - 1.0f));
   float r = 0, g = 0, b = 0;
-  switch (int (hp) % 6)
-  {
-    case 0: r = c; g = x; break;
-    case 1: r = x; g = c; break;
-    case 2: g = c; b = x; break;
-    case 3: g = x; b = c; break;
-    case 4: r = x; b = c; break;
-    default: r = c; b = x; break;
+  switch (int (hp) % 6) {
+    case 0:
+      r = c;
+      g = x;
+      break;
+    case 1:
+      r = x;
+      g = c;
+      break;
+    case 2:
+      g = c;
+      b = x;
+      break;
+    case 3:
+      g = x;
+      b = c;
+      break;
+    case 4:
+      r = x;
+      b = c;
+      break;
+    default:
+      r = c;
+      b = x;
+      break;
   }
   const float m = v - c;
   auto q = [m] (float u) { return std::uint8_t (std::lround (std::clamp (u + m, 0.0f, 1.0f) * 255.0f)); };
@@ -100,35 +116,296 @@ const std::unordered_map<char, const char*>&
 fontRows ()
 {
   static const std::unordered_map<char, const char*> m = {
-    {'A', ".#." "#.#" "###" "#.#" "#.#"}, {'B', "##." "#.#" "##." "#.#" "##."},
-    {'C', ".##" "#.." "#.." "#.." ".##"}, {'D', "##." "#.#" "#.#" "#.#" "##."},
-    {'E', "###" "#.." "##." "#.." "###"}, {'F', "###" "#.." "##." "#.." "#.."},
-    {'G', ".##" "#.." "#.#" "#.#" ".##"}, {'H', "#.#" "#.#" "###" "#.#" "#.#"},
-    {'I', "###" ".#." ".#." ".#." "###"}, {'J', "..#" "..#" "..#" "#.#" ".#."},
-    {'K', "#.#" "#.#" "##." "#.#" "#.#"}, {'L', "#.." "#.." "#.." "#.." "###"},
-    {'M', "#.#" "###" "###" "#.#" "#.#"}, {'N', "##." "#.#" "#.#" "#.#" "#.#"},
-    {'O', ".#." "#.#" "#.#" "#.#" ".#."}, {'P', "##." "#.#" "##." "#.." "#.."},
-    {'Q', ".#." "#.#" "#.#" "##." ".##"}, {'R', "##." "#.#" "##." "#.#" "#.#"},
-    {'S', ".##" "#.." ".#." "..#" "##."}, {'T', "###" ".#." ".#." ".#." ".#."},
-    {'U', "#.#" "#.#" "#.#" "#.#" "###"}, {'V', "#.#" "#.#" "#.#" "#.#" ".#."},
-    {'W', "#.#" "#.#" "###" "###" "#.#"}, {'X', "#.#" "#.#" ".#." "#.#" "#.#"},
-    {'Y', "#.#" "#.#" ".#." ".#." ".#."}, {'Z', "###" "..#" ".#." "#.." "###"},
-    {'0', "###" "#.#" "#.#" "#.#" "###"}, {'1', ".#." "##." ".#." ".#." "###"},
-    {'2', "##." "..#" ".#." "#.." "###"}, {'3', "##." "..#" ".#." "..#" "##."},
-    {'4', "#.#" "#.#" "###" "..#" "..#"}, {'5', "###" "#.." "##." "..#" "##."},
-    {'6', ".##" "#.." "###" "#.#" "###"}, {'7', "###" "..#" ".#." ".#." ".#."},
-    {'8', "###" "#.#" "###" "#.#" "###"}, {'9', "###" "#.#" "###" "..#" "##."},
-    {' ', "..." "..." "..." "..." "..."}, {'.', "..." "..." "..." "..." ".#."},
-    {',', "..." "..." "..." ".#." "#.."}, {':', "..." ".#." "..." ".#." "..."},
-    {'-', "..." "..." "###" "..." "..."}, {'_', "..." "..." "..." "..." "###"},
-    {'+', "..." ".#." "###" ".#." "..."}, {'/', "..#" "..#" ".#." "#.." "#.."},
-    {'(', ".#." "#.." "#.." "#.." ".#."}, {')', ".#." "..#" "..#" "..#" ".#."},
-    {'[', "##." "#.." "#.." "#.." "##."}, {']', ".##" "..#" "..#" "..#" ".##"},
-    {'=', "..." "###" "..." "###" "..."}, {'%', "#.#" "..#" ".#." "#.." "#.#"},
-    {'|', ".#." ".#." ".#." ".#." ".#."}, {'#', "#.#" "###" "#.#" "###" "#.#"},
-    {'?', "##." "..#" ".#." "..." ".#."}, {'!', ".#." ".#." ".#." "..." ".#."},
-    {'\'', ".#." ".#." "..." "..." "..."}, {'*', "..." "#.#" ".#." "#.#" "..."},
-    {'<', "..#" ".#." "#.." ".#." "..#"}, {'>', "#.." ".#." "..#" ".#." "#.."},
+      {'A', ".#."
+            "#.#"
+            "###"
+            "#.#"
+            "#.#"},
+      {'B', "##."
+            "#.#"
+            "##."
+            "#.#"
+            "##."},
+      {'C', ".##"
+            "#.."
+            "#.."
+            "#.."
+            ".##"},
+      {'D', "##."
+            "#.#"
+            "#.#"
+            "#.#"
+            "##."},
+      {'E', "###"
+            "#.."
+            "##."
+            "#.."
+            "###"},
+      {'F', "###"
+            "#.."
+            "##."
+            "#.."
+            "#.."},
+      {'G', ".##"
+            "#.."
+            "#.#"
+            "#.#"
+            ".##"},
+      {'H', "#.#"
+            "#.#"
+            "###"
+            "#.#"
+            "#.#"},
+      {'I', "###"
+            ".#."
+            ".#."
+            ".#."
+            "###"},
+      {'J', "..#"
+            "..#"
+            "..#"
+            "#.#"
+            ".#."},
+      {'K', "#.#"
+            "#.#"
+            "##."
+            "#.#"
+            "#.#"},
+      {'L', "#.."
+            "#.."
+            "#.."
+            "#.."
+            "###"},
+      {'M', "#.#"
+            "###"
+            "###"
+            "#.#"
+            "#.#"},
+      {'N', "##."
+            "#.#"
+            "#.#"
+            "#.#"
+            "#.#"},
+      {'O', ".#."
+            "#.#"
+            "#.#"
+            "#.#"
+            ".#."},
+      {'P', "##."
+            "#.#"
+            "##."
+            "#.."
+            "#.."},
+      {'Q', ".#."
+            "#.#"
+            "#.#"
+            "##."
+            ".##"},
+      {'R', "##."
+            "#.#"
+            "##."
+            "#.#"
+            "#.#"},
+      {'S', ".##"
+            "#.."
+            ".#."
+            "..#"
+            "##."},
+      {'T', "###"
+            ".#."
+            ".#."
+            ".#."
+            ".#."},
+      {'U', "#.#"
+            "#.#"
+            "#.#"
+            "#.#"
+            "###"},
+      {'V', "#.#"
+            "#.#"
+            "#.#"
+            "#.#"
+            ".#."},
+      {'W', "#.#"
+            "#.#"
+            "###"
+            "###"
+            "#.#"},
+      {'X', "#.#"
+            "#.#"
+            ".#."
+            "#.#"
+            "#.#"},
+      {'Y', "#.#"
+            "#.#"
+            ".#."
+            ".#."
+            ".#."},
+      {'Z', "###"
+            "..#"
+            ".#."
+            "#.."
+            "###"},
+      {'0', "###"
+            "#.#"
+            "#.#"
+            "#.#"
+            "###"},
+      {'1', ".#."
+            "##."
+            ".#."
+            ".#."
+            "###"},
+      {'2', "##."
+            "..#"
+            ".#."
+            "#.."
+            "###"},
+      {'3', "##."
+            "..#"
+            ".#."
+            "..#"
+            "##."},
+      {'4', "#.#"
+            "#.#"
+            "###"
+            "..#"
+            "..#"},
+      {'5', "###"
+            "#.."
+            "##."
+            "..#"
+            "##."},
+      {'6', ".##"
+            "#.."
+            "###"
+            "#.#"
+            "###"},
+      {'7', "###"
+            "..#"
+            ".#."
+            ".#."
+            ".#."},
+      {'8', "###"
+            "#.#"
+            "###"
+            "#.#"
+            "###"},
+      {'9', "###"
+            "#.#"
+            "###"
+            "..#"
+            "##."},
+      {' ', "..."
+            "..."
+            "..."
+            "..."
+            "..."},
+      {'.', "..."
+            "..."
+            "..."
+            "..."
+            ".#."},
+      {',', "..."
+            "..."
+            "..."
+            ".#."
+            "#.."},
+      {':', "..."
+            ".#."
+            "..."
+            ".#."
+            "..."},
+      {'-', "..."
+            "..."
+            "###"
+            "..."
+            "..."},
+      {'_', "..."
+            "..."
+            "..."
+            "..."
+            "###"},
+      {'+', "..."
+            ".#."
+            "###"
+            ".#."
+            "..."},
+      {'/', "..#"
+            "..#"
+            ".#."
+            "#.."
+            "#.."},
+      {'(', ".#."
+            "#.."
+            "#.."
+            "#.."
+            ".#."},
+      {')', ".#."
+            "..#"
+            "..#"
+            "..#"
+            ".#."},
+      {'[', "##."
+            "#.."
+            "#.."
+            "#.."
+            "##."},
+      {']', ".##"
+            "..#"
+            "..#"
+            "..#"
+            ".##"},
+      {'=', "..."
+            "###"
+            "..."
+            "###"
+            "..."},
+      {'%', "#.#"
+            "..#"
+            ".#."
+            "#.."
+            "#.#"},
+      {'|', ".#."
+            ".#."
+            ".#."
+            ".#."
+            ".#."},
+      {'#', "#.#"
+            "###"
+            "#.#"
+            "###"
+            "#.#"},
+      {'?', "##."
+            "..#"
+            ".#."
+            "..."
+            ".#."},
+      {'!', ".#."
+            ".#."
+            ".#."
+            "..."
+            ".#."},
+      {'\'', ".#."
+             ".#."
+             "..."
+             "..."
+             "..."},
+      {'*', "..."
+            "#.#"
+            ".#."
+            "#.#"
+            "..."},
+      {'<', "..#"
+            ".#."
+            "#.."
+            ".#."
+            "..#"},
+      {'>', "#.."
+            ".#."
+            "..#"
+            ".#."
+            "#.."},
   };
   return m;
 }
@@ -160,31 +437,33 @@ heatColor (float t)
     t = 0.0f;
   t = std::clamp (t, 0.0f, 1.0f);
   // Turbo, polynomial approximation (Mikhail, Google AI, 2019).
-  const float r = 0.13572138f + t * (4.61539260f + t * (-42.66032258f + t * (132.13108234f + t * (-152.94239396f + t * 59.28637943f))));
-  const float g = 0.09140261f + t * (2.19418839f + t * (4.84296658f + t * (-14.18503333f + t * (4.27729857f + t * 2.82956604f))));
-  const float b = 0.10667330f + t * (12.64194608f + t * (-60.58204836f + t * (110.36276771f + t * (-89.90310912f + t * 27.34824973f))));
+  const float r =
+      0.13572138f +
+      t * (4.61539260f + t * (-42.66032258f + t * (132.13108234f + t * (-152.94239396f + t * 59.28637943f))));
+  const float g =
+      0.09140261f + t * (2.19418839f + t * (4.84296658f + t * (-14.18503333f + t * (4.27729857f + t * 2.82956604f))));
+  const float b =
+      0.10667330f +
+      t * (12.64194608f + t * (-60.58204836f + t * (110.36276771f + t * (-89.90310912f + t * 27.34824973f))));
   return {to8 (r), to8 (g), to8 (b)};
 }
 
 std::vector<LegendEntry>
-classLegend (const std::vector<int>& labels, const std::vector<std::string>& class_names,
-             int max_entries)
+classLegend (const std::vector<int>& labels, const std::vector<std::string>& class_names, int max_entries)
 {
   std::map<int, std::size_t> count;
   for (int l : labels)
     if (l >= 0)
       ++count[l];
   std::vector<std::pair<int, std::size_t>> order (count.begin (), count.end ());
-  std::stable_sort (order.begin (), order.end (),
-                    [] (const auto& a, const auto& b) { return a.second > b.second; });
+  std::stable_sort (order.begin (), order.end (), [] (const auto& a, const auto& b) { return a.second > b.second; });
   if (max_entries >= 0 && order.size () > std::size_t (max_entries))
     order.resize (std::size_t (max_entries));
   std::vector<LegendEntry> out;
-  for (const auto& o : order)
-  {
+  for (const auto& o : order) {
     LegendEntry e;
-    e.name = o.first < int (class_names.size ()) ? class_names[std::size_t (o.first)]
-                                                 : "class " + std::to_string (o.first);
+    e.name =
+        o.first < int (class_names.size ()) ? class_names[std::size_t (o.first)] : "class " + std::to_string (o.first);
     e.color = classColor (o.first);
     out.push_back (e);
   }
@@ -194,8 +473,7 @@ classLegend (const std::vector<int>& labels, const std::vector<std::string>& cla
 Eigen::Vector3f
 viewDirection (const RenderOptions& o)
 {
-  const Eigen::Vector3f up =
-      o.up.allFinite () && o.up.norm () > 1e-6f ? o.up.normalized () : Eigen::Vector3f::UnitZ ();
+  const Eigen::Vector3f up = o.up.allFinite () && o.up.norm () > 1e-6f ? o.up.normalized () : Eigen::Vector3f::UnitZ ();
   const Eigen::Vector3f e = std::fabs (up.x ()) > 0.9f ? Eigen::Vector3f::UnitY () : Eigen::Vector3f::UnitX ();
   const Eigen::Vector3f a = (e - e.dot (up) * up).normalized ();
   const Eigen::Vector3f b = up.cross (a);
@@ -206,21 +484,18 @@ viewDirection (const RenderOptions& o)
 
 std::vector<std::size_t>
 cutawayIndices (const std::vector<Eigen::Vector3f>& points, const std::vector<int>& labels,
-                const std::vector<int>& hide, const std::vector<int>& cut, const RenderOptions& o,
-                float margin, float clip_top)
+                const std::vector<int>& hide, const std::vector<int>& cut, const RenderOptions& o, float margin,
+                float clip_top)
 {
   std::vector<std::size_t> keep;
   keep.reserve (points.size ());
-  const Eigen::Vector3f up =
-      o.up.allFinite () && o.up.norm () > 1e-6f ? o.up.normalized () : Eigen::Vector3f::UnitZ ();
+  const Eigen::Vector3f up = o.up.allFinite () && o.up.norm () > 1e-6f ? o.up.normalized () : Eigen::Vector3f::UnitZ ();
   // Height clip: keep heights <= hi - clip_top (hi - lo).
   const bool clip = clip_top > 0.f;
   float cut_height = std::numeric_limits<float>::infinity ();
-  if (clip)
-  {
+  if (clip) {
     float lo = std::numeric_limits<float>::max (), hi = -lo;
-    for (const auto& p : points)
-    {
+    for (const auto& p : points) {
       const float h = p.dot (up);
       if (std::isfinite (h))
         lo = std::min (lo, h), hi = std::max (hi, h);
@@ -228,8 +503,7 @@ cutawayIndices (const std::vector<Eigen::Vector3f>& points, const std::vector<in
     cut_height = hi - clip_top * (hi - lo);
   }
   const bool by_label = labels.size () == points.size () && !(hide.empty () && cut.empty ()) && !points.empty ();
-  if (!by_label)
-  {
+  if (!by_label) {
     for (std::size_t i = 0; i < points.size (); ++i)
       if (!clip || points[i].dot (up) <= cut_height)
         keep.push_back (i);
@@ -249,8 +523,7 @@ cutawayIndices (const std::vector<Eigen::Vector3f>& points, const std::vector<in
   for (const auto& p : points)
     half = std::max (half, std::fabs ((p - c).dot (dh)));
   auto in = [] (const std::vector<int>& v, int l) { return std::find (v.begin (), v.end (), l) != v.end (); };
-  for (std::size_t i = 0; i < points.size (); ++i)
-  {
+  for (std::size_t i = 0; i < points.size (); ++i) {
     const int l = labels[i];
     if (in (hide, l) || (clip && !(points[i].dot (up) <= cut_height)))
       continue;
@@ -261,11 +534,10 @@ cutawayIndices (const std::vector<Eigen::Vector3f>& points, const std::vector<in
   return keep;
 }
 
-ImageRGB8
+io::ImageRGB8
 featurePCAImage (const float* feats, int width, int height, int dim)
 {
-  require (feats != nullptr && width > 0 && height > 0 && dim > 0, "featurePCAImage",
-           "empty feature map");
+  require (feats != nullptr && width > 0 && height > 0 && dim > 0, "featurePCAImage", "empty feature map");
   const std::size_t n = std::size_t (width) * std::size_t (height);
   using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic>;
   // Mean and covariance on a subsample (at most ~64k pixels).
@@ -276,8 +548,7 @@ featurePCAImage (const float* feats, int width, int height, int dim)
     mean += Eigen::Map<const Eigen::VectorXf> (feats + i * std::size_t (dim), dim).cast<double> ();
   mean /= double (m);
   Mat cov = Mat::Zero (dim, dim);
-  for (std::size_t i = 0; i < n; i += step)
-  {
+  for (std::size_t i = 0; i < n; i += step) {
     const Eigen::VectorXd d =
         Eigen::Map<const Eigen::VectorXf> (feats + i * std::size_t (dim), dim).cast<double> () - mean;
     cov.noalias () += d * d.transpose ();
@@ -286,8 +557,7 @@ featurePCAImage (const float* feats, int width, int height, int dim)
   Eigen::SelfAdjointEigenSolver<Mat> es (cov);
   const int k = std::min (3, dim);
   Mat basis = Mat::Zero (dim, 3);
-  for (int c = 0; c < k; ++c)
-  {
+  for (int c = 0; c < k; ++c) {
     Eigen::VectorXd v = es.eigenvectors ().col (dim - 1 - c); // eigenvalues ascending
     Eigen::Index arg;
     v.cwiseAbs ().maxCoeff (&arg);
@@ -296,17 +566,15 @@ featurePCAImage (const float* feats, int width, int height, int dim)
     basis.col (c) = v;
   }
   std::vector<float> proj (n * 3);
-  for (std::size_t i = 0; i < n; ++i)
-  {
+  for (std::size_t i = 0; i < n; ++i) {
     const Eigen::VectorXd d =
         Eigen::Map<const Eigen::VectorXf> (feats + i * std::size_t (dim), dim).cast<double> () - mean;
     const Eigen::Vector3d p = basis.transpose () * d;
     for (int c = 0; c < 3; ++c)
       proj[i * 3 + std::size_t (c)] = std::isfinite (p[c]) ? float (p[c]) : 0.0f;
   }
-  ImageRGB8 out (width, height);
-  for (int c = 0; c < 3; ++c)
-  {
+  io::ImageRGB8 out (width, height);
+  for (int c = 0; c < 3; ++c) {
     std::vector<float> ch;
     ch.reserve (n / step + 1);
     for (std::size_t i = 0; i < n; i += step)
@@ -320,7 +588,7 @@ featurePCAImage (const float* feats, int width, int height, int dim)
   return out;
 }
 
-ImageRGB8
+io::ImageRGB8
 depthImage (const float* depth, int width, int height, float max_depth)
 {
   require (depth != nullptr && width > 0 && height > 0, "depthImage", "empty depth map");
@@ -331,15 +599,13 @@ depthImage (const float* depth, int width, int height, float max_depth)
     if (std::isfinite (depth[i]) && depth[i] > 0.0f)
       valid.push_back (depth[i]);
   float lo = 0.0f, hi = max_depth;
-  if (!(max_depth > 0.0f))
-  {
+  if (!(max_depth > 0.0f)) {
     lo = quantile (valid, 0.01);
     hi = quantile (valid, 0.99);
   }
-  ImageRGB8 out (width, height);
+  io::ImageRGB8 out (width, height);
   const float scale = hi > lo ? 1.0f / (hi - lo) : 0.0f;
-  for (std::size_t i = 0; i < n; ++i)
-  {
+  for (std::size_t i = 0; i < n; ++i) {
     const float d = depth[i];
     if (!(std::isfinite (d) && d > 0.0f))
       continue;
@@ -350,11 +616,11 @@ depthImage (const float* depth, int width, int height, float max_depth)
   return out;
 }
 
-ImageRGB8
+io::ImageRGB8
 imageFromFloatRGB (const float* rgb, int width, int height)
 {
   require (rgb != nullptr && width > 0 && height > 0, "imageFromFloatRGB", "empty image");
-  ImageRGB8 out (width, height);
+  io::ImageRGB8 out (width, height);
   for (std::size_t i = 0; i < out.data.size (); ++i)
     out.data[i] = std::isfinite (rgb[i]) ? to8 (rgb[i]) : std::uint8_t (0);
   return out;
@@ -367,23 +633,20 @@ textWidth (const std::string& text, int scale)
 }
 
 int
-drawText (ImageRGB8& img, int x, int y, const std::string& text, Color color, int scale)
+drawText (io::ImageRGB8& img, int x, int y, const std::string& text, Color color, int scale)
 {
   const auto& font = fontRows ();
   int cx = x;
-  for (char ch : text)
-  {
+  for (char ch : text) {
     char u = char (std::toupper (static_cast<unsigned char> (ch)));
     auto it = font.find (u);
     const char* rows = it != font.end () ? it->second : font.at ('?');
     for (int r = 0; r < 5; ++r)
-      for (int c = 0; c < 3; ++c)
-      {
+      for (int c = 0; c < 3; ++c) {
         if (rows[r * 3 + c] != '#')
           continue;
         for (int dy = 0; dy < scale; ++dy)
-          for (int dx = 0; dx < scale; ++dx)
-          {
+          for (int dx = 0; dx < scale; ++dx) {
             const int px = cx + c * scale + dx, py = y + r * scale + dy;
             if (px < 0 || py < 0 || px >= img.width || py >= img.height)
               continue;
@@ -396,7 +659,7 @@ drawText (ImageRGB8& img, int x, int y, const std::string& text, Color color, in
   return textWidth (text, scale);
 }
 
-ImageRGB8
+io::ImageRGB8
 barChart (const std::vector<float>& values, const std::vector<std::string>& labels, const std::string& title)
 {
   require (!values.empty (), "barChart", "no values");
@@ -408,7 +671,7 @@ barChart (const std::vector<float>& values, const std::vector<std::string>& labe
     label_w = std::max (label_w, textWidth (l, scale));
   const int width = margin + label_w + 12 + bar_w + 12 + textWidth ("100.0", scale) + margin;
   const int height = margin + 24 + int (values.size ()) * row + margin;
-  ImageRGB8 img (width, height, 255);
+  io::ImageRGB8 img (width, height, 255);
   drawText (img, margin, margin, title, Color{{0, 0, 0}}, scale);
   const int x0 = margin + label_w + 12;
   for (std::size_t i = 0; i < values.size (); ++i) {
@@ -435,8 +698,8 @@ barChart (const std::vector<float>& values, const std::vector<std::string>& labe
   return img;
 }
 
-ImageRGB8
-composeGrid (const std::vector<ImageRGB8>& tiles, int cols, const std::vector<std::string>& captions,
+io::ImageRGB8
+composeGrid (const std::vector<io::ImageRGB8>& tiles, int cols, const std::vector<std::string>& captions,
              int tile_width, int tile_height, int gap, Color background)
 {
   require (!tiles.empty (), "composeGrid", "no tiles");
@@ -455,23 +718,21 @@ composeGrid (const std::vector<ImageRGB8>& tiles, int cols, const std::vector<st
   const int cap_h = captions.empty () ? 0 : 5 * scale + 6;
   const int W = cols * tw + (cols + 1) * gap;
   const int H = rows * (th + cap_h) + (rows + 1) * gap;
-  ImageRGB8 out (W, H);
+  io::ImageRGB8 out (W, H);
   for (std::size_t i = 0; i < out.pixels (); ++i)
     for (int k = 0; k < 3; ++k)
       out.data[i * 3 + std::size_t (k)] = background[std::size_t (k)];
   // caption ink: black on light, white on dark backgrounds
   const int lum = (int (background[0]) * 3 + int (background[1]) * 6 + int (background[2])) / 10;
   const Color ink = lum > 128 ? Color{{0, 0, 0}} : Color{{255, 255, 255}};
-  for (int i = 0; i < n; ++i)
-  {
+  for (int i = 0; i < n; ++i) {
     const int r = i / cols, c = i % cols;
     const int x0 = gap + c * (tw + gap), y0 = gap + r * (th + cap_h + gap);
-    const ImageRGB8& src = tiles[std::size_t (i)];
-    const ImageRGB8 tile = (src.width == tw && src.height == th) ? src : clip::resizeBicubic (src, tw, th);
+    const io::ImageRGB8& src = tiles[std::size_t (i)];
+    const io::ImageRGB8 tile = (src.width == tw && src.height == th) ? src : clip::resizeBicubic (src, tw, th);
     for (int y = 0; y < th; ++y)
       std::copy_n (&tile.at (0, y), std::size_t (tw) * 3, &out.at (x0, y0 + y));
-    if (!captions.empty ())
-    {
+    if (!captions.empty ()) {
       std::string text = captions[std::size_t (i)];
       const int max_chars = std::max (0, (tw + scale) / (4 * scale));
       if (int (text.size ()) > max_chars)

@@ -69,18 +69,16 @@ checkOutputPath (const std::string& png_path)
   require (!png_path.empty (), "png", "empty output path");
   const fs::path parent = fs::path (png_path).parent_path ();
   std::error_code ec;
-  require (parent.empty () || fs::is_directory (parent, ec), png_path,
-           "output folder does not exist");
+  require (parent.empty () || fs::is_directory (parent, ec), png_path, "output folder does not exist");
 }
 
 void
-checkCloud (const std::vector<Eigen::Vector3f>& points, std::size_t n_values, const char* what,
-            const std::string& name)
+checkCloud (const std::vector<Eigen::Vector3f>& points, std::size_t n_values, const char* what, const std::string& name)
 {
   require (!points.empty (), name, "empty point cloud");
   require (n_values == points.size (), name,
-           std::string ("expected one ") + what + " per point (" + std::to_string (points.size ()) +
-               "), got " + std::to_string (n_values));
+           std::string ("expected one ") + what + " per point (" + std::to_string (points.size ()) + "), got " +
+               std::to_string (n_values));
 }
 
 vtkSmartPointer<vtkRenderWindow>
@@ -96,7 +94,7 @@ makeWindow (int width, int height)
   return win;
 }
 
-ImageRGB8
+io::ImageRGB8
 grab (vtkRenderWindow* win)
 {
   win->Render ();
@@ -113,9 +111,8 @@ grab (vtkRenderWindow* win)
   if (dims[0] <= 0 || dims[1] <= 0 || nc < 3 || im->GetScalarType () != VTK_UNSIGNED_CHAR)
     throw std::runtime_error ("viz: could not read back the rendered picture");
   const auto* p = static_cast<const unsigned char*> (im->GetScalarPointer ());
-  ImageRGB8 out (dims[0], dims[1]);
-  for (int y = 0; y < dims[1]; ++y)
-  {
+  io::ImageRGB8 out (dims[0], dims[1]);
+  for (int y = 0; y < dims[1]; ++y) {
     const unsigned char* row = p + std::size_t (dims[1] - 1 - y) * std::size_t (dims[0]) * std::size_t (nc);
     for (int x = 0; x < dims[0]; ++x)
       for (int c = 0; c < 3; ++c)
@@ -140,8 +137,7 @@ inkFor (const Color& bg, double rgb[3])
 }
 
 vtkSmartPointer<vtkActor>
-pointActor (const std::vector<Eigen::Vector3f>& points, const std::vector<Color>& colors,
-            float point_size)
+pointActor (const std::vector<Eigen::Vector3f>& points, const std::vector<Color>& colors, float point_size)
 {
   const vtkIdType n = vtkIdType (points.size ());
   vtkNew<vtkPoints> pts;
@@ -154,8 +150,7 @@ pointActor (const std::vector<Eigen::Vector3f>& points, const std::vector<Color>
   col->SetNumberOfComponents (3);
   col->SetName ("colors");
   col->SetNumberOfTuples (n);
-  for (vtkIdType i = 0; i < n; ++i)
-  {
+  for (vtkIdType i = 0; i < n; ++i) {
     const auto& p = points[std::size_t (i)];
     pts->SetPoint (i, double (p.x ()), double (p.y ()), double (p.z ()));
     verts->InsertCellPoint (i);
@@ -186,8 +181,7 @@ fitCamera (vtkRenderer* ren, const std::vector<Eigen::Vector3f>& points, const R
 {
   Eigen::Vector3f lo = points[0], hi = points[0];
   for (const auto& p : points)
-    if (p.allFinite ())
-    {
+    if (p.allFinite ()) {
       lo = lo.cwiseMin (p);
       hi = hi.cwiseMax (p);
     }
@@ -195,8 +189,7 @@ fitCamera (vtkRenderer* ren, const std::vector<Eigen::Vector3f>& points, const R
   float radius = 0.5f * (hi - lo).norm ();
   if (!(radius > 0.0f))
     radius = 1.0f;
-  const Eigen::Vector3f up =
-      o.up.allFinite () && o.up.norm () > 1e-6f ? o.up.normalized () : Eigen::Vector3f::UnitZ ();
+  const Eigen::Vector3f up = o.up.allFinite () && o.up.norm () > 1e-6f ? o.up.normalized () : Eigen::Vector3f::UnitZ ();
   const Eigen::Vector3f dir = viewDirection (o);
   const Eigen::Vector3f pos = c + dir * (radius * 4.0f);
   vtkCamera* cam = ren->GetActiveCamera ();
@@ -208,8 +201,7 @@ fitCamera (vtkRenderer* ren, const std::vector<Eigen::Vector3f>& points, const R
   ren->ResetCamera (bounds);
   if (o.zoom > 0.0f)
     cam->Zoom (double (o.zoom));
-  if (right_margin > 0.0)
-  {
+  if (right_margin > 0.0) {
     // viewport coordinates span [-1, 1]: a shift of `right_margin` centres the picture in the
     // free part; shrink when the free part is narrower than the fitted height
     cam->SetWindowCenter (right_margin, 0.0);
@@ -260,8 +252,7 @@ legendActor (const std::vector<LegendEntry>& legend, const Color& bg, int viewpo
   const vtkIdType ids[4] = {0, 1, 2, 3};
   double ink[3];
   inkFor (bg, ink);
-  for (int i = 0; i < n; ++i)
-  {
+  for (int i = 0; i < n; ++i) {
     const auto& e = legend[std::size_t (i)];
     // the swatch carries its colour as cell scalars; the entry colour (which VTK also gives
     // the text) is the ink, so light class colours stay readable on a light background
@@ -306,15 +297,14 @@ titleFontSize (int height)
 /** A 3-D renderer holding the cloud, fitted camera, title and legend. */
 vtkSmartPointer<vtkRenderer>
 cloudRenderer (const std::vector<Eigen::Vector3f>& points, const std::vector<Color>& colors,
-               const std::vector<LegendEntry>& legend, const std::string& title,
-               const RenderOptions& o, int viewport_height, double title_y)
+               const std::vector<LegendEntry>& legend, const std::string& title, const RenderOptions& o,
+               int viewport_height, double title_y)
 {
   auto ren = vtkSmartPointer<vtkRenderer>::New ();
   setBackground (ren, o.background);
   ren->AddActor (pointActor (points, colors, o.point_size));
   double legend_top = 0.98;
-  if (!title.empty ())
-  {
+  if (!title.empty ()) {
     ren->AddViewProp (textActor (title, titleFontSize (viewport_height), 0.5, title_y, o.background, true));
     legend_top = title_y - 0.06;
   }
@@ -324,7 +314,7 @@ cloudRenderer (const std::vector<Eigen::Vector3f>& points, const std::vector<Col
 }
 
 void
-drawSeparator (ImageRGB8& img, int x)
+drawSeparator (io::ImageRGB8& img, int x)
 {
   for (int y = 0; y < img.height; ++y)
     for (int dx = -1; dx <= 0; ++dx)
@@ -359,8 +349,7 @@ displayAvailable ()
   static std::mutex mutex;
   static std::map<std::string, void*> keep_alive;
   std::lock_guard<std::mutex> lock (mutex);
-  for (int attempt = 0; attempt < 4; ++attempt)
-  {
+  for (int attempt = 0; attempt < 4; ++attempt) {
     if (attempt > 0)
       std::this_thread::sleep_for (std::chrono::milliseconds (50 * attempt));
     void* dpy = open (d);
@@ -382,13 +371,13 @@ requireDisplay ()
   if (displayAvailable ())
     return;
   const char* d = std::getenv ("DISPLAY");
-  const std::string why = (d == nullptr || *d == '\0') ? "DISPLAY is not set"
-                                                       : "cannot open DISPLAY=" + std::string (d);
+  const std::string why =
+      (d == nullptr || *d == '\0') ? "DISPLAY is not set" : "cannot open DISPLAY=" + std::string (d);
   throw std::runtime_error ("no X display (" + why +
                             "): VTK rendering needs one even offscreen; run under xvfb-run -a");
 }
 
-ImageRGB8
+io::ImageRGB8
 renderPointCloud (const std::vector<Eigen::Vector3f>& points, const std::vector<Color>& colors,
                   const std::vector<LegendEntry>& legend, const RenderOptions& o)
 {
@@ -402,26 +391,23 @@ renderPointCloud (const std::vector<Eigen::Vector3f>& points, const std::vector<
 
 void
 renderPointCloudPNG (const std::vector<Eigen::Vector3f>& points, const std::vector<Color>& colors,
-                     const std::vector<LegendEntry>& legend, const RenderOptions& o,
-                     const std::string& png_path)
+                     const std::vector<LegendEntry>& legend, const RenderOptions& o, const std::string& png_path)
 {
   checkOutputPath (png_path);
   checkCloud (points, colors.size (), "colour", png_path);
-  writePNG (png_path, renderPointCloud (points, colors, legend, o));
+  io::writePNG (png_path, renderPointCloud (points, colors, legend, o));
 }
 
-ImageRGB8
-renderHeatmap (const std::vector<Eigen::Vector3f>& points, const std::vector<float>& values,
-               float lo, float hi, const std::string& bar_title, const RenderOptions& o)
+io::ImageRGB8
+renderHeatmap (const std::vector<Eigen::Vector3f>& points, const std::vector<float>& values, float lo, float hi,
+               const std::string& bar_title, const RenderOptions& o)
 {
   checkCloud (points, values.size (), "value", "renderHeatmap");
-  if (!(lo < hi))
-  {
+  if (!(lo < hi)) {
     lo = std::numeric_limits<float>::max ();
     hi = std::numeric_limits<float>::lowest ();
     for (float v : values)
-      if (std::isfinite (v))
-      {
+      if (std::isfinite (v)) {
         lo = std::min (lo, v);
         hi = std::max (hi, v);
       }
@@ -438,8 +424,7 @@ renderHeatmap (const std::vector<Eigen::Vector3f>& points, const std::vector<flo
   auto ren = cloudRenderer (points, colors, {}, o.title, o, o.height, 0.985);
   vtkNew<vtkLookupTable> lut;
   lut->SetNumberOfTableValues (256);
-  for (int i = 0; i < 256; ++i)
-  {
+  for (int i = 0; i < 256; ++i) {
     const Color c = heatColor (float (i) / 255.0f);
     lut->SetTableValue (i, c[0] / 255.0, c[1] / 255.0, c[2] / 255.0, 1.0);
   }
@@ -457,8 +442,7 @@ renderHeatmap (const std::vector<Eigen::Vector3f>& points, const std::vector<flo
   bar->UnconstrainedFontSizeOn ();
   double ink[3];
   inkFor (o.background, ink);
-  for (vtkTextProperty* tp : {bar->GetTitleTextProperty (), bar->GetLabelTextProperty ()})
-  {
+  for (vtkTextProperty* tp : {bar->GetTitleTextProperty (), bar->GetLabelTextProperty ()}) {
     tp->SetColor (ink);
     tp->SetShadow (0);
     tp->SetItalic (0);
@@ -473,20 +457,18 @@ renderHeatmap (const std::vector<Eigen::Vector3f>& points, const std::vector<flo
 }
 
 void
-renderHeatmapPNG (const std::vector<Eigen::Vector3f>& points, const std::vector<float>& values,
-                  float lo, float hi, const std::string& bar_title, const RenderOptions& o,
-                  const std::string& png_path)
+renderHeatmapPNG (const std::vector<Eigen::Vector3f>& points, const std::vector<float>& values, float lo, float hi,
+                  const std::string& bar_title, const RenderOptions& o, const std::string& png_path)
 {
   checkOutputPath (png_path);
   checkCloud (points, values.size (), "value", png_path);
-  writePNG (png_path, renderHeatmap (points, values, lo, hi, bar_title, o));
+  io::writePNG (png_path, renderHeatmap (points, values, lo, hi, bar_title, o));
 }
 
-ImageRGB8
+io::ImageRGB8
 renderSideBySide (const std::vector<Eigen::Vector3f>& points, const std::vector<Color>& colors_left,
-                  const std::vector<Color>& colors_right, const std::string& title_left,
-                  const std::string& title_right, const std::vector<LegendEntry>& legend,
-                  const RenderOptions& o)
+                  const std::vector<Color>& colors_right, const std::string& title_left, const std::string& title_right,
+                  const std::vector<LegendEntry>& legend, const RenderOptions& o)
 {
   checkCloud (points, colors_left.size (), "left colour", "renderSideBySide");
   checkCloud (points, colors_right.size (), "right colour", "renderSideBySide");
@@ -502,8 +484,7 @@ renderSideBySide (const std::vector<Eigen::Vector3f>& points, const std::vector<
   // one camera for both panels: both keep the legend's margin free, so they stay identical
   fitCamera (left, points, o, legend.empty () ? 0.0 : legendWidth (legend) + 0.02);
   right->SetActiveCamera (left->GetActiveCamera ());
-  if (has_title)
-  {
+  if (has_title) {
     // overall title on a transparent layer over both panels
     win->SetNumberOfLayers (2);
     vtkNew<vtkRenderer> top;
@@ -513,7 +494,7 @@ renderSideBySide (const std::vector<Eigen::Vector3f>& points, const std::vector<
     top->AddViewProp (textActor (o.title, titleFontSize (o.height), 0.5, 0.985, o.background, true));
     win->AddRenderer (top);
   }
-  ImageRGB8 img = grab (win);
+  io::ImageRGB8 img = grab (win);
   drawSeparator (img, o.width);
   return img;
 }
@@ -521,34 +502,31 @@ renderSideBySide (const std::vector<Eigen::Vector3f>& points, const std::vector<
 void
 renderSideBySidePNG (const std::vector<Eigen::Vector3f>& points, const std::vector<Color>& colors_left,
                      const std::vector<Color>& colors_right, const std::string& title_left,
-                     const std::string& title_right, const std::vector<LegendEntry>& legend,
-                     const RenderOptions& o, const std::string& png_path)
+                     const std::string& title_right, const std::vector<LegendEntry>& legend, const RenderOptions& o,
+                     const std::string& png_path)
 {
   checkOutputPath (png_path);
   checkCloud (points, colors_left.size (), "left colour", png_path);
   checkCloud (points, colors_right.size (), "right colour", png_path);
-  writePNG (png_path, renderSideBySide (points, colors_left, colors_right, title_left, title_right,
-                                        legend, o));
+  io::writePNG (png_path, renderSideBySide (points, colors_left, colors_right, title_left, title_right, legend, o));
 }
 
-ImageRGB8
+io::ImageRGB8
 plotCurves (const std::vector<Curve>& curves, const std::string& x_label, const std::string& y_label,
             const PlotOptions& o)
 {
   require (!curves.empty (), "plotCurves", "no curves");
-  for (const auto& c : curves)
-  {
+  for (const auto& c : curves) {
     require (c.xs.size () == c.ys.size (), "curve " + c.name,
-             "xs and ys differ in size (" + std::to_string (c.xs.size ()) + " vs " +
-                 std::to_string (c.ys.size ()) + ")");
+             "xs and ys differ in size (" + std::to_string (c.xs.size ()) + " vs " + std::to_string (c.ys.size ()) +
+                 ")");
     require (c.xs.size () >= 2, "curve " + c.name, "needs at least 2 points");
     if (o.log_y)
       for (double y : c.ys)
         require (y > 0.0, "curve " + c.name, "log_y needs positive values");
   }
   requireDisplay ();
-  require (o.width > 0 && o.height > 0 && o.width <= 16384 && o.height <= 16384, "PlotOptions",
-           "bad picture size");
+  require (o.width > 0 && o.height > 0 && o.width <= 16384 && o.height <= 16384, "PlotOptions", "bad picture size");
   vtkNew<vtkContextView> view;
   vtkRenderWindow* win = view->GetRenderWindow ();
   win->SetOffScreenRendering (1);
@@ -557,8 +535,7 @@ plotCurves (const std::vector<Curve>& curves, const std::string& x_label, const 
   view->GetRenderer ()->SetBackground (1.0, 1.0, 1.0);
   vtkNew<vtkChartXY> chart;
   view->GetScene ()->AddItem (chart);
-  if (!o.title.empty ())
-  {
+  if (!o.title.empty ()) {
     chart->SetTitle (o.title);
     chart->GetTitleProperties ()->SetFontSize (std::clamp (o.height / 30, 12, 28));
     chart->GetTitleProperties ()->SetBold (1);
@@ -571,15 +548,13 @@ plotCurves (const std::vector<Curve>& curves, const std::string& x_label, const 
   vtkAxis* ay = chart->GetAxis (vtkAxis::LEFT);
   ax->SetTitle (x_label);
   ay->SetTitle (y_label);
-  for (vtkAxis* a : {ax, ay})
-  {
+  for (vtkAxis* a : {ax, ay}) {
     a->GetTitleProperties ()->SetFontSize (fs);
     a->GetLabelProperties ()->SetFontSize (fs);
   }
   if (o.log_y)
     ay->SetLogScale (true);
-  for (std::size_t k = 0; k < curves.size (); ++k)
-  {
+  for (std::size_t k = 0; k < curves.size (); ++k) {
     const Curve& c = curves[k];
     vtkNew<vtkTable> table;
     vtkNew<vtkDoubleArray> xa, ya;
@@ -588,17 +563,15 @@ plotCurves (const std::vector<Curve>& curves, const std::string& x_label, const 
     table->AddColumn (xa);
     table->AddColumn (ya);
     table->SetNumberOfRows (vtkIdType (c.xs.size ()));
-    for (std::size_t i = 0; i < c.xs.size (); ++i)
-    {
+    for (std::size_t i = 0; i < c.xs.size (); ++i) {
       table->SetValue (vtkIdType (i), 0, c.xs[i]);
       table->SetValue (vtkIdType (i), 1, c.ys[i]);
     }
     vtkPlot* line = chart->AddPlot (vtkChart::LINE);
     line->SetInputData (table, 0, 1);
     Color col = c.color;
-    if (col[0] == 0 && col[1] == 0 && col[2] == 0)
-    {
-      static const Color kDefault[] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40},
+    if (col[0] == 0 && col[1] == 0 && col[2] == 0) {
+      static const Color kDefault[] = {{31, 119, 180},  {255, 127, 14}, {44, 160, 44},   {214, 39, 40},
                                        {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {23, 190, 207}};
       col = kDefault[k % 8];
     }
@@ -611,11 +584,11 @@ plotCurves (const std::vector<Curve>& curves, const std::string& x_label, const 
 }
 
 void
-plotCurvesPNG (const std::vector<Curve>& curves, const std::string& x_label,
-               const std::string& y_label, const PlotOptions& o, const std::string& png_path)
+plotCurvesPNG (const std::vector<Curve>& curves, const std::string& x_label, const std::string& y_label,
+               const PlotOptions& o, const std::string& png_path)
 {
   checkOutputPath (png_path);
-  writePNG (png_path, plotCurves (curves, x_label, y_label, o));
+  io::writePNG (png_path, plotCurves (curves, x_label, y_label, o));
 }
 
 } // namespace viz

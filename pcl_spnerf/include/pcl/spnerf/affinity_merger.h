@@ -61,49 +61,56 @@ public:
   ~AffinityMerger () override = default;
 
   /** \brief The cloud to label; drops cached embeddings of another cloud. */
-  void
-  setInputCloud (const typename PointCloud::ConstPtr& cloud) override
+  void setInputCloud (const typename PointCloud::ConstPtr& cloud) override
   {
     pcl::PCLBase<PointT>::setInputCloud (cloud);
     cache_valid_ = false;
   }
   /** \brief Points to label (the others get −1); each overload drops the cached embeddings. */
-  void
-  setIndices (const pcl::IndicesPtr& indices) override
+  void setIndices (const pcl::IndicesPtr& indices) override
   {
     pcl::PCLBase<PointT>::setIndices (indices);
     cache_valid_ = false;
   }
-  void
-  setIndices (const pcl::IndicesConstPtr& indices) override
+  void setIndices (const pcl::IndicesConstPtr& indices) override
   {
     pcl::PCLBase<PointT>::setIndices (indices);
     cache_valid_ = false;
   }
-  void
-  setIndices (const pcl::PointIndicesConstPtr& indices) override
+  void setIndices (const pcl::PointIndicesConstPtr& indices) override
   {
     pcl::PCLBase<PointT>::setIndices (indices);
     cache_valid_ = false;
   }
-  void
-  setIndices (std::size_t row_start, std::size_t col_start, std::size_t nb_rows, std::size_t nb_cols) override
+  void setIndices (std::size_t row_start, std::size_t col_start, std::size_t nb_rows, std::size_t nb_cols) override
   {
     pcl::PCLBase<PointT>::setIndices (row_start, col_start, nb_rows, nb_cols);
     cache_valid_ = false;
   }
 
   /** \brief The superpoints (e.g. from SupervoxelGraphCut::segment); indices into the input cloud. */
-  void setSuperpoints (const std::vector<pcl::PointIndices>& superpoints) { superpoints_ = superpoints; cache_valid_ = false; }
+  void setSuperpoints (const std::vector<pcl::PointIndices>& superpoints)
+  {
+    superpoints_ = superpoints;
+    cache_valid_ = false;
+  }
   /** \brief The field query (points in world coordinates, scale) → embeddings. A new field is
     * a new function: set it again after retraining a field in place. */
-  void setEmbeddingFunction (merging::EmbedFunction f) { embed_ = std::move (f); cache_valid_ = false; }
+  void setEmbeddingFunction (merging::EmbedFunction f)
+  {
+    embed_ = std::move (f);
+    cache_valid_ = false;
+  }
   /** \brief Text embeddings of the classes, C×D (normalised inside). */
   void setQueries (const EmbeddingMatrix& q) { queries_ = q; }
   /** \brief Canonical negatives, K×D (LERF's "object", "things", "stuff", "texture"). */
   void setNegatives (const EmbeddingMatrix& n) { negatives_ = n; }
   /** \brief N_p, representative points per superpoint (default 32). */
-  void setSamplesPerSuperpoint (int n) { samples_ = n; cache_valid_ = false; }
+  void setSamplesPerSuperpoint (int n)
+  {
+    samples_ = n;
+    cache_valid_ = false;
+  }
   int getSamplesPerSuperpoint () const { return samples_; }
   /** \brief N_a, positive / negative superpoints of the affinity (default 5). */
   void setAffinityCount (int n) { params_.affinity_count = n; }
@@ -114,7 +121,11 @@ public:
   /** \brief τ of eq. 6 (default 10, LERF's). */
   void setTemperature (float t) { params_.temperature = t; }
   /** \brief Query scales of the language field (default {0.5}, in the field's scale unit). */
-  void setScales (const std::vector<float>& s) { scales_ = s; cache_valid_ = false; }
+  void setScales (const std::vector<float>& s)
+  {
+    scales_ = s;
+    cache_valid_ = false;
+  }
   /** \brief How the scales enter a query (default: LERF's best scale per query). */
   void setScaleSelection (merging::ScaleSelection s) { params_.scale_selection = s; }
   /** \brief All merging parameters at once. */
@@ -160,17 +171,9 @@ protected:
 
   std::vector<std::vector<int>> superpointLists () const;
   /** \brief The cache was filled for the input and indices set now. */
-  bool
-  cacheCurrent () const
-  {
-    return cache_valid_ && cache_input_ == input_ && cache_indices_ == userIndices ();
-  }
+  bool cacheCurrent () const { return cache_valid_ && cache_input_ == input_ && cache_indices_ == userIndices (); }
   /** \brief The indices the user set; null for none (PCLBase's "fake" all-points indices). */
-  pcl::IndicesPtr
-  userIndices () const
-  {
-    return (indices_ && !fake_indices_) ? indices_ : pcl::IndicesPtr ();
-  }
+  pcl::IndicesPtr userIndices () const { return (indices_ && !fake_indices_) ? indices_ : pcl::IndicesPtr (); }
   void markCacheCurrent ();
 
   std::vector<pcl::PointIndices> superpoints_;
@@ -182,7 +185,7 @@ protected:
   merging::SuperpointEmbeddings cache_;
   bool cache_valid_ = false;
   typename PointCloud::ConstPtr cache_input_; ///< the cloud the cache was computed for
-  pcl::IndicesPtr cache_indices_;            ///< and its indices (compared by identity)
+  pcl::IndicesPtr cache_indices_;             ///< and its indices (compared by identity)
   merging::MergeResult result_;
 };
 

@@ -23,12 +23,12 @@ namespace spnerf
   * embeddings of another model, and results say whether they are simulation results). */
 struct LanguageFieldInfo
 {
-  std::string feature_identity; ///< FeatureExtractor::identity() of the supervision
-  std::string clip_model;       ///< the CLIP model of the text embeddings to use ("simulated" for the simulator)
-  int dim = 0;                  ///< embedding dimension D
-  std::vector<float> crop_scales; ///< crop sizes (fraction of the image height) seen in training
+  std::string feature_identity;       ///< FeatureExtractor::identity() of the supervision
+  std::string clip_model;             ///< the CLIP model of the text embeddings to use ("simulated" for the simulator)
+  int dim = 0;                        ///< embedding dimension D
+  std::vector<float> crop_scales;     ///< crop sizes (fraction of the image height) seen in training
   float typical_height_over_fy = 1.f; ///< H / f_y of the training cameras: world scale = crop * H/f_y * distance
-  std::int64_t steps = 0;       ///< training steps
+  std::int64_t steps = 0;             ///< training steps
 };
 
 /** \brief The trained scene. embed() answers F_lang(x, s) for world points x (metres) and a
@@ -63,7 +63,8 @@ public:
   };
   /** \brief Renders a camera. \param[in] crop crop fraction for the language features (LERF scale)
     * \param[in] with_features also render the language features */
-  View render (const PinholeCamera& camera, const Pose& c2w, bool with_features = false, float crop = 0.2f) const;
+  View render (const io::PinholeCamera& camera, const io::Pose& c2w, bool with_features = false,
+               float crop = 0.2f) const;
 
   const field::UnitCubeTransform& transform () const { return tf_; }
   const LanguageFieldInfo& info () const { return info_; }

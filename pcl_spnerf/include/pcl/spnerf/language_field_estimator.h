@@ -12,6 +12,8 @@
 #include <pcl/spnerf/language/language_trainer.h>
 #include <pcl/spnerf/language_field.h>
 
+#include <nlohmann/json.hpp>
+
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -67,6 +69,9 @@ public:
     int stage = 0;
     double loss_rgb = 0, psnr = 0, loss_language = 0, loss_consistency = 0;
   };
+  /** \brief A curve as JSON, [{"step", "stage", "loss_rgb", "psnr", "loss_language",
+    * "loss_consistency"}, ...] (the checkpoint's side file and report.json). */
+  static nlohmann::json curveToJson (const std::vector<CurvePoint>& curve);
   /** \brief Steps and seconds of one schedule stage (1 RGB, 2 + language, 3 + consistency and
     * density) in the last compute() (a resumed run counts only its own steps). */
   struct StageStats
@@ -84,12 +89,12 @@ public:
   /** \brief Superpoints of the input cloud (indices into it). */
   void setSuperpoints (const std::vector<pcl::PointIndices>& sp) { superpoints_ = sp; }
   /** \brief The training views. */
-  void setPosedImages (const PosedImageSet& images) { images_ = images; }
+  void setPosedImages (const io::PosedImageSet& images) { images_ = images; }
   /** \brief Views no loss sees: after training the radiance field's PSNR on them is
     * getHeldoutPsnr (). */
-  void setHeldoutImages (const PosedImageSet& images) { heldout_ = images; }
+  void setHeldoutImages (const io::PosedImageSet& images) { heldout_ = images; }
   /** \brief The supervision (pyramid, dense or simulated). */
-  void setFeatureExtractor (FeatureExtractor::ConstPtr e) { extractor_ = std::move (e); }
+  void setFeatureExtractor (features::FeatureExtractor::ConstPtr e) { extractor_ = std::move (e); }
   /** \brief The schedule and architectures (default: the paper's structure). */
   void setConfig (const language::LanguageTrainerConfig& c) { config_ = c; }
   const language::LanguageTrainerConfig& getConfig () const { return config_; }
@@ -97,7 +102,11 @@ public:
   void setProgressCallback (ProgressCallback cb) { progress_ = std::move (cb); }
   /** \brief Checkpoint file, written every `every` steps before the last (0 = never); see the
     * class comment for when an existing one is resumed. */
-  void setCheckpoint (const std::string& path, int every) { checkpoint_ = path; checkpoint_every_ = every; }
+  void setCheckpoint (const std::string& path, int every)
+  {
+    checkpoint_ = path;
+    checkpoint_every_ = every;
+  }
   /** \brief Whether compute() resumes a matching checkpoint (default true). */
   void setResume (bool resume) { resume_ = resume; }
   /** \brief What identifies the inputs in the checkpoint key in place of the default content
@@ -134,9 +143,9 @@ protected:
   void trainingPoints (std::vector<Eigen::Vector3f>& pts, std::vector<int>& labels) const;
 
   std::vector<pcl::PointIndices> superpoints_;
-  PosedImageSet images_;
-  PosedImageSet heldout_;
-  FeatureExtractor::ConstPtr extractor_;
+  io::PosedImageSet images_;
+  io::PosedImageSet heldout_;
+  features::FeatureExtractor::ConstPtr extractor_;
   language::LanguageTrainerConfig config_;
   ProgressCallback progress_;
   std::string checkpoint_;
@@ -158,7 +167,7 @@ namespace language
   * superpoint labels, and per frame its files (path, size, time), intrinsics and pose. */
 std::string
 describeTrainingInputs (const std::vector<Eigen::Vector3f>& points, const std::vector<int>& labels,
-                        const PosedImageSet& images);
+                        const io::PosedImageSet& images);
 } // namespace language
 
 } // namespace spnerf

@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -72,9 +73,11 @@ public:
   using GraphType = superpoints::GraphType;
   using Search = pcl::search::Search<PointT>;
   using SearchPtr = typename Search::Ptr;
+  using Triangles = std::vector<std::array<std::int32_t, 3>>;
+  using TrianglesConstPtr = std::shared_ptr<const Triangles>;
 
-  using BasePCLBase::setInputCloud;
   using BasePCLBase::setIndices;
+  using BasePCLBase::setInputCloud;
 
   SupervoxelGraphCut () = default;
   ~SupervoxelGraphCut () override = default;
@@ -91,9 +94,26 @@ public:
   /** \brief Triangles over the input cloud's points (selects mesh mode with GraphType::Auto).
     * \param[in] polygons triangles (any other size is an error in segment())
     */
-  void setPolygons (const std::vector<pcl::Vertices>& polygons) { polygons_ = polygons; }
-  /** \brief The polygons. */
+  void setPolygons (const std::vector<pcl::Vertices>& polygons)
+  {
+    polygons_ = polygons;
+    triangles_.reset ();
+  }
+  /** \brief The polygons (empty when the mesh was given with setTriangles). */
   const std::vector<pcl::Vertices>& getPolygons () const { return polygons_; }
+
+  /** \brief Triangles as flat index triples (the layout of io::PlyMesh::triangles): the mesh
+    * without one pcl::Vertices (a heap allocation) per face, shared rather than copied. Same
+    * graph and result as setPolygons with the same triangles; each replaces what the other set.
+    * \param[in] triangles the triangles (indices into the input cloud; checked in segment())
+    */
+  void setTriangles (const TrianglesConstPtr& triangles)
+  {
+    triangles_ = triangles;
+    polygons_.clear ();
+  }
+  /** \brief The triangles given with setTriangles (null otherwise). */
+  TrianglesConstPtr getTriangles () const { return triangles_; }
 
   /** \brief Sets the input cloud from mesh.cloud and the polygons from mesh.polygons.
     * \param[in] mesh the mesh
@@ -215,6 +235,7 @@ protected:
   NormalsConstPtr normals_;
   SearchPtr search_;
   std::vector<pcl::Vertices> polygons_;
+  TrianglesConstPtr triangles_;
   std::vector<Eigen::Vector3f> viewpoints_;
   superpoints::GraphCutOptions options_;
   superpoints::CloudGraphOptions graph_{GraphType::Auto, 16, 0.0f, 0, {}};

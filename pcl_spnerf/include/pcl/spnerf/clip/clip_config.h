@@ -26,8 +26,8 @@ struct VisionConfig
   int patch_size = 16;
   int width = 768;
   int layers = 12;
-  int heads = 12;      ///< width / head_width for open_clip configs
-  int mlp_dim = 3072;  ///< width * mlp_ratio
+  int heads = 12;     ///< width / head_width for open_clip configs
+  int mlp_dim = 3072; ///< width * mlp_ratio
   int grid () const { return image_size / patch_size; }
   int tokens () const { return grid () * grid () + 1; }
 };

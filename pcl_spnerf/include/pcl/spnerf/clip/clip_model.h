@@ -16,10 +16,10 @@ namespace pcl
 {
 namespace spnerf
 {
-class SafeTensorsFile;
-
 namespace clip
 {
+class SafeTensorsFile;
+
 /** \brief Row-major float matrix (rows = tokens / samples). */
 using MatrixRM = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -158,8 +158,7 @@ public:
     * \param[in] config_path open_clip / HF config JSON; "" = the config beside the weights
     *            (open_clip_config.json, then config.json)
     */
-  static ClipModel
-  load (const std::string& weights_path, const std::string& config_path = "");
+  static ClipModel load (const std::string& weights_path, const std::string& config_path = "");
 
   const ClipConfig& config () const { return config_; }
   const ClipWeights& weights () const { return weights_; }
@@ -171,31 +170,27 @@ public:
     * \param[in] n number of images
     * \param[out] trace optional intermediates
     */
-  MatrixRM
-  encodeImage (const float* nchw, int n, VisionTrace* trace = nullptr) const;
+  MatrixRM encodeImage (const float* nchw, int n, VisionTrace* trace = nullptr) const;
 
   /** \brief Text features (n, embed_dim), not normalised.
     * \param[in] tokens n rows of context_length token ids (SOT ... EOT, zero padding)
     * \param[in] n number of sequences
     * \param[out] trace optional intermediates (forces all positions to be computed)
     */
-  MatrixRM
-  encodeText (const std::int64_t* tokens, int n, TextTrace* trace = nullptr) const;
+  MatrixRM encodeText (const std::int64_t* tokens, int n, TextTrace* trace = nullptr) const;
 
   /** \brief MaskCLIP dense features of native-size images: the patch rows of
     * denseTokens(..., DenseMethod::MaskClip) (the last block's value path: ln_1 → v projection →
     * out_proj, no residual, no MLP, then ln_post and the projection). Returns
     * (n·grid·grid, embed_dim), patches row-major per image, not normalised. */
-  MatrixRM
-  densePatchFeatures (const float* nchw, int n) const;
+  MatrixRM densePatchFeatures (const float* nchw, int n) const;
 
   /** \brief The positional embedding for a grid_rows x grid_cols patch grid, (1+rows·cols, width):
     * the native grid's embedding as is; otherwise its patch part resized like PyTorch's
     * interpolate(mode='bicubic', align_corners=False, scale_factor=((rows+0.1)/g, (cols+0.1)/g))
     * as the dense CLIP originals call it: source coordinate (i + 0.5)·g/(rows+0.1) - 0.5, Keys
     * cubic A = -0.75, clamped border taps; the class-token row is kept. */
-  MatrixRM
-  positionalEmbedding (int grid_rows, int grid_cols) const;
+  MatrixRM positionalEmbedding (int grid_rows, int grid_cols) const;
 
   /** \brief Dense tokens of a training-free dense CLIP method (see DenseMethod).
     * \param[in] nchw n normalised images (n, 3, height, width); the patch grid is
@@ -207,17 +202,15 @@ public:
     * \param[out] trace optional intermediates
     * \return (n·(1 + rows·cols), embed_dim) ln_post(x_L)·proj, class token first per image, not
     *         normalised */
-  MatrixRM
-  denseTokens (const float* nchw, int n, int height, int width, DenseMethod method,
-               float gaussian_std = 5.f, DenseTrace* trace = nullptr) const;
+  MatrixRM denseTokens (const float* nchw, int n, int height, int width, DenseMethod method, float gaussian_std = 5.f,
+                        DenseTrace* trace = nullptr) const;
 
   /** \brief The last block of a dense method alone, on the tokens entering it.
     * \param[in] x (n·(1 + rows·cols), width) tokens entering the last block
     * \param[out] attn_out optional: the attention output after out_proj
     * \return dense tokens (n·(1 + rows·cols), embed_dim), as denseTokens */
-  MatrixRM
-  denseLastBlock (const MatrixRM& x, int n, int grid_rows, int grid_cols, DenseMethod method,
-                  float gaussian_std = 5.f, MatrixRM* attn_out = nullptr) const;
+  MatrixRM denseLastBlock (const MatrixRM& x, int n, int grid_rows, int grid_cols, DenseMethod method,
+                           float gaussian_std = 5.f, MatrixRM* attn_out = nullptr) const;
 
   /** \brief Parallelisation strategy. true (default): a batch of several inputs is split
     * across the OpenMP threads, each running single-threaded GEMMs (no synchronisation inside

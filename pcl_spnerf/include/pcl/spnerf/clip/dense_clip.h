@@ -32,11 +32,11 @@ constexpr float kMmsegStd[3] = {68.501f, 66.632f, 70.323f};
 struct DenseClipParams
 {
   DenseMethod method = DenseMethod::Naclip;
-  int short_side = 336;  ///< mmcv Resize(scale=(long_side, short_side), keep_ratio=True)
-  int long_side = 2048;  ///< ... factor min(long_side / long, short_side / short)
-  int window = 224;      ///< sliding window side (network input pixels); 0 = one pass over the whole image
-  int stride = 112;      ///< window stride
-  bool pamr = true;      ///< PAMR post-processing (NACLIP's default)
+  int short_side = 336; ///< mmcv Resize(scale=(long_side, short_side), keep_ratio=True)
+  int long_side = 2048; ///< ... factor min(long_side / long, short_side / short)
+  int window = 224;     ///< sliding window side (network input pixels); 0 = one pass over the whole image
+  int stride = 112;     ///< window stride
+  bool pamr = true;     ///< PAMR post-processing (NACLIP's default)
   int pamr_steps = 10;
   std::vector<int> pamr_dilations = {8, 16};
   float gaussian_std = 5.f; ///< NACLIP's σ
@@ -58,12 +58,12 @@ mmsegResizeSize (int width, int height, int short_side, int long_side, int& out_
 /** \brief Half-pixel bilinear resize of an 8-bit image (source (i + 0.5)·in/out - 0.5, negative
   * clamped to 0, upper tap clamped, rounded to nearest): the same interpolation as OpenCV's
   * INTER_LINEAR up to its fixed-point rounding (the originals resize with cv2). */
-ImageRGB8
-resizeBilinear (const ImageRGB8& in, int out_width, int out_height);
+io::ImageRGB8
+resizeBilinear (const io::ImageRGB8& in, int out_width, int out_height);
 
 /** \brief (u8 - kMmsegMean) / kMmsegStd in float32, CHW (3 x H x W). */
 void
-toMmsegCHW (const ImageRGB8& img, float* chw);
+toMmsegCHW (const io::ImageRGB8& img, float* chw);
 
 /** \brief mmseg slide_inference windows [y1, y2, x1, x2] over an H x W input, row-major:
   * h_grids = max(H - window + stride - 1, 0) / stride + 1, y2 = min(i·stride + window, H),
@@ -113,14 +113,14 @@ struct AxisWeights
 struct DenseWindows
 {
   DenseClipParams params;
-  int net_width = 0, net_height = 0; ///< network input (resized image)
-  int out_width = 0, out_height = 0; ///< output size (the original image)
-  int grid_rows = 0, grid_cols = 0;  ///< patch grid of one window
+  int net_width = 0, net_height = 0;       ///< network input (resized image)
+  int out_width = 0, out_height = 0;       ///< output size (the original image)
+  int grid_rows = 0, grid_cols = 0;        ///< patch grid of one window
   std::vector<std::array<int, 4>> windows; ///< [y1, y2, x1, x2], window (i, j) at i·window_cols + j
   int window_rows = 0, window_cols = 0;
-  MatrixRM cells;   ///< (windows · grid_rows · grid_cols, D), each row L2-normalised
-  AxisWeights rows; ///< output row -> (i·grid_rows + a, weight)
-  AxisWeights cols; ///< output column -> (j·grid_cols + b, weight)
+  MatrixRM cells;           ///< (windows · grid_rows · grid_cols, D), each row L2-normalised
+  AxisWeights rows;         ///< output row -> (i·grid_rows + a, weight)
+  AxisWeights cols;         ///< output column -> (j·grid_cols + b, weight)
   std::vector<float> guide; ///< PAMR guide 3 x out_height x out_width (when params.pamr)
 
   int dim () const { return static_cast<int> (cells.cols ()); }
@@ -143,7 +143,7 @@ struct DenseWindows
   * \param[in] out_width,out_height the original image size (output size)
   * \param[in] params the procedure (validated here: InputError naming the parameter) */
 DenseWindows
-runDenseClip (const ClipModel& model, const ImageRGB8& net, int out_width, int out_height,
+runDenseClip (const ClipModel& model, const io::ImageRGB8& net, int out_width, int out_height,
               const DenseClipParams& params);
 
 /** \brief Number of ViT forwards (windows) for an original image of this size. */

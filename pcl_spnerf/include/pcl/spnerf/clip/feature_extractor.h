@@ -26,15 +26,15 @@ namespace clip
 /** \brief Base of the CLIP extractors: features of a colour image. extract(images, i) is
   * extractImage(images.loadRGB(i)). Thread-safe: concurrent calls share the (read-only)
   * model. */
-class ClipFeatureExtractor : public FeatureExtractor
+class ClipFeatureExtractor : public features::FeatureExtractor
 {
 public:
   /** \brief CLIP's joint embedding dimension. */
   int dim () const override { return model_->config ().embed_dim; }
   /** \brief Features of frame i's colour image. */
-  ImageFeatures::ConstPtr extract (const PosedImageSet& images, std::size_t i) const override;
+  features::ImageFeatures::ConstPtr extract (const io::PosedImageSet& images, std::size_t i) const override;
   /** \brief Features of an image (unit-length cells, one grid per scale()). */
-  virtual std::shared_ptr<const GridImageFeatures> extractImage (const ImageRGB8& image) const = 0;
+  virtual std::shared_ptr<const features::GridImageFeatures> extractImage (const io::ImageRGB8& image) const = 0;
   /** \brief Number of CLIP forwards (tiles or crops) for an image of this size. */
   virtual int forwards (int width, int height) const = 0;
   const std::shared_ptr<const ClipModel>& model () const { return model_; }
@@ -49,11 +49,11 @@ protected:
 /** \brief Parameters of LERF's crop pyramid. */
 struct PyramidExtractorParams
 {
-  int scales = 7;           ///< crop sizes, evenly spaced (lerfScales) ...
-  float min_ratio = 0.05f;  ///< ... from this fraction of the image height ...
-  float max_ratio = 0.5f;   ///< ... to this one
+  int scales = 7;            ///< crop sizes, evenly spaced (lerfScales) ...
+  float min_ratio = 0.05f;   ///< ... from this fraction of the image height ...
+  float max_ratio = 0.5f;    ///< ... to this one
   float stride_ratio = 0.5f; ///< stride / crop size for large crops (LERF: 1 at ratio 0.05, 0.5 from 0.15 on)
-  int batch = 32;           ///< crops per forward batch
+  int batch = 32;            ///< crops per forward batch
 };
 
 /** \brief LERF's multi-scale crop pyramid: for each scale r of
@@ -68,7 +68,7 @@ public:
   std::string name () const override { return "pyramid"; }
   std::string identity () const override;
   std::vector<float> scales () const override;
-  std::shared_ptr<const GridImageFeatures> extractImage (const ImageRGB8& image) const override;
+  std::shared_ptr<const features::GridImageFeatures> extractImage (const io::ImageRGB8& image) const override;
   int forwards (int width, int height) const override;
   const PyramidExtractorParams& params () const { return params_; }
 
@@ -94,7 +94,7 @@ cropLevels (int width, int height, int scales, float min_ratio, float max_ratio,
 /** \brief The grid of one crop level: the average of the dense map (before PAMR) of `view`
   * over each crop's pixels inside the image, L2-normalised, computed from the window cells
   * through the separable weights (the full-resolution map is never formed). */
-GridImageFeatures::Grid
+features::GridImageFeatures::Grid
 poolDenseView (const DenseWindows& view, const CropLevel& level);
 
 /** \brief The same pooling over a materialised H x W x C map (pixel-major), not normalised:
@@ -106,11 +106,11 @@ poolMapSums (const float* hwc, int height, int width, int channels, const CropLe
 /** \brief A dense CLIP map served exactly at any pixel without materialising it: each output
   * pixel is a fixed combination of a few window cells (DenseWindows::pixel); between pixel
   * centres the map is interpolated bilinearly. One scale. */
-class DenseMapFeatures : public ImageFeatures
+class DenseMapFeatures : public features::ImageFeatures
 {
 public:
-  DenseMapFeatures (MatrixRM cells, int grid_rows, int grid_cols, int window_cols, AxisWeights rows,
-                    AxisWeights cols, float scale);
+  DenseMapFeatures (MatrixRM cells, int grid_rows, int grid_cols, int window_cols, AxisWeights rows, AxisWeights cols,
+                    float scale);
   /** \brief From a dense forward (before PAMR). */
   explicit DenseMapFeatures (const DenseWindows& view, float scale);
   int dim () const override { return static_cast<int> (cells_.cols ()); }
@@ -168,16 +168,16 @@ public:
   std::string name () const override { return denseMethodName (params_.dense.method); }
   std::string identity () const override;
   std::vector<float> scales () const override;
-  ImageFeatures::ConstPtr extract (const PosedImageSet& images, std::size_t i) const override;
+  features::ImageFeatures::ConstPtr extract (const io::PosedImageSet& images, std::size_t i) const override;
   /** \brief Pooled scales (GridImageFeatures) or, with scales 0 and no PAMR, nullptr: use
     * extractFeatures. */
-  std::shared_ptr<const GridImageFeatures> extractImage (const ImageRGB8& image) const override;
+  std::shared_ptr<const features::GridImageFeatures> extractImage (const io::ImageRGB8& image) const override;
   /** \brief The features of an image, whatever their representation. */
-  ImageFeatures::ConstPtr extractFeatures (const ImageRGB8& image) const;
+  features::ImageFeatures::ConstPtr extractFeatures (const io::ImageRGB8& image) const;
   /** \brief The dense forward of an image (resize + runDenseClip). */
-  DenseWindows view (const ImageRGB8& image) const;
+  DenseWindows view (const io::ImageRGB8& image) const;
   int forwards (int width, int height) const override;
-  ImageFeatures::ConstPtr deserialize (BinaryReader& in) const override;
+  features::ImageFeatures::ConstPtr deserialize (BinaryReader& in) const override;
   const DenseClipExtractorParams& params () const { return params_; }
 
 private:

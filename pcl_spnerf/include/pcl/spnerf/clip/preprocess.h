@@ -22,8 +22,8 @@ constexpr float kClipStd[3] = {0.26862954f, 0.26130258f, 0.27577711f};
 /** \brief Pillow's BICUBIC resize (antialiased convolution, a = -0.5, 22-bit fixed point,
   * horizontal pass first with a uint8 intermediate); bit-exact against Pillow. An axis whose
   * size does not change is copied. */
-ImageRGB8
-resizeBicubic (const ImageRGB8& in, int out_width, int out_height);
+io::ImageRGB8
+resizeBicubic (const io::ImageRGB8& in, int out_width, int out_height);
 
 /** \brief torchvision Resize(size) output size: short side -> size, long side ->
   * int(size * long / short). */
@@ -32,20 +32,20 @@ shortestSideSize (int width, int height, int size, int& out_width, int& out_heig
 
 /** \brief Center crop of size x size with torchvision's offsets (round half to even).
   * Throws InputError("image", ...) when the image is smaller than the crop. */
-ImageRGB8
-centerCrop (const ImageRGB8& in, int size);
+io::ImageRGB8
+centerCrop (const io::ImageRGB8& in, int size);
 
 /** \brief Resize shortest side to size (bicubic) then center crop size x size. */
-ImageRGB8
-resizeAndCenterCrop (const ImageRGB8& in, int size);
+io::ImageRGB8
+resizeAndCenterCrop (const io::ImageRGB8& in, int size);
 
 /** \brief (u8 / 255 - mean) / std in float32, written as CHW (3 x H x W). */
 void
-toNormalizedCHW (const ImageRGB8& img, float* chw);
+toNormalizedCHW (const io::ImageRGB8& img, float* chw);
 
 /** \brief The full open_clip eval transform: 3 x size x size float32 (CHW). */
 std::vector<float>
-preprocessImage (const ImageRGB8& img, int size = 224);
+preprocessImage (const io::ImageRGB8& img, int size = 224);
 
 /** \brief Reads an image file and preprocesses it (see preprocessImage). */
 std::vector<float>

@@ -14,10 +14,22 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace clip
+{
 /** \brief Element types of the safetensors format. */
 enum class TensorDtype
 {
-  F64, F32, F16, BF16, I64, I32, I16, I8, U8, BOOL
+  F64,
+  F32,
+  F16,
+  BF16,
+  I64,
+  I32,
+  I16,
+  I8,
+  U8,
+  BOOL
 };
 
 /** \brief Bytes per element. */
@@ -72,8 +84,7 @@ public:
   explicit SafeTensorsFile (const std::string& path);
   /** \brief Validates safetensors bytes already in memory (the object keeps its own copy);
     * `name` is used as the path in error messages. Same checks as the file constructor. */
-  static SafeTensorsFile
-  fromBytes (std::string bytes, const std::string& name);
+  static SafeTensorsFile fromBytes (std::string bytes, const std::string& name);
   ~SafeTensorsFile ();
   SafeTensorsFile (const SafeTensorsFile&) = delete;
   SafeTensorsFile& operator= (const SafeTensorsFile&) = delete;
@@ -125,13 +136,13 @@ struct TensorToWrite
 
 /** \brief Encodes tensors in the safetensors layout (header sorted by name, 8-byte padded). */
 std::string
-encodeSafeTensors (const std::vector<TensorToWrite>& tensors,
-                   const std::map<std::string, std::string>& metadata = {});
+encodeSafeTensors (const std::vector<TensorToWrite>& tensors, const std::map<std::string, std::string>& metadata = {});
 
 /** \brief Writes a .safetensors file atomically. */
 void
 writeSafeTensors (const std::string& path, const std::vector<TensorToWrite>& tensors,
                   const std::map<std::string, std::string>& metadata = {});
 
+} // namespace clip
 } // namespace spnerf
 } // namespace pcl

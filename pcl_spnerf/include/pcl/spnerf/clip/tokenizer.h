@@ -36,8 +36,7 @@ public:
   explicit ClipTokenizer (const std::string& vocab_path = defaultVocabPath ());
   /** \brief Builds the tokenizer from the bytes of a merges file already in memory (gzip or
     * plain text, as the file constructor); `name` is used in error messages. */
-  static ClipTokenizer
-  fromBytes (const std::string& bytes, const std::string& name);
+  static ClipTokenizer fromBytes (const std::string& bytes, const std::string& name);
   ~ClipTokenizer ();
   ClipTokenizer (ClipTokenizer&&) noexcept;
   ClipTokenizer& operator= (ClipTokenizer&&) noexcept;
@@ -45,38 +44,32 @@ public:
   /** \brief The vocabulary file shipped with pcl_spnerf: $PCL_SPNERF_CLIP_VOCAB if set, else
     * the compile-time default (PCL_SPNERF_CLIP_VOCAB_PATH, or pcl_spnerf/data/ in the source
     * tree). */
-  static std::string
-  defaultVocabPath ();
+  static std::string defaultVocabPath ();
 
   static constexpr int kSot = 49406;
   static constexpr int kEot = 49407;
 
   /** \brief BPE ids of a text, without SOT/EOT. */
-  std::vector<int>
-  encode (const std::string& text) const;
+  std::vector<int> encode (const std::string& text) const;
 
   /** \brief SOT + ids + EOT, truncated to context_length (last id forced to EOT), no padding. */
-  std::vector<int>
-  tokenizeUnpadded (const std::string& text, int context_length = 77) const;
+  std::vector<int> tokenizeUnpadded (const std::string& text, int context_length = 77) const;
 
   /** \brief SOT + ids + EOT, truncated, zero-padded to context_length. */
-  std::vector<std::int64_t>
-  tokenize (const std::string& text, int context_length = 77) const;
+  std::vector<std::int64_t> tokenize (const std::string& text, int context_length = 77) const;
 
   /** \brief Several texts: (n, context_length) row-major. */
-  std::vector<std::int64_t>
-  tokenize (const std::vector<std::string>& texts, int context_length = 77) const;
+  std::vector<std::int64_t> tokenize (const std::vector<std::string>& texts, int context_length = 77) const;
 
   /** \brief The vocabulary string of an id (byte-encoded symbols, "</w>" word ends). */
-  const std::string&
-  token (int id) const;
+  const std::string& token (int id) const;
 
   /** \brief Vocabulary size (49408). */
-  int
-  vocabSize () const;
+  int vocabSize () const;
 
 private:
-  struct FromText {};
+  struct FromText
+  {};
   ClipTokenizer (FromText, const std::string& text, const std::string& name);
   void init (const std::string& text, const std::string& vocab_path);
   struct Impl;

@@ -6,6 +6,7 @@
 #include <functional>
 #include <ostream>
 #include <string>
+#include <string_view>
 
 namespace pcl
 {
@@ -54,6 +55,28 @@ writeTextFileAtomic (const std::string& path, const std::string& text);
   * be opened or read, or is larger than max_bytes. */
 std::string
 readFile (const std::string& path, std::size_t max_bytes = std::size_t (1) << 34);
+
+/** \brief A whole file, read-only, without a copy where the system allows: memory-mapped
+  * (the pages of the page cache, mapped in one call), else read as readFile does. Same
+  * checks and messages as readFile. The file must not be truncated while the view lives.
+  */
+class FileView
+{
+public:
+  explicit FileView (const std::string& path, std::size_t max_bytes = std::size_t (1) << 34);
+  ~FileView ();
+  FileView (const FileView&) = delete;
+  FileView& operator= (const FileView&) = delete;
+
+  /** \brief The file's bytes. */
+  std::string_view bytes () const { return {data_, size_}; }
+
+private:
+  const char* data_ = nullptr;
+  std::size_t size_ = 0;
+  void* map_ = nullptr; ///< the mapping (null when read into copy_)
+  std::string copy_;
+};
 
 /** \brief True when the path exists and is a regular file. */
 bool

@@ -27,15 +27,13 @@ class BinaryWriter
 {
 public:
   template <typename T>
-  void
-  put (const T& v)
+  void put (const T& v)
   {
     static_assert (std::is_trivially_copyable<T>::value, "POD only");
     buf_.append (reinterpret_cast<const char*> (&v), sizeof (T));
   }
   template <typename T>
-  void
-  putArray (const T* data, std::size_t n)
+  void putArray (const T* data, std::size_t n)
   {
     static_assert (std::is_trivially_copyable<T>::value, "POD only");
     put<std::uint64_t> (n);
@@ -43,16 +41,11 @@ public:
       buf_.append (reinterpret_cast<const char*> (data), n * sizeof (T));
   }
   template <typename T>
-  void
-  putVector (const std::vector<T>& v)
+  void putVector (const std::vector<T>& v)
   {
     putArray (v.data (), v.size ());
   }
-  void
-  putString (const std::string& s)
-  {
-    putArray (s.data (), s.size ());
-  }
+  void putString (const std::string& s) { putArray (s.data (), s.size ()); }
   /** \brief Appends what `write` puts on a stream, laid out as putString of it (uint64 length,
     * bytes), but written straight into the buffer: no std::ostringstream whose doubling
     * buffer and str() copy would hold the section two or three times over (a checkpoint of
@@ -74,8 +67,7 @@ public:
   BinaryReader (const std::string& bytes, std::string file) : b_ (bytes), file_ (std::move (file)) {}
 
   template <typename T>
-  T
-  get ()
+  T get ()
   {
     static_assert (std::is_trivially_copyable<T>::value, "POD only");
     need (sizeof (T));
@@ -86,8 +78,7 @@ public:
   }
   /** \brief Reads an array written by putArray; `max_count` guards absurd sizes. */
   template <typename T>
-  std::vector<T>
-  getVector (std::size_t max_count = std::size_t (1) << 34)
+  std::vector<T> getVector (std::size_t max_count = std::size_t (1) << 34)
   {
     const std::uint64_t n = get<std::uint64_t> ();
     if (n > max_count || n > (b_.size () - pos_) / sizeof (T))
@@ -100,8 +91,7 @@ public:
   }
   /** \brief Reads exactly n values into data (after a matching count). */
   template <typename T>
-  void
-  getArrayInto (T* data, std::size_t n)
+  void getArrayInto (T* data, std::size_t n)
   {
     const std::uint64_t m = get<std::uint64_t> ();
     if (m != n)
@@ -111,8 +101,7 @@ public:
       std::memcpy (data, b_.data () + pos_, n * sizeof (T));
     pos_ += n * sizeof (T);
   }
-  std::string
-  getString (std::size_t max_len = 1 << 20)
+  std::string getString (std::size_t max_len = 1 << 20)
   {
     const auto v = getVector<char> (max_len);
     return std::string (v.begin (), v.end ());
@@ -124,8 +113,7 @@ public:
   const std::string& file () const { return file_; }
 
 private:
-  void
-  need (std::size_t n) const
+  void need (std::size_t n) const
   {
     if (n > b_.size () - pos_)
       fail ("unexpected end of data (corrupt or truncated file)");
@@ -157,22 +145,35 @@ checksummedPayload (const std::string& bytes, const std::string& name, const cha
   * write raw values without a count. */
 namespace bin
 {
-void writeU32 (std::ostream& os, std::uint32_t v);
-void writeU64 (std::ostream& os, std::uint64_t v);
-void writeString (std::ostream& os, const std::string& s);
-void writeFloats (std::ostream& os, const float* data, std::size_t n);
-void writeDoubles (std::ostream& os, const double* data, std::size_t n);
-void writeBytes (std::ostream& os, const void* data, std::size_t n);
+void
+writeU32 (std::ostream& os, std::uint32_t v);
+void
+writeU64 (std::ostream& os, std::uint64_t v);
+void
+writeString (std::ostream& os, const std::string& s);
+void
+writeFloats (std::ostream& os, const float* data, std::size_t n);
+void
+writeDoubles (std::ostream& os, const double* data, std::size_t n);
+void
+writeBytes (std::ostream& os, const void* data, std::size_t n);
 /** \brief Readers throw InputError(source, "truncated ...") on a short read. */
-std::uint32_t readU32 (std::istream& is, const std::string& source);
-std::uint64_t readU64 (std::istream& is, const std::string& source);
-std::string readString (std::istream& is, const std::string& source, std::size_t max_len = 1u << 24);
-void readFloats (std::istream& is, float* data, std::size_t n, const std::string& source);
-void readDoubles (std::istream& is, double* data, std::size_t n, const std::string& source);
-void readBytes (std::istream& is, void* data, std::size_t n, const std::string& source);
+std::uint32_t
+readU32 (std::istream& is, const std::string& source);
+std::uint64_t
+readU64 (std::istream& is, const std::string& source);
+std::string
+readString (std::istream& is, const std::string& source, std::size_t max_len = 1u << 24);
+void
+readFloats (std::istream& is, float* data, std::size_t n, const std::string& source);
+void
+readDoubles (std::istream& is, double* data, std::size_t n, const std::string& source);
+void
+readBytes (std::istream& is, void* data, std::size_t n, const std::string& source);
 /** \brief Bytes left in a seekable stream (max of uint64 when it cannot tell). Readers check
   * the sizes a header announces against it before allocating. */
-std::uint64_t remaining (std::istream& is);
+std::uint64_t
+remaining (std::istream& is);
 } // namespace bin
 
 /** \brief CRC-32 (zlib polynomial) of a byte range. */

@@ -29,6 +29,7 @@
 #include <set>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace pcl
@@ -255,18 +256,20 @@ public:
       const Field<S>* f = find (kv.key ());
       if (!f) {
         const std::string hint = closestName (kv.key (), names ());
-        w.key (kv.key ()).fail ("unknown key" + (hint.empty () ? std::string () : ", did you mean " + w.key (hint).path + "?"));
+        w.key (kv.key ()).fail ("unknown key" +
+                                (hint.empty () ? std::string () : ", did you mean " + w.key (hint).path + "?"));
       }
       f->read (s, kv.value (), w.key (kv.key ()), given);
     }
   }
 
-  /** \brief Every field (defaults filled in). */
+  /** \brief Every field (defaults filled in); an alias (a field without write) is left out. */
   nlohmann::json write (const S& s) const
   {
     nlohmann::json j = nlohmann::json::object ();
     for (const auto& f : fields_)
-      j[f.name] = f.write (s);
+      if (f.write)
+        j[f.name] = f.write (s);
     return j;
   }
 
@@ -279,7 +282,7 @@ public:
       if (sub.empty ())
         out.push_back (f.name);
       for (const auto& k : sub)
-        out.push_back (f.name + "." + k);
+        out.push_back (f.name + (k.rfind ("[]", 0) == 0 ? "" : ".") + k); // "grids[].n_levels"
     }
     return out;
   }
@@ -318,6 +321,99 @@ section (std::string name, T S::*member, const Table<T>& table, std::string doc)
     t->read (s.*member, v, w, given);
   };
   f.write = [member, t] (const S& s) { return t->write (s.*member); };
+  f.subkeys = [t] { return t->keys (); };
+  return f;
+}
+
+/** \brief A value reached through ref (a member of a member, ...): ref (s) is the T to read
+  * into and write from. */
+template <typename S, typename T>
+Field<S>
+fieldAt (std::string name, std::function<T&(S&)> ref, std::string doc, Check<T> check = {})
+{
+  Field<S> f;
+  f.name = std::move (name);
+  f.doc = std::move (doc);
+  f.read = [ref, check] (S& s, const nlohmann::json& v, const Where& w, std::set<std::string>* given) {
+    T x = Value<T>::read (v, w);
+    if (check) {
+      const std::string problem = check (x);
+      if (!problem.empty ())
+        w.fail (problem);
+    }
+    ref (s) = std::move (x);
+    if (given)
+      given->insert (w.path);
+  };
+  f.write = [ref] (const S& s) { return Value<T>::write (ref (const_cast<S&> (s))); };
+  return f;
+}
+
+/** \brief An enum value reached through ref, written as one of the given names. */
+template <typename S, typename E>
+Field<S>
+choice (std::string name, std::function<E&(S&)> ref, std::vector<std::pair<std::string, E>> names, std::string doc)
+{
+  Field<S> f;
+  f.name = std::move (name);
+  f.doc = std::move (doc);
+  std::vector<std::string> all;
+  for (const auto& n : names)
+    all.push_back (n.first);
+  const Check<std::string> check = oneOf (all);
+  f.read = [ref, names, check] (S& s, const nlohmann::json& v, const Where& w, std::set<std::string>* given) {
+    const std::string x = Value<std::string>::read (v, w);
+    const std::string problem = check (x);
+    if (!problem.empty ())
+      w.fail (problem);
+    for (const auto& n : names)
+      if (n.first == x)
+        ref (s) = n.second;
+    if (given)
+      given->insert (w.path);
+  };
+  f.write = [ref, names] (const S& s) {
+    for (const auto& n : names)
+      if (n.second == ref (const_cast<S&> (s)))
+        return nlohmann::json (n.first);
+    return nlohmann::json ();
+  };
+  return f;
+}
+
+/** \brief A key whose value must be the given string (a type tag such as tiny-cuda-nn's
+  * "otype"), written as it. */
+template <typename S>
+Field<S>
+constant (std::string name, std::string value, std::string doc)
+{
+  Field<S> f;
+  f.name = std::move (name);
+  f.doc = std::move (doc);
+  f.read = [value] (S&, const nlohmann::json& v, const Where& w, std::set<std::string>* given) {
+    if (Value<std::string>::read (v, w) != value)
+      w.fail ("must be \"" + value + "\", got " + v.dump ());
+    if (given)
+      given->insert (w.path);
+  };
+  f.write = [value] (const S&) { return nlohmann::json (value); };
+  return f;
+}
+
+/** \brief A JSON object whose keys are more fields of the same struct (tiny-cuda-nn's
+  * "network": {"n_neurons": .., "n_hidden_layers": ..} over flat members). */
+template <typename S>
+Field<S>
+group (std::string name, const Table<S>& table, std::string doc)
+{
+  Field<S> f;
+  f.name = std::move (name);
+  f.doc = std::move (doc);
+  const Table<S>* t = &table; // tables are function-local statics
+  f.read = [t] (S& s, const nlohmann::json& v, const Where& w, std::set<std::string>* given) {
+    t->read (s, v, w, given);
+  };
+  f.write = [t] (const S& s) { return t->write (s); };
   f.subkeys = [t] { return t->keys (); };
   return f;
 }

@@ -15,8 +15,8 @@
 /** \brief Point types of AffinityMerger, LanguageFieldEstimator and SupervoxelGraphCut (the
   * latter with pcl::Normal as its normal type). */
 #define PCL_SPNERF_POINT_TYPES \
-  (pcl::PointXYZ)(pcl::PointXYZRGB)(pcl::PointXYZRGBA)(pcl::PointNormal)(pcl::PointXYZRGBNormal)
+  (pcl::PointXYZ) (pcl::PointXYZRGB) (pcl::PointXYZRGBA) (pcl::PointNormal) (pcl::PointXYZRGBNormal)
 
 /** \brief Point types that carry their own normals: SupervoxelGraphCut<T, T> is instantiated
   * for these as well. */
-#define PCL_SPNERF_POINT_NORMAL_TYPES (pcl::PointNormal)(pcl::PointXYZRGBNormal)
+#define PCL_SPNERF_POINT_NORMAL_TYPES (pcl::PointNormal) (pcl::PointXYZRGBNormal)

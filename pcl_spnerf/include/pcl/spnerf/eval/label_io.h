@@ -53,9 +53,8 @@ struct ClassTable
     * \param[in] source name used in error messages
     * \param[in] extra_ignore further raw ids to ignore
     */
-  std::vector<int>
-  mapRawToReduced (const std::vector<int>& raw, const std::string& source,
-                   const std::vector<int>& extra_ignore = {}) const;
+  std::vector<int> mapRawToReduced (const std::vector<int>& raw, const std::string& source,
+                                    const std::vector<int>& extra_ignore = {}) const;
 };
 
 /** \brief Reads replica_classes.json (keys `classes`, `raw_id_to_reduced_id`,

@@ -61,12 +61,10 @@ public:
   explicit ConfusionMatrix (int num_classes);
 
   /** \brief Ground-truth labels that are skipped (e.g. -1, -2, 256 or 255). */
-  void
-  setIgnoreLabels (const std::vector<int>& labels) { ignore_ = labels; }
+  void setIgnoreLabels (const std::vector<int>& labels) { ignore_ = labels; }
 
   /** \brief Prediction labels meaning "no feature" (OpenScene: 256); empty by default. */
-  void
-  setNoFeatureLabels (const std::vector<int>& labels) { no_feature_ = labels; }
+  void setNoFeatureLabels (const std::vector<int>& labels) { no_feature_ = labels; }
 
   /** \brief Accumulates one scene.
     *
@@ -78,9 +76,7 @@ public:
     * \param[in] pred predicted labels, same length
     * \param[in] source name used in error messages (e.g. "a.txt / b.txt")
     */
-  void
-  add (const std::vector<int>& gt, const std::vector<int>& pred,
-       const std::string& source = "labels");
+  void add (const std::vector<int>& gt, const std::vector<int>& pred, const std::string& source = "labels");
 
   /** \brief Pools another matrix (another scene) into this one: counts, "no feature" counts
     * and ignored points are added. Throws InputError (naming source) when the class counts
@@ -88,47 +84,37 @@ public:
     * \param[in] other the matrix to add
     * \param[in] source name used in error messages
     */
-  void
-  merge (const ConfusionMatrix& other, const std::string& source = "confusion matrix");
+  void merge (const ConfusionMatrix& other, const std::string& source = "confusion matrix");
   /** \brief A matrix from its counts, as counts(), noFeatureCount() and ignoredCount() give
     * them (a stored report). Throws InputError (naming source) for sizes that do not match
     * num_classes or negative counts.
     */
-  static ConfusionMatrix
-  fromCounts (int num_classes, const std::vector<std::int64_t>& counts,
-              const std::vector<std::int64_t>& no_feature, std::int64_t ignored,
-              const std::string& source = "confusion matrix");
+  static ConfusionMatrix fromCounts (int num_classes, const std::vector<std::int64_t>& counts,
+                                     const std::vector<std::int64_t>& no_feature, std::int64_t ignored,
+                                     const std::string& source = "confusion matrix");
   /** \brief Number of classes. */
-  int
-  numClasses () const { return n_; }
+  int numClasses () const { return n_; }
 
   /** \brief Count of points with ground truth gt predicted as pred. */
-  std::int64_t
-  at (int gt, int pred) const { return counts_[static_cast<std::size_t> (gt) * n_ + pred]; }
+  std::int64_t at (int gt, int pred) const { return counts_[static_cast<std::size_t> (gt) * n_ + pred]; }
 
   /** \brief Row sum: ground-truth points of class c inside the matrix. */
-  std::int64_t
-  rowSum (int c) const;
+  std::int64_t rowSum (int c) const;
 
   /** \brief Column sum: points predicted as class c. */
-  std::int64_t
-  colSum (int c) const;
+  std::int64_t colSum (int c) const;
 
   /** \brief Ground-truth points of class c predicted as "no feature". */
-  std::int64_t
-  noFeatureCount (int c) const { return no_feature_count_[c]; }
+  std::int64_t noFeatureCount (int c) const { return no_feature_count_[c]; }
 
   /** \brief All ground-truth points of class c: rowSum + noFeatureCount. */
-  std::int64_t
-  gtCount (int c) const { return rowSum (c) + noFeatureCount (c); }
+  std::int64_t gtCount (int c) const { return rowSum (c) + noFeatureCount (c); }
 
   /** \brief Ground-truth points skipped because of the ignore set. */
-  std::int64_t
-  ignoredCount () const { return ignored_; }
+  std::int64_t ignoredCount () const { return ignored_; }
 
   /** \brief Row-major counts (num_classes x num_classes). */
-  const std::vector<std::int64_t>&
-  counts () const { return counts_; }
+  const std::vector<std::int64_t>& counts () const { return counts_; }
 
 private:
   int n_;
@@ -194,8 +180,7 @@ struct Metrics
   *            over the classes of the split)
   */
 Metrics
-computeMetrics (const ConfusionMatrix& cm, Protocol protocol,
-                const std::vector<ClassSplit>& splits = {});
+computeMetrics (const ConfusionMatrix& cm, Protocol protocol, const std::vector<ClassSplit>& splits = {});
 
 /** \brief Mean with numpy's summation order (pairwise, 8 partial sums per block), so that
   * results agree bit-for-bit with numpy.mean for the sizes used here. NaN propagates.

@@ -15,6 +15,9 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace features
+{
 /** \brief A FeatureExtractor decorator that stores the features of each frame in a cache
   * folder, so that CLIP features (minutes per scene) are computed once per image.
   *
@@ -61,22 +64,23 @@ public:
   /** \param[in] inner the extractor whose results are cached
     * \param[in] cache_dir folder for the cache files (created when missing)
     * \param[in] invalid handling of invalid cache files */
-  CachedFeatureExtractor (FeatureExtractor::ConstPtr inner, std::string cache_dir, Invalid invalid = Invalid::Recompute);
+  CachedFeatureExtractor (FeatureExtractor::ConstPtr inner, std::string cache_dir,
+                          Invalid invalid = Invalid::Recompute);
 
   /** \brief The inner extractor's name, identity, dim and scales: caching does not change the features. */
   std::string name () const override { return inner_->name (); }
   std::string identity () const override { return inner_->identity (); }
   int dim () const override { return inner_->dim (); }
   std::vector<float> scales () const override { return inner_->scales (); }
-  ImageFeatures::ConstPtr extract (const PosedImageSet& images, std::size_t i) const override;
-  std::string frameIdentity (const PosedImageSet& images, std::size_t i) const override
+  ImageFeatures::ConstPtr extract (const io::PosedImageSet& images, std::size_t i) const override;
+  std::string frameIdentity (const io::PosedImageSet& images, std::size_t i) const override
   {
     return inner_->frameIdentity (images, i);
   }
   ImageFeatures::ConstPtr deserialize (BinaryReader& in) const override { return inner_->deserialize (in); }
 
   /** \brief The cache file for frame i (whether or not it exists). */
-  std::string cachePath (const PosedImageSet& images, std::size_t i) const;
+  std::string cachePath (const io::PosedImageSet& images, std::size_t i) const;
   const FeatureExtractor::ConstPtr& inner () const { return inner_; }
   const std::string& cacheDir () const { return dir_; }
   Stats stats () const;
@@ -95,5 +99,6 @@ private:
   mutable std::vector<std::string> warnings_;
 };
 
+} // namespace features
 } // namespace spnerf
 } // namespace pcl

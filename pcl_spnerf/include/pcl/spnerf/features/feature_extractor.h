@@ -24,6 +24,9 @@ namespace spnerf
 class BinaryWriter;
 class BinaryReader;
 
+namespace features
+{
+
 /** \brief The features of one image at several crop scales. */
 class ImageFeatures
 {
@@ -54,11 +57,11 @@ class GridImageFeatures : public ImageFeatures
 public:
   struct Grid
   {
-    int width = 0, height = 0;   ///< cells
-    float stride = 1.f;          ///< pixels between cell centres (along x, and along y unless stride_y is set)
+    int width = 0, height = 0;            ///< cells
+    float stride = 1.f;                   ///< pixels between cell centres (along x, and along y unless stride_y is set)
     float origin_x = 0.f, origin_y = 0.f; ///< pixel of cell (0, 0)
-    std::vector<float> data;     ///< height × width × D
-    float stride_y = 0.f;        ///< pixels between cell centres along y when > 0 (non-square cells, dense CLIP)
+    std::vector<float> data;              ///< height × width × D
+    float stride_y = 0.f; ///< pixels between cell centres along y when > 0 (non-square cells, dense CLIP)
 
     float strideY () const { return stride_y > 0.f ? stride_y : stride; }
     const float* cell (int gx, int gy, int dim) const { return data.data () + (std::size_t (gy) * width + gx) * dim; }
@@ -104,13 +107,13 @@ public:
   /** \brief Crop scales (fraction of the image height), ascending. */
   virtual std::vector<float> scales () const = 0;
   /** \brief Features of frame i. */
-  virtual ImageFeatures::ConstPtr extract (const PosedImageSet& images, std::size_t i) const = 0;
+  virtual ImageFeatures::ConstPtr extract (const io::PosedImageSet& images, std::size_t i) const = 0;
 
   /** \brief Identity of the inputs extract(images, i) reads, for cache keys. Default: frame
     * i's colour image, as imageIdentity() (file path, size and modification time, or a hash of
     * the pixels of an in-memory image). Extractors that read other inputs (labels) or depend
     * on the frame index override it. */
-  virtual std::string frameIdentity (const PosedImageSet& images, std::size_t i) const;
+  virtual std::string frameIdentity (const io::PosedImageSet& images, std::size_t i) const;
   /** \brief Reads features written by ImageFeatures::serialize for this extractor's
     * features (cache). Default: GridImageFeatures::deserialize. */
   virtual ImageFeatures::ConstPtr deserialize (BinaryReader& in) const;
@@ -124,8 +127,8 @@ public:
   * \param[in] bytes size of data
   * \param[in] width,height,channels image size (in-memory only) */
 std::string
-imageIdentity (const std::string& path, const void* data = nullptr, std::size_t bytes = 0,
-               int width = 0, int height = 0, int channels = 0);
+imageIdentity (const std::string& path, const void* data = nullptr, std::size_t bytes = 0, int width = 0,
+               int height = 0, int channels = 0);
 
 /** \brief 64-bit FNV-1a hash (cache file names, content identities). */
 std::uint64_t
@@ -144,5 +147,6 @@ lerfScales (int n = 7, float lo = 0.05f, float hi = 0.5f);
 float
 scaleIndex (const std::vector<float>& scales, float scale);
 
+} // namespace features
 } // namespace spnerf
 } // namespace pcl

@@ -21,6 +21,9 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace features
+{
 /** \brief Parameters of the simulated extractor (model, presets and their reasons in
   * doc/simulated_features.md). The member defaults are preset `v1`, the model before the error
   * modes of simulation v2 (instance / part fields, confusions, generic small crops are off),
@@ -31,28 +34,29 @@ namespace spnerf
 struct SimulatedFeatureParams
 {
   std::string preset = "v1";    ///< the preset these values started from (recorded; the v1 model keeps the v1 identity)
-  int dim = 512;                  ///< D (ViT-B/16's joint space)
-  std::uint64_t seed = 1;         ///< class directions, text noise, view noise, fields, confusions
-  float generic_share = 0.8f;     ///< cosine of every class image embedding with the shared generic direction
-                                  ///< (→ inter-class image similarity generic_share², 0.64: CLIP image
-                                  ///< embeddings of different indoor objects are similar)
-  float center_weight = 2.f;      ///< crop mixture: the central half of the crop counts 1 + center_weight times
-  float view_noise = 0.15f;       ///< per (view, class) perturbation of the class embedding (norm ratio)
-  float pixel_noise = 0.05f;      ///< per grid-cell noise (norm ratio)
-  float text_alignment = 0.30f;   ///< weight of the class image embedding in its text embedding
-  float text_modality = 0.90f;    ///< weight of the shared text-modality direction (CLIP's modality gap)
-  float text_noise = 0.12f;       ///< per class text noise (norm ratio) — "a chair" ≠ the mean chair crop
+  int dim = 512;                ///< D (ViT-B/16's joint space)
+  std::uint64_t seed = 1;       ///< class directions, text noise, view noise, fields, confusions
+  float generic_share = 0.8f;   ///< cosine of every class image embedding with the shared generic direction
+                                ///< (→ inter-class image similarity generic_share², 0.64: CLIP image
+                                ///< embeddings of different indoor objects are similar)
+  float center_weight = 2.f;    ///< crop mixture: the central half of the crop counts 1 + center_weight times
+  float view_noise = 0.15f;     ///< per (view, class) perturbation of the class embedding (norm ratio)
+  float pixel_noise = 0.05f;    ///< per grid-cell noise (norm ratio)
+  float text_alignment = 0.30f; ///< weight of the class image embedding in its text embedding
+  float text_modality = 0.90f;  ///< weight of the shared text-modality direction (CLIP's modality gap)
+  float text_noise = 0.12f;     ///< per class text noise (norm ratio) — "a chair" ≠ the mean chair crop
   std::vector<float> scales = lerfScales (); ///< crop sizes (fraction of the image height)
-  float grid_stride = 8.f;        ///< pixels between stored cells
+  float grid_stride = 8.f;                   ///< pixels between stored cells
   // --- simulation v2 (amplitudes 0 in preset v1; realistic values in comments) ---
-  float instance_noise = 0.f;     ///< (realistic 0.15) std of the instance field's weight on each class direction
-  float instance_length = 1.0f;   ///< its correlation length (m): corr(d) = exp(-d² / 2 L²)
-  float part_noise = 0.f;         ///< (realistic 0.2) std of the part field's weight on each class direction
-  float part_length = 0.25f;      ///< its correlation length (m)
-  float confusion_rate = 0.f;     ///< (realistic 0.1) probability that a (class, view) pair is pulled towards a near class
+  float instance_noise = 0.f;   ///< (realistic 0.15) std of the instance field's weight on each class direction
+  float instance_length = 1.0f; ///< its correlation length (m): corr(d) = exp(-d² / 2 L²)
+  float part_noise = 0.f;       ///< (realistic 0.2) std of the part field's weight on each class direction
+  float part_length = 0.25f;    ///< its correlation length (m)
+  float confusion_rate = 0.f; ///< (realistic 0.1) probability that a (class, view) pair is pulled towards a near class
   float confusion_strength = 0.6f; ///< how far: e ← normalize((1 − s) e + s e_near); > 0.5 flips the pure crop
-  float small_crop_generic = 0.f; ///< (realistic 1.0) generic weight added at the smallest crops (× the crop's class mass)
-  float small_crop_scale = 0.2f;  ///< crop size (fraction of the image height) where that extra vanishes (linear ramp)
+  float small_crop_generic =
+      0.f; ///< (realistic 1.0) generic weight added at the smallest crops (× the crop's class mass)
+  float small_crop_scale = 0.2f; ///< crop size (fraction of the image height) where that extra vanishes (linear ramp)
 
   /** \brief A named preset: "v1" (the member defaults), "realistic" or "hard"; InputError(context)
     * for another name. */
@@ -115,8 +119,8 @@ struct SimulatedMixture
   Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> basis;
   std::vector<GridImageFeatures::Grid> grids;
   int num_classes = 0;
-  bool has_offsets = false;       ///< the last C basis rows carry the instance + part offsets
-  std::vector<int> confused_to;   ///< per class: the near class it is pulled towards in this view, −1 = none
+  bool has_offsets = false;     ///< the last C basis rows carry the instance + part offsets
+  std::vector<int> confused_to; ///< per class: the near class it is pulled towards in this view, −1 = none
   /** per grid cell (row-major over the grid), only with the fields on (else empty): the world
     * point the offsets were evaluated at and the class of the centre pixel (−1: unlabelled
     * centre or no pixel of its class with depth within half a stride; no offsets) */
@@ -148,9 +152,9 @@ public:
   /** \brief Needs the frame's label image (PosedImageSet::loadLabels) and, with the instance or
     * part field on, its depth and pose (each cell's world point); the per-view noise and the
     * confusions depend on the frame index i. Thread-safe. */
-  ImageFeatures::ConstPtr extract (const PosedImageSet& images, std::size_t i) const override;
+  ImageFeatures::ConstPtr extract (const io::PosedImageSet& images, std::size_t i) const override;
   /** \brief The mixture extract() turns into features (for tests). */
-  SimulatedMixture mixture (const PosedImageSet& images, std::size_t i) const;
+  SimulatedMixture mixture (const io::PosedImageSet& images, std::size_t i) const;
   /** \brief The near class class c is pulled towards in view i, −1 when none (rate confusion_rate). */
   int confusion (std::size_t view, int c) const;
   /** \brief The instance and part offsets at world point x of an object of class c: per class
@@ -160,7 +164,7 @@ public:
   float field (int kind, int c, int c2, const Eigen::Vector3f& x) const;
   /** \brief The frame's label image (not its colour) and the frame index; with the fields on,
     * also its depth image and pose. */
-  std::string frameIdentity (const PosedImageSet& images, std::size_t i) const override;
+  std::string frameIdentity (const io::PosedImageSet& images, std::size_t i) const override;
   ImageFeatures::ConstPtr deserialize (BinaryReader& in) const override;
 
   /** \brief Text embeddings of the classes (num_classes × D, unit rows). */
@@ -168,7 +172,10 @@ public:
   /** \brief The K canonical negatives (K × D, unit rows). */
   Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> negativeEmbeddings (int k = 4) const;
   /** \brief The clean image-side class directions (num_classes × D), for tests. */
-  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& classDirections () const { return class_dirs_; }
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& classDirections () const
+  {
+    return class_dirs_;
+  }
 
   const SimulatedFeatureParams& params () const { return params_; }
 
@@ -187,5 +194,6 @@ private:
   Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> class_dirs_;
 };
 
+} // namespace features
 } // namespace spnerf
 } // namespace pcl

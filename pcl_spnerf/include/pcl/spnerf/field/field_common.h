@@ -5,6 +5,7 @@
 #pragma once
 
 #include <pcl/spnerf/common/binary_io.h>
+#include <pcl/spnerf/common/config_table.h>
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -19,6 +20,23 @@ namespace pcl
 {
 namespace spnerf
 {
+namespace config
+{
+/** \brief A 3-vector as [x, y, z] (finite numbers). */
+template <>
+struct Value<Eigen::Vector3f>
+{
+  static Eigen::Vector3f read (const nlohmann::json& v, const Where& w)
+  {
+    if (!v.is_array () || v.size () != 3)
+      w.fail ("must be an array of 3 numbers, got " + v.dump ());
+    return Eigen::Vector3f (Value<float>::read (v[0], w.index (0)), Value<float>::read (v[1], w.index (1)),
+                            Value<float>::read (v[2], w.index (2)));
+  }
+  static nlohmann::json write (const Eigen::Vector3f& x) { return {x.x (), x.y (), x.z ()}; }
+};
+} // namespace config
+
 namespace field
 {
 /** \brief Column-major matrix: one column per sample of a batch (tiny-cuda-nn layout). */
@@ -39,10 +57,10 @@ numThreads ();
 template <typename Scalar>
 struct ParamView
 {
-  std::string name;          ///< e.g. "encoding", "density_net.weights"
-  Scalar* params = nullptr;  ///< parameter values
-  Scalar* grads = nullptr;   ///< dL/dparams (same length)
-  std::size_t size = 0;      ///< number of scalars
+  std::string name;              ///< e.g. "encoding", "density_net.weights"
+  Scalar* params = nullptr;      ///< parameter values
+  Scalar* grads = nullptr;       ///< dL/dparams (same length)
+  std::size_t size = 0;          ///< number of scalars
   bool is_weight_matrix = false; ///< true for MLP weights (weight decay applies by default)
 };
 

@@ -17,21 +17,27 @@ namespace field
 /** \brief Configuration of a HashGrid (JSON keys as tiny-cuda-nn's "HashGrid" encoding). */
 struct HashGridConfig
 {
-  int n_levels = 16;             ///< L
-  int n_features_per_level = 2;  ///< F
-  int log2_hashmap_size = 19;    ///< T: at most 2^T entries per level
-  int base_resolution = 16;      ///< N_min (cells per unit-cube side at level 0)
-  int max_resolution = 1024;     ///< N_max (cells per side at level L-1)
-  float init_scale = 1e-4f;      ///< entries start uniform in [-init_scale, init_scale]
-  std::uint64_t seed = 1337;     ///< initialization seed
+  int n_levels = 16;            ///< L
+  int n_features_per_level = 2; ///< F
+  int log2_hashmap_size = 19;   ///< T: at most 2^T entries per level
+  int base_resolution = 16;     ///< N_min (cells per unit-cube side at level 0)
+  int max_resolution = 1024;    ///< N_max (cells per side at level L-1)
+  float init_scale = 1e-4f;     ///< entries start uniform in [-init_scale, init_scale]
+  std::uint64_t seed = 1337;    ///< initialization seed
 
   /** \brief Per-level growth factor b = exp((ln N_max - ln N_min) / (L - 1)). */
   double growthFactor () const;
-  /** \brief Keys: n_levels, n_features_per_level, log2_hashmap_size, base_resolution,
-    * max_resolution (or per_level_scale), init_scale, seed. Throws InputError on bad values. */
   /** \brief The smallest valid configuration: a placeholder for an object that load() will
     * overwrite (the default one allocates and initialises its full tables first). */
   static HashGridConfig placeholder ();
+  /** \brief The JSON keys (otype "HashGrid", n_levels, n_features_per_level,
+    * log2_hashmap_size, base_resolution, max_resolution, init_scale, seed), listed once: read,
+    * written and documented from here. tiny-cuda-nn's per_level_scale is not a key: the growth
+    * per level is (max_resolution / base_resolution)^(1 / (n_levels - 1)). */
+  static const config::Table<HashGridConfig>& table ();
+  /** \brief Strict read (unknown keys and wrong types are InputErrors naming where.source and
+    * the key path), then validate(). */
+  static HashGridConfig fromJson (const nlohmann::json& j, const config::Where& where);
   static HashGridConfig fromJson (const nlohmann::json& j);
   nlohmann::json toJson () const;
   /** \brief Throws InputError("hash grid", ...) on out-of-range values. */
@@ -118,8 +124,8 @@ public:
 
 private:
   void backwardLevelRange (int l0, int l1, const Eigen::Ref<const Mat3X<Scalar>>& x,
-                           const Eigen::Ref<const MatX<Scalar>>& dout, Scalar* g, bool atomic,
-                           Eigen::Index i0, Eigen::Index i1) const;
+                           const Eigen::Ref<const MatX<Scalar>>& dout, Scalar* g, bool atomic, Eigen::Index i0,
+                           Eigen::Index i1) const;
 
   HashGridConfig config_;
   std::vector<int> res_;

@@ -29,16 +29,22 @@ struct LanguageNetworkConfig
   std::vector<HashGridConfig> grids;
   int n_neurons = 64;
   int n_hidden_layers = 2;
-  int out_dim = 512;           ///< CLIP embedding dimension D
+  int out_dim = 512; ///< CLIP embedding dimension D
   std::uint64_t seed = 7;
 
-  LanguageNetworkConfig ();    ///< two grids: 8 levels 16→128 and 8 levels 128→512, 2 features, 2^18
+  LanguageNetworkConfig (); ///< two grids: 8 levels 16→128 and 8 levels 128→512, 2 features, 2^18
   /** \brief The smallest valid configuration: a placeholder for an object that load() will
     * overwrite (the default one allocates and initialises its full tables first). */
   static LanguageNetworkConfig placeholder ();
+  /** \brief The JSON keys, listed once (read, written, documented): grids (a non-empty array of
+    * HashGrid configs, each read from HashGridConfig's defaults), network {n_neurons,
+    * n_hidden_layers}, out_dim, seed. */
+  static const config::Table<LanguageNetworkConfig>& table ();
   static LanguageNetworkConfig fromJson (const nlohmann::json& j);
   nlohmann::json toJson () const;
-  int inputDims () const;      ///< sum of grid outputs + 1 (the scale)
+  /** \brief Throws InputError("language network config", ...) on out-of-range values. */
+  void validate () const;
+  int inputDims () const; ///< sum of grid outputs + 1 (the scale)
 };
 
 /** \brief What forward() keeps for backward(). */
@@ -46,13 +52,13 @@ template <typename Scalar>
 struct LanguageNetworkContext
 {
   Mat3X<Scalar> positions;
-  MatX<Scalar> input;          ///< concatenated grid features and scale, inputDims() x N
+  MatX<Scalar> input; ///< concatenated grid features and scale, inputDims() x N
   MlpContext<Scalar> mlp;
   // renderRays() only:
-  std::vector<int> offsets;    ///< packed ray layout (R + 1 entries)
-  VecX<Scalar> weights;        ///< S rendering weights w_i
-  MatX<Scalar> hidden_rays;    ///< H_r = Σ_i w_i h_i, n_neurons x R (last hidden activations)
-  VecX<Scalar> weight_sums;    ///< ω_r = Σ_i w_i, R
+  std::vector<int> offsets; ///< packed ray layout (R + 1 entries)
+  VecX<Scalar> weights;     ///< S rendering weights w_i
+  MatX<Scalar> hidden_rays; ///< H_r = Σ_i w_i h_i, n_neurons x R (last hidden activations)
+  VecX<Scalar> weight_sums; ///< ω_r = Σ_i w_i, R
 };
 
 /** \brief F_lang(x, s) = MLP([enc_1(x); ...; enc_G(x); s]): unit-cube positions x and a scale s

@@ -20,8 +20,8 @@ struct MlpConfig
 {
   int n_input = 32;
   int n_output = 16;
-  int n_neurons = 64;          ///< width of every hidden layer
-  int n_hidden_layers = 1;     ///< 0 gives a single linear layer
+  int n_neurons = 64;      ///< width of every hidden layer
+  int n_hidden_layers = 1; ///< 0 gives a single linear layer
   Activation activation = Activation::kReLU;
   Activation output_activation = Activation::kNone;
   bool biases = true;
@@ -40,9 +40,9 @@ struct MlpConfig
 template <typename Scalar>
 struct MlpContext
 {
-  std::vector<MatX<Scalar>> h;  ///< h[0] = input, h[k] = output of hidden layer k (post-activation)
-  MatX<Scalar> z_out;           ///< output pre-activation
-  MatX<Scalar> out;             ///< output (post-activation)
+  std::vector<MatX<Scalar>> h; ///< h[0] = input, h[k] = output of hidden layer k (post-activation)
+  MatX<Scalar> z_out;          ///< output pre-activation
+  MatX<Scalar> out;            ///< output (post-activation)
 };
 
 /** \brief y = f_out(W_K g(... g(W_1 x + b_1) ...) + b_K), batch as columns.
@@ -86,7 +86,8 @@ public:
 
   /** \brief grads() += dL/dparams; din (if non-null) = dL/din (overwritten).
     * \param[in] ctx from forward() \param[in] dout dL/dout, n_output x N */
-  void backward (const MlpContext<Scalar>& ctx, const Eigen::Ref<const MatX<Scalar>>& dout, MatX<Scalar>* din = nullptr);
+  void backward (const MlpContext<Scalar>& ctx, const Eigen::Ref<const MatX<Scalar>>& dout,
+                 MatX<Scalar>* din = nullptr);
 
   /** \name Rendering before the output layer (only when output_activation == kNone).
     *

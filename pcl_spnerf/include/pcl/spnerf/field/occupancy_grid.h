@@ -23,10 +23,10 @@ namespace field
 /** \brief Ray-marching parameters (unit-cube distances). */
 struct MarchConfig
 {
-  float step = 1.7320508f / 512.f;  ///< base step dt (sqrt(3)/512: 512 steps along the diagonal)
-  float cone_angle = 0.f;           ///< > 0: exponential stepping dt = clamp(t * cone_angle, step, max_step)
+  float step = 1.7320508f / 512.f; ///< base step dt (sqrt(3)/512: 512 steps along the diagonal)
+  float cone_angle = 0.f;          ///< > 0: exponential stepping dt = clamp(t * cone_angle, step, max_step)
   float max_step = 1.7320508f / 64.f;
-  float near = 0.f;                 ///< smallest t
+  float near = 0.f; ///< smallest t
   int max_samples_per_ray = 1024;
   /** \brief Depth-guided sampling (when a ray has a depth t_d > 0): samples stop at t_d + band and the
     * band [t_d - band, t_d + band] is sampled with fine steps of 2 band / fine_samples regardless
@@ -34,8 +34,12 @@ struct MarchConfig
   float depth_band = 0.02f;
   int depth_fine_samples = 16;
 
+  /** \brief The JSON keys, listed once (read, written, documented). */
+  static const config::Table<MarchConfig>& table ();
   static MarchConfig fromJson (const nlohmann::json& j);
   nlohmann::json toJson () const;
+  /** \brief Throws InputError("march config", ...) on out-of-range values. */
+  void validate () const;
 };
 
 /** \brief Binary occupancy over an R^3 grid of cells covering [0,1]^3, with a float value per cell

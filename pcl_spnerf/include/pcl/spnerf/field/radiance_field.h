@@ -25,19 +25,24 @@ namespace field
 struct RadianceFieldConfig
 {
   HashGridConfig encoding;
-  int n_geo_features = 15;   ///< density MLP outputs 1 + n_geo_features
+  int n_geo_features = 15; ///< density MLP outputs 1 + n_geo_features
   int density_neurons = 64;
   int density_hidden_layers = 1;
   int color_neurons = 64;
   int color_hidden_layers = 2;
   int sh_degree = 4;
-  std::uint64_t seed = 42;   ///< seeds all three parts
+  std::uint64_t seed = 42; ///< seeds all three parts
 
   /** \brief The smallest valid configuration: a placeholder for an object that load() will
     * overwrite (the default one allocates and initialises its full tables first). */
   static RadianceFieldConfig placeholder ();
+  /** \brief The JSON keys, listed once (read, written, documented): encoding (a HashGrid),
+    * n_geo_features, sh_degree, seed, density_network / color_network {n_neurons, n_hidden_layers}. */
+  static const config::Table<RadianceFieldConfig>& table ();
   static RadianceFieldConfig fromJson (const nlohmann::json& j);
   nlohmann::json toJson () const;
+  /** \brief Throws InputError on out-of-range values (the encoding and both MLPs included). */
+  void validate () const;
 };
 
 /** \brief Intermediate values of one forward pass, kept for backward. */
@@ -45,9 +50,9 @@ template <typename Scalar>
 struct RadianceFieldContext
 {
   Mat3X<Scalar> positions;
-  MatX<Scalar> encoding;       ///< (L F) x N
+  MatX<Scalar> encoding; ///< (L F) x N
   MlpContext<Scalar> density_ctx;
-  MatX<Scalar> density_out;    ///< (1 + G) x N, row 0 = log-density
+  MatX<Scalar> density_out; ///< (1 + G) x N, row 0 = log-density
   MlpContext<Scalar> color_ctx;
   bool has_color = false;
 };
@@ -101,7 +106,8 @@ public:
   void loadFile (const std::string& path);
 
 private:
-  void colorForward (const MatX<Scalar>& h, const Mat3X<Scalar>& dirs, MatX<Scalar>& rgb, MlpContext<Scalar>* ctx) const;
+  void colorForward (const MatX<Scalar>& h, const Mat3X<Scalar>& dirs, MatX<Scalar>& rgb,
+                     MlpContext<Scalar>* ctx) const;
 
   RadianceFieldConfig config_;
   HashGrid<Scalar> grid_;

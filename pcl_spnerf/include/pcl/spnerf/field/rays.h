@@ -54,12 +54,12 @@ struct RayBatch
   * cube. t_to_depth = (K^-1(u,v,1)).z / |K^-1(u,v,1)| / scale converts a unit-cube distance t
   * along the ray into the metric z-depth that depth images store. */
 void
-pixelRay (const PinholeCamera& cam, const Pose& c2w, const UnitCubeTransform& tf, float u, float v,
+pixelRay (const io::PinholeCamera& cam, const io::Pose& c2w, const UnitCubeTransform& tf, float u, float v,
           Eigen::Vector3f& origin, Eigen::Vector3f& dir, float& t_to_depth);
 
 /** \brief Rays for a list of image points uv (2 x R) of one camera. */
 void
-generateRays (const PinholeCamera& cam, const Pose& c2w, const UnitCubeTransform& tf,
+generateRays (const io::PinholeCamera& cam, const io::Pose& c2w, const UnitCubeTransform& tf,
               const Eigen::Ref<const Eigen::Matrix2Xf>& uv, RayBatch& rays);
 
 /** \brief Slab test: the parameter interval [t_near, t_far] where o + t d lies inside the box.

@@ -34,8 +34,7 @@ struct SHEncoding
   /** \brief ddirs = (dY/ddir)^T dout, the gradient of the polynomials w.r.t. the raw input
     * (not projected onto the sphere's tangent plane). */
   template <typename Scalar>
-  void backward (const Mat3X<Scalar>& dirs, const MatX<Scalar>& dout,
-                 Mat3X<Scalar>& ddirs) const;
+  void backward (const Mat3X<Scalar>& dirs, const MatX<Scalar>& dout, Mat3X<Scalar>& ddirs) const;
 };
 
 } // namespace field

@@ -18,11 +18,11 @@ namespace field
   * length dt[i]. */
 struct PackedSamples
 {
-  std::vector<int> offsets{0};   ///< R + 1 entries
-  std::vector<float> t, dt;      ///< per sample
-  Mat3X<float> positions;        ///< 3 x S, unit-cube sample positions
-  Mat3X<float> dirs;             ///< 3 x S, unit ray direction of each sample
-  std::vector<int> ray_index;    ///< per sample: its ray
+  std::vector<int> offsets{0}; ///< R + 1 entries
+  std::vector<float> t, dt;    ///< per sample
+  Mat3X<float> positions;      ///< 3 x S, unit-cube sample positions
+  Mat3X<float> dirs;           ///< 3 x S, unit ray direction of each sample
+  std::vector<int> ray_index;  ///< per sample: its ray
 
   int numRays () const { return static_cast<int> (offsets.size ()) - 1; }
   int numSamples () const { return offsets.back (); }
@@ -32,12 +32,12 @@ struct PackedSamples
 template <typename Scalar>
 struct RenderResult
 {
-  MatX<Scalar> values;       ///< D x R: sum_i w_i v_i + (1 - A) bg
-  VecX<Scalar> opacity;      ///< R: A = sum_i w_i = 1 - T_{m+1}
-  VecX<Scalar> depth;        ///< R: sum_i w_i t_i (expected distance; background contributes 0)
-  VecX<Scalar> weights;      ///< S: w_i
-  VecX<Scalar> transmittance;///< S: T_i (before sample i)
-  std::vector<int> n_used;   ///< R: samples used before early termination (m)
+  MatX<Scalar> values;        ///< D x R: sum_i w_i v_i + (1 - A) bg
+  VecX<Scalar> opacity;       ///< R: A = sum_i w_i = 1 - T_{m+1}
+  VecX<Scalar> depth;         ///< R: sum_i w_i t_i (expected distance; background contributes 0)
+  VecX<Scalar> weights;       ///< S: w_i
+  VecX<Scalar> transmittance; ///< S: T_i (before sample i)
+  std::vector<int> n_used;    ///< R: samples used before early termination (m)
 };
 
 /** \brief Volume rendering (eq. 1, NeRF quadrature) of per-sample values of any dimension D.

@@ -101,8 +101,7 @@ AffinityMerger<PointT>::segment (std::vector<int>& labels)
     computeEmbeddings ();
     if (cache_.superpoints () != int (superpoints_.size ()))
       throw InputError ("AffinityMerger", "the embeddings hold " + std::to_string (cache_.superpoints ()) +
-                                              " superpoints, " + std::to_string (superpoints_.size ()) +
-                                              " were set");
+                                              " superpoints, " + std::to_string (superpoints_.size ()) + " were set");
     result_ = merging::mergeSuperpoints (cache_, queries_, negatives_, params_);
   }
   catch (...) {

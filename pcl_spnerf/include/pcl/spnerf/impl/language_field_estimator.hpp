@@ -15,6 +15,21 @@ namespace pcl
 namespace spnerf
 {
 template <typename PointT>
+nlohmann::json
+LanguageFieldEstimator<PointT>::curveToJson (const std::vector<CurvePoint>& curve)
+{
+  nlohmann::json a = nlohmann::json::array ();
+  for (const CurvePoint& c : curve)
+    a.push_back ({{"step", c.step},
+                  {"stage", c.stage},
+                  {"loss_rgb", c.loss_rgb},
+                  {"psnr", c.psnr},
+                  {"loss_language", c.loss_language},
+                  {"loss_consistency", c.loss_consistency}});
+  return a;
+}
+
+template <typename PointT>
 void
 LanguageFieldEstimator<PointT>::trainingPoints (std::vector<Eigen::Vector3f>& pts, std::vector<int>& labels) const
 {
@@ -86,9 +101,9 @@ LanguageFieldEstimator<PointT>::compute (LanguageField& field)
   std::vector<Eigen::Vector3f> pts;
   std::vector<int> labels;
   trainingPoints (pts, labels);
-  const std::string key = hashKey ((input_identity_.empty () ? language::describeTrainingInputs (pts, labels, images_)
-                                                             : input_identity_) +
-                                   "|" + extractor_->identity () + "|" + config_.toJson ().dump ());
+  const std::string key =
+      hashKey ((input_identity_.empty () ? language::describeTrainingInputs (pts, labels, images_) : input_identity_) +
+               "|" + extractor_->identity () + "|" + config_.toJson ().dump ());
 
   curve_.clear ();
   stage_stats_ = {};
@@ -100,13 +115,6 @@ LanguageFieldEstimator<PointT>::compute (LanguageField& field)
   language::LanguageTrainer trainer (images_, pts, labels, extractor_, config_);
   feature_seconds_ = std::chrono::duration<double> (Clock::now () - tf0).count ();
 
-  auto curveJson = [this] {
-    json a = json::array ();
-    for (const CurvePoint& c : curve_)
-      a.push_back ({{"step", c.step}, {"stage", c.stage}, {"loss_rgb", c.loss_rgb}, {"psnr", c.psnr},
-                    {"loss_language", c.loss_language}, {"loss_consistency", c.loss_consistency}});
-    return a;
-  };
   const std::string side = checkpoint_ + ".json";
   if (resume_ && !checkpoint_.empty () && isRegularFile (checkpoint_)) {
     checkpoint_state_ = CheckpointState::Mismatched;
@@ -154,7 +162,8 @@ LanguageFieldEstimator<PointT>::compute (LanguageField& field)
     }
     if (checkpoint_every_ > 0 && !checkpoint_.empty () && s.step % checkpoint_every_ == 0 && s.step < steps) {
       trainer.saveCheckpoint (checkpoint_);
-      writeTextFileAtomic (side, json ({{"key", key}, {"step", s.step}, {"curve", curveJson ()}}).dump () + "\n");
+      writeTextFileAtomic (side,
+                           json ({{"key", key}, {"step", s.step}, {"curve", curveToJson (curve_)}}).dump () + "\n");
     }
     return progress_ ? progress_ (s) : true;
   });

@@ -46,8 +46,7 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
   if (input_->empty ())
     throw InputError ("input cloud", "the cloud is empty");
   if (!(options_.k_threshold > 0.0f) || !std::isfinite (options_.k_threshold))
-    throw InputError ("k_threshold", "must be a finite value > 0 (got " +
-                                         std::to_string (options_.k_threshold) + ")");
+    throw InputError ("k_threshold", "must be a finite value > 0 (got " + std::to_string (options_.k_threshold) + ")");
   if (options_.max_segment_size < 0)
     throw InputError ("max_segment_size", "must be >= 0 (0 = unlimited)");
   if (!initCompute ())
@@ -60,8 +59,8 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
   }
   if (normals_ && normals_->size () != n) {
     deinitCompute ();
-    throw InputError ("normals", "has " + std::to_string (normals_->size ()) +
-                                     " normals for a cloud of " + std::to_string (n) + " points");
+    throw InputError ("normals", "has " + std::to_string (normals_->size ()) + " normals for a cloud of " +
+                                     std::to_string (n) + " points");
   }
 
   // Included and valid points.
@@ -69,8 +68,8 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
   for (const auto i : *indices_) {
     if (i < 0 || static_cast<std::size_t> (i) >= n) {
       deinitCompute ();
-      throw InputError ("indices", "index " + std::to_string (i) + " is outside the cloud of " +
-                                       std::to_string (n) + " points");
+      throw InputError ("indices",
+                        "index " + std::to_string (i) + " is outside the cloud of " + std::to_string (n) + " points");
     }
     valid[i] = 1;
   }
@@ -86,11 +85,11 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
 
   GraphType graph = graph_.graph;
   if (graph == GraphType::Auto)
-    graph = polygons_.empty () ? GraphType::KNN : GraphType::Mesh;
+    graph = polygons_.empty () && !(triangles_ && !triangles_->empty ()) ? GraphType::KNN : GraphType::Mesh;
 
   std::vector<std::int32_t> roots (n, -1);
   if (graph == GraphType::Mesh) {
-    if (polygons_.empty ()) {
+    if (polygons_.empty () && !(triangles_ && !triangles_->empty ())) {
       deinitCompute ();
       throw InputError ("polygons", "the mesh graph was selected but no polygons were given");
     }
@@ -103,22 +102,47 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
         xyz[3 * i + 2] = p.z;
       }
     std::vector<std::int32_t> tri;
-    tri.reserve (3 * polygons_.size ());
+    const std::int32_t* tri_data = nullptr; // the triangles handed to the graph cut
+    std::size_t tri_count = 0;
+    if (triangles_ && !triangles_->empty ()) {
+      // Shared flat triangles: used in place unless a point is skipped (then copied without
+      // the triangles that touch it, as for polygons).
+      const Triangles& t = *triangles_;
+      static_assert (sizeof (std::array<std::int32_t, 3>) == 3 * sizeof (std::int32_t), "packed triangles");
+      for (std::size_t f = 0; f < t.size (); ++f)
+        for (const std::int32_t idx : t[f])
+          if (idx < 0 || static_cast<std::size_t> (idx) >= n) {
+            deinitCompute ();
+            throw InputError ("polygons", "triangle " + std::to_string (f) + " has vertex index " +
+                                              std::to_string (idx) + " outside the cloud of " + std::to_string (n) +
+                                              " points");
+          }
+      if (invalid_count_ == 0) {
+        tri_data = t[0].data ();
+        tri_count = t.size ();
+      }
+      else {
+        tri.reserve (3 * t.size ());
+        for (const auto& f : t)
+          if (valid[f[0]] && valid[f[1]] && valid[f[2]])
+            tri.insert (tri.end (), f.begin (), f.end ());
+      }
+    }
+    else
+      tri.reserve (3 * polygons_.size ());
     for (std::size_t f = 0; f < polygons_.size (); ++f) {
       const auto& v = polygons_[f].vertices;
       if (v.size () != 3) {
         deinitCompute ();
-        throw InputError ("polygons", "polygon " + std::to_string (f) + " has " +
-                                          std::to_string (v.size ()) +
+        throw InputError ("polygons", "polygon " + std::to_string (f) + " has " + std::to_string (v.size ()) +
                                           " vertices; only triangles are supported");
       }
       bool keep = true;
       for (const auto idx : v) {
         if (static_cast<std::size_t> (idx) >= n) {
           deinitCompute ();
-          throw InputError ("polygons", "polygon " + std::to_string (f) + " has vertex index " +
-                                            std::to_string (idx) + " outside the cloud of " +
-                                            std::to_string (n) + " points");
+          throw InputError ("polygons", "polygon " + std::to_string (f) + " has vertex index " + std::to_string (idx) +
+                                            " outside the cloud of " + std::to_string (n) + " points");
         }
         keep = keep && valid[idx];
       }
@@ -126,7 +150,11 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
         for (const auto idx : v)
           tri.push_back (static_cast<std::int32_t> (idx));
     }
-    roots = superpoints::segmentMesh (xyz.data (), n, tri.data (), tri.size () / 3, options_, &times_);
+    if (!tri_data) {
+      tri_data = tri.data ();
+      tri_count = tri.size () / 3;
+    }
+    roots = superpoints::segmentMesh (xyz.data (), n, tri_data, tri_count, options_, &times_);
     for (std::size_t i = 0; i < n; ++i)
       if (!valid[i])
         roots[i] = -1;
@@ -165,7 +193,7 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
     superpoints::CloudGraphOptions g = graph_;
     g.graph = graph;
     std::vector<std::int32_t> compact;
-    if (search_) {  // the user's search over the selected, finite points of the input
+    if (search_) { // the user's search over the selected, finite points of the input
       search_->setInputCloud (input_, pcl::IndicesPtr (new pcl::Indices (map.begin (), map.end ())));
       compact.assign (n, -1);
       for (std::size_t j = 0; j < map.size (); ++j)
@@ -187,8 +215,8 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
     }
     superpoints::CloudSegmentation res;
     try {
-      res = superpoints::segmentCloud (xyz.data (), map.size (), normals_ ? nrm.data () : nullptr,
-                                       vp, g, options_, &times_);
+      res = superpoints::segmentCloud (xyz.data (), map.size (), normals_ ? nrm.data () : nullptr, vp, g, options_,
+                                       &times_);
     }
     catch (...) {
       deinitCompute ();
@@ -198,8 +226,7 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
     used_normals_.assign (n, Eigen::Vector3f (qnan, qnan, qnan));
     for (std::size_t j = 0; j < map.size (); ++j) {
       roots[map[j]] = map[res.roots[j]];
-      used_normals_[map[j]] =
-          Eigen::Vector3f (res.normals[3 * j], res.normals[3 * j + 1], res.normals[3 * j + 2]);
+      used_normals_[map[j]] = Eigen::Vector3f (res.normals[3 * j], res.normals[3 * j + 1], res.normals[3 * j + 2]);
     }
   }
 

@@ -41,30 +41,29 @@ toString (DatasetFormat f);
 /** \brief Options common to all readers. */
 struct SceneLoadOptions
 {
-  std::string scene;      ///< scene folder name inside a dataset root (Replica), "" = the only one
-  int stride = 1;         ///< keep every stride-th frame
-  int max_frames = 0;     ///< keep at most this many frames (0 = all)
+  std::string scene;           ///< scene folder name inside a dataset root (Replica), "" = the only one
+  int stride = 1;              ///< keep every stride-th frame
+  int max_frames = 0;          ///< keep at most this many frames (0 = all)
   bool validate_images = true; ///< check that every image exists and matches the intrinsics (header only)
 };
 
 /** \brief A scene: posed images and, when the dataset has them, its geometry and labels. */
 struct Scene
 {
-  std::string root;               ///< the folder that was opened
-  std::string name;               ///< scene name (e.g. "room0")
+  std::string root; ///< the folder that was opened
+  std::string name; ///< scene name (e.g. "room0")
   DatasetFormat format = DatasetFormat::Replica;
   PosedImageSet images;
-  std::string cloud_path;         ///< point cloud of the scene (PLY), "" when none
-  std::string mesh_path;          ///< triangle mesh of the scene (PLY), "" when none
-  std::string point_labels_path;  ///< per-point/vertex GT labels: .txt (one id per line) or a labelled PLY
-  std::string class_names_path;   ///< class names, one per line (id = line index), "" when none
+  std::string cloud_path;                     ///< point cloud of the scene (PLY), "" when none
+  std::string mesh_path;                      ///< triangle mesh of the scene (PLY), "" when none
+  std::string point_labels_path;              ///< per-point/vertex GT labels: .txt (one id per line) or a labelled PLY
+  std::string class_names_path;               ///< class names, one per line (id = line index), "" when none
   std::vector<Eigen::Vector3f> sparse_points; ///< COLMAP points3D (world), empty otherwise
   std::vector<std::string> warnings;          ///< non-fatal oddities found while reading
 
   /** \brief The scene geometry the apps read (the one cloud-path fallback of --cloud): `given`
     * when not empty, else the scene's point cloud, else its mesh; "" when there is none. */
-  std::string
-  geometryPath (const std::string& given = "") const
+  std::string geometryPath (const std::string& given = "") const
   {
     return !given.empty () ? given : !cloud_path.empty () ? cloud_path : mesh_path;
   }
@@ -79,21 +78,29 @@ loadScene (const std::string& path, DatasetFormat format, const SceneLoadOptions
 
 /** \name Individual readers (loadScene dispatches to these). */
 ///@{
-Scene loadReplica (const std::string& path, const SceneLoadOptions& options);
-Scene loadICL (const std::string& path, const SceneLoadOptions& options);
-Scene loadNerfstudio (const std::string& path, const SceneLoadOptions& options);
-Scene loadScanNet (const std::string& path, const SceneLoadOptions& options);
-Scene loadColmap (const std::string& path, const SceneLoadOptions& options);
+Scene
+loadReplica (const std::string& path, const SceneLoadOptions& options);
+Scene
+loadICL (const std::string& path, const SceneLoadOptions& options);
+Scene
+loadNerfstudio (const std::string& path, const SceneLoadOptions& options);
+Scene
+loadScanNet (const std::string& path, const SceneLoadOptions& options);
+Scene
+loadColmap (const std::string& path, const SceneLoadOptions& options);
 ///@}
 
 /** \name Trajectory / intrinsics parsers (exposed for tests and fuzzing). */
 ///@{
 /** \brief NICE-SLAM traj.txt: one camera-to-world 4x4 per line, row-major, 16 numbers. */
-std::vector<Pose> parseReplicaTrajectory (const std::string& text, const std::string& name);
+std::vector<Pose>
+parseReplicaTrajectory (const std::string& text, const std::string& name);
 /** \brief Open3D / Redwood trajectory.log: "i i i+1" then 4 rows of the 4x4 matrix. */
-std::vector<Pose> parseTrajectoryLog (const std::string& text, const std::string& name);
+std::vector<Pose>
+parseTrajectoryLog (const std::string& text, const std::string& name);
 /** \brief A 4x4 matrix in text (ScanNet pose/intrinsic files). */
-Eigen::Matrix4f parseMatrix4 (const std::string& text, const std::string& name);
+Eigen::Matrix4f
+parseMatrix4 (const std::string& text, const std::string& name);
 ///@}
 
 /** \brief In-memory parsers of the other per-format text files (`name` is used in errors, every
@@ -101,25 +108,29 @@ Eigen::Matrix4f parseMatrix4 (const std::string& text, const std::string& name);
   * these. */
 ///@{
 /** Replica / NICE-SLAM cam_params.json: the camera and the depth scale (PNG units per metre). */
-PinholeCamera parseReplicaCamParams (const std::string& json_text, const std::string& name, float& depth_scale);
+PinholeCamera
+parseReplicaCamParams (const std::string& json_text, const std::string& name, float& depth_scale);
 /** Open3D PinholeCameraIntrinsic JSON (intrinsic.json of the ICL / Open3D layout). */
-PinholeCamera parseOpen3DIntrinsic (const std::string& json_text, const std::string& name);
+PinholeCamera
+parseOpen3DIntrinsic (const std::string& json_text, const std::string& name);
 /** COLMAP cameras.txt: camera id -> camera (OpenCV pixel centres; distortion refused). */
-std::map<long, PinholeCamera> parseColmapCameras (const std::string& text, const std::string& name);
+std::map<long, PinholeCamera>
+parseColmapCameras (const std::string& text, const std::string& name);
 /** One image entry of COLMAP's images.txt. */
 struct ColmapImage
 {
-  std::string name;      ///< NAME column (relative to the images folder)
+  std::string name; ///< NAME column (relative to the images folder)
   long camera_id = 0;
   Pose c2w = Pose::Identity (); ///< camera-to-world, OpenCV axes
-  std::size_t line = 0;  ///< 1-based line number in images.txt
+  std::size_t line = 0;         ///< 1-based line number in images.txt
 };
 /** COLMAP images.txt, checked against the cameras of cameras.txt (does not touch the images). */
-std::vector<ColmapImage> parseColmapImages (const std::string& text, const std::string& name,
-                                            const std::map<long, PinholeCamera>& cameras);
+std::vector<ColmapImage>
+parseColmapImages (const std::string& text, const std::string& name, const std::map<long, PinholeCamera>& cameras);
 /** nerfstudio / instant-ngp transforms.json given as text; `json_path` is the path it is read
   * from (frame images are resolved, and must exist, relative to its folder). */
-Scene parseNerfstudio (const std::string& json_text, const std::string& json_path, const SceneLoadOptions& options);
+Scene
+parseNerfstudio (const std::string& json_text, const std::string& json_path, const SceneLoadOptions& options);
 ///@}
 
 /* Per-point label files (one id per line) are read by eval::readLabelFile (pcl/spnerf/eval/label_io.h). */

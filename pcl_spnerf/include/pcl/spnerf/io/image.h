@@ -11,6 +11,9 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace io
+{
 /** \brief A dense row-major image with C interleaved channels. */
 template <typename T, int C>
 struct Image
@@ -29,8 +32,8 @@ struct Image
   const T& at (int x, int y, int c = 0) const { return data[(std::size_t (y) * width + x) * C + c]; }
 };
 
-using ImageRGB8 = Image<std::uint8_t, 3>;   ///< 8-bit sRGB colour
-using ImageGray8 = Image<std::uint8_t, 1>;  ///< 8-bit grey
+using ImageRGB8 = Image<std::uint8_t, 3>;    ///< 8-bit sRGB colour
+using ImageGray8 = Image<std::uint8_t, 1>;   ///< 8-bit grey
 using ImageGray16 = Image<std::uint16_t, 1>; ///< 16-bit grey (raw depth PNGs)
 using DepthImage = Image<float, 1>;          ///< metric depth in metres, 0 = no depth
 using LabelImage = Image<std::int32_t, 1>;   ///< per-pixel class id, -1 = unlabeled
@@ -86,5 +89,6 @@ writeJPEG (const std::string& path, const ImageRGB8& img, int quality = 95);
 std::vector<std::uint8_t>
 encodePNG (const void* pixels, int width, int height, int channels, int bit_depth);
 
+} // namespace io
 } // namespace spnerf
 } // namespace pcl

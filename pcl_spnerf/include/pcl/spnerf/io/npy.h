@@ -12,6 +12,9 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace io
+{
 /** \brief Element types understood by the .npy reader/writer. */
 enum class NpyDtype
 {
@@ -39,21 +42,17 @@ struct NpyArray
   std::vector<std::uint8_t> bytes; ///< raw little-endian element data
 
   /** \brief Number of elements (product of the shape; 1 for a 0-d array). */
-  std::size_t
-  size () const;
+  std::size_t size () const;
 
   /** \brief The data as float32 (float32 as is; float64 / integers / bool converted). */
-  std::vector<float>
-  toFloat () const;
+  std::vector<float> toFloat () const;
 
   /** \brief The data as int64 (integers and bool converted; floating types throw). */
-  std::vector<std::int64_t>
-  toInt64 () const;
+  std::vector<std::int64_t> toInt64 () const;
 
   /** \brief Typed pointer to the data; the type must match dtype exactly (throws otherwise). */
   template <typename T>
-  const T*
-  data () const;
+  const T* data () const;
 };
 
 /** \brief Parses a .npy image held in memory.
@@ -81,8 +80,7 @@ encodeNpy (NpyDtype dtype, const std::vector<std::int64_t>& shape, const void* d
   * \param[in] data shape-product elements of type dtype
   */
 void
-writeNpy (const std::string& path, NpyDtype dtype, const std::vector<std::int64_t>& shape,
-          const void* data);
+writeNpy (const std::string& path, NpyDtype dtype, const std::vector<std::int64_t>& shape, const void* data);
 
 /** \brief Writes a float32 array. */
 inline void
@@ -93,19 +91,18 @@ writeNpy (const std::string& path, const std::vector<std::int64_t>& shape, const
 
 /** \brief Writes an int64 array. */
 inline void
-writeNpy (const std::string& path, const std::vector<std::int64_t>& shape,
-          const std::int64_t* data)
+writeNpy (const std::string& path, const std::vector<std::int64_t>& shape, const std::int64_t* data)
 {
   writeNpy (path, NpyDtype::Int64, shape, data);
 }
 
 /** \brief Writes a uint8 array. */
 inline void
-writeNpy (const std::string& path, const std::vector<std::int64_t>& shape,
-          const std::uint8_t* data)
+writeNpy (const std::string& path, const std::vector<std::int64_t>& shape, const std::uint8_t* data)
 {
   writeNpy (path, NpyDtype::UInt8, shape, data);
 }
 
+} // namespace io
 } // namespace spnerf
 } // namespace pcl

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -25,12 +26,12 @@ namespace io
 /** \brief What a PLY file holds, as pcl_spnerf uses it. */
 struct PlyMesh
 {
-  std::vector<Eigen::Vector3f> positions;              ///< x y z (float32; doubles converted)
-  std::vector<Eigen::Vector3f> normals;                ///< nx ny nz, empty when absent
-  std::vector<std::array<std::uint8_t, 3>> colors;     ///< red green blue, empty when absent
-  std::vector<std::int32_t> labels;                    ///< per-vertex label, empty when absent
-  std::vector<std::array<std::int32_t, 3>> triangles;  ///< faces in file order, empty when none
-  std::map<std::string, std::vector<float>> extra;     ///< other scalar vertex properties
+  std::vector<Eigen::Vector3f> positions;             ///< x y z (float32; doubles converted)
+  std::vector<Eigen::Vector3f> normals;               ///< nx ny nz, empty when absent
+  std::vector<std::array<std::uint8_t, 3>> colors;    ///< red green blue, empty when absent
+  std::vector<std::int32_t> labels;                   ///< per-vertex label, empty when absent
+  std::vector<std::array<std::int32_t, 3>> triangles; ///< faces in file order, empty when none
+  std::map<std::string, std::vector<float>> extra;    ///< other scalar vertex properties
 
   std::size_t size () const { return positions.size (); }
   bool hasFaces () const { return !triangles.empty (); }
@@ -39,8 +40,8 @@ struct PlyMesh
 /** \brief Options of readPly. */
 struct PlyReadOptions
 {
-  bool read_faces = true;          ///< skip the face element when false (faster for clouds)
-  bool allow_polygons = false;     ///< fan-triangulate faces with more than 3 vertices instead of failing
+  bool read_faces = true;      ///< skip the face element when false (faster for clouds)
+  bool allow_polygons = false; ///< fan-triangulate faces with more than 3 vertices instead of failing
 };
 
 /** \brief Reads a PLY file. Throws InputError naming the file for: a missing file, a bad
@@ -51,17 +52,16 @@ readPly (const std::string& path, const PlyReadOptions& options = PlyReadOptions
 
 /** \brief Parses PLY bytes already in memory (`name` is used in error messages). */
 PlyMesh
-parsePly (const std::string& bytes, const std::string& name,
-          const PlyReadOptions& options = PlyReadOptions ());
+parsePly (std::string_view bytes, const std::string& name, const PlyReadOptions& options = PlyReadOptions ());
 
 /** \brief Options of writePly. */
 struct PlyWriteOptions
 {
-  bool binary = true;          ///< binary little endian, else ASCII
-  bool write_normals = true;   ///< when present
-  bool write_colors = true;    ///< when present
-  bool write_labels = true;    ///< as `int label` when present
-  bool write_extra = true;     ///< the `extra` float properties
+  bool binary = true;        ///< binary little endian, else ASCII
+  bool write_normals = true; ///< when present
+  bool write_colors = true;  ///< when present
+  bool write_labels = true;  ///< as `int label` when present
+  bool write_extra = true;   ///< the `extra` float properties
   std::string comment = "written by pcl_spnerf";
 };
 

@@ -14,6 +14,9 @@ namespace pcl
 {
 namespace spnerf
 {
+
+namespace io
+{
 /** \brief One posed view: intrinsics, camera-to-world pose (OpenCV axes) and where its
   * images are. Images are either files (decoded on demand) or held in memory (generated
   * scenes, tests). */
@@ -21,13 +24,13 @@ struct Frame
 {
   PinholeCamera camera;
   Pose c2w = Pose::Identity ();
-  std::string name;          ///< e.g. "frame000012"
-  std::string rgb_path;      ///< colour image file (8-bit)
-  std::string depth_path;    ///< 16-bit depth PNG, empty when none
+  std::string name;           ///< e.g. "frame000012"
+  std::string rgb_path;       ///< colour image file (8-bit)
+  std::string depth_path;     ///< 16-bit depth PNG, empty when none
   float depth_scale = 1000.f; ///< PNG value / depth_scale = metres
   PinholeCamera depth_camera; ///< intrinsics of the depth image when they differ from `camera`
                               ///< (ScanNet); width 0 = same as camera. Same pose for both.
-  std::string label_path;    ///< 16-bit per-pixel class-id PNG (value - 1 = class, 0 = none), empty when none
+  std::string label_path;     ///< 16-bit per-pixel class-id PNG (value - 1 = class, 0 = none), empty when none
   std::shared_ptr<const ImageRGB8> rgb;     ///< in-memory colour (takes precedence over rgb_path)
   std::shared_ptr<const DepthImage> depth;  ///< in-memory depth in metres
   std::shared_ptr<const LabelImage> labels; ///< in-memory labels
@@ -89,5 +92,6 @@ struct PosedImageSet::HoldoutSplit
   PosedImageSet heldout; ///< frame i when i % every == every / 2
 };
 
+} // namespace io
 } // namespace spnerf
 } // namespace pcl

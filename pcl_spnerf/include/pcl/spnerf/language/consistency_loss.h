@@ -32,9 +32,9 @@ public:
   void sample (std::size_t n, std::mt19937_64& rng, std::vector<int>& first, std::vector<int>& second) const;
 
 private:
-  std::vector<int> eligible_;               ///< points of superpoints with >= 2 points
-  std::vector<int> members_;                ///< points grouped by superpoint
-  std::vector<int> start_, count_;          ///< per eligible point: its superpoint's range in members_
+  std::vector<int> eligible_;      ///< points of superpoints with >= 2 points
+  std::vector<int> members_;       ///< points grouped by superpoint
+  std::vector<int> start_, count_; ///< per eligible point: its superpoint's range in members_
 };
 
 /** \brief L_c_batch for the pairs (x_i, x_j) (unit-cube positions, 3 x P each) at S scales:
@@ -53,10 +53,12 @@ consistencyLoss (field::LanguageNetwork<Scalar>& net, const field::Mat3X<Scalar>
 
 /** \brief y = x / ‖x‖ per column, and its backward dx = (g − y (y·g)) / ‖x‖. */
 template <typename Scalar>
-void normalizeColumns (const field::MatX<Scalar>& x, field::MatX<Scalar>& y, field::VecX<Scalar>& norms);
+void
+normalizeColumns (const field::MatX<Scalar>& x, field::MatX<Scalar>& y, field::VecX<Scalar>& norms);
 template <typename Scalar>
-void normalizeColumnsBackward (const field::MatX<Scalar>& y, const field::VecX<Scalar>& norms,
-                               const field::MatX<Scalar>& g, field::MatX<Scalar>& dx);
+void
+normalizeColumnsBackward (const field::MatX<Scalar>& y, const field::VecX<Scalar>& norms, const field::MatX<Scalar>& g,
+                          field::MatX<Scalar>& dx);
 
 } // namespace language
 } // namespace spnerf

@@ -53,9 +53,10 @@ sampleScale (float crop, int image_height, float fy, float t)
   * \return the loss (weight included) */
 template <typename Scalar>
 Scalar
-languageLoss (field::LanguageNetwork<Scalar>& net, const std::vector<int>& offsets, const field::Mat3X<Scalar>& positions,
-              const field::VecX<Scalar>& scales, const field::VecX<Scalar>& weights, const field::MatX<Scalar>& targets,
-              const LanguageLossParams& params, bool backward, field::MatX<Scalar>* rendered = nullptr);
+languageLoss (field::LanguageNetwork<Scalar>& net, const std::vector<int>& offsets,
+              const field::Mat3X<Scalar>& positions, const field::VecX<Scalar>& scales,
+              const field::VecX<Scalar>& weights, const field::MatX<Scalar>& targets, const LanguageLossParams& params,
+              bool backward, field::MatX<Scalar>* rendered = nullptr);
 
 } // namespace language
 } // namespace spnerf

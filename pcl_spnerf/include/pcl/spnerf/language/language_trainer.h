@@ -32,11 +32,11 @@ namespace language
 struct LanguageTrainerConfig
 {
   field::RadianceFieldConfig radiance;
-  field::TrainerConfig trainer;             ///< the RGB / occupancy part
+  field::TrainerConfig trainer; ///< the RGB / occupancy part
   field::LanguageNetworkConfig language;
-  std::int64_t steps = 3000;                ///< total steps
-  std::int64_t language_start = 600;        ///< stage 2 starts (L_lang joins)
-  std::int64_t consistency_start = 1800;    ///< stage 3 starts (L_c_batch and L_density join)
+  std::int64_t steps = 3000;             ///< total steps
+  std::int64_t language_start = 600;     ///< stage 2 starts (L_lang joins)
+  std::int64_t consistency_start = 1800; ///< stage 3 starts (L_c_batch and L_density join)
   int language_rays_per_batch = 1024;
   double language_lr = 1e-2;
   /** \brief 0: the language lr decays like the radiance field's (x trainer.lr_decay_to per
@@ -44,17 +44,26 @@ struct LanguageTrainerConfig
     * many language steps and stays there (LERF's schedule, doc/baselines.md). */
   std::int64_t language_lr_decay_steps = 0;
   LanguageLossParams language_loss;
-  bool use_consistency = true;              ///< the "w/o consistency" ablation turns it off
+  bool use_consistency = true; ///< the "w/o consistency" ablation turns it off
   float consistency_weight = 0.1f;
-  float consistency_delta = 0.2f;           ///< δ of eq. 3, a distance between unit embeddings
+  float consistency_delta = 0.2f; ///< δ of eq. 3, a distance between unit embeddings
   int consistency_pairs = 1024;
-  int consistency_scales = 3;               ///< S of eq. 4: crop scales spread over the training range
-  float density_weight = 0.01f;             ///< λ of eq. 5 (0 disables it)
-  int feature_views = 0;                    ///< language rays from this many evenly spaced views only (featureViews; 0 = all): the feature cost scales with it, the RGB field still sees every view
+  int consistency_scales = 3;   ///< S of eq. 4: crop scales spread over the training range
+  float density_weight = 0.01f; ///< λ of eq. 5 (0 disables it)
+  int feature_views =
+      0; ///< language rays from this many evenly spaced views only (featureViews; 0 = all): the feature cost scales with it, the RGB field still sees every view
   std::uint64_t seed = 0;
 
+  /** \brief The JSON keys ("train" of doc/parameters.md), listed once: read, written and
+    * documented from here and from the tables of the sections (radiance, trainer, language). */
+  static const config::Table<LanguageTrainerConfig>& table ();
+  /** \brief Strict read (unknown keys and wrong types are InputErrors naming where.source and
+    * the key path, with the closest key for a near miss), then validate(). */
+  static LanguageTrainerConfig fromJson (const nlohmann::json& j, const config::Where& where);
   static LanguageTrainerConfig fromJson (const nlohmann::json& j);
   nlohmann::json toJson () const;
+  /** \brief Throws InputError on out-of-range values (the sections included). */
+  void validate () const;
 };
 
 /** \brief Statistics of one step. */
@@ -63,7 +72,7 @@ struct LanguageTrainStats
   std::int64_t step = 0;
   int stage = 1;
   double loss_rgb = 0, psnr = 0, loss_language = 0, loss_consistency = 0;
-  double seconds = 0;   ///< wall time of the step
+  double seconds = 0;    ///< wall time of the step
   std::int64_t rays = 0; ///< rays rendered in the step (RGB + language)
 };
 
@@ -78,8 +87,8 @@ public:
   /** \param[in] images training views \param[in] cloud world points of the scene (density loss,
     * occupancy, consistency pairs) \param[in] superpoint_labels superpoint id per cloud point (−1 none)
     * \param[in] extractor the supervision \param[in] config the schedule */
-  LanguageTrainer (const PosedImageSet& images, const std::vector<Eigen::Vector3f>& cloud,
-                   const std::vector<int>& superpoint_labels, FeatureExtractor::ConstPtr extractor,
+  LanguageTrainer (const io::PosedImageSet& images, const std::vector<Eigen::Vector3f>& cloud,
+                   const std::vector<int>& superpoint_labels, features::FeatureExtractor::ConstPtr extractor,
                    const LanguageTrainerConfig& config);
 
   /** \brief One step of the schedule. */
@@ -104,18 +113,18 @@ public:
 
 private:
   LanguageTrainerConfig config_;
-  PosedImageSet images_;
+  io::PosedImageSet images_;
   field::UnitCubeTransform tf_;
-  FeatureExtractor::ConstPtr extractor_;
-  std::vector<ImageFeatures::ConstPtr> features_; ///< null for views without features (feature_views)
-  std::vector<std::size_t> feature_frames_;       ///< the views that have features
+  features::FeatureExtractor::ConstPtr extractor_;
+  std::vector<features::ImageFeatures::ConstPtr> features_; ///< null for views without features (feature_views)
+  std::vector<std::size_t> feature_frames_;                 ///< the views that have features
   std::unique_ptr<field::RadianceFieldTrainer> rgb_;
   field::LanguageNetwork<float> net_;
   std::unique_ptr<field::Adam<float>> opt_;
   field::Mat3X<float> cloud_unit_;
   SuperpointPairSampler pairs_;
   std::vector<float> crop_scales_;
-  std::vector<float> query_scales_;   ///< metres
+  std::vector<float> query_scales_; ///< metres
   float height_over_fy_ = 1.f;
   std::mt19937_64 rng_;
   std::int64_t step_ = 0;
@@ -129,7 +138,7 @@ featureViews (std::size_t n, int k);
 /** \brief The unit-cube transform SPNeRF uses: the cloud's bounds with a 5 % margin, grown to
   * include the camera centres (rays start inside the cube). */
 field::UnitCubeTransform
-sceneTransform (const std::vector<Eigen::Vector3f>& cloud, const PosedImageSet& images);
+sceneTransform (const std::vector<Eigen::Vector3f>& cloud, const io::PosedImageSet& images);
 
 } // namespace language
 } // namespace spnerf

@@ -27,10 +27,10 @@ enum class AffinityScaling
 /** \brief Result of the affinity block for one class. */
 struct AffinityResult
 {
-  std::vector<int> positives;   ///< the N_a superpoints of highest relevancy (descending)
-  std::vector<int> negatives;   ///< the N_a superpoints of lowest relevancy (ascending)
-  Eigen::VectorXf affinity;     ///< A_sp per superpoint (eq. 9)
-  Eigen::VectorXf scaled;       ///< R*_sp per superpoint (eq. 10)
+  std::vector<int> positives; ///< the N_a superpoints of highest relevancy (descending)
+  std::vector<int> negatives; ///< the N_a superpoints of lowest relevancy (ascending)
+  Eigen::VectorXf affinity;   ///< A_sp per superpoint (eq. 9)
+  Eigen::VectorXf scaled;     ///< R*_sp per superpoint (eq. 10)
 };
 
 /** \brief Affinity-scaled relevancy of every superpoint for one class (eq. 8-10).

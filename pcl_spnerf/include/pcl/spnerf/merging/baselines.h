@@ -27,6 +27,8 @@ namespace pcl
 {
 namespace spnerf
 {
+namespace merging
+{
 namespace baselines
 {
 using merging::EmbeddingMatrix;
@@ -90,20 +92,20 @@ pointwise (const std::vector<Eigen::Vector3f>& points, const LanguageField& fiel
 
 /** \brief Renders one camera: the View must hold depth (metres along the optical axis, 0 =
   * empty) and features (H W D) for camera.width × camera.height pixels. */
-using RenderFunction = std::function<LanguageField::View (const PinholeCamera& camera, const Pose& c2w)>;
+using RenderFunction = std::function<LanguageField::View (const io::PinholeCamera& camera, const io::Pose& c2w)>;
 
 /** \brief Parameters of renderProject(). */
 struct RenderProjectParams
 {
-  int view_stride = 1;          ///< use views 0, k, 2k, ... (k ≥ 1)
-  float resolution = 1.f;       ///< render at this fraction of each view's resolution (0, 1]
-                                ///< (PinholeCamera::scaled; at least 1 pixel per side)
-  float crop = 0.2f;            ///< LERF crop fraction of the rendered language features
-                                ///< (LanguageField overload only; ≤ 0: middle of info().crop_scales)
-  float depth_tol_abs = 0.05f;  ///< depth test: |z − depth(u,v)| < abs + rel · depth(u,v)
+  int view_stride = 1;         ///< use views 0, k, 2k, ... (k ≥ 1)
+  float resolution = 1.f;      ///< render at this fraction of each view's resolution (0, 1]
+                               ///< (PinholeCamera::scaled; at least 1 pixel per side)
+  float crop = 0.2f;           ///< LERF crop fraction of the rendered language features
+                               ///< (LanguageField overload only; ≤ 0: middle of info().crop_scales)
+  float depth_tol_abs = 0.05f; ///< depth test: |z − depth(u,v)| < abs + rel · depth(u,v)
   float depth_tol_rel = 0.05f;
-  float min_opacity = 0.5f;     ///< LanguageField overload: pixels of lower opacity have no depth
-  float temperature = 10.f;     ///< τ
+  float min_opacity = 0.5f; ///< LanguageField overload: pixels of lower opacity have no depth
+  float temperature = 10.f; ///< τ
 };
 
 /** \brief OpenNeRF's evaluation of LERF (Table 1 "LERF" numbers of OpenNeRF / SPNeRF; over a
@@ -117,13 +119,13 @@ struct RenderProjectParams
   * \param[in] points world points \param[in] views cameras and poses (images are not read)
   * \param[in] render the renderer \param[in] queries C × D \param[in] negatives K × D */
 BaselineResult
-renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& views, const RenderFunction& render,
+renderProject (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& views, const RenderFunction& render,
                const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const RenderProjectParams& params);
 
 /** \brief renderProject() through LanguageField::render (with features, at params.crop);
   * rendered depth of pixels with opacity < params.min_opacity is treated as empty. */
 BaselineResult
-renderProject (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& views, const LanguageField& field,
+renderProject (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& views, const LanguageField& field,
                const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const RenderProjectParams& params);
 
 // ---------------------------------------------------------------------------------------
@@ -141,16 +143,16 @@ enum class Visibility
 /** \brief Parameters of fusion2d(). */
 struct Fusion2DParams
 {
-  float scale_index = 0.f;      ///< continuous index into the extractor's scales (ImageFeatures::lookup);
-                                ///< OpenScene fuses one dense (pixel-level) feature map: use the
-                                ///< smallest crop (0, default) for the most local feature
-  int view_stride = 1;          ///< use views 0, k, 2k, ...
+  float scale_index = 0.f; ///< continuous index into the extractor's scales (ImageFeatures::lookup);
+                           ///< OpenScene fuses one dense (pixel-level) feature map: use the
+                           ///< smallest crop (0, default) for the most local feature
+  int view_stride = 1;     ///< use views 0, k, 2k, ...
   Visibility visibility = Visibility::Auto;
-  float depth_tol_abs = 0.f;    ///< visible when |z − depth(u,v)| < abs + rel · depth(u,v) (passesDepthTest);
-  float depth_tol_rel = 0.25f;  ///< the default is OpenScene's fusion check |d − z| ≤ 0.25 · d
-                                ///< (`visibility_threshold`, see doc/baselines.md)
-  int splat_radius = 1;         ///< ZBuffer: each point writes its depth into (2r+1)² pixels
-  float temperature = 10.f;     ///< τ
+  float depth_tol_abs = 0.f;   ///< visible when |z − depth(u,v)| < abs + rel · depth(u,v) (passesDepthTest);
+  float depth_tol_rel = 0.25f; ///< the default is OpenScene's fusion check |d − z| ≤ 0.25 · d
+                               ///< (`visibility_threshold`, see doc/baselines.md)
+  int splat_radius = 1;        ///< ZBuffer: each point writes its depth into (2r+1)² pixels
+  float temperature = 10.f;    ///< τ
 };
 
 /** \brief OpenScene-style 2D fusion (Table 1 "OpenScene (2D fusion)"): for every view the
@@ -165,15 +167,16 @@ struct Fusion2DParams
   * extractor needs) \param[in] extractor per-image features \param[in] queries C × D
   * \param[in] negatives K × D */
 BaselineResult
-fusion2d (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& images, const FeatureExtractor& extractor,
-          const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const Fusion2DParams& params);
+fusion2d (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& images,
+          const features::FeatureExtractor& extractor, const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives,
+          const Fusion2DParams& params);
 
 /** \brief The accumulation of fusion2d() alone: per point the sum of the features of the views
   * that see it (N × D, not normalised; fusion2d() scores its rows) and, in `views`, how many
   * views contributed. The same arithmetic as fusion2d(), so both give identical numbers. */
 EmbeddingMatrix
-fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const PosedImageSet& images,
-                  const FeatureExtractor& extractor, const Fusion2DParams& params, std::vector<int>& views);
+fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& images,
+                  const features::FeatureExtractor& extractor, const Fusion2DParams& params, std::vector<int>& views);
 
 // ---------------------------------------------------------------------------------------
 // 4. fusion2d-superpoints: the fused features voted per superpoint (no NeRF; no paper has it)
@@ -182,10 +185,10 @@ fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const PosedImageSe
 /** \brief Parameters of superpointVote() / fusion2dSuperpoints(). */
 struct SuperpointVoteParams
 {
-  float temperature = 10.f;      ///< τ of the superpoint relevancy (eq. 6-7) and of eq. 8
-  bool use_affinity = false;     ///< SPNeRF's affinity refinement (eq. 8-10) over the superpoints
-  int affinity_count = 5;        ///< N_a
-  float affinity_weight = 1.f;   ///< w
+  float temperature = 10.f;    ///< τ of the superpoint relevancy (eq. 6-7) and of eq. 8
+  bool use_affinity = false;   ///< SPNeRF's affinity refinement (eq. 8-10) over the superpoints
+  int affinity_count = 5;      ///< N_a
+  float affinity_weight = 1.f; ///< w
   merging::AffinityScaling scaling = merging::AffinityScaling::Paper;
 };
 
@@ -203,15 +206,17 @@ struct SuperpointVoteParams
   * \param[in] views per point, > 0 = has evidence \param[in] superpoints per point (−1 none)
   * \param[in] queries C × D \param[in] negatives K × D */
 BaselineResult
-superpointVote (const EmbeddingMatrix& point_features, const std::vector<int>& views, const std::vector<int>& superpoints,
-                const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const SuperpointVoteParams& params);
+superpointVote (const EmbeddingMatrix& point_features, const std::vector<int>& views,
+                const std::vector<int>& superpoints, const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives,
+                const SuperpointVoteParams& params);
 
 /** \brief fusion2dFeatures() then superpointVote(): the `fusion2d superpoints` row.
   * params.temperature is taken from vote (fusion.temperature is not used). */
 BaselineResult
 fusion2dSuperpoints (const std::vector<Eigen::Vector3f>& points, const std::vector<int>& superpoints,
-                     const PosedImageSet& images, const FeatureExtractor& extractor, const EmbeddingMatrix& queries,
-                     const EmbeddingMatrix& negatives, const Fusion2DParams& fusion, const SuperpointVoteParams& vote);
+                     const io::PosedImageSet& images, const features::FeatureExtractor& extractor,
+                     const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const Fusion2DParams& fusion,
+                     const SuperpointVoteParams& vote);
 
 // ---------------------------------------------------------------------------------------
 // Helpers
@@ -257,5 +262,6 @@ passesDepthTest (float z, float d, float tol_abs, float tol_rel)
 }
 
 } // namespace baselines
+} // namespace merging
 } // namespace spnerf
 } // namespace pcl

@@ -31,9 +31,9 @@ enum class ScaleSelection
   * scale: computed once per processed scene, so a new text query is a matrix product. */
 struct SuperpointEmbeddings
 {
-  std::vector<float> scales;           ///< the query scales
-  std::vector<int> offsets;            ///< superpoint s owns samples [offsets[s], offsets[s+1])
-  std::vector<int> sample_points;      ///< point index of each sample
+  std::vector<float> scales;              ///< the query scales
+  std::vector<int> offsets;               ///< superpoint s owns samples [offsets[s], offsets[s+1])
+  std::vector<int> sample_points;         ///< point index of each sample
   std::vector<EmbeddingMatrix> per_scale; ///< per scale: samples × D, unit rows
 
   int superpoints () const { return offsets.empty () ? 0 : int (offsets.size ()) - 1; }
@@ -50,15 +50,16 @@ struct SuperpointEmbeddings
 
 /** \brief Samples N_p points per superpoint by FPS and queries the field at every scale. */
 SuperpointEmbeddings
-computeSuperpointEmbeddings (const std::vector<Eigen::Vector3f>& points, const std::vector<std::vector<int>>& superpoints,
-                             int samples_per_superpoint, const std::vector<float>& scales, const EmbedFunction& embed);
+computeSuperpointEmbeddings (const std::vector<Eigen::Vector3f>& points,
+                             const std::vector<std::vector<int>>& superpoints, int samples_per_superpoint,
+                             const std::vector<float>& scales, const EmbedFunction& embed);
 
 /** \brief Parameters of the merging block. */
 struct MergeParams
 {
-  float temperature = 10.f;   ///< τ of eq. 6 (see relevancy())
-  bool use_affinity = true;   ///< eq. 8-10 on/off (the "w/o affinity" ablation)
-  int affinity_count = 5;     ///< N_a
+  float temperature = 10.f;    ///< τ of eq. 6 (see relevancy())
+  bool use_affinity = true;    ///< eq. 8-10 on/off (the "w/o affinity" ablation)
+  int affinity_count = 5;      ///< N_a
   float affinity_weight = 1.f; ///< w
   AffinityScaling scaling = AffinityScaling::Paper;
   ScaleSelection scale_selection = ScaleSelection::BestPerQuery;
@@ -67,10 +68,10 @@ struct MergeParams
 /** \brief Superpoint relevancies for C queries. */
 struct MergeResult
 {
-  Eigen::MatrixXf relevancy;      ///< superpoints × C: R_sp, median over the samples (eq. 6-7)
-  Eigen::MatrixXf scaled;         ///< superpoints × C: R*_sp (eq. 10), = relevancy without affinity
-  std::vector<int> chosen_scale;  ///< per query: the scale index used (-1 = mean over scales)
-  std::vector<int> labels;        ///< per superpoint: arg-max_c scaled (−1 for an empty superpoint)
+  Eigen::MatrixXf relevancy;     ///< superpoints × C: R_sp, median over the samples (eq. 6-7)
+  Eigen::MatrixXf scaled;        ///< superpoints × C: R*_sp (eq. 10), = relevancy without affinity
+  std::vector<int> chosen_scale; ///< per query: the scale index used (-1 = mean over scales)
+  std::vector<int> labels;       ///< per superpoint: arg-max_c scaled (−1 for an empty superpoint)
 };
 
 /** \brief Relevancy, affinity and class per superpoint for the queries (C×D text embeddings)

@@ -50,9 +50,9 @@ struct BatchManifest
   std::string output_root; ///< absolute
   std::vector<BatchScene> scenes;
 
-  std::string batchDir () const;                    ///< OUTPUT_ROOT/batch
-  std::string logPath (std::size_t i) const;        ///< OUTPUT_ROOT/batch/logs/NAME.log
-  std::string statusPath (std::size_t i) const;     ///< OUTPUT_ROOT/batch/status/NAME.json
+  std::string batchDir () const;                ///< OUTPUT_ROOT/batch
+  std::string logPath (std::size_t i) const;    ///< OUTPUT_ROOT/batch/logs/NAME.log
+  std::string statusPath (std::size_t i) const; ///< OUTPUT_ROOT/batch/status/NAME.json
   /** \brief Index of the scene called name; InputError when there is none. */
   std::size_t indexOf (const std::string& name) const;
 };
@@ -83,18 +83,20 @@ shellJoin (const std::vector<std::string>& argv);
 struct SceneStatus
 {
   std::string name;
-  std::string status;     ///< "done", "failed" ("missing" when no status file exists)
+  std::string status; ///< "done", "failed" ("missing" when no status file exists)
   int exit_code = -1;
-  double seconds = 0;     ///< wall time of the run
-  double peak_mib = 0;    ///< peak resident memory of the segment process (wait4's ru_maxrss)
-  std::string log;        ///< the run's log file
-  std::string error;      ///< the last "error:" line of the log, when it failed
-  std::string command;    ///< the command that ran
-  bool skipped = false;   ///< this call found the scene finished and ran nothing
+  double seconds = 0;   ///< wall time of the run
+  double peak_mib = 0;  ///< peak resident memory of the segment process (wait4's ru_maxrss)
+  std::string log;      ///< the run's log file
+  std::string error;    ///< the last "error:" line of the log, when it failed
+  std::string command;  ///< the command that ran
+  bool skipped = false; ///< this call found the scene finished and ran nothing
 };
-nlohmann::json statusToJson (const SceneStatus& s);
+nlohmann::json
+statusToJson (const SceneStatus& s);
 /** \brief Reads a status file; a missing file gives status "missing". */
-SceneStatus readSceneStatus (const BatchManifest& m, std::size_t i);
+SceneStatus
+readSceneStatus (const BatchManifest& m, std::size_t i);
 
 /** \brief Runs scene i: pcl_spnerf_segment with the scene's arguments (plus --resume when
   * asked), stdout and stderr into its log, then writes its status file atomically. A scene
@@ -108,12 +110,12 @@ runScene (const BatchManifest& m, std::size_t i, const std::string& segment_exe,
 struct SlurmOptions
 {
   int cpus_per_task = 2;
-  double mem_mib = 0;          ///< per task (the largest scene's estimate + margin when 0 is given to writeSlurmScripts)
-  std::string time_limit;      ///< --time, "" = the partition's default
-  std::string partition;       ///< "" = the default partition
-  int max_parallel = 0;        ///< array throttle %N (0 = none)
-  std::string batch_exe;       ///< pcl_spnerf_batch (absolute)
-  std::string segment_exe;     ///< pcl_spnerf_segment (absolute)
+  double mem_mib = 0;      ///< per task (the largest scene's estimate + margin when 0 is given to writeSlurmScripts)
+  std::string time_limit;  ///< --time, "" = the partition's default
+  std::string partition;   ///< "" = the default partition
+  int max_parallel = 0;    ///< array throttle %N (0 = none)
+  std::string batch_exe;   ///< pcl_spnerf_batch (absolute)
+  std::string segment_exe; ///< pcl_spnerf_segment (absolute)
 };
 
 /** \brief The two sbatch scripts: the array (one task per scene, --requeue, each task

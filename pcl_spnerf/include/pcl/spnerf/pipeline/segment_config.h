@@ -36,8 +36,9 @@ struct SuperpointsConfig
 {
   std::optional<float> k_threshold;
   std::optional<int> min_segment_size;
-  std::optional<int> max_segment_size;        ///< points; 0 = no cap; when set it wins over the fraction
-  std::optional<double> max_segment_fraction; ///< point clouds: cap as a fraction of the points (unset: kDefaultMaxSegmentFraction)
+  std::optional<int> max_segment_size; ///< points; 0 = no cap; when set it wins over the fraction
+  std::optional<double>
+      max_segment_fraction; ///< point clouds: cap as a fraction of the points (unset: kDefaultMaxSegmentFraction)
   /** \brief The cap on a superpoint's size: max_segment_size when set (0 = none), else on a
     * point cloud max_segment_fraction (default kDefaultMaxSegmentFraction) of its points, at
     * least 1; none on a mesh (the Segmentator's behaviour). doc/superpoints.md, "Granularity". */
@@ -64,7 +65,7 @@ struct MergeConfig
   float affinity_weight = 1.f;
   std::string affinity_scaling = "paper"; ///< "paper" | "weighted"
   float temperature = 10.f;
-  std::string scale_selection = "best";   ///< "best" | "mean"
+  std::string scale_selection = "best"; ///< "best" | "mean"
   /** \brief AffinityMerger's parameters (samples_per_superpoint is set apart, setSamplesPerSuperpoint). */
   merging::MergeParams toParams (bool use_affinity = true) const;
   static const config::Table<MergeConfig>& table ();
@@ -104,8 +105,9 @@ struct ClipConfig
 /** \brief "renders": the pictures of renders/. */
 struct RendersConfig
 {
-  std::optional<std::string> query; ///< class of relevancy.png (unset: the least frequent predicted class with >= 1 % of the points)
-  float clip_top = 0.12f;           ///< fraction of the scene's height cut from the top of the 3D pictures
+  std::optional<std::string>
+      query; ///< class of relevancy.png (unset: the least frequent predicted class with >= 1 % of the points)
+  float clip_top = 0.12f; ///< fraction of the scene's height cut from the top of the 3D pictures
   static const config::Table<RendersConfig>& table ();
 };
 
@@ -119,12 +121,12 @@ struct SegmentConfig
   MergeConfig merge;
   BaselineConfig baseline;
   /** "simulated": SimulatedFeatureParams (preset first, seed defaulting to --seed + 1). */
-  SimulatedFeatureParams simulated;
+  features::SimulatedFeatureParams simulated;
   ClipConfig clip;
   RendersConfig renders;
 
-  std::uint64_t run_seed = 0;   ///< the run's --seed (the train and simulated seeds' defaults)
-  std::set<std::string> given;  ///< key paths the JSON set ("train.seed", "superpoints.k_threshold", ...)
+  std::uint64_t run_seed = 0;  ///< the run's --seed (the train and simulated seeds' defaults)
+  std::set<std::string> given; ///< key paths the JSON set ("train.seed", "superpoints.k_threshold", ...)
   nlohmann::json raw = nlohmann::json::object (); ///< the JSON as given (report.json "config")
 
   /** \brief Parses j strictly; source names the file in errors ("run.json"; "config" when the

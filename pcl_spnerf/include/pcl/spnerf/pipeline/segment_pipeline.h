@@ -38,18 +38,20 @@ constexpr double kDefaultMaxSegmentFraction = 0.03;
   * field is trained (trainingRecipe) and how labels come out of it. */
 enum class Method
 {
-  SPNeRF,             ///< superpoints + affinity merging over the SPNeRF-trained field (the paper)
-  Pointwise,          ///< readout of the SPNeRF-trained field: every point queried on its own (not LERF)
-  RenderProject,      ///< readout of the SPNeRF-trained field: rendered relevancy maps projected on the cloud (not LERF)
-  Fusion2D,           ///< OpenScene-style 2D fusion of the image features, no NeRF
-  LerfRenderProject,  ///< the paper's LERF row: LERF-trained field, rendered relevancy projected on the cloud (OpenNeRF's evaluation)
+  SPNeRF,        ///< superpoints + affinity merging over the SPNeRF-trained field (the paper)
+  Pointwise,     ///< readout of the SPNeRF-trained field: every point queried on its own (not LERF)
+  RenderProject, ///< readout of the SPNeRF-trained field: rendered relevancy maps projected on the cloud (not LERF)
+  Fusion2D,      ///< OpenScene-style 2D fusion of the image features, no NeRF
+  LerfRenderProject, ///< the paper's LERF row: LERF-trained field, rendered relevancy projected on the cloud (OpenNeRF's evaluation)
   LerfPointwise,      ///< the LERF-trained field queried per point (LERF's scale search)
   Fusion2DSuperpoints ///< the fusion2d point features averaged per superpoint (optionally the affinity refinement), no NeRF
 };
 /** \brief "spnerf", "pointwise", "render-project", "fusion2d", "lerf-render-project",
   * "lerf-pointwise", "fusion2d-superpoints". */
-Method parseMethod (const std::string& name);
-std::string methodName (Method m);
+Method
+parseMethod (const std::string& name);
+std::string
+methodName (Method m);
 
 /** \brief How the language field of a method is trained. */
 enum class Recipe
@@ -58,9 +60,11 @@ enum class Recipe
   LERF,   ///< LERF's: L_rgb + L_lang jointly from step 0, no consistency, no density (doc/baselines.md)
   None    ///< no field (the fusion rows)
 };
-Recipe trainingRecipe (Method m);
+Recipe
+trainingRecipe (Method m);
 /** \brief "spnerf", "lerf", "none". */
-std::string recipeName (Recipe r);
+std::string
+recipeName (Recipe r);
 
 /** \brief Paper Table 2 ablations of SPNeRF. */
 struct Ablation
@@ -69,25 +73,31 @@ struct Ablation
   bool no_consistency = false; ///< training without L_c_batch (eq. 3-4)
 };
 /** \brief "none", "no-affinity", "no-consistency" or "no-both". */
-Ablation parseAblation (const std::string& name);
-std::string ablationName (const Ablation& a);
+Ablation
+parseAblation (const std::string& name);
+std::string
+ablationName (const Ablation& a);
 /** \brief InputError ("--ablation") for an ablation the method does not have: any with the
   * LERF recipe or the fusion rows, no-affinity / no-both with pointwise / render-project. */
-void checkAblation (Method m, const Ablation& a);
+void
+checkAblation (Method m, const Ablation& a);
 
 struct SegmentOptions
 {
-  std::string scene_dir;                  ///< the dataset folder
+  std::string scene_dir; ///< the dataset folder
   io::DatasetFormat format = io::DatasetFormat::Replica;
-  io::SceneLoadOptions load;              ///< frame stride / count
-  std::string out_dir;                    ///< output folder (created)
-  std::string classes_path;               ///< class names, one per line (default: the scene's class_names.txt)
-  std::string cloud_path;                 ///< point cloud or mesh (default: the scene's cloud, else its mesh)
-  std::string gt_path;                    ///< per-point labels for evaluation (default: the cloud's `label`, else the scene's label file)
-  std::string clip_weights, clip_config;  ///< open_clip .safetensors and its config (pyramid / dense)
-  std::string features = "naclip";        ///< pyramid | maskclip | clearclip | sclip | naclip | simulated (dense = maskclip); default: clip::kDefaultDenseMethod
-  int feature_views = 0;                  ///< features (and language supervision) from this many evenly spaced views only; 0 = all (train.feature_views)
-  std::string feature_cache;              ///< CLIP feature cache folder (default OUT_DIR/cache/features; share it between runs of a scene)
+  io::SceneLoadOptions load; ///< frame stride / count
+  std::string out_dir;       ///< output folder (created)
+  std::string classes_path;  ///< class names, one per line (default: the scene's class_names.txt)
+  std::string cloud_path;    ///< point cloud or mesh (default: the scene's cloud, else its mesh)
+  std::string gt_path; ///< per-point labels for evaluation (default: the cloud's `label`, else the scene's label file)
+  std::string clip_weights, clip_config; ///< open_clip .safetensors and its config (pyramid / dense)
+  std::string features =
+      "naclip"; ///< pyramid | maskclip | clearclip | sclip | naclip | simulated (dense = maskclip); default: clip::kDefaultDenseMethod
+  int feature_views =
+      0; ///< features (and language supervision) from this many evenly spaced views only; 0 = all (train.feature_views)
+  std::string
+      feature_cache; ///< CLIP feature cache folder (default OUT_DIR/cache/features; share it between runs of a scene)
   Method method = Method::SPNeRF;
   Ablation ablation;
   /** \brief The run configuration JSON (doc/parameters.md; the keys of SegmentConfig:
@@ -96,13 +106,13 @@ struct SegmentOptions
   /** \brief The file config came from (named in its errors; "config" when empty). runSegmentation
     * parses config once, strictly, into a SegmentConfig (pipeline/segment_config.h). */
   std::string config_source;
-  bool resume = false;                    ///< continue an interrupted training from its checkpoint
-  bool force = false;                     ///< recompute every stage
-  std::uint64_t seed = 0;                 ///< training / sampling seed
-  double max_memory_mib = 0;              ///< refuse to run when the estimate exceeds this (0 = available RAM)
-  int checkpoint_every = 200;             ///< training steps between checkpoints
-  bool renders = true;                    ///< write renders/ (PNG pictures)
-  bool demo = false;                      ///< the scene is the built-in demo (report wording)
+  bool resume = false;        ///< continue an interrupted training from its checkpoint
+  bool force = false;         ///< recompute every stage
+  std::uint64_t seed = 0;     ///< training / sampling seed
+  double max_memory_mib = 0;  ///< refuse to run when the estimate exceeds this (0 = available RAM)
+  int checkpoint_every = 200; ///< training steps between checkpoints
+  bool renders = true;        ///< write renders/ (PNG pictures)
+  bool demo = false;          ///< the scene is the built-in demo (report wording)
   /** \brief Stop after the superpoints and the first frame's features and return the
     * training's memory estimate in report["memory_estimate_mib"] (pcl_spnerf_segment
     * --estimate-memory; pcl_spnerf_batch sizes Slurm tasks with it). Nothing is trained. */
@@ -110,7 +120,7 @@ struct SegmentOptions
   /** \brief Hold out every K-th frame (i % K == K / 2) from every stage and report the radiance
     * field's PSNR on them (report["heldout_psnr"]); 0 = use every frame. */
   int holdout_every = 0;
-  nlohmann::json demo_scene;              ///< the demo scene's parameters (recorded in report.json as "demo_scene")
+  nlohmann::json demo_scene; ///< the demo scene's parameters (recorded in report.json as "demo_scene")
   /** \brief Called once the output folder is locked, before the scene is read (the demo
     * writes its generated scene here, so two runs never write it at once). */
   std::function<void ()> prepare;
@@ -118,9 +128,9 @@ struct SegmentOptions
 
 struct SegmentResult
 {
-  std::vector<int> labels;              ///< class per cloud point (−1 = none)
+  std::vector<int> labels; ///< class per cloud point (−1 = none)
   std::vector<std::string> class_names;
-  nlohmann::json report;                ///< what report.json holds
+  nlohmann::json report; ///< what report.json holds
 };
 
 /** \brief Runs the job and writes OUT_DIR (see doc/tutorial.md for the files). Progress goes
@@ -136,8 +146,8 @@ struct OutputLayout
   static constexpr const char* kLabeledPly = "labeled.ply";
   static constexpr const char* kSuperpointsPly = "superpoints.ply";
   static constexpr const char* kField = "field.bin";
-  static constexpr const char* kEmbeddings = "embeddings.bin";   ///< superpoint embeddings (queries)
-  static constexpr const char* kText = "text_embeddings.bin";    ///< class + negative embeddings
+  static constexpr const char* kEmbeddings = "embeddings.bin"; ///< superpoint embeddings (queries)
+  static constexpr const char* kText = "text_embeddings.bin";  ///< class + negative embeddings
   static constexpr const char* kClasses = "classes.txt";
   static constexpr const char* kReportJson = "report.json";
   static constexpr const char* kReportMd = "report.md";

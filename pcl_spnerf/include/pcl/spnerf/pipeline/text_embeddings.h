@@ -28,9 +28,9 @@ canonicalNegatives ();
 /** \brief Embeddings of named texts in one model's joint space. */
 struct TextEmbeddings
 {
-  std::string model;                 ///< identity of the text encoder ("simulated:..." for the simulator)
-  std::vector<std::string> names;    ///< the texts of the rows of `classes`
-  merging::EmbeddingMatrix classes;  ///< names × D, unit rows
+  std::string model;                ///< identity of the text encoder ("simulated:..." for the simulator)
+  std::vector<std::string> names;   ///< the texts of the rows of `classes`
+  merging::EmbeddingMatrix classes; ///< names × D, unit rows
   std::vector<std::string> negative_names;
   merging::EmbeddingMatrix negatives; ///< K × D, unit rows
 

@@ -23,19 +23,19 @@ namespace superpoints
 /** \brief Which graph the cut runs on. */
 enum class GraphType
 {
-  Auto,   ///< Mesh when polygons are given, else KNN
-  Mesh,   ///< mesh edges (reference-exact)
-  KNN,    ///< k nearest neighbours (symmetrised, each undirected edge once)
-  Radius  ///< neighbours within a radius (at most k of them, nearest first)
+  Auto,  ///< Mesh when polygons are given, else KNN
+  Mesh,  ///< mesh edges (reference-exact)
+  KNN,   ///< k nearest neighbours (symmetrised, each undirected edge once)
+  Radius ///< neighbours within a radius (at most k of them, nearest first)
 };
 
 /** \brief Parameters of the point-cloud graph. */
 struct CloudGraphOptions
 {
   GraphType graph = GraphType::KNN;
-  int k = 16;             ///< kNN graph size; in Radius mode the cap on neighbours per point
-  float radius = 0.0f;    ///< Radius mode search radius (same unit as the points)
-  int normal_k = 0;       ///< neighbours for PCA normals; 0 = the graph's neighbourhood
+  int k = 16;          ///< kNN graph size; in Radius mode the cap on neighbours per point
+  float radius = 0.0f; ///< Radius mode search radius (same unit as the points)
+  int normal_k = 0;    ///< neighbours for PCA normals; 0 = the graph's neighbourhood
   /** \brief Neighbour search of the caller (SupervoxelGraphCut::setSearchMethod); empty: a FLANN
     * kd-tree over the points (sorted results). It fills `out` with the indices (0..n-1) of point
     * i's `k` nearest points, nearest first (Radius graph: those within `radius`, at most k), and
@@ -46,13 +46,13 @@ struct CloudGraphOptions
 /** \brief Result of segmentCloud. */
 struct CloudSegmentation
 {
-  std::vector<std::int32_t> roots;  ///< union-find root per point
-  std::vector<float> normals;       ///< 3n oriented normals that were used (NaN where undefined)
-  std::size_t edges = 0;            ///< undirected graph edges
-  std::size_t undefined_normals = 0;///< points whose normal could not be estimated (< 3 neighbours)
-  double search_s = 0.0;            ///< part of PhaseTimes::normals: kd-tree build + neighbour search
-  double pca_s = 0.0;               ///< part of PhaseTimes::normals: PCA normals
-  double orient_s = 0.0;            ///< part of PhaseTimes::normals: edge list + orientation
+  std::vector<std::int32_t> roots;   ///< union-find root per point
+  std::vector<float> normals;        ///< 3n oriented normals that were used (NaN where undefined)
+  std::size_t edges = 0;             ///< undirected graph edges
+  std::size_t undefined_normals = 0; ///< points whose normal could not be estimated (< 3 neighbours)
+  double search_s = 0.0;             ///< part of PhaseTimes::normals: kd-tree build + neighbour search
+  double pca_s = 0.0;                ///< part of PhaseTimes::normals: PCA normals
+  double orient_s = 0.0;             ///< part of PhaseTimes::normals: edge list + orientation
 };
 
 /** \brief Superpoints of a point cloud.

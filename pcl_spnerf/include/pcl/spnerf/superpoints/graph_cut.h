@@ -44,20 +44,20 @@ enum class SortMode
 /** \brief Parameters of the graph cut. */
 struct GraphCutOptions
 {
-  float k_threshold = 0.01f;   ///< Felzenszwalb k ("kThresh"); larger gives bigger segments
-  int min_segment_size = 20;   ///< second pass joins segments smaller than this ("segMinVerts")
-  int max_segment_size = 0;    ///< 0 = unlimited; otherwise no join (either pass) may exceed it
-  int num_threads = 0;         ///< OpenMP threads for weights / sort; 0 = OpenMP default
+  float k_threshold = 0.01f; ///< Felzenszwalb k ("kThresh"); larger gives bigger segments
+  int min_segment_size = 20; ///< second pass joins segments smaller than this ("segMinVerts")
+  int max_segment_size = 0;  ///< 0 = unlimited; otherwise no join (either pass) may exceed it
+  int num_threads = 0;       ///< OpenMP threads for weights / sort; 0 = OpenMP default
   SortMode sort_mode = SortMode::Exact;
 };
 
 /** \brief Wall time per phase, in seconds. */
 struct PhaseTimes
 {
-  double normals = 0.0;  ///< vertex normals (mesh) or kNN + PCA + orientation (cloud)
-  double graph = 0.0;    ///< edge list and weights
-  double sort = 0.0;     ///< edge sort
-  double merge = 0.0;    ///< both union-find passes
+  double normals = 0.0; ///< vertex normals (mesh) or kNN + PCA + orientation (cloud)
+  double graph = 0.0;   ///< edge list and weights
+  double sort = 0.0;    ///< edge sort
+  double merge = 0.0;   ///< both union-find passes
   double total () const { return normals + graph + sort + merge; }
 };
 
@@ -82,8 +82,14 @@ buildMeshEdges (const std::int32_t* tri, std::size_t m);
   * w = 1 - n_a.n_b, squared when n_b.d > 0. Parallel over edges (results do not depend on the
   * thread count). */
 void
-computeEdgeWeights (const float* xyz, const float* normals, std::vector<Edge>& edges,
-                    int num_threads = 0);
+computeEdgeWeights (const float* xyz, const float* normals, std::vector<Edge>& edges, int num_threads = 0);
+
+/** \brief buildMeshEdges and computeEdgeWeights in one parallel pass over the faces, into
+  * out[0, 3m) (no prior initialisation needed, so the pages are first touched by the threads
+  * that fill them): the same edges and weights, bit for bit, for any thread count. */
+void
+fillMeshEdges (const float* xyz, const float* normals, const std::int32_t* tri, std::size_t m, Edge* out,
+               int num_threads = 0);
 
 /** \brief The weight of one directed edge (same arithmetic as computeEdgeWeights). */
 float
@@ -95,24 +101,31 @@ edgeWeight (const float* pa, const float* pb, const float* na, const float* nb);
 std::size_t
 sortEdges (std::vector<Edge>& edges, SortMode mode, int num_threads = 0);
 
+/** \brief sortEdges on edges[0, n). */
+std::size_t
+sortEdges (Edge* edges, std::size_t n, SortMode mode, int num_threads = 0);
+
 /** \brief Both union-find passes over sorted edges (reference rules: union by rank, find
   * re-points only the queried vertex, threshold = w + k/size; then the minimum-size pass).
   * \return the root vertex id of every vertex (like the reference's segIndices). */
 std::vector<std::int32_t>
 segmentSortedEdges (std::size_t n, const std::vector<Edge>& edges, const GraphCutOptions& options);
 
+/** \brief segmentSortedEdges on edges[0, num_edges). */
+std::vector<std::int32_t>
+segmentSortedEdges (std::size_t n, const Edge* edges, std::size_t num_edges, const GraphCutOptions& options);
+
 /** \brief The whole mesh pipeline: vertex normals, edges, weights, sort, both passes.
   * Throws InputError("polygons", ...) for an index out of [0, n).
   * \return root vertex id per vertex (identical to ScanNet Segmentator's segIndices when
   * options.sort_mode is Exact). */
 std::vector<std::int32_t>
-segmentMesh (const float* xyz, std::size_t n, const std::int32_t* tri, std::size_t m,
-             const GraphCutOptions& options, PhaseTimes* times = nullptr);
+segmentMesh (const float* xyz, std::size_t n, const std::int32_t* tri, std::size_t m, const GraphCutOptions& options,
+             PhaseTimes* times = nullptr);
 
 /** \brief Overload on vectors. */
 std::vector<std::int32_t>
-segmentMesh (const std::vector<std::array<float, 3>>& xyz,
-             const std::vector<std::array<std::int32_t, 3>>& triangles,
+segmentMesh (const std::vector<std::array<float, 3>>& xyz, const std::vector<std::array<std::int32_t, 3>>& triangles,
              const GraphCutOptions& options, PhaseTimes* times = nullptr);
 
 /** \brief Maps root ids (or any labels) to contiguous ids 0..K-1 in order of first appearance;
