@@ -27,6 +27,8 @@ PACKAGES=(
   python3
   # fuzzing (fuzz/, PCL_SPNERF_BUILD_FUZZERS, cmake --preset fuzz): clang + libFuzzer runtime
   clang clang-14 libclang-rt-14-dev libomp-14-dev
+  # the format check (tests/tools/format_check.sh, ctest format_check) against .clang-format
+  clang-format
 )
 
 SUDO=""

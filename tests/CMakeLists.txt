@@ -64,3 +64,12 @@ foreach(script ${PCL_SPNERF_APP_TESTS})
     set_tests_properties(app_${name} PROPERTIES LABELS gl)
   endif()
 endforeach()
+
+# The tree stays clang-formatted (.clang-format; scripts/install_deps.sh installs clang-format).
+find_program(PCL_SPNERF_CLANG_FORMAT NAMES clang-format clang-format-14)
+if(PCL_SPNERF_CLANG_FORMAT)
+  add_test(NAME format_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/format_check.sh
+           ${PCL_SPNERF_CLANG_FORMAT} ${PROJECT_SOURCE_DIR})
+else()
+  message(WARNING "clang-format not found: no format_check test (scripts/install_deps.sh installs it)")
+endif()
