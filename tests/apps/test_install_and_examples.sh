@@ -40,7 +40,10 @@ for lib in $(ldd "$WORK/prefix/bin/pcl_spnerf_superpoints" | awk '/libpcl_spnerf
     *) echo "FAIL: installed app resolves $lib outside the prefix"; exit 1 ;;
   esac
 done
-ldd "$WORK/prefix/bin/pcl_spnerf_superpoints" | grep -q 'libpcl_spnerf_superpoints' || { echo "FAIL: installed app does not load libpcl_spnerf_superpoints"; exit 1; }
+# (Captured first: with pipefail, `ldd | grep -q` fails when grep exits at its first match
+# while ldd still writes, SIGPIPE; seen under load.)
+LDD_APP=$(ldd "$WORK/prefix/bin/pcl_spnerf_superpoints")
+grep -q 'libpcl_spnerf_superpoints' <<< "$LDD_APP" || { echo "FAIL: installed app does not load libpcl_spnerf_superpoints"; exit 1; }
 
 # A PCL user who wants only SupervoxelGraphCut: find_package(pcl_spnerf COMPONENTS superpoints)
 # defines pcl_spnerf::superpoints (and what it links), not the other modules, and the program
@@ -91,7 +94,8 @@ cmake -S "$C" -B "$C/build" -DCMAKE_PREFIX_PATH="$WORK/prefix" -DCMAKE_BUILD_TYP
   || { cat "$WORK/cfg_consumer.log"; echo "FAIL: configure superpoints-only consumer"; exit 1; }
 cmake --build "$C/build" -j 2 > "$WORK/build_consumer.log" || { tail -50 "$WORK/build_consumer.log"; echo "FAIL: build superpoints-only consumer"; exit 1; }
 "$C/build/superpoints_only" || { echo "FAIL: superpoints-only consumer did not separate floor and wall"; exit 1; }
-readelf -d "$C/build/superpoints_only" | grep -q 'NEEDED.*libpcl_spnerf_superpoints' || { echo "FAIL: consumer does not link libpcl_spnerf_superpoints"; exit 1; }
+NEEDED_SP=$(readelf -d "$C/build/superpoints_only")
+grep -q 'NEEDED.*libpcl_spnerf_superpoints' <<< "$NEEDED_SP" || { echo "FAIL: consumer does not link libpcl_spnerf_superpoints"; exit 1; }
 if readelf -d "$C/build/superpoints_only" | grep NEEDED | grep -E 'libvtk|libre2|libopenblas'; then
   echo "FAIL: consumer links VTK / RE2 / OpenBLAS directly"; exit 1
 fi
