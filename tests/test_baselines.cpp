@@ -763,8 +763,9 @@ TEST (baselines, Fusion2DOnDemoSceneBeatsChance)
   // One label per superpoint.
   std::map<int, int> label_of;
   for (std::size_t i = 0; i < spl.size (); ++i)
-    if (rs.labels[i] >= 0)
+    if (rs.labels[i] >= 0) {
       EXPECT_EQ (label_of.emplace (spl[i], rs.labels[i]).first->second, rs.labels[i]);
+    }
   EXPECT_GT (ms, 0.30);
   EXPECT_GT (ms, 5 * chance);
   EXPECT_GT (ma, 5 * chance);

@@ -53,41 +53,6 @@ leafKeysInto (const nlohmann::json& j, const std::string& prefix, std::vector<st
     out.push_back (prefix);
 }
 
-std::string
-kindOf (const nlohmann::json& j)
-{
-  if (j.is_object ())
-    return "a JSON object";
-  if (j.is_array ())
-    return "an array";
-  if (j.is_string ())
-    return "a string";
-  if (j.is_boolean ())
-    return "true or false";
-  if (j.is_number_integer ())
-    return "an integer";
-  if (j.is_number ())
-    return "a number";
-  return "null";
-}
-
-bool
-sameKind (const nlohmann::json& user, const nlohmann::json& ref)
-{
-  if (ref.is_number_integer ())
-    return user.is_number_integer ();
-  if (ref.is_number ())
-    return user.is_number ();
-  if (ref.is_object ())
-    return user.is_object ();
-  if (ref.is_array ())
-    return user.is_array ();
-  if (ref.is_string ())
-    return user.is_string ();
-  if (ref.is_boolean ())
-    return user.is_boolean ();
-  return true;
-}
 } // namespace
 
 std::vector<std::string>
@@ -96,35 +61,6 @@ leafKeys (const nlohmann::json& j)
   std::vector<std::string> out;
   leafKeysInto (j, "", out);
   return out;
-}
-
-void
-checkShape (const nlohmann::json& user, const nlohmann::json& reference, const Where& w, std::set<std::string>* given)
-{
-  if (!sameKind (user, reference))
-    w.fail ("must be " + kindOf (reference) + ", got " + user.dump ());
-  if (reference.is_object ()) {
-    std::vector<std::string> names;
-    for (const auto& kv : reference.items ())
-      names.push_back (kv.key ());
-    for (const auto& kv : user.items ()) {
-      if (!reference.contains (kv.key ())) {
-        const std::string hint = closestName (kv.key (), names);
-        w.key (kv.key ()).fail ("unknown key" +
-                                (hint.empty () ? std::string () : ", did you mean " + w.key (hint).path + "?"));
-      }
-      checkShape (kv.value (), reference[kv.key ()], w.key (kv.key ()), given);
-    }
-    return;
-  }
-  if (reference.is_array () && !reference.empty ()) {
-    const bool objects = reference[0].is_object ();
-    for (std::size_t i = 0; i < user.size (); ++i)
-      if (objects || !sameKind (user[i], reference[0]))
-        checkShape (user[i], reference[0], w.index (i), nullptr);
-  }
-  if (given)
-    given->insert (w.path);
 }
 
 } // namespace config

@@ -181,18 +181,12 @@ HashGridConfig::table ()
 }
 
 HashGridConfig
-HashGridConfig::fromJson (const nlohmann::json& j, const config::Where& where)
-{
-  HashGridConfig c;
-  table ().read (c, j, where);
-  c.validate ();
-  return c;
-}
-
-HashGridConfig
 HashGridConfig::fromJson (const nlohmann::json& j)
 {
-  return fromJson (j, config::Where{"hash grid config", ""});
+  HashGridConfig c;
+  table ().read (c, j, config::Where{"hash grid config", ""});
+  c.validate ();
+  return c;
 }
 
 nlohmann::json

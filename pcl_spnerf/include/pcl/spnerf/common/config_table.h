@@ -423,15 +423,6 @@ group (std::string name, const Table<S>& table, std::string doc)
 std::vector<std::string>
 leafKeys (const nlohmann::json& j);
 
-/** \brief Checks that user has the shape of reference (the defaults of a struct whose JSON
-  * form is its toJson): every key of user is a key of reference (else "unknown key, did you
-  * mean ..."), and each value has the kind of the reference's (object, array, string, boolean,
-  * integer, number). Arrays of objects are checked element-wise against the reference's first
-  * element. Every leaf path read is added to given. */
-void
-checkShape (const nlohmann::json& user, const nlohmann::json& reference, const Where& w,
-            std::set<std::string>* given = nullptr);
-
 } // namespace config
 } // namespace spnerf
 } // namespace pcl

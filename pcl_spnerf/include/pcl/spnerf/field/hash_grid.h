@@ -35,9 +35,8 @@ struct HashGridConfig
     * written and documented from here. tiny-cuda-nn's per_level_scale is not a key: the growth
     * per level is (max_resolution / base_resolution)^(1 / (n_levels - 1)). */
   static const config::Table<HashGridConfig>& table ();
-  /** \brief Strict read (unknown keys and wrong types are InputErrors naming where.source and
-    * the key path), then validate(). */
-  static HashGridConfig fromJson (const nlohmann::json& j, const config::Where& where);
+  /** \brief Strict read (unknown keys and wrong types are InputErrors naming the key path),
+    * then validate(). */
   static HashGridConfig fromJson (const nlohmann::json& j);
   nlohmann::json toJson () const;
   /** \brief Throws InputError("hash grid", ...) on out-of-range values. */

@@ -83,13 +83,14 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
     }
   }
 
+  const bool shared_triangles = triangles_ && !triangles_->empty (); // setTriangles, else setPolygons
   GraphType graph = graph_.graph;
   if (graph == GraphType::Auto)
-    graph = polygons_.empty () && !(triangles_ && !triangles_->empty ()) ? GraphType::KNN : GraphType::Mesh;
+    graph = polygons_.empty () && !shared_triangles ? GraphType::KNN : GraphType::Mesh;
 
   std::vector<std::int32_t> roots (n, -1);
   if (graph == GraphType::Mesh) {
-    if (polygons_.empty () && !(triangles_ && !triangles_->empty ())) {
+    if (polygons_.empty () && !shared_triangles) {
       deinitCompute ();
       throw InputError ("polygons", "the mesh graph was selected but no polygons were given");
     }
@@ -101,59 +102,46 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
         xyz[3 * i + 1] = p.y;
         xyz[3 * i + 2] = p.z;
       }
+    // One check for both sources: each face a triangle of in-range indices. Shared triangles
+    // are handed over in place when no point is skipped; otherwise the faces go into a flat
+    // copy without those that touch a skipped point.
+    static_assert (sizeof (std::array<std::int32_t, 3>) == 3 * sizeof (std::int32_t), "packed triangles");
+    const std::size_t m = shared_triangles ? triangles_->size () : polygons_.size ();
+    const bool in_place = shared_triangles && invalid_count_ == 0;
     std::vector<std::int32_t> tri;
-    const std::int32_t* tri_data = nullptr; // the triangles handed to the graph cut
-    std::size_t tri_count = 0;
-    if (triangles_ && !triangles_->empty ()) {
-      // Shared flat triangles: used in place unless a point is skipped (then copied without
-      // the triangles that touch it, as for polygons).
-      const Triangles& t = *triangles_;
-      static_assert (sizeof (std::array<std::int32_t, 3>) == 3 * sizeof (std::int32_t), "packed triangles");
-      for (std::size_t f = 0; f < t.size (); ++f)
-        for (const std::int32_t idx : t[f])
-          if (idx < 0 || static_cast<std::size_t> (idx) >= n) {
-            deinitCompute ();
-            throw InputError ("polygons", "triangle " + std::to_string (f) + " has vertex index " +
-                                              std::to_string (idx) + " outside the cloud of " + std::to_string (n) +
-                                              " points");
-          }
-      if (invalid_count_ == 0) {
-        tri_data = t[0].data ();
-        tri_count = t.size ();
-      }
+    if (!in_place)
+      tri.reserve (3 * m);
+    for (std::size_t f = 0; f < m; ++f) {
+      std::int64_t v[3];
+      if (shared_triangles)
+        for (int k = 0; k < 3; ++k)
+          v[k] = (*triangles_)[f][k];
       else {
-        tri.reserve (3 * t.size ());
-        for (const auto& f : t)
-          if (valid[f[0]] && valid[f[1]] && valid[f[2]])
-            tri.insert (tri.end (), f.begin (), f.end ());
-      }
-    }
-    else
-      tri.reserve (3 * polygons_.size ());
-    for (std::size_t f = 0; f < polygons_.size (); ++f) {
-      const auto& v = polygons_[f].vertices;
-      if (v.size () != 3) {
-        deinitCompute ();
-        throw InputError ("polygons", "polygon " + std::to_string (f) + " has " + std::to_string (v.size ()) +
-                                          " vertices; only triangles are supported");
+        const auto& p = polygons_[f].vertices;
+        if (p.size () != 3) {
+          deinitCompute ();
+          throw InputError ("polygons", "polygon " + std::to_string (f) + " has " + std::to_string (p.size ()) +
+                                            " vertices; only triangles are supported");
+        }
+        for (int k = 0; k < 3; ++k)
+          v[k] = p[k];
       }
       bool keep = true;
-      for (const auto idx : v) {
-        if (static_cast<std::size_t> (idx) >= n) {
+      for (const std::int64_t idx : v) {
+        if (idx < 0 || static_cast<std::uint64_t> (idx) >= n) {
           deinitCompute ();
-          throw InputError ("polygons", "polygon " + std::to_string (f) + " has vertex index " + std::to_string (idx) +
-                                            " outside the cloud of " + std::to_string (n) + " points");
+          throw InputError ("polygons", (shared_triangles ? "triangle " : "polygon ") + std::to_string (f) +
+                                            " has vertex index " + std::to_string (idx) + " outside the cloud of " +
+                                            std::to_string (n) + " points");
         }
         keep = keep && valid[idx];
       }
-      if (keep)
-        for (const auto idx : v)
+      if (keep && !in_place)
+        for (const std::int64_t idx : v)
           tri.push_back (static_cast<std::int32_t> (idx));
     }
-    if (!tri_data) {
-      tri_data = tri.data ();
-      tri_count = tri.size () / 3;
-    }
+    const std::int32_t* tri_data = in_place ? (*triangles_)[0].data () : tri.data ();
+    const std::size_t tri_count = in_place ? m : tri.size () / 3;
     roots = superpoints::segmentMesh (xyz.data (), n, tri_data, tri_count, options_, &times_);
     for (std::size_t i = 0; i < n; ++i)
       if (!valid[i])
