@@ -28,7 +28,7 @@ demoConfig ()
     "train": {
       "steps": 800, "language_start": 160, "consistency_start": 480,
       "language_rays_per_batch": 512, "consistency_pairs": 512,
-      "trainer": {"rays_per_batch": 1024, "depth_guided": true},
+      "trainer": {"rays_per_batch": 2048, "depth_guided": true},
       "radiance": {"encoding": {"n_levels": 12, "log2_hashmap_size": 17}}
     }
   })");

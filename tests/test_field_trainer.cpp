@@ -3,6 +3,7 @@
  */
 #include <pcl/spnerf/field/trainer.h>
 #include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/language/language_trainer.h>
 
 #include <gtest/gtest.h>
 #include <util/test_util.h>
@@ -129,6 +130,66 @@ TEST (FieldTrainer, CheckpointResumesBitIdentically)
   EXPECT_EQ (a.field ().encoding ().params (), b.field ().encoding ().params ());
   EXPECT_EQ (a.field ().densityNet ().params (), b.field ().densityNet ().params ());
   EXPECT_EQ (a.field ().colorNet ().params (), b.field ().colorNet ().params ());
+#ifdef _OPENMP
+  omp_set_num_threads (saved);
+#endif
+}
+
+namespace
+{
+/** Mean training-batch PSNR of the demo's stage 1 (the scene and train config of
+  * `pcl_spnerf_segment --demo`: 60 views 320x240, 100k points, 2048 rays, depth-guided
+  * sampling, 12 levels x 2^17) over steps [a, b], for a trainer config tc. */
+std::vector<double>
+demoStage1Psnr (const TrainerConfig& tc, int steps)
+{
+  static const io::SyntheticScene scene = io::generateSyntheticScene (io::SyntheticSceneConfig ());
+  const io::PosedImageSet images = io::toPosedImageSet (scene);
+  RadianceFieldConfig rc;
+  rc.encoding.n_levels = 12;
+  rc.encoding.log2_hashmap_size = 17;
+  RadianceFieldTrainer tr (images, language::sceneTransform (scene.cloud.positions, images), rc, tc);
+  tr.setCloud (scene.cloud.positions);
+  std::vector<double> psnr;
+  tr.train (steps, 0.0, [&] (const TrainStats& s) {
+    psnr.push_back (s.psnr);
+    return true;
+  });
+  return psnr;
+}
+
+double
+meanOver (const std::vector<double>& v, int first, int last) // steps first..last (1-based)
+{
+  double s = 0;
+  for (int i = first; i <= last; ++i)
+    s += v[std::size_t (i - 1)];
+  return s / double (last - first + 1);
+}
+} // namespace
+
+// The dead stretch of issue 23: with the density at 1 everywhere a depth-guided ray marches a
+// few centimetres of occupied space and starts ~5 % opaque; the colour network saturated to
+// white within ~10 steps to match the pixels through the random background and the field sat
+// at the mean colour (14 dB) until step ~290. initial_opacity starts the median ray half
+// opaque. Measured (Release; the trainer is deterministic, 1 and 2 threads alike): steps 41-60
+// 21.80 dB, 141-160 25.36 dB (seeds 1, 2: +3.31, +3.58 dB); with initial_opacity 0 (the old
+// initialisation) 13.9 and 14.2 dB. With 1024 rays (the demo before) the gain was 2.8-3.0 dB:
+// the random background's noise dominates the early batches.
+TEST (FieldTrainer, DemoStage1LearnsFromTheStart)
+{
+#ifdef _OPENMP
+  const int saved = omp_get_max_threads ();
+  omp_set_num_threads (1); // one trajectory whatever OMP_NUM_THREADS says
+#endif
+  TrainerConfig tc;
+  tc.rays_per_batch = 2048;
+  tc.depth_guided = true;
+  const std::vector<double> p = demoStage1Psnr (tc, 160);
+  const double early = meanOver (p, 41, 60), later = meanOver (p, 141, 160);
+  std::printf ("training PSNR: steps 41-60 %.2f dB, steps 141-160 %.2f dB\n", early, later);
+  EXPECT_GE (later - early, 3.0);
+  EXPECT_GT (later, 22.0);
 #ifdef _OPENMP
   omp_set_num_threads (saved);
 #endif

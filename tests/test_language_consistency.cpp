@@ -78,6 +78,62 @@ TEST (ConsistencyLoss, GradientsMatchFiniteDifferencesAcrossHuberTransition)
   EXPECT_GE (checked, 15);
 }
 
+TEST (ConsistencyLoss, CenteredGradientsMatchFiniteDifferences)
+{
+  LanguageNetwork<double> net (test::tinyLanguageConfig (6, 12));
+  std::mt19937 rng (5);
+  std::uniform_real_distribution<double> u (0.1, 0.9);
+  const int P = 9;
+  Mat3X<double> xi (3, P), xj (3, P);
+  for (int p = 0; p < P; ++p) {
+    xi.col (p) << u (rng), u (rng), u (rng);
+    xj.col (p) << u (rng), u (rng), u (rng);
+  }
+  const std::vector<double> scales = {0.2, 0.7};
+  const double w = 0.6, delta = 0.8;
+  net.zeroGrad ();
+  const double L = language::consistencyLoss (net, xi, xj, scales, delta, w, true, true);
+  EXPECT_GT (L, 0.0);
+  const int checked = test::expectGradientsMatchFiniteDifferences (
+      net, [&] { return w * language::consistencyLoss (net, xi, xj, scales, delta, 1.0, false, true); });
+  EXPECT_GE (checked, 15);
+}
+
+// The centered form by hand at one scale: f = normalize(y − mean over the 2P outputs). A
+// shared shift of every embedding (the cone of issue 23) changes the plain loss, not this one.
+TEST (ConsistencyLoss, CenteredIsTheLossOfTheCenteredEmbeddingsAndIgnoresAShift)
+{
+  LanguageNetwork<double> net (test::tinyLanguageConfig (6, 12));
+  const int P = 4;
+  Mat3X<double> xi (3, P), xj (3, P);
+  xi << 0.1, 0.5, 0.7, 0.3, 0.2, 0.6, 0.8, 0.4, 0.3, 0.2, 0.9, 0.5;
+  xj << 0.15, 0.45, 0.6, 0.35, 0.25, 0.65, 0.7, 0.45, 0.35, 0.3, 0.8, 0.55;
+  const double sc = 0.4, delta = 0.5;
+  Mat3X<double> x (3, 2 * P);
+  x << xi, xj;
+  MatX<double> y;
+  net.forward (x, VecX<double>::Constant (2 * P, sc), y);
+  const auto handLoss = [&] (const MatX<double>& out) {
+    const VecX<double> mu = out.rowwise ().mean ();
+    double L = 0;
+    for (int p = 0; p < P; ++p) {
+      const double d = ((out.col (p) - mu).normalized () - (out.col (P + p) - mu).normalized ()).norm ();
+      L += d <= delta ? 0.5 * d * d : delta * d - 0.5 * delta * delta;
+    }
+    return L / P;
+  };
+  EXPECT_NEAR (language::consistencyLoss (net, xi, xj, {sc}, delta, 1.0, false, true), handLoss (y), 1e-12);
+  // Shift every output by the same vector through the output bias: centered unchanged, plain changed.
+  auto& mlp = net.network ();
+  const std::size_t b = mlp.biasOffset (mlp.numLayers () - 1);
+  const double plain0 = language::consistencyLoss (net, xi, xj, {sc}, delta, 1.0, false, false);
+  const double centered0 = language::consistencyLoss (net, xi, xj, {sc}, delta, 1.0, false, true);
+  for (int d = 0; d < net.outputDims (); ++d)
+    mlp.params ()[b + std::size_t (d)] += 3.0 * (d % 2 ? 1.0 : -0.5);
+  EXPECT_NEAR (language::consistencyLoss (net, xi, xj, {sc}, delta, 1.0, false, true), centered0, 1e-12);
+  EXPECT_LT (language::consistencyLoss (net, xi, xj, {sc}, delta, 1.0, false, false), 0.5 * plain0);
+}
+
 TEST (ConsistencyLoss, NormalizationBackwardMatchesFiniteDifferences)
 {
   MatX<double> x = MatX<double>::Random (4, 3), g = MatX<double>::Random (4, 3), y, dx;

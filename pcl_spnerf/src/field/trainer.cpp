@@ -57,6 +57,8 @@ TrainerConfig::table ()
       config::field ("occupancy_within_cloud", &S::occupancy_within_cloud,
                      "with a cloud: occupancy stays in its cells"),
       config::field ("seed", &S::seed, "sampling seed"),
+      config::field ("initial_opacity", &S::initial_opacity,
+                     "in (0, 1): the median training ray starts with this opacity; 0: density 1 everywhere"),
   });
   return t;
 }
@@ -77,6 +79,7 @@ TrainerConfig::validate () const
   march.validate ();
   require (rays_per_batch >= 1 && lr > 0 && lr_decay_to > 0 && lr_decay_to <= 1 && steps_for_decay >= 1, ctx,
            "need rays_per_batch >= 1, lr > 0, lr_decay_to in (0, 1], steps_for_decay >= 1");
+  require (initial_opacity >= 0.f && initial_opacity < 1.f, ctx, "initial_opacity must be in [0, 1)");
   require (occupancy_update_every >= 1 && occupancy_update_fraction > 0 && occupancy_update_fraction <= 1, ctx,
            "need occupancy_update_every >= 1 and occupancy_update_fraction in (0, 1]");
 }
@@ -153,9 +156,62 @@ RadianceFieldTrainer::renderRays (const RayBatch& rays, const float* jitter, con
                  config_.transmittance_threshold, b.res);
 }
 
+void
+RadianceFieldTrainer::initDensity ()
+{
+  if (!(config_.initial_opacity > 0.f && config_.initial_opacity < 1.f))
+    return;
+  std::mt19937_64 rng (config_.seed ^ 0xD1B54A32D192ED03ull);
+  std::uniform_int_distribution<std::size_t> pick_img (0, cams_.size () - 1);
+  std::uniform_real_distribution<float> u01 (0.f, 1.f);
+  const int R = 4096;
+  RayBatch rays;
+  rays.resize (R);
+  std::vector<float> jitter (R), depth_t (R, 0.f);
+  bool any = false;
+  for (int r = 0; r < R; ++r) {
+    const std::size_t i = pick_img (rng);
+    const io::PinholeCamera& cam = cams_[i];
+    const int px = std::min (cam.width - 1, int (u01 (rng) * cam.width));
+    const int py = std::min (cam.height - 1, int (u01 (rng) * cam.height));
+    jitter[r] = u01 (rng);
+    Eigen::Vector3f o, d;
+    float k;
+    pixelRay (cam, poses_[i], tf_, float (px), float (py), o, d, k);
+    rays.origins.col (r) = o;
+    rays.dirs.col (r) = d;
+    rays.t_to_depth (r) = k;
+    if (config_.depth_guided && !depth_[i].empty ()) {
+      depth_t[r] = depth_[i][std::size_t (py) * cam.width + px] / k;
+      any = any || depth_t[r] > 0.f;
+    }
+  }
+  VecX<float> tn, tf;
+  intersectUnitCube (rays, config_.march.near, tn, tf);
+  PackedSamples s;
+  grid_.march (rays, tn, tf, config_.march, jitter.data (), any ? depth_t.data () : nullptr, s);
+  std::vector<float> len;
+  for (int r = 0; r < R; ++r) {
+    float l = 0;
+    for (int q = s.offsets[r]; q < s.offsets[r + 1]; ++q)
+      l += s.dt[q];
+    if (l > 0)
+      len.push_back (l);
+  }
+  if (len.empty ())
+    return;
+  std::nth_element (len.begin (), len.begin () + len.size () / 2, len.end ());
+  const float L = len[len.size () / 2];
+  const float sigma0 = -std::log (1.f - config_.initial_opacity) / L;
+  Mlp<float>& dn = field_->densityNet ();
+  dn.params ()[dn.biasOffset (dn.numLayers () - 1)] = std::log (sigma0);
+}
+
 TrainStats
 RadianceFieldTrainer::step ()
 {
+  if (step_ == 0)
+    initDensity ();
   const int R = config_.rays_per_batch;
   RayBatch rays;
   rays.resize (R);

@@ -75,7 +75,7 @@ normalizeColumnsBackward (const field::MatX<Scalar>& y, const field::VecX<Scalar
 template <typename Scalar>
 Scalar
 consistencyLoss (field::LanguageNetwork<Scalar>& net, const field::Mat3X<Scalar>& xi, const field::Mat3X<Scalar>& xj,
-                 const std::vector<Scalar>& scales, Scalar delta, Scalar weight, bool backward)
+                 const std::vector<Scalar>& scales, Scalar delta, Scalar weight, bool backward, bool centered)
 {
   const Eigen::Index P = xi.cols ();
   if (xj.cols () != P)
@@ -96,6 +96,17 @@ consistencyLoss (field::LanguageNetwork<Scalar>& net, const field::Mat3X<Scalar>
   field::MatX<Scalar> raw, f;
   field::VecX<Scalar> norms;
   net.forward (x, s, raw, backward ? &ctx : nullptr);
+  // The columns of scale k: [kP, kP + P) (first points) and [SP + kP, SP + kP + P) (second).
+  const auto forScale = [P, S] (Eigen::Index k, field::MatX<Scalar>& m, auto&& fn) {
+    fn (m.middleCols (k * P, P), m.middleCols (S * P + k * P, P));
+  };
+  if (centered)
+    for (Eigen::Index k = 0; k < S; ++k)
+      forScale (k, raw, [P] (auto a, auto b) {
+        const field::VecX<Scalar> mu = (a.rowwise ().sum () + b.rowwise ().sum ()) / Scalar (2 * P);
+        a.colwise () -= mu;
+        b.colwise () -= mu;
+      });
   normalizeColumns (raw, f, norms);
   field::MatX<Scalar> gi, gj;
   // pairHuberLoss averages over its P*S columns: (1/P)(1/S) Σ Σ, exactly eq. 4.
@@ -106,6 +117,13 @@ consistencyLoss (field::LanguageNetwork<Scalar>& net, const field::Mat3X<Scalar>
     g.rightCols (P * S) = weight * gj;
     field::MatX<Scalar> draw;
     normalizeColumnsBackward (f, norms, g, draw);
+    if (centered)
+      for (Eigen::Index k = 0; k < S; ++k)
+        forScale (k, draw, [P] (auto a, auto b) {
+          const field::VecX<Scalar> m = (a.rowwise ().sum () + b.rowwise ().sum ()) / Scalar (2 * P);
+          a.colwise () -= m;
+          b.colwise () -= m;
+        });
     net.backward (ctx, draw);
   }
   return L;
@@ -113,10 +131,10 @@ consistencyLoss (field::LanguageNetwork<Scalar>& net, const field::Mat3X<Scalar>
 
 template float
 consistencyLoss<float> (field::LanguageNetwork<float>&, const field::Mat3X<float>&, const field::Mat3X<float>&,
-                        const std::vector<float>&, float, float, bool);
+                        const std::vector<float>&, float, float, bool, bool);
 template double
 consistencyLoss<double> (field::LanguageNetwork<double>&, const field::Mat3X<double>&, const field::Mat3X<double>&,
-                         const std::vector<double>&, double, double, bool);
+                         const std::vector<double>&, double, double, bool, bool);
 template void
 normalizeColumns<float> (const field::MatX<float>&, field::MatX<float>&, field::VecX<float>&);
 template void

@@ -53,6 +53,8 @@ LanguageTrainerConfig::table ()
       config::field ("use_consistency", &S::use_consistency, "the w/o consistency ablation turns it off"),
       config::field ("consistency_weight", &S::consistency_weight, "weight of eq. 4"),
       config::field ("consistency_delta", &S::consistency_delta, "delta of eq. 3"),
+      config::field ("consistency_centered", &S::consistency_centered,
+                     "eq. 3 on the embeddings minus the batch mean (false: the plain form, which squeezes the field)"),
       config::field ("consistency_pairs", &S::consistency_pairs, "point pairs per step"),
       config::field ("consistency_scales", &S::consistency_scales, "S of eq. 4"),
       config::field ("density_weight", &S::density_weight, "lambda of eq. 5 (0 disables it)"),
@@ -279,8 +281,8 @@ LanguageTrainer::step ()
       std::vector<float> sc;
       for (float m : query_scales_)
         sc.push_back (m * tf_.scale);
-      st.loss_consistency =
-          consistencyLoss (net_, xi, xj, sc, config_.consistency_delta, config_.consistency_weight, true);
+      st.loss_consistency = consistencyLoss (net_, xi, xj, sc, config_.consistency_delta, config_.consistency_weight,
+                                             true, config_.consistency_centered);
     }
     opt_->step ();
     opt_->zeroGrad ();

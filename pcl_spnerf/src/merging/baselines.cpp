@@ -264,17 +264,15 @@ renderProject (const std::vector<Eigen::Vector3f>& points, const io::PosedImageS
 // fusion2d
 // ---------------------------------------------------------------------------------------
 
-EmbeddingMatrix
-fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& images,
-                  const features::FeatureExtractor& extractor, const Fusion2DParams& params, std::vector<int>& views)
+void
+forEachVisibleView (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& images,
+                    const features::FeatureExtractor& extractor, const Fusion2DParams& params,
+                    const std::function<void (const ViewObservations&)>& fn)
 {
   const char* who = "baselines::fusion2d";
   const int D = extractor.dim ();
   require (params.splat_radius >= 0, who, "splat_radius must be >= 0");
   const std::size_t N = points.size ();
-
-  EmbeddingMatrix sum = EmbeddingMatrix::Zero (Eigen::Index (N), D);
-  views.assign (N, 0);
   std::vector<Eigen::Vector3f> pc (N);
   std::vector<int> pix (N);
   std::vector<float> uu (N), vv (N);
@@ -324,25 +322,47 @@ fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const io::PosedIma
           z = 0.f;
     }
 
-    const features::ImageFeatures::ConstPtr feats = extractor.extract (images, vi);
-    require (bool (feats) && feats->dim () == D, who, "the extractor returned no features / another dimension");
-    const float max_index = float (std::max<std::size_t> (feats->scales ().size (), 1) - 1);
+    ViewObservations obs;
+    obs.view = vi;
+    for (std::size_t k = 0; k < N; ++k)
+      if (pix[k] >= 0 &&
+          passesDepthTest (pc[k].z (), surface[std::size_t (pix[k])], params.depth_tol_abs, params.depth_tol_rel)) {
+        obs.points.push_back (k);
+        obs.u.push_back (uu[k]);
+        obs.v.push_back (vv[k]);
+        obs.distance.push_back (pc[k].norm ());
+      }
+    obs.features = extractor.extract (images, vi);
+    require (bool (obs.features) && obs.features->dim () == D, who,
+             "the extractor returned no features / another dimension");
+    fn (obs);
+  }
+}
+
+EmbeddingMatrix
+fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& images,
+                  const features::FeatureExtractor& extractor, const Fusion2DParams& params, std::vector<int>& views)
+{
+  const int D = extractor.dim ();
+  const std::size_t N = points.size ();
+  EmbeddingMatrix sum = EmbeddingMatrix::Zero (Eigen::Index (N), D);
+  views.assign (N, 0);
+  forEachVisibleView (points, images, extractor, params, [&] (const ViewObservations& obs) {
+    const features::ImageFeatures& feats = *obs.features;
+    const float max_index = float (std::max<std::size_t> (feats.scales ().size (), 1) - 1);
     const float si = std::min (std::max (params.scale_index, 0.f), max_index);
 #pragma omp parallel
     {
       std::vector<float> f (std::size_t (D), 0.f);
 #pragma omp for schedule(static)
-      for (std::ptrdiff_t i = 0; i < std::ptrdiff_t (N); ++i) {
-        const std::size_t k = std::size_t (i);
-        if (pix[k] < 0 ||
-            !passesDepthTest (pc[k].z (), surface[std::size_t (pix[k])], params.depth_tol_abs, params.depth_tol_rel))
-          continue;
-        feats->lookup (uu[k], vv[k], si, f.data ());
-        sum.row (i) += Eigen::Map<const Eigen::RowVectorXf> (f.data (), D);
+      for (std::ptrdiff_t j = 0; j < std::ptrdiff_t (obs.points.size ()); ++j) {
+        const std::size_t k = obs.points[std::size_t (j)];
+        feats.lookup (obs.u[std::size_t (j)], obs.v[std::size_t (j)], si, f.data ());
+        sum.row (Eigen::Index (k)) += Eigen::Map<const Eigen::RowVectorXf> (f.data (), D);
         ++views[k];
       }
     }
-  }
+  });
   return sum;
 }
 

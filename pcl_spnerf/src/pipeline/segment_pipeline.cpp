@@ -212,6 +212,8 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
   std::optional<Trained> trained; // LanguageFieldEstimator -> LanguageField
   if (trainingRecipe (o.method) != Recipe::None)
     trained = trainStage (job, in, feats, sp);
+  if (trained)
+    fidelityStage (job, in, feats, *trained);
   const Labels labels = o.method == Method::SPNeRF ? mergeStage (job, in, feats, sp, *trained) // AffinityMerger
                                                    : baselineStage (job, in, feats, sp, trained ? &*trained : nullptr);
   evaluate (job, in, labels);

@@ -94,6 +94,11 @@ struct Trained
 Trained
 trainStage (Job& job, const Inputs& in, const Features& feats, const Superpoints& sp);
 
+/** report["fidelity"]: the field against the 2D features it distils (merging::measureFidelity)
+  * at the query scales, on a subsample of the cloud. */
+void
+fidelityStage (Job& job, const Inputs& in, const Features& feats, const Trained& trained);
+
 /** Labels of the cloud's points. */
 struct Labels
 {

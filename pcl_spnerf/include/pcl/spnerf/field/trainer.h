@@ -57,6 +57,13 @@ struct TrainerConfig
   float occupancy_threshold = 0.01f;
   MarchConfig march;
   float transmittance_threshold = 1e-4f;
+  /// In (0, 1): before the first step the density network's output bias is set so that the
+  /// median training ray starts with this opacity (initDensity); 0: left at 0 (density 1
+  /// everywhere). With the cloud's occupancy or depth-guided sampling a ray marches only a
+  /// few centimetres of occupied space, and at density 1 it starts almost transparent: to
+  /// match its pixel the colour network then saturates in the first steps (the sigmoid's
+  /// gradient vanishes), and the field sat at the mean colour for ~250 steps (doc/field.md).
+  float initial_opacity = 0.5f;
   std::uint64_t seed = 0;
 
   /** \brief The JSON keys, listed once (read, written, documented). */
@@ -151,6 +158,10 @@ private:
   /** Training rays: march, field forward with the backward context kept in b, render. */
   void renderRays (const RayBatch& rays, const float* jitter, const float* depth_t, Batch& b,
                    const VecX<float>& background) const;
+  /** Sets the density network's output bias to log(σ0), σ0 = −ln(1 − initial_opacity) / L with L
+    * the median over 4096 training rays (a fixed seed, the trainer's own sampling and marching)
+    * of the length of occupied space each ray marches (Σ dt). */
+  void initDensity ();
 
   TrainerConfig config_;
   UnitCubeTransform tf_;

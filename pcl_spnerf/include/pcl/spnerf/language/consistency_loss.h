@@ -45,11 +45,21 @@ private:
   * where f is the language network's embedding normalised to the unit sphere (the same
   * normalisation as the rendered features, so δ is a distance between unit vectors, ≤ 2).
   * When `backward` is true, weight · dL/dθ is accumulated into the network's gradients.
+  *
+  * `centered`: f is instead the embedding minus the mean embedding of the batch at that scale
+  * (the 2P points, with the gradient through the mean), then normalised:
+  *   f_i = (y_i − μ_k) / ‖y_i − μ_k‖,  μ_k = (1/2P) Σ_{batch at s_k} y,
+  * backward: dL/dy_i = g_i − (1/2P) Σ_batch g (g = dL/d(y − μ) through the normalisation).
+  * The plain form can be lowered for every pair at once by adding one shared vector to all
+  * embeddings (the normalised features then close up into a narrow cone around it, and the
+  * language loss barely resists: its targets share a large component too); the centered form
+  * is invariant to that shift and to the scale of the deviations, so it can only be lowered by
+  * making the points of a superpoint alike (doc/field.md, "The consistency loss and the cone").
   * \return L (unweighted) */
 template <typename Scalar>
 Scalar
 consistencyLoss (field::LanguageNetwork<Scalar>& net, const field::Mat3X<Scalar>& xi, const field::Mat3X<Scalar>& xj,
-                 const std::vector<Scalar>& scales, Scalar delta, Scalar weight, bool backward);
+                 const std::vector<Scalar>& scales, Scalar delta, Scalar weight, bool backward, bool centered = false);
 
 /** \brief y = x / ‖x‖ per column, and its backward dx = (g − y (y·g)) / ‖x‖. */
 template <typename Scalar>

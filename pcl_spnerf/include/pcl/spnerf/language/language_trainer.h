@@ -47,6 +47,9 @@ struct LanguageTrainerConfig
   bool use_consistency = true; ///< the "w/o consistency" ablation turns it off
   float consistency_weight = 0.1f;
   float consistency_delta = 0.2f; ///< δ of eq. 3, a distance between unit embeddings
+  /// eq. 3 on the embeddings with the batch mean removed (consistencyLoss `centered`): the
+  /// plain form squeezes the whole field into a cone (doc/field.md); false = the plain form
+  bool consistency_centered = true;
   int consistency_pairs = 1024;
   int consistency_scales = 3;   ///< S of eq. 4: crop scales spread over the training range
   float density_weight = 0.01f; ///< λ of eq. 5 (0 disables it)

@@ -171,6 +171,26 @@ fusion2d (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& i
           const features::FeatureExtractor& extractor, const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives,
           const Fusion2DParams& params);
 
+/** \brief The observations of one view that fusion2d() uses: the points visible in it
+  * (projection inside the image, in front of the camera, depth test of Fusion2DParams) and the
+  * view's features. */
+struct ViewObservations
+{
+  std::size_t view = 0;                       ///< index of the frame in the image set
+  features::ImageFeatures::ConstPtr features; ///< the extractor's features of the frame
+  std::vector<std::size_t> points;            ///< indices of the visible points, ascending
+  std::vector<float> u, v;                    ///< their sub-pixel positions (OpenCV pixels)
+  std::vector<float> distance;                ///< camera centre to point, metres (the distance along the ray)
+};
+
+/** \brief Calls fn once per selected view (every params.view_stride-th, in order) with the
+  * points visible in it, under fusion2d()'s visibility rule; fusion2dFeatures() and
+  * merging::measureFidelity() are built on it. The features are extracted once per view. */
+void
+forEachVisibleView (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& images,
+                    const features::FeatureExtractor& extractor, const Fusion2DParams& params,
+                    const std::function<void (const ViewObservations&)>& fn);
+
 /** \brief The accumulation of fusion2d() alone: per point the sum of the features of the views
   * that see it (N × D, not normalised; fusion2d() scores its rows) and, in `views`, how many
   * views contributed. The same arithmetic as fusion2d(), so both give identical numbers. */
