@@ -1,9 +1,11 @@
 /*
  * Training-free dense CLIP (maskclip, clearclip, sclip, naclip) against the originals' outputs
- * on the tiny random-weight ViT-B/16 fixture model (../shared/fixtures/clip_dense/).
+ * on two tiny random-weight ViT-B/16-path fixture models and their images
+ * (../shared/fixtures/clip_dense/ and ../shared/fixtures/clip_dense_w48/, README.md in each).
  */
 #include <pcl/spnerf/clip/clip_model.h>
 #include <pcl/spnerf/clip/dense_clip.h>
+#include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/image.h>
 #include <pcl/spnerf/io/npy.h>
@@ -12,11 +14,14 @@
 #include "util/test_util.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cstdio>
 #include <cmath>
 #include <functional>
+#include <map>
+#include <memory>
 #include <random>
 #include <set>
 
@@ -25,44 +30,77 @@ using namespace pcl::spnerf::clip;
 
 namespace
 {
-constexpr float kTol = 5e-5f; // fixtures/clip_dense/README.md, Tolerances
-
-std::string
-dx (const std::string& f)
-{
-  return test::sharedPath ("fixtures/clip_dense/" + f);
-}
-
-std::string
-cx (const std::string& f)
-{
-  return test::tinyClipPath (f);
-}
-
-const ClipModel&
-tinyModel ()
-{
-  return test::tinyClipModel ();
-}
+// Both fixture sets' README.md, Tolerances: atol 5e-5 on tokens, attention outputs and all maps
+// (their fp32 vs fp64 noise floor is <= 2e-5 with PAMR, <= 1e-5 elsewhere).
+constexpr float kTol = 5e-5f;
 
 using test::maxAbs;
 using test::npyMatrix;
 
-/// Row `row` of image_input.npy (the 224 inputs: A = row 3, B = row 2).
-std::vector<float>
-input224 (int row)
+/// One image of a fixture set (inputs.json).
+struct SetImage
 {
-  const std::vector<float> all = io::readNpy (cx ("image_input.npy")).toFloat ();
-  const std::size_t per = 3 * 224 * 224;
-  return std::vector<float> (all.begin () + per * row, all.begin () + per * (row + 1));
+  std::string key;                    ///< "A", "B"
+  std::string file;                   ///< the original image (its size is the output size)
+  std::map<int, std::string> resized; ///< short side -> the resized network input PNG
+  std::string input224;               ///< the 224 x 224 encoder inputs (.npy, N x 3 x 224 x 224)
+  int input224_row = 0;
+};
+
+/// A fixture set: its folder, model and images, all read from its inputs.json.
+struct FixtureSet
+{
+  std::string name; ///< folder under fixtures/
+  std::string dir;  ///< absolute path
+  const ClipModel* model = nullptr;
+  std::unique_ptr<ClipModel> owned; ///< the model when it is not the shared tiny one
+  std::vector<SetImage> images;
+
+  std::string path (const std::string& f) const { return dir + "/" + f; }
+};
+
+const FixtureSet&
+fixtureSet (const std::string& name)
+{
+  static std::map<std::string, std::unique_ptr<FixtureSet>> sets;
+  auto& s = sets[name];
+  if (s)
+    return *s;
+  s.reset (new FixtureSet);
+  s->name = name;
+  s->dir = test::sharedPath ("fixtures/" + name);
+  if (name == "clip_dense")
+    s->model = &test::tinyClipModel (); // ../clip/tiny_vit_b16/
+  else {
+    s->owned.reset (new ClipModel (
+        ClipModel::load (s->path ("tiny_vit_b16_w48/model.safetensors"), s->path ("tiny_vit_b16_w48/config.json"))));
+    s->model = s->owned.get ();
+  }
+  const auto j = nlohmann::json::parse (readFile (s->path ("inputs.json")));
+  for (const auto& im : j["images"]) {
+    SetImage si;
+    si.key = im["key"].get<std::string> ();
+    si.file = s->path (im["file"].get<std::string> ());
+    for (const auto& [k, r] : im["resized"].items ())
+      si.resized[std::stoi (k.substr (1))] = s->path (r["file"].get<std::string> ());
+    si.input224 = s->path (im["input224"]["file"].get<std::string> ());
+    si.input224_row = im["input224"]["row"].get<int> ();
+    s->images.push_back (si);
+  }
+  return *s;
 }
 
-struct Img
+const std::vector<std::string> kSetNames = {"clip_dense", "clip_dense_w48"};
+
+/// Row `row` of an N x 3 x 224 x 224 input file.
+std::vector<float>
+input224 (const SetImage& im)
 {
-  const char* key;
-  int row;
-};
-const Img kImages[] = {{"A", 3}, {"B", 2}};
+  const std::vector<float> all = io::readNpy (im.input224).toFloat ();
+  const std::size_t per = 3 * 224 * 224;
+  return std::vector<float> (all.begin () + per * im.input224_row, all.begin () + per * (im.input224_row + 1));
+}
+
 const DenseMethod kMethods[] = {DenseMethod::MaskClip, DenseMethod::ClearClip, DenseMethod::Sclip, DenseMethod::Naclip};
 
 MatrixRM
@@ -73,50 +111,58 @@ normalizeNoEps (const MatrixRM& x)
     y.row (r) /= y.row (r).norm ();
   return y;
 }
+
+class ClipDenseSet : public ::testing::TestWithParam<std::string>
+{
+protected:
+  const FixtureSet& set () const { return fixtureSet (GetParam ()); }
+  const ClipModel& model () const { return *set ().model; }
+  std::string dx (const std::string& f) const { return set ().path (f); }
+};
 } // namespace
 
-TEST (ClipDense, PositionalEmbeddingInterpolation)
+TEST_P (ClipDenseSet, PositionalEmbeddingInterpolation)
 {
   const MatrixRM e59 = npyMatrix (dx ("pos_embed_interp_5x9.npy"));
   const MatrixRM e1519 = npyMatrix (dx ("pos_embed_interp_15x19.npy"));
-  EXPECT_LE (maxAbs (tinyModel ().positionalEmbedding (5, 9), e59), 1e-5f);
-  EXPECT_LE (maxAbs (tinyModel ().positionalEmbedding (15, 19), e1519), 1e-5f);
+  EXPECT_LE (maxAbs (model ().positionalEmbedding (5, 9), e59), 1e-5f);
+  EXPECT_LE (maxAbs (model ().positionalEmbedding (15, 19), e1519), 1e-5f);
   // the native grid is kept as is
-  EXPECT_EQ (maxAbs (tinyModel ().positionalEmbedding (14, 14), tinyModel ().weights ().vision.pos_emb), 0.f);
+  EXPECT_EQ (maxAbs (model ().positionalEmbedding (14, 14), model ().weights ().vision.pos_emb), 0.f);
 }
 
-TEST (ClipDense, NaclipGaussianBias)
+TEST_P (ClipDenseSet, NaclipGaussianBias)
 {
   EXPECT_LE (maxAbs (naclipGaussianBias (3, 4, 5.f), npyMatrix (dx ("naclip_gaussian_addition_3x4_std5.npy"))), 1e-6f);
   EXPECT_LE (maxAbs (naclipGaussianBias (5, 7, 5.f), npyMatrix (dx ("naclip_gaussian_addition_5x7_std5.npy"))), 1e-6f);
   EXPECT_LE (maxAbs (naclipGaussianBias (3, 4, 1.f), npyMatrix (dx ("naclip_gaussian_addition_3x4_std1.npy"))), 1e-6f);
 }
 
-TEST (ClipDense, LastBlockAloneMatchesOriginals)
+TEST_P (ClipDenseSet, LastBlockAloneMatchesOriginals)
 {
-  for (const Img& im : kImages) {
-    const MatrixRM x = npyMatrix (dx (std::string (im.key) + "_last_block_in224.npy"));
+  for (const SetImage& im : set ().images) {
+    const MatrixRM x = npyMatrix (dx (im.key + "_last_block_in224.npy"));
     for (DenseMethod m : kMethods) {
-      SCOPED_TRACE (std::string (im.key) + " " + denseMethodName (m));
+      SCOPED_TRACE (im.key + " " + denseMethodName (m));
       const std::string dir = std::string (denseMethodName (m)) + "/" + im.key;
       MatrixRM attn;
-      const MatrixRM tok = tinyModel ().denseLastBlock (x, 1, 14, 14, m, 5.f, &attn);
+      const MatrixRM tok = model ().denseLastBlock (x, 1, 14, 14, m, 5.f, &attn);
       EXPECT_LE (maxAbs (attn, npyMatrix (dx (dir + "_attn_out224.npy"))), kTol);
       EXPECT_LE (maxAbs (tok, npyMatrix (dx (dir + "_tokens224.npy"))), kTol);
     }
   }
 }
 
-TEST (ClipDense, FullEncoderTokensMatchOriginals)
+TEST_P (ClipDenseSet, FullEncoderTokensMatchOriginals)
 {
-  for (const Img& im : kImages) {
-    const std::vector<float> in = input224 (im.row);
+  for (const SetImage& im : set ().images) {
+    const std::vector<float> in = input224 (im);
     for (DenseMethod m : kMethods) {
-      SCOPED_TRACE (std::string (im.key) + " " + denseMethodName (m));
+      SCOPED_TRACE (im.key + " " + denseMethodName (m));
       const std::string dir = std::string (denseMethodName (m)) + "/" + im.key;
       DenseTrace tr;
-      const MatrixRM tok = tinyModel ().denseTokens (in.data (), 1, 224, 224, m, 5.f, &tr);
-      EXPECT_LE (maxAbs (tr.last_block_in, npyMatrix (dx (std::string (im.key) + "_last_block_in224.npy"))), kTol);
+      const MatrixRM tok = model ().denseTokens (in.data (), 1, 224, 224, m, 5.f, &tr);
+      EXPECT_LE (maxAbs (tr.last_block_in, npyMatrix (dx (im.key + "_last_block_in224.npy"))), kTol);
       EXPECT_LE (maxAbs (tr.attn_out, npyMatrix (dx (dir + "_attn_out224.npy"))), kTol);
       EXPECT_LE (maxAbs (tok, npyMatrix (dx (dir + "_tokens224.npy"))), kTol);
       EXPECT_LE (maxAbs (normalizeNoEps (tok), npyMatrix (dx (dir + "_tokens224_normalized.npy"))), kTol);
@@ -124,10 +170,127 @@ TEST (ClipDense, FullEncoderTokensMatchOriginals)
   }
 }
 
+namespace
+{
+struct Variant
+{
+  const char* folder;
+  DenseMethod method;
+  bool pamr;
+  bool whole;
+};
+const Variant kVariants[] = {
+    {"maskclip", DenseMethod::MaskClip, false, false}, {"clearclip", DenseMethod::ClearClip, false, false},
+    {"naclip", DenseMethod::Naclip, true, false},      {"naclip_nopamr", DenseMethod::Naclip, false, false},
+    {"naclip_whole", DenseMethod::Naclip, true, true}, {"sclip", DenseMethod::Sclip, false, false}};
+
+DenseClipParams
+variantParams (const Variant& v)
+{
+  DenseClipParams p = DenseClipParams::defaults (v.method);
+  p.pamr = v.pamr;
+  if (v.whole)
+    p.window = 0;
+  return p;
+}
+} // namespace
+
+TEST_P (ClipDenseSet, WholeImageMapsMatchOriginals)
+{
+  // Every variant folder of the set, both images: the logits map (K x H x W, all pixels) with
+  // the set's queries, and the D-d map at the sample pixels, each within kTol.
+  const MatrixRM Q = npyMatrix (dx ("queries.npy"));
+  const Eigen::Index K = Q.rows ();
+  for (const Variant& v : kVariants)
+    for (const SetImage& im : set ().images) {
+      SCOPED_TRACE (GetParam () + ": " + v.folder + "/" + im.key);
+      const DenseClipParams p = variantParams (v);
+      const io::ImageRGB8 orig = io::readImageRGB8 (im.file);
+      const io::ImageRGB8 net = io::readImageRGB8 (im.resized.at (p.short_side));
+      const DenseWindows dw = runDenseClip (model (), net, orig.width, orig.height, p);
+      // logits (K, H, W)
+      const MatrixRM vals = dw.cells * Q.transpose ();
+      const std::vector<float> hwk = dw.map (vals);
+      const io::NpyArray ref = io::readNpy (dx (std::string (v.folder) + "/" + im.key + "_slide_logits.npy"));
+      ASSERT_EQ (ref.shape, (std::vector<std::int64_t>{K, orig.height, orig.width}));
+      const std::vector<float> r = ref.toFloat ();
+      float err = 0.f;
+      const std::size_t HW = orig.pixels ();
+      for (std::size_t pix = 0; pix < HW; ++pix)
+        for (Eigen::Index k = 0; k < K; ++k)
+          err = std::max (err, std::fabs (hwk[pix * K + k] - r[k * HW + pix]));
+      EXPECT_LE (err, kTol);
+      std::printf ("%s %s/%s: logits max abs diff %.3g\n", GetParam ().c_str (), v.folder, im.key.c_str (), err);
+      // the D-d map at the sample pixels
+      const std::vector<std::int64_t> yx = io::readNpy (dx (im.key + "_sample_yx.npy")).toInt64 ();
+      const MatrixRM sref = npyMatrix (dx (std::string (v.folder) + "/" + im.key + "_slide_samples.npy"));
+      ASSERT_EQ (sref.rows (), static_cast<Eigen::Index> (yx.size () / 2));
+      ASSERT_EQ (sref.cols (), dw.dim ());
+      MatrixRM s (sref.rows (), sref.cols ());
+      if (p.pamr) {
+        const std::vector<float> full = dw.map (dw.cells);
+        for (Eigen::Index i = 0; i < s.rows (); ++i)
+          std::copy_n (full.data () + (yx[2 * i] * orig.width + yx[2 * i + 1]) * s.cols (), s.cols (),
+                       s.row (i).data ());
+      }
+      else {
+        for (Eigen::Index i = 0; i < s.rows (); ++i)
+          dw.pixel (dw.cells, static_cast<int> (yx[2 * i]), static_cast<int> (yx[2 * i + 1]), s.row (i).data ());
+        // the exact per-pixel combination equals the materialised map
+        const std::vector<float> full = dw.map (dw.cells);
+        float e2 = 0.f;
+        for (Eigen::Index i = 0; i < s.rows (); ++i)
+          for (Eigen::Index c = 0; c < s.cols (); ++c)
+            e2 = std::max (e2, std::fabs (s (i, c) - full[(yx[2 * i] * orig.width + yx[2 * i + 1]) * s.cols () + c]));
+        EXPECT_LE (e2, 1e-6f);
+      }
+      const float es = maxAbs (s, sref);
+      EXPECT_LE (es, kTol);
+      std::printf ("%s %s/%s: samples max abs diff %.3g\n", GetParam ().c_str (), v.folder, im.key.c_str (), es);
+    }
+}
+
+TEST_P (ClipDenseSet, BilinearResizeMatchesTheUpscaledPngs)
+{
+  // The port's own resize against the fixture's Pillow BILINEAR up-scaling (the same
+  // half-pixel interpolation as cv2's INTER_LINEAR, different rounding): at most 1 level off.
+  for (const SetImage& im : set ().images)
+    for (const auto& [side, res] : im.resized) {
+      const io::ImageRGB8 a = io::readImageRGB8 (im.file), b = io::readImageRGB8 (res);
+      const io::ImageRGB8 r = resizeBilinear (a, b.width, b.height);
+      int worst = 0;
+      for (std::size_t i = 0; i < r.data.size (); ++i)
+        worst = std::max (worst, std::abs (int (r.data[i]) - int (b.data[i])));
+      EXPECT_LE (worst, 1) << res;
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P (Fixtures, ClipDenseSet, ::testing::ValuesIn (kSetNames),
+                          [] (const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+
+// ---------------------------------------------------------------------------------------------
+// The first set only: batching, windows, parameters
+// ---------------------------------------------------------------------------------------------
+namespace
+{
+std::string
+dx (const std::string& f)
+{
+  return test::sharedPath ("fixtures/clip_dense/" + f);
+}
+
+const ClipModel&
+tinyModel ()
+{
+  return test::tinyClipModel ();
+}
+} // namespace
+
 TEST (ClipDense, MaskclipEqualsTheValuePath)
 {
   // densePatchFeatures (the project's earlier MaskCLIP) is the maskclip family member.
-  const std::vector<float> in = input224 (3);
+  const std::vector<float> all = io::readNpy (test::tinyClipPath ("image_input.npy")).toFloat ();
+  const std::vector<float> in (all.begin () + 3 * 3 * 224 * 224, all.begin () + 4 * 3 * 224 * 224); // row 3 = A
   const MatrixRM tok = tinyModel ().denseTokens (in.data (), 1, 224, 224, DenseMethod::MaskClip);
   const MatrixRM old = tinyModel ().densePatchFeatures (in.data (), 1);
   EXPECT_LE (maxAbs (tok.bottomRows (196), old), 1e-5f);
@@ -186,105 +349,18 @@ TEST (ClipDense, SlideWindowsMatchTheFixtureLists)
   EXPECT_EQ (h0, 676);
 }
 
-namespace
+TEST (ClipDense, GuideResizeKeepsConstantsExactly)
 {
-struct Variant
-{
-  const char* folder;
-  DenseMethod method;
-  bool pamr;
-  bool whole;
-};
-const Variant kVariants[] = {
-    {"maskclip", DenseMethod::MaskClip, false, false}, {"clearclip", DenseMethod::ClearClip, false, false},
-    {"naclip", DenseMethod::Naclip, true, false},      {"naclip_nopamr", DenseMethod::Naclip, false, false},
-    {"naclip_whole", DenseMethod::Naclip, true, true}, {"sclip", DenseMethod::Sclip, false, false}};
-
-std::string
-resizedPng (const std::string& key, int short_side)
-{
-  if (key == "A")
-    return dx (short_side == 336 ? "resized/A_s336_448x336.png" : "resized/A_s448_597x448.png");
-  return dx (short_side == 336 ? "resized/B_s336_336x507.png" : "resized/B_s448_448x676.png");
-}
-
-DenseClipParams
-variantParams (const Variant& v)
-{
-  DenseClipParams p = DenseClipParams::defaults (v.method);
-  p.pamr = v.pamr;
-  if (v.whole)
-    p.window = 0;
-  return p;
-}
-} // namespace
-
-TEST (ClipDense, WholeImageMapsMatchOriginals)
-{
-  const MatrixRM Q = npyMatrix (dx ("queries.npy"));
-  for (const Variant& v : kVariants)
-    for (const char* key : {"A", "B"}) {
-      SCOPED_TRACE (std::string (v.folder) + "/" + key);
-      const DenseClipParams p = variantParams (v);
-      const io::ImageRGB8 orig =
-          io::readImageRGB8 (dx (std::string ("images/") + (key[0] == 'A' ? "A_160x120.png" : "B_100x151.png")));
-      const io::ImageRGB8 net = io::readImageRGB8 (resizedPng (key, p.short_side));
-      const DenseWindows dw = runDenseClip (tinyModel (), net, orig.width, orig.height, p);
-      // logits (K, H, W)
-      const MatrixRM vals = dw.cells * Q.transpose ();
-      const std::vector<float> hwk = dw.map (vals);
-      const io::NpyArray ref = io::readNpy (dx (std::string (v.folder) + "/" + key + "_slide_logits.npy"));
-      ASSERT_EQ (ref.shape, (std::vector<std::int64_t>{4, orig.height, orig.width}));
-      const std::vector<float> r = ref.toFloat ();
-      float err = 0.f;
-      const std::size_t HW = orig.pixels ();
-      for (std::size_t pix = 0; pix < HW; ++pix)
-        for (int k = 0; k < 4; ++k)
-          err = std::max (err, std::fabs (hwk[pix * 4 + k] - r[k * HW + pix]));
-      EXPECT_LE (err, kTol);
-      std::printf ("%s/%s: logits max abs diff %.3g\n", v.folder, key, err);
-      // the 32-d map at the sample pixels
-      const std::vector<std::int64_t> yx = io::readNpy (dx (std::string (key) + "_sample_yx.npy")).toInt64 ();
-      const MatrixRM sref = npyMatrix (dx (std::string (v.folder) + "/" + key + "_slide_samples.npy"));
-      ASSERT_EQ (sref.rows (), static_cast<Eigen::Index> (yx.size () / 2));
-      MatrixRM s (sref.rows (), sref.cols ());
-      if (p.pamr) {
-        const std::vector<float> full = dw.map (dw.cells);
-        for (Eigen::Index i = 0; i < s.rows (); ++i)
-          std::copy_n (full.data () + (yx[2 * i] * orig.width + yx[2 * i + 1]) * s.cols (), s.cols (),
-                       s.row (i).data ());
-      }
-      else {
-        for (Eigen::Index i = 0; i < s.rows (); ++i)
-          dw.pixel (dw.cells, static_cast<int> (yx[2 * i]), static_cast<int> (yx[2 * i + 1]), s.row (i).data ());
-        // the exact per-pixel combination equals the materialised map
-        const std::vector<float> full = dw.map (dw.cells);
-        float e2 = 0.f;
-        for (Eigen::Index i = 0; i < s.rows (); ++i)
-          for (Eigen::Index c = 0; c < s.cols (); ++c)
-            e2 = std::max (e2, std::fabs (s (i, c) - full[(yx[2 * i] * orig.width + yx[2 * i + 1]) * s.cols () + c]));
-        EXPECT_LE (e2, 1e-6f);
-      }
-      const float es = maxAbs (s, sref);
-      EXPECT_LE (es, kTol);
-      std::printf ("%s/%s: samples max abs diff %.3g\n", v.folder, key, es);
-    }
-}
-
-TEST (ClipDense, BilinearResizeMatchesTheUpscaledPngs)
-{
-  // The port's own resize against the fixture's Pillow BILINEAR up-scaling (the same
-  // half-pixel interpolation as cv2's INTER_LINEAR, different rounding): at most 1 level off.
-  for (const auto& [orig, res] :
-       {std::pair<std::string, std::string>{"images/A_160x120.png", "resized/A_s336_448x336.png"},
-        {"images/B_100x151.png", "resized/B_s448_448x676.png"}}) {
-    const io::ImageRGB8 a = io::readImageRGB8 (dx (orig)), b = io::readImageRGB8 (dx (res));
-    const io::ImageRGB8 r = resizeBilinear (a, b.width, b.height);
-    int worst = 0;
-    for (std::size_t i = 0; i < r.data.size (); ++i)
-      worst = std::max (worst, std::abs (int (r.data[i]) - int (b.data[i])));
-    EXPECT_LE (worst, 1) << orig;
-  }
+  // Hand values: 2 -> 4 samples of [0, 1]: sources -0.25 (-> 0), 0.25, 0.75, 1.25 (upper tap clamped).
+  const float two[2] = {0.f, 1.f};
+  EXPECT_EQ (resizeMapBilinear (two, 1, 1, 2, 1, 4), (std::vector<float>{0.f, 0.25f, 0.75f, 1.f}));
+  // A constant region stays bit-exactly constant (PyTorch's result; w0·a + w1·a is 1 ulp off for
+  // most weights, which PAMR's affinity over a flat region turns into O(1) logits): the flat disc
+  // of clip_dense_w48's image B, 336 x 493 -> 120 x 176 (scale 2.8 / 2.80114).
+  const float a = (10.f - kMmsegMean[0]) / kMmsegStd[0];
+  std::vector<float> flat (3 * 493 * 336, a);
+  for (float v : resizeMapBilinear (flat.data (), 3, 493, 336, 176, 120))
+    ASSERT_EQ (v, a);
 }
 
 TEST (ClipDense, BadParametersAreRefusedNamingTheOption)
@@ -361,6 +437,7 @@ imageA ()
 {
   return io::readImageRGB8 (dx ("images/A_160x120.png"));
 }
+
 } // namespace
 
 TEST (ClipDenseExtractor, PooledScalesEqualBruteForcePooling)

@@ -1,44 +1,48 @@
 #!/usr/bin/env bash
-# Shell test of pcl_spnerf_clip --dense on the tiny open_clip fixture: the originals' whole-image
-# maps of ../shared/fixtures/clip_dense/ (every variant, both images, --queries and --samples,
-# from the resized PNGs as --network-input), and bad inputs (exit 2 naming the option, no output).
+# Shell test of pcl_spnerf_clip --dense on the tiny open_clip fixtures: the originals' whole-image
+# maps of ../shared/fixtures/clip_dense/ and ../shared/fixtures/clip_dense_w48/ (each set with its
+# own model; every variant, both images, --queries and --samples, from the resized PNGs as
+# --network-input), and bad inputs (exit 2 naming the option, no output).
 # Env: BIN (apps build dir), SHARED (../shared).
 set -u
 BIN=${BIN:?BIN not set}
 SHARED=${SHARED:?SHARED not set}
 APP="$BIN/pcl_spnerf_clip"
-W="$SHARED/fixtures/clip/tiny_vit_b16/model.safetensors"
-D="$SHARED/fixtures/clip_dense"
 . "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 scratch_dir TMP test_clip_dense_app
-img() { [ "$1" = A ] && echo "$D/images/A_160x120.png" || echo "$D/images/B_100x151.png"; }
-net() { # key short_side
-  case "$1$2" in
-    A336) echo "$D/resized/A_s336_448x336.png" ;; A448) echo "$D/resized/A_s448_597x448.png" ;;
-    B336) echo "$D/resized/B_s336_336x507.png" ;; B448) echo "$D/resized/B_s448_448x676.png" ;;
-  esac
-}
-# variant folder -> method and extra options (everything else: the method's defaults)
-for v in maskclip clearclip naclip naclip_nopamr naclip_whole sclip; do
-  case $v in
-    maskclip) m=maskclip; s=448; extra="" ;;
-    clearclip) m=clearclip; s=448; extra="" ;;
-    naclip) m=naclip; s=336; extra="" ;;
-    naclip_nopamr) m=naclip; s=336; extra="--pamr off" ;;
-    naclip_whole) m=naclip; s=336; extra="--window 0" ;;
-    sclip) m=sclip; s=336; extra="" ;;
-  esac
-  for k in A B; do
-    "$APP" --weights "$W" --dense $m $extra --image "$(img $k)" --network-input "$(net $k $s)" \
-           --queries "$D/queries.npy" --out "$TMP/$v-$k-logits.npy" --threads 2
-    check "$v/$k logits exit 0" $?
-    compare_npy "$TMP/$v-$k-logits.npy" "$D/$v/${k}_slide_logits.npy" 5e-5; check "$v/$k logits match the original" $?
-    "$APP" --weights "$W" --dense $m $extra --image "$(img $k)" --network-input "$(net $k $s)" \
-           --samples "$D/${k}_sample_yx.npy" --out "$TMP/$v-$k-samples.npy" --threads 2
-    check "$v/$k samples exit 0" $?
-    compare_npy "$TMP/$v-$k-samples.npy" "$D/$v/${k}_slide_samples.npy" 5e-5; check "$v/$k samples match the original" $?
+img() { ls "$D"/images/"$1"_*.png; }             # key: the original image (its size is the output size)
+net() { ls "$D"/resized/"$1"_s"$2"_*.png; }      # key short_side: the resized network input
+for set in clip_dense clip_dense_w48; do
+  D="$SHARED/fixtures/$set"
+  if [ $set = clip_dense ]; then
+    MODEL=(--weights "$SHARED/fixtures/clip/tiny_vit_b16/model.safetensors")
+  else
+    MODEL=(--weights "$D/tiny_vit_b16_w48/model.safetensors" --config "$D/tiny_vit_b16_w48/config.json")
+  fi
+  # variant folder -> method and extra options (everything else: the method's defaults)
+  for v in maskclip clearclip naclip naclip_nopamr naclip_whole sclip; do
+    case $v in
+      maskclip) m=maskclip; s=448; extra="" ;;
+      clearclip) m=clearclip; s=448; extra="" ;;
+      naclip) m=naclip; s=336; extra="" ;;
+      naclip_nopamr) m=naclip; s=336; extra="--pamr off" ;;
+      naclip_whole) m=naclip; s=336; extra="--window 0" ;;
+      sclip) m=sclip; s=336; extra="" ;;
+    esac
+    for k in A B; do
+      "$APP" "${MODEL[@]}" --dense $m $extra --image "$(img $k)" --network-input "$(net $k $s)" \
+             --queries "$D/queries.npy" --out "$TMP/$v-$k-logits.npy" --threads 2
+      check "$set $v/$k logits exit 0" $?
+      compare_npy "$TMP/$v-$k-logits.npy" "$D/$v/${k}_slide_logits.npy" 5e-5; check "$set $v/$k logits match the original" $?
+      "$APP" "${MODEL[@]}" --dense $m $extra --image "$(img $k)" --network-input "$(net $k $s)" \
+             --samples "$D/${k}_sample_yx.npy" --out "$TMP/$v-$k-samples.npy" --threads 2
+      check "$set $v/$k samples exit 0" $?
+      compare_npy "$TMP/$v-$k-samples.npy" "$D/$v/${k}_slide_samples.npy" 5e-5; check "$set $v/$k samples match the original" $?
+    done
   done
 done
+D="$SHARED/fixtures/clip_dense"
+W="$SHARED/fixtures/clip/tiny_vit_b16/model.safetensors"
 # explicit parameters equal to the defaults give the same map; the app's own resize is close
 "$APP" --weights "$W" --dense naclip --short-side 336 --window 224 --stride 112 --pamr on --image "$(img A)" \
        --network-input "$(net A 336)" --queries "$D/queries.npy" --out "$TMP/explicit.npy"

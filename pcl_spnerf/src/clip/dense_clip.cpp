@@ -161,9 +161,11 @@ resizeMapBilinear (const float* in, int C, int H, int W, int oh, int ow)
       const float* r0 = src + static_cast<std::size_t> (a.i0) * W;
       const float* r1 = src + static_cast<std::size_t> (a.i1) * W;
       for (int x = 0; x < ow; ++x) {
+        // v0 + w1·(v1 - v0), not w0·v0 + w1·v1: equal taps give that value exactly (see the header)
         const LinearTap& b = tx[x];
-        dst[static_cast<std::size_t> (y) * ow + x] =
-            a.w0 * (b.w0 * r0[b.i0] + b.w1 * r0[b.i1]) + a.w1 * (b.w0 * r1[b.i0] + b.w1 * r1[b.i1]);
+        const float t0 = r0[b.i0] + b.w1 * (r0[b.i1] - r0[b.i0]);
+        const float t1 = r1[b.i0] + b.w1 * (r1[b.i1] - r1[b.i0]);
+        dst[static_cast<std::size_t> (y) * ow + x] = t0 + a.w1 * (t1 - t0);
       }
     }
   }

@@ -84,7 +84,12 @@ struct LinearTap
 std::vector<LinearTap>
 bilinearTaps (int n_in, int n_out);
 
-/** \brief Bilinear resize (PyTorch, align_corners=False) of a C x H x W float map. */
+/** \brief Bilinear resize (PyTorch, align_corners=False) of a C x H x W float map (the PAMR guide).
+  * Per axis v = v0 + w1·(v1 - v0) (rows of the two taps first, then between them), so a constant
+  * region stays exactly constant, as in PyTorch's resize the originals use; w0·v0 + w1·v1 is up to
+  * 1 ulp off there, and PAMR's affinity -|G - G_n| / (1e-8 + 0.1·σ) turns such 1-ulp steps over
+  * a flat region (σ ~ 1e-7) into O(1) logits instead of the uniform weights of the original
+  * (doc/clip.md, PAMR). */
 std::vector<float>
 resizeMapBilinear (const float* in, int channels, int height, int width, int out_height, int out_width);
 
