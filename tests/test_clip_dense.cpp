@@ -265,6 +265,182 @@ TEST_P (ClipDenseSet, BilinearResizeMatchesTheUpscaledPngs)
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// A brute-force twin of the whole-image procedure (README.md of the fixtures, Recipe 5-6),
+// written out plainly and sharing no code with dense_clip.cpp: the window list, the per-window
+// bilinear upsampling, the overlap average, the resize to the output size and PAMR. It starts
+// from the unit patch features of the windows (DenseWindows::cells, the encoder's output, which
+// the token tests check) and the network input image. NaiveTwinMatchesTheOriginals anchors it
+// on the fixtures; the extractor tests below compare the code under test with it.
+// ---------------------------------------------------------------------------------------------
+namespace
+{
+/// PyTorch bilinear (align_corners=False) of one axis in double: src = (i + 0.5)·n_in/n_out - 0.5.
+void
+twinTap (int i, int n_in, int n_out, int& i0, int& i1, double& w1)
+{
+  double s = (i + 0.5) * n_in / n_out - 0.5;
+  if (s < 0.0)
+    s = 0.0;
+  i0 = std::min (static_cast<int> (s), n_in - 1);
+  i1 = std::min (i0 + 1, n_in - 1);
+  w1 = s - i0;
+}
+
+/// H x W x D map (pixel-major) resized to oh x ow.
+std::vector<double>
+twinResize (const std::vector<double>& in, int H, int W, int D, int oh, int ow)
+{
+  std::vector<double> out (static_cast<std::size_t> (oh) * ow * D);
+  for (int y = 0; y < oh; ++y) {
+    int y0, y1, x0, x1;
+    double wy, wx;
+    twinTap (y, H, oh, y0, y1, wy);
+    for (int x = 0; x < ow; ++x) {
+      twinTap (x, W, ow, x0, x1, wx);
+      for (int k = 0; k < D; ++k) {
+        auto at = [&] (int yy, int xx) { return in[(static_cast<std::size_t> (yy) * W + xx) * D + k]; };
+        out[(static_cast<std::size_t> (y) * ow + x) * D + k] =
+            (1 - wy) * ((1 - wx) * at (y0, x0) + wx * at (y0, x1)) + wy * ((1 - wx) * at (y1, x0) + wx * at (y1, x1));
+      }
+    }
+  }
+  return out;
+}
+
+/// pamr.py on an H x W x D map: guide G (3 x H x W), 8 neighbours per dilation at d·(dy, dx)
+/// with replicate borders, σ_c the unbiased std of the 9·|dilations| values incl. the centre,
+/// softmax over the neighbours of mean_c(-|G - G_n| / (1e-8 + 0.1·σ_c)), then `steps` times
+/// M <- Σ_n w_n M_n.
+void
+twinPamr (const std::vector<double>& G, std::vector<double>& M, int H, int W, int D, int steps,
+          const std::vector<int>& dil)
+{
+  const int dy[8] = {-1, -1, -1, 0, 0, 1, 1, 1}, dxs[8] = {-1, 0, 1, -1, 1, -1, 0, 1};
+  const std::size_t N = static_cast<std::size_t> (H) * W;
+  std::vector<std::vector<std::pair<std::size_t, double>>> w (N);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      std::vector<std::size_t> nb;
+      for (int d : dil)
+        for (int k = 0; k < 8; ++k)
+          nb.push_back (static_cast<std::size_t> (std::clamp (y + dy[k] * d, 0, H - 1)) * W +
+                        std::clamp (x + dxs[k] * d, 0, W - 1));
+      const std::size_t p = static_cast<std::size_t> (y) * W + x;
+      std::vector<double> logit (nb.size (), 0.0);
+      for (int c = 0; c < 3; ++c) {
+        const double* g = G.data () + c * N;
+        std::vector<double> win;
+        for (std::size_t d = 0; d < dil.size (); ++d) {
+          win.push_back (g[p]);
+          for (int k = 0; k < 8; ++k)
+            win.push_back (g[nb[d * 8 + k]]);
+        }
+        double mean = 0.0, var = 0.0;
+        for (double v : win)
+          mean += v / win.size ();
+        for (double v : win)
+          var += (v - mean) * (v - mean) / (win.size () - 1);
+        for (std::size_t n = 0; n < nb.size (); ++n)
+          logit[n] += -std::fabs (g[p] - g[nb[n]]) / (1e-8 + 0.1 * std::sqrt (var)) / 3.0;
+      }
+      const double mx = *std::max_element (logit.begin (), logit.end ());
+      double sum = 0.0;
+      for (double& l : logit)
+        sum += (l = std::exp (l - mx));
+      for (std::size_t n = 0; n < nb.size (); ++n)
+        w[p].emplace_back (nb[n], logit[n] / sum);
+    }
+  for (int it = 0; it < steps; ++it) {
+    std::vector<double> next (M.size (), 0.0);
+    for (std::size_t p = 0; p < N; ++p)
+      for (const auto& [q, wq] : w[p])
+        for (int k = 0; k < D; ++k)
+          next[p * D + k] += wq * M[q * D + k];
+    M.swap (next);
+  }
+}
+
+/// The whole-image map of `cells` (one row per window cell, windows in mmseg's order) for the
+/// network input `net` and output size out_w x out_h, PAMR when p.pamr: H x W x D, pixel-major.
+std::vector<float>
+twinMap (const MatrixRM& cells, const io::ImageRGB8& net, int out_w, int out_h, const DenseClipParams& p)
+{
+  const int H = net.height, W = net.width, D = static_cast<int> (cells.cols ());
+  // the windows: h_grids = max(H - crop + stride - 1, 0) // stride + 1, last ones shifted back inside
+  std::vector<std::array<int, 4>> win;
+  if (p.window == 0)
+    win.push_back ({0, H, 0, W});
+  else
+    for (int i = 0; i <= std::max (H - p.window + p.stride - 1, 0) / p.stride; ++i)
+      for (int j = 0; j <= std::max (W - p.window + p.stride - 1, 0) / p.stride; ++j) {
+        const int y2 = std::min (i * p.stride + p.window, H), x2 = std::min (j * p.stride + p.window, W);
+        win.push_back ({std::max (y2 - p.window, 0), y2, std::max (x2 - p.window, 0), x2});
+      }
+  std::vector<double> canvas (static_cast<std::size_t> (H) * W * D, 0.0), count (static_cast<std::size_t> (H) * W, 0.0);
+  Eigen::Index row = 0;
+  for (const auto& w : win) {
+    const int h = w[1] - w[0], wd = w[3] - w[2], gr = h / 16, gc = wd / 16; // stride-16 patches
+    EXPECT_TRUE (h % 16 == 0 || p.method == DenseMethod::Naclip || p.method == DenseMethod::Sclip);
+    std::vector<double> grid (static_cast<std::size_t> (gr) * gc * D);
+    for (int a = 0; a < gr * gc; ++a)
+      for (int k = 0; k < D; ++k)
+        grid[static_cast<std::size_t> (a) * D + k] = cells (row + a, k);
+    row += gr * gc;
+    const std::vector<double> up = twinResize (grid, gr, gc, D, h, wd);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < wd; ++x) {
+        const std::size_t q = static_cast<std::size_t> (w[0] + y) * W + w[2] + x;
+        count[q] += 1.0;
+        for (int k = 0; k < D; ++k)
+          canvas[q * D + k] += up[(static_cast<std::size_t> (y) * wd + x) * D + k];
+      }
+  }
+  EXPECT_EQ (row, cells.rows ());
+  for (std::size_t q = 0; q < count.size (); ++q)
+    for (int k = 0; k < D; ++k)
+      canvas[q * D + k] /= count[q];
+  std::vector<double> m = twinResize (canvas, H, W, D, out_h, out_w);
+  if (p.pamr) {
+    // guide: mmseg-normalised RGB of the network input, resized to the output size
+    const double mean[3] = {122.771, 116.746, 104.094}, sd[3] = {68.501, 66.632, 70.323};
+    std::vector<double> g (net.pixels () * 3);
+    for (std::size_t i = 0; i < net.pixels (); ++i)
+      for (int c = 0; c < 3; ++c)
+        g[i * 3 + c] = static_cast<float> ((net.data[i * 3 + c] - mean[c]) / sd[c]);
+    const std::vector<double> gs = twinResize (g, H, W, 3, out_h, out_w);
+    std::vector<double> G (gs.size ());
+    for (std::size_t i = 0; i < gs.size () / 3; ++i)
+      for (int c = 0; c < 3; ++c)
+        G[c * (gs.size () / 3) + i] = gs[i * 3 + c];
+    twinPamr (G, m, out_h, out_w, D, p.pamr_steps, p.pamr_dilations);
+  }
+  return std::vector<float> (m.begin (), m.end ());
+}
+} // namespace
+
+TEST_P (ClipDenseSet, NaiveTwinMatchesTheOriginals)
+{
+  // The twin on the code's window features against the originals' D-d maps at the sample pixels.
+  for (const char* folder : {"naclip", "naclip_whole", "sclip", "clearclip"})
+    for (const SetImage& im : set ().images) {
+      SCOPED_TRACE (GetParam () + ": " + folder + "/" + im.key);
+      const Variant& v = *std::find_if (std::begin (kVariants), std::end (kVariants),
+                                        [&] (const Variant& x) { return std::string (x.folder) == folder; });
+      const DenseClipParams p = variantParams (v);
+      const io::ImageRGB8 orig = io::readImageRGB8 (im.file), net = io::readImageRGB8 (im.resized.at (p.short_side));
+      const DenseWindows dw = runDenseClip (model (), net, orig.width, orig.height, p);
+      const std::vector<float> twin = twinMap (dw.cells, net, orig.width, orig.height, p);
+      const std::vector<std::int64_t> yx = io::readNpy (dx (im.key + "_sample_yx.npy")).toInt64 ();
+      const MatrixRM sref = npyMatrix (dx (std::string (folder) + "/" + im.key + "_slide_samples.npy"));
+      float e = 0.f;
+      for (Eigen::Index i = 0; i < sref.rows (); ++i)
+        for (Eigen::Index k = 0; k < sref.cols (); ++k)
+          e = std::max (e, std::fabs (twin[(yx[2 * i] * orig.width + yx[2 * i + 1]) * sref.cols () + k] - sref (i, k)));
+      EXPECT_LE (e, kTol);
+    }
+}
+
 INSTANTIATE_TEST_SUITE_P (Fixtures, ClipDenseSet, ::testing::ValuesIn (kSetNames),
                           [] (const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
@@ -438,6 +614,13 @@ imageA ()
   return io::readImageRGB8 (dx ("images/A_160x120.png"));
 }
 
+/// The twin's map of an extractor's view (its network input: the extractor's resize of `img`,
+/// checked against Pillow by BilinearResizeMatchesTheUpscaledPngs).
+std::vector<float>
+twinExtractorMap (const DenseWindows& v, const io::ImageRGB8& img)
+{
+  return twinMap (v.cells, resizeBilinear (img, v.net_width, v.net_height), img.width, img.height, v.params);
+}
 } // namespace
 
 TEST (ClipDenseExtractor, PooledScalesEqualBruteForcePooling)
@@ -448,7 +631,7 @@ TEST (ClipDenseExtractor, PooledScalesEqualBruteForcePooling)
     const DenseClipFeatureExtractor ex (tinyShared (), "tiny", p);
     const io::ImageRGB8 img = imageA ();
     const DenseWindows v = ex.view (img);
-    const std::vector<float> full = v.map (v.cells);
+    const std::vector<float> full = twinExtractorMap (v, img);
     const auto f = std::dynamic_pointer_cast<const features::GridImageFeatures> (ex.extractFeatures (img));
     ASSERT_TRUE (f);
     const auto levels = cropLevels (img.width, img.height, 7, 0.05f, 0.5f, 0.5f);
@@ -482,7 +665,7 @@ TEST (ClipDenseExtractor, PamrPooledScalesEqualBruteForce)
   const DenseClipFeatureExtractor ex (tinyShared (), "tiny", p);
   const io::ImageRGB8 img = imageA ();
   const DenseWindows v = ex.view (img);
-  const std::vector<float> full = v.map (v.cells); // with PAMR
+  const std::vector<float> full = twinExtractorMap (v, img); // with PAMR
   const auto f = ex.extractImage (img);
   const auto levels = cropLevels (img.width, img.height, 7, 0.05f, 0.5f, 0.5f);
   for (std::size_t s = 0; s < levels.size (); ++s)
@@ -514,7 +697,7 @@ TEST (ClipDenseExtractor, ExactMapLookupsAndSerialization)
   const DenseClipFeatureExtractor ex (tinyShared (), "tiny", p);
   const io::ImageRGB8 img = imageA ();
   const DenseWindows v = ex.view (img);
-  const std::vector<float> full = v.map (v.cells);
+  const std::vector<float> full = twinExtractorMap (v, img);
   const auto f = ex.extractFeatures (img);
   ASSERT_TRUE (std::dynamic_pointer_cast<const DenseMapFeatures> (f));
   EXPECT_EQ (f->scales ().size (), 1u);
