@@ -23,6 +23,35 @@ using namespace pcl::spnerf;
 
 namespace
 {
+/** Fraction of the points whose best text embedding (row of `text`, by dot product) is their
+  * label, and the mean over the points of the squared distance of each embedding (row of `e`)
+  * to the mean embedding of its superpoint. */
+std::pair<double, double>
+evaluateEmbeddings (const merging::EmbeddingMatrix& text, const std::vector<int>& labels,
+                    const std::vector<int>& superpoints, const merging::EmbeddingMatrix& e)
+{
+  int correct = 0;
+  for (Eigen::Index i = 0; i < e.rows (); ++i) {
+    Eigen::Index best;
+    (text * e.row (i).transpose ()).maxCoeff (&best);
+    correct += int (best) == labels[std::size_t (i)];
+  }
+  std::map<int, std::pair<Eigen::VectorXd, int>> mean;
+  for (Eigen::Index i = 0; i < e.rows (); ++i) {
+    auto& m = mean[superpoints[std::size_t (i)]];
+    if (m.second == 0)
+      m.first = Eigen::VectorXd::Zero (e.cols ());
+    m.first += e.row (i).transpose ().cast<double> ();
+    ++m.second;
+  }
+  double var = 0;
+  for (Eigen::Index i = 0; i < e.rows (); ++i) {
+    const auto& m = mean[superpoints[std::size_t (i)]];
+    var += (e.row (i).transpose ().cast<double> () - m.first / m.second).squaredNorm ();
+  }
+  return {double (correct) / double (e.rows ()), var / double (e.rows ())};
+}
+
 struct Fixture
 {
   io::SyntheticScene scene;
@@ -76,31 +105,9 @@ struct Fixture
     return c;
   }
 
-  /** Fraction of cloud points whose best text embedding is their class, and the mean
-    * within-superpoint variance of the embeddings (one row per cloud point). */
   std::pair<double, double> evaluate (const merging::EmbeddingMatrix& e) const
   {
-    const auto text = extractor->textEmbeddings ();
-    int correct = 0;
-    for (Eigen::Index i = 0; i < e.rows (); ++i) {
-      Eigen::Index best;
-      (text * e.row (i).transpose ()).maxCoeff (&best);
-      correct += int (best) == scene.cloud.labels[std::size_t (i)];
-    }
-    std::map<int, std::pair<Eigen::VectorXd, int>> mean;
-    for (Eigen::Index i = 0; i < e.rows (); ++i) {
-      auto& m = mean[superpoints[std::size_t (i)]];
-      if (m.second == 0)
-        m.first = Eigen::VectorXd::Zero (e.cols ());
-      m.first += e.row (i).transpose ().cast<double> ();
-      ++m.second;
-    }
-    double var = 0;
-    for (Eigen::Index i = 0; i < e.rows (); ++i) {
-      const auto& m = mean[superpoints[std::size_t (i)]];
-      var += (e.row (i).transpose ().cast<double> () - m.first / m.second).squaredNorm ();
-    }
-    return {double (correct) / double (e.rows ()), var / double (e.rows ())};
+    return evaluateEmbeddings (extractor->textEmbeddings (), scene.cloud.labels, superpoints, e);
   }
   std::pair<double, double> evaluate (const LanguageField& f, float scale) const
   {
@@ -168,19 +175,40 @@ TEST (LanguageTrainer, ConsistencyLossReducesVarianceInsideSuperpoints)
                b.first, b.second, fx.majorityShare ());
   EXPECT_LT (a.second, 0.8 * b.second);
   // The variance must not be bought with accuracy: embeddings collapsed onto one vector have
-  // no variance at all, and the accuracy of one class at best (the most frequent: 0.399 here).
-  // The guard below rejects them (checked on the collapsed embeddings of the trained field
-  // itself). Measured 2026-12-20: accuracy 0.526 with L_c, 0.542 without.
+  // no variance at all, and the accuracy of one class at best (the most frequent: 0.399 here),
+  // below this floor (EvaluationOfHandMadeEmbeddings checks both measures on hand-computed
+  // cases, a collapsed one included). Measured 2026-12-20: accuracy 0.526 with L_c, 0.542 without.
   const double floor = std::max (0.5, fx.majorityShare () + 0.06);
   EXPECT_GT (a.first, floor);
   EXPECT_GT (a.first, b.first - 0.1);
-  merging::EmbeddingMatrix collapsed = with.result ().embed (fx.cloud, s);
-  const Eigen::RowVectorXf centre = collapsed.colwise ().mean ();
-  collapsed.rowwise () = centre;
-  const auto c = fx.evaluate (collapsed);
-  EXPECT_LT (c.second, 1e-9);
-  EXPECT_LE (c.first, fx.majorityShare () + 1e-9);
-  EXPECT_LT (c.first, floor);
+}
+
+TEST (LanguageTrainer, EvaluationOfHandMadeEmbeddings)
+{
+  // Two classes with text embeddings e0, e1; labels 0 0 1 1; superpoints {0, 1, 2}, {3}.
+  merging::EmbeddingMatrix text (2, 2);
+  text << 1, 0, 0, 1;
+  const std::vector<int> labels = {0, 0, 1, 1}, sp = {0, 0, 0, 1};
+  merging::EmbeddingMatrix e (4, 2);
+  e << 1, 0, 0, 1, 0, 1, 0, 1;
+  // points 0, 2, 3 pick their class, point 1 does not: 3/4. Superpoint 0 has mean (1/3, 2/3):
+  // squared distances 8/9, 2/9, 2/9; superpoint 1 has one point: (12/9) / 4 = 1/3.
+  auto r = evaluateEmbeddings (text, labels, sp, e);
+  EXPECT_NEAR (r.first, 0.75, 1e-12);
+  EXPECT_NEAR (r.second, 1.0 / 3.0, 1e-7);
+  // Collapsed onto one vector (0.2, 0.9): every point picks class 1, accuracy 2/4, variance 0.
+  e.rowwise () = Eigen::RowVector2f (0.2f, 0.9f);
+  r = evaluateEmbeddings (text, labels, sp, e);
+  EXPECT_NEAR (r.first, 0.5, 1e-12);
+  EXPECT_NEAR (r.second, 0.0, 1e-12);
+  // Rows on their class (e0 e0 e1 e1), superpoints as classes: accuracy 1, variance 0; with the
+  // superpoints above: superpoint 0 = (e0, e0, e1), mean (2/3, 1/3): (2/9 + 2/9 + 8/9) / 4 = 1/3.
+  e << 1, 0, 1, 0, 0, 1, 0, 1;
+  r = evaluateEmbeddings (text, labels, {0, 0, 1, 1}, e);
+  EXPECT_NEAR (r.first, 1.0, 1e-12);
+  EXPECT_NEAR (r.second, 0.0, 1e-12);
+  r = evaluateEmbeddings (text, labels, sp, e);
+  EXPECT_NEAR (r.second, 1.0 / 3.0, 1e-7);
 }
 
 TEST (LanguageTrainer, SaveLoadEmbedIdenticalAndCheckpointResume)
