@@ -65,6 +65,10 @@ foreach(script ${PCL_SPNERF_APP_TESTS})
   endif()
 endforeach()
 
+# Committed generated files (reference data, tables) are what their committed generators write.
+add_test(NAME generated_data_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/generated_data_check.sh
+         ${PROJECT_SOURCE_DIR})
+
 # The tree stays clang-formatted (.clang-format; scripts/install_deps.sh installs clang-format).
 find_program(PCL_SPNERF_CLANG_FORMAT NAMES clang-format clang-format-14)
 if(PCL_SPNERF_CLANG_FORMAT)

@@ -1,10 +1,13 @@
 // Feature maps: grid lookup (bilinear / across scales) against a direct evaluation, and the
 // simulated extractor's properties on a small demo scene.
+#include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/binary_io.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/features/feature_extractor.h>
 #include <pcl/spnerf/features/simulated_extractor.h>
 #include <pcl/spnerf/io/synthetic_scene.h>
+
+#include "util/test_util.h"
 
 #include <gtest/gtest.h>
 
@@ -111,46 +114,6 @@ TEST (FeatureScales, LerfScalesAndScaleIndex)
   EXPECT_FLOAT_EQ (features::scaleIndex ({1.f}, 0.3f), 0.f);
 }
 
-namespace
-{
-/** FNV-1a over the features of every grid cell centre and scale of a few views, each value
-  * rounded to 1e-5 (robust to last-bit differences between compilers, not to any change of
-  * the model). */
-std::uint64_t
-featureChecksum (const features::SimulatedFeatureExtractor& ex, const io::PosedImageSet& images,
-                 std::uint64_t* exact = nullptr)
-{
-  std::uint64_t h = 1469598103934665603ull, he = h;
-  auto put = [] (std::uint64_t& hh, const void* p, std::size_t n) {
-    const unsigned char* c = static_cast<const unsigned char*> (p);
-    for (std::size_t i = 0; i < n; ++i) {
-      hh ^= c[i];
-      hh *= 1099511628211ull;
-    }
-  };
-  std::vector<float> f (std::size_t (ex.dim ()));
-  for (std::size_t i = 0; i < images.size (); ++i) {
-    const auto feat = ex.extract (images, i);
-    BinaryWriter w;
-    feat->serialize (w);
-    put (he, w.bytes ().data (), w.bytes ().size ());
-    const auto& cam = images.frame (i).camera;
-    for (std::size_t s = 0; s < ex.scales ().size (); ++s)
-      for (int y = 3; y < cam.height; y += 8)
-        for (int x = 3; x < cam.width; x += 8) {
-          feat->lookup (float (x) + 0.5f, float (y) + 0.5f, float (s), f.data ());
-          for (float v : f) {
-            const std::int64_t q = std::llround (double (v) * 1e5);
-            put (h, &q, sizeof q);
-          }
-        }
-  }
-  if (exact)
-    *exact = he;
-  return h;
-}
-} // namespace
-
 /** A small demo scene shared by the simulator tests. */
 const io::SyntheticScene&
 smallScene ()
@@ -168,36 +131,120 @@ smallScene ()
   return scene;
 }
 
-TEST (SimulatedFeatures, PresetV1Unchanged)
+namespace
 {
-  // The checksum and identity were computed with the code before simulation v2 (commit
-  // 25c4b34, SimulatedFeatureParams{} with dim 64, seed 5): preset v1 must give the same
-  // features and the same cache identity.
-  const io::SyntheticScene& scene = smallScene ();
-  const io::PosedImageSet images = io::toPosedImageSet (scene);
+/** The frames of tests/data/simulated_v1_reference.json: in-memory label images, one per view. */
+io::PosedImageSet
+referenceFrames (const nlohmann::json& ref)
+{
+  io::PosedImageSet images;
+  for (const auto& rows : ref["labels"]) {
+    const int H = int (rows.size ()), W = int (rows[0].size ());
+    auto lab = std::make_shared<io::LabelImage> (W, H);
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x)
+        lab->at (x, y) = rows[std::size_t (y)][std::size_t (x)].get<int> ();
+    io::Frame f;
+    f.camera.width = W;
+    f.camera.height = H;
+    f.camera.fx = f.camera.fy = 30.f;
+    f.camera.cx = W / 2.f;
+    f.camera.cy = H / 2.f;
+    f.labels = lab;
+    images.add (f);
+  }
+  return images;
+}
+
+/** Max abs difference between a C++ feature table and the reference's rows. */
+float
+maxDiff (const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& m, const nlohmann::json& rows)
+{
+  EXPECT_EQ (std::size_t (m.rows ()), rows.size ());
+  float e = 0.f;
+  for (Eigen::Index r = 0; r < m.rows () && std::size_t (r) < rows.size (); ++r)
+    for (Eigen::Index c = 0; c < m.cols (); ++c)
+      e = std::max (e, std::fabs (m (r, c) - rows[std::size_t (r)][std::size_t (c)].get<float> ()));
+  return e;
+}
+
+/** Max abs difference of the features at every grid-cell centre, scale and view. */
+float
+featureDiff (const features::SimulatedFeatureExtractor& ex, const io::PosedImageSet& images, const nlohmann::json& ref)
+{
+  const int gw = ref["grid"][0].get<int> (), D = ex.dim ();
+  std::vector<float> f (std::size_t (D), 0.f);
+  float e = 0.f;
+  for (std::size_t v = 0; v < images.size (); ++v) {
+    const auto feat = ex.extract (images, v);
+    const auto& per_scale = ref["features"][v];
+    for (std::size_t s = 0; s < per_scale.size (); ++s)
+      for (std::size_t c = 0; c < per_scale[s].size (); ++c) {
+        const float u = 3.5f + 8.f * float (int (c) % gw), w = 3.5f + 8.f * float (int (c) / gw); // cell centres
+        feat->lookup (u, w, float (s), f.data ());
+        for (int k = 0; k < D; ++k)
+          e = std::max (e, std::fabs (f[std::size_t (k)] - per_scale[s][c][std::size_t (k)].get<float> ()));
+      }
+  }
+  return e;
+}
+} // namespace
+
+TEST (SimulatedFeatures, PresetV1MatchesAnIndependentReimplementation)
+{
+  // tests/tools/simulated_v1_reference.py re-implements doc/simulated_features.md's model v1 in
+  // plain Python (its own splitmix64 / Box-Muller streams, box counts, per-view basis, mixture):
+  // the features at every cell centre of two hand-made 40 x 30 label images (3 classes and
+  // unlabelled pixels), 7 scales, the text embeddings and the negatives must agree (float32 vs
+  // double: measured 1.2e-7).
+  const auto ref = nlohmann::json::parse (readFile (test::testDataPath ("simulated_v1_reference.json")));
+  const io::PosedImageSet images = referenceFrames (ref);
   features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromPreset ("v1");
-  p.dim = 64;
-  p.seed = 5;
+  // the v1 preset's values are the ones the reference was written from
+  const auto& rp = ref["params"];
+  EXPECT_EQ (p.generic_share, rp["generic_share"].get<float> ());
+  EXPECT_EQ (p.center_weight, rp["center_weight"].get<float> ());
+  EXPECT_EQ (p.view_noise, rp["view_noise"].get<float> ());
+  EXPECT_EQ (p.pixel_noise, rp["pixel_noise"].get<float> ());
+  EXPECT_EQ (p.text_alignment, rp["text_alignment"].get<float> ());
+  EXPECT_EQ (p.text_modality, rp["text_modality"].get<float> ());
+  EXPECT_EQ (p.text_noise, rp["text_noise"].get<float> ());
+  EXPECT_EQ (p.grid_stride, rp["grid_stride"].get<float> ());
+  EXPECT_EQ (p.scales, ref["scales"].get<std::vector<float>> ());
+  p.dim = rp["dim"].get<int> ();
+  p.seed = rp["seed"].get<std::uint64_t> ();
   EXPECT_TRUE (p.isV1Model ());
-  const features::SimulatedFeatureExtractor ex (int (scene.class_names.size ()), p);
-  const features::SimulatedFeatureExtractor named (scene.class_names, p);
-  std::uint64_t exact = 0, exact_named = 0;
-  EXPECT_EQ (featureChecksum (ex, images, &exact), 0x608e96cf6b837270ull);
-  EXPECT_EQ (featureChecksum (named, images, &exact_named), 0x608e96cf6b837270ull);
-  EXPECT_EQ (exact, exact_named);
-  std::printf ("v1 serialized-bytes checksum %016llx (a0e99780a304b476 before v2 on the development machine)\n",
-               (unsigned long long) exact);
+  const features::SimulatedFeatureExtractor ex (ref["num_classes"].get<int> (), p);
+  constexpr float kTol = 2e-6f;
+  const float e_text = maxDiff (ex.textEmbeddings (), ref["text"]);
+  const float e_neg = maxDiff (ex.negativeEmbeddings (4), ref["negatives"]);
+  const float e_feat = featureDiff (ex, images, ref);
+  EXPECT_LE (e_text, kTol);
+  EXPECT_LE (e_neg, kTol);
+  EXPECT_LE (e_feat, kTol);
+  std::printf ("v1 vs the Python reference: text %.2g, negatives %.2g, features %.2g\n", e_text, e_neg, e_feat);
+  // the class names change nothing in v1 (no confusions)
+  const features::SimulatedFeatureExtractor named ({"a", "b", "c"}, p);
+  EXPECT_LE (featureDiff (named, images, ref), kTol);
+  // the identity names the model and every v1 parameter (the pre-v2 string)
   EXPECT_EQ (ex.identity (),
-             "simulated-v1 classes=14 dim=64 seed=5 generic=0.8 center=2 view_noise=0.15 pixel_noise=0.05 "
+             "simulated-v1 classes=3 dim=16 seed=5 generic=0.8 center=2 view_noise=0.15 pixel_noise=0.05 "
              "text=0.3/0.9/0.12 stride=8 scales=0.05,0.125,0.2,0.275,0.35,0.425,0.5,");
-  EXPECT_EQ (ex.frameIdentity (images, 1),
-             features::SimulatedFeatureExtractor (scene.class_names, p).frameIdentity (images, 1));
-  // The realistic preset does change them.
+  // a frame's identity follows its label image and index
+  io::PosedImageSet changed = images;
+  auto lab = std::make_shared<io::LabelImage> (*images.frame (1).labels);
+  lab->at (20, 15) = 2;
+  changed.frame (1).labels = lab;
+  EXPECT_EQ (ex.frameIdentity (images, 1).rfind ("view=1 labels=", 0), 0u) << ex.frameIdentity (images, 1);
+  EXPECT_NE (ex.frameIdentity (images, 1), ex.frameIdentity (changed, 1));
+  EXPECT_EQ (ex.frameIdentity (images, 0), ex.frameIdentity (changed, 0));
+  // The realistic preset's error modes (here without the depth-based fields) do change them.
   features::SimulatedFeatureParams r = features::SimulatedFeatureParams::fromPreset ("realistic");
-  r.dim = 64;
-  r.seed = 5;
-  EXPECT_NE (featureChecksum (features::SimulatedFeatureExtractor (scene.class_names, r), images),
-             0x608e96cf6b837270ull);
+  r.dim = p.dim;
+  r.seed = p.seed;
+  r.instance_noise = r.part_noise = 0.f;
+  EXPECT_FALSE (r.isV1Model ());
+  EXPECT_GT (featureDiff (features::SimulatedFeatureExtractor (3, r), images, ref), 0.05f);
 }
 
 TEST (SimulatedFeatures, ConfigParsingIsStrict)

@@ -27,7 +27,8 @@ namespace features
 /** \brief Parameters of the simulated extractor (model, presets and their reasons in
   * doc/simulated_features.md). The member defaults are preset `v1`, the model before the error
   * modes of simulation v2 (instance / part fields, confusions, generic small crops are off),
-  * which gives the same features bit for bit as before, so C++ callers keep their behaviour;
+  * the model before v2 (tests/tools/simulated_v1_reference.py re-implements it), so C++ callers
+  * keep their behaviour;
   * fromPreset ("realistic") / ("hard") turn them on, and the `simulated` config object
   * (fromJson, used by pcl_spnerf_segment and the demo) defaults to `realistic`. The lengths,
   * strength and crop scale below are realistic's; they act only with their amplitude > 0. */
