@@ -145,12 +145,34 @@ TEST (ClipDenseExtractor, ThroughTheCacheKeyedOnModelParametersAndImage)
   EXPECT_EQ (ca2.warnings ().size (), 1u);
   EXPECT_EQ (grid (ca2.extract (set, 0)).grids ()[0].data, fresh->grids ()[0].data);
   EXPECT_EQ (ca2.stats ().hits, 1u);
-  // A changed image (same path) is recomputed: the frame identity has its size and mtime.
+  // A changed image at the same path is recomputed, not served from the old entry (the frame
+  // identity has the file's size and mtime): other pixels, the same size, an older mtime (as a
+  // copy that keeps times would give). The features are those of the new image, computed once
+  // more (no hit), then cached.
   const std::string old_path = ca.cachePath (set, 0);
   const auto mtime = std::filesystem::last_write_time (set.frame (0).rgb_path);
-  io::writePNG (set.frame (0).rgb_path, synthetic (300, 240));                               // same content ...
-  std::filesystem::last_write_time (set.frame (0).rgb_path, mtime - std::chrono::hours (1)); // ... other mtime
-  EXPECT_NE (ca.cachePath (set, 0), old_path);
+  io::ImageRGB8 changed = synthetic (300, 240);
+  for (auto& v : changed.data)
+    v = static_cast<std::uint8_t> (255 - v);
+  io::writePNG (set.frame (0).rgb_path, changed);
+  std::filesystem::last_write_time (set.frame (0).rgb_path, mtime - std::chrono::hours (1));
+  const auto want = a->extractImage (changed);
+  ASSERT_NE (want->grids ()[0].data, fresh->grids ()[0].data);
+  // The extractor that served the old image (two hits, one computation so far) ...
+  ASSERT_EQ (ca.stats ().computed, 1u);
+  ASSERT_EQ (ca.stats ().hits, 1u);
+  const auto g4 = ca.extract (set, 0);
+  EXPECT_EQ (ca.stats ().computed, 2u);
+  EXPECT_EQ (ca.stats ().hits, 1u);
+  for (std::size_t s = 0; s < 7; ++s)
+    EXPECT_EQ (grid (g4).grids ()[s].data, want->grids ()[s].data) << "scale " << s;
+  // ... and a fresh one, which now finds the new entry.
+  const features::CachedFeatureExtractor ca3 (a, cache);
+  EXPECT_EQ (grid (ca3.extract (set, 0)).grids ()[0].data, want->grids ()[0].data);
+  EXPECT_EQ (ca3.stats ().hits, 1u);
+  EXPECT_EQ (ca3.stats ().computed, 0u);
+  EXPECT_NE (ca3.cachePath (set, 0), old_path);
+  EXPECT_EQ (countFiles (cache, ".feat"), 4);
 }
 
 TEST (ClipPyramidExtractor, LerfCropGrids)
