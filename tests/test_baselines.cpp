@@ -2,8 +2,9 @@
 // stub extractor (left/right halves, occlusion in depth-image and z-buffer modes, unseen
 // points), render-project against a naive per-point reference, pointwise against relevancy()
 // of embed() rows, the superpoint vote of fused features against hand-computed means (and
-// with the affinity block), and fusion2d / fusion2d-superpoints end to end on a small
-// generated demo scene.
+// with the affinity block), fusion2d / fusion2d-superpoints end to end on a small generated
+// demo scene, and pointwise / render-project on a briefly trained demo field against
+// brute-force twins (double precision, any list of query scales).
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/eval/metrics.h>
 #include <pcl/spnerf/features/simulated_extractor.h>
@@ -792,8 +793,177 @@ TEST (baselines, Fusion2DOnDemoSceneBeatsChance)
 }
 
 // ---------------------------------------------------------------------------------------
-// end to end: pointwise and render-project on a field trained briefly on the demo scene (smoke)
+// end to end: pointwise and render-project on a field trained briefly on the demo scene
 // ---------------------------------------------------------------------------------------
+
+namespace
+{
+/** A baseline's output computed by a brute-force twin (double precision, no library readout
+  * code): relevancies, views, labels, and which points / queries sit on a decision boundary. */
+struct TwinResult
+{
+  Eigen::MatrixXd relevancy;
+  std::vector<int> views, labels;
+  std::vector<char> ambiguous_point; ///< a pixel / depth decision within 1e-4 of its boundary
+  int ambiguous = 0;
+  std::vector<int> chosen_scale;    ///< pointwise: per query
+  std::vector<double> scale_margin; ///< pointwise: best minus second-best scale maximum
+};
+
+/** eq. 6-7 by hand: per row f (normalised) and class c, min_k 1 / (1 + exp(τ (f·n̂_k − f·q̂_c))). */
+Eigen::MatrixXd
+twinRelevancy (const EmbeddingMatrix& F, const EmbeddingMatrix& q, const EmbeddingMatrix& n, double tau)
+{
+  Eigen::MatrixXd qn = q.cast<double> (), nn = n.cast<double> ();
+  qn.rowwise ().normalize ();
+  nn.rowwise ().normalize ();
+  Eigen::MatrixXd R (F.rows (), q.rows ());
+  for (Eigen::Index i = 0; i < F.rows (); ++i) {
+    const Eigen::RowVectorXd f = F.row (i).cast<double> ().normalized ();
+    for (Eigen::Index c = 0; c < q.rows (); ++c) {
+      double r = 1.0;
+      for (Eigen::Index k = 0; k < n.rows (); ++k)
+        r = std::min (r, 1.0 / (1.0 + std::exp (tau * (f.dot (nn.row (k)) - f.dot (qn.row (c))))));
+      R (i, c) = r;
+    }
+  }
+  return R;
+}
+
+/** Arg-max labels (−1 without views) of a twin; a point whose two best classes are within
+  * 1e-5 is marked ambiguous. */
+void
+twinLabels (TwinResult& t)
+{
+  t.labels.assign (t.views.size (), -1);
+  t.ambiguous_point.resize (t.views.size (), 0);
+  for (std::size_t i = 0; i < t.views.size (); ++i) {
+    if (t.views[i] == 0)
+      continue;
+    const Eigen::RowVectorXd r = t.relevancy.row (Eigen::Index (i));
+    Eigen::Index a;
+    const double best = r.maxCoeff (&a);
+    t.labels[i] = int (a);
+    for (Eigen::Index c = 0; c < r.size (); ++c)
+      if (c != a && best - r[c] < 1e-5)
+        t.ambiguous_point[i] = 1;
+  }
+}
+
+/** pointwise() by hand for any list of scales: per scale the relevancy of the field's rows at
+  * every point; per query the scale whose best point is highest (BestPerQuery). */
+TwinResult
+twinPointwise (const std::vector<Eigen::Vector3f>& pts, const LanguageField& field, const std::vector<float>& scales,
+               const EmbeddingMatrix& q, const EmbeddingMatrix& n, double tau)
+{
+  std::vector<Eigen::MatrixXd> R;
+  for (float s : scales)
+    R.push_back (twinRelevancy (field.embed (pts, s), q, n, tau));
+  TwinResult t;
+  t.relevancy.resize (Eigen::Index (pts.size ()), q.rows ());
+  for (Eigen::Index c = 0; c < q.rows (); ++c) {
+    std::vector<double> top;
+    for (const auto& r : R)
+      top.push_back (r.col (c).maxCoeff ());
+    const int best = int (std::max_element (top.begin (), top.end ()) - top.begin ());
+    double second = -1e30;
+    for (std::size_t s = 0; s < top.size (); ++s)
+      if (int (s) != best)
+        second = std::max (second, top[s]);
+    t.chosen_scale.push_back (best);
+    t.scale_margin.push_back (top.size () > 1 ? top[std::size_t (best)] - second : 1.0);
+    t.relevancy.col (c) = R[std::size_t (best)].col (c);
+  }
+  t.views.assign (pts.size (), 1);
+  twinLabels (t);
+  return t;
+}
+
+/** renderProject() through a LanguageField by hand: every view_stride-th view rendered at the
+  * lowered resolution with features at the middle training crop (crop <= 0), depth cleared below
+  * min_opacity; each point projected in double (x_cam = Rᵀ (X − t), nearest pixel), kept when
+  * inside, in front and |z − d| < abs + rel·d; relevancy averaged over the keeping views. */
+TwinResult
+twinRenderProject (const std::vector<Eigen::Vector3f>& pts, const io::PosedImageSet& set, const LanguageField& field,
+                   const EmbeddingMatrix& q, const EmbeddingMatrix& n, const merging::baselines::RenderProjectParams& p)
+{
+  const std::size_t N = pts.size ();
+  const int D = int (q.cols ());
+  const float crop =
+      p.crop > 0.f ? p.crop : 0.5f * (field.info ().crop_scales.front () + field.info ().crop_scales.back ());
+  TwinResult t;
+  t.relevancy = Eigen::MatrixXd::Zero (Eigen::Index (N), q.rows ());
+  t.views.assign (N, 0);
+  t.ambiguous_point.assign (N, 0);
+  for (std::size_t vi = 0; vi < set.size (); vi += std::size_t (p.view_stride)) {
+    const io::Frame& fr = set.frame (vi);
+    const int w = std::max (1, int (std::lround (fr.camera.width * p.resolution)));
+    const int h = std::max (1, int (std::lround (fr.camera.height * p.resolution)));
+    const io::PinholeCamera c = fr.camera.scaled (w, h);
+    const LanguageField::View view = field.render (c, fr.c2w, true, crop);
+    const Eigen::Matrix3d R = fr.c2w.topLeftCorner<3, 3> ().cast<double> ();
+    const Eigen::Vector3d T = fr.c2w.topRightCorner<3, 1> ().cast<double> ();
+    for (std::size_t i = 0; i < N; ++i) {
+      const Eigen::Vector3d X = R.transpose () * (pts[i].cast<double> () - T);
+      if (X.z () <= 0)
+        continue;
+      const double u = c.fx * X.x () / X.z () + c.cx, v = c.fy * X.y () / X.z () + c.cy;
+      const double fu = u + 0.5 - std::floor (u + 0.5), fv = v + 0.5 - std::floor (v + 0.5);
+      bool amb = std::min (fu, 1 - fu) < 1e-4 || std::min (fv, 1 - fv) < 1e-4;
+      const int px = int (std::floor (u + 0.5)), py = int (std::floor (v + 0.5));
+      if (px < 0 || py < 0 || px >= c.width || py >= c.height) {
+        t.ambiguous_point[i] |= amb;
+        continue;
+      }
+      const std::size_t pix = std::size_t (py) * std::size_t (c.width) + std::size_t (px);
+      const double d = view.opacity[pix] < p.min_opacity ? 0.0 : view.depth[pix];
+      amb = amb || std::abs (view.opacity[pix] - p.min_opacity) < 1e-4;
+      if (d > 0)
+        amb = amb || std::abs (std::abs (X.z () - d) - (p.depth_tol_abs + p.depth_tol_rel * d)) < 1e-4;
+      t.ambiguous_point[i] |= amb;
+      if (!(d > 0) || std::abs (X.z () - d) >= p.depth_tol_abs + p.depth_tol_rel * d)
+        continue;
+      EmbeddingMatrix f (1, D);
+      for (int k = 0; k < D; ++k)
+        f (0, k) = view.features[pix * std::size_t (D) + std::size_t (k)];
+      t.relevancy.row (Eigen::Index (i)) += twinRelevancy (f, q, n, p.temperature).row (0);
+      ++t.views[i];
+    }
+  }
+  for (std::size_t i = 0; i < N; ++i)
+    if (t.views[i] > 0)
+      t.relevancy.row (Eigen::Index (i)) /= double (t.views[i]);
+  std::vector<char> geo = t.ambiguous_point;
+  twinLabels (t);
+  for (std::size_t i = 0; i < N; ++i)
+    t.ambiguous_point[i] |= geo[i];
+  return t;
+}
+
+/** A baseline's result equals its twin at every point not on a decision boundary: the number of
+  * views exactly, the relevancies to 1e-5, the label. */
+void
+expectMatchesTwin (const BaselineResult& r, TwinResult& t, const char* what)
+{
+  ASSERT_EQ (r.views.size (), t.views.size ()) << what;
+  int bad = 0;
+  t.ambiguous = 0;
+  for (std::size_t i = 0; i < t.views.size (); ++i) {
+    if (t.ambiguous_point[i]) {
+      ++t.ambiguous;
+      continue;
+    }
+    bool ok = r.views[i] == t.views[i] && r.labels[i] == t.labels[i];
+    for (Eigen::Index c = 0; c < t.relevancy.cols (); ++c)
+      ok = ok && std::abs (double (r.relevancy (Eigen::Index (i), c)) - t.relevancy (Eigen::Index (i), c)) < 1e-5;
+    if (!ok && ++bad <= 3)
+      ADD_FAILURE () << what << ": point " << i << ": views " << r.views[i] << " (twin " << t.views[i] << "), label "
+                     << r.labels[i] << " (twin " << t.labels[i] << "), relevancy " << r.relevancy.row (Eigen::Index (i))
+                     << " (twin " << t.relevancy.row (Eigen::Index (i)) << ")";
+  }
+  EXPECT_EQ (bad, 0) << what << ": points that differ from the twin";
+}
+} // namespace
 
 TEST (baselines, PointwiseAndRenderProjectOnTrainedDemoField)
 {
@@ -833,29 +1003,42 @@ TEST (baselines, PointwiseAndRenderProjectOnTrainedDemoField)
     const eval::Metrics m = eval::computeMetrics (cm, eval::Protocol::OpenScene);
     return m.miou * double (C) / double (C - int (m.absent_from_gt.size ()));
   };
+  // pointwise against its brute-force twin, over whatever scale list the trainer queries
   merging::baselines::PointwiseParams pp;
   pp.scales = trainer.queryScales ();
+  ASSERT_FALSE (pp.scales.empty ());
   const BaselineResult pw = merging::baselines::pointwise (scene.cloud.positions, field, ex->textEmbeddings (),
                                                            ex->negativeEmbeddings (), pp);
-  for (std::size_t s = 0; s < pp.scales.size (); ++s)
-    if (int (s) == pw.chosen_scale[0]) {
-      const Eigen::MatrixXf ref = merging::relevancy (field.embed (scene.cloud.positions, pp.scales[s]),
-                                                      ex->textEmbeddings (), ex->negativeEmbeddings (), 10.f, true);
-      EXPECT_TRUE (pw.relevancy.col (0) == ref.col (0));
-    }
+  TwinResult tw = twinPointwise (scene.cloud.positions, field, pp.scales, ex->textEmbeddings (),
+                                 ex->negativeEmbeddings (), pp.temperature);
+  ASSERT_EQ (pw.chosen_scale.size (), std::size_t (C));
+  for (int c = 0; c < C; ++c)
+    if (tw.scale_margin[std::size_t (c)] > 1e-6)
+      EXPECT_EQ (pw.chosen_scale[std::size_t (c)], tw.chosen_scale[std::size_t (c)]) << "class " << c;
+  expectMatchesTwin (pw, tw, "pointwise");
+
+  // render-project against its brute-force twin (OpenNeRF's evaluation, by hand in double)
   merging::baselines::RenderProjectParams rp;
   rp.resolution = 0.5f;
   rp.crop = 0.f; // middle of the field's training crops
+  rp.view_stride = 2;
   const BaselineResult rpj = merging::baselines::renderProject (scene.cloud.positions, set, field,
                                                                 ex->textEmbeddings (), ex->negativeEmbeddings (), rp);
-  int unseen = 0;
-  for (int l : rpj.labels)
-    unseen += l < 0;
+  TwinResult tr =
+      twinRenderProject (scene.cloud.positions, set, field, ex->textEmbeddings (), ex->negativeEmbeddings (), rp);
+  expectMatchesTwin (rpj, tr, "render-project");
+  int unseen = 0, kept_views = 0;
+  for (std::size_t i = 0; i < rpj.labels.size (); ++i) {
+    unseen += rpj.labels[i] < 0;
+    kept_views += rpj.views[i];
+  }
   const double secs_train = std::chrono::duration<double> (t1 - t0).count ();
   const double secs = std::chrono::duration<double> (std::chrono::steady_clock::now () - t1).count ();
   std::printf ("trained demo field (%d classes, %zu points, 25 steps, %.2f s): pointwise mIoU %.4f, "
-               "render-project mIoU %.4f (unseen %d); baselines %.2f s\n",
-               C, gt.size (), secs_train, miou (pw.labels), miou (rpj.labels), unseen, secs);
+               "render-project mIoU %.4f (unseen %d, %d point-views, %d ambiguous); baselines + twins %.2f s\n",
+               C, gt.size (), secs_train, miou (pw.labels), miou (rpj.labels), unseen, kept_views, tr.ambiguous, secs);
   EXPECT_EQ (pw.labels.size (), gt.size ());
-  EXPECT_LT (unseen, int (gt.size ()));
+  // the comparison is not vacuous: measured 1471 point-views kept (the field has had 25 steps), 10 ambiguous
+  EXPECT_GT (kept_views, 1000);
+  EXPECT_LT (tr.ambiguous, int (gt.size ()) / 100);
 }
