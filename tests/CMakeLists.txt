@@ -11,6 +11,10 @@ target_compile_definitions(pcl_spnerf_test_util PUBLIC
   PCL_SPNERF_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PCL_SPNERF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PCL_SPNERF_BINARY_DIR="${PROJECT_BINARY_DIR}")
+# A GTEST_SKIP prints "[  SKIPPED ]": ctest then reports the test as skipped (scripts/count_results.sh
+# counts it so), not as passed. CMake 3.25's gtest_discover_tests (Debian 12) sets it itself; earlier
+# releases in the range this project accepts (3.16 on) may not.
+set(PCL_SPNERF_GTEST_SKIPPED "\\[  SKIPPED \\]")
 foreach(src ${PCL_SPNERF_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -41,11 +45,12 @@ foreach(src ${PCL_SPNERF_TEST_SOURCES})
     set_target_properties(${name} PROPERTIES
       CROSSCOMPILING_EMULATOR ${CMAKE_CURRENT_SOURCE_DIR}/tools/with_display.sh)
     gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_PREFIX "viz."
-                         DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK xvfb LABELS gl)
+                         DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK xvfb LABELS gl
+                         SKIP_REGULAR_EXPRESSION "${PCL_SPNERF_GTEST_SKIPPED}")
     continue()
   endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                       DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+                       DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 SKIP_REGULAR_EXPRESSION "${PCL_SPNERF_GTEST_SKIPPED}")
 endforeach()
 
 # Shell-level tests of the apps (exit codes, outputs, no partial files).
@@ -64,6 +69,10 @@ foreach(script ${PCL_SPNERF_APP_TESTS})
     set_tests_properties(app_${name} PROPERTIES LABELS gl)
   endif()
 endforeach()
+
+# scripts/count_results.sh (the closing line of .ci/run) on hand-made logs.
+add_test(NAME count_results_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/count_results_check.sh
+         ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 
 # Committed generated files (reference data, tables) are what their committed generators write.
 add_test(NAME generated_data_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/generated_data_check.sh
