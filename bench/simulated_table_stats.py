@@ -45,10 +45,16 @@ def main(path):
     for preset in presets:
         scenes = sorted({(r["layout"], r["seed"]) for r in runs if r["preset"] == preset})
         print("## preset `%s`: %d scenes (%s)\n" % (preset, len(scenes), ", ".join("%s s%d" % s for s in scenes)))
-        psnr = [r["heldout_psnr"] for r in runs if r["preset"] == preset and r.get("heldout_psnr") is not None]
+        # Rows marked "shared" reuse the field of the row above (train_skipped), and rows that
+        # differ only in the language stage train the same radiance field: the PSNR is taken
+        # over the distinct fields (scene, value), not over the rows that report one.
+        trained = [r for r in runs if r["preset"] == preset and r.get("heldout_psnr") is not None
+                   and not r.get("train_skipped")]
+        fields = sorted({(r["layout"], r["seed"], r["heldout_psnr"]) for r in trained})
+        psnr = [f[2] for f in fields]
         if psnr:
-            print("Held-out PSNR of the radiance fields: %.1f +- %.1f dB (%d fields).\n"
-                  % (st.mean(psnr), st.stdev(psnr) if len(psnr) > 1 else 0, len(psnr)))
+            print("Held-out PSNR of the radiance fields: %.1f +- %.1f dB (%d distinct fields of %d trainings).\n"
+                  % (st.mean(psnr), st.stdev(psnr) if len(psnr) > 1 else 0, len(psnr), len(trained)))
         print("| row | mIoU | mAcc | spnerf - row, mIoU [95 % CI] | spnerf wins | spnerf - row, mAcc [95 % CI] | s/run |")
         print("|---|---:|---:|---:|---:|---:|---:|")
         for row in ROWS:
