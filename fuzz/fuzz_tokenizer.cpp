@@ -1,4 +1,4 @@
-// ClipTokenizer::encode / tokenize and the text cleaning (html.unescape, lower-casing) on
+// ClipTokenizer::encode / tokenize and the text cleaning (ftfy.fix_text, html.unescape, lower-casing) on
 // arbitrary bytes (the text queries users type). Invalid UTF-8 is an InputError("text", ...).
 #include "fuzz_common.h"
 

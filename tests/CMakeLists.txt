@@ -77,6 +77,7 @@ add_test(NAME count_results_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools
 # Committed generated files (reference data, tables) are what their committed generators write.
 add_test(NAME generated_data_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/generated_data_check.sh
          ${PROJECT_SOURCE_DIR})
+set_tests_properties(generated_data_check PROPERTIES SKIP_RETURN_CODE 77)
 
 # The tree stays clang-formatted (.clang-format; scripts/install_deps.sh installs clang-format).
 find_program(PCL_SPNERF_CLANG_FORMAT NAMES clang-format clang-format-14)

@@ -1,5 +1,6 @@
 /*
- * CLIP BPE tokenizer against open_clip's own token ids.
+ * CLIP BPE tokenizer against open_clip's own token ids (ftfy.fix_text applied: tokenizer_ftfy_cases.json);
+ * the text cleaning against Python's own NFC, str.lower() and html.unescape.
  */
 #include <pcl/spnerf/clip/tokenizer.h>
 #include <pcl/spnerf/common/atomic_file.h>
@@ -9,6 +10,7 @@
 #include "util/test_util.h"
 
 #include <gtest/gtest.h>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 using namespace pcl::spnerf;
@@ -49,6 +51,65 @@ TEST (ClipTokenizer, AllFixtureCases)
   }
   EXPECT_EQ (n, 252);
   EXPECT_EQ (failed, 0);
+}
+
+TEST (ClipTokenizer, FtfyCasesMatchOpenClipWithFtfy)
+{
+  // fixtures/clip/tokenizer_ftfy_cases.json: 120 texts that ftfy.fix_text changes or might
+  // (curly quotes, dashes, ligatures, full-width forms, NFD accents, mojibake, HTML entities,
+  // symbols), ftfy 6.3.1's output and open_clip v3.3.0's token ids (ftfy + html.unescape twice).
+  const auto j = nlohmann::json::parse (readFile (test::sharedPath ("fixtures/clip/tokenizer_ftfy_cases.json")));
+  int n = 0, fixed_ok = 0, tokens_ok = 0, changed = 0;
+  for (const auto& c : j["cases"]) {
+    const std::string text = c["text"].get<std::string> (), want_fixed = c["fixed"].get<std::string> ();
+    const std::vector<int> want = c["tokens"].get<std::vector<int>> ();
+    changed += want_fixed != text;
+    const std::string got_fixed = clip::fixText (text);
+    if (got_fixed == want_fixed)
+      ++fixed_ok;
+    else
+      ADD_FAILURE () << "case " << n << " " << nlohmann::json (text).dump () << ": ftfy gives "
+                     << nlohmann::json (want_fixed).dump () << ", fixText " << nlohmann::json (got_fixed).dump ();
+    const std::vector<int> got = tokenizer ().tokenizeUnpadded (text, 77);
+    if (got == want)
+      ++tokens_ok;
+    else
+      ADD_FAILURE () << "case " << n << " " << nlohmann::json (text).dump () << ": expected "
+                     << nlohmann::json (want).dump () << " got " << nlohmann::json (got).dump ();
+    ++n;
+  }
+  EXPECT_EQ (n, 120);
+  EXPECT_EQ (changed, j["changed_by_ftfy"].get<int> ());
+  EXPECT_EQ (fixed_ok, n);
+  EXPECT_EQ (tokens_ok, n);
+  std::printf ("ftfy cases: fixText = ftfy on %d of %d, token ids = open_clip on %d of %d\n", fixed_ok, n, tokens_ok,
+               n);
+}
+
+TEST (ClipTokenizer, NfcLowerAndUnescapeMatchPython)
+{
+  // tests/data/text_reference_cases.json: Python's own unicodedata.normalize("NFC"), str.lower()
+  // and html.unescape on inputs that exercise their rules (tests/tools/text_reference_cases.py).
+  const auto j = nlohmann::json::parse (readFile (test::testDataPath ("text_reference_cases.json")));
+  const auto& all = j["nfc_all_decomposable"];
+  EXPECT_TRUE (clip::normalizeNfc (all[0].get<std::string> ()) == all[1].get<std::string> ())
+      << "NFC of every decomposable character, decomposed";
+  int bad = 0;
+  for (const auto& c : j["nfc"])
+    if (clip::normalizeNfc (c[0].get<std::string> ()) != c[1].get<std::string> () && ++bad <= 5)
+      ADD_FAILURE () << "NFC of " << c[0].dump () << ": Python " << c[1].dump () << ", normalizeNfc "
+                     << nlohmann::json (clip::normalizeNfc (c[0].get<std::string> ())).dump ();
+  EXPECT_EQ (bad, 0);
+  EXPECT_GE (j["nfc"].size (), 300u);
+  EXPECT_TRUE (clip::lowerCase (j["lower"][0].get<std::string> ()) == j["lower"][1].get<std::string> ())
+      << "str.lower() of every character it changes";
+  bad = 0;
+  for (const auto& c : j["unescape"])
+    if (clip::htmlUnescape (c[0].get<std::string> ()) != c[1].get<std::string> () && ++bad <= 5)
+      ADD_FAILURE () << "html.unescape of " << c[0].dump () << ": Python " << c[1].dump () << ", htmlUnescape "
+                     << nlohmann::json (clip::htmlUnescape (c[0].get<std::string> ())).dump ();
+  EXPECT_EQ (bad, 0);
+  EXPECT_GE (j["unescape"].size (), 400u);
 }
 
 TEST (ClipTokenizer, TextTokensNpy)

@@ -2,7 +2,9 @@
 # Committed generated files are what their committed generators write: each generator below is
 # run into a scratch file and compared with the committed output, byte for byte (a JSON output
 # whose bytes differ may still pass when every number agrees to 1e-7: a last printed digit can
-# depend on the machine's libm).
+# depend on the machine's libm). A generator that exits 77 cannot reproduce its output here (the
+# Unicode tables need Python's unicodedata 14.0.0): reported as skipped, and the check exits 77
+# (ctest: skipped) when nothing failed.
 #   generated_data_check.sh SOURCE_DIR
 set -uo pipefail
 SRC=$1
@@ -10,11 +12,16 @@ cd "$SRC" || exit 1
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 fail=0
+skipped=0
 # generator | committed output
 while read -r gen out; do
   [ -n "$gen" ] || continue
-  if ! python3 "$gen" "$TMP/out" > "$TMP/log" 2>&1; then
-    echo "FAIL $gen exited $?: $(tail -3 "$TMP/log")"; fail=1; continue
+  python3 "$gen" "$TMP/out" > "$TMP/log" 2>&1
+  rc=$?
+  if [ $rc -eq 77 ]; then
+    echo "skip $out: $(tail -1 "$TMP/log")"; skipped=1; continue
+  elif [ $rc -ne 0 ]; then
+    echo "FAIL $gen exited $rc: $(tail -3 "$TMP/log")"; fail=1; continue
   fi
   if cmp -s "$TMP/out" "$out"; then
     echo "ok   $out = python3 $gen"
@@ -37,5 +44,8 @@ PY
   fi
 done <<'LIST'
 tests/tools/simulated_v1_reference.py tests/data/simulated_v1_reference.json
+scripts/make_text_tables.py pcl_spnerf/src/clip/text_tables.inc
+tests/tools/text_reference_cases.py tests/data/text_reference_cases.json
 LIST
+[ $fail -eq 0 ] && [ $skipped -eq 1 ] && exit 77
 exit $fail

@@ -14,16 +14,36 @@ namespace spnerf
 {
 namespace clip
 {
-/** \brief Python's html.unescape: named entities (the HTML5 legacy set without ';' and a
-  * table of common ones with ';'), decimal and hexadecimal character references (with the
-  * HTML5 replacements for invalid code points). Unknown entities are left as they are. */
+/** \brief Python's html.unescape: every named reference of HTML5 (html.entities.html5, the
+  * legacy ones also without ';', the longest legacy prefix of an unknown name), decimal and
+  * hexadecimal character references with the HTML5 replacements for invalid code points.
+  * Byte-wise: text that is not UTF-8 passes through. */
 std::string
 htmlUnescape (const std::string& text);
 
-/** \brief open_clip's text cleaning: html.unescape twice, strip, collapse Unicode whitespace
-  * runs to one space, Unicode lower-casing (Latin incl. accented, Greek, Cyrillic). Throws
-  * InputError("text", ...) for invalid UTF-8. (ftfy.fix_text is not applied: it is the
-  * identity on well-formed text.) */
+/** \brief ftfy.fix_text (ftfy 6.3.1, default configuration) on UTF-8 text, line by line:
+  * HTML entities (unless the text has a '<' from that line on), mojibake repair (ftfy's
+  * heuristic, the 10 single-byte encodings it re-decodes, 0xA0 restored, lossy sequences,
+  * UTF-8 embedded in other text, C1 controls), Latin ligatures, full-/half-width forms, curly
+  * quotes, line breaks, terminal escapes, control characters, NFC; repeated until nothing
+  * changes. doc/clip.md (Tokenizer) lists what can still differ. Throws InputError("text", ...)
+  * for invalid UTF-8. */
+std::string
+fixText (const std::string& text);
+
+/** \brief Unicode NFC (Python's unicodedata.normalize("NFC"), Unicode 14.0) of UTF-8 text.
+  * Throws InputError("text", ...) for invalid UTF-8. */
+std::string
+normalizeNfc (const std::string& text);
+
+/** \brief Python's str.lower() of UTF-8 text, without its final-sigma rule (Σ always gives σ).
+  * Throws InputError("text", ...) for invalid UTF-8. */
+std::string
+lowerCase (const std::string& text);
+
+/** \brief open_clip's text cleaning (SimpleTokenizer, clean="lower"): fixText (ftfy.fix_text),
+  * html.unescape twice, strip, collapse Unicode whitespace runs to one space, str.lower() (without
+  * its final-sigma rule). Throws InputError("text", ...) for invalid UTF-8. */
 std::string
 cleanText (const std::string& text);
 
