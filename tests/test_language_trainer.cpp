@@ -26,7 +26,14 @@ namespace
 /** Fraction of the points whose best text embedding (row of `text`, by dot product) is their
   * label, and the mean over the points of the squared distance of each embedding (row of `e`)
   * to the mean embedding of its superpoint. */
-std::pair<double, double>
+struct EmbeddingScores
+{
+  double accuracy = 0; ///< share of the points whose best text is their label
+  double within = 0;   ///< mean squared distance of an embedding to its superpoint's mean
+  double total = 0;    ///< mean squared distance of an embedding to the mean of all of them
+};
+
+EmbeddingScores
 evaluateEmbeddings (const merging::EmbeddingMatrix& text, const std::vector<int>& labels,
                     const std::vector<int>& superpoints, const merging::EmbeddingMatrix& e)
 {
@@ -44,12 +51,14 @@ evaluateEmbeddings (const merging::EmbeddingMatrix& text, const std::vector<int>
     m.first += e.row (i).transpose ().cast<double> ();
     ++m.second;
   }
-  double var = 0;
+  double var = 0, total = 0;
+  const Eigen::VectorXd all = e.cast<double> ().colwise ().mean ().transpose ();
   for (Eigen::Index i = 0; i < e.rows (); ++i) {
     const auto& m = mean[superpoints[std::size_t (i)]];
     var += (e.row (i).transpose ().cast<double> () - m.first / m.second).squaredNorm ();
+    total += (e.row (i).transpose ().cast<double> () - all).squaredNorm ();
   }
-  return {double (correct) / double (e.rows ()), var / double (e.rows ())};
+  return {double (correct) / double (e.rows ()), var / double (e.rows ()), total / double (e.rows ())};
 }
 
 struct Fixture
@@ -100,19 +109,16 @@ struct Fixture
     c.language_start = 30;
     c.consistency_start = 90;
     c.use_consistency = consistency;
-    c.consistency_weight = 1.f;
+    c.consistency_weight = 0.1f; // the default
     c.seed = 3;
     return c;
   }
 
-  std::pair<double, double> evaluate (const merging::EmbeddingMatrix& e) const
+  EmbeddingScores evaluate (const merging::EmbeddingMatrix& e) const
   {
     return evaluateEmbeddings (extractor->textEmbeddings (), scene.cloud.labels, superpoints, e);
   }
-  std::pair<double, double> evaluate (const LanguageField& f, float scale) const
-  {
-    return evaluate (f.embed (cloud, scale));
-  }
+  EmbeddingScores evaluate (const LanguageField& f, float scale) const { return evaluate (f.embed (cloud, scale)); }
   /** Share of the most frequent class among the cloud points: what one embedding for every
     * point can reach at best. */
   double majorityShare () const
@@ -156,9 +162,10 @@ TEST (LanguageTrainer, ScheduleAndTrainedEmbeddingsPickTheRightClass)
   EXPECT_EQ (stages[90], 3);
   EXPECT_LT (lang_last, lang_first); // the cosine loss goes down (towards -1)
   const LanguageField f = t.result ();
-  const auto [acc, var] = fx.evaluate (f, t.queryScales ()[0]);
-  std::printf ("trained: class accuracy %.3f, within-superpoint variance %.4f\n", acc, var);
-  EXPECT_GT (acc, 0.5);
+  const EmbeddingScores r = fx.evaluate (f, t.queryScales ()[0]);
+  std::printf ("trained: class accuracy %.3f, within-superpoint variance %.4f of %.4f\n", r.accuracy, r.within,
+               r.total);
+  EXPECT_GT (r.accuracy, 0.5); // measured 0.622
 }
 
 TEST (LanguageTrainer, ConsistencyLossReducesVarianceInsideSuperpoints)
@@ -169,18 +176,21 @@ TEST (LanguageTrainer, ConsistencyLossReducesVarianceInsideSuperpoints)
   with.train (nullptr);
   without.train (nullptr);
   const float s = with.queryScales ()[0];
-  const auto a = fx.evaluate (with.result (), s);
-  const auto b = fx.evaluate (without.result (), s);
-  std::printf ("with L_c: acc %.3f var %.4f; without: acc %.3f var %.4f; majority class %.3f\n", a.first, a.second,
-               b.first, b.second, fx.majorityShare ());
-  EXPECT_LT (a.second, 0.8 * b.second);
-  // The variance must not be bought with accuracy: embeddings collapsed onto one vector have
-  // no variance at all, and the accuracy of one class at best (the most frequent: 0.399 here),
-  // below this floor (EvaluationOfHandMadeEmbeddings checks both measures on hand-computed
-  // cases, a collapsed one included). Measured 2026-12-20: accuracy 0.526 with L_c, 0.542 without.
+  const EmbeddingScores a = fx.evaluate (with.result (), s);
+  const EmbeddingScores b = fx.evaluate (without.result (), s);
+  std::printf ("with L_c: acc %.3f within/total %.4f/%.4f; without: acc %.3f within/total %.4f/%.4f; majority class "
+               "%.3f\n",
+               a.accuracy, a.within, a.total, b.accuracy, b.within, b.total, fx.majorityShare ());
+  // Within-superpoint variance as a share of the whole field's: squeezing every embedding
+  // towards one direction (what the plain eq. 3 does, issue 23) lowers both alike and does not
+  // count; only making the points of a superpoint alike relative to the rest does.
+  EXPECT_LT (a.within / a.total, 0.8 * b.within / b.total);
+  // Nor may it be bought with accuracy: embeddings collapsed onto one vector have the accuracy
+  // of one class at best (the most frequent: 0.399 here), below this floor
+  // (EvaluationOfHandMadeEmbeddings checks the measures on hand-computed cases).
   const double floor = std::max (0.5, fx.majorityShare () + 0.06);
-  EXPECT_GT (a.first, floor);
-  EXPECT_GT (a.first, b.first - 0.1);
+  EXPECT_GT (a.accuracy, floor);
+  EXPECT_GT (a.accuracy, b.accuracy - 0.1);
 }
 
 TEST (LanguageTrainer, EvaluationOfHandMadeEmbeddings)
@@ -193,22 +203,26 @@ TEST (LanguageTrainer, EvaluationOfHandMadeEmbeddings)
   e << 1, 0, 0, 1, 0, 1, 0, 1;
   // points 0, 2, 3 pick their class, point 1 does not: 3/4. Superpoint 0 has mean (1/3, 2/3):
   // squared distances 8/9, 2/9, 2/9; superpoint 1 has one point: (12/9) / 4 = 1/3.
+  // The mean of all rows is (1/4, 3/4): 9/8 for row 0, 1/8 for the others, total (12/8) / 4.
   auto r = evaluateEmbeddings (text, labels, sp, e);
-  EXPECT_NEAR (r.first, 0.75, 1e-12);
-  EXPECT_NEAR (r.second, 1.0 / 3.0, 1e-7);
+  EXPECT_NEAR (r.accuracy, 0.75, 1e-12);
+  EXPECT_NEAR (r.within, 1.0 / 3.0, 1e-7);
+  EXPECT_NEAR (r.total, 3.0 / 8.0, 1e-7);
   // Collapsed onto one vector (0.2, 0.9): every point picks class 1, accuracy 2/4, variance 0.
   e.rowwise () = Eigen::RowVector2f (0.2f, 0.9f);
   r = evaluateEmbeddings (text, labels, sp, e);
-  EXPECT_NEAR (r.first, 0.5, 1e-12);
-  EXPECT_NEAR (r.second, 0.0, 1e-12);
+  EXPECT_NEAR (r.accuracy, 0.5, 1e-12);
+  EXPECT_NEAR (r.within, 0.0, 1e-12);
+  EXPECT_NEAR (r.total, 0.0, 1e-12);
   // Rows on their class (e0 e0 e1 e1), superpoints as classes: accuracy 1, variance 0; with the
   // superpoints above: superpoint 0 = (e0, e0, e1), mean (2/3, 1/3): (2/9 + 2/9 + 8/9) / 4 = 1/3.
   e << 1, 0, 1, 0, 0, 1, 0, 1;
   r = evaluateEmbeddings (text, labels, {0, 0, 1, 1}, e);
-  EXPECT_NEAR (r.first, 1.0, 1e-12);
-  EXPECT_NEAR (r.second, 0.0, 1e-12);
+  EXPECT_NEAR (r.accuracy, 1.0, 1e-12);
+  EXPECT_NEAR (r.within, 0.0, 1e-12);
+  EXPECT_NEAR (r.total, 0.5, 1e-7); // every row 1/2 from the mean (1/2, 1/2)
   r = evaluateEmbeddings (text, labels, sp, e);
-  EXPECT_NEAR (r.second, 1.0 / 3.0, 1e-7);
+  EXPECT_NEAR (r.within, 1.0 / 3.0, 1e-7);
 }
 
 TEST (LanguageTrainer, SaveLoadEmbedIdenticalAndCheckpointResume)
