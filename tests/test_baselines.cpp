@@ -1042,3 +1042,67 @@ TEST (baselines, PointwiseAndRenderProjectOnTrainedDemoField)
   EXPECT_GT (kept_views, 1000);
   EXPECT_LT (tr.ambiguous, int (gt.size ()) / 100);
 }
+
+// LERF's readout (get_max_across): per view and query the render whose relevancy peaks highest
+// over the non-empty pixels is the one projected. Scale 0 shows class B (e1) on the left half
+// and a weak A on the right, scale 1 a strong A on the left and a weak B on the right: A's peak
+// is at scale 1, B's at scale 0, so every point gets A from scale 1 and B from scale 0.
+TEST (baselines, RenderProjectPicksEachQuerysBestScalePerView)
+{
+  const auto pts = twoPlaneCloud ();
+  const io::PosedImageSet set = views ({poseAt ({0, 0, 0})}, false);
+  const auto feature = [] (std::size_t k, float u) {
+    Eigen::RowVectorXf f = Eigen::RowVectorXf::Zero (kD);
+    const bool left = u < kW * 0.5f;
+    if (k == 0)
+      f = left ? basis (1) : Eigen::RowVectorXf (0.4f * basis (0) + basis (2));
+    else
+      f = left ? basis (0) : Eigen::RowVectorXf (0.4f * basis (1) + basis (3));
+    return Eigen::RowVectorXf (f.normalized ());
+  };
+  const merging::baselines::ScaledRenderFunction render = [&] (const io::PinholeCamera& cam, const io::Pose& c2w,
+                                                               std::size_t k) {
+    LanguageField::View v;
+    v.width = cam.width;
+    v.height = cam.height;
+    const std::size_t P = std::size_t (cam.width) * cam.height;
+    v.depth.resize (P);
+    v.opacity.assign (P, 1.f);
+    v.rgb.assign (3 * P, 0.f);
+    v.features.resize (P * kD);
+    for (int y = 0; y < cam.height; ++y)
+      for (int x = 0; x < cam.width; ++x) {
+        const std::size_t p = std::size_t (y) * cam.width + x;
+        v.depth[p] = analyticDepth (cam, c2w, float (x), float (y));
+        const Eigen::RowVectorXf f = feature (k, float (x));
+        for (int d = 0; d < kD; ++d)
+          v.features[p * kD + std::size_t (d)] = f[d];
+      }
+    return v;
+  };
+  merging::baselines::RenderProjectParams p;
+  const auto q = queriesAB (), n = negativesStub ();
+  const BaselineResult r = merging::baselines::renderProject (pts, set, render, 2, q, n, p);
+  std::size_t checked = 0;
+  for (std::size_t i = 0; i < pts.size (); ++i) {
+    if (r.views[i] == 0)
+      continue;
+    const Eigen::Vector3f& X = pts[i];
+    const float u = camera ().fx * X.x () / X.z () + camera ().cx;
+    if (std::abs (u - kW * 0.5f) < 1.f)
+      continue; // the pixel boundary between the halves
+    const float A = relevancyOf (feature (1, u), q, n)[0], B = relevancyOf (feature (0, u), q, n)[1];
+    ASSERT_NEAR (r.relevancy (Eigen::Index (i), 0), A, 1e-6) << i;
+    ASSERT_NEAR (r.relevancy (Eigen::Index (i), 1), B, 1e-6) << i;
+    ++checked;
+  }
+  EXPECT_GT (checked, 1000u);
+  // One scale: the plain render-project of the first render.
+  const BaselineResult one = merging::baselines::renderProject (pts, set, render, 1, q, n, p);
+  for (std::size_t i = 0; i < pts.size (); ++i)
+    if (one.views[i] > 0) {
+      const float u = camera ().fx * pts[i].x () / pts[i].z () + camera ().cx;
+      if (std::abs (u - kW * 0.5f) >= 1.f)
+        ASSERT_NEAR (one.relevancy (Eigen::Index (i), 0), relevancyOf (feature (0, u), q, n)[0], 1e-6);
+    }
+}

@@ -106,13 +106,13 @@ handIndex (double s, double d)
 TEST (Fidelity, CropIndexIsPiecewiseLinearAndClamped)
 {
   const std::vector<float> crops = {0.05f, 0.1f, 0.3f};
-  EXPECT_FLOAT_EQ (merging::cropIndex (crops, 0.01f), 0.f);
-  EXPECT_FLOAT_EQ (merging::cropIndex (crops, 0.05f), 0.f);
-  EXPECT_FLOAT_EQ (merging::cropIndex (crops, 0.075f), 0.5f);
-  EXPECT_FLOAT_EQ (merging::cropIndex (crops, 0.1f), 1.f);
-  EXPECT_FLOAT_EQ (merging::cropIndex (crops, 0.25f), 1.75f);
-  EXPECT_FLOAT_EQ (merging::cropIndex (crops, 0.9f), 2.f);
-  EXPECT_FLOAT_EQ (merging::cropIndex ({0.2f}, 0.9f), 0.f);
+  EXPECT_FLOAT_EQ (features::cropIndex (crops, 0.01f), 0.f);
+  EXPECT_FLOAT_EQ (features::cropIndex (crops, 0.05f), 0.f);
+  EXPECT_FLOAT_EQ (features::cropIndex (crops, 0.075f), 0.5f);
+  EXPECT_FLOAT_EQ (features::cropIndex (crops, 0.1f), 1.f);
+  EXPECT_FLOAT_EQ (features::cropIndex (crops, 0.25f), 1.75f);
+  EXPECT_FLOAT_EQ (features::cropIndex (crops, 0.9f), 2.f);
+  EXPECT_FLOAT_EQ (features::cropIndex ({0.2f}, 0.9f), 0.f);
 }
 
 TEST (Fidelity, MatchesAHandComputedTwin)

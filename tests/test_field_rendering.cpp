@@ -255,3 +255,60 @@ TEST (FieldRendering, FeaturesUseTheSameWeights)
   renderFeatures (off, r.weights, v, f);
   EXPECT_LE ((f - r.values).cwiseAbs ().maxCoeff (), 1e-6f);
 }
+
+// LERF's language samples (torch.topk of the weights per ray), against a brute-force twin:
+// for every sample, count the samples of its ray that beat it (larger weight, or equal and earlier).
+TEST (VolumeRendering, HeaviestSamplesAreTheTopKOfEachRayInRayOrder)
+{
+  PackedSamples s;
+  s.offsets = {0, 5, 5, 8, 20};
+  const int S = 20;
+  s.t.resize (S);
+  s.dt.resize (S);
+  s.positions.resize (3, S);
+  s.dirs.resize (3, S);
+  s.ray_index.resize (S);
+  VecX<float> w (S);
+  std::mt19937 rng (4);
+  std::uniform_int_distribution<int> u (0, 6); // few distinct values: ties happen
+  for (int i = 0; i < S; ++i) {
+    s.t[std::size_t (i)] = 0.1f * float (i);
+    s.dt[std::size_t (i)] = 0.01f * float (i + 1);
+    s.positions.col (i) << float (i), float (2 * i), float (3 * i);
+    s.dirs.col (i) << 0.f, 0.f, float (i);
+    w[i] = 0.1f * float (u (rng));
+  }
+  for (int r = 0; r < 4; ++r)
+    for (int i = s.offsets[std::size_t (r)]; i < s.offsets[std::size_t (r) + 1]; ++i)
+      s.ray_index[std::size_t (i)] = r;
+  for (int k : {1, 3, 24}) {
+    SCOPED_TRACE (k);
+    std::vector<int> kept;
+    const PackedSamples h = heaviestSamples (s, w, k, kept);
+    std::vector<int> expect;
+    for (int r = 0; r < 4; ++r)
+      for (int i = s.offsets[std::size_t (r)]; i < s.offsets[std::size_t (r) + 1]; ++i) {
+        int better = 0;
+        for (int j = s.offsets[std::size_t (r)]; j < s.offsets[std::size_t (r) + 1]; ++j)
+          better += w[j] > w[i] || (w[j] == w[i] && j < i);
+        if (better < k)
+          expect.push_back (i);
+      }
+    ASSERT_EQ (kept, expect);
+    ASSERT_EQ (h.offsets.size (), 5u);
+    for (int r = 0; r < 4; ++r)
+      EXPECT_EQ (h.offsets[std::size_t (r) + 1] - h.offsets[std::size_t (r)],
+                 std::min (k, s.offsets[std::size_t (r) + 1] - s.offsets[std::size_t (r)]));
+    for (std::size_t j = 0; j < kept.size (); ++j) {
+      const int i = kept[j];
+      EXPECT_EQ (h.t[j], s.t[std::size_t (i)]);
+      EXPECT_EQ (h.dt[j], s.dt[std::size_t (i)]);
+      EXPECT_EQ (h.positions.col (Eigen::Index (j)), s.positions.col (i));
+      EXPECT_EQ (h.dirs.col (Eigen::Index (j)), s.dirs.col (i));
+      EXPECT_EQ (h.ray_index[j], s.ray_index[std::size_t (i)]);
+    }
+  }
+  std::vector<int> kept;
+  EXPECT_THROW (heaviestSamples (s, w, 0, kept), std::exception);
+  EXPECT_THROW (heaviestSamples (s, VecX<float> (3), 2, kept), std::exception);
+}

@@ -14,7 +14,7 @@ using namespace pcl::spnerf::field;
 namespace
 {
 void
-checkVariant (language::LanguageLossType type, float delta)
+checkVariant (language::LanguageLossType type, float delta, bool per_sample = false)
 {
   LanguageNetwork<double> net (test::tinyLanguageConfig (5, 10));
   std::mt19937 rng (3);
@@ -34,10 +34,21 @@ checkVariant (language::LanguageLossType type, float delta)
   p.type = type;
   p.weight = 0.5f;
   p.delta = delta;
+  p.per_sample_normalization = per_sample;
   net.zeroGrad ();
   MatX<double> phi;
   const double L = language::languageLoss (net, offsets, x, s, w, tgt, p, true, &phi);
   EXPECT_NEAR (phi.col (1).norm (), 1.0, 1e-12);
+  if (per_sample) { // a twin by hand: normalise each sample's output, sum with the weights, normalise
+    MatX<double> raw;
+    net.forward (x, s, raw);
+    for (int r = 0; r < R; ++r) {
+      VecX<double> acc = VecX<double>::Zero (raw.rows ());
+      for (int i = offsets[std::size_t (r)]; i < offsets[std::size_t (r) + 1]; ++i)
+        acc += w[i] * raw.col (i).normalized ();
+      EXPECT_LT ((acc.normalized () - phi.col (r)).norm (), 1e-12) << r;
+    }
+  }
   if (type == language::LanguageLossType::Cosine) {
     double ref = 0;
     for (int r = 0; r < R; ++r)
@@ -60,6 +71,12 @@ TEST (LanguageLoss, HuberGradientsMatchFiniteDifferencesBothRegimes)
   // δ = 0.3 puts some components (differences of unit vectors) beyond δ and some within.
   checkVariant (language::LanguageLossType::Huber, 0.3f);
   checkVariant (language::LanguageLossType::Huber, 1.25f);
+}
+
+TEST (LanguageLoss, PerSampleNormalizationGradientsMatchFiniteDifferences)
+{
+  checkVariant (language::LanguageLossType::Cosine, 1.25f, true);
+  checkVariant (language::LanguageLossType::Huber, 0.3f, true);
 }
 
 TEST (LanguageLoss, SampleScaleGrowsWithDistance)

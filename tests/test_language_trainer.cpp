@@ -305,3 +305,35 @@ TEST (LanguageTrainer, FeatureViewsExtractOnlyKeyframes)
   bad["feature_views"] = -1;
   EXPECT_THROW (language::LanguageTrainerConfig::fromJson (bad), InputError);
 }
+
+TEST (LanguageTrainer, LerfSceneUnitAndScaleInputByHand)
+{
+  // Cameras at (0,0,0), (2,0,0), (1,3,0): mean (1,1,0), largest centred coordinate |3 - 1| = 2.
+  io::PosedImageSet set;
+  const float xs[3][3] = {{0, 0, 0}, {2, 0, 0}, {1, 3, 0}};
+  for (const auto& c : xs) {
+    io::Frame f;
+    f.camera.width = 64;
+    f.camera.height = 48;
+    f.camera.fx = f.camera.fy = 50.f;
+    f.c2w = io::Pose::Identity ();
+    f.c2w.topRightCorner<3, 1> () = Eigen::Vector3f (c[0], c[1], c[2]);
+    set.add (f);
+  }
+  EXPECT_FLOAT_EQ (language::lerfSceneUnit (set), 2.f);
+  LanguageFieldInfo info;
+  info.crop_scales = {0.05f, 0.15f, 0.45f};
+  info.typical_height_over_fy = 0.96f;
+  info.typical_width_over_fx = 1.28f;
+  info.typical_distance = 2.5f;
+  info.lerf_unit = 2.f;
+  field::UnitCubeTransform tf;
+  tf.scale = 0.25f;
+  EXPECT_FLOAT_EQ (scaleInputFor (info, tf, 0.6f), 0.6f * 0.25f); // "spnerf": the world size in cube units
+  info.scale_convention = "lerf";
+  // 0.6 m at 2.5 m is the crop 0.6 / (0.96 * 2.5) = 0.25: index 1 + (0.25 - 0.15) / 0.3 = 4/3, u = 2/3;
+  // input = u * W/f_x * d / unit = (2/3) * 1.28 * 2.5 / 2.
+  EXPECT_NEAR (scaleInputFor (info, tf, 0.6f), (2.0 / 3.0) * 1.28 * 2.5 / 2.0, 1e-6);
+  EXPECT_FLOAT_EQ (scaleInputFor (info, tf, 100.f), 1.28f * 2.5f / 2.f); // clamped at the largest crop
+  EXPECT_FLOAT_EQ (scaleInputFor (info, tf, 0.f), 0.f);
+}

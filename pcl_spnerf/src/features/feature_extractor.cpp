@@ -152,6 +152,19 @@ GridImageFeatures::deserialize (BinaryReader& in)
   }
 }
 
+float
+cropIndex (const std::vector<float>& crops, float c)
+{
+  if (crops.size () < 2 || !(c > crops.front ()))
+    return 0.f;
+  if (c >= crops.back ())
+    return float (crops.size () - 1);
+  std::size_t k = 0;
+  while (k + 2 < crops.size () && c > crops[k + 1])
+    ++k;
+  return float (k) + (c - crops[k]) / (crops[k + 1] - crops[k]);
+}
+
 std::uint64_t
 fnv1a64 (const void* data, std::size_t n, std::uint64_t h)
 {

@@ -291,7 +291,8 @@ RadianceFieldTrainer::step ()
     RadianceFieldContext<float> dctx;
     VecX<float> s, g;
     field_->density (pts, s, &dctx);
-    st.loss += config_.density_weight * densityLoss (s, config_.density_mode, config_.march.step, g);
+    st.loss_density = config_.density_weight * densityLoss (s, config_.density_mode, config_.march.step, g);
+    st.loss += st.loss_density;
     field_->backward (dctx, VecX<float> (g * config_.density_weight), MatX<float> ());
   }
 

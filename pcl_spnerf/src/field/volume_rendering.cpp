@@ -4,6 +4,7 @@
 #include <pcl/spnerf/field/volume_rendering.h>
 #include <pcl/spnerf/common/error.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace pcl
@@ -140,6 +141,54 @@ compactSamples (const PackedSamples& s, const std::vector<int>& n_used, std::vec
         (*kept)[j] = i;
     }
   return c;
+}
+
+PackedSamples
+heaviestSamples (const PackedSamples& s, const VecX<float>& weights, int k, std::vector<int>& kept)
+{
+  const int R = s.numRays ();
+  require (k >= 1, "volume rendering", "heaviestSamples: k must be >= 1");
+  require (weights.size () == s.numSamples (), "volume rendering", "heaviestSamples: one weight per sample");
+  std::vector<std::vector<int>> chosen (static_cast<std::size_t> (R));
+  for (int r = 0; r < R; ++r) {
+    const int a = s.offsets[r], n = s.offsets[r + 1] - a;
+    std::vector<int>& c = chosen[std::size_t (r)];
+    c.resize (std::size_t (n));
+    for (int i = 0; i < n; ++i)
+      c[std::size_t (i)] = a + i;
+    if (n > k) {
+      std::partial_sort (c.begin (), c.begin () + k, c.end (), [&weights] (int x, int y) {
+        return weights[x] > weights[y] || (weights[x] == weights[y] && x < y);
+      });
+      c.resize (std::size_t (k));
+      std::sort (c.begin (), c.end ());
+    }
+  }
+  PackedSamples out;
+  out.offsets.assign (std::size_t (R) + 1, 0);
+  for (int r = 0; r < R; ++r)
+    out.offsets[std::size_t (r) + 1] = out.offsets[std::size_t (r)] + int (chosen[std::size_t (r)].size ());
+  const int S = out.offsets.back ();
+  out.t.resize (std::size_t (S));
+  out.dt.resize (std::size_t (S));
+  out.positions.resize (3, S);
+  out.dirs.resize (3, S);
+  const bool with_rays = s.ray_index.size () == std::size_t (s.numSamples ());
+  if (with_rays)
+    out.ray_index.resize (std::size_t (S));
+  kept.resize (std::size_t (S));
+  for (int r = 0; r < R; ++r)
+    for (std::size_t q = 0; q < chosen[std::size_t (r)].size (); ++q) {
+      const int i = chosen[std::size_t (r)][q], j = out.offsets[std::size_t (r)] + int (q);
+      out.t[std::size_t (j)] = s.t[std::size_t (i)];
+      out.dt[std::size_t (j)] = s.dt[std::size_t (i)];
+      out.positions.col (j) = s.positions.col (i);
+      out.dirs.col (j) = s.dirs.col (i);
+      if (with_rays)
+        out.ray_index[std::size_t (j)] = s.ray_index[std::size_t (i)];
+      kept[std::size_t (j)] = i;
+    }
+  return out;
 }
 
 #define PCL_SPNERF_INSTANTIATE_RENDER(S)                                                                   \

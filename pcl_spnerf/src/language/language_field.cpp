@@ -1,5 +1,6 @@
 #include <pcl/spnerf/common/binary_io.h>
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/features/feature_extractor.h>
 #include <pcl/spnerf/field/render.h>
 #include <pcl/spnerf/field/volume_rendering.h>
 #include <pcl/spnerf/language/consistency_loss.h>
@@ -36,6 +37,24 @@ LanguageField::LanguageField (const field::UnitCubeTransform& tf, field::Radianc
 merging::EmbeddingMatrix
 LanguageField::embed (const std::vector<Eigen::Vector3f>& world_points, float scale) const
 {
+  return embedInput (world_points, scaleInput (scale));
+}
+
+float
+scaleInputFor (const LanguageFieldInfo& info, const field::UnitCubeTransform& tf, float world_scale)
+{
+  if (info.scale_convention != "lerf")
+    return world_scale * tf.scale;
+  const float d = info.typical_distance;
+  const float c = world_scale / std::max (info.typical_height_over_fy * d, 1e-9f);
+  const float n1 = float (std::max<std::size_t> (info.crop_scales.size (), 2) - 1);
+  const float u = std::min (1.f, std::max (0.f, features::cropIndex (info.crop_scales, c) / n1));
+  return u * info.typical_width_over_fx * d / std::max (info.lerf_unit, 1e-9f);
+}
+
+merging::EmbeddingMatrix
+LanguageField::embedInput (const std::vector<Eigen::Vector3f>& world_points, float input) const
+{
   const Eigen::Index N = Eigen::Index (world_points.size ());
   merging::EmbeddingMatrix out (N, language_.outputDims ());
   for (Eigen::Index start = 0; start < N; start += kChunk) {
@@ -43,7 +62,7 @@ LanguageField::embed (const std::vector<Eigen::Vector3f>& world_points, float sc
     field::Mat3X<float> x (3, n);
     for (Eigen::Index i = 0; i < n; ++i)
       x.col (i) = tf_.toUnit (world_points[std::size_t (start + i)]);
-    const field::VecX<float> s = field::VecX<float>::Constant (n, scale * tf_.scale);
+    const field::VecX<float> s = field::VecX<float>::Constant (n, input);
     field::MatX<float> f, y;
     field::VecX<float> norms;
     language_.forward (x, s, f);
@@ -73,6 +92,31 @@ LanguageField::density (const std::vector<Eigen::Vector3f>& world_points) const
 LanguageField::View
 LanguageField::render (const io::PinholeCamera& cam, const io::Pose& c2w, bool with_features, float crop) const
 {
+  if (!with_features)
+    return renderImpl (cam, c2w, {});
+  if (info_.scale_convention == "lerf") {
+    // LERF's training input of the crop: its pyramid position u · W/f_x · distance (LERF units).
+    const float n1 = float (std::max<std::size_t> (info_.crop_scales.size (), 2) - 1);
+    const float u = std::min (1.f, std::max (0.f, features::cropIndex (info_.crop_scales, crop) / n1));
+    const float per_t = u * float (cam.width) / cam.fx / (tf_.scale * std::max (info_.lerf_unit, 1e-9f));
+    return renderImpl (cam, c2w, [per_t] (float t) { return per_t * t; });
+  }
+  // Scale per unit-cube distance t: crop * H / fy * (t / tf.scale metres) * tf.scale = crop * H / fy * t.
+  const float scale_per_t = crop * float (cam.height) / cam.fy;
+  return renderImpl (cam, c2w, [scale_per_t] (float t) { return scale_per_t * t; });
+}
+
+LanguageField::View
+LanguageField::renderAtInput (const io::PinholeCamera& cam, const io::Pose& c2w, float input) const
+{
+  return renderImpl (cam, c2w, [input] (float) { return input; });
+}
+
+LanguageField::View
+LanguageField::renderImpl (const io::PinholeCamera& cam, const io::Pose& c2w,
+                           const std::function<float (float)>& input_of) const
+{
+  const bool with_features = bool (input_of);
   View v;
   v.width = cam.width;
   v.height = cam.height;
@@ -83,8 +127,6 @@ LanguageField::render (const io::PinholeCamera& cam, const io::Pose& c2w, bool w
   v.opacity.assign (P, 0.f);
   if (with_features)
     v.features.assign (P * D, 0.f);
-  // Scale per unit-cube distance t: crop * H / fy * (t / tf.scale metres) * tf.scale = crop * H / fy * t.
-  const float scale_per_t = crop * float (cam.height) / cam.fy;
   for (std::size_t start = 0; start < P; start += std::size_t (kRenderRays)) {
     const Eigen::Index n = Eigen::Index (std::min<std::size_t> (std::size_t (kRenderRays), P - start));
     Eigen::Matrix2Xf uv (2, n);
@@ -106,13 +148,27 @@ LanguageField::render (const io::PinholeCamera& cam, const io::Pose& c2w, bool w
       v.depth[p] = res.opacity[k] > 1e-3f ? res.depth[k] / res.opacity[k] * rays.t_to_depth[k] : 0.f;
     }
     if (with_features && s.numSamples () > 0) {
+      field::VecX<float> w = res.weights;
+      if (info_.samples_per_ray > 0) { // LERF: the k heaviest samples of each ray
+        std::vector<int> kept;
+        s = field::heaviestSamples (s, res.weights, info_.samples_per_ray, kept);
+        w.resize (Eigen::Index (kept.size ()));
+        for (std::size_t j = 0; j < kept.size (); ++j)
+          w[Eigen::Index (j)] = res.weights[kept[j]];
+      }
       field::VecX<float> sc (s.numSamples ());
       for (int i = 0; i < s.numSamples (); ++i)
-        sc[i] = scale_per_t * s.t[std::size_t (i)];
-      // Σ_i w_i F_lang(x_i, s_i), composited before the linear output layer (renderRays).
+        sc[i] = input_of (s.t[std::size_t (i)]);
       field::MatX<float> F, Fn;
-      language_.renderRays (s.positions, sc, s.offsets, res.weights, F);
       field::VecX<float> norms;
+      if (info_.per_sample_normalization) { // LERF: Σ_i w_i F̂_i
+        field::MatX<float> raw, unit;
+        language_.forward (s.positions, sc, raw);
+        language::normalizeColumns (raw, unit, norms);
+        field::renderFeatures (s.offsets, w, unit, F);
+      }
+      else // Σ_i w_i F_lang(x_i, s_i), composited before the linear output layer (renderRays).
+        language_.renderRays (s.positions, sc, s.offsets, w, F);
       language::normalizeColumns (F, Fn, norms);
       for (Eigen::Index k = 0; k < n; ++k)
         for (int d = 0; d < D; ++d)
@@ -131,6 +187,12 @@ LanguageField::save (const std::string& path) const
                          {"crop_scales", info_.crop_scales},
                          {"typical_height_over_fy", info_.typical_height_over_fy},
                          {"steps", info_.steps},
+                         {"scale_convention", info_.scale_convention},
+                         {"lerf_unit", info_.lerf_unit},
+                         {"typical_distance", info_.typical_distance},
+                         {"typical_width_over_fx", info_.typical_width_over_fx},
+                         {"per_sample_normalization", info_.per_sample_normalization},
+                         {"samples_per_ray", info_.samples_per_ray},
                          {"transform", tf_.toJson ()},
                          {"march", march_.toJson ()}};
   BinaryWriter w;
@@ -174,6 +236,18 @@ LanguageField::parsePayload (const std::string& payload, const std::string& path
     f.info_.typical_height_over_fy = j.at ("typical_height_over_fy").get<float> ();
     if (!::pcl::spnerf::detail::jsonToInt (j.at ("steps"), f.info_.steps))
       throw InputError (path, "corrupt field metadata: steps is not an integer");
+    // Fields written before these keys were all trained as "spnerf" with every sample.
+    f.info_.scale_convention = j.value ("scale_convention", std::string ("spnerf"));
+    if (f.info_.scale_convention != "spnerf" && f.info_.scale_convention != "lerf")
+      throw InputError (path, "corrupt field metadata: unknown scale_convention \"" + f.info_.scale_convention + "\"");
+    f.info_.lerf_unit = j.value ("lerf_unit", 1.f);
+    f.info_.typical_distance = j.value ("typical_distance", 1.f);
+    f.info_.typical_width_over_fx = j.value ("typical_width_over_fx", 1.f);
+    f.info_.per_sample_normalization = j.value ("per_sample_normalization", false);
+    f.info_.samples_per_ray = j.value ("samples_per_ray", 0);
+    if (!(f.info_.lerf_unit > 0.f) || !(f.info_.typical_distance > 0.f) || f.info_.samples_per_ray < 0)
+      throw InputError (path,
+                        "corrupt field metadata: lerf_unit and typical_distance must be > 0, samples_per_ray >= 0");
     f.tf_ = field::UnitCubeTransform::fromJson (j.at ("transform"));
     f.march_ = field::MarchConfig::fromJson (j.at ("march"));
   }

@@ -1,4 +1,5 @@
 #include <pcl/spnerf/language/consistency_loss.h>
+#include <pcl/spnerf/field/volume_rendering.h>
 #include <pcl/spnerf/language/language_loss.h>
 
 #include <cmath>
@@ -22,10 +23,18 @@ languageLoss (field::LanguageNetwork<Scalar>& net, const std::vector<int>& offse
   if (R < 1 || offsets.back () != S || scales.size () != S || weights.size () != S || targets.cols () != R ||
       targets.rows () != net.outputDims ())
     throw std::invalid_argument ("languageLoss: inconsistent batch shapes");
-  // Σ_i w_i F_lang(x_i, s_i) per ray, composited before the linear output layer (renderRays).
   field::LanguageNetworkContext<Scalar> ctx;
-  field::MatX<Scalar> acc;
-  net.renderRays (positions, scales, offsets, weights, acc, backward ? &ctx : nullptr);
+  field::MatX<Scalar> acc, sample_unit;
+  field::VecX<Scalar> sample_norms;
+  if (params.per_sample_normalization) {
+    // LERF: every sample's output on the unit sphere, then Σ_i w_i F̂_i.
+    field::MatX<Scalar> raw;
+    net.forward (positions, scales, raw, backward ? &ctx : nullptr);
+    normalizeColumns (raw, sample_unit, sample_norms);
+    field::renderFeatures (offsets, weights, sample_unit, acc);
+  }
+  else // Σ_i w_i F_lang(x_i, s_i) per ray, composited before the linear output layer (renderRays).
+    net.renderRays (positions, scales, offsets, weights, acc, backward ? &ctx : nullptr);
   const Eigen::Index D = acc.rows ();
   field::MatX<Scalar> phi;
   field::VecX<Scalar> norms;
@@ -56,7 +65,16 @@ languageLoss (field::LanguageNetwork<Scalar>& net, const std::vector<int>& offse
   if (backward) {
     field::MatX<Scalar> dacc;
     normalizeColumnsBackward (phi, norms, g, dacc);
-    net.renderRaysBackward (ctx, dacc);
+    if (params.per_sample_normalization) {
+      field::MatX<Scalar> dunit (D, S), draw;
+      for (Eigen::Index r = 0; r < R; ++r)
+        for (int i = offsets[std::size_t (r)]; i < offsets[std::size_t (r) + 1]; ++i)
+          dunit.col (i) = weights[i] * dacc.col (r);
+      normalizeColumnsBackward (sample_unit, sample_norms, dunit, draw);
+      net.backward (ctx, draw);
+    }
+    else
+      net.renderRaysBackward (ctx, dacc);
   }
   return L;
 }

@@ -50,6 +50,16 @@ LanguageTrainerConfig::table ()
           "language_weight", [] (S& s) -> float& { return s.language_loss.weight; }, "lambda_lang"),
       config::fieldAt<S, float> (
           "language_huber_delta", [] (S& s) -> float& { return s.language_loss.delta; }, "Huber threshold (LERF)"),
+      config::fieldAt<S, bool> (
+          "language_per_sample_normalization", [] (S& s) -> bool& { return s.language_loss.per_sample_normalization; },
+          "normalise each sample's feature before compositing (LERF)"),
+      config::field ("language_samples_per_ray", &S::language_samples_per_ray,
+                     "the k samples of largest weight per language ray (LERF 24; 0 = all)", config::atLeast<int> (0)),
+      config::choice<S, LanguageTrainerConfig::ScaleConvention> (
+          "scale_convention", [] (S& s) -> LanguageTrainerConfig::ScaleConvention& { return s.scale_convention; },
+          {{"spnerf", LanguageTrainerConfig::ScaleConvention::Spnerf},
+           {"lerf", LanguageTrainerConfig::ScaleConvention::Lerf}},
+          "the network's scale input and the ray's target (LERF's or the crop's world size)"),
       config::field ("use_consistency", &S::use_consistency, "the w/o consistency ablation turns it off"),
       config::field ("consistency_weight", &S::consistency_weight, "weight of eq. 4"),
       config::field ("consistency_delta", &S::consistency_delta, "delta of eq. 3"),
@@ -116,6 +126,19 @@ featureViews (std::size_t n, int k)
   return v;
 }
 
+float
+lerfSceneUnit (const io::PosedImageSet& images)
+{
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+  for (std::size_t i = 0; i < images.size (); ++i)
+    mean += images.frame (i).c2w.topRightCorner<3, 1> ().cast<double> ();
+  mean /= double (std::max<std::size_t> (images.size (), 1));
+  double m = 0;
+  for (std::size_t i = 0; i < images.size (); ++i)
+    m = std::max (m, (images.frame (i).c2w.topRightCorner<3, 1> ().cast<double> () - mean).cwiseAbs ().maxCoeff ());
+  return m > 1e-9 ? float (m) : 1.f;
+}
+
 field::UnitCubeTransform
 sceneTransform (const std::vector<Eigen::Vector3f>& cloud, const io::PosedImageSet& images)
 {
@@ -170,15 +193,20 @@ LanguageTrainer::LanguageTrainer (const io::PosedImageSet& images, const std::ve
     centroid += p.cast<double> ();
   if (!cloud.empty ())
     centroid /= double (cloud.size ());
-  std::vector<float> dist, hf;
+  std::vector<float> dist, hf, wf;
   for (std::size_t i = 0; i < images.size (); ++i) {
     dist.push_back (float ((images.frame (i).c2w.topRightCorner<3, 1> ().cast<double> () - centroid).norm ()));
     hf.push_back (float (images.frame (i).camera.height) / images.frame (i).camera.fy);
+    wf.push_back (float (images.frame (i).camera.width) / images.frame (i).camera.fx);
   }
   std::nth_element (dist.begin (), dist.begin () + dist.size () / 2, dist.end ());
   std::nth_element (hf.begin (), hf.begin () + hf.size () / 2, hf.end ());
+  std::nth_element (wf.begin (), wf.begin () + wf.size () / 2, wf.end ());
   const float d_typ = std::max (dist[dist.size () / 2], 1e-3f);
   height_over_fy_ = hf[hf.size () / 2];
+  width_over_fx_ = wf[wf.size () / 2];
+  distance_typ_ = d_typ;
+  lerf_unit_ = lerfSceneUnit (images);
   const int S = config.consistency_scales;
   for (int k = 0; k < S; ++k) {
     const float c =
@@ -219,7 +247,8 @@ LanguageTrainer::step ()
   if (st.stage == 3 && config_.density_weight > 0.f)
     rgb_->setDensityWeight (config_.density_weight);
   const field::TrainStats rs = rgb_->step ();
-  st.loss_rgb = rs.loss;
+  st.loss_rgb = rs.loss - rs.loss_density;
+  st.loss_density = rs.loss_density;
   st.psnr = rs.psnr;
   st.rays = config_.trainer.rays_per_batch;
 
@@ -230,7 +259,9 @@ LanguageTrainer::step ()
     field::RayBatch rays;
     rays.resize (R);
     field::MatX<float> targets (D, R);
-    std::vector<float> jitter (R), crop (R), hfy (R);
+    const bool lerf = config_.scale_convention == LanguageTrainerConfig::ScaleConvention::Lerf;
+    std::vector<float> jitter (R), crop (R), hfy (R), lerf_per_t (R);
+    std::vector<float> level (static_cast<std::size_t> (D), 0.f);
     for (int r = 0; r < R; ++r) {
       const std::size_t i = feature_frames_[std::size_t (rng_ () % feature_frames_.size ())];
       const io::PinholeCamera& cam = images_.frame (i).camera;
@@ -238,9 +269,19 @@ LanguageTrainer::step ()
       const float v = uniform01 (rng_) * float (cam.height) - 0.5f;
       const float k = uniform01 (rng_) * S1;
       jitter[r] = uniform01 (rng_);
-      features_[i]->lookup (u, v, k, targets.col (r).data ());
       const int k0 = std::min (int (k), int (S1));
       const float a = k - float (k0);
+      if (lerf && k0 + 1 <= int (S1)) {
+        // LERF's target: the two neighbouring crops mixed linearly, not renormalised.
+        features_[i]->lookup (u, v, float (k0), targets.col (r).data ());
+        features_[i]->lookup (u, v, float (k0 + 1), level.data ());
+        for (int d = 0; d < D; ++d)
+          targets (d, r) = (1 - a) * targets (d, r) + a * level[std::size_t (d)];
+      }
+      else
+        features_[i]->lookup (u, v, k, targets.col (r).data ());
+      // LERF's input per unit-cube distance t: (k / (n-1)) W/f_x (t / tf.scale) / lerf_unit.
+      lerf_per_t[r] = (S1 > 0 ? k / S1 : 0.f) * float (cam.width) / cam.fx / (tf_.scale * lerf_unit_);
       crop[r] = k0 + 1 < int (crop_scales_.size ()) ? (1 - a) * crop_scales_[k0] + a * crop_scales_[k0 + 1]
                                                     : crop_scales_[k0];
       hfy[r] = float (cam.height) / cam.fy;
@@ -262,12 +303,20 @@ LanguageTrainer::step ()
       const field::MatX<float> zeros = field::MatX<float>::Zero (1, s.numSamples ());
       field::renderForward (s.offsets, sigma.data (), s.dt.data (), s.t.data (), zeros, field::VecX<float> (),
                             config_.trainer.transmittance_threshold, res);
+      field::VecX<float> w = res.weights;
+      if (config_.language_samples_per_ray > 0) { // LERF: the k heaviest samples of each ray
+        std::vector<int> kept;
+        s = field::heaviestSamples (s, res.weights, config_.language_samples_per_ray, kept);
+        w.resize (Eigen::Index (kept.size ()));
+        for (std::size_t j = 0; j < kept.size (); ++j)
+          w[Eigen::Index (j)] = res.weights[kept[j]];
+      }
       field::VecX<float> scales (s.numSamples ());
       for (int r = 0; r < R; ++r)
         for (int q = s.offsets[r]; q < s.offsets[r + 1]; ++q)
-          scales[q] = sampleScale (crop[r], 1, 1.f / hfy[r], s.t[std::size_t (q)]);
-      st.loss_language =
-          languageLoss (net_, s.offsets, s.positions, scales, res.weights, targets, config_.language_loss, true);
+          scales[q] = lerf ? lerf_per_t[r] * s.t[std::size_t (q)]
+                           : sampleScale (crop[r], 1, 1.f / hfy[r], s.t[std::size_t (q)]);
+      st.loss_language = languageLoss (net_, s.offsets, s.positions, scales, w, targets, config_.language_loss, true);
     }
     st.rays += R;
     if (st.stage == 3 && config_.use_consistency && pairs_.eligiblePoints () > 0) {
@@ -279,8 +328,9 @@ LanguageTrainer::step ()
         xj.col (Eigen::Index (k)) = cloud_unit_.col (b[k]);
       }
       std::vector<float> sc;
+      const LanguageFieldInfo info = fieldInfo ();
       for (float m : query_scales_)
-        sc.push_back (m * tf_.scale);
+        sc.push_back (scaleInputFor (info, tf_, m));
       st.loss_consistency = consistencyLoss (net_, xi, xj, sc, config_.consistency_delta, config_.consistency_weight,
                                              true, config_.consistency_centered);
     }
@@ -310,13 +360,26 @@ LanguageTrainer::train (const std::function<bool (const LanguageTrainStats&)>& c
 LanguageField
 LanguageTrainer::result () const
 {
+  return LanguageField (tf_, rgb_->field (), rgb_->occupancy (), net_, fieldInfo ());
+}
+
+LanguageFieldInfo
+LanguageTrainer::fieldInfo () const
+{
   LanguageFieldInfo info;
   info.feature_identity = extractor_->identity ();
   info.clip_model = extractor_->identity ().rfind ("simulated", 0) == 0 ? "simulated" : extractor_->identity ();
   info.crop_scales = crop_scales_;
   info.typical_height_over_fy = height_over_fy_;
   info.steps = step_;
-  return LanguageField (tf_, rgb_->field (), rgb_->occupancy (), net_, info);
+  info.scale_convention = config_.scale_convention == LanguageTrainerConfig::ScaleConvention::Lerf ? "lerf" : "spnerf";
+  info.lerf_unit = lerf_unit_;
+  info.typical_distance = distance_typ_;
+  info.typical_width_over_fx = width_over_fx_;
+  info.per_sample_normalization = config_.language_loss.per_sample_normalization;
+  info.samples_per_ray = config_.language_samples_per_ray;
+  info.dim = net_.outputDims ();
+  return info;
 }
 
 void

@@ -172,10 +172,23 @@ BaselineResult
 renderProject (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& views, const RenderFunction& render,
                const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const RenderProjectParams& params)
 {
+  require (bool (render), "baselines::renderProject", "no render function");
+  return renderProject (
+      points, views,
+      [&render] (const io::PinholeCamera& cam, const io::Pose& c2w, std::size_t) { return render (cam, c2w); }, 1,
+      queries, negatives, params);
+}
+
+BaselineResult
+renderProject (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& views,
+               const ScaledRenderFunction& render, std::size_t scales, const EmbeddingMatrix& queries,
+               const EmbeddingMatrix& negatives, const RenderProjectParams& params)
+{
   const char* who = "baselines::renderProject";
   checkQueries (queries, negatives, 0, who);
   require (params.resolution > 0.f && params.resolution <= 1.f, who, "resolution must be in (0, 1]");
   require (bool (render), who, "no render function");
+  require (scales >= 1, who, "at least one scale is needed");
   const std::size_t N = points.size ();
   const Eigen::Index C = queries.rows ();
   const Eigen::Index D = queries.cols ();
@@ -190,48 +203,79 @@ renderProject (const std::vector<Eigen::Vector3f>& points, const io::PosedImageS
     if (params.resolution < 1.f)
       cam = cam.scaled (std::max (1, int (std::lround (cam.width * params.resolution))),
                         std::max (1, int (std::lround (cam.height * params.resolution))));
-    const LanguageField::View view = render (cam, fr.c2w);
     const std::size_t P = std::size_t (cam.width) * std::size_t (cam.height);
-    require (view.width == cam.width && view.height == cam.height && view.depth.size () == P &&
-                 view.features.size () == P * std::size_t (D),
-             who, "the render of view " + std::to_string (vi) + " has the wrong size (or no features / depth)");
-
-    // Which pixel every point lands on (−1: not kept).
-    const WorldToCamera w2c (fr.c2w);
-    std::vector<char> used (P, 0);
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t i = 0; i < std::ptrdiff_t (N); ++i) {
-      pixel[std::size_t (i)] = -1;
-      const Eigen::Vector3f pc = w2c (points[std::size_t (i)]);
-      int px, py;
-      float u, v;
-      if (!pixelOf (cam, pc, px, py, u, v))
-        continue;
-      const std::size_t p = std::size_t (py) * std::size_t (cam.width) + std::size_t (px);
-      if (!passesDepthTest (pc.z (), view.depth[p], params.depth_tol_abs, params.depth_tol_rel))
-        continue;
-      pixel[std::size_t (i)] = int (p);
-    }
-    for (std::size_t i = 0; i < N; ++i)
-      if (pixel[i] >= 0)
-        used[std::size_t (pixel[i])] = 1;
-    // Relevancy maps, only at the pixels some point uses (the same values as the full maps).
     std::vector<int> rows (P, -1);
     int nu = 0;
-    for (std::size_t p = 0; p < P; ++p)
-      if (used[p])
-        rows[p] = nu++;
+    // Per scale: the relevancy at the pixels some point uses, and each query's peak over the
+    // non-empty pixels.
+    std::vector<Eigen::MatrixXf> rel_used (scales);
+    Eigen::MatrixXf peak = Eigen::MatrixXf::Constant (Eigen::Index (scales), C, -1.f);
+    for (std::size_t k = 0; k < scales; ++k) {
+      const LanguageField::View view = render (cam, fr.c2w, k);
+      require (view.width == cam.width && view.height == cam.height && view.depth.size () == P &&
+                   view.features.size () == P * std::size_t (D),
+               who, "the render of view " + std::to_string (vi) + " has the wrong size (or no features / depth)");
+      if (k == 0) {
+        // Which pixel every point lands on (−1: not kept).
+        const WorldToCamera w2c (fr.c2w);
+        std::vector<char> used (P, 0);
+#pragma omp parallel for schedule(static)
+        for (std::ptrdiff_t i = 0; i < std::ptrdiff_t (N); ++i) {
+          pixel[std::size_t (i)] = -1;
+          const Eigen::Vector3f pc = w2c (points[std::size_t (i)]);
+          int px, py;
+          float u, v;
+          if (!pixelOf (cam, pc, px, py, u, v))
+            continue;
+          const std::size_t p = std::size_t (py) * std::size_t (cam.width) + std::size_t (px);
+          if (!passesDepthTest (pc.z (), view.depth[p], params.depth_tol_abs, params.depth_tol_rel))
+            continue;
+          pixel[std::size_t (i)] = int (p);
+        }
+        for (std::size_t i = 0; i < N; ++i)
+          if (pixel[i] >= 0)
+            used[std::size_t (pixel[i])] = 1;
+        for (std::size_t p = 0; p < P; ++p)
+          if (used[p])
+            rows[p] = nu++;
+        if (nu == 0)
+          break;
+      }
+      // Relevancy maps, at the pixels some point uses (the same values as the full maps) and,
+      // with several scales, at every non-empty pixel for the peaks.
+      EmbeddingMatrix feats (nu, D);
+      for (std::size_t p = 0; p < P; ++p)
+        if (rows[p] >= 0)
+          feats.row (rows[p]) = Eigen::Map<const Eigen::RowVectorXf> (view.features.data () + p * std::size_t (D), D);
+      rel_used[k] = merging::relevancy (feats, queries, negatives, params.temperature, true);
+      if (scales > 1) {
+        std::vector<std::size_t> full;
+        for (std::size_t p = 0; p < P; ++p)
+          if (view.depth[p] > 0.f)
+            full.push_back (p);
+        EmbeddingMatrix all (Eigen::Index (full.size ()), D);
+        for (std::size_t q = 0; q < full.size (); ++q)
+          all.row (Eigen::Index (q)) =
+              Eigen::Map<const Eigen::RowVectorXf> (view.features.data () + full[q] * std::size_t (D), D);
+        if (!full.empty ())
+          peak.row (Eigen::Index (k)) =
+              merging::relevancy (all, queries, negatives, params.temperature, true).colwise ().maxCoeff ();
+      }
+    }
     if (nu == 0)
       continue;
-    EmbeddingMatrix feats (nu, D);
-    for (std::size_t p = 0; p < P; ++p)
-      if (rows[p] >= 0)
-        feats.row (rows[p]) = Eigen::Map<const Eigen::RowVectorXf> (view.features.data () + p * std::size_t (D), D);
-    const Eigen::MatrixXf rel = merging::relevancy (feats, queries, negatives, params.temperature, true);
+    // Per query the scale of the highest peak (the first on ties), as lerf.py's get_max_across.
+    std::vector<std::size_t> best (std::size_t (C), 0);
+    for (Eigen::Index c = 0; c < C; ++c)
+      for (std::size_t k = 1; k < scales; ++k)
+        if (peak (Eigen::Index (k), c) > peak (Eigen::Index (best[std::size_t (c)]), c))
+          best[std::size_t (c)] = k;
 #pragma omp parallel for schedule(static)
     for (std::ptrdiff_t i = 0; i < std::ptrdiff_t (N); ++i)
       if (pixel[std::size_t (i)] >= 0) {
-        out.relevancy.row (i) += rel.row (rows[std::size_t (pixel[std::size_t (i)])]);
+        const int row = rows[std::size_t (pixel[std::size_t (i)])];
+        for (Eigen::Index c = 0; c < C; ++c)
+          out.relevancy (i, c) += rel_used[best[std::size_t (c)]](row, c);
         ++out.views[std::size_t (i)];
       }
   }
@@ -250,14 +294,17 @@ renderProject (const std::vector<Eigen::Vector3f>& points, const io::PosedImageS
     crop = cs.empty () ? 0.2f : 0.5f * (cs.front () + cs.back ());
   }
   const float min_opacity = params.min_opacity;
-  RenderFunction render = [&field, crop, min_opacity] (const io::PinholeCamera& cam, const io::Pose& c2w) {
-    LanguageField::View v = field.render (cam, c2w, true, crop);
+  const std::vector<float> inputs = params.inputs;
+  const ScaledRenderFunction render = [&field, crop, min_opacity, &inputs] (const io::PinholeCamera& cam,
+                                                                            const io::Pose& c2w, std::size_t k) {
+    LanguageField::View v =
+        inputs.empty () ? field.render (cam, c2w, true, crop) : field.renderAtInput (cam, c2w, inputs[k]);
     for (std::size_t p = 0; p < v.depth.size (); ++p)
       if (v.opacity[p] < min_opacity)
         v.depth[p] = 0.f;
     return v;
   };
-  return renderProject (points, views, render, queries, negatives, params);
+  return renderProject (points, views, render, std::max<std::size_t> (inputs.size (), 1), queries, negatives, params);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -403,6 +450,15 @@ superpointVote (const EmbeddingMatrix& point_features, const std::vector<int>& v
   int nsp = 0;
   for (int s : superpoints)
     nsp = std::max (nsp, s + 1);
+  EmbeddingMatrix calibrated;
+  if (params.calibrated) {
+    calibrated = point_features;
+    for (std::size_t i = 0; i < N; ++i)
+      if (views[i] <= 0)
+        calibrated.row (Eigen::Index (i)).setZero ();
+    merging::removeSharedComponent (calibrated);
+  }
+  const EmbeddingMatrix& pf = params.calibrated ? calibrated : point_features;
   // Sum of the unit point features per superpoint, and its evidence.
   EmbeddingMatrix sp_sum = EmbeddingMatrix::Zero (nsp, D);
   std::vector<int> sp_points (std::size_t (nsp), 0), sp_views (std::size_t (nsp), 0);
@@ -410,10 +466,10 @@ superpointVote (const EmbeddingMatrix& point_features, const std::vector<int>& v
     const int s = superpoints[i];
     if (s < 0 || views[i] <= 0)
       continue;
-    const float n = point_features.row (Eigen::Index (i)).norm ();
+    const float n = pf.row (Eigen::Index (i)).norm ();
     if (!(n > 1e-12f))
       continue;
-    sp_sum.row (s) += point_features.row (Eigen::Index (i)) / n;
+    sp_sum.row (s) += pf.row (Eigen::Index (i)) / n;
     ++sp_points[std::size_t (s)];
     sp_views[std::size_t (s)] += views[i];
   }

@@ -34,19 +34,6 @@ finiteOrNull (double v)
 }
 } // namespace
 
-float
-cropIndex (const std::vector<float>& crops, float c)
-{
-  if (crops.size () < 2 || !(c > crops.front ()))
-    return 0.f;
-  if (c >= crops.back ())
-    return float (crops.size () - 1);
-  std::size_t k = 0;
-  while (k + 2 < crops.size () && c > crops[k + 1])
-    ++k;
-  return float (k) + (c - crops[k]) / (crops[k + 1] - crops[k]);
-}
-
 nlohmann::json
 Fidelity::toJson () const
 {
@@ -130,7 +117,7 @@ measureFidelity (const std::vector<Eigen::Vector3f>& points, const io::PosedImag
         const std::size_t k = o.points[std::size_t (j)];
         const float d = std::max (o.distance[std::size_t (j)], 1e-6f);
         for (std::size_t si = 0; si < S; ++si) {
-          const float idx = cropIndex (crops, world_scales[si] * fy_over_h / d);
+          const float idx = features::cropIndex (crops, world_scales[si] * fy_over_h / d);
           o.features->lookup (o.u[std::size_t (j)], o.v[std::size_t (j)], idx, f.data ());
           const Eigen::Map<const Eigen::RowVectorXf> fv (f.data (), D);
           sum[si].row (Eigen::Index (k)) += fv;

@@ -27,6 +27,26 @@ normalizeRows (EmbeddingMatrix& m)
   }
 }
 
+void
+removeSharedComponent (EmbeddingMatrix& m)
+{
+  normalizeRows (m);
+  Eigen::RowVectorXf mean = Eigen::RowVectorXf::Zero (m.cols ());
+  Eigen::Index n = 0;
+  for (Eigen::Index i = 0; i < m.rows (); ++i)
+    if (m.row (i).squaredNorm () > 0.f) {
+      mean += m.row (i);
+      ++n;
+    }
+  if (n == 0)
+    return;
+  mean /= float (n);
+  for (Eigen::Index i = 0; i < m.rows (); ++i)
+    if (m.row (i).squaredNorm () > 0.f)
+      m.row (i) -= mean;
+  normalizeRows (m);
+}
+
 Eigen::MatrixXf
 relevancyFromSimilarities (const Eigen::MatrixXf& sim_pos, const Eigen::MatrixXf& sim_neg, float temperature)
 {

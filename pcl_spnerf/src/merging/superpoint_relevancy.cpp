@@ -117,6 +117,14 @@ mergeSuperpoints (const SuperpointEmbeddings& cache, const EmbeddingMatrix& quer
   EmbeddingMatrix q = queries, neg = negatives;
   normalizeRows (q);
   normalizeRows (neg);
+  if (params.calibrated) {
+    SuperpointEmbeddings centered = cache;
+    for (EmbeddingMatrix& m : centered.per_scale)
+      removeSharedComponent (m);
+    MergeParams p = params;
+    p.calibrated = false;
+    return mergeSuperpoints (centered, q, neg, p);
+  }
 
   // Per scale: relevancy of every sample to every query (a matrix product per scale).
   std::vector<Eigen::MatrixXf> R (S);

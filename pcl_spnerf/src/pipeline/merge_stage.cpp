@@ -69,6 +69,7 @@ mergeStage (Job& job, const Inputs& in, const Features& feats, const Superpoints
       {"affinity_scaling", mp.scaling == merging::AffinityScaling::Weighted ? "weighted" : "paper"},
       {"temperature", mp.temperature},
       {"scale_selection", mp.scale_selection == merging::ScaleSelection::Mean ? "mean" : "best"},
+      {"calibrated", mp.calibrated},
       {"query_scales", trained.query_scales}};
   if (mp.use_affinity && mp.scaling == merging::AffinityScaling::Paper && mp.affinity_weight != 1.f)
     job.log << "note: merge.affinity_weight multiplies every class alike in the paper's scaling and changes no label; "

@@ -3,6 +3,7 @@
 
 #include <pcl/spnerf/clip/feature_extractor.h>
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/language/lerf_recipe.h>
 #include <pcl/spnerf/merging/baselines.h>
 
 #include <algorithm>
@@ -105,8 +106,19 @@ runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
     const std::string sel = pj.scale_selection;
     require (sel == "best" || sel == "mean", "config baseline.scale_selection", "must be \"best\" or \"mean\"");
     p.scale_selection = sel == "mean" ? merging::ScaleSelection::Mean : merging::ScaleSelection::BestPerQuery;
-    r = merging::baselines::pointwise (in.points, *in.field, in.queries, in.negatives, p);
-    out.params = {{"scales", p.scales}, {"scale_selection", sel}, {"temperature", temperature}};
+    if (method == Method::LerfPointwise) {
+      // LERF's readout: its 30 network scale inputs in [0, 1.5], the best per query.
+      p.scales = language::lerfReadoutInputs ();
+      const LanguageField& f = *in.field;
+      r = merging::baselines::pointwise (
+          in.points, [&f] (const std::vector<Eigen::Vector3f>& pts, float input) { return f.embedInput (pts, input); },
+          in.queries, in.negatives, p);
+      out.params = {{"scale_inputs", p.scales}, {"scale_selection", sel}, {"temperature", temperature}};
+    }
+    else {
+      r = merging::baselines::pointwise (in.points, *in.field, in.queries, in.negatives, p);
+      out.params = {{"scales", p.scales}, {"scale_selection", sel}, {"temperature", temperature}};
+    }
   }
   else if (method == Method::RenderProject || method == Method::LerfRenderProject) {
     require (in.field != nullptr, "render-project", "needs a trained field");
@@ -120,9 +132,15 @@ runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
     p.temperature = temperature;
     require (p.view_stride >= 1 && p.resolution > 0 && p.resolution <= 1, "config baseline",
              "view_stride must be >= 1 and resolution in (0, 1]");
+    if (method == Method::LerfRenderProject)
+      p.inputs = language::lerfReadoutInputs (); // LERF's readout: per view and query the best of 30 scales
     r = merging::baselines::renderProject (in.points, in.images, *in.field, in.queries, in.negatives, p);
     out.params = {{"view_stride", p.view_stride},     {"resolution", p.resolution},       {"crop", p.crop},
                   {"depth_tol_abs", p.depth_tol_abs}, {"depth_tol_rel", p.depth_tol_rel}, {"temperature", temperature}};
+    if (!p.inputs.empty ()) {
+      out.params.erase ("crop");
+      out.params["scale_inputs"] = p.inputs;
+    }
   }
   else if (method == Method::Fusion2D) {
     require (in.extractor != nullptr, "fusion2d", "needs a feature extractor");
@@ -137,6 +155,7 @@ runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
     merging::baselines::SuperpointVoteParams v;
     v.temperature = temperature;
     v.use_affinity = pj.superpoint_affinity;
+    v.calibrated = pj.calibrated;
     v.affinity_count = in.merge.affinity_count;
     v.affinity_weight = in.merge.affinity_weight;
     v.scaling = in.merge.toParams ().scaling;
@@ -145,6 +164,7 @@ runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
                                                  in.negatives, p, v);
     out.params = fusion2dParamsJson (p);
     out.params["superpoint_affinity"] = v.use_affinity;
+    out.params["calibrated"] = v.calibrated;
     if (v.use_affinity)
       out.params["affinity"] = {
           {"affinity_count", v.affinity_count},

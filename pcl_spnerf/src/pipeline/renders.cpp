@@ -167,7 +167,7 @@ writeRenders (const OutputContext& ctx, std::ostream& log)
 
   if (ctx.curve.is_array () && ctx.curve.size () >= 2) {
     viz::Curve psnr{"PSNR (dB)", {}, {}};
-    viz::Curve rgb{"L_rgb", {}, {}}, lang{"L_lang", {}, {}}, cons{"L_c_batch", {}, {}};
+    viz::Curve rgb{"L_rgb", {}, {}}, lang{"L_lang", {}, {}}, cons{"L_c_batch", {}, {}}, dens{"L_density", {}, {}};
     for (const auto& e : ctx.curve) {
       const double s = e.value ("step", 0.0);
       psnr.xs.push_back (s);
@@ -182,12 +182,13 @@ writeRenders (const OutputContext& ctx, std::ostream& log)
       add (rgb, "loss_rgb");
       add (lang, "loss_language");
       add (cons, "loss_consistency");
+      add (dens, "loss_density");
     }
     viz::PlotOptions po;
     po.title = "radiance field PSNR on training rays";
     viz::plotCurvesPNG ({psnr}, "step", "PSNR (dB)", po, (dir / "training_psnr.png").string ());
     std::vector<viz::Curve> losses;
-    for (auto* c : {&rgb, &lang, &cons})
+    for (auto* c : {&rgb, &lang, &cons, &dens})
       if (c->xs.size () >= 2)
         losses.push_back (*c);
     po.title = "training losses";

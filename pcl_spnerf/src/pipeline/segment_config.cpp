@@ -60,6 +60,8 @@ MergeConfig::table ()
       field ("temperature", &S::temperature, "tau of eqs. 6 and 8", config::positive<float> ()),
       field ("scale_selection", &S::scale_selection, "best (per query the best scale) or mean",
              config::oneOf ({"best", "mean"})),
+      field ("calibrated", &S::calibrated,
+             "remove the scene's shared component of the embeddings first (not the paper's; doc/baselines.md)"),
   });
   return t;
 }
@@ -74,6 +76,7 @@ MergeConfig::toParams (bool use_affinity) const
   p.scaling = affinity_scaling == "weighted" ? merging::AffinityScaling::Weighted : merging::AffinityScaling::Paper;
   p.scale_selection = scale_selection == "mean" ? merging::ScaleSelection::Mean : merging::ScaleSelection::BestPerQuery;
   p.use_affinity = use_affinity;
+  p.calibrated = calibrated;
   return p;
 }
 
@@ -93,6 +96,8 @@ BaselineConfig::table ()
       field ("depth_tol_rel", &S::depth_tol_rel, "visibility: |z - depth| < abs + rel * depth"),
       field ("scale_index", &S::scale_index, "fusion2d: which crop scale of the features is fused"),
       field ("superpoint_affinity", &S::superpoint_affinity, "fusion2d-superpoints: SPNeRF's affinity refinement"),
+      field ("calibrated", &S::calibrated,
+             "fusion2d-superpoints: remove the scene's shared component of the point features first"),
   });
   return t;
 }

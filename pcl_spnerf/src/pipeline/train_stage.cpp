@@ -1,6 +1,8 @@
 // Stage 3: the language field (LanguageFieldEstimator) → field.bin, resumable from its checkpoint.
 #include "stages.h"
 
+#include <pcl/spnerf/language/lerf_recipe.h>
+
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/common/resources.h>
@@ -33,25 +35,8 @@ trainerConfig (const Job& job, int dim)
     c.seed = o.seed;
   if (o.ablation.no_consistency)
     c.use_consistency = false;
-  if (trainingRecipe (o.method) == Recipe::LERF) {
-    // LERF's training (kerrj/lerf, doc/baselines.md): the radiance and language fields from
-    // step 0, the language loss only. These keys define the recipe and are forced.
-    c.language_start = 0;
-    c.consistency_start = c.steps;
-    c.use_consistency = false;
-    c.consistency_weight = 0.f;
-    c.density_weight = 0.f;
-    // LERF's loss and language-field schedule, unless "train" sets them: Huber (delta 1.25)
-    // weighted 0.1, the lr decaying x0.1 over the first 4000 of 30000 steps and then held.
-    if (!cfg.isSet ("train.language_loss"))
-      c.language_loss.type = language::LanguageLossType::Huber;
-    if (!cfg.isSet ("train.language_weight"))
-      c.language_loss.weight = 0.1f;
-    if (!cfg.isSet ("train.language_huber_delta"))
-      c.language_loss.delta = 1.25f;
-    if (!cfg.isSet ("train.language_lr_decay_steps"))
-      c.language_lr_decay_steps = std::max<std::int64_t> (1, (c.steps * 4000 + 15000) / 30000);
-  }
+  if (trainingRecipe (o.method) == Recipe::LERF) // LERF's training (language/lerf_recipe.h, doc/baselines.md)
+    language::applyLerfRecipe (c, [&cfg] (const std::string& key) { return cfg.isSet (key); });
   if (o.feature_views > 0)
     c.feature_views = o.feature_views;
   return c;

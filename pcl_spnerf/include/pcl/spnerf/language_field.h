@@ -11,6 +11,7 @@
 #include <pcl/spnerf/io/camera.h>
 #include <pcl/spnerf/merging/superpoint_relevancy.h>
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -29,7 +30,23 @@ struct LanguageFieldInfo
   std::vector<float> crop_scales;     ///< crop sizes (fraction of the image height) seen in training
   float typical_height_over_fy = 1.f; ///< H / f_y of the training cameras: world scale = crop * H/f_y * distance
   std::int64_t steps = 0;             ///< training steps
+  /// What the network's scale input meant in training (LanguageTrainerConfig::scale_convention):
+  /// "spnerf" the world size of the crop in unit-cube units; "lerf" LERF's: the crop's position
+  /// in the pyramid, in [0, 1], times W / f_x times the distance in LERF's scene units
+  std::string scale_convention = "spnerf";
+  float lerf_unit = 1.f;                 ///< metres per LERF scene unit (lerfSceneUnit)
+  float typical_distance = 1.f;          ///< metres: median distance of the cameras to the cloud's centroid
+  float typical_width_over_fx = 1.f;     ///< W / f_x of the training cameras
+  bool per_sample_normalization = false; ///< render as trained: each sample's feature normalised first (LERF)
+  int samples_per_ray = 0;               ///< render as trained: the k samples of largest weight (0 = all)
 };
+
+/** \brief The network's scale input that stands for world scale s (metres), for a field of this
+  * info and transform: "spnerf" s · tf.scale; "lerf" the crop c = s / (H/f_y · d) at the typical
+  * distance d, its pyramid position u (features::cropIndex / (n − 1), clamped to [0, 1]) ·
+  * W/f_x · d / lerf_unit. LanguageField::scaleInput and the trainer's consistency loss use it. */
+float
+scaleInputFor (const LanguageFieldInfo& info, const field::UnitCubeTransform& tf, float world_scale);
 
 /** \brief The trained scene. embed() answers F_lang(x, s) for world points x (metres) and a
   * world scale s (the side, in metres, of the image crop the embedding stands for, as in LERF);
@@ -45,8 +62,14 @@ public:
   LanguageField (const field::UnitCubeTransform& tf, field::RadianceField<float> radiance, field::OccupancyGrid grid,
                  field::LanguageNetwork<float> language, LanguageFieldInfo info);
 
-  /** \brief Unit-length embeddings (one row per point) at world scale s (metres). */
+  /** \brief Unit-length embeddings (one row per point) at world scale s (metres):
+    * embedInput (points, scaleInput (s)). */
   merging::EmbeddingMatrix embed (const std::vector<Eigen::Vector3f>& world_points, float scale) const;
+  /** \brief Unit-length embeddings at the network's own scale input (LERF's readout sweeps it
+    * over [0, 1.5] for a field trained with the "lerf" scale convention). */
+  merging::EmbeddingMatrix embedInput (const std::vector<Eigen::Vector3f>& world_points, float input) const;
+  /** \brief scaleInputFor (info (), transform (), s). */
+  float scaleInput (float world_scale) const { return scaleInputFor (info_, tf_, world_scale); }
   /** \brief embed() as a function for AffinityMerger::setEmbeddingFunction. */
   merging::EmbedFunction embedFunction () const;
   /** \brief Radiance-field density σ at world points (per metre... in unit-cube units, as trained). */
@@ -65,6 +88,9 @@ public:
     * \param[in] with_features also render the language features */
   View render (const io::PinholeCamera& camera, const io::Pose& c2w, bool with_features = false,
                float crop = 0.2f) const;
+  /** \brief render() with the features at one constant network scale input for every sample
+    * (LERF's relevancy maps: get_max_across renders each of its scales so). */
+  View renderAtInput (const io::PinholeCamera& camera, const io::Pose& c2w, float input) const;
 
   const field::UnitCubeTransform& transform () const { return tf_; }
   const LanguageFieldInfo& info () const { return info_; }
@@ -82,6 +108,11 @@ public:
   static LanguageField parsePayload (const std::string& payload, const std::string& name);
 
 private:
+  /** The view; the features (when input_of is set) at the network input input_of(t) of a sample
+    * at unit-cube distance t, composited as trained (info_). */
+  View renderImpl (const io::PinholeCamera& camera, const io::Pose& c2w,
+                   const std::function<float (float)>& input_of) const;
+
   field::UnitCubeTransform tf_;
   field::RadianceField<float> radiance_;
   field::OccupancyGrid grid_;

@@ -67,10 +67,11 @@ public:
   {
     std::int64_t step = 0;
     int stage = 0;
-    double loss_rgb = 0, psnr = 0, loss_language = 0, loss_consistency = 0;
+    double loss_rgb = 0, psnr = 0, loss_language = 0, loss_consistency = 0, loss_density = 0;
   };
   /** \brief A curve as JSON, [{"step", "stage", "loss_rgb", "psnr", "loss_language",
-    * "loss_consistency"}, ...] (the checkpoint's side file and report.json). */
+    * "loss_consistency", "loss_density"}, ...] (the checkpoint's side file and report.json).
+    * loss_rgb is the photometric loss alone (before, it held the density loss of stage 3 too). */
   static nlohmann::json curveToJson (const std::vector<CurvePoint>& curve);
   /** \brief Steps and seconds of one schedule stage (1 RGB, 2 + language, 3 + consistency and
     * density) in the last compute() (a resumed run counts only its own steps). */

@@ -130,6 +130,12 @@ std::string
 imageIdentity (const std::string& path, const void* data = nullptr, std::size_t bytes = 0, int width = 0,
                int height = 0, int channels = 0);
 
+/** \brief The continuous scale index (as ImageFeatures::lookup takes it) of the crop fraction c
+  * in ascending crop fractions `crops`: linear between neighbours, clamped to
+  * [0, crops.size() − 1] (0 for fewer than two crops). */
+float
+cropIndex (const std::vector<float>& crops, float c);
+
 /** \brief 64-bit FNV-1a hash (cache file names, content identities). */
 std::uint64_t
 fnv1a64 (const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ull);

@@ -78,8 +78,9 @@ struct TrainerConfig
 struct TrainStats
 {
   std::int64_t step = 0;
-  double loss = 0;    ///< total loss of the step
-  double rgb_mse = 0; ///< colour MSE of the batch (PSNR = -10 log10)
+  double loss = 0;         ///< total loss of the step
+  double loss_density = 0; ///< of it, the weighted density loss (eq. 5)
+  double rgb_mse = 0;      ///< colour MSE of the batch (PSNR = -10 log10)
   double psnr = 0;
   std::int64_t samples = 0;      ///< samples marched through occupied cells
   std::int64_t samples_used = 0; ///< of those, samples before early termination (the rest get no gradient)

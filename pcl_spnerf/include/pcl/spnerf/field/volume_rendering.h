@@ -84,6 +84,13 @@ renderFeatures (const std::vector<int>& offsets, const VecX<Scalar>& weights, co
 PackedSamples
 compactSamples (const PackedSamples& s, const std::vector<int>& n_used, std::vector<int>* kept = nullptr);
 
+/** \brief LERF's language samples: per ray the (at most) k samples of largest weight (torch.topk
+  * over the ray's weights; ties go to the earlier sample), kept in their order along the ray.
+  * \param[in] weights one per sample of \a s \param[out] kept the index in \a s of each kept
+  * sample (their weights are weights[kept[j]]) */
+PackedSamples
+heaviestSamples (const PackedSamples& s, const VecX<float>& weights, int k, std::vector<int>& kept);
+
 /** \brief Per-ray backgrounds (instant-ngp's random background): from a result rendered over
   * black (bg = 0), V_r = V0_r + (1 - A_r) bg_r for each ray r (bg: D x R). */
 template <typename Scalar>

@@ -25,7 +25,8 @@ LanguageFieldEstimator<PointT>::curveToJson (const std::vector<CurvePoint>& curv
                   {"loss_rgb", c.loss_rgb},
                   {"psnr", c.psnr},
                   {"loss_language", c.loss_language},
-                  {"loss_consistency", c.loss_consistency}});
+                  {"loss_consistency", c.loss_consistency},
+                  {"loss_density", c.loss_density}});
   return a;
 }
 
@@ -134,7 +135,8 @@ LanguageFieldEstimator<PointT>::compute (LanguageField& field)
       if (s.contains ("curve") && s["curve"].is_array ())
         for (const json& e : s["curve"])
           curve_.push_back ({e.value ("step", std::int64_t (0)), e.value ("stage", 0), e.value ("loss_rgb", 0.0),
-                             e.value ("psnr", 0.0), e.value ("loss_language", 0.0), e.value ("loss_consistency", 0.0)});
+                             e.value ("psnr", 0.0), e.value ("loss_language", 0.0), e.value ("loss_consistency", 0.0),
+                             e.value ("loss_density", 0.0)});
       checkpoint_state_ = CheckpointState::Resumed;
       resumed_from_ = trainer.stepCount ();
     }
@@ -153,10 +155,11 @@ LanguageFieldEstimator<PointT>::compute (LanguageField& field)
     acc.psnr += s.psnr;
     acc.loss_language += s.loss_language;
     acc.loss_consistency += s.loss_consistency;
+    acc.loss_density += s.loss_density;
     ++acc_n;
     if (s.step % every == 0 || s.step == steps) {
       curve_.push_back ({s.step, s.stage, acc.loss_rgb / acc_n, acc.psnr / acc_n, acc.loss_language / acc_n,
-                         acc.loss_consistency / acc_n});
+                         acc.loss_consistency / acc_n, acc.loss_density / acc_n});
       acc = CurvePoint ();
       acc_n = 0;
     }

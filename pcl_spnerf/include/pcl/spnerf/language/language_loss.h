@@ -27,6 +27,10 @@ struct LanguageLossParams
   LanguageLossType type = LanguageLossType::Cosine;
   float weight = 1.f;  ///< λ_lang
   float delta = 1.25f; ///< Huber threshold (LERF)
+  /// LERF's compositing (lerf_field.py normalises each sample's CLIP output, lerf_renderers.py
+  /// sums them with the weights): φ = normalize(Σ_i w_i F_i / ‖F_i‖). false: normalize(Σ_i w_i F_i)
+  /// (the hidden layer composited before the output layer, LanguageNetwork::renderRays)
+  bool per_sample_normalization = false;
 };
 
 /** \brief LERF's scale of a ray sample: the world size of the image crop the ray is supervised
@@ -43,6 +47,10 @@ sampleScale (float crop, int image_height, float fy, float t)
   * (detached: no gradient flows to the geometry, as in LERF) and evaluates L_lang:
   *
   *   φ_lang(r) = normalize( Σ_i w_i F_lang(x_i, s_i) )          (eq. 1, then the unit sphere)
+  *
+  * or, with params.per_sample_normalization (LERF), φ_lang(r) = normalize(Σ_i w_i F̂_i),
+  * F̂_i = F_lang(x_i, s_i) / ‖F_lang(x_i, s_i)‖; backward: dF̂_i = w_i dΣ_r, then through both
+  * normalisations (normalizeColumnsBackward) into LanguageNetwork::backward.
   *
   * \param[in] net the language network (gradients accumulate when backward)
   * \param[in] offsets packed layout: ray r owns samples [offsets[r], offsets[r+1])

@@ -44,6 +44,22 @@ struct LanguageTrainerConfig
     * many language steps and stays there (LERF's schedule, doc/baselines.md). */
   std::int64_t language_lr_decay_steps = 0;
   LanguageLossParams language_loss;
+  /// Language samples per ray: the k of largest weight (LERF: 24, lerf.py num_lerf_samples);
+  /// 0 = every marched sample
+  int language_samples_per_ray = 0;
+  /** \brief What the network's scale input is and what a ray is supervised with, per ray with a
+    * continuous crop index k drawn uniformly in [0, n − 1] (n crop scales):
+    *  - Spnerf: input = the world size of the crop at the sample, crop(k) · H/f_y · t (unit-cube
+    *    units; language::sampleScale), target = the features at index k (normalised);
+    *  - Lerf (kerrj/lerf: lerf.py, pyramid_embedding_dataloader.py): input = (k / (n − 1)) ·
+    *    W/f_x · distance in LERF's scene units (lerfSceneUnit), target = the two neighbouring
+    *    crops' features mixed linearly, not renormalised. */
+  enum class ScaleConvention
+  {
+    Spnerf,
+    Lerf
+  };
+  ScaleConvention scale_convention = ScaleConvention::Spnerf;
   bool use_consistency = true; ///< the "w/o consistency" ablation turns it off
   float consistency_weight = 0.1f;
   float consistency_delta = 0.2f; ///< δ of eq. 3, a distance between unit embeddings
@@ -74,7 +90,9 @@ struct LanguageTrainStats
 {
   std::int64_t step = 0;
   int stage = 1;
-  double loss_rgb = 0, psnr = 0, loss_language = 0, loss_consistency = 0;
+  /// loss_rgb: the photometric loss alone (L_rgb, + the depth loss when it is on); loss_density
+  /// the weighted L_density of stage 3, which the RGB trainer adds to its own step
+  double loss_rgb = 0, psnr = 0, loss_language = 0, loss_consistency = 0, loss_density = 0;
   double seconds = 0;    ///< wall time of the step
   std::int64_t rays = 0; ///< rays rendered in the step (RGB + language)
 };
@@ -105,6 +123,8 @@ public:
   const std::vector<float>& queryScales () const { return query_scales_; }
   /** \brief The trained field (a copy; the trainer can go on). */
   LanguageField result () const;
+  /** \brief What result()'s field records about its training (LanguageFieldInfo). */
+  LanguageFieldInfo fieldInfo () const;
 
   field::RadianceFieldTrainer& radianceTrainer () { return *rgb_; }
   field::LanguageNetwork<float>& languageNetwork () { return net_; }
@@ -129,6 +149,9 @@ private:
   std::vector<float> crop_scales_;
   std::vector<float> query_scales_; ///< metres
   float height_over_fy_ = 1.f;
+  float width_over_fx_ = 1.f;
+  float distance_typ_ = 1.f; ///< metres
+  float lerf_unit_ = 1.f;    ///< metres
   std::mt19937_64 rng_;
   std::int64_t step_ = 0;
 };
@@ -137,6 +160,12 @@ private:
   * (round(j·(n-1)/(k-1)), the first and the last included), all n when k <= 0 or k >= n. */
 std::vector<std::size_t>
 featureViews (std::size_t n, int k);
+
+/** \brief Metres per LERF scene unit: nerfstudio's dataparser scales the camera centres, once
+  * centred on their mean, so that the largest coordinate is 1 (auto_scale_poses; its rotation
+  * to an "up" axis is not applied here, so the unit can differ by up to √3). */
+float
+lerfSceneUnit (const io::PosedImageSet& images);
 
 /** \brief The unit-cube transform SPNeRF uses: the cloud's bounds with a 5 % margin, grown to
   * include the camera centres (rays start inside the cube). */

@@ -106,6 +106,11 @@ struct RenderProjectParams
   float depth_tol_rel = 0.05f;
   float min_opacity = 0.5f; ///< LanguageField overload: pixels of lower opacity have no depth
   float temperature = 10.f; ///< τ
+  /** \brief LanguageField overload: non-empty = LERF's readout (lerf.py get_max_across): the
+    * features are rendered at each of these network scale inputs (LanguageField::renderAtInput;
+    * LERF: 30 evenly from 0 to 1.5) and, per view and query, the input whose relevancy peaks
+    * highest over the view's non-empty pixels is the one projected; `crop` is then unused. */
+  std::vector<float> inputs;
 };
 
 /** \brief OpenNeRF's evaluation of LERF (Table 1 "LERF" numbers of OpenNeRF / SPNeRF; over a
@@ -121,6 +126,20 @@ struct RenderProjectParams
 BaselineResult
 renderProject (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& views, const RenderFunction& render,
                const EmbeddingMatrix& queries, const EmbeddingMatrix& negatives, const RenderProjectParams& params);
+
+/** \brief Renders one camera at the k-th of several scales (depth and opacity are those of the
+  * radiance field, the same for every k). */
+using ScaledRenderFunction =
+    std::function<LanguageField::View (const io::PinholeCamera& camera, const io::Pose& c2w, std::size_t k)>;
+
+/** \brief renderProject() with a search over `scales` renders per view (LERF's get_max_across):
+  * per view and query, the render k whose relevancy is highest at some non-empty pixel (depth
+  * > 0) is the one whose map is projected for that query; with scales = 1 it is renderProject().
+  * Points are kept by the depth of the first render. */
+BaselineResult
+renderProject (const std::vector<Eigen::Vector3f>& points, const io::PosedImageSet& views,
+               const ScaledRenderFunction& render, std::size_t scales, const EmbeddingMatrix& queries,
+               const EmbeddingMatrix& negatives, const RenderProjectParams& params);
 
 /** \brief renderProject() through LanguageField::render (with features, at params.crop);
   * rendered depth of pixels with opacity < params.min_opacity is treated as empty. */
@@ -210,6 +229,9 @@ struct SuperpointVoteParams
   int affinity_count = 5;      ///< N_a
   float affinity_weight = 1.f; ///< w
   merging::AffinityScaling scaling = merging::AffinityScaling::Paper;
+  /// The `fusion2d superpoints calibrated` row: removeSharedComponent() on the points' unit
+  /// features (those with evidence) before the vote, as `spnerf calibrated` does to the field's
+  bool calibrated = false;
 };
 
 /** \brief Superpoint vote of per-point features: every point with evidence (views[i] > 0)

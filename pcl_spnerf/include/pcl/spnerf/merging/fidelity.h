@@ -64,8 +64,8 @@ struct Fidelity
   *    see it (baselines::forEachVisibleView: the projection and depth test of fusion2d). Each
   *    observation is read at the crop whose world size at the point's distance d is s — crop
   *    fraction c = s · f_y / (H · d), the inverse of the training rays' scale s(t) = c · H · t / f_y
-  *    (language::sampleScale) — as a continuous index into the extractor's crop scales (linear
-  *    between them, clamped at both ends);
+  *    (language::sampleScale) — as a continuous index into the extractor's crop scales
+  *    (features::cropIndex);
   *  - f is the field at the point and scale (embed);
   *  - reported: mean cos(f, t), the cone widths ‖mean f̂‖ and ‖mean t̂‖, how often the arg-max
   *    over the class texts agrees between f and t, and as a ceiling the leave-one-view-out
@@ -82,11 +82,6 @@ measureFidelity (const std::vector<Eigen::Vector3f>& points, const io::PosedImag
                  const features::FeatureExtractor& extractor, const EmbedFunction& embed,
                  const std::vector<float>& world_scales, const EmbeddingMatrix& texts, const std::vector<int>* gt,
                  const FidelityParams& params = FidelityParams ());
-
-/** \brief The continuous index into ascending crop fractions `crops` of the crop fraction c
-  * (linear between neighbours, clamped to [0, crops.size() − 1]). */
-float
-cropIndex (const std::vector<float>& crops, float c);
 
 } // namespace merging
 } // namespace spnerf

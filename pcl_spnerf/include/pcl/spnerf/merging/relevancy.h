@@ -18,6 +18,15 @@ using EmbeddingMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eig
 void
 normalizeRows (EmbeddingMatrix& m);
 
+/** \brief The label-free calibration of the `... calibrated` rows (doc/baselines.md): removes
+  * the scene's shared component, m_i ← normalize(m_i − (1/n) Σ_j m_j) over the n rows with a
+  * non-zero norm (the scene-mean feature, each row counted once with its unit direction);
+  * zero rows stay zero. Not in any paper: image features of one scene share a large component
+  * (CLIP's shared image direction; the image–text modality gap keeps it away from every text),
+  * and a field or a fusion that keeps it reads every point as the class nearest to it. */
+void
+removeSharedComponent (EmbeddingMatrix& m);
+
 /** \brief Relevancy of each embedding to each positive query (eq. 6-7):
   *
   *   F(a, b)   = exp(τ · cos(a, b))

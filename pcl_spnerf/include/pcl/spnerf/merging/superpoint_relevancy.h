@@ -63,6 +63,9 @@ struct MergeParams
   float affinity_weight = 1.f; ///< w
   AffinityScaling scaling = AffinityScaling::Paper;
   ScaleSelection scale_selection = ScaleSelection::BestPerQuery;
+  /// The `spnerf calibrated` row, not the paper's: removeSharedComponent() on every scale's
+  /// sample embeddings (over all superpoints) before eq. 6-10
+  bool calibrated = false;
 };
 
 /** \brief Superpoint relevancies for C queries. */

@@ -66,6 +66,7 @@ struct MergeConfig
   std::string affinity_scaling = "paper"; ///< "paper" | "weighted"
   float temperature = 10.f;
   std::string scale_selection = "best"; ///< "best" | "mean"
+  bool calibrated = false;              ///< the `spnerf calibrated` row (MergeParams::calibrated)
   /** \brief AffinityMerger's parameters (samples_per_superpoint is set apart, setSamplesPerSuperpoint). */
   merging::MergeParams toParams (bool use_affinity = true) const;
   static const config::Table<MergeConfig>& table ();
@@ -83,6 +84,7 @@ struct BaselineConfig
   std::optional<float> depth_tol_rel;
   std::optional<float> scale_index;
   bool superpoint_affinity = false;
+  bool calibrated = false; ///< fusion2d-superpoints: the `fusion2d superpoints calibrated` row
   static const config::Table<BaselineConfig>& table ();
 };
 
