@@ -7,7 +7,10 @@
 #        RESULTS=bench/results/simulated_table.jsonl (rewritten)  JOBS=2 (scenes at a time)
 #
 # Rows (doc/baselines.md): spnerf, spnerf w/o affinity, spnerf w/o consistency, spnerf w/o both,
-# lerf render-project, lerf pointwise, fusion2d, fusion2d superpoints. Per scene (layout, seed)
+# lerf render-project, lerf pointwise, fusion2d, fusion2d superpoints, and the two label-free
+# calibrated readouts that are not the paper's (spnerf calibrated, fusion2d superpoints
+# calibrated: bench/simulated_table/PRESET_calibrated.json), plus the SPNeRF field read per point
+# (pointwise). Per scene (layout, seed)
 # and preset, rows of one training recipe run one after the other in one folder, so the stage
 # manifest trains each field once (3 trainings: SPNeRF, SPNeRF w/o consistency, LERF).
 #
@@ -41,12 +44,12 @@ scene_args () { # preset layout seed
     hard) geo="--depth-noise 0.02 --depth-holes 0.1 --pose-jitter 0.02,1" ;;
     *)    geo="--depth-noise 0.01 --depth-holes 0.05 --pose-jitter 0.01,0.5" ;;
   esac
-  echo "--layout $2 --seed $3 --views 28 --points 20000 --holdout-every 7 $geo --config bench/simulated_table/$1.json --no-renders --threads 1"
+  echo "--layout $2 --seed $3 --views 28 --points 20000 --holdout-every 7 $geo --config bench/simulated_table/$1$4.json --no-renders --threads 1"
 }
 
-run_row () { # preset layout seed row dir method-args...
-  local preset=$1 layout=$2 seed=$3 row=$4 dir=$5; shift 5
-  local cmd="\$BUILD/apps/pcl_spnerf_segment --demo \$OUT $(scene_args "$preset" "$layout" "$seed") $*"
+run_row () { # preset layout seed row dir config-suffix method-args...
+  local preset=$1 layout=$2 seed=$3 row=$4 dir=$5 suffix=$6; shift 6
+  local cmd="\$BUILD/apps/pcl_spnerf_segment --demo \$OUT $(scene_args "$preset" "$layout" "$seed" "$suffix") $*"
   local log="$dir.$(echo "$row" | tr -c 'A-Za-z0-9\n' '_').log"
   mkdir -p "$(dirname "$dir")"
   echo "== $preset $layout s$seed: $row"
@@ -60,6 +63,7 @@ print(json.dumps({"layout": sys.argv[3], "seed": int(sys.argv[4]), "preset": sys
                   "per_class_iou": {c["class"]: c["iou"] for c in m["per_class"]},
                   "seconds": r["seconds_total"], "train_skipped": r["stages"].get("train", {}).get("skipped"),
                   "heldout_psnr": r.get("heldout_psnr"), "simulated_preset": r.get("simulated_preset"),
+                  "fidelity": r.get("fidelity"),
                   "commit": sys.argv[6], "command": sys.argv[7]}))
 PY
 }
@@ -68,14 +72,17 @@ scene () { # preset layout seed: the eight rows of one scene, in order
   local preset=$1 layout=$2 seed=$3 d="$OUT_ROOT/$1/${2}_s$3"
   mkdir -p "$d"
   : > "$d/results.jsonl"
-  run_row "$preset" "$layout" "$seed" "spnerf" "$d/spnerf" --method spnerf
-  run_row "$preset" "$layout" "$seed" "spnerf w/o affinity" "$d/spnerf" --method spnerf --ablation no-affinity
-  run_row "$preset" "$layout" "$seed" "spnerf w/o consistency" "$d/nocons" --method spnerf --ablation no-consistency
-  run_row "$preset" "$layout" "$seed" "spnerf w/o both" "$d/nocons" --method spnerf --ablation no-both
-  run_row "$preset" "$layout" "$seed" "lerf render-project" "$d/lerf" --method lerf-render-project
-  run_row "$preset" "$layout" "$seed" "lerf pointwise" "$d/lerf" --method lerf-pointwise
-  run_row "$preset" "$layout" "$seed" "fusion2d" "$d/fusion" --method fusion2d
-  run_row "$preset" "$layout" "$seed" "fusion2d superpoints" "$d/fusion" --method fusion2d-superpoints
+  run_row "$preset" "$layout" "$seed" "spnerf" "$d/spnerf" "" --method spnerf
+  run_row "$preset" "$layout" "$seed" "spnerf w/o affinity" "$d/spnerf" "" --method spnerf --ablation no-affinity
+  run_row "$preset" "$layout" "$seed" "spnerf calibrated" "$d/spnerf" "_calibrated" --method spnerf
+  run_row "$preset" "$layout" "$seed" "pointwise" "$d/spnerf" "" --method pointwise
+  run_row "$preset" "$layout" "$seed" "spnerf w/o consistency" "$d/nocons" "" --method spnerf --ablation no-consistency
+  run_row "$preset" "$layout" "$seed" "spnerf w/o both" "$d/nocons" "" --method spnerf --ablation no-both
+  run_row "$preset" "$layout" "$seed" "lerf render-project" "$d/lerf" "" --method lerf-render-project
+  run_row "$preset" "$layout" "$seed" "lerf pointwise" "$d/lerf" "" --method lerf-pointwise
+  run_row "$preset" "$layout" "$seed" "fusion2d" "$d/fusion" "" --method fusion2d
+  run_row "$preset" "$layout" "$seed" "fusion2d superpoints" "$d/fusion" "" --method fusion2d-superpoints
+  run_row "$preset" "$layout" "$seed" "fusion2d superpoints calibrated" "$d/fusion" "_calibrated" --method fusion2d-superpoints
 }
 export -f scene run_row scene_args
 export OUT_ROOT BUILD_ARG COMMIT

@@ -27,7 +27,7 @@ mkdir -p "$OUT_ROOT" "$(dirname "$RESULTS")"
 cd "$ROOT"
 COMMIT=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 git diff --quiet HEAD -- pcl_spnerf apps bench/simulated_table 2>/dev/null || COMMIT="$COMMIT+dirty"
-export OUT_ROOT BUILD_ARG COMMIT HERE
+export OUT_ROOT BUILD_ARG COMMIT HERE STEPS
 
 # The committed config of a (preset, steps): written under bench/steps_curve/ so that commands
 # stay self-contained.

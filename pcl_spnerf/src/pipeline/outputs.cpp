@@ -219,6 +219,32 @@ writeReports (const OutputContext& ctx, const json& report)
     md << "\nClasses without ground-truth points count as in the OpenNeRF protocol (doc/evaluation.md).\n\n";
   }
 
+  if (report.contains ("fidelity") && report["fidelity"].contains ("scales")) {
+    // How well the field reproduces its own 2D features (merging/fidelity.h).
+    const json& fj = report["fidelity"];
+    auto g = [] (const json& e, const char* k, const char* fmt) {
+      if (!e.contains (k) || e[k].is_null ())
+        return std::string ("–");
+      char b[32];
+      std::snprintf (b, sizeof b, fmt, e[k].get<double> ());
+      return std::string (b);
+    };
+    md << "## Field fidelity\n\n";
+    md << "How well the trained field reproduces the 2D features it was trained on, on " << fj.value ("sampled", 0)
+       << " points drawn from the cloud: t = the normalised mean of a point's features over the views that see it "
+          "(each read at the crop of the scale), f = the field at the point. Cones: 1 = every feature the same "
+          "direction. The leave-one-view-out agreement of the 2D features is the ceiling of the arg-max agreement "
+          "(doc/field.md, \"Fidelity\").\n\n";
+    md << "| scale (m) | points | mean cos(f, t) | cone ‖mean f‖ | cone ‖mean t‖ | arg-max agreement | "
+          "2D leave-one-view-out | accuracy f / t |\n|---:|---:|---:|---:|---:|---:|---:|---|\n";
+    for (const json& e : fj["scales"])
+      md << "| " << g (e, "scale", "%.3f") << " | " << e.value ("points", 0) << " | " << g (e, "mean_cos", "%.3f")
+         << " | " << g (e, "field_cone", "%.3f") << " | " << g (e, "target_cone", "%.3f") << " | "
+         << g (e, "agreement", "%.3f") << " | " << g (e, "loo_agreement", "%.3f") << " | "
+         << g (e, "field_accuracy", "%.3f") << " / " << g (e, "target_accuracy", "%.3f") << " |\n";
+    md << "\n";
+  }
+
   if (report.contains ("renders") && report["renders"].is_object () && !report["renders"].empty ()) {
     md << "## Pictures\n\n";
     for (const auto& kv : report["renders"].items ())
