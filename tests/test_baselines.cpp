@@ -1106,3 +1106,41 @@ TEST (baselines, RenderProjectPicksEachQuerysBestScalePerView)
         ASSERT_NEAR (one.relevancy (Eigen::Index (i), 0), relevancyOf (feature (0, u), q, n)[0], 1e-6);
     }
 }
+
+// The calibrated superpoint vote: the same as the plain vote of the point features with their
+// scene mean (over the points with evidence, unit rows) removed by hand.
+TEST (baselines, CalibratedSuperpointVoteIsThePlainVoteOfCentredFeatures)
+{
+  std::mt19937 rng (12);
+  std::normal_distribution<float> g;
+  const int N = 40;
+  EmbeddingMatrix f (N, kD);
+  std::vector<int> views (N), sp (N);
+  for (int i = 0; i < N; ++i) {
+    for (int d = 0; d < kD; ++d)
+      f (i, d) = 0.4f * g (rng) + (d == 0 ? 3.f : 0.f);  // a large shared component along e0 = class A
+    views[std::size_t (i)] = i % 7 == 3 ? 0 : 1 + i % 3; // some points without evidence
+    sp[std::size_t (i)] = i % 9 == 8 ? -1 : i / 5;
+  }
+  merging::baselines::SuperpointVoteParams p;
+  p.calibrated = true;
+  const BaselineResult cal = merging::baselines::superpointVote (f, views, sp, queriesAB (), negativesStub (), p);
+  EmbeddingMatrix c = f;
+  Eigen::RowVectorXf mean = Eigen::RowVectorXf::Zero (kD);
+  int n = 0;
+  for (int i = 0; i < N; ++i)
+    if (views[std::size_t (i)] > 0) {
+      mean += f.row (i).normalized ();
+      ++n;
+    }
+  mean /= float (n);
+  for (int i = 0; i < N; ++i)
+    c.row (i) = views[std::size_t (i)] > 0 ? Eigen::RowVectorXf ((f.row (i).normalized () - mean).normalized ())
+                                           : Eigen::RowVectorXf (Eigen::RowVectorXf::Zero (kD));
+  p.calibrated = false;
+  const BaselineResult hand = merging::baselines::superpointVote (c, views, sp, queriesAB (), negativesStub (), p);
+  EXPECT_EQ (cal.labels, hand.labels);
+  EXPECT_LT ((cal.relevancy - hand.relevancy).cwiseAbs ().maxCoeff (), 1e-5f);
+  const BaselineResult plain = merging::baselines::superpointVote (f, views, sp, queriesAB (), negativesStub (), p);
+  EXPECT_NE (plain.labels, cal.labels);
+}

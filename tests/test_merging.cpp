@@ -399,3 +399,65 @@ TEST (SuperpointEmbeddings, SaveLoadRoundTripAndCorruption)
     EXPECT_NE (std::string (e.what ()).find ("corrupt"), std::string::npos);
   }
 }
+
+// The calibrated readout's one helper, by hand: rows (3,4), (0,2), (0,0): units (0.6, 0.8),
+// (0, 1), zero (ignored); mean of the two units (0.3, 0.9); deviations (0.3, -0.1), (-0.3, 0.1)
+// normalised to (3, -1)/sqrt(10) and (-3, 1)/sqrt(10); the zero row stays zero.
+TEST (Calibration, RemoveSharedComponentByHand)
+{
+  EmbeddingMatrix m = rows ({{3.f, 4.f}, {0.f, 2.f}, {0.f, 0.f}});
+  merging::removeSharedComponent (m);
+  const float k = 1.f / std::sqrt (10.f);
+  EXPECT_NEAR (m (0, 0), 3.f * k, 1e-6f);
+  EXPECT_NEAR (m (0, 1), -1.f * k, 1e-6f);
+  EXPECT_NEAR (m (1, 0), -3.f * k, 1e-6f);
+  EXPECT_NEAR (m (1, 1), 1.f * k, 1e-6f);
+  EXPECT_EQ (m (2, 0), 0.f);
+  EXPECT_EQ (m (2, 1), 0.f);
+}
+
+// mergeSuperpoints with `calibrated` is the plain merge of the cache with every scale's sample
+// embeddings centred by hand (a twin that computes the mean itself), and it changes labels on a
+// cache whose samples share a large component that leans to one class.
+TEST (Calibration, CalibratedMergeIsThePlainMergeOfTheCentredCache)
+{
+  std::mt19937 rng (9);
+  std::normal_distribution<float> g;
+  const int D = 6, C = 3, nsp = 12, per = 4;
+  EmbeddingMatrix q (C, D), neg (2, D);
+  for (EmbeddingMatrix* m : {&q, &neg})
+    for (Eigen::Index i = 0; i < m->size (); ++i)
+      m->data ()[i] = g (rng);
+  merging::SuperpointEmbeddings cache;
+  cache.scales = {0.1f, 0.5f};
+  for (int s = 0; s <= nsp; ++s)
+    cache.offsets.push_back (s * per);
+  for (int i = 0; i < nsp * per; ++i)
+    cache.sample_points.push_back (i);
+  for (std::size_t s = 0; s < cache.scales.size (); ++s) {
+    EmbeddingMatrix e (nsp * per, D);
+    for (int i = 0; i < nsp * per; ++i)
+      for (int d = 0; d < D; ++d)
+        e (i, d) = 0.3f * g (rng) + 2.f * q (0, d); // every sample leans to class 0
+    merging::normalizeRows (e);
+    cache.per_scale.push_back (e);
+  }
+  merging::MergeParams p;
+  p.calibrated = true;
+  const merging::MergeResult cal = merging::mergeSuperpoints (cache, q, neg, p);
+  merging::SuperpointEmbeddings twin = cache;
+  for (EmbeddingMatrix& e : twin.per_scale) {
+    Eigen::RowVectorXf mean = Eigen::RowVectorXf::Zero (D);
+    for (Eigen::Index i = 0; i < e.rows (); ++i)
+      mean += e.row (i) / float (e.rows ());
+    for (Eigen::Index i = 0; i < e.rows (); ++i)
+      e.row (i) = (e.row (i) - mean).normalized ();
+  }
+  p.calibrated = false;
+  const merging::MergeResult hand = merging::mergeSuperpoints (twin, q, neg, p);
+  EXPECT_EQ (cal.labels, hand.labels);
+  EXPECT_LT ((cal.scaled - hand.scaled).cwiseAbs ().maxCoeff (), 1e-5f);
+  const merging::MergeResult plain = merging::mergeSuperpoints (cache, q, neg, p);
+  EXPECT_EQ (std::count (plain.labels.begin (), plain.labels.end (), 0), nsp); // the shared lean wins everywhere
+  EXPECT_NE (plain.labels, cal.labels);
+}
