@@ -15,7 +15,19 @@ import statistics as st
 import sys
 
 ROWS = ["spnerf", "spnerf w/o affinity", "spnerf w/o consistency", "spnerf w/o both",
-        "lerf render-project", "lerf pointwise", "fusion2d", "fusion2d superpoints"]
+        "lerf render-project", "lerf pointwise", "fusion2d", "fusion2d superpoints",
+        # not the paper's rows: the SPNeRF field read per point, and the label-free calibrated readouts
+        "pointwise", "spnerf calibrated", "fusion2d superpoints calibrated"]
+# Issue 23's targets, each a paired comparison (a - b >= margin): what holds and what does not.
+TARGETS = [("pointwise", "fusion2d", 0.0, "the SPNeRF field read per point >= fusion2d"),
+           ("lerf pointwise", "fusion2d", 0.0, "the LERF field read per point >= fusion2d"),
+           ("spnerf", "fusion2d superpoints", -5.0, "spnerf within 5 mIoU of fusion2d superpoints (or above)"),
+           ("spnerf calibrated", "fusion2d superpoints calibrated", -5.0,
+            "spnerf calibrated within 5 mIoU of fusion2d superpoints calibrated (or above)"),
+           ("spnerf", "lerf pointwise", 0.0, "spnerf > LERF read per point"),
+           ("spnerf calibrated", "spnerf", 0.0, "calibration helps spnerf"),
+           ("fusion2d superpoints calibrated", "fusion2d superpoints", 0.0, "calibration helps the superpoint vote")]
+FIDELITY_ROWS = ["spnerf", "spnerf w/o consistency", "lerf pointwise"]
 # The paper's orderings (Table 1: SPNeRF 17.25 > LERF 10.5 mIoU; Table 2: 17.25 > 17.13 > 15.31 > 13.78).
 ORDERINGS = [("spnerf", "lerf render-project", "Table 1: SPNeRF > LERF"),
              ("spnerf", "spnerf w/o affinity", "Table 2: full > w/o affinity"),
@@ -82,6 +94,38 @@ def main(path):
             cells.append("%.0f" % sec)
             print("| %s | %s |" % (row, " | ".join(cells)))
         print()
+        print("| issue 23's target | paired mIoU difference a - b [95 % CI] | reading |")
+        print("|---|---:|---|")
+        for a, b, margin, name in TARGETS:
+            ga = [by.get((preset, l, s, a)) for l, s in scenes]
+            gb = [by.get((preset, l, s, b)) for l, s in scenes]
+            if any(g is None for g in ga + gb):
+                continue
+            d = [100 * (x["miou"] - y["miou"]) for x, y in zip(ga, gb)]
+            lo, hi = bootstrap(d)
+            verdict = ("holds" if lo > margin else ("does not hold" if hi < margin
+                       else "not resolved (the interval contains %+.0f)" % margin))
+            print("| %s | %+.1f [%+.1f, %+.1f] | %s |" % (name, st.mean(d), lo, hi, verdict))
+        print()
+        # The fields' fidelity to their own features (report.json "fidelity", doc/field.md):
+        # mean over the scenes, per query scale.
+        fid_rows = [r for r in FIDELITY_ROWS if all(by.get((preset, l, s, r), {}).get("fidelity") for l, s in scenes)]
+        if fid_rows:
+            print("| field of | scale | mean cos(f, t) | cone f | cone t | cone f - t [95 % CI] | arg-max agreement (2D leave-one-view-out) | accuracy f / t |")
+            print("|---|---:|---:|---:|---:|---:|---:|---:|")
+            for row in fid_rows:
+                fs = [by[(preset, l, s, row)]["fidelity"]["scales"] for l, s in scenes]
+                for k in range(min(len(f) for f in fs)):
+                    e = [f[k] for f in fs]
+                    m = lambda key: st.mean(x[key] for x in e if x.get(key) is not None)
+                    dc = [x["field_cone"] - x["target_cone"] for x in e]
+                    lo, hi = bootstrap(dc)
+                    acc = ("%.3f / %.3f" % (m("field_accuracy"), m("target_accuracy"))
+                           if all(x.get("field_accuracy") is not None for x in e) else "-")
+                    print("| %s | %d (%.2f m) | %.3f | %.3f | %.3f | %+.3f [%+.3f, %+.3f] | %.3f (%.3f) | %s |"
+                          % (row, k, m("scale"), m("mean_cos"), m("field_cone"), m("target_cone"), st.mean(dc), lo, hi,
+                             m("agreement"), m("loo_agreement"), acc))
+            print()
         print("| the paper's ordering | paired mIoU difference [95 % CI] | reading |")
         print("|---|---:|---|")
         for a, b, name in ORDERINGS:

@@ -6,7 +6,7 @@
 # with the fuzzing flags (the PCL-heavy modules -- superpoints, merging, viz, pipeline, CLIP
 # model -- are not needed and would triple the build time of this configuration).
 set(PCL_SPNERF_FUZZCORE_SOURCES
-  clip/safetensors.cpp clip/tokenizer.cpp clip/clip_config.cpp
+  clip/safetensors.cpp clip/text_clean.cpp clip/tokenizer.cpp clip/clip_config.cpp
   common/atomic_file.cpp common/binary_io.cpp common/config_table.cpp common/resources.cpp kernels/sgemm_kernel.cpp
   eval/label_io.cpp eval/metrics.cpp
   io/camera.cpp io/dataset.cpp io/dataset_formats.cpp io/image.cpp io/npy.cpp io/ply.cpp io/posed_image_set.cpp
