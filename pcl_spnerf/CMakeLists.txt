@@ -106,7 +106,7 @@ if(OPENBLAS_FOUND)
 else()
   message(STATUS "pcl_spnerf: float GEMMs through Eigen (OpenBLAS not found or PCL_SPNERF_USE_OPENBLAS=OFF)")
 endif()
-pcl_spnerf_add_module(kernels PRIVATE ${_kernels_private})
+pcl_spnerf_add_module(kernels PRIVATE ${_kernels_private} OpenMP::OpenMP_CXX)
 
 # ---- io: images (stb), PLY, npy, cameras, datasets, synthetic scenes. No PCL library: PCL's
 # PCD reader lives in libpcl_io, which on Debian needs 29 VTK libraries (and OpenNI, libusb,

@@ -124,7 +124,8 @@ const char*
 sgemmInstructionSet ()
 {
 #if defined(PCL_SPNERF_HAVE_OPENBLAS)
-  return "openblas";
+  static const std::string name = std::string ("openblas (") + openblas_get_corename () + ")";
+  return name.c_str ();
 #elif defined(__AVX512F__)
   return "avx512f";
 #elif defined(__AVX2__) && defined(__FMA__)

@@ -251,6 +251,10 @@ LanguageTrainer::step ()
   st.loss_density = rs.loss_density;
   st.psnr = rs.psnr;
   st.rays = config_.trainer.rays_per_batch;
+  st.samples_rgb = rs.samples;
+  st.density_points = st.stage == 3 && config_.density_weight > 0.f && cloud_unit_.cols () > 0
+                          ? config_.trainer.density_points_per_batch
+                          : 0;
 
   if (st.stage >= 2) {
     const int R = config_.language_rays_per_batch;
@@ -296,6 +300,7 @@ LanguageTrainer::step ()
     field::intersectUnitCube (rays, config_.trainer.march.near, tn, tf);
     field::PackedSamples s;
     rgb_->occupancy ().march (rays, tn, tf, config_.trainer.march, jitter.data (), nullptr, s);
+    st.samples_language_marched = s.numSamples ();
     if (s.numSamples () > 0) {
       field::VecX<float> sigma;
       rgb_->field ().density (s.positions, sigma);
@@ -316,6 +321,7 @@ LanguageTrainer::step ()
         for (int q = s.offsets[r]; q < s.offsets[r + 1]; ++q)
           scales[q] = lerf ? lerf_per_t[r] * s.t[std::size_t (q)]
                            : sampleScale (crop[r], 1, 1.f / hfy[r], s.t[std::size_t (q)]);
+      st.samples_language = s.numSamples ();
       st.loss_language = languageLoss (net_, s.offsets, s.positions, scales, w, targets, config_.language_loss, true);
     }
     st.rays += R;
@@ -331,6 +337,7 @@ LanguageTrainer::step ()
       const LanguageFieldInfo info = fieldInfo ();
       for (float m : query_scales_)
         sc.push_back (scaleInputFor (info, tf_, m));
+      st.consistency_points = std::int64_t (2 * a.size () * sc.size ());
       st.loss_consistency = consistencyLoss (net_, xi, xj, sc, config_.consistency_delta, config_.consistency_weight,
                                              true, config_.consistency_centered);
     }

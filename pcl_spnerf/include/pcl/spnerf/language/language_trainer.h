@@ -95,6 +95,12 @@ struct LanguageTrainStats
   double loss_rgb = 0, psnr = 0, loss_language = 0, loss_consistency = 0, loss_density = 0;
   double seconds = 0;    ///< wall time of the step
   std::int64_t rays = 0; ///< rays rendered in the step (RGB + language)
+  /// What the step evaluated (for FLOP counts, bench/bench_step): RGB samples marched (all of
+  /// them go through the radiance field), language samples through the language network
+  /// (after language_samples_per_ray) and marched for their weights, consistency points
+  /// (pairs x 2 x scales) and density-loss points
+  std::int64_t samples_rgb = 0, samples_language = 0, samples_language_marched = 0;
+  std::int64_t consistency_points = 0, density_points = 0;
 };
 
 /** \brief Trains the radiance field (through field::RadianceFieldTrainer) and, from stage 2 on,
