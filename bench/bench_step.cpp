@@ -19,6 +19,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <xmmintrin.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -109,6 +111,7 @@ struct Args
   int warmup = 5, steps = 15;
   std::string stages = "123";
   std::string json_path;
+  bool ftz = false;
 };
 
 void
@@ -142,6 +145,8 @@ main (int argc, char** argv)
       a.steps = std::stoi (next ());
     else if (k == "--stages")
       a.stages = next ();
+    else if (k == "--ftz")
+      a.ftz = true;
     else if (k == "--json")
       a.json_path = next ();
     else if (k == "-h" || k == "--help") {
@@ -159,6 +164,10 @@ main (int argc, char** argv)
     return 2;
   }
   keepLargeAllocationsInHeap ();
+  if (a.ftz) {
+#pragma omp parallel
+    _mm_setcsr (_mm_getcsr () | 0x8040); // flush-to-zero and denormals-are-zero, every thread
+  }
 
   // The fixed scene.
   io::SyntheticSceneConfig sc;

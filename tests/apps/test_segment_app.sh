@@ -82,6 +82,25 @@ rc=$?
 [ $rc -eq 2 ] && [ ! -e "$WORK/q2.ply" ] && grep -q "SIMULATED" "$WORK/q2.txt" && ok "free text on a simulated run → exit 2" \
   || bad "free text query (rc=$rc)"
 
+# Several texts in one call (the first call writes query_index.bin, later ones map it), the
+# per-point arg-max labels identical to the float path (--legacy), texts on stdin, a corrupt index.
+Q=("$BIN/pcl_spnerf_query" "$WORK/d" sofa wall floor)
+"${Q[@]}" --out "$WORK/m.ply" --labels "$WORK/m_labels.txt" > "$WORK/m.txt" 2>&1 && [ -s "$WORK/m_2.ply" ] \
+  && [ -s "$WORK/d/query_index.bin" ] && ok "three texts in one call" || bad "three texts: $(cat "$WORK/m.txt")"
+"${Q[@]}" --out "$WORK/m.ply" --labels "$WORK/m_labels.txt" > "$WORK/m2.txt" 2>&1 && grep -q "(query index)" "$WORK/m2.txt" \
+  && ok "second call maps the query index" || bad "second call: $(cat "$WORK/m2.txt")"
+"${Q[@]}" --legacy --out "$WORK/l.ply" --labels "$WORK/l_labels.txt" > /dev/null 2>&1 \
+  && cmp -s "$WORK/m_labels.txt" "$WORK/l_labels.txt" && ok "labels identical to the float path" \
+  || bad "labels differ from --legacy"
+printf 'sofa\n\nwall\n' | "$BIN/pcl_spnerf_query" "$WORK/d" --stdin --out "$WORK/s.ply" > /dev/null 2>&1 \
+  && [ -s "$WORK/s_1.ply" ] && [ ! -e "$WORK/s_2.ply" ] && ok "texts on stdin" || bad "texts on stdin"
+printf 'X' | dd of="$WORK/d/query_index.bin" bs=1 seek=0 conv=notrunc 2> /dev/null
+"$BIN/pcl_spnerf_query" "$WORK/d" sofa --out "$WORK/c.ply" > /dev/null 2> "$WORK/c.txt"
+rc=$?
+[ $rc -eq 2 ] && [ ! -e "$WORK/c.ply" ] && grep -q "query_index.bin" "$WORK/c.txt" && ok "corrupt query index → exit 2" \
+  || bad "corrupt query index (rc=$rc): $(cat "$WORK/c.txt")"
+rm -f "$WORK/d/query_index.bin"
+
 # A baseline on the same scene (no training needed for fusion2d).
 "$BIN/pcl_spnerf_segment" "$WORK/d/scene" --format synthetic --features simulated --method fusion2d --out "$WORK/f" \
   --config "$CFG" --no-renders > "$WORK/log4.txt" 2>&1 && python3 -c "
