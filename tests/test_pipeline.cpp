@@ -6,6 +6,8 @@
 #include <pcl/spnerf/common/directory_lock.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/eval/label_io.h>
+#include <pcl/spnerf/io/image.h>
+#include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/io/synthetic_scene.h>
 #include <pcl/spnerf/pipeline/progress.h>
 #include <pcl/spnerf/pipeline/segment_pipeline.h>
@@ -19,6 +21,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
 
@@ -341,6 +344,127 @@ TEST (Pipeline, EveryRowEndToEndRecordsItsRecipeAndChangesTheLabels)
                differing (full.labels, weighted_w3.labels));
   EXPECT_THROW (rows.run ("full", Method::SPNeRF, "none", {{"merge", {{"affinity_scaling", "odd"}}}}), InputError);
   EXPECT_THROW (rows.run ("lerf", Method::LerfPointwise, "no-consistency"), InputError);
+}
+
+namespace
+{
+/** Which of the cached stages a run computed (false: skipped as up to date). */
+std::map<std::string, bool>
+computed (const nlohmann::json& report)
+{
+  std::map<std::string, bool> out;
+  for (const char* s : {"superpoints", "train", "embeddings"})
+    out[s] = report["stages"].contains (s) && !report["stages"][s].value ("skipped", true);
+  return out;
+}
+
+std::map<std::string, bool>
+expectComputed (bool superpoints, bool train, bool embeddings)
+{
+  return {{"superpoints", superpoints}, {"train", train}, {"embeddings", embeddings}};
+}
+} // namespace
+
+TEST (Pipeline, StagesRerunExactlyWhenWhatTheyReadChanges)
+{
+  // A tiny scene on disk; each change below is made to the scene or the config of the run
+  // before it, and the next run must recompute the first stage that reads the changed thing
+  // and every stage after it, and nothing else.
+  const std::string root = test::makeTempDir ("pipeline_keys");
+  const std::string scene = root + "/scene";
+  io::SyntheticSceneConfig sc;
+  sc.width = 48;
+  sc.height = 36;
+  sc.views = 6;
+  sc.points = 2500;
+  sc.seed = 4;
+  io::writeSyntheticScene (io::generateSyntheticScene (sc), scene);
+  nlohmann::json config = nlohmann::json::parse (R"({
+    "train": {"steps": 12, "language_start": 4, "consistency_start": 8, "language_rays_per_batch": 64,
+              "consistency_pairs": 64, "trainer": {"rays_per_batch": 64, "occupancy_resolution": 32},
+              "radiance": {"encoding": {"n_levels": 4, "log2_hashmap_size": 12}},
+              "language": {"grids": [{"n_levels": 2, "log2_hashmap_size": 10}, {"n_levels": 2, "log2_hashmap_size": 10}]}},
+    "simulated": {"preset": "v1", "dim": 8}})");
+  auto run = [&] () {
+    pipeline::SegmentOptions o;
+    o.scene_dir = scene;
+    o.format = io::DatasetFormat::Synthetic;
+    o.features = "simulated";
+    o.out_dir = root + "/out";
+    o.renders = false;
+    o.checkpoint_every = 0;
+    o.seed = 1;
+    o.config = config;
+    std::ostringstream log;
+    pipeline::runSegmentation (o, log);
+    return computed (nlohmann::json::parse (readFile (o.out_dir + "/report.json")));
+  };
+  const std::string frame = scene + "/demo/results/frame000002.jpg";
+  const std::string depth = scene + "/demo/results/depth000004.png";
+  const std::string label = scene + "/demo/labels/label000001.png";
+  const std::string cam = scene + "/cam_params.json";
+  const std::string traj = scene + "/demo/traj.txt";
+  const std::string cloud = scene + "/points.ply";
+  for (const std::string& f : {frame, depth, label, cam, traj, cloud})
+    ASSERT_TRUE (isRegularFile (f)) << f;
+
+  EXPECT_EQ (run (), expectComputed (true, true, true));
+  EXPECT_EQ (run (), expectComputed (false, false, false)) << "nothing changed";
+
+  io::ImageRGB8 rgb = io::readImageRGB8 (frame); // an image file
+  rgb.at (3, 3, 0) = std::uint8_t (rgb.at (3, 3, 0) ^ 0x80);
+  io::writeJPEG (frame, rgb);
+  EXPECT_EQ (run (), expectComputed (false, true, true)) << "a colour image";
+
+  io::ImageGray16 d = io::readImageGray16 (depth); // a depth file
+  d.data[d.data.size () / 2] = std::uint16_t (d.data[d.data.size () / 2] + 100);
+  io::writePNG (depth, d);
+  EXPECT_EQ (run (), expectComputed (false, true, true)) << "a depth image";
+
+  io::ImageGray16 l = io::readImageGray16 (label); // a label image (the simulated features read them)
+  l.data[0] = std::uint16_t (l.data[0] == 1 ? 2 : 1);
+  io::writePNG (label, l);
+  EXPECT_EQ (run (), expectComputed (false, true, true)) << "a label image";
+
+  for (const char* key : {"fx", "cy"}) { // the intrinsics (the stale field of issue 24)
+    nlohmann::json c = nlohmann::json::parse (readFile (cam));
+    c["camera"][key] = c["camera"][key].get<double> () * 1.01;
+    writeTextFileAtomic (cam, c.dump (2));
+    EXPECT_EQ (run (), expectComputed (false, true, true)) << "intrinsic " << key;
+  }
+
+  std::istringstream lines (readFile (traj)); // a pose: the x translation of the third frame
+  std::string t, row;
+  for (int k = 0; std::getline (lines, row); ++k) {
+    if (k == 2) {
+      std::istringstream is (row);
+      std::vector<double> v ((std::istream_iterator<double> (is)), std::istream_iterator<double> ());
+      ASSERT_EQ (v.size (), 16u) << row;
+      v[3] += 1e-3;
+      row.clear ();
+      for (double x : v)
+        row += (row.empty () ? "" : " ") + std::to_string (x);
+    }
+    t += row + "\n";
+  }
+  writeTextFileAtomic (traj, t);
+  EXPECT_EQ (run (), expectComputed (false, true, true)) << "a pose";
+
+  io::PlyMesh m = io::readPly (cloud); // the cloud
+  m.positions[10].x () += 1e-3f;
+  io::writePly (cloud, m);
+  EXPECT_EQ (run (), expectComputed (true, true, true)) << "the cloud";
+
+  config["superpoints"]["min_segment_size"] = 15; // a key of each stage's section
+  EXPECT_EQ (run (), expectComputed (true, true, true)) << "superpoints.min_segment_size";
+  config["train"]["trainer"]["lr"] = 0.02;
+  EXPECT_EQ (run (), expectComputed (false, true, true)) << "train.trainer.lr";
+  config["simulated"]["view_noise"] = 0.2;
+  EXPECT_EQ (run (), expectComputed (false, true, true)) << "simulated.view_noise";
+  config["merge"]["samples_per_superpoint"] = 16;
+  EXPECT_EQ (run (), expectComputed (false, false, true)) << "merge.samples_per_superpoint";
+  config["merge"]["temperature"] = 5.0; // read by the merging only, which is not cached
+  EXPECT_EQ (run (), expectComputed (false, false, false)) << "merge.temperature";
 }
 
 TEST (Pipeline, MissingInputsAreInputErrorsAndLeaveNoOutputs)

@@ -162,5 +162,18 @@ fileSize (const std::string& path)
   return std::size_t (st.st_size);
 }
 
+std::string
+fileIdentity (const std::string& path)
+{
+  if (path.empty ())
+    return "";
+  const std::string abs = std::filesystem::absolute (path).lexically_normal ().string ();
+  struct stat st;
+  if (::stat (path.c_str (), &st) != 0)
+    return abs + ":missing";
+  const long long ns = (long long) (st.st_mtim.tv_sec) * 1000000000LL + (long long) (st.st_mtim.tv_nsec);
+  return abs + ":" + std::to_string ((long long) (st.st_size)) + ":" + std::to_string (ns);
+}
+
 } // namespace spnerf
 } // namespace pcl

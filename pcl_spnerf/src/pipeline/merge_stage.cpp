@@ -35,12 +35,10 @@ mergeStage (Job& job, const Inputs& in, const Features& feats, const Superpoints
   merger.setNegatives (feats.text.negatives);
 
   // The superpoint embeddings (the field queried at N_p samples per superpoint): cached.
-  std::string scales;
-  for (float s : trained.query_scales)
-    scales += std::to_string (s) + ",";
   Stage<merging::SuperpointEmbeddings> embeddings;
   embeddings.name = "embeddings";
-  embeddings.key = hashKey (trained.key + "|" + std::to_string (samples) + "|" + scales);
+  embeddings.inputs.upstream = {{"superpoints", sp.key}, {"train", trained.key}};
+  embeddings.inputs.settings = {{"samples_per_superpoint", samples}, {"query_scales", trained.query_scales}};
   embeddings.outputs = {job.path (OutputLayout::kEmbeddings)};
   embeddings.load = [&] (const json&) -> std::optional<merging::SuperpointEmbeddings> {
     return merging::SuperpointEmbeddings::load (job.path (OutputLayout::kEmbeddings));

@@ -1,6 +1,7 @@
 #include "stage.h"
 
 #include <pcl/spnerf/common/atomic_file.h>
+#include <pcl/spnerf/common/hash_key.h>
 
 #include <filesystem>
 
@@ -15,15 +16,45 @@ namespace pipeline
 using json = nlohmann::json;
 
 std::string
-fileIdentity (const std::string& path)
+StageInputs::key () const
 {
-  if (path.empty ())
-    return "";
-  std::error_code ec;
-  const auto size = fs::file_size (path, ec);
-  const auto mtime = fs::last_write_time (path, ec).time_since_epoch ().count ();
-  return fs::absolute (path).lexically_normal ().string () + ":" + std::to_string (ec ? 0 : size) + ":" +
-         std::to_string (mtime);
+  json files_j = json::array ();
+  for (const auto& f : files)
+    files_j.push_back (fileIdentity (f));
+  return hashKey (
+      json ({{"upstream", upstream}, {"settings", settings}, {"files", files_j}, {"values", values}}).dump ());
+}
+
+namespace
+{
+json
+cameraJson (const io::PinholeCamera& c)
+{
+  return {c.width, c.height, c.fx, c.fy, c.cx, c.cy};
+}
+} // namespace
+
+void
+addFrames (StageInputs& in, const std::string& name, const io::PosedImageSet& images)
+{
+  json frames = json::array ();
+  for (const io::Frame& f : images.frames ()) {
+    for (const std::string* p : {&f.rgb_path, &f.depth_path, &f.label_path})
+      if (!p->empty ())
+        in.files.push_back (*p);
+    json pose = json::array ();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c)
+        pose.push_back (f.c2w.matrix () (r, c));
+    frames.push_back ({{"name", f.name},
+                       {"camera", cameraJson (f.camera)},
+                       {"depth_camera", cameraJson (f.depth_camera)},
+                       {"depth_scale", f.depth_scale},
+                       {"c2w", pose},
+                       {"files", {f.rgb_path, f.depth_path, f.label_path}},
+                       {"in_memory", {bool (f.rgb), bool (f.depth), bool (f.labels)}}});
+  }
+  in.values[name] = frames;
 }
 
 Manifest::Manifest (std::string path) : path_ (std::move (path))

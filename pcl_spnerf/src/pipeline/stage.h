@@ -1,9 +1,10 @@
 // The resumable stages of pcl_spnerf_segment: the stage manifest (OUT_DIR/stages.json) and a
-// Stage (name, key, outputs, run, load) that is skipped when its key and outputs are there.
-// Not installed.
+// Stage (name, what it reads, outputs, run, load) that is skipped when the key of what it reads
+// and its outputs are there. Not installed.
 #pragma once
 
 #include <pcl/spnerf/common/hash_key.h>
+#include <pcl/spnerf/io/posed_image_set.h>
 #include <pcl/spnerf/pipeline/segment_config.h>
 #include <pcl/spnerf/pipeline/segment_pipeline.h>
 
@@ -30,9 +31,27 @@ since (Clock::time_point t0)
   return std::chrono::duration<double> (Clock::now () - t0).count ();
 }
 
-/** Path, size and modification time: a changed file changes every key that depends on it. */
-std::string
-fileIdentity (const std::string& path);
+/** What a stage reads; the runner hashes it into the stage key (StageInputs::key), so a stage
+  * reruns exactly when something it reads changed. */
+struct StageInputs
+{
+  /** Keys of the earlier stages whose outputs it reads ({"superpoints": key, ...}). */
+  nlohmann::json upstream = nlohmann::json::object ();
+  /** Its effective settings: the values it computes with (defaults filled in, recipes applied). */
+  nlohmann::json settings = nlohmann::json::object ();
+  /** The files it reads (images, depth, labels, cloud): path, size and modification time. */
+  std::vector<std::string> files;
+  /** What it reads in memory besides: intrinsics, poses, depth scales (exact values). */
+  nlohmann::json values = nlohmann::json::object ();
+
+  /** hashKey of all of the above. */
+  std::string key () const;
+};
+
+/** The frames a stage reads: every image file (colour, depth, labels) into files, every camera,
+  * depth camera, depth scale and pose into values[name] (exact floats). */
+void
+addFrames (StageInputs& in, const std::string& name, const io::PosedImageSet& images);
 
 /** The stage manifest: stage → {key, ...}; written atomically after each stage. A missing or
   * damaged file is an empty manifest (it only costs recomputation). */
@@ -72,7 +91,7 @@ template <typename T>
 struct Stage
 {
   std::string name;                 ///< manifest entry and report["stages"] name
-  std::string key;                  ///< over every input and setting the outputs depend on
+  StageInputs inputs;               ///< what it reads (its key: inputs.key ())
   std::vector<std::string> outputs; ///< the files it writes
   /** Computes and writes the outputs; may add to its manifest entry (which holds "key"). */
   std::function<T (nlohmann::json& entry)> run;
@@ -81,13 +100,16 @@ struct Stage
   std::function<std::optional<T> (const nlohmann::json& entry)> load;
 };
 
-/** Runs or loads the stage (--force: always runs); skipped (optional) tells which. */
+/** Runs or loads the stage (--force: always runs); skipped (optional) tells which. The stage key
+  * is recorded in its manifest entry and in report["stages"][name]["key"]. */
 template <typename T>
 T
 runStage (Job& job, const Stage<T>& s, bool* skipped = nullptr)
 {
   const auto t0 = Clock::now ();
-  if (!job.options.force && job.manifest.upToDate (s.name, s.key, s.outputs))
+  const std::string key = s.inputs.key ();
+  job.report["stages"][s.name]["key"] = key;
+  if (!job.options.force && job.manifest.upToDate (s.name, key, s.outputs))
     if (std::optional<T> r = s.load (job.manifest.get (s.name))) {
       job.report["stages"][s.name]["seconds"] = since (t0);
       job.report["stages"][s.name]["skipped"] = true;
@@ -95,7 +117,7 @@ runStage (Job& job, const Stage<T>& s, bool* skipped = nullptr)
         *skipped = true;
       return std::move (*r);
     }
-  nlohmann::json entry = {{"key", s.key}};
+  nlohmann::json entry = {{"key", key}};
   T r = s.run (entry);
   job.manifest[s.name] = entry;
   job.manifest.save ();

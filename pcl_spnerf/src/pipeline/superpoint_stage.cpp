@@ -25,27 +25,42 @@ using json = nlohmann::json;
 
 namespace
 {
-/** The superpoint stage's parameters in its key: the "superpoints" section as written (so the
-  * keys of existing runs stay valid; an unset parameter is the library default). */
-std::string
-superpointParamsKey (const SegmentConfig& cfg)
-{
-  return cfg.raw.contains ("superpoints") ? cfg.raw["superpoints"].dump () : json::object ().dump ();
-}
+using Cut = SupervoxelGraphCut<PointT, PointT>;
 
-std::vector<int>
-computeSuperpoints (const SuperpointsConfig& sp, const Inputs& in)
+/** The graph cut over the cloud as the stage runs it: its mesh graph when it has faces, the
+  * config's parameters, the library defaults for the others. */
+void
+configureCut (Cut& cut, const SuperpointsConfig& sp, const Inputs& in)
 {
-  SupervoxelGraphCut<PointT, PointT> cut;
   cut.setInputCloud (in.pcl_cloud);
   if (!in.cloud.normals.empty ())
     cut.setInputNormals (in.pcl_cloud);
   if (in.cloud.hasFaces ()) // flat triangles, not one pcl::Vertices per face (same graph)
-    cut.setTriangles (std::make_shared<const SupervoxelGraphCut<PointT, PointT>::Triangles> (in.cloud.triangles));
+    cut.setTriangles (std::make_shared<const Cut::Triangles> (in.cloud.triangles));
   sp.applyTo (cut, in.cloud.size (), in.cloud.hasFaces ());
+}
+
+/** What the cut computes with: every parameter as the cut holds it. */
+json
+cutSettings (const Cut& cut, const Inputs& in)
+{
+  return {{"k_threshold", cut.getKThreshold ()},
+          {"min_segment_size", cut.getMinSegmentSize ()},
+          {"max_segment_size", cut.getMaxSegmentSize ()},
+          {"graph", int (cut.getGraph ())},
+          {"k", cut.getK ()},
+          {"radius", cut.getRadius ()},
+          {"normal_k", cut.getNormalK ()},
+          {"mesh", in.cloud.hasFaces ()},
+          {"normals", !in.cloud.normals.empty ()}};
+}
+
+std::vector<int>
+computeSuperpoints (Cut& cut, std::size_t n)
+{
   std::vector<pcl::PointIndices> clusters;
   cut.segment (clusters);
-  std::vector<int> labels (in.cloud.size (), -1);
+  std::vector<int> labels (n, -1);
   for (std::size_t s = 0; s < clusters.size (); ++s)
     for (int i : clusters[s].indices)
       labels[std::size_t (i)] = int (s);
@@ -60,9 +75,11 @@ superpointStage (Job& job, const Inputs& in)
   const std::string cache = job.path ("cache/superpoints.txt");
   Stage<std::vector<int>> stage;
   stage.name = "superpoints";
-  const int max_size = job.config.superpoints.effectiveMaxSegmentSize (in.cloud.size (), in.cloud.hasFaces ());
-  stage.key = hashKey (fileIdentity (in.cloud_path) + "|" + superpointParamsKey (job.config) +
-                       "|mesh=" + std::to_string (in.cloud.hasFaces ()) + "|max=" + std::to_string (max_size));
+  Cut cut;
+  configureCut (cut, job.config.superpoints, in);
+  const int max_size = cut.getMaxSegmentSize ();
+  stage.inputs.settings = cutSettings (cut, in);
+  stage.inputs.files = {in.cloud_path};
   stage.outputs = {cache};
   stage.load = [&] (const json& entry) -> std::optional<std::vector<int>> {
     std::vector<int> labels = eval::readLabelFile (cache);
@@ -72,7 +89,7 @@ superpointStage (Job& job, const Inputs& in)
     return labels;
   };
   stage.run = [&] (json& entry) {
-    std::vector<int> labels = computeSuperpoints (job.config.superpoints, in);
+    std::vector<int> labels = computeSuperpoints (cut, in.cloud.size ());
     std::ostringstream os;
     for (int l : labels)
       os << l << "\n";
@@ -90,7 +107,7 @@ superpointStage (Job& job, const Inputs& in)
   Superpoints sp;
   sp.labels = runStage (job, stage);
   sp.clusters = superpoints::labelsToClusters (sp.labels);
-  sp.key = stage.key;
+  sp.key = stage.inputs.key ();
   job.report["stages"]["superpoints"]["max_segment_size"] = max_size;
   job.report["superpoints"] = sp.clusters.size ();
   return sp;

@@ -59,20 +59,6 @@ trainerConfig (const Job& job, int dim)
 
 namespace
 {
-/** The frames as the training key sees them: their files and poses. */
-std::string
-framesIdentity (const io::PosedImageSet& images)
-{
-  std::string frames;
-  for (const auto& f : images.frames ()) {
-    frames += fileIdentity (f.rgb_path) + fileIdentity (f.label_path);
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 4; ++c)
-        frames += std::to_string (f.c2w.matrix () (r, c)) + ",";
-  }
-  return frames;
-}
-
 using Estimator = LanguageFieldEstimator<PointT>;
 
 /** The memory check before the feature maps of every frame are loaded. */
@@ -190,11 +176,17 @@ trainStage (Job& job, const Inputs& in, const Features& feats, const Superpoints
   est.setHeldoutImages (in.heldout);
   est.setFeatureExtractor (feats.extractor);
   est.setConfig (tc);
-  est.setInputIdentity (sp.key + "|" + hashKey (framesIdentity (in.scene.images)));
 
+  // What the training reads: the superpoints, the cloud, every frame's images, intrinsics and
+  // pose (the held-out ones for their PSNR), the features and the configuration as trained.
   Stage<Trained> stage;
   stage.name = "train";
-  stage.key = est.getCheckpointKey (); // inputs, extractor and configuration
+  stage.inputs.upstream = {{"superpoints", sp.key}};
+  stage.inputs.settings = {{"train", tc.toJson ()}, {"features", feats.extractor->identity ()}};
+  stage.inputs.files = {in.cloud_path};
+  addFrames (stage.inputs, "frames", in.scene.images);
+  addFrames (stage.inputs, "heldout", in.heldout);
+  est.setInputIdentity (stage.inputs.key ()); // the checkpoint belongs to these inputs
   stage.outputs = {job.path (OutputLayout::kField)};
   stage.load = [&] (const json& e) -> std::optional<Trained> {
     Trained t;
@@ -210,7 +202,7 @@ trainStage (Job& job, const Inputs& in, const Features& feats, const Superpoints
   stage.run = [&] (json& entry) { return train (job, in, feats, est, entry); };
   bool skipped = false;
   Trained t = runStage (job, stage, &skipped);
-  t.key = stage.key;
+  t.key = stage.inputs.key ();
   job.report["train_config"] = tc.toJson (); // the key covers it: a reused field was trained with it
   if (!skipped) {
     job.manifest.erase ("train_checkpoint"); // the entry of older versions

@@ -90,5 +90,12 @@ isDirectory (const std::string& path);
 std::size_t
 fileSize (const std::string& path);
 
+/** \brief What a cache key records of an input file: its absolute path, size and modification
+  * time (nanoseconds), "path:size:mtime"; a missing file gives "path:missing", an empty path
+  * "". A changed file changes every key built on it (the pipeline's stage keys,
+  * LanguageFieldEstimator's checkpoint key). */
+std::string
+fileIdentity (const std::string& path);
+
 } // namespace spnerf
 } // namespace pcl
