@@ -132,11 +132,10 @@ main (int argc, char** argv)
                     "spnerf | lerf-render-project | lerf-pointwise | fusion2d | fusion2d-superpoints (the rows of "
                     "doc/baselines.md) | pointwise | render-project (readouts of the SPNeRF field, not LERF)")
         ->capture_default_str ()
-        ->check (CLI::IsMember ({"spnerf", "pointwise", "render-project", "fusion2d", "lerf-render-project",
-                                 "lerf-pointwise", "fusion2d-superpoints"}));
+        ->check (CLI::IsMember (pipeline::methodNames ()));
     cli.add_option ("--ablation", ablation, "none | no-affinity | no-consistency | no-both (SPNeRF's Table 2)")
         ->capture_default_str ()
-        ->check (CLI::IsMember ({"none", "no-affinity", "no-consistency", "no-both"}));
+        ->check (CLI::IsMember (pipeline::ablationNames ()));
     cli.add_option ("--config", config_path, "run configuration JSON (doc/parameters.md)");
     cli.add_flag ("--resume", o.resume, "continue an interrupted training from its checkpoint");
     cli.add_flag ("--force", o.force, "recompute every stage");
@@ -209,7 +208,7 @@ main (int argc, char** argv)
     o.estimate_only = !estimate_path.empty ();
     app::setThreads (threads);
     o.renders = !no_renders;
-    o.method = pipeline::parseMethod (method);
+    o.method = pipeline::method (method).name;
     o.ablation = pipeline::parseAblation (ablation);
     json user = json::object ();
     if (!config_path.empty ()) {

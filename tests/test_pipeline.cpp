@@ -23,6 +23,8 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <regex>
+#include <set>
 #include <sstream>
 
 using namespace pcl::spnerf;
@@ -137,37 +139,64 @@ TEST (Pipeline, MethodAndAblationNames)
 {
   for (const char* m : {"spnerf", "pointwise", "render-project", "fusion2d", "lerf-render-project", "lerf-pointwise",
                         "fusion2d-superpoints"})
-    EXPECT_EQ (pipeline::methodName (pipeline::parseMethod (m)), m);
-  EXPECT_THROW (pipeline::parseMethod ("lerf"), InputError);
+    EXPECT_EQ (pipeline::method (m).name, m);
+  EXPECT_EQ (pipeline::methods ().size (), 7u);
+  EXPECT_THROW (pipeline::method ("lerf"), InputError);
   for (const char* a : {"none", "no-affinity", "no-consistency", "no-both"})
     EXPECT_EQ (pipeline::ablationName (pipeline::parseAblation (a)), a);
   EXPECT_TRUE (pipeline::parseAblation ("no-both").no_affinity);
   EXPECT_TRUE (pipeline::parseAblation ("no-both").no_consistency);
   EXPECT_THROW (pipeline::parseAblation ("without"), InputError);
 
-  using pipeline::Method;
-  using pipeline::Recipe;
-  EXPECT_EQ (pipeline::trainingRecipe (Method::SPNeRF), Recipe::SPNeRF);
-  EXPECT_EQ (pipeline::trainingRecipe (Method::Pointwise), Recipe::SPNeRF);
-  EXPECT_EQ (pipeline::trainingRecipe (Method::RenderProject), Recipe::SPNeRF);
-  EXPECT_EQ (pipeline::trainingRecipe (Method::LerfPointwise), Recipe::LERF);
-  EXPECT_EQ (pipeline::trainingRecipe (Method::LerfRenderProject), Recipe::LERF);
-  EXPECT_EQ (pipeline::trainingRecipe (Method::Fusion2D), Recipe::None);
-  EXPECT_EQ (pipeline::trainingRecipe (Method::Fusion2DSuperpoints), Recipe::None);
   // Ablations only where the method has the part they remove.
   const auto none = pipeline::parseAblation ("none"), aff = pipeline::parseAblation ("no-affinity"),
              cons = pipeline::parseAblation ("no-consistency"), both = pipeline::parseAblation ("no-both");
+  using pipeline::checkAblation;
+  using pipeline::method;
   for (const auto& a : {none, aff, cons, both})
-    EXPECT_NO_THROW (pipeline::checkAblation (Method::SPNeRF, a));
-  EXPECT_NO_THROW (pipeline::checkAblation (Method::Pointwise, cons));
-  EXPECT_NO_THROW (pipeline::checkAblation (Method::RenderProject, cons));
-  EXPECT_THROW (pipeline::checkAblation (Method::Pointwise, aff), InputError);
-  EXPECT_THROW (pipeline::checkAblation (Method::RenderProject, both), InputError);
-  for (Method m : {Method::LerfPointwise, Method::LerfRenderProject, Method::Fusion2D, Method::Fusion2DSuperpoints}) {
-    EXPECT_NO_THROW (pipeline::checkAblation (m, none));
+    EXPECT_NO_THROW (checkAblation (method ("spnerf"), a));
+  EXPECT_NO_THROW (checkAblation (method ("pointwise"), cons));
+  EXPECT_NO_THROW (checkAblation (method ("render-project"), cons));
+  EXPECT_THROW (checkAblation (method ("pointwise"), aff), InputError);
+  EXPECT_THROW (checkAblation (method ("render-project"), both), InputError);
+  for (const char* m : {"lerf-pointwise", "lerf-render-project", "fusion2d", "fusion2d-superpoints"}) {
+    EXPECT_NO_THROW (checkAblation (method (m), none));
     for (const auto& a : {aff, cons, both})
-      EXPECT_THROW (pipeline::checkAblation (m, a), InputError) << pipeline::methodName (m);
+      EXPECT_THROW (checkAblation (method (m), a), InputError) << m;
   }
+}
+
+TEST (Pipeline, DocBaselinesListsTheRowsOfTheRegistry)
+{
+  // The rows table and the commands of doc/baselines.md, read as written, against the rows the
+  // registry has (a method's row, and the rows of its ablations).
+  std::set<std::pair<std::string, std::string>> registry, table, commands;
+  for (const auto& m : pipeline::methods ()) {
+    if (!m.row.empty ())
+      registry.insert ({m.row, "--method " + m.name});
+    for (const auto& a : m.ablations)
+      if (!a.row.empty ())
+        registry.insert ({a.row, "--method " + m.name + " --ablation " + a.ablation});
+  }
+  ASSERT_GE (registry.size (), 8u);
+  std::istringstream doc (readFile (std::string (PCL_SPNERF_SOURCE_DIR) + "/doc/baselines.md"));
+  const std::regex row ("^\\| `([^`]+)` \\| `([^`]+)` \\|.*");
+  const std::regex command ("^\\$SEG --demo OUT (--method [a-z0-9-]+( --ablation [a-z-]+)?) +# (.+)$");
+  std::string line, section;
+  while (std::getline (doc, line)) {
+    if (line.rfind ("## ", 0) == 0)
+      section = line;
+    std::smatch m;
+    if (section == "## The rows" && std::regex_match (line, m, row)) {
+      std::string cmd = m[2].str ();
+      // the table writes `spnerf` or `spnerf --ablation no-affinity` (the --method value first)
+      table.insert ({m[1].str (), "--method " + cmd});
+    }
+    if (std::regex_match (line, m, command))
+      commands.insert ({m[3].str (), m[1].str ()});
+  }
+  EXPECT_EQ (table, registry) << "doc/baselines.md's table of rows";
+  EXPECT_EQ (commands, registry) << "doc/baselines.md's commands";
 }
 
 namespace
@@ -194,7 +223,7 @@ public:
     io::writeSyntheticScene (io::generateSyntheticScene (cfg), root_ + "/scene");
   }
 
-  Run run (const std::string& out, pipeline::Method method, const std::string& ablation,
+  Run run (const std::string& out, const std::string& method, const std::string& ablation,
            const nlohmann::json& extra = nlohmann::json::object ()) const
   {
     pipeline::SegmentOptions o;
@@ -249,10 +278,9 @@ trainSkipped (const nlohmann::json& report)
 TEST (Pipeline, EveryRowEndToEndRecordsItsRecipeAndChangesTheLabels)
 {
   const Rows rows;
-  using pipeline::Method;
   // spnerf and w/o affinity: one field (the second run skips the training).
-  const auto full = rows.run ("full", Method::SPNeRF, "none");
-  const auto noaff = rows.run ("full", Method::SPNeRF, "no-affinity");
+  const auto full = rows.run ("full", "spnerf", "none");
+  const auto noaff = rows.run ("full", "spnerf", "no-affinity");
   EXPECT_FALSE (trainSkipped (full.report));
   EXPECT_TRUE (trainSkipped (noaff.report));
   EXPECT_EQ (full.report["recipe"], "spnerf");
@@ -266,8 +294,8 @@ TEST (Pipeline, EveryRowEndToEndRecordsItsRecipeAndChangesTheLabels)
   EXPECT_GT (differing (full.labels, noaff.labels), 0) << "the affinity refinement changed no label";
 
   // w/o consistency and w/o both: another field, shared by the two.
-  const auto nocons = rows.run ("nocons", Method::SPNeRF, "no-consistency");
-  const auto noboth = rows.run ("nocons", Method::SPNeRF, "no-both");
+  const auto nocons = rows.run ("nocons", "spnerf", "no-consistency");
+  const auto noboth = rows.run ("nocons", "spnerf", "no-both");
   EXPECT_FALSE (trainSkipped (nocons.report));
   EXPECT_TRUE (trainSkipped (noboth.report));
   EXPECT_EQ (nocons.report["train_config"]["use_consistency"], false);
@@ -278,8 +306,8 @@ TEST (Pipeline, EveryRowEndToEndRecordsItsRecipeAndChangesTheLabels)
   EXPECT_GT (differing (nocons.labels, noboth.labels), 0);
 
   // The LERF recipe: language loss only, from step 0; both LERF rows share one training.
-  const auto lerf_pw = rows.run ("lerf", Method::LerfPointwise, "none");
-  const auto lerf_rp = rows.run ("lerf", Method::LerfRenderProject, "none");
+  const auto lerf_pw = rows.run ("lerf", "lerf-pointwise", "none");
+  const auto lerf_rp = rows.run ("lerf", "lerf-render-project", "none");
   EXPECT_FALSE (trainSkipped (lerf_pw.report));
   EXPECT_TRUE (trainSkipped (lerf_rp.report));
   for (const auto* r : {&lerf_pw, &lerf_rp}) {
@@ -300,13 +328,13 @@ TEST (Pipeline, EveryRowEndToEndRecordsItsRecipeAndChangesTheLabels)
   EXPECT_GT (differing (full.labels, lerf_pw.labels), 0);
   EXPECT_GT (differing (full.labels, lerf_rp.labels), 0);
   // The same readouts of the SPNeRF field differ from the LERF rows (another field).
-  const auto spnerf_pw = rows.run ("full", Method::Pointwise, "none");
+  const auto spnerf_pw = rows.run ("full", "pointwise", "none");
   EXPECT_TRUE (trainSkipped (spnerf_pw.report));
   EXPECT_EQ (spnerf_pw.report["recipe"], "spnerf");
   EXPECT_GT (differing (spnerf_pw.labels, lerf_pw.labels), 0);
 
   // fusion2d superpoints: no training; the vote gives one label per superpoint.
-  const auto fsp = rows.run ("fusion", Method::Fusion2DSuperpoints, "none");
+  const auto fsp = rows.run ("fusion", "fusion2d-superpoints", "none");
   EXPECT_EQ (fsp.report["recipe"], "none");
   EXPECT_FALSE (fsp.report["stages"].contains ("train"));
   EXPECT_EQ (fsp.report["baseline_params"]["superpoint_affinity"], false);
@@ -318,7 +346,7 @@ TEST (Pipeline, EveryRowEndToEndRecordsItsRecipeAndChangesTheLabels)
       EXPECT_EQ (it->second, fsp.labels[i]) << "superpoint " << sp[i];
     }
   EXPECT_GT (label_of.size (), 5u);
-  const auto fsp_aff = rows.run ("fusion", Method::Fusion2DSuperpoints, "none",
+  const auto fsp_aff = rows.run ("fusion", "fusion2d-superpoints", "none",
                                  {{"baseline", {{"superpoint_affinity", true}}},
                                   {"merge", {{"affinity_scaling", "weighted"}, {"affinity_weight", 4.0}}}});
   EXPECT_EQ (fsp_aff.report["baseline_params"]["superpoint_affinity"], true);
@@ -326,13 +354,13 @@ TEST (Pipeline, EveryRowEndToEndRecordsItsRecipeAndChangesTheLabels)
 
   // merge.affinity_weight: no effect on labels in the paper's scaling (eq. 10 multiplies every
   // class by w), an effect in the weighted one (w = 1 there is the paper's labels).
-  const auto paper_w3 = rows.run ("full", Method::SPNeRF, "none", {{"merge", {{"affinity_weight", 3.0}}}});
+  const auto paper_w3 = rows.run ("full", "spnerf", "none", {{"merge", {{"affinity_weight", 3.0}}}});
   EXPECT_EQ (paper_w3.labels, full.labels);
-  const auto weighted_w1 = rows.run ("full", Method::SPNeRF, "none",
-                                     {{"merge", {{"affinity_weight", 1.0}, {"affinity_scaling", "weighted"}}}});
+  const auto weighted_w1 =
+      rows.run ("full", "spnerf", "none", {{"merge", {{"affinity_weight", 1.0}, {"affinity_scaling", "weighted"}}}});
   EXPECT_EQ (weighted_w1.labels, full.labels);
-  const auto weighted_w3 = rows.run ("full", Method::SPNeRF, "none",
-                                     {{"merge", {{"affinity_weight", 3.0}, {"affinity_scaling", "weighted"}}}});
+  const auto weighted_w3 =
+      rows.run ("full", "spnerf", "none", {{"merge", {{"affinity_weight", 3.0}, {"affinity_scaling", "weighted"}}}});
   EXPECT_EQ (weighted_w3.report["merge_params"]["affinity_scaling"], "weighted");
   EXPECT_TRUE (trainSkipped (weighted_w3.report));
   EXPECT_GT (differing (weighted_w3.labels, full.labels), 0) << "merge.affinity_weight changed no label";
@@ -342,8 +370,8 @@ TEST (Pipeline, EveryRowEndToEndRecordsItsRecipeAndChangesTheLabels)
                differing (nocons.labels, noboth.labels), differing (full.labels, lerf_pw.labels),
                differing (full.labels, lerf_rp.labels), differing (fsp.labels, fsp_aff.labels),
                differing (full.labels, weighted_w3.labels));
-  EXPECT_THROW (rows.run ("full", Method::SPNeRF, "none", {{"merge", {{"affinity_scaling", "odd"}}}}), InputError);
-  EXPECT_THROW (rows.run ("lerf", Method::LerfPointwise, "no-consistency"), InputError);
+  EXPECT_THROW (rows.run ("full", "spnerf", "none", {{"merge", {{"affinity_scaling", "odd"}}}}), InputError);
+  EXPECT_THROW (rows.run ("lerf", "lerf-pointwise", "no-consistency"), InputError);
 }
 
 namespace

@@ -1,6 +1,5 @@
 // Stage 2: the image features (a CLIP extractor with its cache, or the simulated one) and the
 // text embeddings of the classes; the training's memory estimate.
-#include "pipeline_internal.h"
 #include "stages.h"
 
 #include <pcl/spnerf/clip/clip_model.h>
@@ -85,6 +84,54 @@ trainingMemoryMiB (const Inputs& in, const Features& feats, const language::Lang
 
 namespace
 {
+template <typename T>
+void
+setIf (T& x, const std::optional<T>& v)
+{
+  if (v)
+    x = *v;
+}
+
+/** The CLIP extractor of a name ("pyramid", "maskclip", "clearclip", "sclip", "naclip"), parameters
+  * from config "clip" (unset ones: the extractor's defaults). */
+features::FeatureExtractor::ConstPtr
+makeClipExtractor (const std::string& name, std::shared_ptr<const clip::ClipModel> model, const std::string& model_id,
+                   const ClipConfig& c)
+{
+  if (name == "pyramid") {
+    clip::PyramidExtractorParams p;
+    setIf (p.scales, c.scales);
+    setIf (p.min_ratio, c.min_ratio);
+    setIf (p.max_ratio, c.max_ratio);
+    setIf (p.stride_ratio, c.stride_ratio);
+    setIf (p.batch, c.batch);
+    return std::make_shared<clip::PyramidFeatureExtractor> (std::move (model), model_id, p);
+  }
+  if (name == "maskclip" || name == "clearclip" || name == "sclip" || name == "naclip") {
+    // The training-free dense family: each original's procedure, PAMR off unless asked for
+    // (doc/clip.md), LERF's crop scales pooled from the dense map.
+    clip::DenseClipExtractorParams p =
+        clip::DenseClipExtractorParams::defaults (clip::parseDenseMethod (name, "--features"));
+    setIf (p.dense.short_side, c.short_side);
+    setIf (p.dense.long_side, c.long_side);
+    setIf (p.dense.window, c.window);
+    setIf (p.dense.stride, c.stride);
+    setIf (p.dense.pamr, c.pamr);
+    setIf (p.dense.pamr_steps, c.pamr_steps);
+    setIf (p.dense.pamr_dilations, c.pamr_dilations);
+    setIf (p.dense.gaussian_std, c.gaussian_std);
+    setIf (p.scales, c.scales);
+    setIf (p.min_ratio, c.min_ratio);
+    setIf (p.max_ratio, c.max_ratio);
+    setIf (p.stride_ratio, c.stride_ratio);
+    setIf (p.pamr_stride, c.pamr_stride);
+    setIf (p.pamr_chunk, c.pamr_chunk);
+    return std::make_shared<clip::DenseClipFeatureExtractor> (std::move (model), model_id, p);
+  }
+  throw InputError ("--features",
+                    "unknown CLIP extractor \"" + name + "\" (pyramid, maskclip, clearclip, sclip, naclip)");
+}
+
 /** Prints the estimated feature time of the scene from one measured 224 x 224 forward. */
 void
 printFeatureEstimate (const std::string& name, const clip::ClipModel& model, const features::FeatureExtractor& ex,

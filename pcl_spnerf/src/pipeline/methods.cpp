@@ -1,9 +1,10 @@
-// The pipeline's feature-extractor factory and the dispatch to the baselines.
-#include "pipeline_internal.h"
+// The registry of methods (the rows of doc/baselines.md), their training recipes and ablations.
+#include <pcl/spnerf/pipeline/methods.h>
 
-#include <pcl/spnerf/clip/feature_extractor.h>
+#include "readouts.h"
+
+#include <pcl/spnerf/common/config_table.h>
 #include <pcl/spnerf/common/error.h>
-#include <pcl/spnerf/merging/baselines.h>
 
 #include <algorithm>
 
@@ -15,152 +16,203 @@ namespace pipeline
 {
 using json = nlohmann::json;
 
-namespace
-{
-template <typename T>
 void
-setIf (T& x, const std::optional<T>& v)
+TrainingRecipe::apply (language::LanguageTrainerConfig& c, const std::set<std::string>& given) const
 {
-  if (v)
-    x = *v;
-}
-} // namespace
-
-features::FeatureExtractor::ConstPtr
-makeClipExtractor (const std::string& name, std::shared_ptr<const clip::ClipModel> model, const std::string& model_id,
-                   const ClipConfig& c)
-{
-  if (name == "pyramid") {
-    clip::PyramidExtractorParams p;
-    setIf (p.scales, c.scales);
-    setIf (p.min_ratio, c.min_ratio);
-    setIf (p.max_ratio, c.max_ratio);
-    setIf (p.stride_ratio, c.stride_ratio);
-    setIf (p.batch, c.batch);
-    return std::make_shared<clip::PyramidFeatureExtractor> (std::move (model), model_id, p);
+  // Every value from the configuration before the recipe, then all of them set at once.
+  json patch = json::object ();
+  for (const Key& k : keys) {
+    if (!k.forced && given.count ("train." + k.path))
+      continue;
+    json* at = &patch;
+    std::size_t b = 0;
+    for (std::size_t e; (e = k.path.find ('.', b)) != std::string::npos; b = e + 1)
+      at = &(*at)[k.path.substr (b, e - b)];
+    (*at)[k.path.substr (b)] = k.value (c);
   }
-  if (name == "maskclip" || name == "clearclip" || name == "sclip" || name == "naclip") {
-    // The training-free dense family: each original's procedure, PAMR off unless asked for
-    // (doc/clip.md), LERF's crop scales pooled from the dense map.
-    clip::DenseClipExtractorParams p =
-        clip::DenseClipExtractorParams::defaults (clip::parseDenseMethod (name, "--features"));
-    setIf (p.dense.short_side, c.short_side);
-    setIf (p.dense.long_side, c.long_side);
-    setIf (p.dense.window, c.window);
-    setIf (p.dense.stride, c.stride);
-    setIf (p.dense.pamr, c.pamr);
-    setIf (p.dense.pamr_steps, c.pamr_steps);
-    setIf (p.dense.pamr_dilations, c.pamr_dilations);
-    setIf (p.dense.gaussian_std, c.gaussian_std);
-    setIf (p.scales, c.scales);
-    setIf (p.min_ratio, c.min_ratio);
-    setIf (p.max_ratio, c.max_ratio);
-    setIf (p.stride_ratio, c.stride_ratio);
-    setIf (p.pamr_stride, c.pamr_stride);
-    setIf (p.pamr_chunk, c.pamr_chunk);
-    return std::make_shared<clip::DenseClipFeatureExtractor> (std::move (model), model_id, p);
-  }
-  throw InputError ("--features",
-                    "unknown CLIP extractor \"" + name + "\" (pyramid, maskclip, clearclip, sclip, naclip)");
+  language::LanguageTrainerConfig::table ().read (c, patch, config::Where{"training recipe " + name, "train"});
 }
 
 namespace
 {
-merging::baselines::Fusion2DParams
-fusion2dParams (const BaselineConfig& pj, float temperature)
+TrainingRecipe::Key
+forced (std::string path, json v)
 {
-  merging::baselines::Fusion2DParams p;
-  setIf (p.scale_index, pj.scale_index);
-  setIf (p.view_stride, pj.view_stride);
-  setIf (p.depth_tol_abs, pj.depth_tol_abs);
-  setIf (p.depth_tol_rel, pj.depth_tol_rel);
-  p.temperature = temperature;
-  require (p.view_stride >= 1, "config baseline.view_stride", "must be >= 1");
-  return p;
+  return {std::move (path), true, [v] (const language::LanguageTrainerConfig&) { return v; }};
 }
-
-json
-fusion2dParamsJson (const merging::baselines::Fusion2DParams& p)
+TrainingRecipe::Key
+byDefault (std::string path, json v)
 {
-  return {{"scale_index", p.scale_index},
-          {"view_stride", p.view_stride},
-          {"depth_tol_abs", p.depth_tol_abs},
-          {"depth_tol_rel", p.depth_tol_rel},
-          {"temperature", p.temperature}};
+  return {std::move (path), false, [v] (const language::LanguageTrainerConfig&) { return v; }};
 }
 } // namespace
 
-BaselineOutput
-runBaseline (Method method, const BaselineInputs& in, std::ostream& log)
+const std::vector<TrainingRecipe>&
+trainingRecipes ()
 {
-  const BaselineConfig& pj = in.params;
-  BaselineOutput out;
-  merging::baselines::BaselineResult r;
-  const float temperature = pj.temperature;
-  if (method == Method::Pointwise || method == Method::LerfPointwise) {
-    require (in.field != nullptr, "pointwise", "needs a trained field");
-    merging::baselines::PointwiseParams p;
-    p.scales = in.query_scales;
-    p.temperature = temperature;
-    const std::string sel = pj.scale_selection;
-    require (sel == "best" || sel == "mean", "config baseline.scale_selection", "must be \"best\" or \"mean\"");
-    p.scale_selection = sel == "mean" ? merging::ScaleSelection::Mean : merging::ScaleSelection::BestPerQuery;
-    r = merging::baselines::pointwise (in.points, *in.field, in.queries, in.negatives, p);
-    out.params = {{"scales", p.scales}, {"scale_selection", sel}, {"temperature", temperature}};
-  }
-  else if (method == Method::RenderProject || method == Method::LerfRenderProject) {
-    require (in.field != nullptr, "render-project", "needs a trained field");
-    merging::baselines::RenderProjectParams p;
-    // ~20 views by default: OpenNeRF renders every view, the CPU budget of a demo does not.
-    p.view_stride = pj.view_stride.value_or (std::max (1, int (in.images.size ()) / 20));
-    p.resolution = pj.resolution;
-    setIf (p.crop, pj.crop);
-    setIf (p.depth_tol_abs, pj.depth_tol_abs);
-    setIf (p.depth_tol_rel, pj.depth_tol_rel);
-    p.temperature = temperature;
-    require (p.view_stride >= 1 && p.resolution > 0 && p.resolution <= 1, "config baseline",
-             "view_stride must be >= 1 and resolution in (0, 1]");
-    r = merging::baselines::renderProject (in.points, in.images, *in.field, in.queries, in.negatives, p);
-    out.params = {{"view_stride", p.view_stride},     {"resolution", p.resolution},       {"crop", p.crop},
-                  {"depth_tol_abs", p.depth_tol_abs}, {"depth_tol_rel", p.depth_tol_rel}, {"temperature", temperature}};
-  }
-  else if (method == Method::Fusion2D) {
-    require (in.extractor != nullptr, "fusion2d", "needs a feature extractor");
-    const merging::baselines::Fusion2DParams p = fusion2dParams (pj, temperature);
-    r = merging::baselines::fusion2d (in.points, in.images, *in.extractor, in.queries, in.negatives, p);
-    out.params = fusion2dParamsJson (p);
-  }
-  else if (method == Method::Fusion2DSuperpoints) {
-    require (in.extractor != nullptr, "fusion2d-superpoints", "needs a feature extractor");
-    require (in.superpoints != nullptr, "fusion2d-superpoints", "needs the superpoints");
-    const merging::baselines::Fusion2DParams p = fusion2dParams (pj, temperature);
-    merging::baselines::SuperpointVoteParams v;
-    v.temperature = temperature;
-    v.use_affinity = pj.superpoint_affinity;
-    v.affinity_count = in.merge.affinity_count;
-    v.affinity_weight = in.merge.affinity_weight;
-    v.scaling = in.merge.toParams ().scaling;
-    require (v.affinity_count >= 1, "config merge.affinity_count", "must be >= 1");
-    r = merging::baselines::fusion2dSuperpoints (in.points, *in.superpoints, in.images, *in.extractor, in.queries,
-                                                 in.negatives, p, v);
-    out.params = fusion2dParamsJson (p);
-    out.params["superpoint_affinity"] = v.use_affinity;
-    if (v.use_affinity)
-      out.params["affinity"] = {
-          {"affinity_count", v.affinity_count},
-          {"affinity_weight", v.affinity_weight},
-          {"affinity_scaling", v.scaling == merging::AffinityScaling::Weighted ? "weighted" : "paper"}};
-  }
+  using C = language::LanguageTrainerConfig;
+  static const std::vector<TrainingRecipe> r = {
+      {"spnerf", "L_rgb, then + L_lang, then + L_c_batch and L_density (paper 3.1-3.2)", true, {}},
+      // LERF's training (kerrj/lerf, doc/baselines.md): the radiance and language fields from
+      // step 0, the language loss only (forced: these keys define the recipe); LERF's loss and
+      // language-field schedule unless "train" sets them: Huber (delta 1.25) weighted 0.1, the lr
+      // decaying x0.1 over the first 4000 of 30000 steps and then held.
+      {"lerf",
+       "L_rgb + L_lang jointly from step 0, no consistency, no density (LERF's own training)",
+       true,
+       {forced ("language_start", 0),
+        {"consistency_start", true, [] (const C& c) { return json (c.steps); }},
+        forced ("use_consistency", false),
+        forced ("consistency_weight", 0.0),
+        forced ("density_weight", 0.0),
+        byDefault ("language_loss", "huber"),
+        byDefault ("language_weight", 0.1),
+        byDefault ("language_huber_delta", 1.25),
+        {"language_lr_decay_steps", false,
+         [] (const C& c) {
+           return json (std::max<std::int64_t> (1, (std::int64_t (c.steps) * 4000 + 15000) / 30000));
+         }}}},
+      {"none", "no field is trained", false, {}},
+  };
+  return r;
+}
+
+const TrainingRecipe&
+trainingRecipe (const std::string& name)
+{
+  for (const auto& r : trainingRecipes ())
+    if (r.name == name)
+      return r;
+  throw InputError ("training recipe", "unknown recipe \"" + name + "\"");
+}
+
+const std::vector<std::string>&
+ablationNames ()
+{
+  static const std::vector<std::string> n = {"none", "no-affinity", "no-consistency", "no-both"};
+  return n;
+}
+
+Ablation
+parseAblation (const std::string& name)
+{
+  Ablation a;
+  if (name == "none" || name.empty ())
+    return a;
+  if (name == "no-affinity")
+    a.no_affinity = true;
+  else if (name == "no-consistency")
+    a.no_consistency = true;
+  else if (name == "no-both")
+    a.no_affinity = a.no_consistency = true;
   else
-    throw InputError ("--method", "not a baseline");
-  out.labels = std::move (r.labels);
-  out.relevancy = std::move (r.relevancy);
-  const auto unseen = std::count (out.labels.begin (), out.labels.end (), -1);
-  if (unseen > 0)
-    log << "[" << methodName (method) << "] " << unseen
-        << " points got no evidence (label -1; wrong in the OpenNeRF protocol)\n";
-  out.params["unlabelled_points"] = unseen;
+    throw InputError ("--ablation", "unknown ablation \"" + name + "\" (none, no-affinity, no-consistency, no-both)");
+  return a;
+}
+
+std::string
+ablationName (const Ablation& a)
+{
+  if (a.no_affinity && a.no_consistency)
+    return "no-both";
+  if (a.no_affinity)
+    return "no-affinity";
+  if (a.no_consistency)
+    return "no-consistency";
+  return "none";
+}
+
+const std::vector<MethodSpec>&
+methods ()
+{
+  static const char* kFieldNoConsistency = "the field trained without L_c_batch (use_consistency false)";
+  static const std::vector<MethodSpec> m = {
+      {"spnerf",
+       "spnerf",
+       "spnerf",
+       "superpoints, N_p FPS samples each, median relevancy, affinity refinement (eq. 6-10), AffinityMerger",
+       {{"no-affinity", "spnerf w/o affinity", "the same field, merged without eq. 8-10"},
+        {"no-consistency", "spnerf w/o consistency", kFieldNoConsistency},
+        {"no-both", "spnerf w/o both", "the field without L_c_batch, merged without eq. 8-10"}},
+       "",
+       mergeReadout},
+      {"lerf-render-project",
+       "lerf render-project",
+       "lerf",
+       "rendered relevancy maps projected on the cloud (OpenNeRF's evaluation of LERF)",
+       {},
+       "the LERF recipe has no consistency loss and no affinity step",
+       renderProjectReadout},
+      {"lerf-pointwise",
+       "lerf pointwise",
+       "lerf",
+       "every point queried on its own, per query the best scale (LERF's scale search)",
+       {},
+       "the LERF recipe has no consistency loss and no affinity step",
+       pointwiseReadout},
+      {"fusion2d",
+       "fusion2d",
+       "none",
+       "OpenScene-style 2D fusion: the 2D features averaged per point over the views that see it",
+       {},
+       "no field is trained; the superpoint vote's affinity is the config key baseline.superpoint_affinity",
+       fusion2dReadout},
+      {"fusion2d-superpoints",
+       "fusion2d superpoints",
+       "none",
+       "the fusion2d point features averaged per superpoint, arg-max per superpoint",
+       {},
+       "no field is trained; the superpoint vote's affinity is the config key baseline.superpoint_affinity",
+       fusion2dSuperpointsReadout},
+      {"pointwise",
+       "",
+       "spnerf",
+       "the SPNeRF-trained field queried per point (not LERF)",
+       {{"no-consistency", "", kFieldNoConsistency}},
+       "it has no affinity step (no-consistency selects the field without L_c_batch)",
+       pointwiseReadout},
+      {"render-project",
+       "",
+       "spnerf",
+       "rendered relevancy maps of the SPNeRF-trained field projected on the cloud (not LERF)",
+       {{"no-consistency", "", kFieldNoConsistency}},
+       "it has no affinity step (no-consistency selects the field without L_c_batch)",
+       renderProjectReadout},
+  };
+  return m;
+}
+
+std::vector<std::string>
+methodNames ()
+{
+  std::vector<std::string> out;
+  for (const auto& m : methods ())
+    out.push_back (m.name);
   return out;
+}
+
+const MethodSpec&
+method (const std::string& name)
+{
+  std::string all;
+  for (const auto& m : methods ()) {
+    if (m.name == name)
+      return m;
+    all += (all.empty () ? "" : ", ") + m.name;
+  }
+  throw InputError ("--method", "unknown method \"" + name + "\" (" + all + ")");
+}
+
+void
+checkAblation (const MethodSpec& m, const Ablation& a)
+{
+  const std::string name = ablationName (a);
+  if (name == "none")
+    return;
+  for (const auto& r : m.ablations)
+    if (r.ablation == name)
+      return;
+  throw InputError ("--ablation", name + " does not apply to --method " + m.name + ": " + m.no_ablation);
 }
 
 } // namespace pipeline

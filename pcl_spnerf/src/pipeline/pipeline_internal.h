@@ -1,5 +1,5 @@
-// Private pieces of the segmentation pipeline (segment_pipeline.cpp): feature extractor
-// factory, baseline dispatch, output writers. Not installed.
+// Private pieces of the segmentation pipeline (segment_pipeline.cpp): metrics in the report and
+// the output writers. Not installed.
 #pragma once
 
 #include <pcl/spnerf/eval/metrics.h>
@@ -23,43 +23,8 @@ namespace pcl
 {
 namespace spnerf
 {
-namespace clip
-{
-class ClipModel;
-}
 namespace pipeline
 {
-/** The CLIP extractor of a name ("pyramid", "maskclip", "clearclip", "sclip", "naclip"), parameters from config "clip"
-  * (unset ones: the extractor's defaults). */
-features::FeatureExtractor::ConstPtr
-makeClipExtractor (const std::string& name, std::shared_ptr<const clip::ClipModel> model, const std::string& model_id,
-                   const ClipConfig& params);
-
-/** What a baseline needs. */
-struct BaselineInputs
-{
-  const std::vector<Eigen::Vector3f>& points;
-  const io::PosedImageSet& images;
-  const features::FeatureExtractor* extractor;
-  const LanguageField* field; ///< null for fusion2d
-  const std::vector<float>& query_scales;
-  const merging::EmbeddingMatrix& queries;
-  const merging::EmbeddingMatrix& negatives;
-  const BaselineConfig& params;        ///< config "baseline"
-  const std::vector<int>* superpoints; ///< per point (−1 none); fusion2d-superpoints
-  const MergeConfig& merge;            ///< config "merge" (affinity keys of fusion2d-superpoints)
-};
-
-struct BaselineOutput
-{
-  std::vector<int> labels;   ///< per point, −1 = no evidence
-  Eigen::MatrixXf relevancy; ///< points × classes
-  nlohmann::json params;     ///< the parameters used (for the report)
-};
-
-BaselineOutput
-runBaseline (Method method, const BaselineInputs& in, std::ostream& log);
-
 /** The metrics as report.json holds them. */
 nlohmann::json
 metricsToJson (const eval::Metrics& m, const std::vector<std::string>& names);

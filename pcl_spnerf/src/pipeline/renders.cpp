@@ -124,8 +124,8 @@ writeRenders (const OutputContext& ctx, std::ostream& log)
   const std::string suffix = ctx.options.features == "simulated" ? " (simulated features)" : "";
 
   ro.title = "SPNeRF labels" + suffix;
-  if (ctx.options.method != Method::SPNeRF)
-    ro.title = methodName (ctx.options.method) + " labels" + suffix;
+  if (ctx.options.method != "spnerf")
+    ro.title = ctx.options.method + " labels" + suffix;
   viz::renderPointCloudPNG (pts, classColors (labels), viz::classLegend (labels, ctx.class_names), ro,
                             (dir / "labels.png").string ());
   out["labels"] = rel ("labels.png");

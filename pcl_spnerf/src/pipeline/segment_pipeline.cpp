@@ -1,6 +1,7 @@
 #include <pcl/spnerf/pipeline/segment_pipeline.h>
 
 #include "pipeline_internal.h"
+#include "readouts.h"
 #include "stages.h"
 
 #include <pcl/spnerf/common/directory_lock.h>
@@ -21,110 +22,6 @@ namespace pipeline
 {
 namespace
 {
-const std::pair<Method, const char*> kMethods[] = {{Method::SPNeRF, "spnerf"},
-                                                   {Method::Pointwise, "pointwise"},
-                                                   {Method::RenderProject, "render-project"},
-                                                   {Method::Fusion2D, "fusion2d"},
-                                                   {Method::LerfRenderProject, "lerf-render-project"},
-                                                   {Method::LerfPointwise, "lerf-pointwise"},
-                                                   {Method::Fusion2DSuperpoints, "fusion2d-superpoints"}};
-} // namespace
-
-Method
-parseMethod (const std::string& name)
-{
-  std::string all;
-  for (const auto& m : kMethods) {
-    if (name == m.second)
-      return m.first;
-    all += std::string (all.empty () ? "" : ", ") + m.second;
-  }
-  throw InputError ("--method", "unknown method \"" + name + "\" (" + all + ")");
-}
-
-std::string
-methodName (Method m)
-{
-  for (const auto& e : kMethods)
-    if (e.first == m)
-      return e.second;
-  return "?";
-}
-
-Recipe
-trainingRecipe (Method m)
-{
-  switch (m) {
-    case Method::SPNeRF:
-    case Method::Pointwise:
-    case Method::RenderProject:
-      return Recipe::SPNeRF;
-    case Method::LerfRenderProject:
-    case Method::LerfPointwise:
-      return Recipe::LERF;
-    case Method::Fusion2D:
-    case Method::Fusion2DSuperpoints:
-      return Recipe::None;
-  }
-  return Recipe::None;
-}
-
-std::string
-recipeName (Recipe r)
-{
-  return r == Recipe::SPNeRF ? "spnerf" : r == Recipe::LERF ? "lerf" : "none";
-}
-
-Ablation
-parseAblation (const std::string& name)
-{
-  Ablation a;
-  if (name == "none" || name.empty ())
-    return a;
-  if (name == "no-affinity")
-    a.no_affinity = true;
-  else if (name == "no-consistency")
-    a.no_consistency = true;
-  else if (name == "no-both")
-    a.no_affinity = a.no_consistency = true;
-  else
-    throw InputError ("--ablation", "unknown ablation \"" + name + "\" (none, no-affinity, no-consistency, no-both)");
-  return a;
-}
-
-void
-checkAblation (Method m, const Ablation& a)
-{
-  if (!a.no_affinity && !a.no_consistency)
-    return;
-  const Recipe r = trainingRecipe (m);
-  if (r == Recipe::LERF)
-    throw InputError ("--ablation", ablationName (a) + " does not apply to --method " + methodName (m) +
-                                        ": the LERF recipe has no consistency loss and no affinity step");
-  if (r == Recipe::None)
-    throw InputError ("--ablation", ablationName (a) + " does not apply to --method " + methodName (m) +
-                                        " (no field is trained; the superpoint vote's affinity is the config key "
-                                        "baseline.superpoint_affinity)");
-  if (a.no_affinity && m != Method::SPNeRF)
-    throw InputError ("--ablation",
-                      ablationName (a) + " does not apply to --method " + methodName (m) +
-                          ": it has no affinity step (no-consistency selects the field without L_c_batch)");
-}
-
-std::string
-ablationName (const Ablation& a)
-{
-  if (a.no_affinity && a.no_consistency)
-    return "no-both";
-  if (a.no_affinity)
-    return "no-affinity";
-  if (a.no_consistency)
-    return "no-consistency";
-  return "none";
-}
-
-namespace
-{
 /** The run's identity in report.json (before anything is computed). */
 nlohmann::json
 reportHeader (const SegmentOptions& o)
@@ -133,8 +30,8 @@ reportHeader (const SegmentOptions& o)
   report["tool"] = "pcl_spnerf_segment";
   report["scene"] = o.scene_dir;
   report["format"] = io::toString (o.format);
-  report["method"] = methodName (o.method);
-  report["recipe"] = recipeName (trainingRecipe (o.method));
+  report["method"] = o.method;
+  report["recipe"] = method (o.method).recipe;
   report["ablation"] = ablationName (o.ablation);
   report["features"] = o.features;
   report["seed"] = o.seed;
@@ -149,7 +46,7 @@ reportHeader (const SegmentOptions& o)
 /** labels.txt, the PLYs, renders/ and the reports, with the effective configuration. */
 void
 writeResults (Job& job, const Inputs& in, const Features& feats, const Superpoints& sp, const Trained* trained,
-              const Labels& labels, Clock::time_point t_all)
+              const ReadoutResult& labels, Clock::time_point t_all)
 {
   static const nlohmann::json no_curve = nlohmann::json::array ();
   const auto t0 = Clock::now ();
@@ -185,7 +82,9 @@ SegmentResult
 runSegmentation (const SegmentOptions& o, std::ostream& log)
 {
   require (!o.out_dir.empty (), "--out", "an output folder is required");
-  checkAblation (o.method, o.ablation);
+  const MethodSpec& m = method (o.method);
+  const TrainingRecipe& recipe = trainingRecipe (m.recipe);
+  checkAblation (m, o.ablation);
   // Parsed once, strictly: a bad config fails before anything is written.
   const SegmentConfig cfg =
       SegmentConfig::fromJson (o.config, o.config_source.empty () ? "config" : o.config_source, o.seed);
@@ -210,11 +109,15 @@ runSegmentation (const SegmentOptions& o, std::ostream& log)
     return result;
   }
   std::optional<Trained> trained; // LanguageFieldEstimator -> LanguageField
-  if (trainingRecipe (o.method) != Recipe::None)
+  if (recipe.trains)
     trained = trainStage (job, in, feats, sp);
-  const Labels labels = o.method == Method::SPNeRF ? mergeStage (job, in, feats, sp, *trained) // AffinityMerger
-                                                   : baselineStage (job, in, feats, sp, trained ? &*trained : nullptr);
-  evaluate (job, in, labels);
+  const auto t_labels = Clock::now (); // the method's readout: AffinityMerger or a baseline
+  const ReadoutResult labels = m.labels ({job, m, o.ablation, in, feats, sp, trained ? &*trained : nullptr});
+  job.report[labels.params_name] = labels.params;
+  job.report["stages"]["merge"] = {{"seconds", since (t_labels)}};
+  if (m.name != "spnerf")
+    job.log << "[" << m.name << "] labels in " << ProgressBar::formatDuration (since (t_labels)) << "\n";
+  evaluate (job, in, labels.labels);
   writeResults (job, in, feats, sp, trained ? &*trained : nullptr, labels, t_all);
   result.labels = labels.labels;
   result.report = job.report;

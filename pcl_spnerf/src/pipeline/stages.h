@@ -1,7 +1,7 @@
 // The stages of pcl_spnerf_segment, one file each: inputs.cpp (the scene), superpoint_stage.cpp
 // (SupervoxelGraphCut), feature_stage.cpp (the feature extractor and the text embeddings),
-// train_stage.cpp (LanguageFieldEstimator → LanguageField), merge_stage.cpp (AffinityMerger or
-// a baseline; the evaluation). segment_pipeline.cpp composes them. Not installed.
+// train_stage.cpp (LanguageFieldEstimator → LanguageField), readouts.cpp (the methods' labels:
+// AffinityMerger or a baseline), evaluate.cpp. segment_pipeline.cpp composes them. Not installed.
 #pragma once
 
 #include "stage.h"
@@ -94,24 +94,9 @@ struct Trained
 Trained
 trainStage (Job& job, const Inputs& in, const Features& feats, const Superpoints& sp);
 
-/** Labels of the cloud's points. */
-struct Labels
-{
-  std::vector<int> labels;   ///< per point, −1 = none
-  Eigen::MatrixXf relevancy; ///< points × classes (empty when the method has none)
-};
-
-/** AffinityMerger over the superpoints with the trained field (embeddings.bin cached). */
-Labels
-mergeStage (Job& job, const Inputs& in, const Features& feats, const Superpoints& sp, const Trained& trained);
-
-/** The --method baseline (field: null for the fusion rows). */
-Labels
-baselineStage (Job& job, const Inputs& in, const Features& feats, const Superpoints& sp, const Trained* trained);
-
 /** OpenNeRF's protocol over the ground truth (report["metrics"]); nothing without one. */
 void
-evaluate (Job& job, const Inputs& in, const Labels& labels);
+evaluate (Job& job, const Inputs& in, const std::vector<int>& labels);
 
 } // namespace pipeline
 } // namespace spnerf

@@ -33,25 +33,7 @@ trainerConfig (const Job& job, int dim)
     c.seed = o.seed;
   if (o.ablation.no_consistency)
     c.use_consistency = false;
-  if (trainingRecipe (o.method) == Recipe::LERF) {
-    // LERF's training (kerrj/lerf, doc/baselines.md): the radiance and language fields from
-    // step 0, the language loss only. These keys define the recipe and are forced.
-    c.language_start = 0;
-    c.consistency_start = c.steps;
-    c.use_consistency = false;
-    c.consistency_weight = 0.f;
-    c.density_weight = 0.f;
-    // LERF's loss and language-field schedule, unless "train" sets them: Huber (delta 1.25)
-    // weighted 0.1, the lr decaying x0.1 over the first 4000 of 30000 steps and then held.
-    if (!cfg.isSet ("train.language_loss"))
-      c.language_loss.type = language::LanguageLossType::Huber;
-    if (!cfg.isSet ("train.language_weight"))
-      c.language_loss.weight = 0.1f;
-    if (!cfg.isSet ("train.language_huber_delta"))
-      c.language_loss.delta = 1.25f;
-    if (!cfg.isSet ("train.language_lr_decay_steps"))
-      c.language_lr_decay_steps = std::max<std::int64_t> (1, (c.steps * 4000 + 15000) / 30000);
-  }
+  trainingRecipe (method (o.method).recipe).apply (c, cfg.given); // LERF's forces its keys (doc/baselines.md)
   if (o.feature_views > 0)
     c.feature_views = o.feature_views;
   return c;
@@ -88,9 +70,9 @@ train (Job& job, const Inputs& in, const Features& feats, Estimator& est, json& 
   const language::LanguageTrainerConfig& tc = est.getConfig ();
   double estimate = 0;
   checkMemory (job, in, feats, tc, estimate);
-  log << "[train] " << in.scene.images.size () << " views, " << tc.steps << " steps, recipe "
-      << recipeName (trainingRecipe (o.method));
-  if (trainingRecipe (o.method) == Recipe::LERF)
+  const std::string& recipe = method (o.method).recipe;
+  log << "[train] " << in.scene.images.size () << " views, " << tc.steps << " steps, recipe " << recipe;
+  if (recipe == "lerf")
     log << " (RGB + language from step 0, no consistency, no density)";
   else
     log << " (RGB to " << tc.language_start << ", + language to " << tc.consistency_start << ", then + consistency"

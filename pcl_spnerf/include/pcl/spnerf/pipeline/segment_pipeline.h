@@ -14,6 +14,7 @@
 #pragma once
 
 #include <pcl/spnerf/io/dataset.h>
+#include <pcl/spnerf/pipeline/methods.h>
 
 #include <nlohmann/json.hpp>
 
@@ -34,54 +35,6 @@ namespace pipeline
   * from the granularity sweep of doc/superpoints.md (SPNeRF's best measured cap: 600 of 20 000). */
 constexpr double kDefaultMaxSegmentFraction = 0.03;
 
-/** \brief The rows of the paper's Tables 1-2 and the extra readouts (doc/baselines.md): which
-  * field is trained (trainingRecipe) and how labels come out of it. */
-enum class Method
-{
-  SPNeRF,        ///< superpoints + affinity merging over the SPNeRF-trained field (the paper)
-  Pointwise,     ///< readout of the SPNeRF-trained field: every point queried on its own (not LERF)
-  RenderProject, ///< readout of the SPNeRF-trained field: rendered relevancy maps projected on the cloud (not LERF)
-  Fusion2D,      ///< OpenScene-style 2D fusion of the image features, no NeRF
-  LerfRenderProject, ///< the paper's LERF row: LERF-trained field, rendered relevancy projected on the cloud (OpenNeRF's evaluation)
-  LerfPointwise,      ///< the LERF-trained field queried per point (LERF's scale search)
-  Fusion2DSuperpoints ///< the fusion2d point features averaged per superpoint (optionally the affinity refinement), no NeRF
-};
-/** \brief "spnerf", "pointwise", "render-project", "fusion2d", "lerf-render-project",
-  * "lerf-pointwise", "fusion2d-superpoints". */
-Method
-parseMethod (const std::string& name);
-std::string
-methodName (Method m);
-
-/** \brief How the language field of a method is trained. */
-enum class Recipe
-{
-  SPNeRF, ///< L_rgb, then + L_lang, then + L_c_batch and L_density (paper §3.1-3.2)
-  LERF,   ///< LERF's: L_rgb + L_lang jointly from step 0, no consistency, no density (doc/baselines.md)
-  None    ///< no field (the fusion rows)
-};
-Recipe
-trainingRecipe (Method m);
-/** \brief "spnerf", "lerf", "none". */
-std::string
-recipeName (Recipe r);
-
-/** \brief Paper Table 2 ablations of SPNeRF. */
-struct Ablation
-{
-  bool no_affinity = false;    ///< merging without eq. 8-10
-  bool no_consistency = false; ///< training without L_c_batch (eq. 3-4)
-};
-/** \brief "none", "no-affinity", "no-consistency" or "no-both". */
-Ablation
-parseAblation (const std::string& name);
-std::string
-ablationName (const Ablation& a);
-/** \brief InputError ("--ablation") for an ablation the method does not have: any with the
-  * LERF recipe or the fusion rows, no-affinity / no-both with pointwise / render-project. */
-void
-checkAblation (Method m, const Ablation& a);
-
 struct SegmentOptions
 {
   std::string scene_dir; ///< the dataset folder
@@ -98,7 +51,7 @@ struct SegmentOptions
       0; ///< features (and language supervision) from this many evenly spaced views only; 0 = all (train.feature_views)
   std::string
       feature_cache; ///< CLIP feature cache folder (default OUT_DIR/cache/features; share it between runs of a scene)
-  Method method = Method::SPNeRF;
+  std::string method = "spnerf"; ///< a name of methods () (pipeline/methods.h)
   Ablation ablation;
   /** \brief The run configuration JSON (doc/parameters.md; the keys of SegmentConfig:
     * "superpoints", "train", "merge", "baseline", "simulated", "clip", "renders"). */
