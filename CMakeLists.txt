@@ -9,7 +9,6 @@ option(PCL_SPNERF_BUILD_TESTS      "Build the GoogleTest suite"               ON
 option(PCL_SPNERF_BUILD_APPS       "Build the command-line apps"              ON)
 option(PCL_SPNERF_BUILD_BENCHMARKS "Build the Google Benchmark targets"       ON)
 option(PCL_SPNERF_BUILD_EXAMPLES   "Build the examples in-tree"               ON)
-option(PCL_SPNERF_WITH_CUDA        "Build the optional CUDA backend"          OFF)
 option(PCL_SPNERF_NATIVE           "Compile the float GEMM kernel for the build machine (-march=native); OFF for a binary that must run on other CPUs" ON)
 option(BUILD_SHARED_LIBS           "Build the libpcl_spnerf_<module> libraries as shared libraries" ON)
 option(PCL_SPNERF_BUILD_FUZZERS    "Build the libFuzzer targets of fuzz/ (clang only; instruments everything with ASan+UBSan)" OFF)

@@ -5,7 +5,7 @@
 
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
-#include <pcl/spnerf/pipeline/batch.h>
+#include "batch/batch.h"
 
 #include <nlohmann/json.hpp>
 
@@ -69,19 +69,18 @@ defaultSegment ()
   return (fs::path (selfExe ()).parent_path () / "pcl_spnerf_segment").string ();
 }
 
-pipeline::BatchManifest
-loadManifest (const std::string& manifest, const std::string& segment)
+/** The segment program runs the scenes (run, exec, and slurm's estimates and tasks); the report
+  * reads the run folders and needs none. */
+void
+requireSegment (const std::string& segment)
 {
   require (access (segment.c_str (), X_OK) == 0, segment, "pcl_spnerf_segment not found or not executable (--segment)");
-  const auto options = pipeline::parseOptionList (
-      capture (pipeline::shellJoin ({segment, "--list-options"}), segment + " --list-options"));
-  return pipeline::parseBatchManifest (manifest, options);
 }
 
 /** The largest memory estimate of the scenes (pcl_spnerf_segment --estimate-memory), MiB;
   * a scene whose estimate fails is reported and left out (its task will fail and be reported). */
 double
-estimateMemory (const pipeline::BatchManifest& m, const std::string& segment)
+estimateMemory (const batch::BatchManifest& m, const std::string& segment)
 {
   double worst = 0;
   const fs::path dir = fs::path (m.batchDir ()) / "estimates";
@@ -93,7 +92,7 @@ estimateMemory (const pipeline::BatchManifest& m, const std::string& segment)
     argv.insert (argv.end (), m.scenes[i].args.begin (), m.scenes[i].args.end ());
     argv.insert (argv.end (), {"--estimate-memory", out});
     int rc = 0;
-    capture (pipeline::shellJoin (argv) + " > " + pipeline::shellJoin ({log}) + " 2>&1", "estimate", &rc);
+    capture (batch::shellJoin (argv) + " > " + batch::shellJoin ({log}) + " 2>&1", "estimate", &rc);
     if (rc != 0 || !isRegularFile (out)) {
       std::cout << "  " << m.scenes[i].name << ": no memory estimate (exit " << rc << ", see " << log
                 << "); its task will report the error\n";
@@ -108,7 +107,7 @@ estimateMemory (const pipeline::BatchManifest& m, const std::string& segment)
 
 /** One line per scene run: what exec prints (GNU parallel collects it) and the sequential run. */
 std::string
-statusLine (const pipeline::SceneStatus& s)
+statusLine (const batch::SceneStatus& s)
 {
   return s.name + ": " + (s.skipped ? std::string ("done (skipped, already finished)") : s.status) + " (exit " +
          std::to_string (s.exit_code) + ", " + std::to_string (std::lround (s.seconds)) + " s, log " + s.log + ")" +
@@ -118,7 +117,7 @@ statusLine (const pipeline::SceneStatus& s)
 std::string
 sbatchSubmit (const std::vector<std::string>& argv)
 {
-  std::string id = capture (pipeline::shellJoin (argv), "sbatch");
+  std::string id = capture (batch::shellJoin (argv), "sbatch");
   id = id.substr (0, id.find_first_of (";\n"));
   require (!id.empty () && std::all_of (id.begin (), id.end (), ::isdigit), "sbatch",
            "unexpected job id \"" + id + "\"");
@@ -174,7 +173,9 @@ main (int argc, char** argv)
     cli.parse (argc, argv);
     if (segment.empty ())
       segment = defaultSegment ();
-    const pipeline::BatchManifest m = loadManifest (manifest, segment);
+    const batch::BatchManifest m = batch::parseBatchManifest (manifest); // in-process, nothing written
+    if (!*report)
+      requireSegment (segment);
 
     if (*exec) {
       if (index < 0 && name.empty ())
@@ -182,22 +183,22 @@ main (int argc, char** argv)
       const std::size_t i = !name.empty () ? m.indexOf (name) : std::size_t (index);
       require (i < m.scenes.size (), "--index",
                std::to_string (i) + " is past the last scene (" + std::to_string (m.scenes.size ()) + " scenes)");
-      const pipeline::SceneStatus s = pipeline::runScene (m, i, segment, resume, force);
+      const batch::SceneStatus s = batch::runScene (m, i, segment, resume, force);
       std::cout << statusLine (s) << std::flush;
       return s.exit_code;
     }
     if (*report) {
-      pipeline::BatchReportOptions ro;
+      batch::BatchReportOptions ro;
       ro.protocol = protocol;
       ro.split_path = split;
       ro.plot = !no_plot;
-      const json r = pipeline::writeBatchReport (m, ro);
-      std::cout << pipeline::formatBatchTable (r) << "report: " << (fs::path (m.output_root) / "report.md").string ()
+      const json r = batch::writeBatchReport (m, ro);
+      std::cout << batch::formatBatchTable (r) << "report: " << (fs::path (m.output_root) / "report.md").string ()
                 << "\n";
       return app::kExitOk;
     }
     if (*slurm) {
-      pipeline::SlurmOptions so;
+      batch::SlurmOptions so;
       so.cpus_per_task = cpus;
       so.time_limit = time_limit;
       so.partition = partition;
@@ -212,7 +213,7 @@ main (int argc, char** argv)
         require (worst > 0, manifest, "no scene gave a memory estimate; give --mem");
         so.mem_mib = std::ceil (worst * 1.25 + 256);
       }
-      const auto scripts = pipeline::writeSlurmScripts (m, so);
+      const auto scripts = batch::writeSlurmScripts (m, so);
       std::cout << "[slurm] " << m.scenes.size () << " tasks, " << so.cpus_per_task << " CPUs and " << int (so.mem_mib)
                 << " MiB each: " << scripts.first << "\n[slurm] report job: " << scripts.second << "\n";
       if (submit) {
@@ -236,7 +237,7 @@ main (int argc, char** argv)
     for (const auto& s : m.scenes) {
       std::vector<std::string> a = {segment};
       a.insert (a.end (), s.args.begin (), s.args.end ());
-      cmds << pipeline::shellJoin (a) << "\n";
+      cmds << batch::shellJoin (a) << "\n";
     }
     writeTextFileAtomic ((fs::path (m.batchDir ()) / "commands.txt").string (), cmds.str ());
     const bool use_parallel = !sequential && onPath ("parallel");
@@ -267,14 +268,14 @@ main (int argc, char** argv)
       for (std::size_t i = 0; i < m.scenes.size (); ++i)
         a.push_back (std::to_string (i));
       int rc = 0;
-      std::cout << capture (pipeline::shellJoin (a) + " < /dev/null", "parallel", &rc) << std::flush;
+      std::cout << capture (batch::shellJoin (a) + " < /dev/null", "parallel", &rc) << std::flush;
     }
     else
       for (std::size_t i = 0; i < m.scenes.size (); ++i) {
-        std::cout << statusLine (pipeline::runScene (m, i, segment, true, force)) << std::flush;
+        std::cout << statusLine (batch::runScene (m, i, segment, true, force)) << std::flush;
       }
-    const json r = pipeline::writeBatchReport (m, pipeline::BatchReportOptions ());
-    std::cout << pipeline::formatBatchTable (r) << "report: " << (fs::path (m.output_root) / "report.md").string ()
+    const json r = batch::writeBatchReport (m, batch::BatchReportOptions ());
+    std::cout << batch::formatBatchTable (r) << "report: " << (fs::path (m.output_root) / "report.md").string ()
               << "\n";
     return r.at ("scenes_failed").get<int> () == 0 ? app::kExitOk : app::kExitFailure;
   });

@@ -5,28 +5,24 @@
 #include <pcl/point_types.h>
 #include <pcl/spnerf/affinity_merger.h>
 #include <pcl/spnerf/clip/clip_model.h>
+#include <pcl/spnerf/clip/text_encoder.h>
 #include <pcl/spnerf/clip/tokenizer.h>
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/pcl_cloud.h>
 #include <pcl/spnerf/io/ply.h>
-#include <pcl/spnerf/pipeline/segment_pipeline.h>
-#include <pcl/spnerf/pipeline/text_embeddings.h>
+#include <pcl/spnerf/pipeline/run_folder.h>
+#include <pcl/spnerf/merging/text_embeddings.h>
 #include <pcl/spnerf/superpoints/labels.h>
 #include <pcl/spnerf/viz/headless_display.h>
 #include <pcl/spnerf/viz/render.h>
 
-#include <nlohmann/json.hpp>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 
 using namespace pcl::spnerf;
-namespace fs = std::filesystem;
-using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 namespace
@@ -60,16 +56,14 @@ main (int argc, char** argv)
     cli.parse (argc, argv);
 
     const auto t_load = Clock::now ();
-    using L = pipeline::OutputLayout;
-    const std::string emb_path = (fs::path (dir) / L::kEmbeddings).string ();
-    const std::string text_path = (fs::path (dir) / L::kText).string ();
-    const std::string sp_path = (fs::path (dir) / L::kSuperpointsPly).string ();
-    require (isRegularFile (emb_path), emb_path,
-             "no superpoint embeddings: run pcl_spnerf_segment --method spnerf on this folder first");
-    require (isRegularFile (text_path), text_path, "no text embeddings in this folder");
-    require (isRegularFile (sp_path), sp_path, "no superpoints in this folder");
+    using F = pipeline::RunFolder;
+    const F folder (dir);
+    const std::string emb_path = folder.existing (
+        F::kEmbeddings, "the superpoint embeddings: run pcl_spnerf_segment --method spnerf on this folder first");
+    const std::string text_path = folder.existing (F::kText, "the run's text embeddings");
+    const std::string sp_path = folder.existing (F::kSuperpointsPly, "the run's superpoints");
     merging::SuperpointEmbeddings emb = merging::SuperpointEmbeddings::load (emb_path);
-    const pipeline::TextEmbeddings te = pipeline::TextEmbeddings::load (text_path);
+    const merging::TextEmbeddings te = merging::TextEmbeddings::load (text_path);
     io::PlyReadOptions ro;
     ro.read_faces = false;
     const io::PlyMesh sp = io::readPly (sp_path, ro);
@@ -95,7 +89,7 @@ main (int argc, char** argv)
       require (!weights.empty (), "--clip-weights",
                "\"" + text + "\" is not a class of the run; give the CLIP weights the run used to encode it");
       const clip::ClipModel model = clip::ClipModel::load (weights, config);
-      q = pipeline::encodeTexts (model, clip::ClipTokenizer (), {text});
+      q = clip::encodeTexts (model, clip::ClipTokenizer (), {text});
       require (q.cols () == emb.dim (), weights, "the model's embedding dimension differs from the run's");
     }
     const double text_ms = ms (t_text);
@@ -111,16 +105,11 @@ main (int argc, char** argv)
              "has " + std::to_string (emb.superpoints ()) + " superpoints, " + sp_path + " has " +
                  std::to_string (nsp));
     const std::vector<pcl::PointIndices> clusters = superpoints::labelsToClusters (sp.labels);
-    merging::MergeParams mp;
-    const std::string report_path = (fs::path (dir) / L::kReportJson).string ();
-    if (isRegularFile (report_path)) {
-      const json r = json::parse (readFile (report_path, 1 << 26), nullptr, false);
-      if (r.is_object () && r.contains ("merge_params")) {
-        mp.temperature = r["merge_params"].value ("temperature", mp.temperature);
-        if (r["merge_params"].value ("scale_selection", "best") == "mean")
-          mp.scale_selection = merging::ScaleSelection::Mean;
-      }
-    }
+    merging::MergeParams mp; // the run's temperature and scale rule (its report)
+    const pipeline::RunSummary run = folder.summary ();
+    mp.temperature = run.merge_temperature.value_or (mp.temperature);
+    if (run.merge_scale_selection.value_or ("best") == "mean")
+      mp.scale_selection = merging::ScaleSelection::Mean;
     AffinityMerger<PointT> merger;
     merger.setInputCloud (cloud);
     merger.setSuperpoints (clusters);

@@ -57,13 +57,19 @@ body (CLI::App& cli, int argc, char** argv)
   double k_thresh = 0.01;
   float radius = 0.0f;
   int min_verts = 20, max_verts = 0, knn = 16, normal_k = 0, threads = 0;
+  double max_fraction = superpoints::kDefaultMaxSegmentFraction;
   bool estimate_normals = false, stable_sort = false;
   cli.description ("Superpoints by ScanNet Segmentator's normal-based graph cut. Mesh mode "
                    "(bit-exact port) when the PLY has faces; point-cloud mode otherwise.");
   cli.add_option ("input", input, "input PLY (mesh or point cloud)")->required ();
   cli.add_option ("--k-thresh", k_thresh, "Felzenszwalb k (kThresh)")->capture_default_str ();
   cli.add_option ("--min-verts", min_verts, "minimum segment size (segMinVerts)")->capture_default_str ();
-  cli.add_option ("--max-verts", max_verts, "maximum segment size (0 = none)")->capture_default_str ();
+  cli.add_option ("--max-verts", max_verts,
+                  "maximum segment size in points, mesh and point cloud (0 = none); replaces --max-fraction");
+  cli.add_option ("--max-fraction", max_fraction,
+                  "point-cloud graphs: maximum segment size as a fraction of the points (0 = none; the mesh "
+                  "graph has no cap, as the Segmentator)")
+      ->capture_default_str ();
   cli.add_option ("--graph", graph_name, "auto (mesh when the PLY has faces, else knn), mesh, knn or radius")
       ->capture_default_str ();
   cli.add_option ("--knn", knn, "neighbours per point (knn graph; cap for radius)")->capture_default_str ();
@@ -84,6 +90,9 @@ body (CLI::App& cli, int argc, char** argv)
   require (std::isfinite (k_thresh) && k_thresh > 0.0, "--k-thresh", "must be a finite number > 0");
   require (min_verts >= 0, "--min-verts", "must be >= 0");
   require (max_verts >= 0, "--max-verts", "must be >= 0");
+  require (max_fraction >= 0.0 && max_fraction <= 1.0, "--max-fraction", "must be in [0, 1]");
+  require (!(cli.count ("--max-verts") && cli.count ("--max-fraction")), "--max-fraction",
+           "give either --max-verts or --max-fraction");
   require (knn >= 1 && knn <= 1000, "--knn", "must be in [1, 1000]");
   require (normal_k >= 0 && normal_k <= 1000, "--normal-k", "must be in [0, 1000]");
   require (threads >= 0, "--threads", "must be >= 0");
@@ -127,7 +136,10 @@ body (CLI::App& cli, int argc, char** argv)
   sp.setGraph (graph);
   sp.setKThreshold (static_cast<float> (k_thresh));
   sp.setMinSegmentSize (min_verts);
-  sp.setMaxSegmentSize (max_verts);
+  if (cli.count ("--max-verts"))
+    sp.setMaxSegmentSize (max_verts);
+  else
+    sp.setMaxSegmentFraction (max_fraction);
   sp.setK (knn);
   sp.setRadius (radius);
   sp.setNormalK (normal_k);

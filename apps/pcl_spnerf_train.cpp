@@ -10,7 +10,7 @@
 #include <pcl/spnerf/io/image.h>
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/language/language_trainer.h>
-#include <pcl/spnerf/pipeline/progress.h>
+#include <pcl/spnerf/common/progress.h>
 
 #include <nlohmann/json.hpp>
 
@@ -119,7 +119,7 @@ main (int argc, char** argv)
     double eval_seconds = 0;
     const auto trainSeconds = [&] { return since (t0) - eval_seconds; };
     std::int64_t rays = 0, samples = 0, samples_used = 0, win_rays = 0, win_samples = 0, win_used = 0;
-    pipeline::ProgressBar bar (std::cerr, "[train]", steps, pipeline::isTerminal (2));
+    ProgressBar bar (std::cerr, "[train]", steps, isTerminal (2));
     nlohmann::json curve = nlohmann::json::array ();
     nlohmann::json to_psnr = {{"25", nullptr}, {"30", nullptr}};
     trainer.train (steps, 0.0, [&] (const field::TrainStats& st) {

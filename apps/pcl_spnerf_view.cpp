@@ -17,6 +17,7 @@
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/dataset.h>
 #include <pcl/spnerf/io/ply.h>
+#include <pcl/spnerf/pipeline/run_folder.h>
 #include <pcl/spnerf/viz/render.h>
 
 #include <pcl/point_cloud.h>
@@ -73,10 +74,11 @@ loadScene (const std::string& dir)
   s.name = fs::path (dir).lexically_normal ().filename ().string ();
   if (s.name.empty () || s.name == ".")
     s.name = fs::absolute (dir).lexically_normal ().parent_path ().filename ().string ();
+  using F = pipeline::RunFolder;
+  const F folder (dir);
   io::PlyReadOptions ro;
   ro.read_faces = false;
-  const std::string lp = (fs::path (dir) / "labeled.ply").string ();
-  require (isRegularFile (lp), lp, "missing (the labelled point cloud)");
+  const std::string lp = folder.existing (F::kLabeledPly, "the labelled point cloud");
   io::PlyMesh lm = io::readPly (lp, ro);
   require (lm.size () > 0, lp, "no vertices");
   require (lm.labels.size () == lm.size (), lp, "no per-vertex `label` property");
@@ -84,11 +86,9 @@ loadScene (const std::string& dir)
   s.labels.assign (lm.labels.begin (), lm.labels.end ());
   s.rgb =
       lm.colors.size () == s.points.size () ? lm.colors : std::vector<Color> (s.points.size (), Color{{128, 128, 128}});
-  const std::string classes = (fs::path (dir) / "classes.txt").string ();
-  require (isRegularFile (classes), classes, "missing (one class name per line)");
-  s.classes = io::readClassNames (classes);
+  s.classes = folder.classNames ();
 
-  const std::string sp = (fs::path (dir) / "superpoints.ply").string ();
+  const std::string sp = folder.path (F::kSuperpointsPly);
   if (isRegularFile (sp)) {
     io::PlyMesh m = io::readPly (sp, ro);
     // pcl_spnerf_segment writes the superpoint id as the `label` property of superpoints.ply.

@@ -17,7 +17,7 @@ set(PCL_SPNERF_FUZZCORE_SOURCES
   merging/superpoint_relevancy.cpp merging/relevancy.cpp)
 if(EXISTS ${PROJECT_SOURCE_DIR}/pcl_spnerf/src/features/cached_extractor.cpp)
   list(APPEND PCL_SPNERF_FUZZCORE_SOURCES features/cached_extractor.cpp features/feature_extractor.cpp
-                                          features/simulated_extractor.cpp)
+                                          simulation/simulated_extractor.cpp)
 endif()
 list(TRANSFORM PCL_SPNERF_FUZZCORE_SOURCES PREPEND ${PROJECT_SOURCE_DIR}/pcl_spnerf/src/)
 add_library(pcl_spnerf_fuzzcore STATIC ${PCL_SPNERF_FUZZCORE_SOURCES})

@@ -7,7 +7,7 @@
 
 #include <pcl/spnerf/common/binary_io.h>
 #include <pcl/spnerf/features/cached_extractor.h>
-#include <pcl/spnerf/features/simulated_extractor.h>
+#include <pcl/spnerf/simulation/simulated_extractor.h>
 
 #include <memory>
 #include <vector>
@@ -16,7 +16,7 @@ using namespace pcl::spnerf;
 
 namespace
 {
-std::unique_ptr<features::SimulatedFeatureExtractor> simulated;
+std::unique_ptr<simulation::SimulatedFeatureExtractor> simulated;
 
 void
 use (const features::ImageFeatures::ConstPtr& f)
@@ -38,9 +38,9 @@ use (const features::ImageFeatures::ConstPtr& f)
 extern "C" int
 LLVMFuzzerInitialize (int*, char***)
 {
-  features::SimulatedFeatureParams p;
+  simulation::SimulatedFeatureParams p;
   p.dim = 8;
-  simulated = std::make_unique<features::SimulatedFeatureExtractor> (3, p);
+  simulated = std::make_unique<simulation::SimulatedFeatureExtractor> (3, p);
   return 0;
 }
 

@@ -37,7 +37,7 @@ endfunction()
 set(PCL_SPNERF_MODULES "")
 set(PCL_SPNERF_MODULE_DEPS "")
 function(pcl_spnerf_add_module name)
-  cmake_parse_arguments(M "" "" "SOURCES;HEADERS;MODULES;PRIVATE_MODULES;PUBLIC;PRIVATE" ${ARGN})
+  cmake_parse_arguments(M "" "" "SOURCES;HEADERS;EXCLUDE_HEADERS;MODULES;PRIVATE_MODULES;PUBLIC;PRIVATE" ${ARGN})
   if(NOT M_SOURCES)
     file(GLOB M_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${name}/*.cpp)
   endif()
@@ -75,6 +75,15 @@ function(pcl_spnerf_add_module name)
   install(EXPORT pcl_spnerf_${name}Targets NAMESPACE pcl_spnerf::
           DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_spnerf)
   set(PCL_SPNERF_MODULES ${PCL_SPNERF_MODULES} ${name} PARENT_SCOPE)
+  # For the header check (cmake/PclSpnerfHeaderCheck.cmake): the installed headers, the modules
+  # and packages linked publicly.
+  file(GLOB _public_hdrs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/pcl/spnerf/${name}/*.h)
+  if(M_EXCLUDE_HEADERS)
+    list(REMOVE_ITEM _public_hdrs ${M_EXCLUDE_HEADERS})
+  endif()
+  set_property(GLOBAL PROPERTY PCL_SPNERF_HEADERS_${name} ${_public_hdrs} ${M_HEADERS})
+  set_property(GLOBAL PROPERTY PCL_SPNERF_PUBLIC_MODULES_${name} ${M_MODULES})
+  set_property(GLOBAL PROPERTY PCL_SPNERF_PUBLIC_PACKAGES_${name} ${M_PUBLIC})
   # For the package config's components: the modules it links (public and private) and the
   # external packages of its public / private links.
   pcl_spnerf_external_packages(_ext_pub ${M_PUBLIC})
@@ -108,13 +117,16 @@ else()
 endif()
 pcl_spnerf_add_module(kernels PRIVATE ${_kernels_private})
 
-# ---- io: images (stb), PLY, npy, cameras, datasets, synthetic scenes. No PCL library: PCL's
+# ---- io: images (stb), PLY, npy, cameras, datasets. No PCL library: PCL's
 # PCD reader lives in libpcl_io, which on Debian needs 29 VTK libraries (and OpenNI, libusb,
 # pcap), so io::readPointCloud (PLY or PCD) is the separate module io_pcd.
 set(_io_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/io/point_cloud_io.cpp)
 file(GLOB PCL_SPNERF_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
 list(REMOVE_ITEM PCL_SPNERF_IO_SOURCES ${_io_sources})
-pcl_spnerf_add_module(io SOURCES ${PCL_SPNERF_IO_SOURCES} MODULES common
+# io/pcl_cloud.h (PlyMesh <-> pcl::PointCloud, header-only templates over PCL's types) belongs to
+# io_pcd, which links PCL common publicly.
+set(_pcl_cloud_h ${CMAKE_CURRENT_SOURCE_DIR}/include/pcl/spnerf/io/pcl_cloud.h)
+pcl_spnerf_add_module(io SOURCES ${PCL_SPNERF_IO_SOURCES} MODULES common EXCLUDE_HEADERS ${_pcl_cloud_h}
   PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB OpenMP::OpenMP_CXX)
 target_include_directories(pcl_spnerf_lib_io SYSTEM PRIVATE ${STB_INCLUDE_DIR}
   ${CMAKE_CURRENT_SOURCE_DIR}/../third_party)
@@ -126,8 +138,10 @@ if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*undefined" OR PCL_SPNERF_BUILD_FUZZE
   set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/io/image.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-sanitize=shift-base)
 endif()
 
-# ---- io_pcd: io::readPointCloud (declared in io/ply.h): PLY through io, PCD through PCL's reader.
-pcl_spnerf_add_module(io_pcd SOURCES ${_io_sources} MODULES io common PRIVATE pcl_io pcl_common)
+# ---- io_pcd: io::readPointCloud (declared in io/ply.h): PLY through io, PCD through PCL's reader;
+# io/pcl_cloud.h, the conversions to PCL's clouds.
+pcl_spnerf_add_module(io_pcd SOURCES ${_io_sources} MODULES io common HEADERS ${_pcl_cloud_h}
+  PUBLIC pcl_common PRIVATE pcl_io)
 
 # ---- superpoints: SupervoxelGraphCut (ScanNet Segmentator port) and the cloud graph.
 # The superpoint port reproduces ScanNet's Segmentator bit-exactly in float32: no FMA
@@ -139,8 +153,14 @@ pcl_spnerf_add_module(superpoints MODULES common
           ${CMAKE_CURRENT_SOURCE_DIR}/include/pcl/spnerf/impl/supervoxel_graph_cut.hpp
   PUBLIC pcl_common pcl_search PRIVATE OpenMP::OpenMP_CXX)
 
-# ---- features: the FeatureExtractor interface, cached and simulated extractors.
+# ---- features: the FeatureExtractor interface and the on-disk feature cache.
 pcl_spnerf_add_module(features MODULES io common PUBLIC nlohmann_json::nlohmann_json)
+
+# ---- simulation: the built-in demo scene (procedural room, ray-cast views) and the simulated
+# CLIP-like extractor, as PCL keeps its simulation module apart. No core module links it; the
+# pipeline does (--demo, --features simulated), and the tests and benchmarks.
+pcl_spnerf_add_module(simulation MODULES features io common PUBLIC nlohmann_json::nlohmann_json
+  PRIVATE OpenMP::OpenMP_CXX)
 
 # ---- clip: the CLIP ViT / text encoder, tokenizer (RE2), weights, dense features.
 pcl_spnerf_add_module(clip MODULES features io common PRIVATE_MODULES kernels
@@ -203,12 +223,21 @@ endif()
 pcl_spnerf_add_module(viz SOURCES ${PCL_SPNERF_VIZ_SOURCES} MODULES io common PRIVATE_MODULES clip
   PRIVATE $<BUILD_INTERFACE:pcl_spnerf_viz_vtk> ${_viz_static_vtk})
 
-# ---- pipeline: the segment pipeline, batch runs, outputs, renders, text embeddings.
-# (pipeline/text_embeddings.h includes merging/relevancy.h for the header-only alias
-# merging::EmbeddingMatrix.)
-pcl_spnerf_add_module(pipeline MODULES io common
-  PRIVATE_MODULES io_pcd superpoints clip features field language merging eval viz
+# ---- pipeline: the composition of the stages (pcl_spnerf_segment's job): the run
+# specification, the methods, the stages, the run folder and its report. Its public headers hold
+# the stages' configuration types (language, merging, simulation), hence those links are public.
+pcl_spnerf_add_module(pipeline MODULES superpoints simulation language merging eval io common
+  PRIVATE_MODULES io_pcd clip field viz
   PUBLIC nlohmann_json::nlohmann_json PRIVATE pcl_common)
+# The demo preset (data/demo_preset.json) is data: compiled in as a string literal (so an
+# installed binary needs no data file), installed beside the vocabulary for reference.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/demo_preset.json _demo_preset)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/generated/demo_preset.inc.tmp "R\"PRESET(${_demo_preset})PRESET\"\n")
+configure_file(${CMAKE_CURRENT_BINARY_DIR}/generated/demo_preset.inc.tmp
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/demo_preset.inc COPYONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/demo_preset.json)
+target_include_directories(pcl_spnerf_lib_pipeline PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+install(FILES data/demo_preset.json DESTINATION ${CMAKE_INSTALL_DATADIR}/pcl_spnerf)
 
 # ---- everything: pcl_spnerf::pcl_spnerf
 add_library(pcl_spnerf INTERFACE)

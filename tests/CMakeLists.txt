@@ -15,6 +15,13 @@ foreach(src ${PCL_SPNERF_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE pcl_spnerf_test_util GTest::gtest_main pcl_spnerf_warnings)
+  if(name STREQUAL "test_batch" OR name STREQUAL "test_segment_config")
+    # pcl_spnerf_batch's runner and the generated run options are app-private libraries
+    if(NOT TARGET pcl_spnerf_batch_runner)
+      continue()
+    endif()
+    target_link_libraries(${name} PRIVATE pcl_spnerf_batch_runner pcl_spnerf_app_spec)
+  endif()
   if(name STREQUAL "test_fuzz_regressions")
     # Each fuzz/fuzz_<x>.cpp is compiled in (without libFuzzer), its entry points renamed, so
     # the test feeds fuzz/regressions/<x>/* and the seeds of fuzz/corpus/<x>/ to the same code.
@@ -64,6 +71,12 @@ foreach(script ${PCL_SPNERF_APP_TESTS})
     set_tests_properties(app_${name} PROPERTIES LABELS gl)
   endif()
 endforeach()
+
+# Every installed header compiles alone against its component (cmake/PclSpnerfHeaderCheck.cmake).
+include(${PROJECT_SOURCE_DIR}/cmake/PclSpnerfHeaderCheck.cmake)
+pcl_spnerf_add_header_check("${PCL_SPNERF_MODULES}")
+add_test(NAME header_check COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target pcl_spnerf_header_check)
+set_tests_properties(header_check PROPERTIES TIMEOUT 1800)
 
 # The tree stays clang-formatted (.clang-format; scripts/install_deps.sh installs clang-format).
 find_program(PCL_SPNERF_CLANG_FORMAT NAMES clang-format clang-format-14)

@@ -6,8 +6,8 @@
 // generated demo scene.
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/eval/metrics.h>
-#include <pcl/spnerf/features/simulated_extractor.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/simulation/simulated_extractor.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
 #include <pcl/spnerf/language/language_trainer.h>
 #include <pcl/spnerf/merging/baselines.h>
 #include <pcl/spnerf/superpoints/cloud_graph.h>
@@ -408,22 +408,6 @@ TEST (baselines, Fusion2DIsItsFeaturesScoredAndTheVoteUsesThem)
                 InputError);
 }
 
-TEST (baselines, LabelsForEvaluation)
-{
-  const std::vector<int> labels{0, -1, 2, -1, -1};
-  const std::vector<int> gt{0, 1, 2, 2, -1};
-  EXPECT_EQ (merging::baselines::labelsForEvaluation (labels, gt, 3), (std::vector<int>{0, 2, 2, 0, 0}));
-  EXPECT_EQ (merging::baselines::labelsForEvaluation (labels, gt, 3, merging::baselines::Unlabelled::AsNoFeature),
-             (std::vector<int>{0, 256, 2, 256, 256}));
-  // AsWrong: every unlabelled point with a real class is an error in the matrix.
-  eval::ConfusionMatrix cm (3);
-  cm.setIgnoreLabels ({-1});
-  cm.add (gt, merging::baselines::labelsForEvaluation (labels, gt, 3));
-  EXPECT_EQ (cm.at (1, 2), 1);
-  EXPECT_EQ (cm.at (2, 0), 1);
-  EXPECT_THROW (cm.add (gt, labels), InputError); // −1 itself is rejected by the matrix
-}
-
 // ---------------------------------------------------------------------------------------
 // render-project against a naive reference
 // ---------------------------------------------------------------------------------------
@@ -689,28 +673,29 @@ TEST (baselines, PointwiseAndRenderProjectOnALanguageField)
 TEST (baselines, Fusion2DOnDemoSceneBeatsChance)
 {
   const auto t0 = std::chrono::steady_clock::now ();
-  io::SyntheticSceneConfig cfg;
+  simulation::SyntheticSceneConfig cfg;
   cfg.width = 96;
   cfg.height = 72;
   cfg.views = 24;
   cfg.points = 6000;
-  const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
-  const io::PosedImageSet set = io::toPosedImageSet (scene);
+  const simulation::SyntheticScene scene = simulation::generateSyntheticScene (cfg);
+  const io::PosedImageSet set = simulation::toPosedImageSet (scene);
   const int C = int (scene.class_names.size ());
-  features::SimulatedFeatureParams sp;
+  simulation::SimulatedFeatureParams sp;
   sp.dim = 64;
-  const features::SimulatedFeatureExtractor ex (C, sp);
+  const simulation::SimulatedFeatureExtractor ex (C, sp);
   const std::vector<int> gt (scene.cloud.labels.begin (), scene.cloud.labels.end ());
 
-  auto miou = [&] (const std::vector<int>& pred,
-                   merging::baselines::Unlabelled policy = merging::baselines::Unlabelled::AsWrong) {
+  auto miou = [&] (const std::vector<int>& pred, bool unseen_as_wrong = true) {
     eval::ConfusionMatrix cm (C);
     cm.setIgnoreLabels ({-1});
-    cm.setNoFeatureLabels ({256});
-    cm.add (gt, merging::baselines::labelsForEvaluation (pred, gt, C, policy));
+    cm.setNoFeatureLabels ({-1});
+    cm.add (gt, pred);
     // OpenScene means (classes absent from this small scene's GT contribute 0; the OpenNeRF
-    // protocol is undefined for them), rescaled to the classes present.
-    const eval::Metrics m = eval::computeMetrics (cm, eval::Protocol::OpenScene);
+    // protocol is undefined for them), rescaled to the classes present; unseen points as wrong
+    // (OpenNeRF's handling) or as "no feature" (OpenScene's).
+    const eval::Metrics m =
+        eval::computeMetrics (unseen_as_wrong ? cm.withNoFeatureAsWrong () : cm, eval::Protocol::OpenScene);
     const int present = C - int (m.absent_from_gt.size ());
     return m.miou * double (C) / double (present);
   };
@@ -779,9 +764,8 @@ TEST (baselines, Fusion2DOnDemoSceneBeatsChance)
   const double secs = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
   std::printf ("demo scene (%d classes, %zu points, %zu views): fusion2d mIoU depth-image %.4f (unseen %d), "
                "z-buffer %.4f (unseen %d), chance %.4f; unseen as no-feature: %.4f / %.4f; %.2f s\n",
-               C, gt.size (), set.size (), md, unseen_d, mz, unseen_z, chance,
-               miou (rd.labels, merging::baselines::Unlabelled::AsNoFeature),
-               miou (rz.labels, merging::baselines::Unlabelled::AsNoFeature), secs);
+               C, gt.size (), set.size (), md, unseen_d, mz, unseen_z, chance, miou (rd.labels, false),
+               miou (rz.labels, false), secs);
   // Measured (Release, this configuration): depth image 0.454, z-buffer 0.431, chance 0.028
   // (unseen points counted as wrong; 821 of the 6000 points lie outside every view).
   EXPECT_GT (md, 0.30);
@@ -798,17 +782,17 @@ TEST (baselines, Fusion2DOnDemoSceneBeatsChance)
 TEST (baselines, PointwiseAndRenderProjectOnTrainedDemoField)
 {
   const auto t0 = std::chrono::steady_clock::now ();
-  io::SyntheticSceneConfig cfg;
+  simulation::SyntheticSceneConfig cfg;
   cfg.width = 64;
   cfg.height = 48;
   cfg.views = 8;
   cfg.points = 4000;
-  const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
-  const io::PosedImageSet set = io::toPosedImageSet (scene);
+  const simulation::SyntheticScene scene = simulation::generateSyntheticScene (cfg);
+  const io::PosedImageSet set = simulation::toPosedImageSet (scene);
   const int C = int (scene.class_names.size ());
-  features::SimulatedFeatureParams sp;
+  simulation::SimulatedFeatureParams sp;
   sp.dim = 16;
-  auto ex = std::make_shared<features::SimulatedFeatureExtractor> (C, sp);
+  auto ex = std::make_shared<simulation::SimulatedFeatureExtractor> (C, sp);
   language::LanguageTrainerConfig config;
   config.language.out_dim = 16;
   config.trainer.rays_per_batch = 256;
@@ -829,8 +813,9 @@ TEST (baselines, PointwiseAndRenderProjectOnTrainedDemoField)
   auto miou = [&] (const std::vector<int>& pred) {
     eval::ConfusionMatrix cm (C);
     cm.setIgnoreLabels ({-1});
-    cm.add (gt, merging::baselines::labelsForEvaluation (pred, gt, C));
-    const eval::Metrics m = eval::computeMetrics (cm, eval::Protocol::OpenScene);
+    cm.setNoFeatureLabels ({-1});
+    cm.add (gt, pred);
+    const eval::Metrics m = eval::computeMetrics (cm.withNoFeatureAsWrong (), eval::Protocol::OpenScene);
     return m.miou * double (C) / double (C - int (m.absent_from_gt.size ()));
   };
   merging::baselines::PointwiseParams pp;

@@ -1,6 +1,7 @@
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/binary_io.h>
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/common/progress.h>
 #include <pcl/spnerf/common/resources.h>
 
 #include "util/test_util.h"
@@ -101,4 +102,59 @@ TEST (BinaryWriter, SectionIsLaidOutAsTheStringOfAStream)
   BinaryReader r (a.bytes (), "mem");
   EXPECT_EQ (r.get<std::int32_t> (), 7);
   EXPECT_EQ (r.getString (), ref.str ());
+}
+
+TEST (ProgressBar, NonTerminalPrintsEveryTenthAndAFinalLine)
+{
+  std::ostringstream os;
+  ProgressBar bar (os, "[train]", 100, false);
+  for (int i = 1; i <= 100; ++i)
+    bar.update (i, "psnr 20.0");
+  bar.finish ();
+  std::istringstream is (os.str ());
+  std::string line;
+  int lines = 0;
+  bool eta = false, done = false;
+  while (std::getline (is, line)) {
+    ++lines;
+    EXPECT_EQ (line.rfind ("[train] [", 0), 0u) << line;
+    eta |= line.find ("ETA") != std::string::npos;
+    done |= line.find ("100% 100/100") != std::string::npos && line.find (" in ") != std::string::npos;
+  }
+  EXPECT_EQ (lines, 11 + 1); // 0%..100% in tenths (the first update is at 1%), then the final line
+  EXPECT_TRUE (eta);
+  EXPECT_TRUE (done);
+  EXPECT_EQ (ProgressBar::formatDuration (5), "5s");
+  EXPECT_EQ (ProgressBar::formatDuration (185), "3m05s");
+  EXPECT_EQ (ProgressBar::formatDuration (3720), "1h02m");
+}
+
+TEST (ProgressBar, MessagesKeepTheBarAndOnlyTheTerminalGetsCarriageReturns)
+{
+  for (bool terminal : {false, true}) {
+    std::ostringstream os;
+    ProgressBar bar (os, "[train]", 50, terminal);
+    for (int i = 1; i <= 50; ++i) {
+      bar.update (i, "loss 0.1");
+      if (i == 25)
+        bar.message ("[eval] step 25: held-out PSNR 20.00 dB");
+    }
+    bar.finish ();
+    const std::string out = os.str ();
+    EXPECT_EQ (out.find ('\r') != std::string::npos, terminal) << out;
+    EXPECT_NE (out.find ("[eval] step 25: held-out PSNR 20.00 dB\n"), std::string::npos) << out;
+    if (terminal) {
+      // The message clears the bar line first; the final bar line ends the output.
+      EXPECT_NE (out.find ("\r\033[K[eval]"), std::string::npos);
+      EXPECT_EQ (out.back (), '\n');
+    }
+    else {
+      std::istringstream is (out);
+      std::string line;
+      int bars = 0;
+      while (std::getline (is, line))
+        bars += line.rfind ("[train] [", 0) == 0;
+      EXPECT_EQ (bars, 11 + 1);
+    }
+  }
 }

@@ -136,6 +136,45 @@ TEST (EvalConfusion, BadInputLeavesMatrixUnchanged)
   EXPECT_EQ (cm.rowSum (0) + cm.rowSum (1) + cm.rowSum (2), 1);
 }
 
+TEST (EvalConfusion, PointsWithoutAPredictionUnderEachProtocol)
+{
+  // Predictions −1 ("no feature") for ground truth 1, 2 and an ignored point; hand-computed:
+  // OpenNeRF counts each as wrong, class (gt + 1) mod 3 (1 -> 2, 2 -> 0); OpenScene drops them
+  // from the matrix but keeps them in the accuracy denominator.
+  ConfusionMatrix cm (3);
+  cm.setIgnoreLabels ({-1});
+  cm.setNoFeatureLabels ({-1});
+  cm.add ({0, 1, 2, 2, -1, 1}, {0, -1, 2, -1, -1, 1});
+  EXPECT_EQ (cm.noFeatureCount (1), 1);
+  EXPECT_EQ (cm.noFeatureCount (2), 1);
+  EXPECT_EQ (cm.ignoredCount (), 1);
+  const ConfusionMatrix wrong = cm.withNoFeatureAsWrong ();
+  EXPECT_EQ (wrong.at (1, 2), 1);
+  EXPECT_EQ (wrong.at (2, 0), 1);
+  EXPECT_EQ (wrong.noFeatureCount (1), 0);
+  const Metrics on = computeMetrics (cm, Protocol::OpenNeRF);
+  // class 0: tp 1, fp 1 -> IoU 1/2, Acc 1; class 1: tp 1, fn 1 -> 1/2, 1/2; class 2: tp 1, fn 1,
+  // fp 1 -> 1/3, 1/2.
+  EXPECT_DOUBLE_EQ (on.iou[0], 0.5);
+  EXPECT_DOUBLE_EQ (on.iou[1], 0.5);
+  EXPECT_DOUBLE_EQ (on.iou[2], 1.0 / 3);
+  EXPECT_DOUBLE_EQ (on.acc[0], 1.0);
+  EXPECT_DOUBLE_EQ (on.acc[2], 0.5);
+  const Metrics os = computeMetrics (cm, Protocol::OpenScene);
+  // the matrix without them: every class tp 1, nothing else; accuracy over 1, 2, 2 points.
+  EXPECT_DOUBLE_EQ (os.iou[1], 1.0);
+  EXPECT_DOUBLE_EQ (os.iou[2], 1.0);
+  EXPECT_DOUBLE_EQ (os.acc[1], 0.5);
+  EXPECT_DOUBLE_EQ (os.acc[2], 0.5);
+  EXPECT_DOUBLE_EQ (os.miou, 1.0);
+  EXPECT_DOUBLE_EQ (os.macc, (1.0 + 0.5 + 0.5) / 3);
+  // One class: nothing can be wrong, the point counts as class 0.
+  ConfusionMatrix one (1);
+  one.setNoFeatureLabels ({-1});
+  one.add ({0, 0}, {0, -1});
+  EXPECT_EQ (one.withNoFeatureAsWrong ().at (0, 0), 2);
+}
+
 TEST (EvalMetrics, AbsentClassesProtocols)
 {
   // Class 2 absent from GT but predicted; class 3 absent everywhere.

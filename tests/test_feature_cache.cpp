@@ -6,8 +6,8 @@
 #include <pcl/spnerf/common/binary_io.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/features/cached_extractor.h>
-#include <pcl/spnerf/features/simulated_extractor.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/simulation/simulated_extractor.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
 
 #include "util/test_util.h"
 
@@ -22,18 +22,18 @@ namespace
 {
 struct Scene
 {
-  io::SyntheticScene scene;
+  simulation::SyntheticScene scene;
   io::PosedImageSet images;
   int classes = 0;
   Scene ()
   {
-    io::SyntheticSceneConfig cfg;
+    simulation::SyntheticSceneConfig cfg;
     cfg.width = 96;
     cfg.height = 72;
     cfg.views = 4;
     cfg.points = 2000;
-    scene = io::generateSyntheticScene (cfg);
-    images = io::toPosedImageSet (scene);
+    scene = simulation::generateSyntheticScene (cfg);
+    images = simulation::toPosedImageSet (scene);
     classes = int (scene.class_names.size ());
   }
 };
@@ -45,13 +45,13 @@ demo ()
   return s;
 }
 
-std::shared_ptr<const features::SimulatedFeatureExtractor>
+std::shared_ptr<const simulation::SimulatedFeatureExtractor>
 simulated (std::uint64_t seed = 1)
 {
-  features::SimulatedFeatureParams p;
+  simulation::SimulatedFeatureParams p;
   p.dim = 32;
   p.seed = seed;
-  return std::make_shared<const features::SimulatedFeatureExtractor> (demo ().classes, p);
+  return std::make_shared<const simulation::SimulatedFeatureExtractor> (demo ().classes, p);
 }
 
 /// Lookups on a grid of pixels and scale indices (the features' observable behaviour).

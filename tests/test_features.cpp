@@ -3,8 +3,8 @@
 #include <pcl/spnerf/common/binary_io.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/features/feature_extractor.h>
-#include <pcl/spnerf/features/simulated_extractor.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/simulation/simulated_extractor.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
 
 #include <gtest/gtest.h>
 
@@ -43,18 +43,19 @@ TEST (GridImageFeatures, BilinearAndAcrossScales)
 
 TEST (SimulatedFeatures, ClassStructureOnDemoScene)
 {
-  io::SyntheticSceneConfig cfg;
+  simulation::SyntheticSceneConfig cfg;
   cfg.width = 160;
   cfg.height = 120;
   cfg.views = 6;
   cfg.points = 5000;
-  const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
-  const io::PosedImageSet images = io::toPosedImageSet (scene);
+  const simulation::SyntheticScene scene = simulation::generateSyntheticScene (cfg);
+  const io::PosedImageSet images = simulation::toPosedImageSet (scene);
   const int C = int (scene.class_names.size ());
-  features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromPreset ("v1");
+  simulation::SimulatedFeatureParams p = simulation::SimulatedFeatureParams::fromPreset ("v1");
   p.dim = 128;
-  features::SimulatedFeatureExtractor ex (C, p);
-  EXPECT_NE (ex.identity (), features::SimulatedFeatureExtractor (C, features::SimulatedFeatureParams ()).identity ());
+  simulation::SimulatedFeatureExtractor ex (C, p);
+  EXPECT_NE (ex.identity (),
+             simulation::SimulatedFeatureExtractor (C, simulation::SimulatedFeatureParams ()).identity ());
 
   const auto dirs = ex.classDirections ();
   // Inter-class image similarity ≈ generic_share².
@@ -117,7 +118,7 @@ namespace
   * rounded to 1e-5 (robust to last-bit differences between compilers, not to any change of
   * the model). */
 std::uint64_t
-featureChecksum (const features::SimulatedFeatureExtractor& ex, const io::PosedImageSet& images,
+featureChecksum (const simulation::SimulatedFeatureExtractor& ex, const io::PosedImageSet& images,
                  std::uint64_t* exact = nullptr)
 {
   std::uint64_t h = 1469598103934665603ull, he = h;
@@ -152,18 +153,18 @@ featureChecksum (const features::SimulatedFeatureExtractor& ex, const io::PosedI
 } // namespace
 
 /** A small demo scene shared by the simulator tests. */
-const io::SyntheticScene&
+const simulation::SyntheticScene&
 smallScene ()
 {
-  static const io::SyntheticScene scene = [] {
-    io::SyntheticSceneConfig cfg;
+  static const simulation::SyntheticScene scene = [] {
+    simulation::SyntheticSceneConfig cfg;
     cfg.width = 96;
     cfg.height = 72;
     cfg.views = 4;
     cfg.points = 500;
     cfg.seed = 3;
     cfg.layout = "office";
-    return io::generateSyntheticScene (cfg);
+    return simulation::generateSyntheticScene (cfg);
   }();
   return scene;
 }
@@ -173,14 +174,14 @@ TEST (SimulatedFeatures, PresetV1Unchanged)
   // The checksum and identity were computed with the code before simulation v2 (commit
   // 25c4b34, SimulatedFeatureParams{} with dim 64, seed 5): preset v1 must give the same
   // features and the same cache identity.
-  const io::SyntheticScene& scene = smallScene ();
-  const io::PosedImageSet images = io::toPosedImageSet (scene);
-  features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromPreset ("v1");
+  const simulation::SyntheticScene& scene = smallScene ();
+  const io::PosedImageSet images = simulation::toPosedImageSet (scene);
+  simulation::SimulatedFeatureParams p = simulation::SimulatedFeatureParams::fromPreset ("v1");
   p.dim = 64;
   p.seed = 5;
   EXPECT_TRUE (p.isV1Model ());
-  const features::SimulatedFeatureExtractor ex (int (scene.class_names.size ()), p);
-  const features::SimulatedFeatureExtractor named (scene.class_names, p);
+  const simulation::SimulatedFeatureExtractor ex (int (scene.class_names.size ()), p);
+  const simulation::SimulatedFeatureExtractor named (scene.class_names, p);
   std::uint64_t exact = 0, exact_named = 0;
   EXPECT_EQ (featureChecksum (ex, images, &exact), 0x608e96cf6b837270ull);
   EXPECT_EQ (featureChecksum (named, images, &exact_named), 0x608e96cf6b837270ull);
@@ -191,12 +192,12 @@ TEST (SimulatedFeatures, PresetV1Unchanged)
              "simulated-v1 classes=14 dim=64 seed=5 generic=0.8 center=2 view_noise=0.15 pixel_noise=0.05 "
              "text=0.3/0.9/0.12 stride=8 scales=0.05,0.125,0.2,0.275,0.35,0.425,0.5,");
   EXPECT_EQ (ex.frameIdentity (images, 1),
-             features::SimulatedFeatureExtractor (scene.class_names, p).frameIdentity (images, 1));
+             simulation::SimulatedFeatureExtractor (scene.class_names, p).frameIdentity (images, 1));
   // The realistic preset does change them.
-  features::SimulatedFeatureParams r = features::SimulatedFeatureParams::fromPreset ("realistic");
+  simulation::SimulatedFeatureParams r = simulation::SimulatedFeatureParams::fromPreset ("realistic");
   r.dim = 64;
   r.seed = 5;
-  EXPECT_NE (featureChecksum (features::SimulatedFeatureExtractor (scene.class_names, r), images),
+  EXPECT_NE (featureChecksum (simulation::SimulatedFeatureExtractor (scene.class_names, r), images),
              0x608e96cf6b837270ull);
 }
 
@@ -204,36 +205,37 @@ TEST (SimulatedFeatures, ConfigParsingIsStrict)
 {
   using nlohmann::json;
   // defaults: realistic, the seed from the caller
-  const features::SimulatedFeatureParams d = features::SimulatedFeatureParams::fromJson (json::object (), 9);
+  const simulation::SimulatedFeatureParams d = simulation::SimulatedFeatureParams::fromJson (json::object (), 9);
   EXPECT_EQ (d.preset, "realistic");
   EXPECT_EQ (d.seed, 9u);
   EXPECT_EQ (d.toJson (), [] {
-    features::SimulatedFeatureParams x = features::SimulatedFeatureParams::fromPreset ("realistic");
+    simulation::SimulatedFeatureParams x = simulation::SimulatedFeatureParams::fromPreset ("realistic");
     x.seed = 9;
     return x.toJson ();
   }());
   // the C++ default is v1 (callers keep their behaviour)
-  EXPECT_TRUE (features::SimulatedFeatureParams ().isV1Model ());
-  EXPECT_EQ (features::SimulatedFeatureParams ().toJson (),
-             features::SimulatedFeatureParams::fromPreset ("v1").toJson ());
+  EXPECT_TRUE (simulation::SimulatedFeatureParams ().isV1Model ());
+  EXPECT_EQ (simulation::SimulatedFeatureParams ().toJson (),
+             simulation::SimulatedFeatureParams::fromPreset ("v1").toJson ());
   // a preset, then individual keys override it
-  const features::SimulatedFeatureParams h =
-      features::SimulatedFeatureParams::fromJson (json{{"preset", "hard"}, {"part_noise", 0.05}, {"seed", 4}}, 9);
-  const features::SimulatedFeatureParams hard = features::SimulatedFeatureParams::fromPreset ("hard");
+  const simulation::SimulatedFeatureParams h =
+      simulation::SimulatedFeatureParams::fromJson (json{{"preset", "hard"}, {"part_noise", 0.05}, {"seed", 4}}, 9);
+  const simulation::SimulatedFeatureParams hard = simulation::SimulatedFeatureParams::fromPreset ("hard");
   EXPECT_EQ (h.preset, "hard");
   EXPECT_FLOAT_EQ (h.part_noise, 0.05f);
   EXPECT_FLOAT_EQ (h.confusion_rate, hard.confusion_rate);
   EXPECT_FLOAT_EQ (h.instance_noise, hard.instance_noise);
   EXPECT_EQ (h.seed, 4u);
-  const features::SimulatedFeatureParams v1 = features::SimulatedFeatureParams::fromJson (json{{"preset", "v1"}}, 1);
+  const simulation::SimulatedFeatureParams v1 =
+      simulation::SimulatedFeatureParams::fromJson (json{{"preset", "v1"}}, 1);
   EXPECT_TRUE (v1.isV1Model ());
   EXPECT_FALSE (d.isV1Model ());
   EXPECT_FALSE (hard.isV1Model ());
   // round trip of every key
-  EXPECT_EQ (features::SimulatedFeatureParams::fromJson (h.toJson (), 1).toJson (), h.toJson ());
+  EXPECT_EQ (simulation::SimulatedFeatureParams::fromJson (h.toJson (), 1).toJson (), h.toJson ());
   auto error = [] (const json& j) -> std::string {
     try {
-      features::SimulatedFeatureParams::fromJson (j, 1);
+      simulation::SimulatedFeatureParams::fromJson (j, 1);
     }
     catch (const InputError& e) {
       return e.what ();
@@ -256,10 +258,10 @@ TEST (SimulatedFeatures, ConfigParsingIsStrict)
 TEST (SimulatedFeatures, IdentityChangesWithEveryParameter)
 {
   using nlohmann::json;
-  const std::vector<std::string> names = io::syntheticClassNames ();
-  const features::SimulatedFeatureParams base = features::SimulatedFeatureParams::fromPreset ("realistic");
+  const std::vector<std::string> names = simulation::syntheticClassNames ();
+  const simulation::SimulatedFeatureParams base = simulation::SimulatedFeatureParams::fromPreset ("realistic");
   const json bj = base.toJson ();
-  std::set<std::string> ids = {features::SimulatedFeatureExtractor (names, base).identity ()};
+  std::set<std::string> ids = {simulation::SimulatedFeatureExtractor (names, base).identity ()};
   int changed = 0;
   for (const auto& kv : bj.items ()) {
     json j = bj;
@@ -272,8 +274,8 @@ TEST (SimulatedFeatures, IdentityChangesWithEveryParameter)
       j[k] = kv.value ().get<std::int64_t> () + 8;
     else
       j[k] = kv.value ().get<double> () * 0.5 + 0.01;
-    const features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromJson (j, 1);
-    const std::string id = features::SimulatedFeatureExtractor (names, p).identity ();
+    const simulation::SimulatedFeatureParams p = simulation::SimulatedFeatureParams::fromJson (j, 1);
+    const std::string id = simulation::SimulatedFeatureExtractor (names, p).identity ();
     EXPECT_TRUE (ids.insert (id).second) << "identity unchanged by " << k << ": " << id;
     ++changed;
   }
@@ -282,12 +284,12 @@ TEST (SimulatedFeatures, IdentityChangesWithEveryParameter)
   // the class names (they give the near classes) are part of a v2 identity
   std::vector<std::string> other = names;
   std::swap (other[3], other[4]);
-  EXPECT_NE (features::SimulatedFeatureExtractor (other, base).identity (),
-             features::SimulatedFeatureExtractor (names, base).identity ());
+  EXPECT_NE (simulation::SimulatedFeatureExtractor (other, base).identity (),
+             simulation::SimulatedFeatureExtractor (names, base).identity ());
   // with the fields on, the frame identity includes depth and pose
-  const io::SyntheticScene& scene = smallScene ();
-  io::PosedImageSet images = io::toPosedImageSet (scene);
-  const features::SimulatedFeatureExtractor ex (names, base);
+  const simulation::SyntheticScene& scene = smallScene ();
+  io::PosedImageSet images = simulation::toPosedImageSet (scene);
+  const simulation::SimulatedFeatureExtractor ex (names, base);
   const std::string id0 = ex.frameIdentity (images, 0);
   images.frame (0).c2w (0, 3) += 0.01f;
   EXPECT_NE (ex.frameIdentity (images, 0), id0);
@@ -295,9 +297,9 @@ TEST (SimulatedFeatures, IdentityChangesWithEveryParameter)
 
 TEST (SimulatedFeatures, SimilarityStructure)
 {
-  const std::vector<std::string> names = io::syntheticClassNames ();
+  const std::vector<std::string> names = simulation::syntheticClassNames ();
   auto id = [&] (const std::string& n) { return int (std::find (names.begin (), names.end (), n) - names.begin ()); };
-  const auto near = features::simulatedNearClasses (names);
+  const auto near = simulation::simulatedNearClasses (names);
   auto isNear = [&] (const std::string& a, const std::string& b) {
     const auto& v = near[std::size_t (id (a))];
     return std::find (v.begin (), v.end (), id (b)) != v.end ();
@@ -315,9 +317,9 @@ TEST (SimulatedFeatures, SimilarityStructure)
     for (int d : near[c])
       EXPECT_TRUE (isNear (names[std::size_t (d)], names[c])) << "symmetric";
   }
-  EXPECT_EQ (features::simulatedClassGroups ("Sofa"), (std::vector<std::string>{"furniture", "soft furnishings"}));
+  EXPECT_EQ (simulation::simulatedClassGroups ("Sofa"), (std::vector<std::string>{"furniture", "soft furnishings"}));
   // a name in no group may be confused with any class
-  const auto n2 = features::simulatedNearClasses ({"wall", "floor", "zebra"});
+  const auto n2 = simulation::simulatedNearClasses ({"wall", "floor", "zebra"});
   EXPECT_EQ (n2[2], (std::vector<int>{0, 1}));
 }
 
@@ -329,7 +331,7 @@ TEST (SimulatedFeatures, SmoothWorldFieldStatistics)
   double s = 0, s2 = 0, c1 = 0, c3 = 0;
   long n = 0;
   for (int k = 0; k < fields; ++k) {
-    const features::SmoothWorldField f (0x1234u + 977u * std::uint64_t (k), L);
+    const simulation::SmoothWorldField f (0x1234u + 977u * std::uint64_t (k), L);
     for (int q = 0; q < points; ++q) {
       const Eigen::Vector3f x (0.37f * q, -0.21f * q + 1.f, 0.11f * q * q * 0.01f);
       const Eigen::Vector3f dir = Eigen::Vector3f (std::cos (0.7f * q), std::sin (0.7f * q), 0.3f).normalized ();
@@ -347,10 +349,10 @@ TEST (SimulatedFeatures, SmoothWorldFieldStatistics)
   EXPECT_NEAR (c1 / n, std::exp (-0.5), 0.06);
   EXPECT_NEAR (c3 / n, std::exp (-4.5), 0.05);
   // deterministic, and different keys differ
-  EXPECT_EQ (features::SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)),
-             features::SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)));
-  EXPECT_NE (features::SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)),
-             features::SmoothWorldField (6, L) (Eigen::Vector3f (1, 2, 3)));
+  EXPECT_EQ (simulation::SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)),
+             simulation::SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)));
+  EXPECT_NE (simulation::SmoothWorldField (5, L) (Eigen::Vector3f (1, 2, 3)),
+             simulation::SmoothWorldField (6, L) (Eigen::Vector3f (1, 2, 3)));
 }
 
 namespace
@@ -367,22 +369,22 @@ project (const io::Frame& f, const Eigen::Vector3f& xw)
 
 TEST (SimulatedFeatures, OffsetsMatchTheParametersAndTheWorldPoint)
 {
-  const io::SyntheticScene& scene = smallScene ();
-  const io::PosedImageSet images = io::toPosedImageSet (scene);
+  const simulation::SyntheticScene& scene = smallScene ();
+  const io::PosedImageSet images = simulation::toPosedImageSet (scene);
   const int C = int (scene.class_names.size ());
   for (int kind = 0; kind < 2; ++kind) {
-    features::SimulatedFeatureParams p;
+    simulation::SimulatedFeatureParams p;
     p.dim = 32;
     p.seed = 11;
     p.instance_noise = kind == 0 ? 0.3f : 0.f;
     p.part_noise = kind == 1 ? 0.3f : 0.f;
-    const features::SimulatedFeatureExtractor ex (scene.class_names, p);
+    const simulation::SimulatedFeatureExtractor ex (scene.class_names, p);
     double s2 = 0;
     long n = 0, cells = 0;
     for (std::size_t i = 0; i < images.size (); ++i) {
-      const features::SimulatedMixture m = ex.mixture (images, i);
+      const simulation::SimulatedMixture m = ex.mixture (images, i);
       ASSERT_TRUE (m.has_offsets);
-      const int K = C + 1, R = K + features::SimulatedMixture::kNoiseBasis + C;
+      const int K = C + 1, R = K + simulation::SimulatedMixture::kNoiseBasis + C;
       ASSERT_EQ (m.basis.rows (), R);
       const auto& g0 = m.grids[0];
       const io::LabelImage lab = images.loadLabels (i);
@@ -406,7 +408,7 @@ TEST (SimulatedFeatures, OffsetsMatchTheParametersAndTheWorldPoint)
           for (std::size_t s = 0; s < m.grids.size (); ++s) {
             const float* w = &m.grids[s].data[ci * std::size_t (R)];
             for (int d = 0; d < C; ++d)
-              ASSERT_NEAR (w[K + features::SimulatedMixture::kNoiseBasis + d], w[c] * off[d], 1e-6f);
+              ASSERT_NEAR (w[K + simulation::SimulatedMixture::kNoiseBasis + d], w[c] * off[d], 1e-6f);
           }
           for (int d = 0; d < C; ++d) {
             const float f = ex.field (kind, c, d, m.cell_points[ci]);
@@ -426,30 +428,30 @@ TEST (SimulatedFeatures, OffsetsMatchTheParametersAndTheWorldPoint)
 TEST (SimulatedFeatures, PartFieldIsConsistentAcrossViews)
 {
   // The same world point seen from two views gets the same part offset; distant points differ.
-  io::SyntheticSceneConfig cfg;
+  simulation::SyntheticSceneConfig cfg;
   cfg.width = 128;
   cfg.height = 96;
   cfg.views = 12;
   cfg.points = 500;
   cfg.seed = 5;
-  const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
-  const io::PosedImageSet images = io::toPosedImageSet (scene);
-  features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromPreset ("realistic");
+  const simulation::SyntheticScene scene = simulation::generateSyntheticScene (cfg);
+  const io::PosedImageSet images = simulation::toPosedImageSet (scene);
+  simulation::SimulatedFeatureParams p = simulation::SimulatedFeatureParams::fromPreset ("realistic");
   p.dim = 32;
   p.instance_noise = 0.f;
   p.part_noise = 0.3f;
   p.grid_stride = 4.f;
-  const features::SimulatedFeatureExtractor ex (scene.class_names, p);
-  const int C = int (scene.class_names.size ()), R = C + 1 + features::SimulatedMixture::kNoiseBasis + C;
-  std::vector<features::SimulatedMixture> mx;
+  const simulation::SimulatedFeatureExtractor ex (scene.class_names, p);
+  const int C = int (scene.class_names.size ()), R = C + 1 + simulation::SimulatedMixture::kNoiseBasis + C;
+  std::vector<simulation::SimulatedMixture> mx;
   for (std::size_t i = 0; i < images.size (); ++i)
     mx.push_back (ex.mixture (images, i));
   // the stored offsets of a cell, divided by its class share at the smallest crop
-  auto stored = [&] (const features::SimulatedMixture& m, std::size_t ci) {
+  auto stored = [&] (const simulation::SimulatedMixture& m, std::size_t ci) {
     const float* w = &m.grids[0].data[ci * std::size_t (R)];
     Eigen::VectorXf o (C);
     for (int d = 0; d < C; ++d)
-      o[d] = w[C + 1 + features::SimulatedMixture::kNoiseBasis + d] / w[m.cell_class[ci]];
+      o[d] = w[C + 1 + simulation::SimulatedMixture::kNoiseBasis + d] / w[m.cell_class[ci]];
     return o;
   };
   double near_diff = 0, far_diff = 0;
@@ -487,13 +489,13 @@ TEST (SimulatedFeatures, PartFieldIsConsistentAcrossViews)
 
 TEST (SimulatedFeatures, ConfusionRateAndEffect)
 {
-  const std::vector<std::string> names = io::syntheticClassNames ();
+  const std::vector<std::string> names = simulation::syntheticClassNames ();
   const int C = int (names.size ());
   for (float rate : {0.1f, 0.3f}) {
-    features::SimulatedFeatureParams p;
+    simulation::SimulatedFeatureParams p;
     p.dim = 64;
     p.confusion_rate = rate;
-    const features::SimulatedFeatureExtractor ex (names, p);
+    const simulation::SimulatedFeatureExtractor ex (names, p);
     long confused = 0, n = 0;
     std::vector<long> per_target (std::size_t (C * C), 0);
     for (std::size_t v = 0; v < 4000; ++v)
@@ -523,15 +525,15 @@ TEST (SimulatedFeatures, ConfusionRateAndEffect)
           << names[std::size_t (d)];
   }
   // Effect on the features: a confused class row moves towards its target.
-  const io::SyntheticScene& scene = smallScene ();
-  const io::PosedImageSet images = io::toPosedImageSet (scene);
-  features::SimulatedFeatureParams p;
+  const simulation::SyntheticScene& scene = smallScene ();
+  const io::PosedImageSet images = simulation::toPosedImageSet (scene);
+  simulation::SimulatedFeatureParams p;
   p.dim = 64;
   p.confusion_rate = 0.5f;
-  const features::SimulatedFeatureExtractor ex (scene.class_names, p);
+  const simulation::SimulatedFeatureExtractor ex (scene.class_names, p);
   int checked = 0;
   for (std::size_t i = 0; i < images.size (); ++i) {
-    const features::SimulatedMixture m = ex.mixture (images, i);
+    const simulation::SimulatedMixture m = ex.mixture (images, i);
     for (int c = 0; c < C; ++c) {
       ASSERT_EQ (m.confused_to[std::size_t (c)], ex.confusion (i, c));
       const int to = m.confused_to[std::size_t (c)];
@@ -549,16 +551,16 @@ TEST (SimulatedFeatures, ConfusionRateAndEffect)
 
 TEST (SimulatedFeatures, SmallCropsAreMoreGeneric)
 {
-  const io::SyntheticScene& scene = smallScene ();
-  const io::PosedImageSet images = io::toPosedImageSet (scene);
-  features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromPreset ("v1");
+  const simulation::SyntheticScene& scene = smallScene ();
+  const io::PosedImageSet images = simulation::toPosedImageSet (scene);
+  simulation::SimulatedFeatureParams p = simulation::SimulatedFeatureParams::fromPreset ("v1");
   p.dim = 32;
   p.small_crop_generic = 1.5f;
   p.small_crop_scale = 0.2f;
-  const features::SimulatedFeatureExtractor ex (scene.class_names, p);
-  const features::SimulatedMixture m = ex.mixture (images, 1);
+  const simulation::SimulatedFeatureExtractor ex (scene.class_names, p);
+  const simulation::SimulatedMixture m = ex.mixture (images, 1);
   ASSERT_FALSE (m.has_offsets);
-  const int C = int (scene.class_names.size ()), R = C + 1 + features::SimulatedMixture::kNoiseBasis;
+  const int C = int (scene.class_names.size ()), R = C + 1 + simulation::SimulatedMixture::kNoiseBasis;
   long pure = 0;
   for (std::size_t s = 0; s < p.scales.size (); ++s) {
     const float extra = 1.5f * std::max (0.f, 1.f - p.scales[s] / 0.2f);
@@ -587,19 +589,19 @@ TEST (SimulatedFeatures, PresetsOrderTheDifficulty)
 {
   // Share of labelled small-crop cells whose nearest text embedding is their own class: v1
   // > realistic > hard (the figures are quoted in doc/simulated_features.md).
-  io::SyntheticSceneConfig cfg;
+  simulation::SyntheticSceneConfig cfg;
   cfg.width = 160;
   cfg.height = 120;
   cfg.views = 8;
   cfg.points = 500;
-  const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
-  const io::PosedImageSet images = io::toPosedImageSet (scene);
+  const simulation::SyntheticScene scene = simulation::generateSyntheticScene (cfg);
+  const io::PosedImageSet images = simulation::toPosedImageSet (scene);
   double acc[3][2] = {};
   const char* presets[3] = {"v1", "realistic", "hard"};
   for (int k = 0; k < 3; ++k) {
-    features::SimulatedFeatureParams p = features::SimulatedFeatureParams::fromPreset (presets[k]);
+    simulation::SimulatedFeatureParams p = simulation::SimulatedFeatureParams::fromPreset (presets[k]);
     p.dim = 128;
-    const features::SimulatedFeatureExtractor ex (scene.class_names, p);
+    const simulation::SimulatedFeatureExtractor ex (scene.class_names, p);
     const auto text = ex.textEmbeddings ();
     std::vector<float> feat (std::size_t (p.dim));
     for (int pass = 0; pass < 2; ++pass) {

@@ -2,7 +2,7 @@
  * Radiance-field training on the small demo scene: held-out PSNR and exact checkpoint resume.
  */
 #include <pcl/spnerf/field/trainer.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
 
 #include <gtest/gtest.h>
 #include <util/test_util.h>
@@ -21,7 +21,7 @@ namespace
 {
 struct Demo
 {
-  io::SyntheticScene scene;
+  simulation::SyntheticScene scene;
   io::PosedImageSet train, heldout;
   UnitCubeTransform tf;
 };
@@ -31,13 +31,13 @@ demo ()
 {
   static Demo* d = [] {
     auto* x = new Demo;
-    io::SyntheticSceneConfig c;
+    simulation::SyntheticSceneConfig c;
     c.width = 64;
     c.height = 48;
     c.views = 24;
     c.points = 20000;
-    x->scene = io::generateSyntheticScene (c);
-    const io::PosedImageSet all = io::toPosedImageSet (x->scene);
+    x->scene = simulation::generateSyntheticScene (c);
+    const io::PosedImageSet all = simulation::toPosedImageSet (x->scene);
     std::vector<std::size_t> tr, ho;
     for (std::size_t i = 0; i < all.size (); ++i)
       (i % 8 == 4 ? ho : tr).push_back (i);

@@ -5,8 +5,8 @@
 #include <pcl/spnerf/affinity_merger.h>
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
-#include <pcl/spnerf/features/simulated_extractor.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/simulation/simulated_extractor.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
 #include <pcl/spnerf/language_field_estimator.h>
 #include <pcl/spnerf/supervoxel_graph_cut.h>
 
@@ -25,20 +25,20 @@ namespace
 {
 struct Tiny
 {
-  io::SyntheticScene scene;
+  simulation::SyntheticScene scene;
   Cloud::Ptr cloud{new Cloud};
   std::vector<pcl::PointIndices> superpoints;
-  std::shared_ptr<features::SimulatedFeatureExtractor> extractor;
+  std::shared_ptr<simulation::SimulatedFeatureExtractor> extractor;
   language::LanguageTrainerConfig config;
 
   Tiny ()
   {
-    io::SyntheticSceneConfig cfg;
+    simulation::SyntheticSceneConfig cfg;
     cfg.width = 64;
     cfg.height = 48;
     cfg.views = 8;
     cfg.points = 4000;
-    scene = io::generateSyntheticScene (cfg);
+    scene = simulation::generateSyntheticScene (cfg);
     for (std::size_t i = 0; i < scene.cloud.size (); ++i) {
       pcl::PointXYZRGBNormal p;
       p.getVector3fMap () = scene.cloud.positions[i];
@@ -51,10 +51,11 @@ struct Tiny
     SupervoxelGraphCut<pcl::PointXYZRGBNormal, pcl::PointXYZRGBNormal> sp;
     sp.setInputCloud (cloud);
     sp.setInputNormals (cloud);
+    sp.setMaxSegmentFraction (0.0); // the uncapped cut these expectations were measured with
     sp.segment (superpoints);
-    features::SimulatedFeatureParams p;
+    simulation::SimulatedFeatureParams p;
     p.dim = 16;
-    extractor = std::make_shared<features::SimulatedFeatureExtractor> (int (scene.class_names.size ()), p);
+    extractor = std::make_shared<simulation::SimulatedFeatureExtractor> (int (scene.class_names.size ()), p);
     config.language.out_dim = 16;
     config.trainer.rays_per_batch = 256;
     config.language_rays_per_batch = 256;
@@ -82,7 +83,7 @@ TEST (LanguageFieldEstimator, ComposesWithSuperpointsAndMerger)
   LanguageFieldEstimator<pcl::PointXYZRGBNormal> est;
   est.setInputCloud (t.cloud);
   est.setSuperpoints (t.superpoints);
-  est.setPosedImages (io::toPosedImageSet (t.scene));
+  est.setPosedImages (simulation::toPosedImageSet (t.scene));
   est.setFeatureExtractor (t.extractor);
   est.setConfig (t.config);
   int calls = 0, last_stage = 0;
@@ -137,7 +138,7 @@ TEST (LanguageFieldEstimator, EarlyStopCheckpointResumeAndBadInput)
   LanguageFieldEstimator<pcl::PointXYZRGBNormal> est;
   est.setInputCloud (t.cloud);
   est.setSuperpoints (t.superpoints);
-  est.setPosedImages (io::toPosedImageSet (t.scene));
+  est.setPosedImages (simulation::toPosedImageSet (t.scene));
   est.setFeatureExtractor (t.extractor);
   est.setConfig (t.config);
   est.setCheckpoint (dir + "/ckpt.bin", 10);
@@ -163,7 +164,7 @@ TEST (LanguageFieldEstimator, EarlyStopCheckpointResumeAndBadInput)
   bad.setInputCloud (t.cloud);
   LanguageField f;
   EXPECT_THROW (bad.compute (f), InputError); // no images
-  bad.setPosedImages (io::toPosedImageSet (t.scene));
+  bad.setPosedImages (simulation::toPosedImageSet (t.scene));
   EXPECT_THROW (bad.compute (f), InputError); // no extractor
   std::vector<pcl::PointIndices> broken (1);
   broken[0].indices = {0, int (t.cloud->size ()) + 5};
@@ -182,7 +183,7 @@ TEST (LanguageFieldEstimator, CheckpointOfOtherSettingsIsRefusedAndTheCurveSurvi
     Est e;
     e.setInputCloud (t.cloud);
     e.setSuperpoints (t.superpoints);
-    e.setPosedImages (io::toPosedImageSet (t.scene));
+    e.setPosedImages (simulation::toPosedImageSet (t.scene));
     e.setFeatureExtractor (t.extractor);
     e.setConfig (c);
     return e;

@@ -4,9 +4,10 @@
 // and checkpoint / resume.
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
-#include <pcl/spnerf/features/simulated_extractor.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/simulation/simulated_extractor.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
 #include <pcl/spnerf/language/language_trainer.h>
+#include <pcl/spnerf/merging/relevancy.h>
 #include <pcl/spnerf/superpoints/cloud_graph.h>
 #include <pcl/spnerf/superpoints/graph_cut.h>
 
@@ -25,21 +26,21 @@ namespace
 {
 struct Fixture
 {
-  io::SyntheticScene scene;
+  simulation::SyntheticScene scene;
   io::PosedImageSet images;
   std::vector<Eigen::Vector3f> cloud;
   std::vector<int> superpoints;
-  std::shared_ptr<features::SimulatedFeatureExtractor> extractor;
+  std::shared_ptr<simulation::SimulatedFeatureExtractor> extractor;
 
   Fixture ()
   {
-    io::SyntheticSceneConfig cfg;
+    simulation::SyntheticSceneConfig cfg;
     cfg.width = 96;
     cfg.height = 72;
     cfg.views = 12;
     cfg.points = 8000;
-    scene = io::generateSyntheticScene (cfg);
-    images = io::toPosedImageSet (scene);
+    scene = simulation::generateSyntheticScene (cfg);
+    images = simulation::toPosedImageSet (scene);
     cloud = scene.cloud.positions;
     std::vector<float> xyz, nrm;
     for (std::size_t i = 0; i < cloud.size (); ++i)
@@ -53,9 +54,9 @@ struct Fixture
     std::vector<std::int32_t> lab;
     superpoints::relabelContiguous (seg.roots, lab);
     superpoints.assign (lab.begin (), lab.end ());
-    features::SimulatedFeatureParams p;
+    simulation::SimulatedFeatureParams p;
     p.dim = 32;
-    extractor = std::make_shared<features::SimulatedFeatureExtractor> (int (scene.class_names.size ()), p);
+    extractor = std::make_shared<simulation::SimulatedFeatureExtractor> (int (scene.class_names.size ()), p);
   }
 
   language::LanguageTrainerConfig config (bool consistency) const

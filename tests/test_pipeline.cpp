@@ -8,10 +8,13 @@
 #include <pcl/spnerf/eval/label_io.h>
 #include <pcl/spnerf/io/image.h>
 #include <pcl/spnerf/io/ply.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
-#include <pcl/spnerf/pipeline/progress.h>
+#include <pcl/spnerf/language_field.h>
+#include <pcl/spnerf/merging/superpoint_relevancy.h>
+#include <pcl/spnerf/merging/text_embeddings.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
+#include <pcl/spnerf/pipeline/methods.h>
+#include <pcl/spnerf/pipeline/run_spec.h>
 #include <pcl/spnerf/pipeline/segment_pipeline.h>
-#include <pcl/spnerf/pipeline/text_embeddings.h>
 
 #include "util/test_util.h"
 
@@ -19,6 +22,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
+#include <numeric>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
@@ -45,94 +51,6 @@ TEST (DirectoryLock, SecondHolderIsRefusedUntilTheFirstReleases)
     }
   }
   EXPECT_NO_THROW (DirectoryLock c (dir)); // released with the first holder
-}
-
-TEST (TextEmbeddings, RoundTripFindAndCorruption)
-{
-  pipeline::TextEmbeddings t;
-  t.model = "test-model";
-  t.names = {"Chair", "sofa"};
-  t.classes = merging::EmbeddingMatrix::Random (2, 8);
-  t.negative_names = pipeline::canonicalNegatives ();
-  t.negatives = merging::EmbeddingMatrix::Random (4, 8);
-  const std::string path = test::makeTempDir ("text") + "/t.bin";
-  t.save (path);
-  const pipeline::TextEmbeddings u = pipeline::TextEmbeddings::load (path);
-  EXPECT_EQ (u.model, t.model);
-  EXPECT_EQ (u.names, t.names);
-  EXPECT_EQ (u.negative_names, t.negative_names);
-  EXPECT_TRUE (u.classes == t.classes);
-  EXPECT_TRUE (u.negatives == t.negatives);
-  EXPECT_EQ (u.find ("sofa"), 1);
-  EXPECT_EQ (u.find ("chair"), 0); // case-insensitive fallback
-  EXPECT_EQ (u.find ("lamp"), -1);
-  EXPECT_EQ (pipeline::canonicalNegatives (), (std::vector<std::string>{"object", "things", "stuff", "texture"}));
-
-  std::string bytes = readFile (path);
-  bytes[bytes.size () / 2] ^= 0x5a;
-  {
-    std::ofstream (path, std::ios::binary) << bytes;
-  }
-  EXPECT_THROW (pipeline::TextEmbeddings::load (path), InputError);
-  {
-    std::ofstream (path, std::ios::binary) << bytes.substr (0, 10);
-  }
-  EXPECT_THROW (pipeline::TextEmbeddings::load (path), InputError);
-}
-
-TEST (ProgressBar, NonTerminalPrintsEveryTenthAndAFinalLine)
-{
-  std::ostringstream os;
-  pipeline::ProgressBar bar (os, "[train]", 100, false);
-  for (int i = 1; i <= 100; ++i)
-    bar.update (i, "psnr 20.0");
-  bar.finish ();
-  std::istringstream is (os.str ());
-  std::string line;
-  int lines = 0;
-  bool eta = false, done = false;
-  while (std::getline (is, line)) {
-    ++lines;
-    EXPECT_EQ (line.rfind ("[train] [", 0), 0u) << line;
-    eta |= line.find ("ETA") != std::string::npos;
-    done |= line.find ("100% 100/100") != std::string::npos && line.find (" in ") != std::string::npos;
-  }
-  EXPECT_EQ (lines, 11 + 1); // 0%..100% in tenths (the first update is at 1%), then the final line
-  EXPECT_TRUE (eta);
-  EXPECT_TRUE (done);
-  EXPECT_EQ (pipeline::ProgressBar::formatDuration (5), "5s");
-  EXPECT_EQ (pipeline::ProgressBar::formatDuration (185), "3m05s");
-  EXPECT_EQ (pipeline::ProgressBar::formatDuration (3720), "1h02m");
-}
-
-TEST (ProgressBar, MessagesKeepTheBarAndOnlyTheTerminalGetsCarriageReturns)
-{
-  for (bool terminal : {false, true}) {
-    std::ostringstream os;
-    pipeline::ProgressBar bar (os, "[train]", 50, terminal);
-    for (int i = 1; i <= 50; ++i) {
-      bar.update (i, "loss 0.1");
-      if (i == 25)
-        bar.message ("[eval] step 25: held-out PSNR 20.00 dB");
-    }
-    bar.finish ();
-    const std::string out = os.str ();
-    EXPECT_EQ (out.find ('\r') != std::string::npos, terminal) << out;
-    EXPECT_NE (out.find ("[eval] step 25: held-out PSNR 20.00 dB\n"), std::string::npos) << out;
-    if (terminal) {
-      // The message clears the bar line first; the final bar line ends the output.
-      EXPECT_NE (out.find ("\r\033[K[eval]"), std::string::npos);
-      EXPECT_EQ (out.back (), '\n');
-    }
-    else {
-      std::istringstream is (out);
-      std::string line;
-      int bars = 0;
-      while (std::getline (is, line))
-        bars += line.rfind ("[train] [", 0) == 0;
-      EXPECT_EQ (bars, 11 + 1);
-    }
-  }
 }
 
 TEST (Pipeline, MethodAndAblationNames)
@@ -214,41 +132,41 @@ public:
 
   Rows () : root_ (test::makeTempDir ("pipeline_rows"))
   {
-    io::SyntheticSceneConfig cfg;
+    simulation::SyntheticSceneConfig cfg;
     cfg.width = 80;
     cfg.height = 60;
     cfg.views = 12;
     cfg.points = 5000;
     cfg.seed = 5;
-    io::writeSyntheticScene (io::generateSyntheticScene (cfg), root_ + "/scene");
+    simulation::writeSyntheticScene (simulation::generateSyntheticScene (cfg), root_ + "/scene");
   }
 
   Run run (const std::string& out, const std::string& method, const std::string& ablation,
            const nlohmann::json& extra = nlohmann::json::object ()) const
   {
-    pipeline::SegmentOptions o;
-    o.scene_dir = root_ + "/scene";
-    o.format = io::DatasetFormat::Synthetic;
-    o.features = "simulated";
-    o.out_dir = root_ + "/" + out;
-    o.method = method;
-    o.ablation = pipeline::parseAblation (ablation);
-    o.renders = false;
-    o.checkpoint_every = 0;
-    o.seed = 3;
-    o.config = nlohmann::json::parse (R"({
+    nlohmann::json spec = nlohmann::json::parse (R"({
       "superpoints": {"k_threshold": 0.003},
       "train": {"steps": 120, "language_start": 30, "consistency_start": 70, "consistency_weight": 1.0,
                 "language_rays_per_batch": 256, "consistency_pairs": 256,
                 "trainer": {"rays_per_batch": 256}, "radiance": {"encoding": {"n_levels": 8, "log2_hashmap_size": 14}}},
-      "simulated": {"preset": "v1", "dim": 16}})"); // the features the label counts below were measured with
+      "simulated": {"preset": "v1", "dim": 16}})");
     for (const auto& kv : extra.items ())
-      o.config[kv.key ()] = kv.value ();
+      spec[kv.key ()] = kv.value ();
+    const std::string out_dir = root_ + "/" + out;
+    spec["run"] = {{"scene_dir", root_ + "/scene"},
+                   {"format", "synthetic"},
+                   {"features", "simulated"},
+                   {"out", out_dir},
+                   {"method", method},
+                   {"ablation", ablation},
+                   {"no_renders", true},
+                   {"checkpoint_every", 0},
+                   {"seed", 3}};
     std::ostringstream log;
     Run r;
-    r.labels = pipeline::runSegmentation (o, log).labels;
-    r.report = nlohmann::json::parse (readFile (o.out_dir + "/report.json"));
-    EXPECT_EQ (eval::readLabelFile (o.out_dir + "/labels.txt"), r.labels);
+    r.labels = pipeline::runSegmentation (pipeline::RunSpec::fromJson (spec, "test"), log).labels;
+    r.report = nlohmann::json::parse (readFile (out_dir + "/report.json"));
+    EXPECT_EQ (eval::readLabelFile (out_dir + "/labels.txt"), r.labels);
     return r;
   }
 
@@ -275,85 +193,290 @@ trainSkipped (const nlohmann::json& report)
 }
 } // namespace
 
-TEST (Pipeline, EveryRowEndToEndRecordsItsRecipeAndChangesTheLabels)
+namespace
 {
+/** eq. 6-7 in double: min_k 1 / (1 + exp(τ (cos(f, neg_k) − cos(f, pos)))), f, pos, neg unit. */
+double
+relevancyTwin (const float* f, const float* pos, const merging::EmbeddingMatrix& neg, int D, double tau)
+{
+  auto dot = [D] (const float* a, const float* b) {
+    double d = 0;
+    for (int i = 0; i < D; ++i)
+      d += double (a[i]) * double (b[i]);
+    return d;
+  };
+  double r = 1.0;
+  for (Eigen::Index k = 0; k < neg.rows (); ++k)
+    r = std::min (r, 1.0 / (1.0 + std::exp (tau * (dot (f, neg.row (k).data ()) - dot (f, pos)))));
+  return r;
+}
+
+merging::EmbeddingMatrix
+unitRows (merging::EmbeddingMatrix m)
+{
+  for (Eigen::Index i = 0; i < m.rows (); ++i)
+    m.row (i) /= std::max (m.row (i).norm (), 1e-12f);
+  return m;
+}
+
+/** The labels a run's readout must give, each with the margin of its winner over the runner-up
+  * (a point whose margin is below 1e-4 may go either way in float). */
+struct TwinLabels
+{
+  std::vector<int> labels;
+  std::vector<double> margin;
+};
+
+/** A brute-force twin of SPNeRF's merging (paper §3.3, doc/baselines.md), from the run folder's
+  * files: per query the scale whose best superpoint relevancy (the lower median of its
+  * samples') is highest; per superpoint that median sample's relevancy R and embedding f; with
+  * affinity, P / Q the N_a superpoints of highest / lowest R, A_n = 1/N_a Σ_{j∈P} R_j min_{k∈Q}
+  * F(f_n, f_j) / (F(f_n, f_j) + F(f_n, f_k)), F = exp(τ cos), and R* = R w (1 + A − min A)
+  * ("paper") or R (1 + w (A − min A)) ("weighted"); the label is the arg-max over the classes. */
+TwinLabels
+mergeTwin (const std::string& dir, bool affinity, int count, double w, bool weighted, double tau)
+{
+  const auto emb = merging::SuperpointEmbeddings::load (dir + "/embeddings.bin");
+  const auto text = merging::TextEmbeddings::load (dir + "/text_embeddings.bin");
+  const auto sp = eval::readLabelFile (dir + "/cache/superpoints.txt");
+  const merging::EmbeddingMatrix q = unitRows (text.classes), neg = unitRows (text.negatives);
+  const int nsp = emb.superpoints (), C = int (q.rows ()), D = emb.dim (), S = int (emb.per_scale.size ());
+  std::vector<std::vector<double>> score (std::size_t (nsp), std::vector<double> (std::size_t (C), 0.0));
+  for (int c = 0; c < C; ++c) {
+    // median sample of superpoint sp at scale s: the lower median, ties by position
+    auto median = [&] (int s, int sp_i, double* value) {
+      std::vector<std::pair<double, int>> v;
+      for (int i = emb.offsets[sp_i]; i < emb.offsets[sp_i + 1]; ++i)
+        v.push_back ({relevancyTwin (emb.per_scale[s].row (i).data (), q.row (c).data (), neg, D, tau), i});
+      std::stable_sort (v.begin (), v.end (), [] (const auto& a, const auto& b) { return a.first < b.first; });
+      const auto& m = v[(v.size () - 1) / 2];
+      *value = m.first;
+      return m.second;
+    };
+    int best = 0;
+    double best_val = -1;
+    for (int s = 0; s < S; ++s) {
+      double mx = -1;
+      for (int i = 0; i < nsp; ++i) {
+        double r;
+        median (s, i, &r);
+        mx = std::max (mx, r);
+      }
+      if (mx > best_val) {
+        best_val = mx;
+        best = s;
+      }
+    }
+    std::vector<double> R (static_cast<std::size_t> (nsp));
+    merging::EmbeddingMatrix f (nsp, D);
+    for (int i = 0; i < nsp; ++i)
+      f.row (i) = emb.per_scale[std::size_t (best)].row (median (best, i, &R[std::size_t (i)]));
+    std::vector<double> out = R;
+    if (affinity) {
+      std::vector<int> order (static_cast<std::size_t> (nsp));
+      std::iota (order.begin (), order.end (), 0);
+      std::stable_sort (order.begin (), order.end (),
+                        [&] (int a, int b) { return R[std::size_t (a)] > R[std::size_t (b)]; });
+      const int na = std::min (count, nsp);
+      const std::vector<int> P (order.begin (), order.begin () + na);
+      std::stable_sort (order.begin (), order.end (),
+                        [&] (int a, int b) { return R[std::size_t (a)] < R[std::size_t (b)]; });
+      const std::vector<int> Q (order.begin (), order.begin () + na);
+      const merging::EmbeddingMatrix fu = unitRows (f);
+      auto F = [&] (int a, int b) { return std::exp (tau * double (fu.row (a).dot (fu.row (b)))); };
+      std::vector<double> A (std::size_t (nsp), 0.0);
+      for (int n = 0; n < nsp; ++n) {
+        for (int j : P) {
+          double m = 1.0;
+          for (int k : Q)
+            m = std::min (m, F (n, j) / (F (n, j) + F (n, k)));
+          A[std::size_t (n)] += R[std::size_t (j)] * m / double (na);
+        }
+      }
+      const double amin = *std::min_element (A.begin (), A.end ());
+      for (int n = 0; n < nsp; ++n)
+        out[std::size_t (n)] = weighted ? R[std::size_t (n)] * (1.0 + w * (A[std::size_t (n)] - amin))
+                                        : R[std::size_t (n)] * w * (1.0 + (A[std::size_t (n)] - amin));
+    }
+    for (int i = 0; i < nsp; ++i)
+      score[std::size_t (i)][std::size_t (c)] = out[std::size_t (i)];
+  }
+  TwinLabels t;
+  for (int l : sp) {
+    if (l < 0) {
+      t.labels.push_back (-1);
+      t.margin.push_back (1.0);
+      continue;
+    }
+    const auto& v = score[std::size_t (l)];
+    const int arg = int (std::max_element (v.begin (), v.end ()) - v.begin ());
+    double second = -1e300;
+    for (int c = 0; c < C; ++c)
+      if (c != arg)
+        second = std::max (second, v[std::size_t (c)]);
+    t.labels.push_back (arg);
+    t.margin.push_back (v[std::size_t (arg)] - second);
+  }
+  return t;
+}
+
+/** A brute-force twin of the pointwise readout: every point's embedding at each scale queried
+  * from the run's field.bin, the relevancy above, per query the scale whose best point is most
+  * relevant, the arg-max over the classes. */
+TwinLabels
+pointwiseTwin (const std::string& dir, const std::vector<Eigen::Vector3f>& points, const std::vector<float>& scales,
+               double tau)
+{
+  const LanguageField field = LanguageField::load (dir + "/field.bin");
+  const auto text = merging::TextEmbeddings::load (dir + "/text_embeddings.bin");
+  const merging::EmbeddingMatrix q = unitRows (text.classes), neg = unitRows (text.negatives);
+  const int C = int (q.rows ()), D = int (q.cols ());
+  std::vector<merging::EmbeddingMatrix> e;
+  for (float s : scales)
+    e.push_back (unitRows (field.embed (points, s)));
+  std::vector<std::vector<double>> score (points.size (), std::vector<double> (std::size_t (C)));
+  for (int c = 0; c < C; ++c) {
+    std::size_t best = 0;
+    double best_val = -1;
+    std::vector<std::vector<double>> r (scales.size (), std::vector<double> (points.size ()));
+    for (std::size_t s = 0; s < scales.size (); ++s) {
+      double mx = -1;
+      for (std::size_t i = 0; i < points.size (); ++i) {
+        r[s][i] = relevancyTwin (e[s].row (Eigen::Index (i)).data (), q.row (c).data (), neg, D, tau);
+        mx = std::max (mx, r[s][i]);
+      }
+      if (mx > best_val) {
+        best_val = mx;
+        best = s;
+      }
+    }
+    for (std::size_t i = 0; i < points.size (); ++i)
+      score[i][std::size_t (c)] = r[best][i];
+  }
+  TwinLabels t;
+  for (const auto& v : score) {
+    const int arg = int (std::max_element (v.begin (), v.end ()) - v.begin ());
+    double second = -1e300;
+    for (int c = 0; c < C; ++c)
+      if (c != arg)
+        second = std::max (second, v[std::size_t (c)]);
+    t.labels.push_back (arg);
+    t.margin.push_back (v[std::size_t (arg)] - second);
+  }
+  return t;
+}
+
+/** The run's labels equal the twin's wherever the twin's winner is clear; the unclear points are
+  * few. */
+void
+expectTwin (const std::vector<int>& labels, const TwinLabels& twin, const std::string& what)
+{
+  ASSERT_EQ (labels.size (), twin.labels.size ()) << what;
+  std::size_t clear_mismatch = 0, unclear = 0;
+  for (std::size_t i = 0; i < labels.size (); ++i) {
+    if (twin.margin[i] < 1e-4) {
+      ++unclear;
+      continue;
+    }
+    clear_mismatch += labels[i] != twin.labels[i];
+  }
+  EXPECT_EQ (clear_mismatch, 0u) << what << ": labels differ from the brute-force twin's";
+  EXPECT_LE (unclear, labels.size () / 50) << what << ": too many near-ties to compare";
+}
+
+/** The training curve of a run folder's field (stages.json). */
+nlohmann::json
+trainCurve (const std::string& dir)
+{
+  return nlohmann::json::parse (readFile (dir + "/stages.json"))["train"]["curve"];
+}
+} // namespace
+
+TEST (Pipeline, EveryRowEndToEndAgainstItsRecipeAndABruteForceTwin)
+{
+  // Every row of doc/baselines.md on a tiny scene (120 steps: RGB to 30, + language to 70, then
+  // + consistency and density): each recipe by what the training did (its stage schedule and
+  // losses, hand-computed from the schedule), each readout against a brute-force twin computed
+  // from the run folder's files, and the rows that share a field training it once.
   const Rows rows;
+  const double tau = 10.0;
+  auto stages = [] (const Rows::Run& r) { return r.report["stages"]["train"]["per_stage"]; };
+  auto steps = [] (const nlohmann::json& per_stage, const char* k) {
+    return per_stage.contains (k) ? per_stage[k]["steps"].get<int> () : 0;
+  };
+
   // spnerf and w/o affinity: one field (the second run skips the training).
   const auto full = rows.run ("full", "spnerf", "none");
   const auto noaff = rows.run ("full", "spnerf", "no-affinity");
   EXPECT_FALSE (trainSkipped (full.report));
   EXPECT_TRUE (trainSkipped (noaff.report));
-  EXPECT_EQ (full.report["recipe"], "spnerf");
-  EXPECT_EQ (full.report["ablation"], "none");
-  EXPECT_EQ (full.report["merge_params"]["affinity"], true);
-  EXPECT_EQ (noaff.report["merge_params"]["affinity"], false);
-  EXPECT_EQ (noaff.report["ablation"], "no-affinity");
-  EXPECT_EQ (full.report["train_config"]["use_consistency"], true);
-  EXPECT_GT (full.report["train_config"]["consistency_weight"].get<double> (), 0.0);
-  EXPECT_GT (full.report["train_config"]["density_weight"].get<double> (), 0.0);
-  EXPECT_GT (differing (full.labels, noaff.labels), 0) << "the affinity refinement changed no label";
+  EXPECT_EQ (steps (stages (full), "rgb"), 30);                 // steps 0-29
+  EXPECT_EQ (steps (stages (full), "language"), 40);            // 30-69
+  EXPECT_EQ (steps (stages (full), "consistency_density"), 50); // 70-119
+  const nlohmann::json full_curve = trainCurve (rows.dir ("full"));
+  double full_cons = 0;
+  for (const auto& e : full_curve)
+    full_cons += e["stage"] == 3 ? e["loss_consistency"].get<double> () : 0.0;
+  EXPECT_GT (full_cons, 0.0) << "stage 3 without the consistency loss";
+  expectTwin (full.labels, mergeTwin (rows.dir ("full"), true, 5, 1.0, false, tau), "spnerf");
+  expectTwin (noaff.labels, mergeTwin (rows.dir ("full"), false, 5, 1.0, false, tau), "spnerf w/o affinity");
 
-  // w/o consistency and w/o both: another field, shared by the two.
+  // w/o consistency and w/o both: another field (the same schedule, no L_c_batch), shared by the two.
   const auto nocons = rows.run ("nocons", "spnerf", "no-consistency");
   const auto noboth = rows.run ("nocons", "spnerf", "no-both");
   EXPECT_FALSE (trainSkipped (nocons.report));
   EXPECT_TRUE (trainSkipped (noboth.report));
-  EXPECT_EQ (nocons.report["train_config"]["use_consistency"], false);
-  EXPECT_EQ (noboth.report["train_config"]["use_consistency"], false);
-  EXPECT_EQ (nocons.report["merge_params"]["affinity"], true);
-  EXPECT_EQ (noboth.report["merge_params"]["affinity"], false);
-  EXPECT_GT (differing (full.labels, nocons.labels), 0) << "the consistency loss changed no label";
-  EXPECT_GT (differing (nocons.labels, noboth.labels), 0);
+  EXPECT_EQ (steps (stages (nocons), "consistency_density"), 50);
+  for (const auto& e : trainCurve (rows.dir ("nocons")))
+    EXPECT_EQ (e["loss_consistency"].get<double> (), 0.0) << "step " << e["step"];
+  expectTwin (nocons.labels, mergeTwin (rows.dir ("nocons"), true, 5, 1.0, false, tau), "spnerf w/o consistency");
+  expectTwin (noboth.labels, mergeTwin (rows.dir ("nocons"), false, 5, 1.0, false, tau), "spnerf w/o both");
 
-  // The LERF recipe: language loss only, from step 0; both LERF rows share one training.
+  // The LERF recipe: the language loss from step 0, nothing else; both LERF rows share a training.
   const auto lerf_pw = rows.run ("lerf", "lerf-pointwise", "none");
   const auto lerf_rp = rows.run ("lerf", "lerf-render-project", "none");
   EXPECT_FALSE (trainSkipped (lerf_pw.report));
   EXPECT_TRUE (trainSkipped (lerf_rp.report));
-  for (const auto* r : {&lerf_pw, &lerf_rp}) {
-    const auto& tc = r->report["train_config"];
-    EXPECT_EQ (r->report["recipe"], "lerf");
-    EXPECT_EQ (tc["consistency_weight"].get<double> (), 0.0);
-    EXPECT_EQ (tc["density_weight"].get<double> (), 0.0);
-    EXPECT_EQ (tc["use_consistency"], false);
-    EXPECT_EQ (tc["language_start"], 0);
-    EXPECT_EQ (tc["consistency_start"], tc["steps"]);
-    EXPECT_EQ (tc["language_loss"], "huber");
-    EXPECT_NEAR (tc["language_weight"].get<double> (), 0.1, 1e-7);
-    EXPECT_EQ (tc["language_lr_decay_steps"], 16); // 120 steps x 4000 / 30000
-  }
-  // Per-stage timings: every step of the LERF training supervised the language field.
-  EXPECT_FALSE (lerf_pw.report["stages"]["train"]["per_stage"].contains ("rgb"));
-  EXPECT_EQ (lerf_pw.report["stages"]["train"]["per_stage"]["language"]["steps"], 120);
-  EXPECT_GT (differing (full.labels, lerf_pw.labels), 0);
-  EXPECT_GT (differing (full.labels, lerf_rp.labels), 0);
-  // The same readouts of the SPNeRF field differ from the LERF rows (another field).
+  EXPECT_EQ (stages (lerf_pw), (nlohmann::json{{"language", stages (lerf_pw)["language"]}}));
+  EXPECT_EQ (steps (stages (lerf_pw), "language"), 120);
+  const nlohmann::json lerf_curve = trainCurve (rows.dir ("lerf"));
+  ASSERT_FALSE (lerf_curve.empty ());
+  EXPECT_NE (lerf_curve[0]["loss_language"].get<double> (), 0.0) << "no language loss at the first steps";
+  for (const auto& e : lerf_curve)
+    EXPECT_EQ (e["loss_consistency"].get<double> (), 0.0) << "step " << e["step"];
+  EXPECT_EQ (lerf_pw.report["train_config"]["language_lr_decay_steps"], 16); // 2/15 of the 120 steps
+  const io::PlyMesh cloud = io::readPly (rows.dir ("lerf") + "/labeled.ply");
+  const std::vector<float> lerf_scales = lerf_pw.report["baseline_params"]["scales"].get<std::vector<float>> ();
+  expectTwin (lerf_pw.labels, pointwiseTwin (rows.dir ("lerf"), cloud.positions, lerf_scales, tau), "lerf pointwise");
+  // The same readout of the SPNeRF field (the full run's, not retrained).
   const auto spnerf_pw = rows.run ("full", "pointwise", "none");
   EXPECT_TRUE (trainSkipped (spnerf_pw.report));
-  EXPECT_EQ (spnerf_pw.report["recipe"], "spnerf");
-  EXPECT_GT (differing (spnerf_pw.labels, lerf_pw.labels), 0);
+  expectTwin (spnerf_pw.labels,
+              pointwiseTwin (rows.dir ("full"), cloud.positions,
+                             spnerf_pw.report["baseline_params"]["scales"].get<std::vector<float>> (), tau),
+              "pointwise (SPNeRF field)");
 
   // fusion2d superpoints: no training; the vote gives one label per superpoint.
   const auto fsp = rows.run ("fusion", "fusion2d-superpoints", "none");
   EXPECT_EQ (fsp.report["recipe"], "none");
   EXPECT_FALSE (fsp.report["stages"].contains ("train"));
-  EXPECT_EQ (fsp.report["baseline_params"]["superpoint_affinity"], false);
   const auto sp = eval::readLabelFile (rows.dir ("fusion") + "/cache/superpoints.txt");
-  std::map<int, int> label_of;
-  for (std::size_t i = 0; i < sp.size (); ++i)
-    if (sp[i] >= 0 && fsp.labels[i] >= 0) {
-      const auto it = label_of.emplace (sp[i], fsp.labels[i]).first;
-      EXPECT_EQ (it->second, fsp.labels[i]) << "superpoint " << sp[i];
-    }
-  EXPECT_GT (label_of.size (), 5u);
   const auto fsp_aff = rows.run ("fusion", "fusion2d-superpoints", "none",
                                  {{"baseline", {{"superpoint_affinity", true}}},
                                   {"merge", {{"affinity_scaling", "weighted"}, {"affinity_weight", 4.0}}}});
-  EXPECT_EQ (fsp_aff.report["baseline_params"]["superpoint_affinity"], true);
-  EXPECT_GT (differing (fsp.labels, fsp_aff.labels), 0);
+  for (const auto* run : {&fsp, &fsp_aff}) {
+    std::map<int, int> label_of;
+    for (std::size_t i = 0; i < sp.size (); ++i)
+      if (sp[i] >= 0 && run->labels[i] >= 0) {
+        const auto it = label_of.emplace (sp[i], run->labels[i]).first;
+        EXPECT_EQ (it->second, run->labels[i]) << "superpoint " << sp[i];
+      }
+    EXPECT_GT (label_of.size (), 5u);
+  }
+  EXPECT_GT (differing (fsp.labels, fsp_aff.labels), 0) << "the vote's affinity changed no label";
 
-  // merge.affinity_weight: no effect on labels in the paper's scaling (eq. 10 multiplies every
-  // class by w), an effect in the weighted one (w = 1 there is the paper's labels).
+  // merge.affinity_weight: in the paper's scaling eq. 10 multiplies every class by w, so w = 3
+  // gives w = 1's labels; in the weighted one it re-ranks (twin), and w = 1 is the paper's.
   const auto paper_w3 = rows.run ("full", "spnerf", "none", {{"merge", {{"affinity_weight", 3.0}}}});
   EXPECT_EQ (paper_w3.labels, full.labels);
   const auto weighted_w1 =
@@ -361,15 +484,8 @@ TEST (Pipeline, EveryRowEndToEndRecordsItsRecipeAndChangesTheLabels)
   EXPECT_EQ (weighted_w1.labels, full.labels);
   const auto weighted_w3 =
       rows.run ("full", "spnerf", "none", {{"merge", {{"affinity_weight", 3.0}, {"affinity_scaling", "weighted"}}}});
-  EXPECT_EQ (weighted_w3.report["merge_params"]["affinity_scaling"], "weighted");
   EXPECT_TRUE (trainSkipped (weighted_w3.report));
-  EXPECT_GT (differing (weighted_w3.labels, full.labels), 0) << "merge.affinity_weight changed no label";
-  std::printf ("labels changed (of %zu points): w/o affinity %d, w/o consistency %d, w/o both vs w/o consistency %d, "
-               "lerf pointwise %d, lerf render-project %d, affinity in the vote %d, weighted w = 3 %d\n",
-               full.labels.size (), differing (full.labels, noaff.labels), differing (full.labels, nocons.labels),
-               differing (nocons.labels, noboth.labels), differing (full.labels, lerf_pw.labels),
-               differing (full.labels, lerf_rp.labels), differing (fsp.labels, fsp_aff.labels),
-               differing (full.labels, weighted_w3.labels));
+  expectTwin (weighted_w3.labels, mergeTwin (rows.dir ("full"), true, 5, 3.0, true, tau), "spnerf, weighted w = 3");
   EXPECT_THROW (rows.run ("full", "spnerf", "none", {{"merge", {{"affinity_scaling", "odd"}}}}), InputError);
   EXPECT_THROW (rows.run ("lerf", "lerf-pointwise", "no-consistency"), InputError);
 }
@@ -400,32 +516,34 @@ TEST (Pipeline, StagesRerunExactlyWhenWhatTheyReadChanges)
   // and every stage after it, and nothing else.
   const std::string root = test::makeTempDir ("pipeline_keys");
   const std::string scene = root + "/scene";
-  io::SyntheticSceneConfig sc;
+  simulation::SyntheticSceneConfig sc;
   sc.width = 48;
   sc.height = 36;
   sc.views = 6;
   sc.points = 2500;
   sc.seed = 4;
-  io::writeSyntheticScene (io::generateSyntheticScene (sc), scene);
+  simulation::writeSyntheticScene (simulation::generateSyntheticScene (sc), scene);
   nlohmann::json config = nlohmann::json::parse (R"({
     "train": {"steps": 12, "language_start": 4, "consistency_start": 8, "language_rays_per_batch": 64,
               "consistency_pairs": 64, "trainer": {"rays_per_batch": 64, "occupancy_resolution": 32},
               "radiance": {"encoding": {"n_levels": 4, "log2_hashmap_size": 12}},
               "language": {"grids": [{"n_levels": 2, "log2_hashmap_size": 10}, {"n_levels": 2, "log2_hashmap_size": 10}]}},
     "simulated": {"preset": "v1", "dim": 8}})");
+  auto spec = [&] () {
+    nlohmann::json j = config;
+    j["run"] = {{"scene_dir", scene},
+                {"format", "synthetic"},
+                {"features", "simulated"},
+                {"out", root + "/out"},
+                {"no_renders", true},
+                {"checkpoint_every", 0},
+                {"seed", 1}};
+    return pipeline::RunSpec::fromJson (j, "test");
+  };
   auto run = [&] () {
-    pipeline::SegmentOptions o;
-    o.scene_dir = scene;
-    o.format = io::DatasetFormat::Synthetic;
-    o.features = "simulated";
-    o.out_dir = root + "/out";
-    o.renders = false;
-    o.checkpoint_every = 0;
-    o.seed = 1;
-    o.config = config;
     std::ostringstream log;
-    pipeline::runSegmentation (o, log);
-    return computed (nlohmann::json::parse (readFile (o.out_dir + "/report.json")));
+    pipeline::runSegmentation (spec (), log);
+    return computed (nlohmann::json::parse (readFile (root + "/out/report.json")));
   };
   const std::string frame = scene + "/demo/results/frame000002.jpg";
   const std::string depth = scene + "/demo/results/depth000004.png";
@@ -495,17 +613,152 @@ TEST (Pipeline, StagesRerunExactlyWhenWhatTheyReadChanges)
   EXPECT_EQ (run (), expectComputed (false, false, false)) << "merge.temperature";
 }
 
+namespace
+{
+/** Values to try for a key whose value is v: each a change the key's table may accept. */
+std::vector<nlohmann::json>
+perturbations (const nlohmann::json& v)
+{
+  using json = nlohmann::json;
+  if (v.is_boolean ())
+    return {!v.get<bool> ()};
+  if (v.is_number_integer ()) {
+    const long long x = v.get<long long> ();
+    return {x + 1, x * 2, x - 1, 1, 2};
+  }
+  if (v.is_number ()) {
+    const double x = v.get<double> ();
+    return {x * 1.5 + 0.01, x * 0.5, x + 1.0, 0.5};
+  }
+  if (v.is_string ())
+    return {"weighted", "mean", "huber", "raw", "hard", "v1", "office", "synthetic"};
+  if (v.is_array () && !v.empty () && v[0].is_number ()) {
+    json a = v;
+    a[0] = a[0].get<double> () * 0.5 + (a[0].is_number_integer () ? 1 : 0.01);
+    if (v[0].is_number_integer ())
+      a[0] = v[0].get<long long> () + 1;
+    return {a};
+  }
+  if (v.is_null ())
+    return {1, 2, 0.5, true, json::array ({2, 4}), "sofa"};
+  return {};
+}
+} // namespace
+
+TEST (Pipeline, EveryConfigKeyChangesTheKeyOfTheStagesThatReadIt)
+{
+  // For every key of the stage sections: a change of it changes the key of the first cached
+  // stage that reads it (superpoints: superpoints.*; train: train.*, simulated.* with simulated
+  // features; embeddings: merge.samples_per_superpoint) and of every stage after it, and no
+  // earlier stage's; a key no cached stage reads changes none.
+  const std::string root = test::makeTempDir ("pipeline_every_key");
+  simulation::SyntheticSceneConfig sc;
+  sc.width = 32;
+  sc.height = 24;
+  sc.views = 4;
+  sc.points = 800;
+  simulation::writeSyntheticScene (simulation::generateSyntheticScene (sc), root + "/scene");
+  const nlohmann::json run = {
+      {"scene_dir", root + "/scene"}, {"format", "synthetic"}, {"features", "simulated"}, {"out", root + "/out"}};
+  std::ostringstream log;
+  const pipeline::RunSpec base = pipeline::RunSpec::fromJson ({{"run", run}}, "test");
+  const auto base_keys = pipeline::stageKeys (base, log);
+  ASSERT_EQ (base_keys.size (), 3u);
+  const std::vector<std::string> order = {"superpoints", "train", "embeddings"};
+  auto firstStage = [] (const std::string& key) -> std::string {
+    if (key.rfind ("superpoints.", 0) == 0)
+      return "superpoints";
+    if (key.rfind ("train.", 0) == 0 || key.rfind ("simulated.", 0) == 0)
+      return "train";
+    if (key == "merge.samples_per_superpoint")
+      return "embeddings";
+    return ""; // merge.*, baseline.*, clip.* (simulated features), renders.*: no cached stage
+  };
+  const nlohmann::json written = base.toJson ();
+  int checked = 0;
+  std::vector<std::string> unchanged;
+  for (const std::string& key : pipeline::RunSpec::keys ()) {
+    if (key.rfind ("run.", 0) == 0 || key.rfind ("demo.", 0) == 0)
+      continue; // the command line's keys: below
+    std::string pointer = "/" + key;
+    const std::size_t brackets = pointer.find ("[]");
+    std::replace (pointer.begin (), pointer.end (), '.', '/');
+    std::string set_at = pointer;        // the key set in the run's sections: the key, or its whole array
+    if (brackets != std::string::npos) { // "train/language/grids[]/n_levels": the first element's
+      set_at = pointer.substr (0, brackets);
+      pointer.replace (brackets, 2, "/0");
+    }
+    const nlohmann::json::json_pointer at (pointer), set (set_at);
+    bool done = false;
+    for (const nlohmann::json& value : perturbations (written.at (at))) {
+      // only this key set (every key set would be every key given)
+      nlohmann::json changed = written;
+      changed[at] = value;
+      nlohmann::json sections = nlohmann::json::object ();
+      sections[set] = changed.at (set);
+      sections["run"] = run;
+      std::map<std::string, std::string> keys;
+      try {
+        const pipeline::RunSpec spec = pipeline::RunSpec::fromJson (sections, "test");
+        if (spec.toJson ().at (at) == written.at (at))
+          continue;
+        keys = pipeline::stageKeys (spec, log);
+      }
+      catch (const InputError&) { // a value the key's table or the run refuses
+        continue;
+      }
+      const std::string first = firstStage (key);
+      bool after = false;
+      for (const std::string& stage : order) {
+        after = after || stage == first;
+        EXPECT_EQ (keys[stage] != base_keys.at (stage), after)
+            << key << " = " << value.dump () << ": the " << stage << " stage's key "
+            << (after ? "did not change" : "changed");
+      }
+      done = true;
+      ++checked;
+      break;
+    }
+    if (!done)
+      unchanged.push_back (key);
+  }
+  std::string list;
+  for (const auto& k : unchanged)
+    list += " " + k;
+  std::printf ("%d keys changed and checked; no accepted change for:%s\n", checked, list.c_str ());
+  EXPECT_GE (checked, 120);
+
+  // The command line's keys that the stages read, by hand.
+  auto keysWith = [&] (const nlohmann::json& change) {
+    nlohmann::json r = run;
+    for (const auto& kv : change.items ())
+      r[kv.key ()] = kv.value ();
+    return pipeline::stageKeys (pipeline::RunSpec::fromJson ({{"run", r}}, "test"), log);
+  };
+  for (const auto& change : {nlohmann::json{{"seed", 9}}, nlohmann::json{{"feature_views", 2}},
+                             nlohmann::json{{"stride", 2}}, nlohmann::json{{"max_frames", 3}},
+                             nlohmann::json{{"holdout_every", 2}}, nlohmann::json{{"ablation", "no-consistency"}}}) {
+    const auto k = keysWith (change);
+    EXPECT_EQ (k.at ("superpoints"), base_keys.at ("superpoints")) << change.dump ();
+    EXPECT_NE (k.at ("train"), base_keys.at ("train")) << change.dump ();
+    EXPECT_NE (k.at ("embeddings"), base_keys.at ("embeddings")) << change.dump ();
+  }
+  const auto lerf = keysWith ({{"method", "lerf-pointwise"}}); // another recipe: another field
+  EXPECT_NE (lerf.at ("train"), base_keys.at ("train"));
+  const auto readout = keysWith ({{"method", "pointwise"}}); // the same field read another way
+  EXPECT_EQ (readout.at ("train"), base_keys.at ("train"));
+  EXPECT_EQ (keysWith ({{"no_renders", true}}), base_keys);
+}
+
 TEST (Pipeline, MissingInputsAreInputErrorsAndLeaveNoOutputs)
 {
   const std::string root = test::makeTempDir ("pipeline_bad");
-  pipeline::SegmentOptions o;
-  o.scene_dir = root + "/no_such_scene";
-  o.format = io::DatasetFormat::Replica;
-  o.out_dir = root + "/out";
+  nlohmann::json j = {
+      {"run", {{"scene_dir", root + "/no_such_scene"}, {"out", root + "/out"}, {"features", "simulated"}}}};
   std::ostringstream log;
-  EXPECT_THROW (pipeline::runSegmentation (o, log), InputError);
-  EXPECT_FALSE (isRegularFile (o.out_dir + "/labels.txt"));
-  EXPECT_FALSE (isRegularFile (o.out_dir + "/report.json"));
-  o.out_dir.clear ();
-  EXPECT_THROW (pipeline::runSegmentation (o, log), InputError);
+  EXPECT_THROW (pipeline::runSegmentation (pipeline::RunSpec::fromJson (j), log), InputError);
+  EXPECT_FALSE (isRegularFile (root + "/out/labels.txt"));
+  EXPECT_FALSE (isRegularFile (root + "/out/report.json"));
+  j["run"].erase ("out");
+  EXPECT_THROW (pipeline::runSegmentation (pipeline::RunSpec::fromJson (j), log), InputError);
 }

@@ -1,11 +1,16 @@
-// The typed run configuration (pipeline/segment_config.h): strict parsing with the key path and
-// a did-you-mean, defaults and round trips, and doc/parameters.md against the tables.
+// The typed run specification (pipeline/run_spec.h): strict parsing with the key path and a
+// did-you-mean, defaults, the options generated from it, the keys that do nothing in a run, and
+// doc/parameters.md (keys and defaults) against it.
 #include <pcl/spnerf/common/error.h>
-#include <pcl/spnerf/pipeline/segment_config.h>
+#include <pcl/spnerf/pipeline/run_spec.h>
+
+#include "spec/spec_options.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -13,16 +18,29 @@
 #include <sstream>
 
 using namespace pcl::spnerf;
-using pipeline::SegmentConfig;
+using pipeline::RunSpec;
 using json = nlohmann::json;
 
 namespace
 {
+/** The stage sections j of a run with seed 5 and simulated features. */
+RunSpec
+parse (json j, const std::string& source = "run.json", json run = json::object ())
+{
+  if (j.is_object ()) {
+    run["seed"] = 5;
+    if (!run.contains ("features"))
+      run["features"] = "simulated";
+    j["run"] = run;
+  }
+  return RunSpec::fromJson (j, source);
+}
+
 std::string
 parseError (const json& j, const std::string& source = "run.json")
 {
   try {
-    SegmentConfig::fromJson (j, source, 5);
+    parse (j, source);
   }
   catch (const InputError& e) {
     return e.what ();
@@ -83,21 +101,21 @@ TEST (SegmentConfig, WrongTypesAndRangesAreRefused)
 
 TEST (SegmentConfig, DefaultsGivenKeysAndRoundTrip)
 {
-  const SegmentConfig d = SegmentConfig::fromJson (json::object (), "run.json", 5);
+  const RunSpec d = parse (json::object ());
   EXPECT_EQ (d.merge.samples_per_superpoint, 32);
   EXPECT_EQ (d.merge.affinity_scaling, "paper");
-  EXPECT_FALSE (d.superpoints.k_threshold.has_value ());
+  EXPECT_FALSE (d.isSet ("superpoints.k_threshold"));
   EXPECT_EQ (d.train.seed, 5u);     // the run's seed
   EXPECT_EQ (d.simulated.seed, 6u); // --seed + 1
   EXPECT_EQ (d.simulated.preset, "realistic");
   EXPECT_EQ (d.train.toJson (), language::LanguageTrainerConfig::fromJson (json{{"seed", 5}}).toJson ());
-  EXPECT_TRUE (d.given.empty ());
+  EXPECT_EQ (d.given, (std::set<std::string>{"run.features", "run.seed"}));
 
   const json j = json::parse (R"({"superpoints": {"k_threshold": 0.02}, "train": {"steps": 40, "language_start": 10,
       "consistency_start": 20, "seed": 9, "language": {"out_dim": 16}}, "merge": {"temperature": 2},
       "simulated": {"preset": "hard", "dim": 16}, "renders": {"query": "sofa"}, "clip": {"pamr_dilations": [2, 4]}})");
-  const SegmentConfig c = SegmentConfig::fromJson (j, "run.json", 5);
-  EXPECT_FLOAT_EQ (*c.superpoints.k_threshold, 0.02f);
+  const RunSpec c = parse (j);
+  EXPECT_FLOAT_EQ (c.superpoints.k_threshold, 0.02f);
   EXPECT_EQ (c.train.steps, 40u);
   EXPECT_EQ (c.train.seed, 9u);
   EXPECT_EQ (c.train.language.out_dim, 16);
@@ -112,17 +130,152 @@ TEST (SegmentConfig, DefaultsGivenKeysAndRoundTrip)
     EXPECT_TRUE (c.isSet (k)) << k;
   EXPECT_FALSE (c.isSet ("train.language_loss"));
   EXPECT_FALSE (c.isSet ("superpoints.min_segment_size"));
-  EXPECT_EQ (c.raw, j);
+  EXPECT_EQ (c.config, j);
+}
 
-  // the effective configuration has every key and reads back to itself
-  const json eff = c.toJson ();
-  std::vector<std::string> keys = config::leafKeys (eff);
-  std::vector<std::string> all = SegmentConfig::keys ();
-  std::sort (keys.begin (), keys.end ());
-  std::sort (all.begin (), all.end ());
-  EXPECT_EQ (keys, all);
-  const SegmentConfig back = SegmentConfig::fromJson (eff, "effective", 5);
-  EXPECT_EQ (back.toJson (), eff);
+TEST (SegmentConfig, TheDemoPresetAConfigFileAndTheSectionsInOrder)
+{
+  // The demo preset (pcl_spnerf/data/demo_preset.json: train.steps 800, language_start 160), a
+  // config file over it, the in-memory sections over both; the file's errors name the file.
+  const std::string dir = ::testing::TempDir ();
+  const std::string file = dir + "/spec_layers.json";
+  std::ofstream (file)
+      << R"({"train": {"language_start": 100, "consistency_start": 400}, "merge": {"temperature": 3}})";
+  const RunSpec demo = RunSpec::fromJson ({{"run", {{"demo", true}, {"out", dir + "/o"}}}});
+  EXPECT_EQ (demo.train.steps, 800u);
+  EXPECT_EQ (demo.train.language_start, 160u);
+  EXPECT_EQ (demo.effectiveFeatures (), "simulated");
+  EXPECT_EQ (demo.run.format, "synthetic");
+  EXPECT_EQ (demo.run.scene_dir, dir + "/o/scene");
+  const RunSpec layered = RunSpec::fromJson (
+      {{"run", {{"demo", true}, {"out", dir + "/o"}, {"config", file}}}, {"train", {{"consistency_start", 500}}}});
+  EXPECT_EQ (layered.train.steps, 800u);             // the preset
+  EXPECT_EQ (layered.train.language_start, 100u);    // the file
+  EXPECT_EQ (layered.train.consistency_start, 500u); // the sections given
+  EXPECT_FLOAT_EQ (layered.merge.temperature, 3.f);
+  std::ofstream (file) << R"({"merge": {"temprature": 3}})";
+  try {
+    RunSpec::fromJson ({{"run", {{"features", "simulated"}, {"config", file}}}});
+    FAIL ();
+  }
+  catch (const InputError& e) {
+    EXPECT_EQ (std::string (e.what ()), file + ": merge.temprature: unknown key, did you mean merge.temperature?");
+  }
+  std::ofstream (file) << R"({"run": {"method": "fusion2d"}})";
+  EXPECT_THROW (RunSpec::fromJson ({{"run", {{"features", "simulated"}, {"config", file}}}}), InputError);
+}
+
+TEST (SegmentConfig, CombinationsTheRunRefuses)
+{
+  auto error = [] (const json& run) {
+    try {
+      RunSpec::fromJson ({{"run", run}}, "m.json");
+    }
+    catch (const InputError& e) {
+      return std::string (e.what ());
+    }
+    return std::string ();
+  };
+  EXPECT_EQ (error ({{"features", "naclip"}}).rfind ("--clip-weights: --features naclip needs", 0), 0u);
+  EXPECT_EQ (error (json::object ()).rfind ("--clip-weights: --features naclip needs", 0), 0u); // the default
+  EXPECT_NE (error ({{"features", "simulated"}, {"method", "fusion2d"}, {"ablation", "no-consistency"}})
+                 .find ("no-consistency does not apply to --method fusion2d"),
+             std::string::npos);
+  EXPECT_EQ (error ({{"features", "simulated"}, {"scene_only", true}}),
+             "m.json: run.scene_only: (--scene-only) needs --demo");
+  EXPECT_EQ (error ({{"method", "lerf"}}), "m.json: run.method: must be one of \"spnerf\", \"lerf-render-project\", "
+                                           "\"lerf-pointwise\", \"fusion2d\", \"fusion2d-superpoints\", \"pointwise\", "
+                                           "\"render-project\", got \"lerf\"");
+  try {
+    RunSpec::fromJson ({{"run", {{"features", "simulated"}}}, {"demo", {{"depth_noise", 0.1}}}}, "command line");
+    FAIL ();
+  }
+  catch (const InputError& e) {
+    EXPECT_EQ (std::string (e.what ()),
+               "command line: demo.depth_noise: (--depth-noise) only applies to the demo scene (--demo)");
+  }
+  EXPECT_NE (parseError (json::parse (R"({"superpoints": {"max_segment_size": 100, "max_segment_fraction": 0.1}})"))
+                 .find ("give one of max_segment_size"),
+             std::string::npos);
+}
+
+TEST (SegmentConfig, KeysThatDoNothingInTheRunAreNamedWithWhy)
+{
+  // Each rule of RunSpec::warnings, with the message it gives (key first, then why).
+  auto warnings = [] (const json& sections, const json& run) {
+    json j = sections;
+    j["run"] = run;
+    return RunSpec::fromJson (j).warnings ();
+  };
+  using W = std::vector<std::string>;
+  const json sim = {{"features", "simulated"}};
+  EXPECT_EQ (warnings (json::object (), sim), W{});
+  EXPECT_EQ (warnings ({{"clip", {{"window", 224}}}}, sim),
+             W{"clip.window: not used: the features are simulated (--features simulated); clip.* sets the CLIP "
+               "extractors"});
+  EXPECT_EQ (warnings ({{"clip", {{"batch", 8}}}}, {{"features", "naclip"}, {"clip_weights", "w.safetensors"}}),
+             W{"clip.batch: not used: --features naclip is a dense method (one forward per window); clip.batch is "
+               "the pyramid's crops per forward"});
+  EXPECT_EQ (warnings ({{"clip", {{"batch", 8}}}}, {{"features", "pyramid"}, {"clip_weights", "w.safetensors"}}), W{});
+  EXPECT_EQ (warnings ({{"merge", {{"affinity_weight", 3.0}}}}, sim),
+             W{"merge.affinity_weight: changes no label: under merge.affinity_scaling \"paper\" eq. 10 multiplies "
+               "every class alike (\"weighted\" makes it set how strongly affinity re-ranks)"});
+  EXPECT_EQ (warnings ({{"merge", {{"affinity_weight", 3.0}, {"affinity_scaling", "weighted"}}}}, sim), W{});
+  EXPECT_EQ (warnings ({{"simulated", {{"dim", 64}}}}, {{"features", "sclip"}, {"clip_weights", "w.safetensors"}}),
+             W{"simulated.dim: not used: the features are CLIP's (--features sclip); simulated.* sets --features "
+               "simulated"});
+  EXPECT_EQ (
+      warnings ({{"train", {{"language_start", 5}}}}, {{"features", "simulated"}, {"method", "lerf-pointwise"}}),
+      W{"train.language_start: not used: the lerf recipe of --method lerf-pointwise sets it (doc/baselines.md)"});
+  EXPECT_EQ (
+      warnings ({{"train", {{"language_rays_per_batch", 128}}}}, {{"features", "simulated"}, {"method", "fusion2d"}}),
+      W{"train.language_rays_per_batch: not used: --method fusion2d trains no field"});
+  EXPECT_EQ (warnings ({{"baseline", {{"view_stride", 3}}}}, sim),
+             W{"baseline.view_stride: not used: --method spnerf does not read it (merge.* sets SPNeRF's merging)"});
+  EXPECT_EQ (warnings ({{"baseline", {{"resolution", 0.25}}}}, {{"features", "simulated"}, {"method", "fusion2d"}}),
+             W{"baseline.resolution: not used: --method fusion2d does not read it"});
+  EXPECT_EQ (warnings ({{"merge", {{"affinity_count", 3}}}}, {{"features", "simulated"}, {"ablation", "no-affinity"}}),
+             W{"merge.affinity_count: not used: --ablation no-affinity merges without affinity"});
+  EXPECT_EQ (warnings ({{"renders", {{"query", "sofa"}}}}, {{"features", "simulated"}, {"no_renders", true}}),
+             W{"renders.query: not used: --no-renders"});
+}
+
+TEST (SegmentConfig, TheGeneratedOptionsReadThroughTheSpecTables)
+{
+  auto given = [] (std::vector<std::string> args) {
+    CLI::App cli;
+    const app::RunSpecOptions options (cli);
+    args.insert (args.begin (), "pcl_spnerf_segment");
+    std::vector<char*> argv;
+    for (auto& a : args)
+      argv.push_back (a.data ());
+    cli.parse (int (argv.size ()), argv.data ());
+    return options.given ();
+  };
+  // Hand-written expectation: each option sets its key with the value's type.
+  EXPECT_EQ (given ({"--demo", "OUT", "--feature-views", "3", "--no-renders", "--pose-jitter", "0.01,0.5", "--seed",
+                     "7", "--layout", "office", "--max-memory", "2048.5"}),
+             json::parse (R"({"run": {"demo": true, "out": "OUT", "feature_views": 3, "no_renders": true, "seed": 7,
+                                      "max_memory": 2048.5},
+                              "demo": {"pose_jitter": [0.01, 0.5], "layout": "office"}})"));
+  auto error = [&] (std::vector<std::string> args) {
+    try {
+      given (std::move (args));
+    }
+    catch (const InputError& e) {
+      return std::string (e.what ());
+    }
+    catch (const CLI::Error& e) {
+      return std::string ("CLI: ") + e.what ();
+    }
+    return std::string ();
+  };
+  EXPECT_EQ (error ({"--feature-views", "-1"}), "--feature-views: must be in [0, 1000000]");
+  EXPECT_EQ (error ({"--feature-views", "x"}), "--feature-views: must be an integer, got \"x\"");
+  EXPECT_EQ (error ({"--layout", "kitchen"}), "--layout: must be one of \"living_room\", \"office\", got \"kitchen\"");
+  EXPECT_EQ (error ({"--pose-jitter", "2,0"}), "--pose-jitter: needs METRES in [0, 1] and DEGREES in [0, 30]");
+  EXPECT_EQ (error ({"--demo", "OUT", "--out", "X"}).rfind ("CLI: --demo: takes the output folder itself", 0), 0u);
+  EXPECT_EQ (error ({"--list-options"}).rfind ("CLI: ", 0), 0u); // no such option any more
 }
 
 TEST (SegmentConfig, EveryConfigFileTheRepositoryShipsIsAccepted)
@@ -137,7 +290,7 @@ TEST (SegmentConfig, EveryConfigFileTheRepositoryShipsIsAccepted)
         continue;
       std::ifstream f (e.path ());
       const json j = json::parse (f);
-      EXPECT_NO_THROW (SegmentConfig::fromJson (j, e.path ().string (), 0)) << e.path ();
+      EXPECT_NO_THROW (parse (j, e.path ().string ())) << e.path ();
       ++n;
     }
   }
@@ -146,18 +299,62 @@ TEST (SegmentConfig, EveryConfigFileTheRepositoryShipsIsAccepted)
 
 namespace
 {
-/** The config keys doc/parameters.md documents: the first column of the tables under
-  * "## `section`" headings of SegmentConfig's sections; a name without a dot after a dotted
-  * one shares its prefix ("`trainer.lr`, `lr_decay_to`"); a trailing * is a wildcard. */
+bool
+literal (std::string t, json& v);
+
+/** A documented key and the default its table row gives ("" when the row gives none). */
+struct DocKey
+{
+  std::string key;
+  std::string default_text;
+};
+
+std::string
+trim (const std::string& s)
+{
+  const auto b = s.find_first_not_of (" \t");
+  if (b == std::string::npos)
+    return "";
+  return s.substr (b, s.find_last_not_of (" \t") - b + 1);
+}
+
+/** Splits on ", " outside brackets ("10, [8, 16]" -> "10", "[8, 16]"). */
 std::vector<std::string>
-documentedKeys (const std::string& text, std::set<std::string>& sections)
+splitValues (const std::string& s)
 {
   std::vector<std::string> out;
-  const std::vector<std::string> names = SegmentConfig::table ().names ();
+  int depth = 0;
+  std::string cur;
+  for (std::size_t i = 0; i < s.size (); ++i) {
+    const char c = s[i];
+    depth += c == '[' ? 1 : c == ']' ? -1 : 0;
+    if (c == ',' && depth == 0 && i + 1 < s.size () && s[i + 1] == ' ') {
+      out.push_back (trim (cur));
+      cur.clear ();
+      ++i;
+      continue;
+    }
+    cur += c;
+  }
+  out.push_back (trim (cur));
+  return out;
+}
+
+/** The keys doc/parameters.md documents, with the default their row gives: the first column of
+  * the tables under "## `section`" headings of the run specification's sections (in "run" and
+  * "demo" the command-line options: `--feature-views` is feature_views, SCENE_DIR scene_dir); a
+  * name without a dot after a dotted one shares its prefix ("`trainer.lr`, `lr_decay_to`"); a
+  * trailing * is a wildcard. The default is the second column ("simulated": the `realistic`
+  * column, blank or "same" = v1's), split over the row's keys. */
+std::vector<DocKey>
+documentedKeys (const std::string& text, std::set<std::string>& sections)
+{
+  std::vector<DocKey> out;
+  const std::vector<std::string> names = RunSpec::table ().names ();
   std::istringstream is (text);
   std::string line, section;
   const std::regex heading ("^## `([^`]+)`.*");
-  const std::regex tick ("`([^`]+)`");
+  const std::regex tick ("`([^`]+)`|(SCENE_DIR)");
   while (std::getline (is, line)) {
     std::smatch m;
     if (line.rfind ("## ", 0) == 0) {
@@ -168,19 +365,37 @@ documentedKeys (const std::string& text, std::set<std::string>& sections)
         sections.insert (section);
       continue;
     }
-    if (section.empty () || line.rfind ("| `", 0) != 0)
+    if (section.empty () || !(line.rfind ("| `", 0) == 0 || line.rfind ("| SCENE_DIR", 0) == 0))
       continue;
-    const std::string cell = line.substr (1, line.find ('|', 1) - 1);
+    std::vector<std::string> cells;
+    for (std::size_t b = 1, e; (e = line.find ('|', b)) != std::string::npos; b = e + 1)
+      cells.push_back (trim (line.substr (b, e - b)));
+    std::vector<std::string> keys;
     std::string prefix;
-    for (auto it = std::sregex_iterator (cell.begin (), cell.end (), tick); it != std::sregex_iterator (); ++it) {
-      std::string k = (*it)[1].str ();
+    for (auto it = std::sregex_iterator (cells[0].begin (), cells[0].end (), tick); it != std::sregex_iterator ();
+         ++it) {
+      std::string k = (*it)[1].matched ? (*it)[1].str () : "scene_dir";
+      if (section == "run" || section == "demo") {
+        if (k.rfind ("--", 0) == 0)
+          k = k.substr (2, k.find (' ') - 2);
+        std::replace (k.begin (), k.end (), '-', '_');
+      }
       const auto dot = k.rfind ('.');
       if (dot != std::string::npos)
         prefix = k.substr (0, dot + 1);
       else
         k = prefix + k;
-      out.push_back (section + "." + k);
+      keys.push_back (section + "." + k);
     }
+    std::string def = cells.size () > 1 ? cells[1] : "";
+    if (section == "simulated" && cells.size () > 2 && !cells[2].empty () && cells[2] != "same")
+      def = cells[2];
+    std::vector<std::string> defs = splitValues (def);
+    json first;
+    if (!defs.empty () && !literal (defs[0], first))
+      defs.clear (); // "the extractor's: 7, 0.05, 0.5" describes the first value and the others
+    for (std::size_t i = 0; i < keys.size (); ++i)
+      out.push_back ({keys[i], defs.size () == keys.size () ? defs[i] : std::string ()});
   }
   return out;
 }
@@ -192,24 +407,83 @@ matches (const std::string& doc, const std::string& key)
     return key.compare (0, doc.size () - 1, doc, 0, doc.size () - 1) == 0;
   return doc == key;
 }
+
+/** A documented default that is a plain value ("0.01", "`paper`", "unset", "off", "[8, 16]",
+  * "1.0 m"), as JSON; false when the text describes rather than states it. */
+bool
+literal (std::string t, json& v)
+{
+  t = trim (t);
+  if (t == "unset" || t == "—")
+    v = nullptr;
+  else if (t == "off" || t == "false")
+    v = false;
+  else if (t == "on" || t == "true")
+    v = true;
+  else if (t.size () > 2 && t.front () == '`' && t.back () == '`' && t.find ('`', 1) == t.size () - 1) {
+    const std::string inner = t.substr (1, t.size () - 2);
+    v = json::parse (inner, nullptr, false);
+    if (v.is_discarded () || !v.is_number ())
+      v = inner;
+  }
+  else {
+    if (t.size () > 2 && t.compare (t.size () - 2, 2, " m") == 0)
+      t = t.substr (0, t.size () - 2);
+    v = json::parse (t, nullptr, false);
+    if (v.is_discarded () || !(v.is_number () || v.is_array ()))
+      return false;
+  }
+  return true;
+}
+
+bool
+sameValue (const json& doc, const json& code)
+{
+  if (doc.is_number () && code.is_number ())
+    return std::abs (doc.get<double> () - code.get<double> ()) <= 1e-6 * std::max (1.0, std::abs (doc.get<double> ()));
+  if (doc.is_array () && code.is_array () && doc.size () == code.size ()) {
+    for (std::size_t i = 0; i < doc.size (); ++i)
+      if (!sameValue (doc[i], code[i]))
+        return false;
+    return true;
+  }
+  return doc == code;
+}
 } // namespace
 
-TEST (SegmentConfig, DocParametersListsEveryKeyAndNoOther)
+TEST (SegmentConfig, DocParametersListsEveryKeyWithItsDefault)
 {
   std::ifstream f (std::string (PCL_SPNERF_SOURCE_DIR) + "/doc/parameters.md");
   ASSERT_TRUE (f.good ());
   std::stringstream ss;
   ss << f.rdbuf ();
   std::set<std::string> sections;
-  const std::vector<std::string> doc = documentedKeys (ss.str (), sections);
-  const std::vector<std::string> keys = SegmentConfig::keys ();
-  const std::vector<std::string> names = SegmentConfig::table ().names ();
+  const std::vector<DocKey> doc = documentedKeys (ss.str (), sections);
+  const std::vector<std::string> keys = RunSpec::keys ();
+  const std::vector<std::string> names = RunSpec::table ().names ();
   EXPECT_EQ (sections, std::set<std::string> (names.begin (), names.end ())) << "a section without its heading";
   ASSERT_GT (keys.size (), 100u);
   for (const auto& k : keys)
-    EXPECT_TRUE (std::any_of (doc.begin (), doc.end (), [&] (const std::string& d) { return matches (d, k); }))
+    EXPECT_TRUE (std::any_of (doc.begin (), doc.end (), [&] (const DocKey& d) { return matches (d.key, k); }))
         << k << " is not documented in doc/parameters.md";
   for (const auto& d : doc)
-    EXPECT_TRUE (std::any_of (keys.begin (), keys.end (), [&] (const std::string& k) { return matches (d, k); }))
-        << d << " is documented in doc/parameters.md but is no key";
+    EXPECT_TRUE (std::any_of (keys.begin (), keys.end (), [&] (const std::string& k) { return matches (d.key, k); }))
+        << d.key << " is documented in doc/parameters.md but is no key";
+  // The defaults the doc states plainly, against a default run's (every key written).
+  const json written = RunSpec::fromJson ({{"run", {{"features", "simulated"}}}}).toJson ();
+  int compared = 0;
+  for (const auto& d : doc) {
+    json v;
+    if (d.key.find ("[]") != std::string::npos || d.key.back () == '*' || !literal (d.default_text, v))
+      continue;
+    std::string pointer = "/" + d.key;
+    std::replace (pointer.begin (), pointer.end (), '.', '/');
+    ASSERT_TRUE (written.contains (json::json_pointer (pointer))) << d.key;
+    const json code = written.at (json::json_pointer (pointer));
+    EXPECT_TRUE (sameValue (v, code.is_string () && code.get<std::string> ().empty () ? json () : code))
+        << d.key << ": doc/parameters.md says " << d.default_text << ", the code's default is " << code.dump ();
+    ++compared;
+  }
+  std::printf ("doc/parameters.md: %zu keys documented, %d defaults compared\n", doc.size (), compared);
+  EXPECT_GE (compared, 90);
 }

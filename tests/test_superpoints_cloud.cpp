@@ -98,6 +98,7 @@ TEST (SuperpointsCloud, BoxesFacesRecoveredNoSegmentSpansTwoBoxes)
     sp.setGraph (graph);
     sp.setK (16);
     sp.setRadius (0.05f);
+    sp.setMaxSegmentFraction (0.0); // faces whole: the graph cut without a cap
     std::vector<pcl::PointIndices> seg;
     sp.segment (seg);
     const std::vector<int>& labels = sp.getLabels ();
@@ -231,6 +232,39 @@ TEST (SuperpointsCloud, AgreesWithNaiveReferenceOnRandomClouds)
       EXPECT_EQ (res1.roots, res.roots);
     }
   }
+}
+
+TEST (SuperpointsCloud, TheDefaultCapIsAFractionOfThePointCloudAndNoneOnAMesh)
+{
+  // SupervoxelGraphCut's default on a point cloud: no segment larger than 3 % of the points
+  // (round (0.03 N), hand-computed); on the mesh graph none; each setter replaces the other.
+  const std::vector<Sample> s = boxesScene ();
+  SupervoxelGraphCut<pcl::PointXYZ> sp;
+  sp.setInputCloud (toCloud (s));
+  const int cap = int (std::lround (0.03 * double (s.size ())));
+  EXPECT_EQ (sp.getMaxSegmentFraction (), 0.03);
+  EXPECT_EQ (sp.getEffectiveMaxSegmentSize (), cap);
+  std::vector<pcl::PointIndices> seg;
+  sp.segment (seg);
+  std::size_t largest = 0;
+  for (const auto& c : seg)
+    largest = std::max (largest, c.indices.size ());
+  EXPECT_LE (largest, std::size_t (cap));
+  EXPECT_GT (largest, std::size_t (cap / 2)) << "the cap, not k, sets the granularity here";
+  sp.setMaxSegmentSize (100);
+  EXPECT_EQ (sp.getEffectiveMaxSegmentSize (), 100);
+  EXPECT_EQ (sp.getMaxSegmentFraction (), 0.0);
+  sp.setMaxSegmentFraction (0.5);
+  EXPECT_EQ (sp.getMaxSegmentSize (), 0);
+  EXPECT_EQ (sp.getEffectiveMaxSegmentSize (), int (std::lround (0.5 * double (s.size ()))));
+  sp.setMaxSegmentFraction (0.0);
+  EXPECT_EQ (sp.getEffectiveMaxSegmentSize (), 0);
+  sp.setMaxSegmentFraction (0.03);
+  sp.setGraph (GraphType::Mesh); // the mesh graph: the Segmentator's, uncapped
+  EXPECT_EQ (sp.getEffectiveMaxSegmentSize (), 0);
+  sp.setGraph (GraphType::KNN);
+  sp.setMaxSegmentFraction (1.5);
+  EXPECT_THROW (sp.segment (seg), InputError);
 }
 
 TEST (SuperpointsCloud, OrientationTowardsViewpoint)

@@ -1,12 +1,12 @@
 /*
- * Tests of the built-in demo scene generator (pcl/spnerf/io/synthetic_scene.h).
+ * Tests of the built-in demo scene generator (pcl/spnerf/simulation/synthetic_scene.h).
  */
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/dataset.h>
 #include <pcl/spnerf/io/image.h>
 #include <pcl/spnerf/io/ply.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
 
 #include "util/test_util.h"
 
@@ -30,10 +30,10 @@ using namespace pcl::spnerf;
 
 namespace
 {
-io::SyntheticSceneConfig
+simulation::SyntheticSceneConfig
 smallConfig (const std::string& layout = "living_room", std::uint64_t seed = 7)
 {
-  io::SyntheticSceneConfig c;
+  simulation::SyntheticSceneConfig c;
   c.seed = seed;
   c.width = 96;
   c.height = 72;
@@ -44,14 +44,14 @@ smallConfig (const std::string& layout = "living_room", std::uint64_t seed = 7)
 }
 
 /** \brief One scene per layout, generated once for the whole test program. */
-const io::SyntheticScene&
+const simulation::SyntheticScene&
 scene (const std::string& layout = "living_room")
 {
   if (layout == "office") {
-    static const io::SyntheticScene office = io::generateSyntheticScene (smallConfig ("office"));
+    static const simulation::SyntheticScene office = simulation::generateSyntheticScene (smallConfig ("office"));
     return office;
   }
-  static const io::SyntheticScene living = io::generateSyntheticScene (smallConfig ("living_room"));
+  static const simulation::SyntheticScene living = simulation::generateSyntheticScene (smallConfig ("living_room"));
   return living;
 }
 
@@ -102,8 +102,8 @@ sampleDepth (const io::DepthImage& d, const io::LabelImage& l, float u, float v,
 
 TEST (SyntheticScene, SizesAndCamera)
 {
-  const io::SyntheticScene& s = scene ();
-  const io::SyntheticSceneConfig c = smallConfig ();
+  const simulation::SyntheticScene& s = scene ();
+  const simulation::SyntheticSceneConfig c = smallConfig ();
   ASSERT_EQ (s.views (), 8u);
   ASSERT_EQ (s.rgb.size (), 8u);
   ASSERT_EQ (s.depth.size (), 8u);
@@ -153,11 +153,11 @@ TEST (SyntheticScene, SizesAndCamera)
 TEST (SyntheticScene, DefaultMeshSize)
 {
   // the mesh does not depend on the image or point settings
-  io::SyntheticSceneConfig c = smallConfig ();
+  simulation::SyntheticSceneConfig c = smallConfig ();
   c.views = 1;
   c.points = 10;
   c.width = c.height = 8;
-  const io::SyntheticScene s = io::generateSyntheticScene (c);
+  const simulation::SyntheticScene s = simulation::generateSyntheticScene (c);
   EXPECT_EQ (s.mesh.size (), scene ().mesh.size ());
   EXPECT_GT (s.mesh.size (), 50000u);
   EXPECT_LT (s.mesh.size (), 150000u);
@@ -165,8 +165,8 @@ TEST (SyntheticScene, DefaultMeshSize)
 
 TEST (SyntheticScene, Deterministic)
 {
-  const io::SyntheticScene again = io::generateSyntheticScene (smallConfig ());
-  const io::SyntheticScene& s = scene ();
+  const simulation::SyntheticScene again = simulation::generateSyntheticScene (smallConfig ());
+  const simulation::SyntheticScene& s = scene ();
   ASSERT_EQ (again.views (), s.views ());
   for (std::size_t i = 0; i < s.views (); ++i) {
     EXPECT_EQ (again.rgb[i].data, s.rgb[i].data);
@@ -180,7 +180,7 @@ TEST (SyntheticScene, Deterministic)
   EXPECT_EQ (again.mesh.positions, s.mesh.positions);
   EXPECT_EQ (again.mesh.triangles, s.mesh.triangles);
 
-  const io::SyntheticScene other = io::generateSyntheticScene (smallConfig ("living_room", 8));
+  const simulation::SyntheticScene other = simulation::generateSyntheticScene (smallConfig ("living_room", 8));
   EXPECT_NE (other.rgb[0].data, s.rgb[0].data);
   EXPECT_NE (other.cloud.positions, s.cloud.positions);
   EXPECT_FALSE (other.poses[0] == s.poses[0]);
@@ -191,7 +191,7 @@ TEST (SyntheticScene, Deterministic)
 TEST (SyntheticScene, EveryClassVisible)
 {
   for (const std::string layout : {"living_room", "office"}) {
-    const io::SyntheticScene& s = scene (layout);
+    const simulation::SyntheticScene& s = scene (layout);
     const int nc = static_cast<int> (s.class_names.size ());
     std::vector<std::size_t> in_images (nc, 0), in_cloud (nc, 0), in_mesh (nc, 0);
     for (const io::LabelImage& l : s.labels)
@@ -217,7 +217,7 @@ TEST (SyntheticScene, EveryClassVisible)
 
 TEST (SyntheticScene, DepthReprojectionIsExact)
 {
-  const io::SyntheticScene& s = scene ();
+  const simulation::SyntheticScene& s = scene ();
   const io::PinholeCamera& cam = s.camera;
   for (std::size_t i = 0; i + 1 < s.views (); ++i) {
     const std::size_t j = i + 1;
@@ -246,7 +246,7 @@ TEST (SyntheticScene, DepthReprojectionIsExact)
           one.cx = cam.cx - uv.x ();
           one.cy = cam.cy - uv.y ();
           io::DepthImage d1;
-          io::renderSyntheticView (s, one, s.poses[j], nullptr, &d1, nullptr);
+          simulation::renderSyntheticView (s, one, s.poses[j], nullptr, &d1, nullptr);
           if (std::abs (d1.at (0, 0) - pj.z ()) < 0.05f || d1.at (0, 0) > pj.z ())
             err_ray.push_back (std::abs (d1.at (0, 0) - pj.z ()));
         }
@@ -261,7 +261,7 @@ TEST (SyntheticScene, DepthReprojectionIsExact)
 TEST (SyntheticScene, CloudLiesOnRenderedSurfaces)
 {
   for (const std::string layout : {"living_room", "office"}) {
-    const io::SyntheticScene& s = scene (layout);
+    const simulation::SyntheticScene& s = scene (layout);
     const io::PinholeCamera& cam = s.camera;
     std::size_t visible = 0, close = 0, same_label = 0, exact_tested = 0, exact_close = 0;
     for (std::size_t v = 0; v < s.views (); v += 2) {
@@ -293,7 +293,7 @@ TEST (SyntheticScene, CloudLiesOnRenderedSurfaces)
           one.cx = cam.cx - uv.x ();
           one.cy = cam.cy - uv.y ();
           io::DepthImage d1;
-          io::renderSyntheticView (s, one, s.poses[v], nullptr, &d1, nullptr);
+          simulation::renderSyntheticView (s, one, s.poses[v], nullptr, &d1, nullptr);
           if (d1.at (0, 0) > p.z () - 0.005f) {
             ++exact_tested;
             exact_close += std::abs (d1.at (0, 0) - p.z ()) < 1e-4f;
@@ -311,7 +311,7 @@ TEST (SyntheticScene, CloudLiesOnRenderedSurfaces)
 
 TEST (SyntheticScene, NormalsUnitAndPointsInsideRoom)
 {
-  const io::SyntheticScene& s = scene ();
+  const simulation::SyntheticScene& s = scene ();
   const Eigen::Vector3f centre = 0.5f * (s.room_min + s.room_max);
   std::size_t toward_centre = 0, walls = 0;
   for (std::size_t i = 0; i < s.cloud.size (); ++i) {
@@ -341,9 +341,9 @@ TEST (SyntheticScene, NormalsUnitAndPointsInsideRoom)
 
 TEST (SyntheticScene, WritesReplicaLayout)
 {
-  const io::SyntheticScene& s = scene ();
+  const simulation::SyntheticScene& s = scene ();
   const std::string dir = test::makeTempDir ("synthetic_scene") + "/out";
-  io::writeSyntheticScene (s, dir);
+  simulation::writeSyntheticScene (s, dir);
   for (const std::string f : {"cam_params.json", "demo/traj.txt", "demo/results/frame000000.jpg",
                               "demo/results/depth000007.png", "demo/labels/label000007.png", "points.ply",
                               "demo_mesh.ply", "semantic_labels_demo.txt", "class_names.txt", "contact_sheet.png"})
@@ -425,19 +425,19 @@ TEST (SyntheticScene, WritesReplicaLayout)
 
 TEST (SyntheticScene, SceneNameAndPosedImageSet)
 {
-  io::SyntheticSceneConfig c = smallConfig ("office");
+  simulation::SyntheticSceneConfig c = smallConfig ("office");
   c.views = 3;
   c.points = 500;
   c.name = "office0";
-  const io::SyntheticScene s = io::generateSyntheticScene (c);
+  const simulation::SyntheticScene s = simulation::generateSyntheticScene (c);
   const std::string dir = test::makeTempDir ("synthetic_scene_name");
-  io::writeSyntheticScene (s, dir);
+  simulation::writeSyntheticScene (s, dir);
   EXPECT_TRUE (isRegularFile (dir + "/office0/traj.txt"));
   EXPECT_TRUE (isRegularFile (dir + "/office0/results/depth000002.png"));
   EXPECT_TRUE (isRegularFile (dir + "/office0_mesh.ply"));
   EXPECT_TRUE (isRegularFile (dir + "/semantic_labels_office0.txt"));
 
-  const io::PosedImageSet set = io::toPosedImageSet (s);
+  const io::PosedImageSet set = simulation::toPosedImageSet (s);
   ASSERT_EQ (set.size (), 3u);
   EXPECT_TRUE (set.hasDepth ());
   EXPECT_TRUE (set.hasLabels ());
@@ -450,14 +450,14 @@ TEST (SyntheticScene, SceneNameAndPosedImageSet)
 
 TEST (SyntheticScene, RewriteRemovesStaleFrames)
 {
-  io::SyntheticSceneConfig c = smallConfig ();
+  simulation::SyntheticSceneConfig c = smallConfig ();
   c.points = 200;
   c.views = 5;
   const std::string dir = test::makeTempDir ("synthetic_scene_rewrite");
-  io::writeSyntheticScene (io::generateSyntheticScene (c), dir);
+  simulation::writeSyntheticScene (simulation::generateSyntheticScene (c), dir);
   EXPECT_TRUE (isRegularFile (dir + "/demo/results/frame000004.jpg"));
   c.views = 2;
-  io::writeSyntheticScene (io::generateSyntheticScene (c), dir);
+  simulation::writeSyntheticScene (simulation::generateSyntheticScene (c), dir);
   EXPECT_TRUE (isRegularFile (dir + "/demo/results/frame000001.jpg"));
   for (const std::string f :
        {"demo/results/frame000002.jpg", "demo/results/depth000004.png", "demo/labels/label000003.png"})
@@ -470,9 +470,9 @@ TEST (SyntheticScene, IndependentOfThreadCount)
 #ifdef _OPENMP
   const int threads = omp_get_max_threads ();
   omp_set_num_threads (1);
-  const io::SyntheticScene one = io::generateSyntheticScene (smallConfig ());
+  const simulation::SyntheticScene one = simulation::generateSyntheticScene (smallConfig ());
   omp_set_num_threads (std::max (2, threads));
-  const io::SyntheticScene many = io::generateSyntheticScene (smallConfig ());
+  const simulation::SyntheticScene many = simulation::generateSyntheticScene (smallConfig ());
   omp_set_num_threads (threads);
   for (std::size_t i = 0; i < one.views (); ++i) {
     EXPECT_EQ (one.rgb[i].data, many.rgb[i].data);
@@ -486,22 +486,22 @@ TEST (SyntheticScene, IndependentOfThreadCount)
 
 TEST (SyntheticScene, BadConfig)
 {
-  io::SyntheticSceneConfig c = smallConfig ();
+  simulation::SyntheticSceneConfig c = smallConfig ();
   c.layout = "garage";
-  EXPECT_THROW (io::generateSyntheticScene (c), InputError);
+  EXPECT_THROW (simulation::generateSyntheticScene (c), InputError);
   c = smallConfig ();
   c.views = 0;
-  EXPECT_THROW (io::generateSyntheticScene (c), InputError);
+  EXPECT_THROW (simulation::generateSyntheticScene (c), InputError);
   c = smallConfig ();
   c.width = -3;
-  EXPECT_THROW (io::generateSyntheticScene (c), InputError);
+  EXPECT_THROW (simulation::generateSyntheticScene (c), InputError);
 }
 
 TEST (SyntheticScene, ReloadsThroughTheReplicaReader)
 {
-  const io::SyntheticScene& s = scene ("office");
+  const simulation::SyntheticScene& s = scene ("office");
   const std::string dir = test::makeTempDir ("synthetic_scene_reload");
-  io::writeSyntheticScene (s, dir);
+  simulation::writeSyntheticScene (s, dir);
   const io::Scene r = io::loadScene (dir, io::DatasetFormat::Synthetic);
   ASSERT_EQ (r.images.size (), s.views ());
   EXPECT_EQ (r.name, "demo");
@@ -532,18 +532,18 @@ TEST (SyntheticScene, ImperfectGeometryStatistics)
   // Depth noise σ(z) = depth_noise · z², holes as an exact fraction of the hit pixels, pose
   // jitter of the set size; images rendered from the true poses, so colour and labels are the
   // clean scene's.
-  io::SyntheticSceneConfig c = smallConfig ();
+  simulation::SyntheticSceneConfig c = smallConfig ();
   c.width = 64;
   c.height = 48;
   c.views = 150;
   c.points = 2000;
-  io::SyntheticSceneConfig n = c;
+  simulation::SyntheticSceneConfig n = c;
   n.depth_noise = 0.01f;
   n.depth_holes = 0.06f;
   n.pose_jitter_translation = 0.02f;
   n.pose_jitter_rotation = 0.8f;
-  const io::SyntheticScene clean = io::generateSyntheticScene (c);
-  const io::SyntheticScene noisy = io::generateSyntheticScene (n);
+  const simulation::SyntheticScene clean = simulation::generateSyntheticScene (c);
+  const simulation::SyntheticScene noisy = simulation::generateSyntheticScene (n);
   ASSERT_EQ (noisy.views (), clean.views ());
   double r = 0, r2 = 0;
   long valid = 0, hits = 0, holes = 0, hole_nbr = 0, hole_nbr_holes = 0;
@@ -608,16 +608,16 @@ TEST (SyntheticScene, ImperfectGeometryStatistics)
   EXPECT_NEAR (std::sqrt (t2 / (3 * views)), 0.02, 0.02 * 0.14);
   EXPECT_NEAR (std::sqrt (w2 / (3 * views)) * 180.0 / M_PI, 0.8, 0.8 * 0.14);
   // the same config gives the same scene
-  const io::SyntheticScene again = io::generateSyntheticScene (n);
+  const simulation::SyntheticScene again = simulation::generateSyntheticScene (n);
   EXPECT_EQ (again.depth[3].data, noisy.depth[3].data);
   EXPECT_TRUE (again.poses[7].isApprox (noisy.poses[7], 0.f));
   // the clean streams are untouched: a clean scene's cloud is the same either way
   EXPECT_EQ (noisy.cloud.positions, clean.cloud.positions);
   // bad values
-  io::SyntheticSceneConfig b = c;
+  simulation::SyntheticSceneConfig b = c;
   b.depth_holes = 1.f;
-  EXPECT_THROW (io::generateSyntheticScene (b), InputError);
+  EXPECT_THROW (simulation::generateSyntheticScene (b), InputError);
   b = c;
   b.pose_jitter_rotation = -1.f;
-  EXPECT_THROW (io::generateSyntheticScene (b), InputError);
+  EXPECT_THROW (simulation::generateSyntheticScene (b), InputError);
 }

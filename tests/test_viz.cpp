@@ -7,7 +7,7 @@
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/image.h>
 #include <pcl/spnerf/io/ply.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
 #include <pcl/spnerf/viz/render.h>
 
 #include "util/test_util.h"
@@ -465,12 +465,12 @@ TEST (VizPlot, CurvesAreDrawnInTheirColours)
 TEST (VizRender, DemoRoomPictures)
 {
   ASSERT_TRUE (viz::displayAvailable ());
-  io::SyntheticSceneConfig cfg;
+  simulation::SyntheticSceneConfig cfg;
   cfg.views = 4;
   cfg.width = 200;
   cfg.height = 150;
   cfg.points = 120000;
-  const io::SyntheticScene scene = io::generateSyntheticScene (cfg);
+  const simulation::SyntheticScene scene = simulation::generateSyntheticScene (cfg);
   const auto& names = scene.class_names;
   auto id = [&] (const std::string& n) { return int (std::find (names.begin (), names.end (), n) - names.begin ()); };
   const std::vector<int> all_labels (scene.cloud.labels.begin (), scene.cloud.labels.end ());

@@ -9,21 +9,21 @@
 //   full_pipeline OUT_DIR                                    a small scene generated in memory
 //   full_pipeline OUT_DIR SCENE_DIR [CONFIG.json [SEED]]     a synthetic-format scene folder
 //                                                            (pcl_spnerf_segment --demo D --scene-only)
-// Writes OUT/labels.txt, OUT/field.bin, OUT/text_embeddings.bin and OUT/points.ply (for
-// examples/query_field).
+// Writes OUT/labels.txt, OUT/field.bin, OUT/text_embeddings.bin, OUT/classes.txt and
+// OUT/labeled.ply: the files of a run folder examples/query_field reads (pipeline::RunFolder).
 #include <pcl/Vertices.h>
 #include <pcl/point_types.h>
 #include <pcl/spnerf/affinity_merger.h>
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/eval/metrics.h>
-#include <pcl/spnerf/features/simulated_extractor.h>
+#include <pcl/spnerf/simulation/simulated_extractor.h>
 #include <pcl/spnerf/io/dataset.h>
 #include <pcl/spnerf/io/pcl_cloud.h>
 #include <pcl/spnerf/io/ply.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
 #include <pcl/spnerf/language_field_estimator.h>
-#include <pcl/spnerf/pipeline/segment_config.h>
-#include <pcl/spnerf/pipeline/text_embeddings.h>
+#include <pcl/spnerf/pipeline/run_spec.h>
+#include <pcl/spnerf/merging/text_embeddings.h>
 #include <pcl/spnerf/supervoxel_graph_cut.h>
 
 #include <cstdio>
@@ -57,14 +57,14 @@ try {
     config_json = argc > 3 ? nlohmann::json::parse (readFile (argv[3], 1 << 24)) : nlohmann::json::object ();
   }
   else {
-    io::SyntheticSceneConfig sc;
+    simulation::SyntheticSceneConfig sc;
     sc.width = 64;
     sc.height = 48;
     sc.views = 12;
     sc.points = 6000;
-    const io::SyntheticScene scene = io::generateSyntheticScene (sc);
+    const simulation::SyntheticScene scene = simulation::generateSyntheticScene (sc);
     mesh = scene.cloud;
-    images = io::toPosedImageSet (scene);
+    images = simulation::toPosedImageSet (scene);
     class_names = scene.class_names;
     // a short schedule and small features (a real scene wants thousands of steps, doc/parameters.md)
     config_json = nlohmann::json::parse (R"({"simulated": {"dim": 64},
@@ -72,9 +72,11 @@ try {
                 "trainer": {"rays_per_batch": 512}, "radiance": {"encoding": {"log2_hashmap_size": 15}},
                 "language": {"grids": [{"log2_hashmap_size": 14}, {"log2_hashmap_size": 14}]}}})");
   }
-  // The settings, parsed as pcl_spnerf_segment --config parses them (doc/parameters.md).
-  const pipeline::SegmentConfig cfg =
-      pipeline::SegmentConfig::fromJson (config_json, argc > 3 ? argv[3] : "config", seed);
+  // The settings, parsed as pcl_spnerf_segment parses them (the run specification,
+  // doc/parameters.md): the stage sections and the run's seed.
+  nlohmann::json spec_json = config_json;
+  spec_json["run"] = {{"seed", seed}, {"features", "simulated"}};
+  const pipeline::RunSpec cfg = pipeline::RunSpec::fromJson (spec_json, argc > 3 ? argv[3] : "config");
   const pcl::PointCloud<PointT>::Ptr cloud = io::toPointCloud<PointT> (mesh);
 
   // 1. Superpoints.
@@ -85,12 +87,12 @@ try {
   if (mesh.hasFaces ()) { // a mesh: its graph instead of the k-NN one
     cut.setPolygons (io::toPolygons (mesh));
   }
-  cfg.superpoints.applyTo (cut, mesh.size (), mesh.hasFaces ());
+  cfg.superpoints.applyTo (cut);
   std::vector<pcl::PointIndices> superpoints;
   cut.segment (superpoints);
 
   // 2. The language field, supervised by (simulated) CLIP features of the views.
-  auto features = std::make_shared<features::SimulatedFeatureExtractor> (class_names, cfg.simulated);
+  auto features = std::make_shared<simulation::SimulatedFeatureExtractor> (class_names, cfg.simulated);
   language::LanguageTrainerConfig tc = cfg.train;
   if (!cfg.isSet ("train.language.out_dim"))
     tc.language.out_dim = features->dim ();
@@ -117,7 +119,7 @@ try {
   merger.setScales (estimator.getQueryScales ());
   merger.setParams (cfg.merge.toParams ());
   merger.setQueries (features->textEmbeddings ());
-  merger.setNegatives (features->negativeEmbeddings (int (pipeline::canonicalNegatives ().size ())));
+  merger.setNegatives (features->negativeEmbeddings (int (merging::canonicalNegatives ().size ())));
   std::vector<int> labels;
   merger.segment (labels);
 
@@ -136,14 +138,20 @@ try {
     os << l << "\n";
   writeTextFileAtomic (out + "/labels.txt", os.str ());
   field.save (out + "/field.bin");
-  pipeline::TextEmbeddings text;
+  merging::TextEmbeddings text;
   text.model = "simulated:" + features->identity ();
   text.names = class_names;
   text.classes = features->textEmbeddings ();
-  text.negative_names = pipeline::canonicalNegatives ();
-  text.negatives = features->negativeEmbeddings (int (pipeline::canonicalNegatives ().size ()));
+  text.negative_names = merging::canonicalNegatives ();
+  text.negatives = features->negativeEmbeddings (int (merging::canonicalNegatives ().size ()));
   text.save (out + "/text_embeddings.bin");
-  io::writePly (out + "/points.ply", mesh);
+  std::string names;
+  for (const auto& n : class_names)
+    names += n + "\n";
+  writeTextFileAtomic (out + "/classes.txt", names);
+  io::PlyMesh labeled = mesh;
+  labeled.labels.assign (labels.begin (), labels.end ());
+  io::writePly (out + "/labeled.ply", labeled);
   return 0;
 }
 catch (const std::exception& e) {

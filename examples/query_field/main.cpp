@@ -1,9 +1,11 @@
-// Querying a saved LanguageField: load field.bin, embed cloud points at a scale, and score a
+// Querying a saved LanguageField: open a run folder (pcl_spnerf_segment's OUT_DIR, or
+// examples/full_pipeline's), load its field.bin, embed its cloud's points at a scale, and score a
 // text against LERF's canonical negatives (eq. 6-7) — no training, no images.
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/language_field.h>
 #include <pcl/spnerf/merging/relevancy.h>
-#include <pcl/spnerf/pipeline/text_embeddings.h>
+#include <pcl/spnerf/merging/text_embeddings.h>
+#include <pcl/spnerf/pipeline/run_folder.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -14,16 +16,19 @@ using namespace pcl::spnerf;
 int
 main (int argc, char** argv)
 {
-  if (argc != 5) {
-    std::fprintf (stderr, "usage: %s field.bin text_embeddings.bin points.ply CLASS\n", argv[0]);
+  if (argc != 3) {
+    std::fprintf (stderr, "usage: %s RUN_DIR CLASS\n", argv[0]);
     return 2;
   }
-  const LanguageField field = LanguageField::load (argv[1]);
-  const pipeline::TextEmbeddings text = pipeline::TextEmbeddings::load (argv[2]);
-  const io::PlyMesh cloud = io::readPly (argv[3]);
-  const int q = text.find (argv[4]);
+  using Run = pipeline::RunFolder;
+  const Run run (argv[1]);
+  const LanguageField field = LanguageField::load (run.existing (Run::kField, "the trained field"));
+  const merging::TextEmbeddings text = merging::TextEmbeddings::load (run.existing (Run::kText, "the text embeddings"));
+  const io::PlyMesh cloud = io::readPly (run.existing (Run::kLabeledPly, "the labelled cloud"));
+  const char* query = argv[2];
+  const int q = text.find (query);
   if (q < 0) {
-    std::fprintf (stderr, "%s is not a class of %s\n", argv[4], argv[2]);
+    std::fprintf (stderr, "%s is not a class of %s\n", query, argv[1]);
     return 2;
   }
   // World scale of a query: a crop fraction times H/f_y times a typical viewing distance (2 m).
@@ -38,14 +43,14 @@ main (int argc, char** argv)
     order[i] = int (i);
   std::partial_sort (order.begin (), order.begin () + 5, order.end (),
                      [&] (int a, int b) { return r (a, 0) > r (b, 0); });
-  std::printf ("\"%s\" at scale %.2f m over %zu points; most relevant:\n", argv[4], double (scale), cloud.size ());
+  std::printf ("\"%s\" at scale %.2f m over %zu points; most relevant:\n", query, double (scale), cloud.size ());
   for (int k = 0; k < 5; ++k) {
     const auto& p = cloud.positions[std::size_t (order[k])];
-    std::printf ("  (%.2f, %.2f, %.2f)  relevancy %.3f%s\n", double (p.x ()), double (p.y ()), double (p.z ()),
-                 double (r (order[k], 0)),
-                 cloud.labels.empty ()
-                     ? ""
-                     : (" class " + text.names[std::size_t (cloud.labels[std::size_t (order[k])])]).c_str ());
+    const int label = cloud.labels.empty () ? -1 : cloud.labels[std::size_t (order[k])];
+    const std::string name =
+        label >= 0 && std::size_t (label) < text.names.size () ? text.names[std::size_t (label)] : std::string ("none");
+    std::printf ("  (%.2f, %.2f, %.2f)  relevancy %.3f, labelled %s\n", double (p.x ()), double (p.y ()),
+                 double (p.z ()), double (r (order[k], 0)), name.c_str ());
   }
   return 0;
 }

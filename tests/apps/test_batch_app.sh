@@ -3,12 +3,14 @@
 # deliberately broken), for real on both engines:
 #   - bad manifests: exit 2 before anything runs, naming the key, nothing written;
 #   - local: GNU parallel (-j 2); two scenes done with the labels of a direct pcl_spnerf_segment
-#     run, the broken one recorded with its exit code, error and log; pooled metric equal to
-#     pcl_spnerf_eval over the two scenes; a rerun skips the finished scenes;
+#     run, the broken one recorded with its exit code, error and log; the pooled metric equal to
+#     the one of confusion counts pooled by hand (python, from the labels and the ground truth);
+#     a rerun skips the finished scenes;
 #   - Slurm: a single-node cluster on localhost (munged, slurmctld, slurmd with a generated
 #     slurm.conf on free ports, private munge key and socket; stopped at the end), the array and
-#     the dependent (afterany) report job submitted by `pcl_spnerf_batch slurm --submit`; the
-#     same labels and the same pooled metric as the local run.
+#     the dependent (afterany) report job submitted by `pcl_spnerf_batch slurm --submit`, with
+#     pcl_spnerf_batch and pcl_spnerf_segment in two different folders (--segment); the same
+#     labels and the same pooled metric as the local run.
 # Needs slurm-wlm, munge and parallel (scripts/install_deps.sh installs them).
 set -u
 : "${BIN:?}" "${DATA:?}"
@@ -31,10 +33,10 @@ SEG="$BIN/pcl_spnerf_segment"
 
 # --- manifests -------------------------------------------------------------------------------
 cp "$DATA/configs/tiny_demo.json" "$WORK/tiny.json"
-echo '{"train": ' > "$WORK/broken.json" # not JSON: the segment app refuses it at run time (exit 2)
+printf '0\n1\n2\n' > "$WORK/short_gt.txt" # 3 labels for a 6000-point cloud: refused at run time (exit 2)
 scenes='[{"name": "office_s3", "demo": true, "layout": "office", "seed": 3},
          {"name": "living_s4", "demo": true, "layout": "living_room", "seed": 4},
-         {"name": "broken", "demo": true, "layout": "office", "seed": 5, "config": "broken.json"}]'
+         {"name": "broken", "demo": true, "layout": "office", "seed": 5, "gt": "short_gt.txt"}]'
 opts='{"config": "tiny.json", "views": 10, "points": 6000, "no_renders": true}'
 cat > "$WORK/local.json" <<EOF
 {"output_root": "runs/local", "options": $opts, "scenes": $scenes}
@@ -65,7 +67,11 @@ expect_bad "unknown format" \
   "{\"output_root\": \"runs/bad\", \"scenes\": [{\"name\": \"a\", \"path\": \"$WORK\", \"format\": \"replika\"}]}" \
   'format'
 expect_bad "wrong type" '{"output_root": "runs/bad", "scenes": [{"name": "a", "demo": true, "views": [1]}]}' \
-  'views: expected a string or a number'
+  'views: must be an integer, got \[1\]'
+echo '{"train": ' > "$WORK/broken.json"
+expect_bad "config file that is not JSON (read in-process, as the segment app reads it)" \
+  '{"output_root": "runs/bad", "scenes": [{"name": "a", "demo": true, "config": "broken.json"}]}' \
+  'broken\.json: not valid JSON'
 expect_bad "missing input file" \
   '{"output_root": "runs/bad", "options": {"config": "nope.json"}, "scenes": [{"name": "a", "demo": true}]}' \
   'options\.config: .*nope\.json does not exist'
@@ -94,7 +100,7 @@ r = json.load(open(sys.argv[1]))
 st = {s["name"]: s for s in r["scenes"]}
 assert st["office_s3"]["status"] == "done" and st["living_s4"]["status"] == "done", st
 assert st["broken"]["status"] == "failed", st["broken"]
-assert "broken.json" in st["broken"]["reason"] and "not valid JSON" in st["broken"]["reason"], st["broken"]["reason"]
+assert "short_gt.txt" in st["broken"]["reason"] and "labels for a cloud of 6000 points" in st["broken"]["reason"], st["broken"]["reason"]
 assert st["broken"]["log"].endswith("broken.log") and st["broken"]["exit_code"] == 2
 assert r["scenes_done"] == 2 and r["scenes_failed"] == 1
 assert 0 < r["pooled"]["miou"] <= 1 and 0 < r["pooled"]["macc"] <= 1
@@ -106,42 +112,53 @@ PY
 [ -s "$L/report.md" ] && [ -s "$L/per_class_iou.png" ] && grep -q "Pooled: mIoU" "$L/report.md" && ok "report.md and the plot" \
   || bad "report.md / per_class_iou.png"
 
-# Pooled metric = pcl_spnerf_eval over the two scenes (ground truth: the demo cloud's labels).
-python3 - "$L/office_s3/scene" "$WORK/gt1.txt" "$L/living_s4/scene" "$WORK/gt2.txt" <<'PY' || bad "ground truth extraction"
-import sys, struct, os
-def labels(scene):
+# The pooled metric against confusion counts pooled by hand: the ground truth of the two demo
+# clouds (their PLY's label property) against the two labels.txt, counted in python, mIoU and mAcc
+# from those counts (OpenNeRF: the plain mean over the classes; every class occurs here).
+python3 - "$L/report.json" "$L/office_s3" "$L/living_s4" <<'PY' && ok "pooled mIoU / mAcc = hand-pooled confusion counts" || bad "pooled vs hand-pooled counts"
+import json, os, struct, sys
+def gt_labels(scene):
     for f in sorted(os.listdir(scene)):
-        if f.endswith(".ply") and "mesh" not in f:
-            data = open(os.path.join(scene, f), "rb").read()
-            head, body = data.split(b"end_header\n", 1)
-            lines = head.decode().splitlines()
-            n, props, fmt = 0, [], lines[1].split()[1]
-            for l in lines:
-                w = l.split()
-                if w[:2] == ["element", "vertex"]: n = int(w[2]); cur = True
-                elif w[0] == "element": cur = False
-                elif w[0] == "property" and cur: props.append((w[1], w[2]))
-            if not any(p[1] == "label" for p in props): continue
-            codes = {"float": "f", "uchar": "B", "int": "i", "uint": "I", "short": "h", "ushort": "H", "double": "d", "char": "b"}
-            if fmt == "ascii":
-                rows = body.decode().split("\n")[:n]
-                k = [p[1] for p in props].index("label")
-                return [int(float(r.split()[k])) for r in rows]
-            st = struct.Struct("<" + "".join(codes[p[0]] for p in props))
-            k = [p[1] for p in props].index("label")
-            return [int(st.unpack_from(body, i * st.size)[k]) for i in range(n)]
+        if not f.endswith(".ply") or "mesh" in f:
+            continue
+        data = open(os.path.join(scene, f), "rb").read()
+        head, body = data.split(b"end_header\n", 1)
+        lines = head.decode().splitlines()
+        n, props, cur, fmt = 0, [], False, lines[1].split()[1]
+        for l in lines:
+            w = l.split()
+            if w[:2] == ["element", "vertex"]: n = int(w[2]); cur = True
+            elif w[0] == "element": cur = False
+            elif w[0] == "property" and cur: props.append((w[1], w[2]))
+        if not any(p[1] == "label" for p in props): continue
+        k = [p[1] for p in props].index("label")
+        if fmt == "ascii":
+            return [int(float(r.split()[k])) for r in body.decode().split("\n")[:n]]
+        codes = {"float": "f", "uchar": "B", "int": "i", "uint": "I", "short": "h", "ushort": "H", "double": "d", "char": "b"}
+        st = struct.Struct("<" + "".join(codes[p[0]] for p in props))
+        return [int(st.unpack_from(body, i * st.size)[k]) for i in range(n)]
     raise SystemExit("no labelled cloud in " + scene)
-for scene, out in zip(sys.argv[1::2], sys.argv[2::2]):
-    open(out, "w").write("".join("%d\n" % v for v in labels(scene)))
-PY
-"$BIN/pcl_spnerf_eval" --gt "$WORK/gt1.txt" --gt "$WORK/gt2.txt" --pred "$L/office_s3/labels.txt" --pred "$L/living_s4/labels.txt" \
-  --num-classes "$(wc -l < "$L/office_s3/classes.txt")" --ignore -1 --json "$WORK/eval.json" > "$WORK/eval.log" 2>&1 \
-  || bad "pcl_spnerf_eval: $(cat "$WORK/eval.log")"
-python3 - "$L/report.json" "$WORK/eval.json" <<'PY' && ok "pooled mIoU / mAcc = pcl_spnerf_eval over the two scenes" || bad "pooled vs pcl_spnerf_eval"
-import json, sys
-r, e = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-em = e.get("miou", e.get("metrics", {}).get("miou")); ea = e.get("macc", e.get("metrics", {}).get("macc"))
-assert abs(r["pooled"]["miou"] - em) < 1e-12 and abs(r["pooled"]["macc"] - ea) < 1e-12, (r["pooled"]["miou"], em, r["pooled"]["macc"], ea)
+r = json.load(open(sys.argv[1]))
+names = open(os.path.join(sys.argv[2], "classes.txt")).read().split("\n")[:-1]
+C = len(names)
+counts = [[0] * C for _ in range(C)]
+for run in sys.argv[2:]:
+    gt = gt_labels(os.path.join(run, "scene"))
+    pred = [int(x) for x in open(os.path.join(run, "labels.txt")).read().split()]
+    assert len(gt) == len(pred), (run, len(gt), len(pred))
+    for g, p in zip(gt, pred):
+        if g < 0: continue
+        assert 0 <= p < C, p
+        counts[g][p] += 1
+assert r["pooled"]["confusion"]["counts"] == [c for row in counts for c in row], "pooled counts differ"
+iou, acc = [], []
+for c in range(C):
+    tp = counts[c][c]; fn = sum(counts[c]) - tp; fp = sum(counts[g][c] for g in range(C)) - tp
+    assert tp + fn > 0, "class %d absent" % c
+    iou.append(tp / (tp + fp + fn)); acc.append(tp / (tp + fn))
+miou, macc = sum(iou) / C, sum(acc) / C
+assert abs(r["pooled"]["miou"] - miou) < 1e-12 and abs(r["pooled"]["macc"] - macc) < 1e-12, (r["pooled"]["miou"], miou, r["pooled"]["macc"], macc)
+print("hand-pooled: %d classes, mIoU %.4f, mAcc %.4f" % (C, miou, macc))
 PY
 
 # A rerun skips the finished scenes (and retries the broken one).
@@ -213,8 +230,14 @@ slurmctld -f "$SLURM_CONF" && slurmd -f "$SLURM_CONF" || bad "slurm daemons: $(t
 for _ in $(seq 30); do sinfo -h -o %T 2> /dev/null | grep -q idle && break; sleep 1; done
 sinfo -h -o %T | grep -q idle && ok "single-node Slurm up ($(sinfo -h -o '%P %D %T'))" || bad "Slurm node not idle: $(sinfo 2>&1)"
 
+# pcl_spnerf_batch and pcl_spnerf_segment in two folders: the tasks get --segment, the report job
+# needs no segment program (a batch binary without one beside it).
+mkdir -p "$WORK/batch_bin" "$WORK/segment_bin"
+cp "$B" "$WORK/batch_bin/" && cp "$SEG" "$WORK/segment_bin/"
+[ ! -e "$WORK/batch_bin/pcl_spnerf_segment" ] || bad "a segment program beside the copied batch program"
 t0=$(date +%s)
-"$B" slurm "$WORK/slurm.json" --submit --cpus 2 > "$WORK/slurm.log" 2>&1 && ok "pcl_spnerf_batch slurm --submit" \
+"$WORK/batch_bin/pcl_spnerf_batch" slurm "$WORK/slurm.json" --submit --cpus 2 --segment "$WORK/segment_bin/pcl_spnerf_segment" \
+  > "$WORK/slurm.log" 2>&1 && ok "pcl_spnerf_batch slurm --submit (segment program in another folder)" \
   || bad "slurm submit: $(cat "$WORK/slurm.log")"
 S="$WORK/runs/slurm"
 grep -q -- "--requeue" "$S/batch/slurm/array.sbatch" && grep -q -- "--array=0-2" "$S/batch/slurm/array.sbatch" \
@@ -229,8 +252,10 @@ python3 - "$S/report.json" "$L/report.json" <<'PY' && ok "Slurm report: broken s
 import json, sys
 s, l = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 st = {x["name"]: x for x in s["scenes"]}
-assert st["broken"]["status"] == "failed" and "not valid JSON" in st["broken"]["reason"], st["broken"]
+assert st["broken"]["status"] == "failed" and "labels for a cloud of" in st["broken"]["reason"], st["broken"]
 assert s["scenes_done"] == 2
 assert s["pooled"]["miou"] == l["pooled"]["miou"] and s["pooled"]["macc"] == l["pooled"]["macc"]
 PY
+grep -q "report: .*report.md" "$S/batch/slurm/report.out" 2> /dev/null && ok "the report job ran (its output: the table and the report)" \
+  || bad "report job output: $(cat "$S/batch/slurm/report.out" 2>&1)"
 exit $fail

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # examples/full_pipeline and pcl_spnerf_segment run the same stages (SupervoxelGraphCut →
-# LanguageFieldEstimator → AffinityMerger, the config parsed by SegmentConfig): on one demo
+# LanguageFieldEstimator → AffinityMerger, the run specification parsed by RunSpec): on one demo
 # scene, config and seed (one thread) they write the same labels.txt and field.bin, byte for byte.
 set -u
 : "${BIN:?}" "${DATA:?}"

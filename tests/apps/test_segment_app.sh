@@ -116,7 +116,7 @@ echo '{"simulated": {"confusion_rate": "high"}}' > "$WORK/badsim2.json"
 "$BIN/pcl_spnerf_segment" --demo "$WORK/b7" --config "$WORK/badsim2.json" --views 12 --points 8000 > /dev/null 2> "$WORK/e7.txt"
 rc=$?; [ $rc -eq 2 ] && grep -q "simulated.confusion_rate" "$WORK/e7.txt" && [ ! -e "$WORK/b7" ] \
   && ok "wrongly typed simulated key → exit 2" || bad "wrongly typed simulated key (rc=$rc: $(cat "$WORK/e7.txt"))"
-# The typed config (pipeline/segment_config.h): a near miss names the file, the key path and the closest key.
+# The run specification (pipeline/run_spec.h): a near miss names the file, the key path and the closest key.
 echo '{"train": {"languag_start": 10}}' > "$WORK/typo.json"
 "$BIN/pcl_spnerf_segment" --demo "$WORK/b9" --config "$WORK/typo.json" --views 12 --points 8000 > /dev/null 2> "$WORK/e9.txt"
 rc=$?; [ $rc -eq 2 ] && grep -qF "typo.json: train.languag_start: unknown key, did you mean train.language_start?" "$WORK/e9.txt" \

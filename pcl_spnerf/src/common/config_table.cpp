@@ -38,6 +38,20 @@ closestName (const std::string& name, const std::vector<std::string>& candidates
   return best;
 }
 
+std::string
+textOf (const nlohmann::json& v)
+{
+  if (v.is_string ())
+    return v.get<std::string> ();
+  if (v.is_array ()) {
+    std::string out;
+    for (const auto& e : v)
+      out += (out.empty () ? "" : ",") + textOf (e);
+    return out;
+  }
+  return v.dump ();
+}
+
 namespace
 {
 void

@@ -166,6 +166,17 @@ ConfusionMatrix::fromCounts (int num_classes, const std::vector<std::int64_t>& c
   return cm;
 }
 
+ConfusionMatrix
+ConfusionMatrix::withNoFeatureAsWrong () const
+{
+  ConfusionMatrix m = *this;
+  for (int c = 0; c < n_; ++c) {
+    m.counts_[static_cast<std::size_t> (c) * n_ + (c + 1) % n_] += no_feature_count_[c];
+    m.no_feature_count_[c] = 0;
+  }
+  return m;
+}
+
 std::int64_t
 ConfusionMatrix::rowSum (int c) const
 {
@@ -185,8 +196,10 @@ ConfusionMatrix::colSum (int c) const
 }
 
 Metrics
-computeMetrics (const ConfusionMatrix& cm, Protocol protocol, const std::vector<ClassSplit>& splits)
+computeMetrics (const ConfusionMatrix& counted, Protocol protocol, const std::vector<ClassSplit>& splits)
 {
+  // OpenNeRF scores a point without a prediction as wrong; OpenScene keeps it apart.
+  const ConfusionMatrix cm = protocol == Protocol::OpenNeRF ? counted.withNoFeatureAsWrong () : counted;
   const int n = cm.numClasses ();
   Metrics m;
   m.protocol = protocol;

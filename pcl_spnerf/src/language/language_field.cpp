@@ -33,11 +33,11 @@ LanguageField::LanguageField (const field::UnitCubeTransform& tf, field::Radianc
   info_.dim = language_.outputDims ();
 }
 
-merging::EmbeddingMatrix
+features::EmbeddingMatrix
 LanguageField::embed (const std::vector<Eigen::Vector3f>& world_points, float scale) const
 {
   const Eigen::Index N = Eigen::Index (world_points.size ());
-  merging::EmbeddingMatrix out (N, language_.outputDims ());
+  features::EmbeddingMatrix out (N, language_.outputDims ());
   for (Eigen::Index start = 0; start < N; start += kChunk) {
     const Eigen::Index n = std::min (kChunk, N - start);
     field::Mat3X<float> x (3, n);
@@ -53,7 +53,7 @@ LanguageField::embed (const std::vector<Eigen::Vector3f>& world_points, float sc
   return out;
 }
 
-merging::EmbedFunction
+features::EmbedFunction
 LanguageField::embedFunction () const
 {
   return [this] (const std::vector<Eigen::Vector3f>& p, float s) { return embed (p, s); };

@@ -448,28 +448,6 @@ fusion2dSuperpoints (const std::vector<Eigen::Vector3f>& points, const std::vect
   return superpointVote (sum, views, superpoints, queries, negatives, vote);
 }
 
-// ---------------------------------------------------------------------------------------
-// evaluation helper
-// ---------------------------------------------------------------------------------------
-
-std::vector<int>
-labelsForEvaluation (const std::vector<int>& labels, const std::vector<int>& gt, int num_classes, Unlabelled policy,
-                     int no_feature_label)
-{
-  require (labels.size () == gt.size (), "baselines::labelsForEvaluation", "labels and ground truth differ in length");
-  require (num_classes >= 1, "baselines::labelsForEvaluation", "num_classes must be >= 1");
-  std::vector<int> out (labels);
-  for (std::size_t i = 0; i < out.size (); ++i) {
-    if (out[i] >= 0)
-      continue;
-    if (policy == Unlabelled::AsNoFeature)
-      out[i] = no_feature_label;
-    else
-      out[i] = (gt[i] >= 0 && gt[i] < num_classes) ? (gt[i] + 1) % num_classes : 0;
-  }
-  return out;
-}
-
 } // namespace baselines
 } // namespace merging
 } // namespace spnerf

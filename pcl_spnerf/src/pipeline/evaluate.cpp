@@ -1,9 +1,7 @@
 // The evaluation of a run's labels against the ground truth.
-#include "pipeline_internal.h"
 #include "stages.h"
 
 #include <pcl/spnerf/eval/metrics.h>
-#include <pcl/spnerf/merging/baselines.h>
 
 #include <algorithm>
 
@@ -13,8 +11,6 @@ namespace spnerf
 {
 namespace pipeline
 {
-using json = nlohmann::json;
-
 void
 evaluate (Job& job, const Inputs& in, const std::vector<int>& labels)
 {
@@ -26,15 +22,13 @@ evaluate (Job& job, const Inputs& in, const std::vector<int>& labels)
     if ((g < 0 || g >= int (in.class_names.size ())) && std::find (ignore.begin (), ignore.end (), g) == ignore.end ())
       ignore.push_back (g);
   cm.setIgnoreLabels (ignore);
-  // Points without a prediction (−1) count as wrong, as in OpenNeRF's protocol.
-  const std::vector<int> pred = merging::baselines::labelsForEvaluation (labels, in.gt, int (in.class_names.size ()),
-                                                                         merging::baselines::Unlabelled::AsWrong);
-  cm.add (in.gt, pred, in.gt_source);
-  const eval::Metrics met = eval::computeMetrics (cm, eval::Protocol::OpenNeRF);
-  json metrics = metricsToJson (met, in.class_names);
-  metrics["confusion"] = confusionToJson (cm); // pooled over scenes by pcl_spnerf_batch report
-  job.report["metrics"] = metrics;
-  job.log << formatMetricsTable (met, in.class_names, job.options.features == "simulated");
+  // Points without a prediction (−1) are kept as "no feature": each protocol scores them its own
+  // way (OpenNeRF: wrong; eval::computeMetrics), here and when pcl_spnerf_batch report pools.
+  cm.setNoFeatureLabels ({-1});
+  cm.add (in.gt, labels, in.gt_source);
+  EvaluationReport r{eval::computeMetrics (cm, eval::Protocol::OpenNeRF), cm};
+  job.log << formatMetricsTable (r.metrics, in.class_names, job.spec.simulatedFeatures ());
+  job.report.evaluation = std::move (r);
 }
 
 } // namespace pipeline

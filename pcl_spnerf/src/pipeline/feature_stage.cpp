@@ -4,13 +4,14 @@
 
 #include <pcl/spnerf/clip/clip_model.h>
 #include <pcl/spnerf/clip/feature_extractor.h>
+#include <pcl/spnerf/clip/text_encoder.h>
 #include <pcl/spnerf/clip/tokenizer.h>
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/binary_io.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/features/cached_extractor.h>
-#include <pcl/spnerf/features/simulated_extractor.h>
-#include <pcl/spnerf/pipeline/progress.h>
+#include <pcl/spnerf/simulation/simulated_extractor.h>
+#include <pcl/spnerf/common/progress.h>
 
 #include <algorithm>
 #include <cmath>
@@ -159,72 +160,76 @@ printFeatureEstimate (const std::string& name, const clip::ClipModel& model, con
       << (dense && dense->params ().dense.pamr ? "; plus PAMR, not in the estimate (doc/clip.md)" : "") << "\n";
 }
 
-Features
-makeFeatures (const SegmentOptions& o, const SegmentConfig& cfg, const Inputs& in, std::ostream& log)
+/** The CLIP feature cache folder of the run. */
+std::string
+featureCacheDir (const RunSpec& spec)
 {
+  const RunOptions& o = spec.run;
+  return !o.feature_cache.empty () ? o.feature_cache : (fs::path (o.out) / "cache" / "features").string ();
+}
+} // namespace
+
+Features
+makeFeatures (const RunSpec& spec, const Inputs& in, std::ostream& log)
+{
+  const RunOptions& o = spec.run;
+  const std::string features = spec.effectiveFeatures ();
   Features f;
-  if (o.features == "simulated") {
-    const features::SimulatedFeatureParams& p = cfg.simulated;
+  if (features == "simulated") {
+    const simulation::SimulatedFeatureParams& p = spec.simulated;
     require (in.scene.images.hasLabels (), o.scene_dir,
              "--features simulated needs per-pixel label images (the demo scene has them)");
-    auto sim_ex = std::make_shared<features::SimulatedFeatureExtractor> (in.class_names, p);
+    auto sim_ex = std::make_shared<simulation::SimulatedFeatureExtractor> (in.class_names, p);
     f.text.model = "simulated:" + sim_ex->identity ();
     f.text.names = in.class_names;
     f.text.classes = sim_ex->textEmbeddings ();
-    f.text.negative_names = canonicalNegatives ();
-    f.text.negatives = sim_ex->negativeEmbeddings (int (canonicalNegatives ().size ()));
+    f.text.negative_names = merging::canonicalNegatives ();
+    f.text.negatives = sim_ex->negativeEmbeddings (int (merging::canonicalNegatives ().size ()));
     f.extractor = sim_ex;
     f.simulated = true;
     return f;
   }
-  std::string name = o.features;
+  std::string name = features;
   if (name == "dense") {
     name = "maskclip";
     log << "[features] --features dense is an alias of maskclip (MaskCLIP's value path with ClearCLIP's sliding "
            "windows; doc/clip.md)\n";
   }
-  if (name == "pyramid" || name == "maskclip" || name == "clearclip" || name == "sclip" || name == "naclip") {
-    require (!o.clip_weights.empty (), "--clip-weights",
-             "--features " + o.features +
-                 " needs the OpenCLIP weights (open_clip_model.safetensors, see doc/clip.md); "
-                 "--features simulated runs without them (simulation, not CLIP)");
-    auto model = std::make_shared<clip::ClipModel> (clip::ClipModel::load (o.clip_weights, o.clip_config));
-    clip::ClipTokenizer tok;
-    f.text.model = "clip:" + fileIdentity (o.clip_weights);
-    f.text.names = in.class_names;
-    f.text.classes = encodeTexts (*model, tok, in.class_names);
-    f.text.negative_names = canonicalNegatives ();
-    f.text.negatives = encodeTexts (*model, tok, canonicalNegatives ());
-    const auto inner = makeClipExtractor (
-        name, model, fs::path (o.clip_weights).filename ().string () + ":" + std::to_string (fileSize (o.clip_weights)),
-        cfg.clip);
-    const std::string cache =
-        !o.feature_cache.empty () ? o.feature_cache : (fs::path (o.out_dir) / "cache" / "features").string ();
-    fs::create_directories (cache);
-    const int fv = o.feature_views > 0 ? o.feature_views : cfg.train.feature_views;
-    printFeatureEstimate (name, *model, *inner, in, fv, log);
-    f.extractor = std::make_shared<features::CachedFeatureExtractor> (inner, cache);
-    return f;
-  }
-  throw InputError ("--features", "unknown feature extractor \"" + o.features +
-                                      "\" (pyramid, maskclip, clearclip, sclip, naclip, simulated; dense = maskclip)");
+  require (!o.clip_weights.empty (), "--clip-weights", "--features " + features + " needs the OpenCLIP weights");
+  auto model = std::make_shared<clip::ClipModel> (clip::ClipModel::load (o.clip_weights, o.clip_config));
+  clip::ClipTokenizer tok;
+  f.text.model = "clip:" + fileIdentity (o.clip_weights);
+  f.text.names = in.class_names;
+  f.text.classes = clip::encodeTexts (*model, tok, in.class_names);
+  f.text.negative_names = merging::canonicalNegatives ();
+  f.text.negatives = clip::encodeTexts (*model, tok, merging::canonicalNegatives ());
+  const auto inner = makeClipExtractor (
+      name, model, fs::path (o.clip_weights).filename ().string () + ":" + std::to_string (fileSize (o.clip_weights)),
+      spec.clip);
+  const int fv = o.feature_views > 0 ? o.feature_views : spec.train.feature_views;
+  printFeatureEstimate (name, *model, *inner, in, fv, log);
+  f.extractor = std::make_shared<features::CachedFeatureExtractor> (inner, featureCacheDir (spec));
+  return f;
 }
-
-} // namespace
 
 Features
 featureStage (Job& job, const Inputs& in)
 {
-  const auto t0 = Clock::now ();
-  Features feats = makeFeatures (job.options, job.config, in, job.log);
-  feats.text.save (job.path (OutputLayout::kText));
-  job.report["stages"]["text"] = {{"seconds", since (t0)}};
-  job.report["feature_identity"] = feats.extractor->identity ();
+  const StageTimer timer (job, "text");
+  if (!job.spec.simulatedFeatures ())
+    fs::create_directories (featureCacheDir (job.spec));
+  Features feats = makeFeatures (job.spec, in, job.log);
+  feats.text.save (job.path (RunFolder::kText));
+  FeaturesReport r;
+  r.name = job.spec.effectiveFeatures ();
+  r.identity = feats.extractor->identity ();
+  r.simulated = feats.simulated;
   if (feats.simulated) {
-    const auto& sp = std::static_pointer_cast<const features::SimulatedFeatureExtractor> (feats.extractor)->params ();
-    job.report["simulated_preset"] = sp.preset;
-    job.report["simulated_params"] = sp.toJson ();
+    const auto& sp = std::static_pointer_cast<const simulation::SimulatedFeatureExtractor> (feats.extractor)->params ();
+    r.simulated_preset = sp.preset;
+    r.simulated_params = sp.toJson ();
   }
+  job.report.features = r;
   return feats;
 }
 

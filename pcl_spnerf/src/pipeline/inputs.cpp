@@ -18,31 +18,32 @@ namespace spnerf
 {
 namespace pipeline
 {
-using json = nlohmann::json;
-
-namespace
-{
 Inputs
-readInputs (const SegmentOptions& o, std::ostream& log)
+readInputs (const RunSpec& spec, std::ostream& log)
 {
+  const RunOptions& o = spec.run;
   Inputs in;
-  in.scene = io::loadScene (o.scene_dir, o.format, o.load);
+  io::SceneLoadOptions load;
+  load.scene = o.scene;
+  load.stride = o.stride;
+  load.max_frames = o.max_frames;
+  in.scene = io::loadScene (o.scene_dir, io::parseDatasetFormat (o.format), load);
   require (!in.scene.images.empty (), o.scene_dir, "the scene has no frames");
-  in.cloud_path = in.scene.geometryPath (o.cloud_path);
+  in.cloud_path = in.scene.geometryPath (o.cloud);
   require (!in.cloud_path.empty (), o.scene_dir, "no point cloud or mesh found in the scene; pass --cloud");
   require (isRegularFile (in.cloud_path), in.cloud_path, "point cloud file not found");
   in.cloud = io::readPointCloud (in.cloud_path);
   require (in.cloud.size () >= 2, in.cloud_path, "the cloud has fewer than 2 points");
-  const std::string classes = !o.classes_path.empty () ? o.classes_path : in.scene.class_names_path;
+  const std::string classes = !o.classes.empty () ? o.classes : in.scene.class_names_path;
   require (!classes.empty (), o.scene_dir, "no class names: pass --classes names.txt (one name per line)");
   in.class_names = io::readClassNames (classes);
   require (!in.class_names.empty (), classes, "no class names in the file");
 
   // Ground truth: an explicit file, else the cloud's own labels, else the scene's label file.
   const int n = int (in.cloud.size ());
-  if (!o.gt_path.empty ()) {
-    in.gt = eval::readLabelFile (o.gt_path);
-    in.gt_source = o.gt_path;
+  if (!o.gt.empty ()) {
+    in.gt = eval::readLabelFile (o.gt);
+    in.gt_source = o.gt;
   }
   else if (!in.cloud.labels.empty ()) {
     in.gt.assign (in.cloud.labels.begin (), in.cloud.labels.end ());
@@ -63,29 +64,29 @@ readInputs (const SegmentOptions& o, std::ostream& log)
              "has " + std::to_string (in.gt.size ()) + " labels for a cloud of " + std::to_string (n) + " points");
 
   in.pcl_cloud = io::toPointCloud<pcl::PointXYZRGBNormal> (in.cloud);
-  return in;
-}
-} // namespace
-
-Inputs
-loadInputs (Job& job)
-{
-  const SegmentOptions& o = job.options;
-  std::ostream& log = job.log;
-  json& report = job.report;
-  const auto t0 = Clock::now ();
-  Inputs in = readInputs (o, log);
   if (o.holdout_every > 0) { // as pcl_spnerf_train (PosedImageSet::splitHoldout)
     auto split = in.scene.images.splitHoldout (o.holdout_every, "--holdout-every");
     in.heldout = std::move (split.heldout);
     in.scene.images = std::move (split.train);
-    report["heldout_views"] = in.heldout.size ();
   }
-  report["stages"]["load"] = {{"seconds", since (t0)}};
-  report["points"] = in.cloud.size ();
-  report["frames"] = in.scene.images.size ();
-  report["cloud"] = in.cloud_path;
-  report["classes"] = in.class_names;
+  return in;
+}
+
+Inputs
+loadInputs (Job& job)
+{
+  std::ostream& log = job.log;
+  const StageTimer timer (job, "load");
+  Inputs in = readInputs (job.spec, log);
+  InputsReport& r = job.report.inputs;
+  r.scene = job.run ().scene_dir;
+  r.format = io::toString (io::parseDatasetFormat (job.run ().format));
+  if (job.run ().holdout_every > 0)
+    r.heldout_views = in.heldout.size ();
+  r.points = in.cloud.size ();
+  r.frames = in.scene.images.size ();
+  r.cloud = in.cloud_path;
+  r.classes = in.class_names;
   log << "[load] " << in.scene.images.size () << " views " << in.scene.images.frame (0).camera.width << "x"
       << in.scene.images.frame (0).camera.height << ", " << in.cloud.size () << " points ("
       << fs::path (in.cloud_path).filename ().string () << "), " << in.class_names.size () << " classes"

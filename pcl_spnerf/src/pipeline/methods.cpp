@@ -126,6 +126,20 @@ const std::vector<MethodSpec>&
 methods ()
 {
   static const char* kFieldNoConsistency = "the field trained without L_c_batch (use_consistency false)";
+  static const std::vector<std::string> kMerge = {
+      "merge.samples_per_superpoint", "merge.affinity_count", "merge.affinity_weight",
+      "merge.affinity_scaling",       "merge.temperature",    "merge.scale_selection"};
+  static const std::vector<std::string> kPointwise = {"baseline.temperature", "baseline.scale_selection"};
+  static const std::vector<std::string> kRenderProject = {"baseline.temperature",   "baseline.view_stride",
+                                                          "baseline.resolution",    "baseline.crop",
+                                                          "baseline.depth_tol_abs", "baseline.depth_tol_rel"};
+  static const std::vector<std::string> kFusion = {"baseline.temperature", "baseline.scale_index",
+                                                   "baseline.view_stride", "baseline.depth_tol_abs",
+                                                   "baseline.depth_tol_rel"};
+  static const std::vector<std::string> kFusionSuperpoints = {
+      "baseline.temperature",   "baseline.scale_index",   "baseline.view_stride",
+      "baseline.depth_tol_abs", "baseline.depth_tol_rel", "baseline.superpoint_affinity",
+      "merge.affinity_count",   "merge.affinity_weight",  "merge.affinity_scaling"};
   static const std::vector<MethodSpec> m = {
       {"spnerf",
        "spnerf",
@@ -135,6 +149,7 @@ methods ()
         {"no-consistency", "spnerf w/o consistency", kFieldNoConsistency},
         {"no-both", "spnerf w/o both", "the field without L_c_batch, merged without eq. 8-10"}},
        "",
+       kMerge,
        mergeReadout},
       {"lerf-render-project",
        "lerf render-project",
@@ -142,6 +157,7 @@ methods ()
        "rendered relevancy maps projected on the cloud (OpenNeRF's evaluation of LERF)",
        {},
        "the LERF recipe has no consistency loss and no affinity step",
+       kRenderProject,
        renderProjectReadout},
       {"lerf-pointwise",
        "lerf pointwise",
@@ -149,6 +165,7 @@ methods ()
        "every point queried on its own, per query the best scale (LERF's scale search)",
        {},
        "the LERF recipe has no consistency loss and no affinity step",
+       kPointwise,
        pointwiseReadout},
       {"fusion2d",
        "fusion2d",
@@ -156,6 +173,7 @@ methods ()
        "OpenScene-style 2D fusion: the 2D features averaged per point over the views that see it",
        {},
        "no field is trained; the superpoint vote's affinity is the config key baseline.superpoint_affinity",
+       kFusion,
        fusion2dReadout},
       {"fusion2d-superpoints",
        "fusion2d superpoints",
@@ -163,6 +181,7 @@ methods ()
        "the fusion2d point features averaged per superpoint, arg-max per superpoint",
        {},
        "no field is trained; the superpoint vote's affinity is the config key baseline.superpoint_affinity",
+       kFusionSuperpoints,
        fusion2dSuperpointsReadout},
       {"pointwise",
        "",
@@ -170,6 +189,7 @@ methods ()
        "the SPNeRF-trained field queried per point (not LERF)",
        {{"no-consistency", "", kFieldNoConsistency}},
        "it has no affinity step (no-consistency selects the field without L_c_batch)",
+       kPointwise,
        pointwiseReadout},
       {"render-project",
        "",
@@ -177,6 +197,7 @@ methods ()
        "rendered relevancy maps of the SPNeRF-trained field projected on the cloud (not LERF)",
        {{"no-consistency", "", kFieldNoConsistency}},
        "it has no affinity step (no-consistency selects the field without L_c_batch)",
+       kRenderProject,
        renderProjectReadout},
   };
   return m;

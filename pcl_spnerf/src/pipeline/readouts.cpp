@@ -3,7 +3,7 @@
 
 #include <pcl/spnerf/affinity_merger.h>
 #include <pcl/spnerf/common/error.h>
-#include <pcl/spnerf/pipeline/progress.h>
+#include <pcl/spnerf/common/progress.h>
 #include <pcl/spnerf/merging/baselines.h>
 
 #include <algorithm>
@@ -62,7 +62,7 @@ merging::baselines::Fusion2DParams
 fusion2dParams (const BaselineConfig& pj)
 {
   merging::baselines::Fusion2DParams p;
-  setIf (p.scale_index, pj.scale_index);
+  p.scale_index = pj.scale_index;
   setIf (p.view_stride, pj.view_stride);
   setIf (p.depth_tol_abs, pj.depth_tol_abs);
   setIf (p.depth_tol_rel, pj.depth_tol_rel);
@@ -82,6 +82,15 @@ fusion2dParamsJson (const merging::baselines::Fusion2DParams& p)
 }
 } // namespace
 
+StageInputs
+embeddingInputs (const RunSpec& spec, const std::string& superpoints_key, const std::string& train_key)
+{
+  StageInputs s;
+  s.upstream = {{"superpoints", superpoints_key}, {"train", train_key}}; // the field and its query scales
+  s.settings = {{"samples_per_superpoint", spec.merge.samples_per_superpoint}};
+  return s;
+}
+
 ReadoutResult
 mergeReadout (const ReadoutContext& ctx)
 {
@@ -90,8 +99,8 @@ mergeReadout (const ReadoutContext& ctx)
   const Superpoints& sp = ctx.sp;
   const LanguageField& f = field (ctx);
   const std::vector<float>& scales = ctx.trained->query_scales;
-  const int samples = job.config.merge.samples_per_superpoint;
-  const merging::MergeParams mp = job.config.merge.toParams (!ctx.ablation.no_affinity);
+  const int samples = job.spec.merge.samples_per_superpoint;
+  const merging::MergeParams mp = job.spec.merge.toParams (!ctx.ablation.no_affinity);
   AffinityMerger<PointT> merger;
   merger.setInputCloud (in.pcl_cloud);
   merger.setSuperpoints (sp.clusters);
@@ -105,16 +114,15 @@ mergeReadout (const ReadoutContext& ctx)
   // The superpoint embeddings (the field queried at N_p samples per superpoint): cached.
   Stage<merging::SuperpointEmbeddings> embeddings;
   embeddings.name = "embeddings";
-  embeddings.inputs.upstream = {{"superpoints", sp.key}, {"train", ctx.trained->key}};
-  embeddings.inputs.settings = {{"samples_per_superpoint", samples}, {"query_scales", scales}};
-  embeddings.outputs = {job.path (OutputLayout::kEmbeddings)};
+  embeddings.inputs = embeddingInputs (job.spec, sp.key, ctx.trained->key);
+  embeddings.outputs = {job.path (RunFolder::kEmbeddings)};
   embeddings.load = [&] (const json&) -> std::optional<merging::SuperpointEmbeddings> {
-    return merging::SuperpointEmbeddings::load (job.path (OutputLayout::kEmbeddings));
+    return merging::SuperpointEmbeddings::load (job.path (RunFolder::kEmbeddings));
   };
   embeddings.run = [&] (json&) {
     merger.computeEmbeddings ();
     merging::SuperpointEmbeddings e = merger.getEmbeddings ();
-    e.save (job.path (OutputLayout::kEmbeddings));
+    e.save (job.path (RunFolder::kEmbeddings));
     return e;
   };
   merger.setEmbeddings (runStage (job, embeddings));
@@ -136,9 +144,6 @@ mergeReadout (const ReadoutContext& ctx)
                 {"temperature", mp.temperature},
                 {"scale_selection", mp.scale_selection == merging::ScaleSelection::Mean ? "mean" : "best"},
                 {"query_scales", scales}};
-  if (mp.use_affinity && mp.scaling == merging::AffinityScaling::Paper && mp.affinity_weight != 1.f)
-    job.log << "note: merge.affinity_weight multiplies every class alike in the paper's scaling and changes no label; "
-               "merge.affinity_scaling \"weighted\" makes it set how strongly affinity re-ranks\n";
   job.log << "[merge] " << sp.clusters.size () << " superpoints x " << in.class_names.size () << " classes ("
           << (mp.use_affinity ? "with" : "without") << " affinity) in " << ProgressBar::formatDuration (since (t0))
           << "\n";
@@ -148,7 +153,7 @@ mergeReadout (const ReadoutContext& ctx)
 ReadoutResult
 pointwiseReadout (const ReadoutContext& ctx)
 {
-  const BaselineConfig& pj = ctx.job.config.baseline;
+  const BaselineConfig& pj = ctx.job.spec.baseline;
   merging::baselines::PointwiseParams p;
   p.scales = ctx.trained ? ctx.trained->query_scales : std::vector<float> ();
   p.temperature = pj.temperature;
@@ -163,13 +168,13 @@ pointwiseReadout (const ReadoutContext& ctx)
 ReadoutResult
 renderProjectReadout (const ReadoutContext& ctx)
 {
-  const BaselineConfig& pj = ctx.job.config.baseline;
+  const BaselineConfig& pj = ctx.job.spec.baseline;
   const io::PosedImageSet& images = ctx.in.scene.images;
   merging::baselines::RenderProjectParams p;
   // ~20 views by default: OpenNeRF renders every view, the CPU budget of a demo does not.
   p.view_stride = pj.view_stride.value_or (std::max (1, int (images.size ()) / 20));
   p.resolution = pj.resolution;
-  setIf (p.crop, pj.crop);
+  p.crop = pj.crop;
   setIf (p.depth_tol_abs, pj.depth_tol_abs);
   setIf (p.depth_tol_rel, pj.depth_tol_rel);
   p.temperature = pj.temperature;
@@ -189,7 +194,7 @@ renderProjectReadout (const ReadoutContext& ctx)
 ReadoutResult
 fusion2dReadout (const ReadoutContext& ctx)
 {
-  const merging::baselines::Fusion2DParams p = fusion2dParams (ctx.job.config.baseline);
+  const merging::baselines::Fusion2DParams p = fusion2dParams (ctx.job.spec.baseline);
   const auto r = merging::baselines::fusion2d (ctx.in.cloud.positions, ctx.in.scene.images, *ctx.feats.extractor,
                                                ctx.feats.text.classes, ctx.feats.text.negatives, p);
   return result (ctx, r, fusion2dParamsJson (p));
@@ -198,7 +203,7 @@ fusion2dReadout (const ReadoutContext& ctx)
 ReadoutResult
 fusion2dSuperpointsReadout (const ReadoutContext& ctx)
 {
-  const SegmentConfig& cfg = ctx.job.config;
+  const RunSpec& cfg = ctx.job.spec;
   const merging::baselines::Fusion2DParams p = fusion2dParams (cfg.baseline);
   merging::baselines::SuperpointVoteParams v;
   v.temperature = cfg.baseline.temperature;

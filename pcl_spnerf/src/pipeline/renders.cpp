@@ -30,7 +30,7 @@ using json = nlohmann::json;
 int
 pictureQuery (const OutputContext& ctx)
 {
-  if (const auto& q = ctx.config.renders.query) {
+  if (const auto& q = ctx.spec.renders.query) {
     const int c = ctx.text.find (*q);
     require (c >= 0, "config renders.query", "\"" + *q + "\" is not one of the classes");
     return c;
@@ -96,10 +96,10 @@ viewsFigure (const OutputContext& ctx, const std::string& file)
 json
 writeRenders (const OutputContext& ctx, std::ostream& log)
 {
-  const fs::path dir = fs::path (ctx.options.out_dir) / OutputLayout::kRenders;
+  const fs::path dir = fs::path (ctx.folder.path (RunFolder::kRenders));
   fs::create_directories (dir);
   json out = json::object ();
-  auto rel = [] (const std::string& name) { return std::string (OutputLayout::kRenders) + "/" + name; };
+  auto rel = [] (const std::string& name) { return std::string (RunFolder::kRenders) + "/" + name; };
 
   if (ctx.field) { // no display needed
     viewsFigure (ctx, (dir / "views.png").string ());
@@ -114,18 +114,18 @@ writeRenders (const OutputContext& ctx, std::ostream& log)
   // The 3D pictures look from above into the room: the top `clip_top` of its height along z
   // (the up axis of the demo, Replica and ScanNet) is cut away, the ceiling.
   viz::RenderOptions ro;
-  const float clip_top = ctx.config.renders.clip_top;
+  const float clip_top = ctx.spec.renders.clip_top;
   const std::vector<std::size_t> shown = viz::cutawayIndices (ctx.cloud.positions, {}, {}, {}, ro, 0.2f, clip_top);
   const std::vector<Eigen::Vector3f> pts = pick (ctx.cloud.positions, shown);
   const std::vector<int> labels = pick (ctx.labels, shown);
   ro.width = 1200;
   ro.height = 900;
   ro.point_size = ctx.cloud.size () > 200000 ? 2.f : 3.f;
-  const std::string suffix = ctx.options.features == "simulated" ? " (simulated features)" : "";
+  const std::string suffix = ctx.spec.simulatedFeatures () ? " (simulated features)" : "";
 
   ro.title = "SPNeRF labels" + suffix;
-  if (ctx.options.method != "spnerf")
-    ro.title = ctx.options.method + " labels" + suffix;
+  if (ctx.spec.run.method != "spnerf")
+    ro.title = ctx.spec.run.method + " labels" + suffix;
   viz::renderPointCloudPNG (pts, classColors (labels), viz::classLegend (labels, ctx.class_names), ro,
                             (dir / "labels.png").string ());
   out["labels"] = rel ("labels.png");

@@ -6,10 +6,12 @@
 
 #include <pcl/spnerf/common/directory_lock.h>
 #include <pcl/spnerf/common/error.h>
+#include <pcl/spnerf/common/progress.h>
 #include <pcl/spnerf/common/resources.h>
-#include <pcl/spnerf/pipeline/progress.h>
+#include <pcl/spnerf/pipeline/methods.h>
 
 #include <filesystem>
+#include <optional>
 #include <ostream>
 
 namespace fs = std::filesystem;
@@ -22,25 +24,19 @@ namespace pipeline
 {
 namespace
 {
-/** The run's identity in report.json (before anything is computed). */
-nlohmann::json
-reportHeader (const SegmentOptions& o)
+/** The run's identity in the report (before anything is computed). */
+void
+reportHeader (const RunSpec& spec, RunReport& r)
 {
-  nlohmann::json report;
-  report["tool"] = "pcl_spnerf_segment";
-  report["scene"] = o.scene_dir;
-  report["format"] = io::toString (o.format);
-  report["method"] = o.method;
-  report["recipe"] = method (o.method).recipe;
-  report["ablation"] = ablationName (o.ablation);
-  report["features"] = o.features;
-  report["seed"] = o.seed;
-  report["config"] = o.config;
-  report["simulated"] = o.features == "simulated";
-  report["demo"] = o.demo;
-  if (!o.demo_scene.is_null ())
-    report["demo_scene"] = o.demo_scene;
-  return report;
+  r.method = spec.run.method;
+  r.recipe = method (spec.run.method).recipe;
+  r.ablation = spec.run.ablation;
+  r.seed = spec.run.seed;
+  r.config = spec.config;
+  r.demo = spec.run.demo;
+  if (spec.run.demo)
+    r.demo_scene = demoSceneJson (spec.demo.sceneConfig (spec.run.seed));
+  r.warnings = spec.warnings ();
 }
 
 /** labels.txt, the PLYs, renders/ and the reports, with the effective configuration. */
@@ -49,9 +45,8 @@ writeResults (Job& job, const Inputs& in, const Features& feats, const Superpoin
               const ReadoutResult& labels, Clock::time_point t_all)
 {
   static const nlohmann::json no_curve = nlohmann::json::array ();
-  const auto t0 = Clock::now ();
-  OutputContext ctx{job.options,
-                    job.config,
+  OutputContext ctx{job.spec,
+                    job.folder,
                     in.cloud,
                     in.class_names,
                     in.gt,
@@ -62,66 +57,91 @@ writeResults (Job& job, const Inputs& in, const Features& feats, const Superpoin
                     &in.scene.images,
                     trained ? trained->curve : no_curve,
                     labels.relevancy};
-  nlohmann::json& report = job.report;
-  writeOutputs (ctx, report, job.log);
-  report["stages"]["outputs"] = {{"seconds", since (t0)}};
+  RunReport& report = job.report;
+  {
+    const StageTimer timer (job, "outputs");
+    writeOutputs (ctx, report, job.log);
+  }
   // Every key with the value this run used (the training's as trained: the recipe's and the
   // feature dimension's settings applied).
-  report["effective_config"] = job.config.toJson ();
-  if (report.contains ("train_config"))
-    report["effective_config"]["train"] = report["train_config"];
-  report["seconds_total"] = since (t_all);
-  report["peak_memory_mib"] = peakMemoryMiB ();
-  writeReports (ctx, report);
+  report.effective_config = job.spec.toJson ();
+  if (report.train)
+    report.effective_config["train"] = report.train->config;
+  report.seconds_total = since (t_all);
+  report.peak_memory_mib = peakMemoryMiB ();
+  writeReports (job.folder, report);
   job.log << "done in " << ProgressBar::formatDuration (since (t_all)) << ", peak memory " << int (peakMemoryMiB ())
-          << " MiB; outputs in " << job.options.out_dir << "\n";
+          << " MiB; outputs in " << job.run ().out << "\n";
 }
 } // namespace
 
 SegmentResult
-runSegmentation (const SegmentOptions& o, std::ostream& log)
+runSegmentation (const RunSpec& spec, std::ostream& log)
 {
-  require (!o.out_dir.empty (), "--out", "an output folder is required");
+  const RunOptions& o = spec.run;
+  require (!o.scene_dir.empty () || o.demo, "SCENE_DIR", "give the scene folder (or --demo OUT_DIR)");
+  require (!o.out.empty (), o.demo ? "--demo" : "--out", "an output folder is required");
   const MethodSpec& m = method (o.method);
   const TrainingRecipe& recipe = trainingRecipe (m.recipe);
-  checkAblation (m, o.ablation);
-  // Parsed once, strictly: a bad config fails before anything is written.
-  const SegmentConfig cfg =
-      SegmentConfig::fromJson (o.config, o.config_source.empty () ? "config" : o.config_source, o.seed);
+  const Ablation ablation = parseAblation (o.ablation);
+  checkAblation (m, ablation);
+  for (const std::string& w : spec.warnings ())
+    log << "warning: " << w << "\n";
   const auto t_all = Clock::now ();
-  DirectoryLock lock (o.out_dir);
-  removeStaleTemporaries (o.out_dir, log);
-  if (o.prepare)
-    o.prepare ();
-  fs::create_directories (fs::path (o.out_dir) / "cache");
-  Job job{o, cfg, Manifest ((fs::path (o.out_dir) / OutputLayout::kManifest).string ()), reportHeader (o), log};
+  DirectoryLock lock (o.out);
+  removeStaleTemporaries (o.out, log);
+  if (o.demo) // generated while the folder is locked, so two runs never write it at once
+    ensureDemoScene (o.scene_dir, spec.demo.sceneConfig (o.seed), log);
+  SegmentResult result;
+  if (o.scene_only)
+    return result;
+  fs::create_directories (fs::path (o.out) / RunFolder::kCache);
+  Job job{spec, RunFolder (o.out), Manifest ((fs::path (o.out) / RunFolder::kManifest).string ()), RunReport (), log};
+  reportHeader (spec, job.report);
 
   // The composition: SupervoxelGraphCut -> LanguageFieldEstimator -> LanguageField ->
   // AffinityMerger (or a baseline); each stage skipped when its key and outputs are there.
   const Inputs in = loadInputs (job);
   const Superpoints sp = superpointStage (job, in); // SupervoxelGraphCut
   const Features feats = featureStage (job, in);    // image features, text embeddings
-  SegmentResult result;
   result.class_names = in.class_names;
-  if (o.estimate_only) { // pcl_spnerf_segment --estimate-memory: the training's estimate, nothing trained
-    job.report["memory_estimate_mib"] = trainingMemoryMiB (in, feats, trainerConfig (job, feats.extractor->dim ()));
-    result.report = job.report;
+  if (!o.estimate_memory.empty ()) { // --estimate-memory: the training's estimate, nothing trained
+    job.report.memory_estimate_mib = trainingMemoryMiB (in, feats, trainerConfig (spec, feats.extractor->dim ()));
+    result.report = std::move (job.report);
     return result;
   }
   std::optional<Trained> trained; // LanguageFieldEstimator -> LanguageField
   if (recipe.trains)
     trained = trainStage (job, in, feats, sp);
-  const auto t_labels = Clock::now (); // the method's readout: AffinityMerger or a baseline
-  const ReadoutResult labels = m.labels ({job, m, o.ablation, in, feats, sp, trained ? &*trained : nullptr});
-  job.report[labels.params_name] = labels.params;
-  job.report["stages"]["merge"] = {{"seconds", since (t_labels)}};
-  if (m.name != "spnerf")
-    job.log << "[" << m.name << "] labels in " << ProgressBar::formatDuration (since (t_labels)) << "\n";
+  ReadoutResult labels;
+  {
+    const StageTimer timer (job, "merge"); // the method's readout: AffinityMerger or a baseline
+    const auto t0 = Clock::now ();
+    labels = m.labels ({job, m, ablation, in, feats, sp, trained ? &*trained : nullptr});
+    if (m.name != "spnerf")
+      job.log << "[" << m.name << "] labels in " << ProgressBar::formatDuration (since (t0)) << "\n";
+  }
+  job.report.readout = ReadoutReport{labels.params_name, labels.params};
   evaluate (job, in, labels.labels);
   writeResults (job, in, feats, sp, trained ? &*trained : nullptr, labels, t_all);
   result.labels = labels.labels;
-  result.report = job.report;
+  result.report = std::move (job.report);
   return result;
+}
+
+std::map<std::string, std::string>
+stageKeys (const RunSpec& spec, std::ostream& log)
+{
+  const Inputs in = readInputs (spec, log);
+  const Features feats = makeFeatures (spec, in, log);
+  std::map<std::string, std::string> keys;
+  keys["superpoints"] = superpointInputs (spec, in).key ();
+  if (trainingRecipe (method (spec.run.method).recipe).trains) {
+    keys["train"] = trainInputs (spec, in, feats, keys["superpoints"]).key ();
+    if (spec.run.method == "spnerf")
+      keys["embeddings"] = embeddingInputs (spec, keys["superpoints"], keys["train"]).key ();
+  }
+  return keys;
 }
 
 } // namespace pipeline

@@ -88,12 +88,6 @@ Manifest::save () const
   writeTextFileAtomic (path_, j_.dump (2) + "\n");
 }
 
-std::string
-Job::path (const std::string& name) const
-{
-  return (fs::path (options.out_dir) / name).string ();
-}
-
 void
 removeStaleTemporaries (const std::string& dir, std::ostream& log)
 {

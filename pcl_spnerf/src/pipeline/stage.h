@@ -5,8 +5,9 @@
 
 #include <pcl/spnerf/common/hash_key.h>
 #include <pcl/spnerf/io/posed_image_set.h>
-#include <pcl/spnerf/pipeline/segment_config.h>
-#include <pcl/spnerf/pipeline/segment_pipeline.h>
+#include <pcl/spnerf/pipeline/run_folder.h>
+#include <pcl/spnerf/pipeline/run_report.h>
+#include <pcl/spnerf/pipeline/run_spec.h>
 
 #include <nlohmann/json.hpp>
 
@@ -71,22 +72,23 @@ private:
   nlohmann::json j_ = nlohmann::json::object ();
 };
 
-/** What every stage of one run shares: the options, the parsed configuration, the manifest,
-  * the report being built and the log. */
+/** What every stage of one run shares: the specification, the run folder, the manifest, the
+  * report being filled and the log. */
 struct Job
 {
-  const SegmentOptions& options;
-  const SegmentConfig& config;
+  const RunSpec& spec;
+  RunFolder folder;
   Manifest manifest;
-  nlohmann::json report;
+  RunReport report;
   std::ostream& log;
 
+  const RunOptions& run () const { return spec.run; }
   /** OUT_DIR / name. */
-  std::string path (const std::string& name) const;
+  std::string path (const std::string& name) const { return folder.path (name); }
 };
 
 /** A stage of the job: skipped when the manifest holds its key and its outputs exist (and load
-  * can read them), else run; either way report["stages"][name] gets seconds and skipped. */
+  * can read them), else run; either way report.stages[name] gets its seconds, skipped and key. */
 template <typename T>
 struct Stage
 {
@@ -108,11 +110,12 @@ runStage (Job& job, const Stage<T>& s, bool* skipped = nullptr)
 {
   const auto t0 = Clock::now ();
   const std::string key = s.inputs.key ();
-  job.report["stages"][s.name]["key"] = key;
-  if (!job.options.force && job.manifest.upToDate (s.name, key, s.outputs))
+  StageRecord& rec = job.report.stages[s.name];
+  rec.key = key;
+  if (!job.run ().force && job.manifest.upToDate (s.name, key, s.outputs))
     if (std::optional<T> r = s.load (job.manifest.get (s.name))) {
-      job.report["stages"][s.name]["seconds"] = since (t0);
-      job.report["stages"][s.name]["skipped"] = true;
+      rec.seconds = since (t0);
+      rec.skipped = true;
       if (skipped)
         *skipped = true;
       return std::move (*r);
@@ -121,12 +124,27 @@ runStage (Job& job, const Stage<T>& s, bool* skipped = nullptr)
   T r = s.run (entry);
   job.manifest[s.name] = entry;
   job.manifest.save ();
-  job.report["stages"][s.name]["seconds"] = since (t0);
-  job.report["stages"][s.name]["skipped"] = false;
+  rec.seconds = since (t0);
+  rec.skipped = false;
   if (skipped)
     *skipped = false;
   return r;
 }
+
+/** Times a stage that is not cached (report.stages[name].seconds). */
+class StageTimer
+{
+public:
+  StageTimer (Job& job, std::string name) : job_ (job), name_ (std::move (name)), t0_ (Clock::now ()) {}
+  ~StageTimer () { job_.report.stages[name_].seconds = since (t0_); }
+  StageTimer (const StageTimer&) = delete;
+  StageTimer& operator= (const StageTimer&) = delete;
+
+private:
+  Job& job_;
+  std::string name_;
+  Clock::time_point t0_;
+};
 
 /** Temporary files of atomic writes (".name.tmp.PID.N") left by a killed run; safe to delete
   * while holding the folder's lock. */

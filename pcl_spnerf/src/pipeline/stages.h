@@ -14,7 +14,8 @@
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/language/language_trainer.h>
 #include <pcl/spnerf/language_field.h>
-#include <pcl/spnerf/pipeline/text_embeddings.h>
+#include <pcl/spnerf/merging/text_embeddings.h>
+#include <pcl/spnerf/pipeline/methods.h>
 
 #include <Eigen/Core>
 
@@ -30,6 +31,13 @@ namespace pipeline
 using PointT = pcl::PointXYZRGBNormal;
 using Cloud = pcl::PointCloud<PointT>;
 
+/** The demo scene's parameters as recorded (its stamp, report.json "demo_scene"). */
+nlohmann::json
+demoSceneJson (const simulation::SyntheticSceneConfig& cfg);
+/** Writes the demo scene into dir unless the same scene (its stamp) is already there. */
+void
+ensureDemoScene (const std::string& dir, const simulation::SyntheticSceneConfig& cfg, std::ostream& log);
+
 /** Everything about the loaded scene the stages need. */
 struct Inputs
 {
@@ -43,7 +51,11 @@ struct Inputs
   io::PosedImageSet heldout; ///< --holdout-every: views no stage sees, for the radiance field's held-out PSNR
 };
 
-/** The scene, its cloud, class names and ground truth; --holdout-every's split. */
+/** The scene, its cloud, class names and ground truth; --holdout-every's split (nothing is
+  * written). */
+Inputs
+readInputs (const RunSpec& spec, std::ostream& log);
+/** readInputs, and the report's account of them. */
 Inputs
 loadInputs (Job& job);
 
@@ -55,6 +67,9 @@ struct Superpoints
   std::string key;                         ///< the stage key (the training's key depends on it)
 };
 
+/** What the superpoint stage reads: the cloud and the graph cut's parameters as it holds them. */
+StageInputs
+superpointInputs (const RunSpec& spec, const Inputs& in);
 /** SupervoxelGraphCut over the cloud (its mesh graph when it has faces); cache/superpoints.txt. */
 Superpoints
 superpointStage (Job& job, const Inputs& in);
@@ -63,19 +78,31 @@ superpointStage (Job& job, const Inputs& in);
 struct Features
 {
   features::FeatureExtractor::ConstPtr extractor;
-  TextEmbeddings text;
+  merging::TextEmbeddings text;
   bool simulated = false;
 };
 
 /** The extractor of --features (CLIP ones cached in --feature-cache) and the text embeddings
-  * (written to text_embeddings.bin). */
+  * (nothing is written). */
+Features
+makeFeatures (const RunSpec& spec, const Inputs& in, std::ostream& log);
+/** makeFeatures, the text embeddings written to text_embeddings.bin, the report's account. */
 Features
 featureStage (Job& job, const Inputs& in);
 
-/** The demo / default training schedule with the config's "train" on top, the recipe's and
-  * the feature dimension's settings applied. */
+/** The run's "train" section with the method's recipe, the ablation and the feature dimension
+  * applied: the configuration the field is trained with. */
 language::LanguageTrainerConfig
-trainerConfig (const Job& job, int dim);
+trainerConfig (const RunSpec& spec, int dim);
+
+/** What the training reads: the superpoints (their key), the cloud, every frame's images,
+  * intrinsics and pose (the held-out ones too), the features and the trainer configuration. */
+StageInputs
+trainInputs (const RunSpec& spec, const Inputs& in, const Features& feats, const std::string& superpoints_key);
+
+/** What the superpoint embeddings read: the superpoints and the field (their keys), N_p. */
+StageInputs
+embeddingInputs (const RunSpec& spec, const std::string& superpoints_key, const std::string& train_key);
 
 /** The training's memory estimate (MiB), from the size of the first frame's features. */
 double
@@ -94,7 +121,7 @@ struct Trained
 Trained
 trainStage (Job& job, const Inputs& in, const Features& feats, const Superpoints& sp);
 
-/** OpenNeRF's protocol over the ground truth (report["metrics"]); nothing without one. */
+/** OpenNeRF's protocol over the ground truth (report.evaluation); nothing without one. */
 void
 evaluate (Job& job, const Inputs& in, const std::vector<int>& labels);
 

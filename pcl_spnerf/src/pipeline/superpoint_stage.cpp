@@ -5,7 +5,7 @@
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/eval/label_io.h>
 #include <pcl/spnerf/io/pcl_cloud.h>
-#include <pcl/spnerf/pipeline/progress.h>
+#include <pcl/spnerf/common/progress.h>
 #include <pcl/spnerf/superpoints/labels.h>
 #include <pcl/spnerf/supervoxel_graph_cut.h>
 
@@ -37,7 +37,7 @@ configureCut (Cut& cut, const SuperpointsConfig& sp, const Inputs& in)
     cut.setInputNormals (in.pcl_cloud);
   if (in.cloud.hasFaces ()) // flat triangles, not one pcl::Vertices per face (same graph)
     cut.setTriangles (std::make_shared<const Cut::Triangles> (in.cloud.triangles));
-  sp.applyTo (cut, in.cloud.size (), in.cloud.hasFaces ());
+  sp.applyTo (cut);
 }
 
 /** What the cut computes with: every parameter as the cut holds it. */
@@ -46,7 +46,7 @@ cutSettings (const Cut& cut, const Inputs& in)
 {
   return {{"k_threshold", cut.getKThreshold ()},
           {"min_segment_size", cut.getMinSegmentSize ()},
-          {"max_segment_size", cut.getMaxSegmentSize ()},
+          {"max_segment_size", cut.getEffectiveMaxSegmentSize ()},
           {"graph", int (cut.getGraph ())},
           {"k", cut.getK ()},
           {"radius", cut.getRadius ()},
@@ -68,6 +68,17 @@ computeSuperpoints (Cut& cut, std::size_t n)
 }
 } // namespace
 
+StageInputs
+superpointInputs (const RunSpec& spec, const Inputs& in)
+{
+  Cut cut;
+  configureCut (cut, spec.superpoints, in);
+  StageInputs s;
+  s.settings = cutSettings (cut, in);
+  s.files = {in.cloud_path};
+  return s;
+}
+
 Superpoints
 superpointStage (Job& job, const Inputs& in)
 {
@@ -76,10 +87,9 @@ superpointStage (Job& job, const Inputs& in)
   Stage<std::vector<int>> stage;
   stage.name = "superpoints";
   Cut cut;
-  configureCut (cut, job.config.superpoints, in);
-  const int max_size = cut.getMaxSegmentSize ();
-  stage.inputs.settings = cutSettings (cut, in);
-  stage.inputs.files = {in.cloud_path};
+  configureCut (cut, job.spec.superpoints, in);
+  const int max_size = cut.getEffectiveMaxSegmentSize ();
+  stage.inputs = superpointInputs (job.spec, in);
   stage.outputs = {cache};
   stage.load = [&] (const json& entry) -> std::optional<std::vector<int>> {
     std::vector<int> labels = eval::readLabelFile (cache);
@@ -108,8 +118,7 @@ superpointStage (Job& job, const Inputs& in)
   sp.labels = runStage (job, stage);
   sp.clusters = superpoints::labelsToClusters (sp.labels);
   sp.key = stage.inputs.key ();
-  job.report["stages"]["superpoints"]["max_segment_size"] = max_size;
-  job.report["superpoints"] = sp.clusters.size ();
+  job.report.superpoints = SuperpointsReport{sp.clusters.size (), max_size};
   return sp;
 }
 

@@ -5,7 +5,7 @@
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/common/resources.h>
 #include <pcl/spnerf/language_field_estimator.h>
-#include <pcl/spnerf/pipeline/progress.h>
+#include <pcl/spnerf/common/progress.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -20,23 +20,35 @@ namespace pipeline
 using json = nlohmann::json;
 
 language::LanguageTrainerConfig
-trainerConfig (const Job& job, int dim)
+trainerConfig (const RunSpec& spec, int dim)
 {
-  const SegmentOptions& o = job.options;
-  const SegmentConfig& cfg = job.config;
-  language::LanguageTrainerConfig c = cfg.train;
-  if (!cfg.isSet ("train.language.out_dim"))
+  const RunOptions& o = spec.run;
+  language::LanguageTrainerConfig c = spec.train;
+  if (!spec.isSet ("train.language.out_dim"))
     c.language.out_dim = dim;
   require (c.language.out_dim == dim, "config train.language.out_dim",
            "must equal the feature dimension " + std::to_string (dim));
-  if (!cfg.isSet ("train.seed"))
+  if (!spec.isSet ("train.seed"))
     c.seed = o.seed;
-  if (o.ablation.no_consistency)
+  if (parseAblation (o.ablation).no_consistency)
     c.use_consistency = false;
-  trainingRecipe (method (o.method).recipe).apply (c, cfg.given); // LERF's forces its keys (doc/baselines.md)
+  trainingRecipe (method (o.method).recipe).apply (c, spec.given); // LERF's forces its keys (doc/baselines.md)
   if (o.feature_views > 0)
     c.feature_views = o.feature_views;
   return c;
+}
+
+StageInputs
+trainInputs (const RunSpec& spec, const Inputs& in, const Features& feats, const std::string& superpoints_key)
+{
+  StageInputs s;
+  s.upstream = {{"superpoints", superpoints_key}};
+  s.settings = {{"train", trainerConfig (spec, feats.extractor->dim ()).toJson ()},
+                {"features", feats.extractor->identity ()}};
+  s.files = {in.cloud_path};
+  addFrames (s, "frames", in.scene.images);
+  addFrames (s, "heldout", in.heldout);
+  return s;
 }
 
 namespace
@@ -48,15 +60,15 @@ void
 checkMemory (Job& job, const Inputs& in, const Features& feats, const language::LanguageTrainerConfig& tc,
              double& estimate)
 {
-  const SegmentOptions& o = job.options;
+  const RunOptions& o = job.run ();
   estimate = trainingMemoryMiB (in, feats, tc);
   const double avail = availableMemoryMiB ();
-  const double limit = o.max_memory_mib > 0 ? o.max_memory_mib : avail;
-  job.report["memory_estimate_mib"] = estimate;
+  const double limit = o.max_memory > 0 ? o.max_memory : avail;
+  job.report.memory_estimate_mib = estimate;
   if (limit > 0 && estimate > limit)
     throw InputError (o.scene_dir, "training needs about " + std::to_string (int (estimate)) + " MiB (" +
                                        std::to_string (in.scene.images.size ()) + " frames of features), more than " +
-                                       (o.max_memory_mib > 0 ? "--max-memory " : "the available ") +
+                                       (o.max_memory > 0 ? "--max-memory " : "the available ") +
                                        std::to_string (int (limit)) +
                                        " MiB; use fewer frames (--stride / --max-frames)");
 }
@@ -65,12 +77,13 @@ checkMemory (Job& job, const Inputs& in, const Features& feats, const language::
 Trained
 train (Job& job, const Inputs& in, const Features& feats, Estimator& est, json& entry)
 {
-  const SegmentOptions& o = job.options;
+  const RunOptions& o = job.run ();
   std::ostream& log = job.log;
   const language::LanguageTrainerConfig& tc = est.getConfig ();
   double estimate = 0;
   checkMemory (job, in, feats, tc, estimate);
   const std::string& recipe = method (o.method).recipe;
+  TrainReport& report = *job.report.train;
   log << "[train] " << in.scene.images.size () << " views, " << tc.steps << " steps, recipe " << recipe;
   if (recipe == "lerf")
     log << " (RGB + language from step 0, no consistency, no density)";
@@ -121,20 +134,19 @@ train (Job& job, const Inputs& in, const Features& feats, Estimator& est, json& 
     bar->finish ();
   t.query_scales = est.getQueryScales ();
   t.curve = Estimator::curveToJson (est.getTrainingCurve ());
-  t.field.save (job.path (OutputLayout::kField));
+  t.field.save (job.path (RunFolder::kField));
   entry["query_scales"] = t.query_scales;
   entry["curve"] = t.curve;
   entry["steps"] = tc.steps;
-  json& stage = job.report["stages"]["train"];
   if (!in.heldout.empty ()) { // the radiance field on views no stage trained on
     entry["heldout_psnr"] = est.getHeldoutPsnr ();
-    job.report["heldout_psnr"] = est.getHeldoutPsnr ();
+    report.heldout_psnr = est.getHeldoutPsnr ();
     log << "[train] held-out PSNR " << est.getHeldoutPsnr () << " dB over " << in.heldout.size () << " views\n";
   }
-  stage["feature_seconds"] = est.getFeatureSeconds ();
-  stage["steps"] = tc.steps;
-  stage["steps_this_run"] = std::int64_t (tc.steps) - est.getResumedFrom ();
-  stage["resumed_from"] = est.getResumedFrom ();
+  report.feature_seconds = est.getFeatureSeconds ();
+  report.steps = std::int64_t (tc.steps);
+  report.steps_this_run = std::int64_t (tc.steps) - est.getResumedFrom ();
+  report.resumed_from = est.getResumedFrom ();
   json per_step = json::object ();
   const char* stage_names[3] = {"rgb", "language", "consistency_density"};
   for (int k = 0; k < 3; ++k) {
@@ -142,7 +154,7 @@ train (Job& job, const Inputs& in, const Features& feats, Estimator& est, json& 
     if (st.steps > 0)
       per_step[stage_names[k]] = {{"steps", st.steps}, {"seconds_per_step", st.seconds / double (st.steps)}};
   }
-  stage["per_stage"] = per_step;
+  report.per_stage = per_step;
   return t;
 }
 } // namespace
@@ -150,7 +162,7 @@ train (Job& job, const Inputs& in, const Features& feats, Estimator& est, json& 
 Trained
 trainStage (Job& job, const Inputs& in, const Features& feats, const Superpoints& sp)
 {
-  const language::LanguageTrainerConfig tc = trainerConfig (job, feats.extractor->dim ());
+  const language::LanguageTrainerConfig tc = trainerConfig (job.spec, feats.extractor->dim ());
   Estimator est;
   est.setInputCloud (in.pcl_cloud);
   est.setSuperpoints (sp.clusters);
@@ -158,34 +170,31 @@ trainStage (Job& job, const Inputs& in, const Features& feats, const Superpoints
   est.setHeldoutImages (in.heldout);
   est.setFeatureExtractor (feats.extractor);
   est.setConfig (tc);
+  TrainReport& report = job.report.train.emplace ();
+  report.recipe = method (job.run ().method).recipe;
+  report.config = tc.toJson (); // the key covers it: a reused field was trained with it
 
-  // What the training reads: the superpoints, the cloud, every frame's images, intrinsics and
-  // pose (the held-out ones for their PSNR), the features and the configuration as trained.
   Stage<Trained> stage;
   stage.name = "train";
-  stage.inputs.upstream = {{"superpoints", sp.key}};
-  stage.inputs.settings = {{"train", tc.toJson ()}, {"features", feats.extractor->identity ()}};
-  stage.inputs.files = {in.cloud_path};
-  addFrames (stage.inputs, "frames", in.scene.images);
-  addFrames (stage.inputs, "heldout", in.heldout);
+  stage.inputs = trainInputs (job.spec, in, feats, sp.key);
   est.setInputIdentity (stage.inputs.key ()); // the checkpoint belongs to these inputs
-  stage.outputs = {job.path (OutputLayout::kField)};
+  stage.outputs = {job.path (RunFolder::kField)};
   stage.load = [&] (const json& e) -> std::optional<Trained> {
     Trained t;
-    t.field = LanguageField::load (job.path (OutputLayout::kField));
+    t.field = LanguageField::load (job.path (RunFolder::kField));
     t.query_scales = e.value ("query_scales", std::vector<float>{});
     t.curve = e.value ("curve", json::array ());
     job.log << "[train] up to date (" << t.field.info ().steps << " steps)\n";
-    job.report["stages"]["train"]["steps"] = t.field.info ().steps;
-    if (e.contains ("heldout_psnr"))
-      job.report["heldout_psnr"] = e["heldout_psnr"];
+    report.steps = t.field.info ().steps;
+    if (e.contains ("heldout_psnr") && e["heldout_psnr"].is_number ())
+      report.heldout_psnr = e["heldout_psnr"].get<double> ();
     return t;
   };
   stage.run = [&] (json& entry) { return train (job, in, feats, est, entry); };
   bool skipped = false;
   Trained t = runStage (job, stage, &skipped);
   t.key = stage.inputs.key ();
-  job.report["train_config"] = tc.toJson (); // the key covers it: a reused field was trained with it
+  report.query_scales = t.query_scales;
   if (!skipped) {
     job.manifest.erase ("train_checkpoint"); // the entry of older versions
     job.manifest.save ();

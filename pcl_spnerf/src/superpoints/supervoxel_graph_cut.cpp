@@ -4,6 +4,7 @@
  * PCL_SPNERF_POINT_NORMAL_TYPES (common/instantiate.h).
  */
 #include <pcl/impl/instantiate.hpp>
+#include <pcl/point_types.h>
 #include <pcl/spnerf/common/instantiate.h>
 #include <pcl/spnerf/impl/supervoxel_graph_cut.hpp>
 

@@ -9,7 +9,7 @@
 #include <pcl/spnerf/field/radiance_field.h>
 #include <pcl/spnerf/field/rays.h>
 #include <pcl/spnerf/io/camera.h>
-#include <pcl/spnerf/merging/superpoint_relevancy.h>
+#include <pcl/spnerf/features/embedding.h>
 
 #include <memory>
 #include <string>
@@ -46,9 +46,9 @@ public:
                  field::LanguageNetwork<float> language, LanguageFieldInfo info);
 
   /** \brief Unit-length embeddings (one row per point) at world scale s (metres). */
-  merging::EmbeddingMatrix embed (const std::vector<Eigen::Vector3f>& world_points, float scale) const;
-  /** \brief embed() as a function for AffinityMerger::setEmbeddingFunction. */
-  merging::EmbedFunction embedFunction () const;
+  features::EmbeddingMatrix embed (const std::vector<Eigen::Vector3f>& world_points, float scale) const;
+  /** \brief embed() as a function for AffinityMerger::setEmbeddingFunction (merging::EmbedFunction). */
+  features::EmbedFunction embedFunction () const;
   /** \brief Radiance-field density σ at world points (per metre... in unit-cube units, as trained). */
   std::vector<float> density (const std::vector<Eigen::Vector3f>& world_points) const;
 

@@ -134,12 +134,35 @@ public:
   /** \brief Minimum segment size. */
   int getMinSegmentSize () const { return options_.min_segment_size; }
 
-  /** \brief No join may create a segment larger than this (both passes).
-    * \param[in] size maximum size in points (default 0 = unlimited; not part of the reference)
+  /** \brief No join may create a segment larger than this many points (both passes, every
+    * graph). Replaces the fraction cap (setMaxSegmentFraction).
+    * \param[in] size maximum size in points (0 = unlimited; not part of the reference)
     */
-  void setMaxSegmentSize (int size) { options_.max_segment_size = size; }
-  /** \brief Maximum segment size (0 = none). */
+  void setMaxSegmentSize (int size)
+  {
+    options_.max_segment_size = size;
+    max_segment_fraction_ = 0.0;
+  }
+  /** \brief The cap in points of setMaxSegmentSize (0 = none or the fraction cap). */
   int getMaxSegmentSize () const { return options_.max_segment_size; }
+
+  /** \brief On a point-cloud graph (k-NN, radius) no join may create a segment larger than this
+    * fraction of the input points (of the indices when given): the cap is
+    * max(1, round(fraction · N)) points. The mesh graph has no cap (the Segmentator's
+    * behaviour). On point clouds the cap, not k, sets the granularity (doc/superpoints.md,
+    * "Granularity"). Replaces setMaxSegmentSize.
+    * \param[in] fraction in [0, 1]; 0 = no cap (default superpoints::kDefaultMaxSegmentFraction)
+    */
+  void setMaxSegmentFraction (double fraction)
+  {
+    max_segment_fraction_ = fraction;
+    options_.max_segment_size = 0;
+  }
+  /** \brief The fraction cap (0 = none or the cap in points). */
+  double getMaxSegmentFraction () const { return max_segment_fraction_; }
+  /** \brief The cap segment () applies to the current input, in points (0 = none): the size
+    * of setMaxSegmentSize, else on a point-cloud graph the fraction's. */
+  int getEffectiveMaxSegmentSize () const;
 
   /** \brief Which graph to cut.
     * \param[in] graph Auto (default: Mesh when polygons are set, else KNN), Mesh, KNN or Radius
@@ -231,6 +254,7 @@ protected:
   using BasePCLBase::indices_;
   using BasePCLBase::initCompute;
   using BasePCLBase::input_;
+  using BasePCLBase::use_indices_;
 
   NormalsConstPtr normals_;
   SearchPtr search_;
@@ -238,6 +262,7 @@ protected:
   TrianglesConstPtr triangles_;
   std::vector<Eigen::Vector3f> viewpoints_;
   superpoints::GraphCutOptions options_;
+  double max_segment_fraction_ = superpoints::kDefaultMaxSegmentFraction;
   superpoints::CloudGraphOptions graph_{GraphType::Auto, 16, 0.0f, 0, {}};
   std::vector<int> labels_;
   std::vector<Eigen::Vector3f> used_normals_;

@@ -21,6 +21,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -75,6 +76,14 @@ struct Value<bool>
     return v.get<bool> ();
   }
   static nlohmann::json write (bool b) { return b; }
+  static nlohmann::json fromText (const std::string& t, const Where& w)
+  {
+    if (t == "true" || t == "1")
+      return true;
+    if (t == "false" || t == "0")
+      return false;
+    w.fail ("must be true or false, got \"" + t + "\"");
+  }
 };
 
 template <typename T>
@@ -99,6 +108,25 @@ struct Value<T, std::enable_if_t<std::is_integral<T>::value && !std::is_same<T, 
     return T (x);
   }
   static nlohmann::json write (T x) { return x; }
+  static nlohmann::json fromText (const std::string& t, const Where& w)
+  {
+    std::size_t used = 0;
+    try {
+      if (!t.empty () && t[0] != '-' && std::is_unsigned<T>::value) {
+        const unsigned long long u = std::stoull (t, &used);
+        if (used == t.size ())
+          return nlohmann::json (std::uint64_t (u));
+      }
+      else if (!t.empty ()) {
+        const long long x = std::stoll (t, &used);
+        if (used == t.size ())
+          return nlohmann::json (std::int64_t (x));
+      }
+    }
+    catch (const std::exception&) {
+    }
+    w.fail ("must be an integer, got \"" + t + "\"");
+  }
 };
 
 template <typename T>
@@ -114,6 +142,18 @@ struct Value<T, std::enable_if_t<std::is_floating_point<T>::value>>
     return T (d);
   }
   static nlohmann::json write (T x) { return x; }
+  static nlohmann::json fromText (const std::string& t, const Where& w)
+  {
+    std::size_t used = 0;
+    try {
+      const double d = std::stod (t, &used);
+      if (used == t.size () && !t.empty ())
+        return nlohmann::json (d);
+    }
+    catch (const std::exception&) {
+    }
+    w.fail ("must be a number, got \"" + t + "\"");
+  }
 };
 
 template <>
@@ -126,6 +166,7 @@ struct Value<std::string>
     return v.get<std::string> ();
   }
   static nlohmann::json write (const std::string& s) { return s; }
+  static nlohmann::json fromText (const std::string& t, const Where&) { return t; }
 };
 
 template <typename T>
@@ -147,6 +188,18 @@ struct Value<std::vector<T>>
       a.push_back (Value<T>::write (e));
     return a;
   }
+  /** \brief Comma-separated values ("0.01,0.5"). */
+  static nlohmann::json fromText (const std::string& t, const Where& w)
+  {
+    nlohmann::json a = nlohmann::json::array ();
+    std::size_t b = 0;
+    while (b <= t.size () && !t.empty ()) {
+      const std::size_t e = std::min (t.find (',', b), t.size ());
+      a.push_back (Value<T>::fromText (t.substr (b, e - b), w.index (a.size ())));
+      b = e + 1;
+    }
+    return a;
+  }
 };
 
 /** \brief Unset = the stage's own default (which may depend on the method or the scene); JSON null. */
@@ -160,6 +213,7 @@ struct Value<std::optional<T>>
     return Value<T>::read (v, w);
   }
   static nlohmann::json write (const std::optional<T>& x) { return x ? Value<T>::write (*x) : nlohmann::json (); }
+  static nlohmann::json fromText (const std::string& t, const Where& w) { return Value<T>::fromText (t, w); }
 };
 
 /** \brief One field of a struct S: how it is read, written and documented. */
@@ -171,7 +225,36 @@ struct Field
   std::function<void (S&, const nlohmann::json&, const Where&, std::set<std::string>*)> read;
   std::function<nlohmann::json (const S&)> write;
   std::function<std::vector<std::string> ()> subkeys; ///< key paths below this field (sections); empty for a value
+  /** \brief The JSON value of a text (a command-line option's value); empty for sections. */
+  std::function<nlohmann::json (const std::string&, const Where&)> from_text;
+  bool flag = false;                ///< a bool value (a command-line flag)
+  std::vector<std::string> choices; ///< the values a string may take (oneOf), for help texts and checks
 };
+
+/** \brief Whether Value<T> reads a text (a Value specialisation elsewhere may not). */
+template <typename T, typename = void>
+struct HasFromText : std::false_type
+{};
+template <typename T>
+struct HasFromText<T, std::void_t<decltype (Value<T>::fromText (std::string (), std::declval<const Where&> ()))>>
+  : std::true_type
+{};
+
+/** \brief Value<T>::fromText as a function, or an empty one. */
+template <typename T>
+std::function<nlohmann::json (const std::string&, const Where&)>
+fromTextOf ()
+{
+  if constexpr (HasFromText<T>::value)
+    return [] (const std::string& t, const Where& w) { return Value<T>::fromText (t, w); };
+  else
+    return {};
+}
+
+/** \brief The text of a value as a command line takes it (from_text's inverse): strings as they
+  * are, numbers as JSON writes them, arrays comma-separated. */
+std::string
+textOf (const nlohmann::json& v);
 
 /** \brief A constraint: "" when x is fine, else the problem ("must be >= 1"). */
 template <typename T>
@@ -234,6 +317,18 @@ field (std::string name, T S::*member, std::string doc, Check<T> check = {})
       given->insert (w.path);
   };
   f.write = [member] (const S& s) { return Value<T>::write (s.*member); };
+  f.from_text = fromTextOf<T> ();
+  f.flag = std::is_same<T, bool>::value;
+  return f;
+}
+
+/** \brief A string field that takes one of names (checked, and listed in f.choices). */
+template <typename S>
+Field<S>
+choiceField (std::string name, std::string S::*member, std::string doc, std::vector<std::string> names)
+{
+  Field<S> f = field (std::move (name), member, std::move (doc), oneOf (names));
+  f.choices = std::move (names);
   return f;
 }
 
@@ -297,7 +392,7 @@ public:
 
   const std::vector<Field<S>>& fields () const { return fields_; }
 
-private:
+  /** \brief The field called name, or null. */
   const Field<S>* find (const std::string& name) const
   {
     for (const auto& f : fields_)
@@ -305,6 +400,8 @@ private:
         return &f;
     return nullptr;
   }
+
+private:
   std::vector<Field<S>> fields_;
 };
 
@@ -346,6 +443,8 @@ fieldAt (std::string name, std::function<T&(S&)> ref, std::string doc, Check<T> 
       given->insert (w.path);
   };
   f.write = [ref] (const S& s) { return Value<T>::write (ref (const_cast<S&> (s))); };
+  f.from_text = fromTextOf<T> ();
+  f.flag = std::is_same<T, bool>::value;
   return f;
 }
 
@@ -378,6 +477,8 @@ choice (std::string name, std::function<E&(S&)> ref, std::vector<std::pair<std::
         return nlohmann::json (n.first);
     return nlohmann::json ();
   };
+  f.from_text = [] (const std::string& t, const Where&) { return nlohmann::json (t); };
+  f.choices = all;
   return f;
 }
 

@@ -10,7 +10,7 @@
  */
 #pragma once
 
-#include <pcl/point_types.h>
+// (Token lists only: the file that expands them includes pcl/point_types.h.)
 
 /** \brief Point types of AffinityMerger, LanguageFieldEstimator and SupervoxelGraphCut (the
   * latter with pcl::Normal as its normal type). */

@@ -22,8 +22,9 @@ namespace eval
   * - OpenNeRF (`eval_semantics` of opennerf/opennerf): every class is computed, absent
   *   classes give Acc = 0/0 = NaN and the plain mean over all classes becomes NaN; a class
   *   absent from both ground truth and prediction makes the original script crash — here it
-  *   is reported through Metrics::valid / Metrics::error instead. Predictions must be valid
-  *   class ids (no "no feature" label).
+  *   is reported through Metrics::valid / Metrics::error instead. The original script takes
+  *   only class ids: a point without a prediction ("no feature") counts as wrong here
+  *   (ConfusionMatrix::withNoFeatureAsWrong).
   * - OpenScene (`util/metric.py` of pengsongyou/openscene): classes absent from the ground
   *   truth are skipped (NaN in the per-class lists) but the means still divide by the number
   *   of classes, so they contribute 0. "No feature" predictions are dropped from the matrix
@@ -116,6 +117,13 @@ public:
   /** \brief Row-major counts (num_classes x num_classes). */
   const std::vector<std::int64_t>& counts () const { return counts_; }
 
+  /** \brief The matrix with every "no feature" prediction counted as wrong, as the OpenNeRF
+    * protocol scores a point without a prediction: one for ground-truth class c becomes a
+    * prediction of class (c + 1) mod C (a false negative of c, a false positive of another
+    * class; with C = 1 it cannot be wrong and counts as class 0). The no-feature counts are
+    * then 0. computeMetrics applies it under Protocol::OpenNeRF. */
+  ConfusionMatrix withNoFeatureAsWrong () const;
+
 private:
   int n_;
   std::vector<std::int64_t> counts_;
@@ -173,7 +181,11 @@ struct Metrics
 };
 
 /** \brief Computes per-class IoU = TP/(TP+FP+FN), Acc = TP/(TP+FN) and their means over all
-  * classes, following the protocol (see Protocol and doc/evaluation.md).
+  * classes, following the protocol (see Protocol and doc/evaluation.md), including how "no
+  * feature" predictions count: OpenNeRF as wrong (withNoFeatureAsWrong), OpenScene dropped from
+  * the matrix and kept in the accuracy denominator. This is the one place that decides it: a
+  * pipeline run stores the matrix with its points without a prediction as "no feature"
+  * (label −1), so any protocol can be applied to it later (pcl_spnerf_batch report).
   * \param[in] cm pooled confusion matrix
   * \param[in] protocol which original code to reproduce
   * \param[in] splits optional class groups for split means (same rule as the full mean,

@@ -4,7 +4,7 @@
  * A FeatureExtractor turns one posed image into ImageFeatures: a D-dimensional unit feature at
  * every pixel and every crop scale. This is the project's single feature-extractor interface:
  * LERF's CLIP crop pyramid and the dense MaskCLIP-style CLIP mode (clip/feature_extractor.h),
- * the simulated extractor used for benchmarks (simulated_extractor.h) and the on-disk cache
+ * the simulated extractor used for benchmarks (simulation/simulated_extractor.h) and the on-disk cache
  * decorator (cached_extractor.h) all implement it. Crop scales are given as the crop side in
  * units of the image height (LERF: 7 scales from 0.05 to 0.5).
  */

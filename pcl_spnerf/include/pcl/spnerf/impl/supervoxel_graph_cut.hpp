@@ -11,6 +11,7 @@
 #include <pcl/conversions.h>
 #include <pcl/console/print.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -28,6 +29,21 @@ SupervoxelGraphCut<PointT, NormalT>::setMesh (const pcl::PolygonMesh& mesh)
   pcl::fromPCLPointCloud2 (mesh.cloud, *cloud);
   this->setInputCloud (cloud);
   polygons_ = mesh.polygons;
+}
+
+template <typename PointT, typename NormalT>
+int
+SupervoxelGraphCut<PointT, NormalT>::getEffectiveMaxSegmentSize () const
+{
+  if (options_.max_segment_size > 0 || !(max_segment_fraction_ > 0.0) || !input_)
+    return options_.max_segment_size;
+  GraphType graph = graph_.graph;
+  if (graph == GraphType::Auto)
+    graph = polygons_.empty () && !(triangles_ && !triangles_->empty ()) ? GraphType::KNN : GraphType::Mesh;
+  if (graph == GraphType::Mesh)
+    return 0;
+  const std::size_t n = indices_ && use_indices_ ? indices_->size () : input_->size ();
+  return std::max (1, static_cast<int> (std::lround (max_segment_fraction_ * static_cast<double> (n))));
 }
 
 template <typename PointT, typename NormalT>
@@ -49,6 +65,11 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
     throw InputError ("k_threshold", "must be a finite value > 0 (got " + std::to_string (options_.k_threshold) + ")");
   if (options_.max_segment_size < 0)
     throw InputError ("max_segment_size", "must be >= 0 (0 = unlimited)");
+  if (!(max_segment_fraction_ >= 0.0 && max_segment_fraction_ <= 1.0))
+    throw InputError ("max_segment_fraction",
+                      "must be in [0, 1] (0 = no cap; got " + std::to_string (max_segment_fraction_) + ")");
+  superpoints::GraphCutOptions options = options_; // with the cap in points for this input
+  options.max_segment_size = getEffectiveMaxSegmentSize ();
   if (!initCompute ())
     throw InputError ("input cloud", "could not initialise the input (cloud or indices)");
 
@@ -142,7 +163,7 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
     }
     const std::int32_t* tri_data = in_place ? (*triangles_)[0].data () : tri.data ();
     const std::size_t tri_count = in_place ? m : tri.size () / 3;
-    roots = superpoints::segmentMesh (xyz.data (), n, tri_data, tri_count, options_, &times_);
+    roots = superpoints::segmentMesh (xyz.data (), n, tri_data, tri_count, options, &times_);
     for (std::size_t i = 0; i < n; ++i)
       if (!valid[i])
         roots[i] = -1;
@@ -203,7 +224,7 @@ SupervoxelGraphCut<PointT, NormalT>::segment (std::vector<pcl::PointIndices>& cl
     }
     superpoints::CloudSegmentation res;
     try {
-      res = superpoints::segmentCloud (xyz.data (), map.size (), normals_ ? nrm.data () : nullptr, vp, g, options_,
+      res = superpoints::segmentCloud (xyz.data (), map.size (), normals_ ? nrm.data () : nullptr, vp, g, options,
                                        &times_);
     }
     catch (...) {

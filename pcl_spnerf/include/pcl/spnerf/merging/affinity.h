@@ -52,7 +52,7 @@ struct AffinityResult
   */
 AffinityResult
 affinity (const Eigen::VectorXf& relevancy, const EmbeddingMatrix& embeddings, int count, float weight,
-          float temperature = 10.f, AffinityScaling scaling = AffinityScaling::Paper);
+          float temperature = kDefaultTemperature, AffinityScaling scaling = AffinityScaling::Paper);
 
 } // namespace merging
 } // namespace spnerf

@@ -41,7 +41,8 @@ struct BaselineResult
   /** \brief N × C relevancies (eq. 6-7). Rows of points without evidence are 0. */
   Eigen::MatrixXf relevancy;
   /** \brief Per point: arg-max_c relevancy, −1 where the point got no evidence (never
-    * visible). See labelsForEvaluation() before passing them to eval::ConfusionMatrix. */
+    * visible). For eval::ConfusionMatrix they are "no feature" predictions
+    * (setNoFeatureLabels ({-1})); each protocol scores them its own way (eval::computeMetrics). */
   std::vector<int> labels;
   /** \brief Per point: how many views contributed (render-project, fusion2d); pointwise: 1. */
   std::vector<int> views;
@@ -63,8 +64,8 @@ struct PointwiseParams
     * point relevancy is highest) or Mean (relevancy averaged over the scales) — the same rule
     * as merging::mergeSuperpoints, over points instead of superpoints. */
   ScaleSelection scale_selection = ScaleSelection::BestPerQuery;
-  float temperature = 10.f; ///< τ of eq. 6 (see merging::relevancy())
-  int chunk = 65536;        ///< points per embed() call (bounds the memory of one batch)
+  float temperature = kDefaultTemperature; ///< τ of eq. 6 (see merging::relevancy())
+  int chunk = 65536;                       ///< points per embed() call (bounds the memory of one batch)
 };
 
 /** \brief Per-point readout (over a LERF-trained field: the `lerf pointwise` row; over the
@@ -104,8 +105,8 @@ struct RenderProjectParams
                                ///< (LanguageField overload only; ≤ 0: middle of info().crop_scales)
   float depth_tol_abs = 0.05f; ///< depth test: |z − depth(u,v)| < abs + rel · depth(u,v)
   float depth_tol_rel = 0.05f;
-  float min_opacity = 0.5f; ///< LanguageField overload: pixels of lower opacity have no depth
-  float temperature = 10.f; ///< τ
+  float min_opacity = 0.5f;                ///< LanguageField overload: pixels of lower opacity have no depth
+  float temperature = kDefaultTemperature; ///< τ
 };
 
 /** \brief OpenNeRF's evaluation of LERF (Table 1 "LERF" numbers of OpenNeRF / SPNeRF; over a
@@ -152,7 +153,7 @@ struct Fusion2DParams
   float depth_tol_rel = 0.25f; ///< the default is OpenScene's fusion check |d − z| ≤ 0.25 · d
                                ///< (`visibility_threshold`, see doc/baselines.md)
   int splat_radius = 1;        ///< ZBuffer: each point writes its depth into (2r+1)² pixels
-  float temperature = 10.f;    ///< τ
+  float temperature = kDefaultTemperature; ///< τ
 };
 
 /** \brief OpenScene-style 2D fusion (Table 1 "OpenScene (2D fusion)"): for every view the
@@ -185,10 +186,10 @@ fusion2dFeatures (const std::vector<Eigen::Vector3f>& points, const io::PosedIma
 /** \brief Parameters of superpointVote() / fusion2dSuperpoints(). */
 struct SuperpointVoteParams
 {
-  float temperature = 10.f;    ///< τ of the superpoint relevancy (eq. 6-7) and of eq. 8
-  bool use_affinity = false;   ///< SPNeRF's affinity refinement (eq. 8-10) over the superpoints
-  int affinity_count = 5;      ///< N_a
-  float affinity_weight = 1.f; ///< w
+  float temperature = kDefaultTemperature; ///< τ of the superpoint relevancy (eq. 6-7) and of eq. 8
+  bool use_affinity = false;               ///< SPNeRF's affinity refinement (eq. 8-10) over the superpoints
+  int affinity_count = 5;                  ///< N_a
+  float affinity_weight = 1.f;             ///< w
   merging::AffinityScaling scaling = merging::AffinityScaling::Paper;
 };
 
@@ -226,28 +227,6 @@ fusion2dSuperpoints (const std::vector<Eigen::Vector3f>& points, const std::vect
   * every row labelled). */
 std::vector<int>
 argmaxLabels (const Eigen::MatrixXf& relevancy, const std::vector<int>& views);
-
-/** \brief How a point without evidence (label −1) is scored; eval::ConfusionMatrix::add
-  * rejects −1, so every −1 must be mapped first. */
-enum class Unlabelled
-{
-  /** \brief OpenNeRF protocol (the default protocol): a point without a prediction counts as
-    * wrong. It becomes the class (gt + 1) mod C: one FN for its true class and one FP for
-    * another; ground truth that is ignored or out of range gives class 0 (never counted).
-    * With C = 1 nothing can be wrong: the point then counts as class 0. */
-  AsWrong,
-  /** \brief OpenScene protocol: the "no feature" label (setNoFeatureLabels) — dropped from
-    * the matrix, still in the accuracy denominator. Under the OpenNeRF protocol no-feature
-    * predictions are dropped entirely, which would flatter the baseline: use AsWrong there. */
-  AsNoFeature
-};
-
-/** \brief Predictions ready for eval::ConfusionMatrix::add: labels with every −1 replaced as
-  * `policy` says (other labels unchanged). \param[in] gt ground truth (same length)
-  * \param[in] num_classes C \param[in] no_feature_label the value for AsNoFeature */
-std::vector<int>
-labelsForEvaluation (const std::vector<int>& labels, const std::vector<int>& gt, int num_classes,
-                     Unlabelled policy = Unlabelled::AsWrong, int no_feature_label = 256);
 
 /** \brief The depth test of render-project and fusion2d: true when |z − d| < abs + rel · d,
   * z the point's depth along the optical axis, d the surface depth at its pixel (rendered,

@@ -3,6 +3,8 @@
  */
 #pragma once
 
+#include <pcl/spnerf/features/embedding.h>
+
 #include <Eigen/Core>
 
 namespace pcl
@@ -11,8 +13,13 @@ namespace spnerf
 {
 namespace merging
 {
-/** \brief Row-major float matrix: one embedding per row. */
-using EmbeddingMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+/** \brief τ of eqs. 6 and 8: LERF's 10, which SPNeRF follows ("as proposed by LERF"; the paper's
+  * eq. 6 as printed has τ = 1). The one default of every relevancy in the project: the merging
+  * block, the baselines, the run configuration's merge.temperature and baseline.temperature. */
+constexpr float kDefaultTemperature = 10.f;
+
+/** \brief Row-major float matrix: one embedding per row (features/embedding.h). */
+using EmbeddingMatrix = features::EmbeddingMatrix;
 
 /** \brief Normalises every row to unit length (rows of norm < 1e-12 are left as zero). */
 void
@@ -39,7 +46,7 @@ normalizeRows (EmbeddingMatrix& m);
   */
 Eigen::MatrixXf
 relevancy (const EmbeddingMatrix& feats, const EmbeddingMatrix& positives, const EmbeddingMatrix& negatives,
-           float temperature = 10.f, bool normalize = true);
+           float temperature = kDefaultTemperature, bool normalize = true);
 
 /** \brief The same relevancy from precomputed cosine similarities: sim_pos N×C, sim_neg N×K. */
 Eigen::MatrixXf

@@ -17,8 +17,9 @@ namespace spnerf
 {
 namespace merging
 {
-/** \brief Field query: embeddings (one row per point, any norm) of world points at one scale. */
-using EmbedFunction = std::function<EmbeddingMatrix (const std::vector<Eigen::Vector3f>& points, float scale)>;
+/** \brief Field query: embeddings (one row per point, any norm) of world points at one scale
+  * (features/embedding.h). */
+using EmbedFunction = features::EmbedFunction;
 
 /** \brief How the scales enter a query. */
 enum class ScaleSelection
@@ -57,10 +58,10 @@ computeSuperpointEmbeddings (const std::vector<Eigen::Vector3f>& points,
 /** \brief Parameters of the merging block. */
 struct MergeParams
 {
-  float temperature = 10.f;    ///< τ of eq. 6 (see relevancy())
-  bool use_affinity = true;    ///< eq. 8-10 on/off (the "w/o affinity" ablation)
-  int affinity_count = 5;      ///< N_a
-  float affinity_weight = 1.f; ///< w
+  float temperature = kDefaultTemperature; ///< τ of eq. 6 (see relevancy())
+  bool use_affinity = true;                ///< eq. 8-10 on/off (the "w/o affinity" ablation)
+  int affinity_count = 5;                  ///< N_a
+  float affinity_weight = 1.f;             ///< w
   AffinityScaling scaling = AffinityScaling::Paper;
   ScaleSelection scale_selection = ScaleSelection::BestPerQuery;
 };

@@ -87,6 +87,9 @@ struct MethodSpec
   std::string readout; ///< how its labels come out (one line)
   std::vector<AblationRow> ablations;
   std::string no_ablation; ///< why the other ablations do not apply
+  /** \brief The merge.* / baseline.* keys its readout reads (the others are reported as unused,
+    * RunSpec::warnings). */
+  std::vector<std::string> reads;
   /** \brief Computes the labels (src/pipeline/readouts.cpp). */
   std::function<ReadoutResult (const ReadoutContext&)> labels;
 };

@@ -41,6 +41,11 @@ enum class SortMode
   Stable
 };
 
+/** \brief SupervoxelGraphCut's default cap on point clouds: no superpoint larger than this
+  * fraction of the points (none on meshes). SPNeRF's best measured granularity (the sweep of
+  * doc/superpoints.md, "Granularity": 600 of 20 000 points); the pipeline's default too. */
+constexpr double kDefaultMaxSegmentFraction = 0.03;
+
 /** \brief Parameters of the graph cut. */
 struct GraphCutOptions
 {

@@ -2,7 +2,7 @@
  * pcl_spnerf — the built-in demo scene: layout, ray casting, point sampling, tessellation.
  */
 #include <pcl/spnerf/common/error.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
 
 #include <Eigen/Geometry>
 
@@ -15,8 +15,10 @@ namespace pcl
 {
 namespace spnerf
 {
-namespace io
+namespace simulation
 {
+using namespace io; // the types this module builds on
+
 namespace
 {
 constexpr float kPi = 3.14159265358979323846f;
@@ -1401,6 +1403,6 @@ generateSyntheticScene (const SyntheticSceneConfig& config)
   return scene;
 }
 
-} // namespace io
+} // namespace simulation
 } // namespace spnerf
 } // namespace pcl

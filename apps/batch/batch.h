@@ -1,19 +1,23 @@
 /*
- * pcl_spnerf — datasets: a scene manifest, one pcl_spnerf_segment run per scene (run by GNU
- * parallel or a Slurm job array, see apps/pcl_spnerf_batch.cpp) and the dataset-level report.
+ * pcl_spnerf_batch's runner (an app-private library, apps/batch/): a scene manifest, one
+ * pcl_spnerf_segment run per scene (run by GNU parallel or a Slurm job array, see
+ * apps/pcl_spnerf_batch.cpp) and the dataset-level report.
  *
  * The manifest (doc/datasets.md):
  *   {"output_root": "runs/replica",
  *    "options": {"classes": "names.txt", "method": "spnerf", "config": "cfg.json", ...},
  *    "scenes": [{"name": "room0", "path": "/data/Replica", "format": "replica", "scene": "room0"},
  *               {"name": "demo1", "demo": true, "layout": "office", "seed": 3}]}
- * "options" and every scene take the long option names of pcl_spnerf_segment ("clip_weights"
- * or "clip-weights"); a scene overrides the shared options; relative paths resolve against
- * the manifest's folder. Scene NAME writes OUTPUT_ROOT/NAME — exactly the folder a direct
+ * "options" and every scene take the keys of the run specification's "run" and "demo" sections
+ * (pipeline::RunSpec: pcl_spnerf_segment's long options, "clip_weights" or "clip-weights"),
+ * checked in-process against the same tables; a scene overrides the shared options; relative
+ * paths resolve against the manifest's folder. Scene NAME writes OUTPUT_ROOT/NAME — exactly the folder a direct
  * `pcl_spnerf_segment ... --out OUTPUT_ROOT/NAME` would write. The batch's own files live in
  * OUTPUT_ROOT/batch/ (commands, logs, per-scene status, Slurm scripts).
  */
 #pragma once
+
+#include <pcl/spnerf/pipeline/run_spec.h>
 
 #include <nlohmann/json.hpp>
 
@@ -26,21 +30,15 @@ namespace pcl
 {
 namespace spnerf
 {
-namespace pipeline
+namespace batch
 {
-/** \brief One long option of pcl_spnerf_segment (as `pcl_spnerf_segment --list-options` prints). */
-struct SegmentOptionSpec
-{
-  std::string name;        ///< without the dashes ("clip-weights")
-  bool takes_value = true; ///< false for flags (--no-renders, --resume)
-};
-
 /** \brief One scene of a manifest, resolved. */
 struct BatchScene
 {
   std::string name;              ///< folder name under output_root
   std::string out_dir;           ///< OUTPUT_ROOT/NAME (absolute)
   std::vector<std::string> args; ///< pcl_spnerf_segment's arguments (program name not included)
+  pipeline::RunSpec spec;        ///< the run they describe, parsed and checked
 };
 
 /** \brief A parsed, validated manifest. */
@@ -57,19 +55,16 @@ struct BatchManifest
   std::size_t indexOf (const std::string& name) const;
 };
 
-/** \brief Reads and checks a manifest; nothing is written. InputError (naming the manifest,
-  * the key path and, for a near miss, the closest known key) for: bad JSON, an unknown or
-  * reserved key, a value of the wrong type, a missing or duplicate scene name, a name that
-  * is not a plain folder name, a scene folder or a named input file that does not exist, an
-  * unknown dataset format, a scene that gives both or neither of "path" and "demo".
-  * \param[in] path the manifest
-  * \param[in] options the long options pcl_spnerf_segment accepts */
+/** \brief Reads and checks a manifest in-process, as pcl_spnerf_segment would check each
+  * scene's run (pipeline::RunSpec, its config file included); nothing is written. InputError
+  * (naming the manifest, the key path and, for a near miss, the closest known key) for: bad
+  * JSON, an unknown or reserved key, a value of the wrong type or range, a missing or duplicate
+  * scene name, a name that is not a plain folder name, a scene folder or a named input file
+  * that does not exist, an unknown dataset format, a scene that gives both or neither of "path"
+  * and "demo", a bad config file, a combination pcl_spnerf_segment refuses.
+  * \param[in] path the manifest */
 BatchManifest
-parseBatchManifest (const std::string& path, const std::vector<SegmentOptionSpec>& options);
-
-/** \brief Parses `pcl_spnerf_segment --list-options` output (a JSON array of {name, value}). */
-std::vector<SegmentOptionSpec>
-parseOptionList (const std::string& json_text);
+parseBatchManifest (const std::string& path);
 
 /** \brief The closest name within edit distance 2 (Levenshtein), or "" (error messages). */
 std::string
@@ -119,8 +114,9 @@ struct SlurmOptions
 };
 
 /** \brief The two sbatch scripts: the array (one task per scene, --requeue, each task
-  * `pcl_spnerf_batch exec MANIFEST --index $SLURM_ARRAY_TASK_ID --resume`) and the report
-  * (`pcl_spnerf_batch report MANIFEST`, to be submitted with --dependency=afterany:ARRAY).
+  * `pcl_spnerf_batch exec MANIFEST --segment SEGMENT --index $SLURM_ARRAY_TASK_ID --resume`)
+  * and the report (`pcl_spnerf_batch report MANIFEST`, to be submitted with
+  * --dependency=afterany:ARRAY; it reads the run folders and needs no segment program).
   * Written atomically to OUTPUT_ROOT/batch/slurm/{array,report}.sbatch; returns their paths. */
 std::pair<std::string, std::string>
 writeSlurmScripts (const BatchManifest& m, const SlurmOptions& o);
@@ -134,8 +130,9 @@ struct BatchReportOptions
 };
 
 /** \brief Pools the confusion matrices of the finished scenes (each run's report.json
-  * metrics.confusion) and writes OUTPUT_ROOT/report.json, report.md and the per-class IoU
-  * plot. Scenes that failed or have not run are listed with their reason. Returns the JSON:
+  * metrics.confusion, read through pipeline::RunFolder; points without a prediction are scored
+  * as the protocol scores them, eval::computeMetrics) and writes OUTPUT_ROOT/report.json,
+  * report.md and the per-class IoU plot. Scenes that failed or have not run are listed with their reason. Returns the JSON:
   * {pooled: {miou, macc, per_class, splits}, scenes: [{name, status, miou, macc, seconds,
   * peak_mib, reason, log}], ...}. */
 nlohmann::json
@@ -145,6 +142,6 @@ writeBatchReport (const BatchManifest& m, const BatchReportOptions& o);
 std::string
 formatBatchTable (const nlohmann::json& report);
 
-} // namespace pipeline
+} // namespace batch
 } // namespace spnerf
 } // namespace pcl

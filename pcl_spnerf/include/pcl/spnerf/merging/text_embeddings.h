@@ -1,6 +1,7 @@
 /*
  * pcl_spnerf — the text side of a query: class-name and canonical-negative embeddings, from the
- * CLIP text encoder (or the simulator), kept beside a processed scene so queries need no model.
+ * CLIP text encoder (clip::encodeTexts) or the simulator, kept beside a processed scene
+ * (text_embeddings.bin) so queries need no model.
  */
 #pragma once
 
@@ -13,13 +14,7 @@ namespace pcl
 {
 namespace spnerf
 {
-namespace clip
-{
-class ClipModel;
-class ClipTokenizer;
-} // namespace clip
-
-namespace pipeline
+namespace merging
 {
 /** \brief LERF's canonical negative phrases (the paper follows LERF). */
 const std::vector<std::string>&
@@ -28,11 +23,11 @@ canonicalNegatives ();
 /** \brief Embeddings of named texts in one model's joint space. */
 struct TextEmbeddings
 {
-  std::string model;                ///< identity of the text encoder ("simulated:..." for the simulator)
-  std::vector<std::string> names;   ///< the texts of the rows of `classes`
-  merging::EmbeddingMatrix classes; ///< names × D, unit rows
+  std::string model;              ///< identity of the text encoder ("simulated:..." for the simulator)
+  std::vector<std::string> names; ///< the texts of the rows of `classes`
+  EmbeddingMatrix classes;        ///< names × D, unit rows
   std::vector<std::string> negative_names;
-  merging::EmbeddingMatrix negatives; ///< K × D, unit rows
+  EmbeddingMatrix negatives; ///< K × D, unit rows
 
   /** \brief Row of a text: exact match first, then case-insensitive; −1 when absent. */
   int find (const std::string& text) const;
@@ -43,10 +38,6 @@ struct TextEmbeddings
   static TextEmbeddings load (const std::string& path);
 };
 
-/** \brief Unit-length CLIP text embeddings of texts (tokenized as open_clip does, batched). */
-merging::EmbeddingMatrix
-encodeTexts (const clip::ClipModel& model, const clip::ClipTokenizer& tokenizer, const std::vector<std::string>& texts);
-
-} // namespace pipeline
+} // namespace merging
 } // namespace spnerf
 } // namespace pcl

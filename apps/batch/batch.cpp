@@ -1,17 +1,16 @@
 /*
- * pcl_spnerf — datasets: manifest, one segment run per scene, dataset-level report.
+ * pcl_spnerf_batch's runner: manifest, one segment run per scene, dataset-level report.
  */
-#include <pcl/spnerf/pipeline/batch.h>
+#include "batch/batch.h"
 
 #include <pcl/spnerf/common/config_table.h>
-
-#include "pipeline_internal.h"
+#include <pcl/spnerf/pipeline/run_folder.h>
+#include <pcl/spnerf/pipeline/run_report.h>
 
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/eval/label_io.h>
 #include <pcl/spnerf/eval/metrics.h>
-#include <pcl/spnerf/io/dataset.h>
 #include <pcl/spnerf/io/image.h>
 #include <pcl/spnerf/viz/render.h>
 
@@ -36,25 +35,37 @@ namespace pcl
 {
 namespace spnerf
 {
-namespace pipeline
+namespace batch
 {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace
 {
-/** Options whose value is a file or folder: resolved against the manifest's folder. Those in
-  * kMustExist are checked before anything runs. */
-const std::set<std::string> kPathOptions = {"classes",     "cloud",  "gt",           "clip-weights",
-                                            "clip-config", "config", "feature-cache"};
-const std::set<std::string> kMustExist = {"classes", "cloud", "gt", "clip-weights", "clip-config", "config"};
-/** Set by the batch itself, never by a manifest. */
-const std::set<std::string> kReserved = {"out", "demo", "help", "list-options", "estimate-memory", "resume", "force"};
+using pipeline::RunFolder;
+using pipeline::RunSpec;
+
+/** Keys whose value is a file or folder: resolved against the manifest's folder. Those in
+  * kMustExist are checked before anything runs (pipeline::RunSpec checks the config file's
+  * contents). */
+const std::set<std::string> kPathOptions = {"classes",     "cloud",  "gt",           "clip_weights",
+                                            "clip_config", "config", "feature_cache"};
+const std::set<std::string> kMustExist = {"classes", "cloud", "gt", "clip_weights", "clip_config", "config"};
+/** Set by the batch itself, never by a manifest (scene_dir is a scene's "path", demo its "demo"). */
+const std::set<std::string> kReserved = {"out",    "demo",  "scene_dir", "estimate_memory",
+                                         "resume", "force", "scene_only"};
 
 std::string
 dashed (std::string key)
 {
   std::replace (key.begin (), key.end (), '_', '-');
+  return key;
+}
+
+std::string
+underscored (std::string key)
+{
+  std::replace (key.begin (), key.end (), '-', '_');
   return key;
 }
 
@@ -65,66 +76,62 @@ absoluteFrom (const fs::path& base, const std::string& p)
   return (q.is_absolute () ? q : base / q).lexically_normal ().string ();
 }
 
-std::string
-scalarText (const json& v)
-{
-  if (v.is_string ())
-    return v.get<std::string> ();
-  if (v.is_number_integer ())
-    return std::to_string (v.get<long long> ());
-  if (v.is_number_float ()) {
-    std::ostringstream os;
-    os.precision (9);
-    os << v.get<double> ();
-    return os.str ();
-  }
-  return v.dump ();
-}
-
-/** The options of one scene (shared ∪ scene) as pcl_spnerf_segment arguments, checked. */
+/** The options of one scene (shared ∪ scene), checked against the run specification's "run"
+  * and "demo" tables: {section: {key: value}}. */
 struct OptionChecker
 {
   std::string manifest;
   fs::path base;
-  std::map<std::string, bool> known; ///< dashed name → takes a value
-  std::vector<std::string> names;
 
-  void add (const std::string& where, const std::string& key, const json& value,
-            std::map<std::string, json>& into) const
+  std::vector<std::string> names () const
   {
-    const std::string name = dashed (key);
+    std::vector<std::string> out;
+    for (const auto& f : pipeline::RunOptions::table ().fields ())
+      if (!kReserved.count (f.name))
+        out.push_back (f.name);
+    for (const auto& f : pipeline::DemoOptions::table ().fields ())
+      out.push_back (f.name);
+    return out;
+  }
+
+  void add (const std::string& where, const std::string& key, const json& value, json& into) const
+  {
+    const std::string name = underscored (key);
+    const config::Where w{manifest, where + "." + key};
     if (kReserved.count (name))
-      throw InputError (manifest, where + "." + key + ": set by pcl_spnerf_batch, not by a manifest" +
-                                      (name == "out" ? " (the output folder is output_root/name)" : "") +
-                                      (name == "demo" ? " (use \"demo\": true in a scene)" : ""));
-    const auto it = known.find (name);
-    if (it == known.end ()) {
-      std::string hint = closestName (name, names);
+      w.fail (std::string ("set by pcl_spnerf_batch, not by a manifest") +
+              (name == "out" ? " (the output folder is output_root/name)" : "") +
+              (name == "demo" ? " (use \"demo\": true in a scene)" : "") +
+              (name == "scene_dir" ? " (use \"path\" in a scene)" : ""));
+    const char* section = "run";
+    const config::Field<pipeline::RunOptions>* rf = pipeline::RunOptions::table ().find (name);
+    const config::Field<pipeline::DemoOptions>* df = rf ? nullptr : pipeline::DemoOptions::table ().find (name);
+    if (!rf && !df) {
+      std::string hint = config::closestName (name, names ());
       if (hint.empty ())
-        hint = closestName (key, {"output_root", "options", "scenes", "name", "path", "demo"});
-      throw InputError (manifest, where + "." + key + ": unknown key" +
-                                      (hint.empty () ? std::string () : ", did you mean " + hint + "?") +
-                                      " (keys are pcl_spnerf_segment's long options)");
+        hint = config::closestName (key, {"output_root", "options", "scenes", "name", "path", "demo"});
+      w.fail ("unknown key" + (hint.empty () ? std::string () : ", did you mean " + hint + "?") +
+              " (keys are pcl_spnerf_segment's long options)");
     }
-    if (it->second) {
-      if (!(value.is_string () || value.is_number ()))
-        throw InputError (manifest, where + "." + key + ": expected a string or a number, got " + value.dump ());
-      if (value.is_string () && value.get<std::string> ().empty ())
-        throw InputError (manifest, where + "." + key + ": empty value");
-    }
-    else if (!value.is_boolean ())
-      throw InputError (manifest, where + "." + key + ": a flag, expected true or false, got " + value.dump ());
     json v = value;
     if (kPathOptions.count (name)) {
-      if (!value.is_string ())
-        throw InputError (manifest, where + "." + key + ": expected a path string");
+      if (!value.is_string () || value.get<std::string> ().empty ())
+        w.fail ("expected a path string, got " + value.dump ());
       v = absoluteFrom (base, value.get<std::string> ());
       if (kMustExist.count (name) && !fs::exists (v.get<std::string> ()))
-        throw InputError (manifest, where + "." + key + ": " + v.get<std::string> () + " does not exist");
+        w.fail (v.get<std::string> () + " does not exist");
     }
-    if (name == "format")
-      io::parseDatasetFormat (scalarText (value)); // InputError for an unknown format
-    into[name] = v;
+    // The value as the option's table reads it: its type, range and choices.
+    if (rf) {
+      pipeline::RunOptions scratch;
+      rf->read (scratch, v, w, nullptr);
+    }
+    else {
+      section = "demo";
+      pipeline::DemoOptions scratch;
+      df->read (scratch, v, w, nullptr);
+    }
+    into[section][name] = v;
   }
 };
 
@@ -203,23 +210,8 @@ shellJoin (const std::vector<std::string>& argv)
   return out;
 }
 
-std::vector<SegmentOptionSpec>
-parseOptionList (const std::string& text)
-{
-  std::vector<SegmentOptionSpec> out;
-  try {
-    for (const json& e : json::parse (text))
-      out.push_back ({e.at ("name").get<std::string> (), e.at ("value").get<bool> ()});
-  }
-  catch (const json::exception& e) {
-    throw InputError ("pcl_spnerf_segment --list-options", std::string ("unexpected output: ") + e.what ());
-  }
-  require (!out.empty (), "pcl_spnerf_segment --list-options", "listed no options");
-  return out;
-}
-
 BatchManifest
-parseBatchManifest (const std::string& path, const std::vector<SegmentOptionSpec>& options)
+parseBatchManifest (const std::string& path)
 {
   require (isRegularFile (path), path, "manifest not found");
   json j;
@@ -244,13 +236,8 @@ parseBatchManifest (const std::string& path, const std::vector<SegmentOptionSpec
            path, "output_root: required, a folder path string");
   m.output_root = absoluteFrom (base, j["output_root"].get<std::string> ());
 
-  OptionChecker check{path, base, {}, {}};
-  for (const SegmentOptionSpec& s : options) {
-    check.known[s.name] = s.takes_value;
-    if (!kReserved.count (s.name))
-      check.names.push_back (s.name);
-  }
-  std::map<std::string, json> shared;
+  const OptionChecker check{path, base};
+  json shared = json::object ();
   if (j.contains ("options")) {
     require (j["options"].is_object (), path, "options: expected an object of pcl_spnerf_segment options");
     for (const auto& kv : j["options"].items ())
@@ -277,7 +264,7 @@ parseBatchManifest (const std::string& path, const std::vector<SegmentOptionSpec
     if (s.contains ("demo") && !s["demo"].is_boolean ())
       throw InputError (path, where + ".demo: expected true or false");
     require (has_path != demo, path, where + ": give exactly one of \"path\" (a scene folder) and \"demo\": true");
-    std::map<std::string, json> opts = shared;
+    json opts = shared;
     std::string scene_dir;
     for (const auto& kv : s.items ()) {
       if (kv.key () == "name" || kv.key () == "demo")
@@ -291,18 +278,38 @@ parseBatchManifest (const std::string& path, const std::vector<SegmentOptionSpec
       check.add (where, kv.key (), kv.value (), opts);
     }
     sc.out_dir = (fs::path (m.output_root) / sc.name).string ();
-    if (demo)
+    // The run it describes, checked as pcl_spnerf_segment checks it (config file included).
+    json run = opts.value ("run", json::object ());
+    if (demo) {
+      run["demo"] = true;
+      run["out"] = sc.out_dir;
       sc.args = {"--demo", sc.out_dir};
-    else
+    }
+    else {
+      run["scene_dir"] = scene_dir;
+      run["out"] = sc.out_dir;
       sc.args = {scene_dir, "--out", sc.out_dir};
-    for (const auto& kv : opts) {
-      if (kv.second.is_boolean ()) {
-        if (kv.second.get<bool> ())
-          sc.args.push_back ("--" + kv.first);
-        continue;
+    }
+    try {
+      sc.spec = RunSpec::fromJson ({{"run", run}, {"demo", opts.value ("demo", json::object ())}}, path + ": " + where);
+    }
+    catch (const InputError& e) { // one pcl_spnerf_segment would refuse; name the manifest and scene
+      const std::string msg = e.what ();
+      if (msg.rfind (path, 0) == 0)
+        throw;
+      throw InputError (path, where + ": " + msg);
+    }
+    for (const char* section : {"run", "demo"}) {
+      const json keys = opts.value (section, json::object ());
+      for (const auto& kv : keys.items ()) {
+        if (kv.value ().is_boolean ()) {
+          if (kv.value ().get<bool> ())
+            sc.args.push_back ("--" + dashed (kv.key ()));
+          continue;
+        }
+        sc.args.push_back ("--" + dashed (kv.key ()));
+        sc.args.push_back (config::textOf (kv.value ()));
       }
-      sc.args.push_back ("--" + kv.first);
-      sc.args.push_back (scalarText (kv.second));
     }
     m.scenes.push_back (std::move (sc));
   }
@@ -354,8 +361,8 @@ runScene (const BatchManifest& m, std::size_t i, const std::string& segment_exe,
     argv.push_back ("--resume");
   const SceneStatus before = readSceneStatus (m, i);
   if (!force && before.status == "done" && before.command == command &&
-      isRegularFile ((fs::path (sc.out_dir) / OutputLayout::kLabels).string ()) &&
-      isRegularFile ((fs::path (sc.out_dir) / OutputLayout::kReportJson).string ())) {
+      isRegularFile (RunFolder (sc.out_dir).path (RunFolder::kLabels)) &&
+      isRegularFile (RunFolder (sc.out_dir).path (RunFolder::kReportJson))) {
     SceneStatus s = before;
     s.skipped = true;
     return s;
@@ -482,34 +489,28 @@ writeBatchReport (const BatchManifest& m, const BatchReportOptions& o)
     else if (st.status != "done")
       row["reason"] = st.error.empty () ? "exit status " + std::to_string (st.exit_code) : st.error;
     else {
-      const std::string rp = (fs::path (m.scenes[i].out_dir) / OutputLayout::kReportJson).string ();
-      json r;
-      try {
-        r = json::parse (readFile (rp, std::size_t (1) << 28));
-      }
-      catch (const json::exception& e) {
-        throw InputError (rp, std::string ("not valid JSON: ") + e.what ());
-      }
-      if (!r.contains ("metrics") || !r["metrics"].contains ("confusion")) {
+      const RunFolder folder (m.scenes[i].out_dir);
+      const std::string rp = folder.path (RunFolder::kReportJson);
+      const pipeline::RunSummary r = folder.summary ();
+      if (!r.confusion) {
         row["status"] = "failed";
         row["reason"] = "no ground truth: " + rp + " has no metrics.confusion";
       }
       else {
-        const eval::ConfusionMatrix cm = confusionFromJson (r["metrics"]["confusion"], rp);
-        const std::vector<std::string> names = r.at ("classes").get<std::vector<std::string>> ();
+        const eval::ConfusionMatrix& cm = *r.confusion;
         if (class_names.empty ()) {
-          class_names = names;
+          class_names = r.classes;
           names_from = rp;
           pooled = std::make_unique<eval::ConfusionMatrix> (cm.numClasses ());
         }
-        require (names == class_names, rp,
+        require (r.classes == class_names, rp,
                  "its classes differ from those of " + names_from + " (pool scenes of one class list)");
         pooled->merge (cm, rp);
         const eval::Metrics sm = eval::computeMetrics (cm, protocol);
         row["miou"] = numberOrNull (sm.miou);
         row["macc"] = numberOrNull (sm.macc);
-        row["seconds_segment"] = r.value ("seconds_total", 0.0);
-        row["peak_mib"] = r.contains ("peak_memory_mib") ? r["peak_memory_mib"] : row["peak_mib"];
+        row["seconds_segment"] = r.seconds_total;
+        row["peak_mib"] = r.peak_memory_mib;
         ++done;
       }
     }
@@ -529,8 +530,8 @@ writeBatchReport (const BatchManifest& m, const BatchReportOptions& o)
     if (!o.split_path.empty ())
       splits = eval::readSplits (o.split_path, pooled->numClasses ());
     pm = eval::computeMetrics (*pooled, protocol, splits);
-    pooled_json = metricsToJson (pm, class_names);
-    pooled_json["confusion"] = confusionToJson (*pooled);
+    pooled_json = pipeline::metricsToJson (pm, class_names);
+    pooled_json["confusion"] = pipeline::confusionToJson (*pooled);
     json sp = json::array ();
     for (const auto& s : pm.splits)
       sp.push_back ({{"name", s.name}, {"miou", numberOrNull (s.miou)}, {"macc", numberOrNull (s.macc)}});
@@ -609,6 +610,6 @@ formatBatchTable (const json& report)
   return os.str ();
 }
 
-} // namespace pipeline
+} // namespace batch
 } // namespace spnerf
 } // namespace pcl

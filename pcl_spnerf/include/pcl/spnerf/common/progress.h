@@ -12,8 +12,6 @@ namespace pcl
 {
 namespace spnerf
 {
-namespace pipeline
-{
 /** \brief "label [#####.....] 41% 1234/3000 <info> ETA 1m23s". On a terminal the line is
   * redrawn in place (at most 5 times a second); otherwise (a log file, a pipe) a line is
   * printed every 10% and no carriage return is ever written. The one progress display of
@@ -47,6 +45,5 @@ private:
 bool
 isTerminal (int fd);
 
-} // namespace pipeline
 } // namespace spnerf
 } // namespace pcl

@@ -1,7 +1,7 @@
 #include <pcl/spnerf/common/binary_io.h>
 #include <pcl/spnerf/common/config_table.h>
 #include <pcl/spnerf/common/error.h>
-#include <pcl/spnerf/features/simulated_extractor.h>
+#include <pcl/spnerf/simulation/simulated_extractor.h>
 
 #include <algorithm>
 #include <cctype>
@@ -16,8 +16,10 @@ namespace pcl
 namespace spnerf
 {
 
-namespace features
+namespace simulation
 {
+using namespace features; // the types this module builds on
+
 namespace
 {
 using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -676,6 +678,6 @@ SimulatedFeatureExtractor::mixture (const io::PosedImageSet& images, std::size_t
   return m;
 }
 
-} // namespace features
+} // namespace simulation
 } // namespace spnerf
 } // namespace pcl

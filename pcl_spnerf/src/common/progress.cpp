@@ -1,4 +1,4 @@
-#include <pcl/spnerf/pipeline/progress.h>
+#include <pcl/spnerf/common/progress.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -9,8 +9,6 @@
 namespace pcl
 {
 namespace spnerf
-{
-namespace pipeline
 {
 bool
 isTerminal (int fd)
@@ -99,6 +97,5 @@ ProgressBar::draw (std::int64_t done, const std::string& info, bool final)
     os_ << line << "\n" << std::flush;
 }
 
-} // namespace pipeline
 } // namespace spnerf
 } // namespace pcl

@@ -1,8 +1,6 @@
-#include <pcl/spnerf/clip/clip_model.h>
-#include <pcl/spnerf/clip/tokenizer.h>
 #include <pcl/spnerf/common/binary_io.h>
 #include <pcl/spnerf/common/error.h>
-#include <pcl/spnerf/pipeline/text_embeddings.h>
+#include <pcl/spnerf/merging/text_embeddings.h>
 
 #include <algorithm>
 #include <cctype>
@@ -11,7 +9,7 @@ namespace pcl
 {
 namespace spnerf
 {
-namespace pipeline
+namespace merging
 {
 namespace
 {
@@ -26,14 +24,14 @@ lower (std::string s)
 }
 
 void
-putMatrix (BinaryWriter& w, const merging::EmbeddingMatrix& m)
+putMatrix (BinaryWriter& w, const EmbeddingMatrix& m)
 {
   w.put<std::int64_t> (m.rows ());
   w.put<std::int64_t> (m.cols ());
   w.putArray (m.data (), std::size_t (m.size ()));
 }
 
-merging::EmbeddingMatrix
+EmbeddingMatrix
 getMatrix (BinaryReader& r)
 {
   const auto rows = r.get<std::int64_t> ();
@@ -43,7 +41,7 @@ getMatrix (BinaryReader& r)
   const std::vector<float> v = r.getVector<float> ();
   if (std::int64_t (v.size ()) != rows * cols)
     r.fail ("matrix data does not match its size");
-  merging::EmbeddingMatrix m (rows, cols);
+  EmbeddingMatrix m (rows, cols);
   std::copy (v.begin (), v.end (), m.data ());
   return m;
 }
@@ -119,15 +117,6 @@ TextEmbeddings::load (const std::string& path)
   return t;
 }
 
-merging::EmbeddingMatrix
-encodeTexts (const clip::ClipModel& model, const clip::ClipTokenizer& tokenizer, const std::vector<std::string>& texts)
-{
-  require (!texts.empty (), "text encoder", "no texts to encode");
-  const int ctx = model.config ().text.context_length;
-  const std::vector<std::int64_t> tokens = tokenizer.tokenize (texts, ctx);
-  return clip::normalizeRows (model.encodeText (tokens.data (), int (texts.size ())));
-}
-
-} // namespace pipeline
+} // namespace merging
 } // namespace spnerf
 } // namespace pcl

@@ -22,7 +22,7 @@ namespace pcl
 namespace spnerf
 {
 
-namespace features
+namespace simulation
 {
 /** \brief Parameters of the simulated extractor (model, presets and their reasons in
   * doc/simulated_features.md). The member defaults are preset `v1`, the model before the error
@@ -45,8 +45,8 @@ struct SimulatedFeatureParams
   float text_alignment = 0.30f; ///< weight of the class image embedding in its text embedding
   float text_modality = 0.90f;  ///< weight of the shared text-modality direction (CLIP's modality gap)
   float text_noise = 0.12f;     ///< per class text noise (norm ratio) — "a chair" ≠ the mean chair crop
-  std::vector<float> scales = lerfScales (); ///< crop sizes (fraction of the image height)
-  float grid_stride = 8.f;                   ///< pixels between stored cells
+  std::vector<float> scales = features::lerfScales (); ///< crop sizes (fraction of the image height)
+  float grid_stride = 8.f;                             ///< pixels between stored cells
   // --- simulation v2 (amplitudes 0 in preset v1; realistic values in comments) ---
   float instance_noise = 0.f;   ///< (realistic 0.15) std of the instance field's weight on each class direction
   float instance_length = 1.0f; ///< its correlation length (m): corr(d) = exp(-d² / 2 L²)
@@ -117,7 +117,7 @@ struct SimulatedMixture
 {
   static constexpr int kNoiseBasis = 8;
   Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> basis;
-  std::vector<GridImageFeatures::Grid> grids;
+  std::vector<features::GridImageFeatures::Grid> grids;
   int num_classes = 0;
   bool has_offsets = false;     ///< the last C basis rows carry the instance + part offsets
   std::vector<int> confused_to; ///< per class: the near class it is pulled towards in this view, −1 = none
@@ -134,7 +134,7 @@ struct SimulatedMixture
   * object boundaries), per-view and per-cell noise, and text embeddings that are noisy copies
   * of the class directions pushed into a shared text subspace; the canonical negatives
   * ("object", "things", "stuff", "texture") are text embeddings of the generic direction. */
-class SimulatedFeatureExtractor : public FeatureExtractor
+class SimulatedFeatureExtractor : public features::FeatureExtractor
 {
 public:
   /** \param[in] num_classes classes of the label images (ids 0..num_classes-1); without their
@@ -152,7 +152,7 @@ public:
   /** \brief Needs the frame's label image (PosedImageSet::loadLabels) and, with the instance or
     * part field on, its depth and pose (each cell's world point); the per-view noise and the
     * confusions depend on the frame index i. Thread-safe. */
-  ImageFeatures::ConstPtr extract (const io::PosedImageSet& images, std::size_t i) const override;
+  features::ImageFeatures::ConstPtr extract (const io::PosedImageSet& images, std::size_t i) const override;
   /** \brief The mixture extract() turns into features (for tests). */
   SimulatedMixture mixture (const io::PosedImageSet& images, std::size_t i) const;
   /** \brief The near class class c is pulled towards in view i, −1 when none (rate confusion_rate). */
@@ -165,7 +165,7 @@ public:
   /** \brief The frame's label image (not its colour) and the frame index; with the fields on,
     * also its depth image and pose. */
   std::string frameIdentity (const io::PosedImageSet& images, std::size_t i) const override;
-  ImageFeatures::ConstPtr deserialize (BinaryReader& in) const override;
+  features::ImageFeatures::ConstPtr deserialize (BinaryReader& in) const override;
 
   /** \brief Text embeddings of the classes (num_classes × D, unit rows). */
   Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> textEmbeddings () const;
@@ -194,6 +194,6 @@ private:
   Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> class_dirs_;
 };
 
-} // namespace features
+} // namespace simulation
 } // namespace spnerf
 } // namespace pcl

@@ -1,5 +1,5 @@
 /*
- * pcl_spnerf — the built-in demo scene: a procedural, labeled indoor room rendered by CPU
+ * pcl_spnerf — the built-in demo scene (module simulation): a procedural, labeled indoor room rendered by CPU
  * ray casting into posed RGB / depth / label images, plus a labeled point cloud and mesh.
  *
  * Everything is deterministic from the seed (own PCG32 generator and hand-written
@@ -23,7 +23,7 @@ namespace pcl
 {
 namespace spnerf
 {
-namespace io
+namespace simulation
 {
 /** \brief Parameters of the procedural demo scene. */
 struct SyntheticSceneConfig
@@ -92,16 +92,16 @@ struct SyntheticScene
   std::vector<SyntheticPrimitive> primitives;          ///< the analytic scene
   Eigen::Vector3f room_min = Eigen::Vector3f::Zero (); ///< inner room bounds (world, z up)
   Eigen::Vector3f room_max = Eigen::Vector3f::Zero ();
-  PinholeCamera camera;           ///< shared intrinsics
-  float depth_scale = 6553.5f;    ///< depth PNG value / depth_scale = metres
-  std::vector<Pose> poses;        ///< camera-to-world, OpenCV axes, as handed out (jittered)
-  std::vector<Pose> true_poses;   ///< the poses the views were rendered from
-  std::vector<ImageRGB8> rgb;     ///< per view
-  std::vector<DepthImage> depth;  ///< per view, metres along the optical axis, 0 = no hit or hole
-                                  ///< (with the config's depth noise and holes)
-  std::vector<LabelImage> labels; ///< per view, class id, -1 = no hit
-  PlyMesh cloud;                  ///< labeled point cloud: positions, normals, colors, labels
-  PlyMesh mesh;                   ///< labeled triangle mesh: positions, normals, colors, labels, triangles
+  io::PinholeCamera camera;           ///< shared intrinsics
+  float depth_scale = 6553.5f;        ///< depth PNG value / depth_scale = metres
+  std::vector<io::Pose> poses;        ///< camera-to-world, OpenCV axes, as handed out (jittered)
+  std::vector<io::Pose> true_poses;   ///< the poses the views were rendered from
+  std::vector<io::ImageRGB8> rgb;     ///< per view
+  std::vector<io::DepthImage> depth;  ///< per view, metres along the optical axis, 0 = no hit or hole
+                                      ///< (with the config's depth noise and holes)
+  std::vector<io::LabelImage> labels; ///< per view, class id, -1 = no hit
+  io::PlyMesh cloud;                  ///< labeled point cloud: positions, normals, colors, labels
+  io::PlyMesh mesh;                   ///< labeled triangle mesh: positions, normals, colors, labels, triangles
 
   std::size_t views () const { return poses.size (); }
 };
@@ -125,8 +125,8 @@ generateSyntheticScene (const SyntheticSceneConfig& config);
   * \param[out] labels class ids (-1 = no hit), may be null
   */
 void
-renderSyntheticView (const SyntheticScene& scene, const PinholeCamera& camera, const Pose& c2w, ImageRGB8* rgb,
-                     DepthImage* depth, LabelImage* labels);
+renderSyntheticView (const SyntheticScene& scene, const io::PinholeCamera& camera, const io::Pose& c2w,
+                     io::ImageRGB8* rgb, io::DepthImage* depth, io::LabelImage* labels);
 
 /** \brief A grid of downscaled views so a person can look at the scene.
   * \param[in] scene the scene with rendered views
@@ -134,7 +134,7 @@ renderSyntheticView (const SyntheticScene& scene, const PinholeCamera& camera, c
   * \param[in] thumb_width thumbnail width (pixels)
   * \param[in] thumb_height thumbnail height (pixels)
   */
-ImageRGB8
+io::ImageRGB8
 makeContactSheet (const SyntheticScene& scene, int columns = 8, int thumb_width = 160, int thumb_height = 120);
 
 /** \brief Writes the scene in the Replica (NICE-SLAM) layout plus label files:
@@ -152,9 +152,9 @@ void
 writeSyntheticScene (const SyntheticScene& scene, const std::string& dir);
 
 /** \brief The views as in-memory frames (rgb, depth, labels shared, named "frame%06d"). */
-PosedImageSet
+io::PosedImageSet
 toPosedImageSet (const SyntheticScene& scene);
 
-} // namespace io
+} // namespace simulation
 } // namespace spnerf
 } // namespace pcl

@@ -4,7 +4,7 @@
  */
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
 
 #include <algorithm>
 #include <cmath>
@@ -17,8 +17,10 @@ namespace pcl
 {
 namespace spnerf
 {
-namespace io
+namespace simulation
 {
+using namespace io; // the types this module builds on
+
 namespace
 {
 std::string
@@ -219,6 +221,6 @@ toPosedImageSet (const SyntheticScene& scene)
   return set;
 }
 
-} // namespace io
+} // namespace simulation
 } // namespace spnerf
 } // namespace pcl
