@@ -238,6 +238,12 @@ TEST (SegmentConfig, KeysThatDoNothingInTheRunAreNamedWithWhy)
              W{"merge.affinity_count: not used: --ablation no-affinity merges without affinity"});
   EXPECT_EQ (warnings ({{"renders", {{"query", "sofa"}}}}, {{"features", "simulated"}, {"no_renders", true}}),
              W{"renders.query: not used: --no-renders"});
+  // The demo preset's own keys are the run's settings, not the user's: no warning names them,
+  // the same key set by the user is named.
+  const std::string out = ::testing::TempDir () + "/o";
+  EXPECT_EQ (warnings (json::object (), {{"demo", true}, {"out", out}, {"method", "fusion2d"}}), W{});
+  EXPECT_EQ (warnings ({{"train", {{"steps", 900}}}}, {{"demo", true}, {"out", out}, {"method", "fusion2d"}}),
+             W{"train.steps: not used: --method fusion2d trains no field"});
 }
 
 TEST (SegmentConfig, TheGeneratedOptionsReadThroughTheSpecTables)

@@ -347,6 +347,21 @@ checkSections (const RunSpec& base, const json& sections, const std::string& sou
   scratch.train.seed = base.run.seed;
   RunSpec::table ().read (scratch, sections, config::Where{source, ""});
 }
+
+/** The key paths a JSON object sets, as the tables name them in RunSpec::given ("a.b",
+  * "a.grids[1].c"). */
+void
+keyPaths (const json& j, const std::string& prefix, std::set<std::string>& out)
+{
+  if (j.is_object ())
+    for (const auto& kv : j.items ())
+      keyPaths (kv.value (), prefix.empty () ? kv.key () : prefix + "." + kv.key (), out);
+  else if (j.is_array () && !j.empty () && j[0].is_object ())
+    for (std::size_t i = 0; i < j.size (); ++i)
+      keyPaths (j[i], prefix + "[" + std::to_string (i) + "]", out);
+  else
+    out.insert (prefix);
+}
 } // namespace
 
 const config::Table<RunSpec>&
@@ -414,6 +429,13 @@ RunSpec::fromJson (const json& j_in, const std::string& source)
       checkSections (s, merged, layer.second);
     }
   s.config = merged;
+  if (r.demo) { // the keys only the preset sets: the run's own settings, not the user's
+    keyPaths (demoPreset (), "", s.preset);
+    std::set<std::string> user;
+    keyPaths (mergeJson (file, given_sections), "", user);
+    for (const auto& k : user)
+      s.preset.erase (k);
+  }
   s.config_source = !r.config.empty () ? r.config : source;
   s.train = language::LanguageTrainerConfig::fromJson (json::object ());
   s.train.seed = r.seed;
@@ -471,7 +493,7 @@ RunSpec::warnings () const
   auto setBelow = [&] (const std::string& prefix) {
     std::vector<std::string> keys;
     for (const auto& k : given)
-      if (k.rfind (prefix, 0) == 0)
+      if (k.rfind (prefix, 0) == 0 && !preset.count (k))
         keys.push_back (k);
     return keys;
   };
@@ -514,10 +536,10 @@ RunSpec::warnings () const
     unused ("train.", "--method " + m.name + " trains no field");
   else
     for (const auto& k : recipe.keys)
-      if (k.forced && isSet ("train." + k.path))
+      if (k.forced && isSet ("train." + k.path) && !preset.count ("train." + k.path))
         out.push_back ("train." + k.path + ": not used: the " + recipe.name + " recipe of --method " + m.name +
                        " sets it (doc/baselines.md)");
-  if (ablation.no_consistency && isSet ("train.use_consistency"))
+  if (ablation.no_consistency && isSet ("train.use_consistency") && !preset.count ("train.use_consistency"))
     out.push_back ("train.use_consistency: not used: --ablation " + run.ablation + " turns the consistency loss off");
   // the readout: the merge.* / baseline.* keys the method's readout reads (methods ())
   std::set<std::string> reads (m.reads.begin (), m.reads.end ());

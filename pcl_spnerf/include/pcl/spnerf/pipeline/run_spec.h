@@ -181,7 +181,8 @@ struct RunSpec
   ClipConfig clip;
   RendersConfig renders;
 
-  std::set<std::string> given; ///< key paths that were set ("run.method", "train.seed", ...)
+  std::set<std::string> given;  ///< key paths that were set ("run.method", "train.seed", ...)
+  std::set<std::string> preset; ///< those of them only the demo preset set (no warning names them)
   /** \brief The stage sections as given (the demo preset, the config file and the in-memory
     * sections merged; report.json "config"). */
   nlohmann::json config = nlohmann::json::object ();
