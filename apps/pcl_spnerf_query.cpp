@@ -9,19 +9,18 @@
 #include <pcl/point_types.h>
 #include <pcl/spnerf/affinity_merger.h>
 #include <pcl/spnerf/clip/clip_model.h>
+#include <pcl/spnerf/clip/text_encoder.h>
 #include <pcl/spnerf/clip/tokenizer.h>
 #include <pcl/spnerf/common/atomic_file.h>
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/pcl_cloud.h>
 #include <pcl/spnerf/io/ply.h>
 #include <pcl/spnerf/merging/query_index.h>
-#include <pcl/spnerf/pipeline/segment_pipeline.h>
-#include <pcl/spnerf/pipeline/text_embeddings.h>
+#include <pcl/spnerf/merging/text_embeddings.h>
+#include <pcl/spnerf/pipeline/run_folder.h>
 #include <pcl/spnerf/superpoints/labels.h>
 #include <pcl/spnerf/viz/headless_display.h>
 #include <pcl/spnerf/viz/render.h>
-
-#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -33,7 +32,6 @@
 
 using namespace pcl::spnerf;
 namespace fs = std::filesystem;
-using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 namespace
@@ -75,16 +73,15 @@ newerThan (const std::string& a, const std::vector<std::string>& others)
 merging::MergeParams
 runMergeParams (const std::string& dir)
 {
-  merging::MergeParams mp;
-  const std::string report_path = (fs::path (dir) / pipeline::OutputLayout::kReportJson).string ();
-  if (isRegularFile (report_path)) {
-    const json r = json::parse (readFile (report_path, 1 << 26), nullptr, false);
-    if (r.is_object () && r.contains ("merge_params")) {
-      mp.temperature = r["merge_params"].value ("temperature", mp.temperature);
-      if (r["merge_params"].value ("scale_selection", "best") == "mean")
-        mp.scale_selection = merging::ScaleSelection::Mean;
-    }
-  }
+  merging::MergeParams mp; // the run's temperature, scale rule and calibration (its report)
+  const pipeline::RunFolder folder (dir);
+  if (!isRegularFile (folder.path (pipeline::RunFolder::kReportJson)))
+    return mp;
+  const pipeline::RunSummary run = folder.summary ();
+  mp.temperature = run.merge_temperature.value_or (mp.temperature);
+  if (run.merge_scale_selection.value_or ("best") == "mean")
+    mp.scale_selection = merging::ScaleSelection::Mean;
+  mp.calibrated = run.merge_calibrated.value_or (false);
   return mp;
 }
 
@@ -96,7 +93,7 @@ struct RunFiles
 };
 
 RunFiles
-loadRunFiles (const std::string& emb_path, const std::string& sp_path, const pipeline::TextEmbeddings& te)
+loadRunFiles (const std::string& emb_path, const std::string& sp_path, const merging::TextEmbeddings& te)
 {
   RunFiles f;
   f.emb = merging::SuperpointEmbeddings::load (emb_path);
@@ -160,16 +157,19 @@ main (int argc, char** argv)
       throw InputError ("text", "no query text given (positional, or --stdin)");
 
     const auto t_load = Clock::now ();
-    using L = pipeline::OutputLayout;
+    using L = pipeline::RunFolder;
     const std::string emb_path = (fs::path (dir) / L::kEmbeddings).string ();
     const std::string text_path = (fs::path (dir) / L::kText).string ();
     const std::string sp_path = (fs::path (dir) / L::kSuperpointsPly).string ();
     const std::string index_path = (fs::path (dir) / kQueryIndex).string ();
     require (isRegularFile (text_path), text_path, "no text embeddings in this folder");
-    const pipeline::TextEmbeddings te = pipeline::TextEmbeddings::load (text_path);
+    const merging::TextEmbeddings te = merging::TextEmbeddings::load (text_path);
     const merging::MergeParams mp = runMergeParams (dir);
-    const bool index_fresh =
-        !legacy && isRegularFile (index_path) && newerThan (index_path, {emb_path, text_path, sp_path});
+    std::vector<std::string> index_sources = {emb_path, text_path, sp_path};
+    const std::string report_path = (fs::path (dir) / pipeline::RunFolder::kReportJson).string ();
+    if (isRegularFile (report_path)) // the merge's parameters (merge.calibrated changes the index)
+      index_sources.push_back (report_path);
+    const bool index_fresh = !legacy && isRegularFile (index_path) && newerThan (index_path, index_sources);
     if (!index_fresh) {
       require (isRegularFile (emb_path), emb_path,
                "no superpoint embeddings: run pcl_spnerf_segment --method spnerf on this folder first");
@@ -186,6 +186,9 @@ main (int argc, char** argv)
         std::vector<int> lab (run->sp.labels.begin (), run->sp.labels.end ());
         try {
           const auto t_w = Clock::now ();
+          if (mp.calibrated) // merge.calibrated: the index holds the embeddings as the merge read them
+            for (merging::EmbeddingMatrix& m : run->emb.per_scale)
+              merging::removeSharedComponent (m);
           merging::QueryIndex::write (index_path, run->emb, te.negatives, lab, run->sp.positions);
           index.reset (new merging::QueryIndex (merging::QueryIndex::open (index_path)));
           note = "wrote " + index_path + " (" + std::to_string (fileSize (index_path) >> 20) + " MiB) in " +
@@ -232,7 +235,7 @@ main (int argc, char** argv)
       require (!weights.empty (), "--clip-weights",
                "\"" + need.front () + "\" is not a class of the run; give the CLIP weights the run used to encode it");
       const clip::ClipModel model = clip::ClipModel::load (weights, config);
-      const merging::EmbeddingMatrix enc = pipeline::encodeTexts (model, clip::ClipTokenizer (), need);
+      const merging::EmbeddingMatrix enc = clip::encodeTexts (model, clip::ClipTokenizer (), need);
       require (enc.cols () == Q.cols (), weights, "the model's embedding dimension differs from the run's");
       for (std::size_t j = 0; j < need.size (); ++j)
         Q.row (Eigen::Index (need_row[j])) = enc.row (Eigen::Index (j));

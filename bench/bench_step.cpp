@@ -10,9 +10,9 @@
 //
 // bench/step_benchmark.sh runs it beside the PyTorch peer (bench/torch_radiance_step.py).
 #include <pcl/spnerf/common/resources.h>
-#include <pcl/spnerf/features/simulated_extractor.h>
+#include <pcl/spnerf/simulation/simulated_extractor.h>
 #include <pcl/spnerf/kernels/cpu_features.h>
-#include <pcl/spnerf/io/synthetic_scene.h>
+#include <pcl/spnerf/simulation/synthetic_scene.h>
 #include <pcl/spnerf/language/language_trainer.h>
 #include <pcl/spnerf/superpoints/cloud_graph.h>
 #include <pcl/spnerf/superpoints/graph_cut.h>
@@ -170,11 +170,11 @@ main (int argc, char** argv)
   }
 
   // The fixed scene.
-  io::SyntheticSceneConfig sc;
+  simulation::SyntheticSceneConfig sc;
   sc.views = 24;
   sc.points = 100000;
-  const io::SyntheticScene scene = io::generateSyntheticScene (sc);
-  const io::PosedImageSet images = io::toPosedImageSet (scene);
+  const simulation::SyntheticScene scene = simulation::generateSyntheticScene (sc);
+  const io::PosedImageSet images = simulation::toPosedImageSet (scene);
   const std::vector<Eigen::Vector3f>& cloud = scene.cloud.positions;
   std::vector<float> xyz, nrm;
   for (std::size_t i = 0; i < cloud.size (); ++i)
@@ -187,8 +187,8 @@ main (int argc, char** argv)
   std::vector<std::int32_t> lab;
   superpoints::relabelContiguous (seg.roots, lab);
   const std::vector<int> sp (lab.begin (), lab.end ());
-  auto extractor = std::make_shared<features::SimulatedFeatureExtractor> (
-      int (scene.class_names.size ()), features::SimulatedFeatureParams::fromPreset ("realistic"));
+  auto extractor = std::make_shared<simulation::SimulatedFeatureExtractor> (
+      int (scene.class_names.size ()), simulation::SimulatedFeatureParams::fromPreset ("realistic"));
 
   language::LanguageTrainerConfig c;
   if (a.config == "demo") { // apps/pcl_spnerf_segment.cpp demoConfig()

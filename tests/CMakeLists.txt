@@ -19,6 +19,13 @@ foreach(src ${PCL_SPNERF_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE pcl_spnerf_test_util GTest::gtest_main pcl_spnerf_warnings)
+  if(name STREQUAL "test_batch" OR name STREQUAL "test_segment_config")
+    # pcl_spnerf_batch's runner and the generated run options are app-private libraries
+    if(NOT TARGET pcl_spnerf_batch_runner)
+      continue()
+    endif()
+    target_link_libraries(${name} PRIVATE pcl_spnerf_batch_runner pcl_spnerf_app_spec)
+  endif()
   if(name STREQUAL "test_fuzz_regressions")
     # Each fuzz/fuzz_<x>.cpp is compiled in (without libFuzzer), its entry points renamed, so
     # the test feeds fuzz/regressions/<x>/* and the seeds of fuzz/corpus/<x>/ to the same code.
@@ -78,6 +85,12 @@ add_test(NAME count_results_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools
 add_test(NAME generated_data_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/generated_data_check.sh
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(generated_data_check PROPERTIES SKIP_RETURN_CODE 77)
+
+# Every installed header compiles alone against its component (cmake/PclSpnerfHeaderCheck.cmake).
+include(${PROJECT_SOURCE_DIR}/cmake/PclSpnerfHeaderCheck.cmake)
+pcl_spnerf_add_header_check("${PCL_SPNERF_MODULES}")
+add_test(NAME header_check COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target pcl_spnerf_header_check)
+set_tests_properties(header_check PROPERTIES TIMEOUT 1800)
 
 # The tree stays clang-formatted (.clang-format; scripts/install_deps.sh installs clang-format).
 find_program(PCL_SPNERF_CLANG_FORMAT NAMES clang-format clang-format-14)

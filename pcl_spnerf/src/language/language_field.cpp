@@ -34,7 +34,7 @@ LanguageField::LanguageField (const field::UnitCubeTransform& tf, field::Radianc
   info_.dim = language_.outputDims ();
 }
 
-merging::EmbeddingMatrix
+features::EmbeddingMatrix
 LanguageField::embed (const std::vector<Eigen::Vector3f>& world_points, float scale) const
 {
   return embedInput (world_points, scaleInput (scale));
@@ -52,11 +52,11 @@ scaleInputFor (const LanguageFieldInfo& info, const field::UnitCubeTransform& tf
   return u * info.typical_width_over_fx * d / std::max (info.lerf_unit, 1e-9f);
 }
 
-merging::EmbeddingMatrix
+features::EmbeddingMatrix
 LanguageField::embedInput (const std::vector<Eigen::Vector3f>& world_points, float input) const
 {
   const Eigen::Index N = Eigen::Index (world_points.size ());
-  merging::EmbeddingMatrix out (N, language_.outputDims ());
+  features::EmbeddingMatrix out (N, language_.outputDims ());
   for (Eigen::Index start = 0; start < N; start += kChunk) {
     const Eigen::Index n = std::min (kChunk, N - start);
     field::Mat3X<float> x (3, n);
@@ -72,7 +72,7 @@ LanguageField::embedInput (const std::vector<Eigen::Vector3f>& world_points, flo
   return out;
 }
 
-merging::EmbedFunction
+features::EmbedFunction
 LanguageField::embedFunction () const
 {
   return [this] (const std::vector<Eigen::Vector3f>& p, float s) { return embed (p, s); };

@@ -4,7 +4,6 @@
 #include "stages.h"
 
 #include <pcl/spnerf/merging/fidelity.h>
-#include <pcl/spnerf/pipeline/progress.h>
 
 #include <cstdio>
 
@@ -19,13 +18,13 @@ fidelityStage (Job& job, const Inputs& in, const Features& feats, const Trained&
 {
   const auto t0 = Clock::now ();
   merging::FidelityParams p;
-  p.seed = job.options.seed + 1;
+  p.seed = job.run ().seed + 1;
   const merging::Fidelity f =
       merging::measureFidelity (in.cloud.positions, in.scene.images, *feats.extractor, trained.field.embedFunction (),
                                 trained.query_scales, feats.text.classes, in.gt.empty () ? nullptr : &in.gt, p);
   nlohmann::json j = f.toJson ();
   j["seconds"] = since (t0);
-  job.report["fidelity"] = j;
+  job.report.fidelity = j;
   for (const merging::ScaleFidelity& s : f.scales) {
     char line[256];
     std::snprintf (line, sizeof line,
