@@ -28,7 +28,9 @@ open(sys.argv[2], "w").write("".join("%d\n" % v for v in out))
 PY
 cat > "$WORK/cfg.json" <<'JSON'
 {"train": {"steps": 30, "language_start": 10, "consistency_start": 20, "language_rays_per_batch": 256,
-           "trainer": {"rays_per_batch": 512}, "radiance": {"encoding": {"log2_hashmap_size": 15}}},
+           "trainer": {"rays_per_batch": 512}, "radiance": {"encoding": {"log2_hashmap_size": 15}},
+           "language": {"grids": [{"n_levels": 4, "log2_hashmap_size": 15}, {"n_levels": 4, "log2_hashmap_size": 15}],
+                        "network": {"n_neurons": 64, "n_hidden_layers": 2}}},
  "baseline": {"resolution": 0.25}}
 JSON
 if BUILD="$(dirname "$BIN")" PROTOCOL=openscene SCENES=room0 FEATURES=dense CLOUD=points.ply EXTRA="--max-frames 4 --threads 2" \
