@@ -1,11 +1,13 @@
 // The resumable stages of pcl_spnerf_segment: the stage manifest (OUT_DIR/stages.json) and a
-// Stage (name, key, outputs, run, load) that is skipped when its key and outputs are there.
-// Not installed.
+// Stage (name, what it reads, outputs, run, load) that is skipped when the key of what it reads
+// and its outputs are there. Not installed.
 #pragma once
 
 #include <pcl/spnerf/common/hash_key.h>
-#include <pcl/spnerf/pipeline/segment_config.h>
-#include <pcl/spnerf/pipeline/segment_pipeline.h>
+#include <pcl/spnerf/io/posed_image_set.h>
+#include <pcl/spnerf/pipeline/run_folder.h>
+#include <pcl/spnerf/pipeline/run_report.h>
+#include <pcl/spnerf/pipeline/run_spec.h>
 
 #include <nlohmann/json.hpp>
 
@@ -30,9 +32,27 @@ since (Clock::time_point t0)
   return std::chrono::duration<double> (Clock::now () - t0).count ();
 }
 
-/** Path, size and modification time: a changed file changes every key that depends on it. */
-std::string
-fileIdentity (const std::string& path);
+/** What a stage reads; the runner hashes it into the stage key (StageInputs::key), so a stage
+  * reruns exactly when something it reads changed. */
+struct StageInputs
+{
+  /** Keys of the earlier stages whose outputs it reads ({"superpoints": key, ...}). */
+  nlohmann::json upstream = nlohmann::json::object ();
+  /** Its effective settings: the values it computes with (defaults filled in, recipes applied). */
+  nlohmann::json settings = nlohmann::json::object ();
+  /** The files it reads (images, depth, labels, cloud): path, size and modification time. */
+  std::vector<std::string> files;
+  /** What it reads in memory besides: intrinsics, poses, depth scales (exact values). */
+  nlohmann::json values = nlohmann::json::object ();
+
+  /** hashKey of all of the above. */
+  std::string key () const;
+};
+
+/** The frames a stage reads: every image file (colour, depth, labels) into files, every camera,
+  * depth camera, depth scale and pose into values[name] (exact floats). */
+void
+addFrames (StageInputs& in, const std::string& name, const io::PosedImageSet& images);
 
 /** The stage manifest: stage → {key, ...}; written atomically after each stage. A missing or
   * damaged file is an empty manifest (it only costs recomputation). */
@@ -52,27 +72,28 @@ private:
   nlohmann::json j_ = nlohmann::json::object ();
 };
 
-/** What every stage of one run shares: the options, the parsed configuration, the manifest,
-  * the report being built and the log. */
+/** What every stage of one run shares: the specification, the run folder, the manifest, the
+  * report being filled and the log. */
 struct Job
 {
-  const SegmentOptions& options;
-  const SegmentConfig& config;
+  const RunSpec& spec;
+  RunFolder folder;
   Manifest manifest;
-  nlohmann::json report;
+  RunReport report;
   std::ostream& log;
 
+  const RunOptions& run () const { return spec.run; }
   /** OUT_DIR / name. */
-  std::string path (const std::string& name) const;
+  std::string path (const std::string& name) const { return folder.path (name); }
 };
 
 /** A stage of the job: skipped when the manifest holds its key and its outputs exist (and load
-  * can read them), else run; either way report["stages"][name] gets seconds and skipped. */
+  * can read them), else run; either way report.stages[name] gets its seconds, skipped and key. */
 template <typename T>
 struct Stage
 {
   std::string name;                 ///< manifest entry and report["stages"] name
-  std::string key;                  ///< over every input and setting the outputs depend on
+  StageInputs inputs;               ///< what it reads (its key: inputs.key ())
   std::vector<std::string> outputs; ///< the files it writes
   /** Computes and writes the outputs; may add to its manifest entry (which holds "key"). */
   std::function<T (nlohmann::json& entry)> run;
@@ -81,30 +102,49 @@ struct Stage
   std::function<std::optional<T> (const nlohmann::json& entry)> load;
 };
 
-/** Runs or loads the stage (--force: always runs); skipped (optional) tells which. */
+/** Runs or loads the stage (--force: always runs); skipped (optional) tells which. The stage key
+  * is recorded in its manifest entry and in report["stages"][name]["key"]. */
 template <typename T>
 T
 runStage (Job& job, const Stage<T>& s, bool* skipped = nullptr)
 {
   const auto t0 = Clock::now ();
-  if (!job.options.force && job.manifest.upToDate (s.name, s.key, s.outputs))
+  const std::string key = s.inputs.key ();
+  StageRecord& rec = job.report.stages[s.name];
+  rec.key = key;
+  if (!job.run ().force && job.manifest.upToDate (s.name, key, s.outputs))
     if (std::optional<T> r = s.load (job.manifest.get (s.name))) {
-      job.report["stages"][s.name]["seconds"] = since (t0);
-      job.report["stages"][s.name]["skipped"] = true;
+      rec.seconds = since (t0);
+      rec.skipped = true;
       if (skipped)
         *skipped = true;
       return std::move (*r);
     }
-  nlohmann::json entry = {{"key", s.key}};
+  nlohmann::json entry = {{"key", key}};
   T r = s.run (entry);
   job.manifest[s.name] = entry;
   job.manifest.save ();
-  job.report["stages"][s.name]["seconds"] = since (t0);
-  job.report["stages"][s.name]["skipped"] = false;
+  rec.seconds = since (t0);
+  rec.skipped = false;
   if (skipped)
     *skipped = false;
   return r;
 }
+
+/** Times a stage that is not cached (report.stages[name].seconds). */
+class StageTimer
+{
+public:
+  StageTimer (Job& job, std::string name) : job_ (job), name_ (std::move (name)), t0_ (Clock::now ()) {}
+  ~StageTimer () { job_.report.stages[name_].seconds = since (t0_); }
+  StageTimer (const StageTimer&) = delete;
+  StageTimer& operator= (const StageTimer&) = delete;
+
+private:
+  Job& job_;
+  std::string name_;
+  Clock::time_point t0_;
+};
 
 /** Temporary files of atomic writes (".name.tmp.PID.N") left by a killed run; safe to delete
   * while holding the folder's lock. */

@@ -9,7 +9,7 @@
 #include <pcl/spnerf/field/radiance_field.h>
 #include <pcl/spnerf/field/rays.h>
 #include <pcl/spnerf/io/camera.h>
-#include <pcl/spnerf/merging/superpoint_relevancy.h>
+#include <pcl/spnerf/features/embedding.h>
 
 #include <functional>
 #include <memory>
@@ -64,14 +64,14 @@ public:
 
   /** \brief Unit-length embeddings (one row per point) at world scale s (metres):
     * embedInput (points, scaleInput (s)). */
-  merging::EmbeddingMatrix embed (const std::vector<Eigen::Vector3f>& world_points, float scale) const;
+  features::EmbeddingMatrix embed (const std::vector<Eigen::Vector3f>& world_points, float scale) const;
   /** \brief Unit-length embeddings at the network's own scale input (LERF's readout sweeps it
     * over [0, 1.5] for a field trained with the "lerf" scale convention). */
-  merging::EmbeddingMatrix embedInput (const std::vector<Eigen::Vector3f>& world_points, float input) const;
+  features::EmbeddingMatrix embedInput (const std::vector<Eigen::Vector3f>& world_points, float input) const;
   /** \brief scaleInputFor (info (), transform (), s). */
   float scaleInput (float world_scale) const { return scaleInputFor (info_, tf_, world_scale); }
-  /** \brief embed() as a function for AffinityMerger::setEmbeddingFunction. */
-  merging::EmbedFunction embedFunction () const;
+  /** \brief embed() as a function for AffinityMerger::setEmbeddingFunction (merging::EmbedFunction). */
+  features::EmbedFunction embedFunction () const;
   /** \brief Radiance-field density σ at world points (per metre... in unit-cube units, as trained). */
   std::vector<float> density (const std::vector<Eigen::Vector3f>& world_points) const;
 
