@@ -17,7 +17,10 @@ print("|---|---:|---:|---:|---:|")
 for row in rows:
     cells = []
     for p in ["realistic", "hard"]:
-        d = [100 * (new[k]["miou"] - old[k]["miou"]) for k in sorted(new) if k[0] == p and k[3] == row]
+        d = [100 * (new[k]["miou"] - old[k]["miou"]) for k in sorted(new) if k[0] == p and k[3] == row and k in old]
+        if not d:  # a preset or row one of the runs does not have
+            cells.append("– | –")
+            continue
         lo, hi = bootstrap(d)
         cells.append("%+.1f [%+.1f, %+.1f] | %d / %d" % (st.mean(d), lo, hi, sum(x > 0 for x in d), len(d)))
     print("| %s | %s |" % (row, " | ".join(cells)))
