@@ -44,6 +44,15 @@ def bootstrap(diffs, n=10000, seed=1):
     return means[int(0.025 * n)], means[int(0.975 * n) - 1]
 
 
+def paired(by, preset, scenes, a, b):
+    """Row a - row b, mIoU in points, per scene of the preset; None unless both ran on every scene."""
+    ga = [by.get((preset, l, s, a)) for l, s in scenes]
+    gb = [by.get((preset, l, s, b)) for l, s in scenes]
+    if any(g is None for g in ga + gb):
+        return None
+    return [100 * (x["miou"] - y["miou"]) for x, y in zip(ga, gb)]
+
+
 def main(path):
     runs = [json.loads(l) for l in open(path) if l.strip()]
     by = {}
@@ -97,11 +106,9 @@ def main(path):
         print("| issue 23's target | paired mIoU difference a - b [95 % CI] | reading |")
         print("|---|---:|---|")
         for a, b, margin, name in TARGETS:
-            ga = [by.get((preset, l, s, a)) for l, s in scenes]
-            gb = [by.get((preset, l, s, b)) for l, s in scenes]
-            if any(g is None for g in ga + gb):
+            d = paired(by, preset, scenes, a, b)
+            if d is None:
                 continue
-            d = [100 * (x["miou"] - y["miou"]) for x, y in zip(ga, gb)]
             lo, hi = bootstrap(d)
             verdict = ("holds" if lo > margin else ("does not hold" if hi < margin
                        else "not resolved (the interval contains %+.0f)" % margin))
@@ -129,11 +136,9 @@ def main(path):
         print("| the paper's ordering | paired mIoU difference [95 % CI] | reading |")
         print("|---|---:|---|")
         for a, b, name in ORDERINGS:
-            ga = [by.get((preset, l, s, a)) for l, s in scenes]
-            gb = [by.get((preset, l, s, b)) for l, s in scenes]
-            if any(g is None for g in ga + gb):
+            d = paired(by, preset, scenes, a, b)
+            if d is None:
                 continue
-            d = [100 * (x["miou"] - y["miou"]) for x, y in zip(ga, gb)]
             lo, hi = bootstrap(d)
             verdict = "holds" if lo > 0 else ("reversed" if hi < 0 else "not resolved (the interval contains 0)")
             print("| %s | %+.1f [%+.1f, %+.1f] | %s |" % (name, st.mean(d), lo, hi, verdict))
