@@ -85,14 +85,6 @@ trainingMemoryMiB (const Inputs& in, const Features& feats, const language::Lang
 
 namespace
 {
-template <typename T>
-void
-setIf (T& x, const std::optional<T>& v)
-{
-  if (v)
-    x = *v;
-}
-
 /** The CLIP extractor of a name ("pyramid", "maskclip", "clearclip", "sclip", "naclip"), parameters
   * from config "clip" (unset ones: the extractor's defaults). */
 features::FeatureExtractor::ConstPtr

@@ -20,14 +20,6 @@ using json = nlohmann::json;
 
 namespace
 {
-template <typename T>
-void
-setIf (T& x, const std::optional<T>& v)
-{
-  if (v)
-    x = *v;
-}
-
 const std::string&
 scalingName (merging::AffinityScaling s)
 {

@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,15 @@ namespace spnerf
 {
 namespace pipeline
 {
+/** x = *v when a config key was given (the std::optional members of the run specification). */
+template <typename T>
+void
+setIf (T& x, const std::optional<T>& v)
+{
+  if (v)
+    x = *v;
+}
+
 using PointT = pcl::PointXYZRGBNormal;
 using Cloud = pcl::PointCloud<PointT>;
 
