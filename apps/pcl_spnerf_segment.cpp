@@ -36,11 +36,12 @@ main (int argc, char** argv)
     const pipeline::SegmentResult r = pipeline::runSegmentation (spec, std::cout);
     if (!spec.run.estimate_memory.empty ()) {
       const double mib = r.report.memory_estimate_mib.value_or (0.0);
-      writeTextFileAtomic (
-          spec.run.estimate_memory,
-          json ({{"memory_estimate_mib", mib}, {"frames", r.report.inputs.frames}, {"points", r.report.inputs.points}})
-                  .dump (2) +
-              "\n");
+      writeTextFileAtomic (spec.run.estimate_memory, json ({{"memory_estimate_mib", mib},
+                                                            {"parts_mib", r.report.memory_estimate_parts_mib},
+                                                            {"frames", r.report.inputs.frames},
+                                                            {"points", r.report.inputs.points}})
+                                                             .dump (2) +
+                                                         "\n");
       std::cout << "memory estimate: " << mib << " MiB -> " << spec.run.estimate_memory << "\n";
     }
     return app::kExitOk;

@@ -66,7 +66,9 @@ foreach(script ${PCL_SPNERF_APP_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME app_${name} COMMAND bash ${script}
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(app_${name} PROPERTIES TIMEOUT 900 ENVIRONMENT
+  # exit 77: the script found its check meaningless here (e.g. memory figures of a sanitized
+  # build) and says why; ctest reports it skipped, not passed
+  set_tests_properties(app_${name} PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 ENVIRONMENT
     "BIN=${PROJECT_BINARY_DIR}/apps;SHARED=${PCL_SPNERF_SHARED_DIR};SRC=${PROJECT_SOURCE_DIR};DATA=${CMAKE_CURRENT_SOURCE_DIR}/data;EXAMPLE_CXX_FLAGS=${CMAKE_CXX_FLAGS};EXAMPLE_LINK_FLAGS=${CMAKE_EXE_LINKER_FLAGS}")
   if(name MATCHES "view")
     set_tests_properties(app_${name} PROPERTIES RESOURCE_LOCK xvfb)

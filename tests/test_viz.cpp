@@ -14,6 +14,10 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
+#include <algorithm>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -166,6 +170,71 @@ TEST (VizColors, ClassLegendMostFrequentFirst)
   EXPECT_EQ (legend[1].name, "class 5");
   EXPECT_EQ (legend[2].name, "wall");
   EXPECT_EQ (viz::classLegend ({1, 2, 3}, {}, 2).size (), 2u);
+}
+
+/** The obvious PCA picture: mean and covariance of every pixel in double (one rank-1 update per
+  * pixel), the eigenvectors of the three largest eigenvalues (sign: largest entry positive),
+  * each channel stretched between its 1st and 99th percentile. featurePCAImage's twin for maps
+  * of at most 8192 pixels (which it does not subsample). */
+io::ImageRGB8
+naivePCAImage (const std::vector<float>& f, int w, int h, int dim)
+{
+  const std::size_t n = std::size_t (w) * std::size_t (h);
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero (dim);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int d = 0; d < dim; ++d)
+      mean[d] += f[i * std::size_t (dim) + std::size_t (d)];
+  mean /= double (n);
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero (dim, dim);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < dim; ++a)
+      for (int b = 0; b < dim; ++b)
+        cov (a, b) += (f[i * std::size_t (dim) + std::size_t (a)] - mean[a]) *
+                      (f[i * std::size_t (dim) + std::size_t (b)] - mean[b]) / double (n);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es (cov);
+  io::ImageRGB8 out (w, h);
+  for (int c = 0; c < 3; ++c) {
+    Eigen::VectorXd v = es.eigenvectors ().col (dim - 1 - c);
+    Eigen::Index arg;
+    v.cwiseAbs ().maxCoeff (&arg);
+    if (v[arg] < 0)
+      v = -v;
+    std::vector<double> p (n);
+    for (std::size_t i = 0; i < n; ++i)
+      for (int d = 0; d < dim; ++d)
+        p[i] += v[d] * (f[i * std::size_t (dim) + std::size_t (d)] - mean[d]);
+    std::vector<double> sorted = p;
+    std::sort (sorted.begin (), sorted.end ());
+    const double lo = sorted[std::size_t (0.01 * double (n - 1) + 0.5)];
+    const double hi = sorted[std::size_t (0.99 * double (n - 1) + 0.5)];
+    for (std::size_t i = 0; i < n; ++i)
+      out.data[i * 3 + std::size_t (c)] =
+          std::uint8_t (std::lround (std::clamp ((p[i] - lo) / (hi - lo), 0.0, 1.0) * 255.0));
+  }
+  return out;
+}
+
+TEST (VizImages, FeaturePCAMatchesTheNaiveTwin)
+{
+  // Three regions with distinct features plus noise: three well separated components.
+  const int w = 40, h = 30, dim = 24;
+  std::vector<float> f (std::size_t (w) * h * dim);
+  std::mt19937 rng (5);
+  std::normal_distribution<float> noise (0.0f, 0.05f);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int d = 0; d < dim; ++d) {
+        const int region = x < w / 3 ? 0 : (y < h / 2 ? 1 : 2);
+        const float base = region == 0 ? std::sin (0.7f * d) : region == 1 ? std::cos (1.3f * d) : 0.3f * (d % 5);
+        f[(std::size_t (y) * w + x) * dim + std::size_t (d)] = base + 0.5f * float (x) / float (w) + noise (rng);
+      }
+  const io::ImageRGB8 fast = viz::featurePCAImage (f.data (), w, h, dim);
+  const io::ImageRGB8 ref = naivePCAImage (f, w, h, dim);
+  ASSERT_EQ (fast.data.size (), ref.data.size ());
+  int worst = 0;
+  for (std::size_t i = 0; i < ref.data.size (); ++i)
+    worst = std::max (worst, std::abs (int (fast.data[i]) - int (ref.data[i])));
+  EXPECT_LE (worst, 2) << "float covariance against double: at most 2 levels of 255 apart";
 }
 
 TEST (VizImages, FeaturePCASeparatesTwoRegions)

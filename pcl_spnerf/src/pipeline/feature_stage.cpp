@@ -30,16 +30,24 @@ using json = nlohmann::json;
 
 namespace
 {
-/** Rough peak of the training stage: the images as the trainer keeps them (float RGB, float
-  * depth only when a depth loss or depth-guided sampling uses it), the feature maps of every
-  * frame, both fields with their Adam moments, the cloud, one step's batch buffers (rays x ~48
-  * marched samples x ~3 KiB of forward context and backward temporaries per sample) and a
-  * checkpoint's payload (one copy of the parameters and Adam moments). Matches the default
-  * schedule (ICL-NUIM, demo scene) but errs ~25 % low on the demo's small one, whose peak hardly
-  * depends on the batch: the per-ray term stands in for a fixed part not yet found
-  * (doc/benchmarks.md). */
+/** One step's batch buffers: 64 KiB per radiance ray (measured 32-40 KiB of peak per ray between
+  * 1024 and 16384 rays on Replica room0 and the demo; the language rays add < 20 MiB up to 4096
+  * of them; doc/benchmarks.md "Memory"). Freed after the training, reused by the pictures. */
 double
-estimateMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const language::LanguageTrainerConfig& tc)
+batchBytes (const language::LanguageTrainerConfig& tc)
+{
+  return double (tc.trainer.rays_per_batch) * 64.0 * 1024.0;
+}
+
+/** The training's peak, by part: the images as the trainer keeps them (float RGB, float depth
+  * only when a depth loss or depth-guided sampling uses it), the feature maps of every frame,
+  * both fields with their gradients and Adam moments (16 bytes per parameter), a checkpoint's
+  * payload (parameters and moments again, built in memory before it is written: +143 MiB on the
+  * demo, +290 MiB on Replica, measured), the trained field handed out and field.bin's payload
+  * (parameters twice), the cloud, one step's batch and the code. The frames' terms match the
+  * measured slope (12.3 MiB per Replica frame, 2.4 MiB per demo view) to the MiB. */
+double
+trainingMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const language::LanguageTrainerConfig& tc)
 {
   const auto& cam = in.scene.images.frame (0).camera;
   const double frames = double (in.scene.images.size ());
@@ -59,9 +67,26 @@ estimateMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const 
   for (const auto& g : tc.language.grids)
     fields += gridBytes (g);
   const double cloud = double (in.cloud.size ()) * 64.0;
-  const double batch = double (tc.trainer.rays_per_batch) * 48.0 * 3072.0;
   const double checkpoint = 0.75 * fields; // params, m, v (not the gradients)
-  return (images + features + fields + cloud + batch + checkpoint) / (1024.0 * 1024.0) + 150.0; // + code, PCL
+  const double result = 0.5 * fields;      // the trained field and its file's payload
+  return (images + features + fields + checkpoint + result + cloud + batchBytes (tc)) / (1024.0 * 1024.0) +
+         150.0; // + code, PCL
+}
+
+/** What the pictures (renders/) add: the offscreen GL context and VTK's pipelines (measured: +76
+  * MiB of peak over --no-renders on the demo and on Replica, whatever the feature size), the
+  * display server started when there is none (Xvfb, ~75 MiB resident, counted because a cluster
+  * counts it against the task), and the views figure's features at the tile size with VTK's
+  * copies of the cloud, less the training's freed batch buffers, which they reuse. */
+double
+rendersMemoryMiB (const Inputs& in, int dim, bool has_field, const language::LanguageTrainerConfig& tc)
+{
+  const auto& cam = in.scene.images.frame (0).camera;
+  const double f = std::min (1.0, double (kViewTile) / double (std::max (cam.width, cam.height)));
+  const double tile = std::round (cam.width * f) * std::round (cam.height * f);
+  const double views = has_field ? 1.25 * tile * double (dim) * 4.0 : 0.0; // features + the PCA's samples
+  const double cloud = double (in.cloud.size ()) * 64.0;
+  return 80.0 + 80.0 + std::max (0.0, views + cloud - batchBytes (tc)) / (1024.0 * 1024.0);
 }
 
 /** Memory of one frame's features: the size of their serialized form (grid and simulated
@@ -75,12 +100,16 @@ featureBytes (const features::ImageFeatures& f)
 
 } // namespace
 
-/** The training's memory estimate, from the size of the first frame's features (the training
-  * stage's check and pcl_spnerf_segment --estimate-memory). */
-double
-trainingMemoryMiB (const Inputs& in, const Features& feats, const language::LanguageTrainerConfig& tc)
+MemoryEstimate
+runMemoryEstimate (const RunSpec& spec, const Inputs& in, const Features& feats,
+                   const language::LanguageTrainerConfig& tc)
 {
-  return estimateMemoryMiB (in, featureBytes (*feats.extractor->extract (in.scene.images, 0)), tc);
+  MemoryEstimate e;
+  e.training_mib = trainingMemoryMiB (in, featureBytes (*feats.extractor->extract (in.scene.images, 0)), tc);
+  if (!spec.run.no_renders)
+    e.renders_mib =
+        rendersMemoryMiB (in, feats.extractor->dim (), trainingRecipe (method (spec.run.method).recipe).trains, tc);
+  return e;
 }
 
 namespace

@@ -1,6 +1,7 @@
 // renders/ of a segmentation run: labeled cloud, superpoints, ground truth vs prediction, a
 // relevancy heat map, the trained field's views beside the inputs, and the training curves.
 #include "pipeline_internal.h"
+#include "stages.h"
 
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/image.h>
@@ -9,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <map>
@@ -69,7 +71,8 @@ classColors (const std::vector<int>& labels)
   return c;
 }
 
-/** The views figure: for a few training views, input | rendered RGB | depth | feature PCA. */
+/** The views figure: for a few training views, input | rendered RGB | depth | feature PCA, each
+  * tile at most kViewTile pixels on its long side. */
 void
 viewsFigure (const OutputContext& ctx, const std::string& file)
 {
@@ -78,18 +81,26 @@ viewsFigure (const OutputContext& ctx, const std::string& file)
   const int shown = std::min (3, n);
   std::vector<io::ImageRGB8> tiles;
   std::vector<std::string> captions;
+  int tile_w = 0, tile_h = 0;
   for (int k = 0; k < shown; ++k) {
     const std::size_t i = std::size_t ((k * 2 + 1) * n / (2 * shown));
     const auto& fr = images.frame (i);
-    const LanguageField::View v = ctx.field->render (fr.camera, fr.c2w, true);
-    tiles.push_back (images.loadRGB (i));
+    const double f = std::min (1.0, double (kViewTile) / double (std::max (fr.camera.width, fr.camera.height)));
+    const int w = std::max (1, int (std::lround (fr.camera.width * f)));
+    const int h = std::max (1, int (std::lround (fr.camera.height * f)));
+    if (k == 0) {
+      tile_w = w;
+      tile_h = h;
+    }
+    const LanguageField::View v = ctx.field->render (fr.camera.scaled (w, h), fr.c2w, true);
+    tiles.push_back (images.loadRGB (i)); // composeGrid resizes it to the tile (bicubic)
     tiles.push_back (viz::imageFromFloatRGB (v.rgb.data (), v.width, v.height));
     tiles.push_back (viz::depthImage (v.depth.data (), v.width, v.height));
     tiles.push_back (viz::featurePCAImage (v.features.data (), v.width, v.height, ctx.field->info ().dim));
     const std::string id = "view " + std::to_string (i);
     captions.insert (captions.end (), {id + " input", "rendered RGB", "rendered depth", "language PCA"});
   }
-  io::writePNG (file, viz::composeGrid (tiles, 4, captions));
+  io::writePNG (file, viz::composeGrid (tiles, 4, captions, tile_w, tile_h));
 }
 } // namespace
 
@@ -174,7 +185,7 @@ writeRenders (const OutputContext& ctx, std::ostream& log)
       psnr.ys.push_back (e.value ("psnr", 0.0));
       auto add = [&] (viz::Curve& c, const char* key) {
         const double y = e.value (key, 0.0);
-        if (y > 0) {
+        if (y > 0 || (&c == &lang && y < 0)) { // 0: the loss is not on yet
           c.xs.push_back (s);
           c.ys.push_back (y);
         }
@@ -183,6 +194,19 @@ writeRenders (const OutputContext& ctx, std::ostream& log)
       add (lang, "loss_language");
       add (cons, "loss_consistency");
       add (dens, "loss_density");
+    }
+    // The cosine L_lang is negative (-λ cos): on the log axis it is drawn shifted by a whole
+    // number (L_lang + 1 = 1 - cos for λ = 1), said in its legend.
+    if (!lang.ys.empty ()) {
+      const double lo = *std::min_element (lang.ys.begin (), lang.ys.end ());
+      if (lo <= 0) {
+        const double shift = std::floor (lo) < lo ? -std::floor (lo) : 1.0 - lo;
+        for (double& y : lang.ys)
+          y += shift;
+        char buf[48];
+        std::snprintf (buf, sizeof buf, "L_lang + %g", shift);
+        lang.name = buf;
+      }
     }
     viz::PlotOptions po;
     po.title = "radiance field PSNR on training rays";

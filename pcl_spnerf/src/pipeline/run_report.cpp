@@ -131,7 +131,7 @@ RunReport::toJson () const
   // the stages
   json& st = r["stages"] = json::object ();
   for (const auto& kv : stages) {
-    json& s = st[kv.first] = {{"seconds", kv.second.seconds}};
+    json& s = st[kv.first] = {{"seconds", kv.second.seconds}, {"peak_memory_mib", kv.second.peak_memory_mib}};
     putIf (s, "skipped", kv.second.skipped);
     if (!kv.second.key.empty ())
       s["key"] = kv.second.key;
@@ -150,6 +150,8 @@ RunReport::toJson () const
     }
   }
   putIf (r, "memory_estimate_mib", memory_estimate_mib);
+  if (!memory_estimate_parts_mib.empty ())
+    r["memory_estimate_parts_mib"] = memory_estimate_parts_mib;
   if (train) {
     r["train_config"] = train->config;
     json& s = st["train"];
@@ -210,9 +212,9 @@ RunReport::toMarkdown () const
     md << "\n";
   }
 
-  md << "## Stages\n\n| stage | seconds | |\n|---|---:|---|\n";
+  md << "## Stages\n\n| stage | seconds | peak memory so far (MiB) | |\n|---|---:|---:|---|\n";
   for (const auto& kv : stages) {
-    std::snprintf (buf, sizeof buf, "%.2f", kv.second.seconds);
+    std::snprintf (buf, sizeof buf, "%.2f | %.0f", kv.second.seconds, kv.second.peak_memory_mib);
     md << "| " << kv.first << " | " << buf << " | " << (kv.second.skipped.value_or (false) ? "up to date, skipped" : "")
        << " |\n";
   }

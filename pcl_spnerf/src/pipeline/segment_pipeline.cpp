@@ -105,8 +105,10 @@ runSegmentation (const RunSpec& spec, std::ostream& log)
   const Superpoints sp = superpointStage (job, in); // SupervoxelGraphCut
   const Features feats = featureStage (job, in);    // image features, text embeddings
   result.class_names = in.class_names;
-  if (!o.estimate_memory.empty ()) { // --estimate-memory: the training's estimate, nothing trained
-    job.report.memory_estimate_mib = trainingMemoryMiB (in, feats, trainerConfig (spec, feats.extractor->dim ()));
+  if (!o.estimate_memory.empty ()) { // --estimate-memory: the run's estimate, nothing trained
+    const MemoryEstimate e = runMemoryEstimate (spec, in, feats, trainerConfig (spec, feats.extractor->dim ()));
+    job.report.memory_estimate_mib = e.total ();
+    job.report.memory_estimate_parts_mib = e.parts ();
     result.report = std::move (job.report);
     return result;
   }

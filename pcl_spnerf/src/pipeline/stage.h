@@ -4,6 +4,7 @@
 #pragma once
 
 #include <pcl/spnerf/common/hash_key.h>
+#include <pcl/spnerf/common/resources.h>
 #include <pcl/spnerf/io/posed_image_set.h>
 #include <pcl/spnerf/pipeline/run_folder.h>
 #include <pcl/spnerf/pipeline/run_report.h>
@@ -115,6 +116,7 @@ runStage (Job& job, const Stage<T>& s, bool* skipped = nullptr)
   if (!job.run ().force && job.manifest.upToDate (s.name, key, s.outputs))
     if (std::optional<T> r = s.load (job.manifest.get (s.name))) {
       rec.seconds = since (t0);
+      rec.peak_memory_mib = peakMemoryMiB ();
       rec.skipped = true;
       if (skipped)
         *skipped = true;
@@ -125,6 +127,7 @@ runStage (Job& job, const Stage<T>& s, bool* skipped = nullptr)
   job.manifest[s.name] = entry;
   job.manifest.save ();
   rec.seconds = since (t0);
+  rec.peak_memory_mib = peakMemoryMiB ();
   rec.skipped = false;
   if (skipped)
     *skipped = false;
@@ -136,7 +139,12 @@ class StageTimer
 {
 public:
   StageTimer (Job& job, std::string name) : job_ (job), name_ (std::move (name)), t0_ (Clock::now ()) {}
-  ~StageTimer () { job_.report.stages[name_].seconds = since (t0_); }
+  ~StageTimer ()
+  {
+    StageRecord& rec = job_.report.stages[name_];
+    rec.seconds = since (t0_);
+    rec.peak_memory_mib = peakMemoryMiB ();
+  }
   StageTimer (const StageTimer&) = delete;
   StageTimer& operator= (const StageTimer&) = delete;
 

@@ -114,9 +114,22 @@ trainInputs (const RunSpec& spec, const Inputs& in, const Features& feats, const
 StageInputs
 embeddingInputs (const RunSpec& spec, const std::string& superpoints_key, const std::string& train_key);
 
-/** The training's memory estimate (MiB), from the size of the first frame's features. */
-double
-trainingMemoryMiB (const Inputs& in, const Features& feats, const language::LanguageTrainerConfig& tc);
+/** Longest side of a tile of renders/views.png, pixels: the field is rendered at the tile's size,
+  * not the input's (a 1200 x 680 Replica view with 512-d features held 1.7 GB and took ~25 s). */
+constexpr int kViewTile = 256;
+
+/** The run's memory estimate (pcl_spnerf_segment --estimate-memory, the training's check, the
+  * Slurm request of pcl_spnerf_batch), by part; the run's peak is at most their sum. */
+struct MemoryEstimate
+{
+  double training_mib = 0; ///< the training's peak (from the size of the first frame's features)
+  double renders_mib = 0;  ///< what the pictures add (0 with run.no_renders)
+  double total () const { return training_mib + renders_mib; }
+  RunReport::MemoryParts parts () const { return {{"training", training_mib}, {"renders", renders_mib}}; }
+};
+MemoryEstimate
+runMemoryEstimate (const RunSpec& spec, const Inputs& in, const Features& feats,
+                   const language::LanguageTrainerConfig& tc);
 
 /** The trained field handed to the merging. */
 struct Trained

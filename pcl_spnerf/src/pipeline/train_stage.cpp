@@ -55,22 +55,26 @@ namespace
 {
 using Estimator = LanguageFieldEstimator<PointT>;
 
-/** The memory check before the feature maps of every frame are loaded. */
+/** The memory check before the feature maps of every frame are loaded: the whole run's estimate
+  * (the training and, unless --no-renders, the pictures after it). */
 void
 checkMemory (Job& job, const Inputs& in, const Features& feats, const language::LanguageTrainerConfig& tc,
              double& estimate)
 {
   const RunOptions& o = job.run ();
-  estimate = trainingMemoryMiB (in, feats, tc);
+  const MemoryEstimate e = runMemoryEstimate (job.spec, in, feats, tc);
+  estimate = e.total ();
   const double avail = availableMemoryMiB ();
   const double limit = o.max_memory > 0 ? o.max_memory : avail;
   job.report.memory_estimate_mib = estimate;
+  job.report.memory_estimate_parts_mib = e.parts ();
   if (limit > 0 && estimate > limit)
-    throw InputError (o.scene_dir, "training needs about " + std::to_string (int (estimate)) + " MiB (" +
-                                       std::to_string (in.scene.images.size ()) + " frames of features), more than " +
-                                       (o.max_memory > 0 ? "--max-memory " : "the available ") +
-                                       std::to_string (int (limit)) +
-                                       " MiB; use fewer frames (--stride / --max-frames)");
+    throw InputError (
+        o.scene_dir, "the run needs about " + std::to_string (int (estimate)) + " MiB (training " +
+                         std::to_string (int (e.training_mib)) + " with " + std::to_string (in.scene.images.size ()) +
+                         " frames of features, pictures " + std::to_string (int (e.renders_mib)) + "), more than " +
+                         (o.max_memory > 0 ? "--max-memory " : "the available ") + std::to_string (int (limit)) +
+                         " MiB; use fewer frames (--stride / --max-frames)" + (o.no_renders ? "" : " or --no-renders"));
 }
 
 /** Trains with the estimator: a progress bar, the checkpoint's fate in the log. */

@@ -539,51 +539,48 @@ featurePCAImage (const float* feats, int width, int height, int dim)
 {
   require (feats != nullptr && width > 0 && height > 0 && dim > 0, "featurePCAImage", "empty feature map");
   const std::size_t n = std::size_t (width) * std::size_t (height);
-  using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic>;
-  // Mean and covariance on a subsample (at most ~64k pixels).
-  const std::size_t step = std::max<std::size_t> (1, n / 65536);
-  Eigen::VectorXd mean = Eigen::VectorXd::Zero (dim);
-  std::size_t m = 0;
-  for (std::size_t i = 0; i < n; i += step, ++m)
-    mean += Eigen::Map<const Eigen::VectorXf> (feats + i * std::size_t (dim), dim).cast<double> ();
-  mean /= double (m);
-  Mat cov = Mat::Zero (dim, dim);
-  for (std::size_t i = 0; i < n; i += step) {
-    const Eigen::VectorXd d =
-        Eigen::Map<const Eigen::VectorXf> (feats + i * std::size_t (dim), dim).cast<double> () - mean;
-    cov.noalias () += d * d.transpose ();
-  }
-  cov /= double (std::max<std::size_t> (1, m));
-  Eigen::SelfAdjointEigenSolver<Mat> es (cov);
+  // The basis from every step-th pixel (at most kPcaPixels of them): mean, then the covariance
+  // as one product of the centred samples (the eigen-decomposition in double). A 320 x 240 x 512
+  // map: ~30 ms; one rank-1 update per pixel took ~4 s.
+  constexpr std::size_t kPcaPixels = 8192;
+  const std::size_t step = (n + kPcaPixels - 1) / kPcaPixels;
+  const Eigen::Index m = Eigen::Index ((n + step - 1) / step);
+  const Eigen::Map<const Eigen::MatrixXf> F (feats, dim, Eigen::Index (n));
+  Eigen::MatrixXf X (dim, m);
+  for (Eigen::Index j = 0; j < m; ++j)
+    X.col (j) = F.col (j * Eigen::Index (step));
+  const Eigen::VectorXd mean = X.cast<double> ().rowwise ().sum () / double (m);
+  X.colwise () -= mean.cast<float> ();
+  Eigen::MatrixXf cov_f = Eigen::MatrixXf::Zero (dim, dim);
+  cov_f.selfadjointView<Eigen::Lower> ().rankUpdate (X, 1.0f / float (m));
+  const Eigen::MatrixXd cov = cov_f.selfadjointView<Eigen::Lower> ().toDenseMatrix ().cast<double> ();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es (cov);
   const int k = std::min (3, dim);
-  Mat basis = Mat::Zero (dim, 3);
+  Eigen::MatrixXf basis = Eigen::MatrixXf::Zero (dim, 3);
   for (int c = 0; c < k; ++c) {
     Eigen::VectorXd v = es.eigenvectors ().col (dim - 1 - c); // eigenvalues ascending
     Eigen::Index arg;
     v.cwiseAbs ().maxCoeff (&arg);
     if (v[arg] < 0)
       v = -v;
-    basis.col (c) = v;
+    basis.col (c) = v.cast<float> ();
   }
-  std::vector<float> proj (n * 3);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::VectorXd d =
-        Eigen::Map<const Eigen::VectorXf> (feats + i * std::size_t (dim), dim).cast<double> () - mean;
-    const Eigen::Vector3d p = basis.transpose () * d;
-    for (int c = 0; c < 3; ++c)
-      proj[i * 3 + std::size_t (c)] = std::isfinite (p[c]) ? float (p[c]) : 0.0f;
-  }
+  // Projections of every pixel: one 3 x dim x n product.
+  Eigen::MatrixXf proj = basis.transpose () * F;
+  proj.colwise () -= basis.transpose () * mean.cast<float> ();
   io::ImageRGB8 out (width, height);
   for (int c = 0; c < 3; ++c) {
     std::vector<float> ch;
-    ch.reserve (n / step + 1);
+    ch.reserve (std::size_t (m));
     for (std::size_t i = 0; i < n; i += step)
-      ch.push_back (proj[i * 3 + std::size_t (c)]);
+      ch.push_back (std::isfinite (proj (c, Eigen::Index (i))) ? proj (c, Eigen::Index (i)) : 0.0f);
     const float lo = quantile (ch, 0.01), hi = quantile (ch, 0.99);
     const float scale = hi > lo ? 1.0f / (hi - lo) : 0.0f;
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n; ++i) {
+      const float p = proj (c, Eigen::Index (i));
       out.data[i * 3 + std::size_t (c)] =
-          scale > 0.0f ? to8 ((proj[i * 3 + std::size_t (c)] - lo) * scale) : std::uint8_t (128);
+          scale > 0.0f ? to8 (((std::isfinite (p) ? p : 0.0f) - lo) * scale) : std::uint8_t (128);
+    }
   }
   return out;
 }

@@ -28,6 +28,9 @@ struct StageRecord
   double seconds = 0;
   std::optional<bool> skipped; ///< cached stages: found up to date and loaded
   std::string key;             ///< cached stages: the key of what it read
+  /** Peak resident memory of the process when the stage ended (VmHWM, MiB): the run's peak up
+    * to and including this stage, so the first stage whose figure jumps is the one that set it. */
+  double peak_memory_mib = 0;
 };
 
 /** \brief The scene as loaded. */
@@ -100,7 +103,9 @@ struct RunReport
   std::map<std::string, StageRecord> stages;
   std::optional<SuperpointsReport> superpoints;
   std::optional<FeaturesReport> features;
-  std::optional<double> memory_estimate_mib; ///< --estimate-memory, or the training's check
+  std::optional<double> memory_estimate_mib; ///< --estimate-memory, or the training's check: the sum of the parts
+  using MemoryParts = std::map<std::string, double>;
+  MemoryParts memory_estimate_parts_mib; ///< its parts ("training", "renders")
   std::optional<TrainReport> train;
   nlohmann::json fidelity; ///< the field against its 2D features (merging::Fidelity::toJson; null without a field)
   std::optional<ReadoutReport> readout;
