@@ -216,8 +216,9 @@ RunOptions::table ()
              "hold out every K-th frame from every stage and report the radiance field's PSNR on them (0 = none)",
              inRange (0, 100000)),
       field ("estimate_memory", &S::estimate_memory,
-             "write the training's memory estimate (JSON {\"memory_estimate_mib\": N}) to this file after the "
-             "superpoints and the first frame's features, and stop (pcl_spnerf_batch slurm sizes tasks with it)"),
+             "write the run's memory estimate (JSON {\"memory_estimate_mib\": N, \"parts_mib\": {training, renders}}) "
+             "to this file after the superpoints and the first frame's features, and stop (pcl_spnerf_batch slurm "
+             "sizes tasks with it)"),
       field ("demo", &S::demo, "the built-in demo scene, generated into OUT_DIR/scene (--demo OUT_DIR)"),
       field ("scene_only", &S::scene_only, "with --demo: only write the demo scene (OUT_DIR/scene) and stop"),
   });
