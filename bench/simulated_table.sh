@@ -5,12 +5,15 @@
 #   bench/simulated_table.sh [BUILD_DIR] [OUT_DIR]
 #   env: PRESETS="realistic hard"  LAYOUTS="living_room office"  SEEDS="1 2 3 4 5"
 #        RESULTS=bench/results/simulated_table.jsonl (rewritten)  JOBS=2 (scenes at a time)
+#        ONLY_ROWS="row|row..." (run only these rows, e.g. "pointwise superpoints": a field that
+#        is missing is trained first, one already in OUT_DIR is reused)
 #
 # Rows (doc/baselines.md): spnerf, spnerf w/o affinity, spnerf w/o consistency, spnerf w/o both,
 # lerf render-project, lerf pointwise, fusion2d, fusion2d superpoints, and the two label-free
 # calibrated readouts that are not the paper's (spnerf calibrated, fusion2d superpoints
 # calibrated: bench/simulated_table/PRESET_calibrated.json), plus the SPNeRF field read per point
-# (pointwise). Per scene (layout, seed)
+# (pointwise) and voted per superpoint as fusion2d superpoints votes (pointwise superpoints, a
+# diagnostic, doc/baselines.md). Per scene (layout, seed)
 # and preset, rows of one training recipe run one after the other in one folder, so the stage
 # manifest trains each field once (3 trainings: SPNeRF, SPNeRF w/o consistency, LERF).
 #
@@ -49,6 +52,7 @@ scene_args () { # preset layout seed
 
 run_row () { # preset layout seed row dir config-suffix method-args...
   local preset=$1 layout=$2 seed=$3 row=$4 dir=$5 suffix=$6; shift 6
+  if [ -n "${ONLY_ROWS:-}" ] && ! printf '%s\n' "$ONLY_ROWS" | tr '|' '\n' | grep -qxF "$row"; then return 0; fi
   local cmd="\$BUILD/apps/pcl_spnerf_segment --demo \$OUT $(scene_args "$preset" "$layout" "$seed" "$suffix") $*"
   local log="$dir.$(echo "$row" | tr -c 'A-Za-z0-9\n' '_').log"
   mkdir -p "$(dirname "$dir")"
@@ -68,7 +72,7 @@ print(json.dumps({"layout": sys.argv[3], "seed": int(sys.argv[4]), "preset": sys
 PY
 }
 
-scene () { # preset layout seed: the eight rows of one scene, in order
+scene () { # preset layout seed: the rows of one scene, in order
   local preset=$1 layout=$2 seed=$3 d="$OUT_ROOT/$1/${2}_s$3"
   mkdir -p "$d"
   : > "$d/results.jsonl"
@@ -76,6 +80,7 @@ scene () { # preset layout seed: the eight rows of one scene, in order
   run_row "$preset" "$layout" "$seed" "spnerf w/o affinity" "$d/spnerf" "" --method spnerf --ablation no-affinity
   run_row "$preset" "$layout" "$seed" "spnerf calibrated" "$d/spnerf" "_calibrated" --method spnerf
   run_row "$preset" "$layout" "$seed" "pointwise" "$d/spnerf" "" --method pointwise
+  run_row "$preset" "$layout" "$seed" "pointwise superpoints" "$d/spnerf" "" --method pointwise-superpoints
   run_row "$preset" "$layout" "$seed" "spnerf w/o consistency" "$d/nocons" "" --method spnerf --ablation no-consistency
   run_row "$preset" "$layout" "$seed" "spnerf w/o both" "$d/nocons" "" --method spnerf --ablation no-both
   run_row "$preset" "$layout" "$seed" "lerf render-project" "$d/lerf" "" --method lerf-render-project
@@ -85,7 +90,7 @@ scene () { # preset layout seed: the eight rows of one scene, in order
   run_row "$preset" "$layout" "$seed" "fusion2d superpoints calibrated" "$d/fusion" "_calibrated" --method fusion2d-superpoints
 }
 export -f scene run_row scene_args
-export OUT_ROOT BUILD_ARG COMMIT
+export OUT_ROOT BUILD_ARG COMMIT ONLY_ROWS
 t0=$(date +%s)
 for preset in $PRESETS; do for layout in $LAYOUTS; do for seed in $SEEDS; do echo "$preset $layout $seed"; done; done; done \
   | xargs -P "$JOBS" -L 1 bash -c 'scene "$0" "$1" "$2"'

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Tables 1-2 on the SIMULATED benchmark from the raw per-run results.
 
-    python3 bench/simulated_table_stats.py bench/results/simulated_table.jsonl > table.md
+    python3 bench/simulated_table_stats.py bench/results/simulated_table.jsonl [MORE.jsonl ...] > table.md
 
 Per preset: every row's mean +- std over the scenes (layout x seed), and for `spnerf` against
 every other row the paired difference (same scene, same seed) with a 95 % bootstrap interval
@@ -16,8 +16,9 @@ import sys
 
 ROWS = ["spnerf", "spnerf w/o affinity", "spnerf w/o consistency", "spnerf w/o both",
         "lerf render-project", "lerf pointwise", "fusion2d", "fusion2d superpoints",
-        # not the paper's rows: the SPNeRF field read per point, and the label-free calibrated readouts
-        "pointwise", "spnerf calibrated", "fusion2d superpoints calibrated"]
+        # not the paper's rows: the SPNeRF field read per point (and voted per superpoint as the
+        # fusion row votes, a diagnostic), and the label-free calibrated readouts
+        "pointwise", "pointwise superpoints", "spnerf calibrated", "fusion2d superpoints calibrated"]
 # Issue 23's targets, each a paired comparison (a - b >= margin): what holds and what does not.
 TARGETS = [("pointwise", "fusion2d", 0.0, "the SPNeRF field read per point >= fusion2d"),
            ("lerf pointwise", "fusion2d", 0.0, "the LERF field read per point >= fusion2d"),
@@ -27,6 +28,13 @@ TARGETS = [("pointwise", "fusion2d", 0.0, "the SPNeRF field read per point >= fu
            ("spnerf", "lerf pointwise", 0.0, "spnerf > LERF read per point"),
            ("spnerf calibrated", "spnerf", 0.0, "calibration helps spnerf"),
            ("fusion2d superpoints calibrated", "fusion2d superpoints", 0.0, "calibration helps the superpoint vote")]
+# Where spnerf's gap to fusion2d superpoints comes from, step by step (the steps add up to it).
+ACCOUNT = [("fusion2d superpoints", "pointwise superpoints",
+            "the features: fused 2D features vs the field's, the same vote over every point of a superpoint"),
+           ("pointwise superpoints", "spnerf w/o affinity",
+            "the merging: a vote over every point vs the median relevancy of N_p samples (same field)"),
+           ("spnerf w/o affinity", "spnerf", "the affinity step (eq. 8-10)"),
+           ("pointwise superpoints", "pointwise", "the superpoint vote over the field read per point")]
 FIDELITY_ROWS = ["spnerf", "spnerf w/o consistency", "lerf pointwise"]
 # The paper's orderings (Table 1: SPNeRF 17.25 > LERF 10.5 mIoU; Table 2: 17.25 > 17.13 > 15.31 > 13.78).
 ORDERINGS = [("spnerf", "lerf render-project", "Table 1: SPNeRF > LERF"),
@@ -53,8 +61,9 @@ def paired(by, preset, scenes, a, b):
     return [100 * (x["miou"] - y["miou"]) for x, y in zip(ga, gb)]
 
 
-def main(path):
-    runs = [json.loads(l) for l in open(path) if l.strip()]
+def main(paths):
+    path = " + ".join(paths)
+    runs = [json.loads(l) for p in paths for l in open(p) if l.strip()]
     by = {}
     for r in runs:
         by[(r["preset"], r["layout"], r["seed"], r["row"])] = r
@@ -114,6 +123,15 @@ def main(path):
                        else "not resolved (the interval contains %+.0f)" % margin))
             print("| %s | %+.1f [%+.1f, %+.1f] | %s |" % (name, st.mean(d), lo, hi, verdict))
         print()
+        account = [(a, b, name, paired(by, preset, scenes, a, b)) for a, b, name in ACCOUNT]
+        if any(d is not None for _, _, _, d in account):
+            print("| where spnerf's gap to fusion2d superpoints comes from | paired mIoU difference a - b [95 % CI] |")
+            print("|---|---:|")
+            for a, b, name, d in account:
+                if d is not None:
+                    lo, hi = bootstrap(d)
+                    print("| %s (`%s` - `%s`) | %+.1f [%+.1f, %+.1f] |" % (name, a, b, st.mean(d), lo, hi))
+            print()
         # The fields' fidelity to their own features (report.json "fidelity", doc/field.md):
         # mean over the scenes, per query scale.
         fid_rows = [r for r in FIDELITY_ROWS if all(by.get((preset, l, s, r), {}).get("fidelity") for l, s in scenes)]
@@ -146,4 +164,4 @@ def main(path):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else "bench/results/simulated_table.jsonl")
+    main(sys.argv[1:] if len(sys.argv) > 1 else ["bench/results/simulated_table.jsonl"])

@@ -56,9 +56,9 @@ TEST (DirectoryLock, SecondHolderIsRefusedUntilTheFirstReleases)
 TEST (Pipeline, MethodAndAblationNames)
 {
   for (const char* m : {"spnerf", "pointwise", "render-project", "fusion2d", "lerf-render-project", "lerf-pointwise",
-                        "fusion2d-superpoints"})
+                        "fusion2d-superpoints", "pointwise-superpoints"})
     EXPECT_EQ (pipeline::method (m).name, m);
-  EXPECT_EQ (pipeline::methods ().size (), 7u);
+  EXPECT_EQ (pipeline::methods ().size (), 8u);
   EXPECT_THROW (pipeline::method ("lerf"), InputError);
   for (const char* a : {"none", "no-affinity", "no-consistency", "no-both"})
     EXPECT_EQ (pipeline::ablationName (pipeline::parseAblation (a)), a);
@@ -368,6 +368,75 @@ pointwiseTwin (const std::string& dir, const std::vector<Eigen::Vector3f>& point
   return t;
 }
 
+/** The `pointwise-superpoints` readout by hand: at each scale the field's unit features of every
+  * point, averaged per superpoint and normalised, relevancy per superpoint; per class the scale
+  * whose best superpoint relevancy is highest; each point takes its superpoint's arg-max (-1
+  * without a superpoint). */
+TwinLabels
+pointwiseSuperpointsTwin (const std::string& dir, const std::vector<Eigen::Vector3f>& points,
+                          const std::vector<int>& superpoints, const std::vector<float>& scales, double tau)
+{
+  const LanguageField field = LanguageField::load (dir + "/field.bin");
+  const auto text = merging::TextEmbeddings::load (dir + "/text_embeddings.bin");
+  const merging::EmbeddingMatrix q = unitRows (text.classes), neg = unitRows (text.negatives);
+  const int C = int (q.rows ()), D = int (q.cols ());
+  const int nsp = *std::max_element (superpoints.begin (), superpoints.end ()) + 1;
+  std::vector<std::vector<std::vector<double>>> r (scales.size ()); // scale, superpoint, class
+  for (std::size_t s = 0; s < scales.size (); ++s) {
+    const merging::EmbeddingMatrix e = unitRows (field.embed (points, scales[s]));
+    std::vector<std::vector<double>> mean (std::size_t (nsp), std::vector<double> (std::size_t (D), 0.0));
+    for (std::size_t i = 0; i < points.size (); ++i)
+      if (superpoints[i] >= 0)
+        for (int d = 0; d < D; ++d)
+          mean[std::size_t (superpoints[i])][std::size_t (d)] += e (Eigen::Index (i), d);
+    r[s].assign (std::size_t (nsp), std::vector<double> (std::size_t (C), -1.0));
+    for (int sp = 0; sp < nsp; ++sp) {
+      double n2 = 0;
+      for (double v : mean[std::size_t (sp)])
+        n2 += v * v;
+      if (n2 == 0)
+        continue;
+      std::vector<float> u (static_cast<std::size_t> (D));
+      for (int d = 0; d < D; ++d)
+        u[std::size_t (d)] = float (mean[std::size_t (sp)][std::size_t (d)] / std::sqrt (n2));
+      for (int c = 0; c < C; ++c)
+        r[s][std::size_t (sp)][std::size_t (c)] = relevancyTwin (u.data (), q.row (c).data (), neg, D, tau);
+    }
+  }
+  std::vector<std::size_t> best (std::size_t (C), 0);
+  for (int c = 0; c < C; ++c) {
+    double best_val = -2;
+    for (std::size_t s = 0; s < scales.size (); ++s) {
+      double mx = -2;
+      for (int sp = 0; sp < nsp; ++sp)
+        mx = std::max (mx, r[s][std::size_t (sp)][std::size_t (c)]);
+      if (mx > best_val) {
+        best_val = mx;
+        best[std::size_t (c)] = s;
+      }
+    }
+  }
+  TwinLabels t;
+  for (std::size_t i = 0; i < points.size (); ++i) {
+    if (superpoints[i] < 0) {
+      t.labels.push_back (-1);
+      t.margin.push_back (1.0);
+      continue;
+    }
+    std::vector<double> v (static_cast<std::size_t> (C));
+    for (int c = 0; c < C; ++c)
+      v[std::size_t (c)] = r[best[std::size_t (c)]][std::size_t (superpoints[i])][std::size_t (c)];
+    const int arg = int (std::max_element (v.begin (), v.end ()) - v.begin ());
+    double second = -1e300;
+    for (int c = 0; c < C; ++c)
+      if (c != arg)
+        second = std::max (second, v[std::size_t (c)]);
+    t.labels.push_back (arg);
+    t.margin.push_back (v[std::size_t (arg)] - second);
+  }
+  return t;
+}
+
 /** The run's labels equal the twin's wherever the twin's winner is clear; the unclear points are
   * few. */
 void
@@ -467,6 +536,14 @@ TEST (Pipeline, EveryRowEndToEndAgainstItsRecipeAndABruteForceTwin)
               pointwiseTwin (rows.dir ("full"), cloud.positions,
                              spnerf_pw.report["baseline_params"]["scales"].get<std::vector<float>> (), tau),
               "pointwise (SPNeRF field)");
+  // The same field voted per superpoint as fusion2d superpoints votes (the diagnostic readout).
+  const auto spnerf_pws = rows.run ("full", "pointwise-superpoints", "none");
+  EXPECT_TRUE (trainSkipped (spnerf_pws.report));
+  expectTwin (spnerf_pws.labels,
+              pointwiseSuperpointsTwin (rows.dir ("full"), cloud.positions,
+                                        eval::readLabelFile (rows.dir ("full") + "/cache/superpoints.txt"),
+                                        spnerf_pws.report["baseline_params"]["scales"].get<std::vector<float>> (), tau),
+              "pointwise-superpoints (SPNeRF field)");
 
   // fusion2d superpoints: no training; the vote gives one label per superpoint.
   const auto fsp = rows.run ("fusion", "fusion2d-superpoints", "none");

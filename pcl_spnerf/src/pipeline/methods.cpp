@@ -144,6 +144,9 @@ methods ()
       "baseline.temperature",   "baseline.scale_index",         "baseline.view_stride", "baseline.depth_tol_abs",
       "baseline.depth_tol_rel", "baseline.superpoint_affinity", "merge.affinity_count", "merge.affinity_weight",
       "merge.affinity_scaling", "baseline.calibrated"};
+  static const std::vector<std::string> kPointwiseSuperpoints = {
+      "baseline.temperature",  "baseline.superpoint_affinity", "merge.affinity_count",
+      "merge.affinity_weight", "merge.affinity_scaling",       "baseline.calibrated"};
   static const std::vector<MethodSpec> m = {
       {"spnerf",
        "spnerf",
@@ -195,6 +198,16 @@ methods ()
        "it has no affinity step (no-consistency selects the field without L_c_batch)",
        kPointwise,
        pointwiseReadout},
+      {"pointwise-superpoints",
+       "",
+       "spnerf",
+       "the SPNeRF-trained field queried per point, voted per superpoint as fusion2d superpoints votes (a "
+       "diagnostic, not a paper's row)",
+       {{"no-consistency", "", kFieldNoConsistency}},
+       "it has SPNeRF's affinity only as baseline.superpoint_affinity (no-consistency selects the field without "
+       "L_c_batch)",
+       kPointwiseSuperpoints,
+       pointwiseSuperpointsReadout},
       {"render-project",
        "",
        "spnerf",

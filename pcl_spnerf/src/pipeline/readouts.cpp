@@ -171,6 +171,71 @@ pointwiseReadout (const ReadoutContext& ctx)
                  {{"scales", p.scales}, {"scale_selection", pj.scale_selection}, {"temperature", p.temperature}});
 }
 
+namespace
+{
+merging::baselines::SuperpointVoteParams
+voteParams (const RunSpec& cfg)
+{
+  merging::baselines::SuperpointVoteParams v;
+  v.temperature = cfg.baseline.temperature;
+  v.use_affinity = cfg.baseline.superpoint_affinity;
+  v.calibrated = cfg.baseline.calibrated;
+  v.affinity_count = cfg.merge.affinity_count;
+  v.affinity_weight = cfg.merge.affinity_weight;
+  v.scaling = cfg.merge.toParams ().scaling;
+  require (v.affinity_count >= 1, "config merge.affinity_count", "must be >= 1");
+  return v;
+}
+
+json
+voteParamsJson (const merging::baselines::SuperpointVoteParams& v)
+{
+  json params = {{"superpoint_affinity", v.use_affinity}, {"calibrated", v.calibrated}};
+  if (v.use_affinity)
+    params["affinity"] = {{"affinity_count", v.affinity_count},
+                          {"affinity_weight", v.affinity_weight},
+                          {"affinity_scaling", scalingName (v.scaling)}};
+  return params;
+}
+} // namespace
+
+ReadoutResult
+pointwiseSuperpointsReadout (const ReadoutContext& ctx)
+{
+  const LanguageField& f = field (ctx);
+  const std::vector<float>& scales = ctx.trained->query_scales;
+  require (!scales.empty (), ctx.method.name, "the field has no query scales");
+  const merging::baselines::SuperpointVoteParams v = voteParams (ctx.job.spec);
+  const std::vector<Eigen::Vector3f>& points = ctx.in.cloud.positions;
+  const std::vector<int> evidence (points.size (), 1); // the field answers everywhere
+  merging::baselines::BaselineResult best;
+  std::vector<int> chosen (std::size_t (ctx.feats.text.classes.rows ()), -1);
+  Eigen::VectorXf best_peak;
+  for (std::size_t s = 0; s < scales.size (); ++s) {
+    merging::baselines::BaselineResult r = merging::baselines::superpointVote (
+        f.embed (points, scales[s]), evidence, ctx.sp.labels, ctx.feats.text.classes, ctx.feats.text.negatives, v);
+    const Eigen::VectorXf peak = r.relevancy.colwise ().maxCoeff ();
+    if (s == 0) {
+      best = std::move (r);
+      best_peak = peak;
+      std::fill (chosen.begin (), chosen.end (), 0);
+      continue;
+    }
+    for (Eigen::Index c = 0; c < peak.size (); ++c)
+      if (peak[c] > best_peak[c]) {
+        best_peak[c] = peak[c];
+        best.relevancy.col (c) = r.relevancy.col (c);
+        chosen[std::size_t (c)] = int (s);
+      }
+  }
+  best.labels = merging::baselines::argmaxLabels (best.relevancy, best.views);
+  json params = voteParamsJson (v);
+  params["scales"] = scales;
+  params["chosen_scale"] = chosen;
+  params["temperature"] = v.temperature;
+  return result (ctx, std::move (best), params);
+}
+
 ReadoutResult
 renderProjectReadout (const ReadoutContext& ctx)
 {
@@ -214,24 +279,12 @@ fusion2dSuperpointsReadout (const ReadoutContext& ctx)
 {
   const RunSpec& cfg = ctx.job.spec;
   const merging::baselines::Fusion2DParams p = fusion2dParams (cfg.baseline);
-  merging::baselines::SuperpointVoteParams v;
-  v.temperature = cfg.baseline.temperature;
-  v.use_affinity = cfg.baseline.superpoint_affinity;
-  v.calibrated = cfg.baseline.calibrated;
-  v.affinity_count = cfg.merge.affinity_count;
-  v.affinity_weight = cfg.merge.affinity_weight;
-  v.scaling = cfg.merge.toParams ().scaling;
-  require (v.affinity_count >= 1, "config merge.affinity_count", "must be >= 1");
+  const merging::baselines::SuperpointVoteParams v = voteParams (cfg);
   const auto r = merging::baselines::fusion2dSuperpoints (ctx.in.cloud.positions, ctx.sp.labels, ctx.in.scene.images,
                                                           *ctx.feats.extractor, ctx.feats.text.classes,
                                                           ctx.feats.text.negatives, p, v);
   json params = fusion2dParamsJson (p);
-  params["superpoint_affinity"] = v.use_affinity;
-  params["calibrated"] = v.calibrated;
-  if (v.use_affinity)
-    params["affinity"] = {{"affinity_count", v.affinity_count},
-                          {"affinity_weight", v.affinity_weight},
-                          {"affinity_scaling", scalingName (v.scaling)}};
+  params.update (voteParamsJson (v));
   return result (ctx, r, params);
 }
 

@@ -49,6 +49,15 @@ pointwiseReadout (const ReadoutContext& ctx);
 /** Rendered relevancy projected on the cloud (merging::baselines::renderProject). */
 ReadoutResult
 renderProjectReadout (const ReadoutContext& ctx);
+
+/** The SPNeRF-trained field queried at every point, its unit features voted per superpoint as
+  * `fusion2d superpoints` votes the fused 2D features (merging::baselines::superpointVote), at
+  * each query scale, per query the scale whose best superpoint relevancy is highest (the rule
+  * of mergeSuperpoints). A diagnostic: the same aggregation as the fusion row over the field's
+  * features, so the gap between the two rows is the field's and the gap to `spnerf` is the
+  * merging block's (N_p samples, median, affinity). */
+ReadoutResult
+pointwiseSuperpointsReadout (const ReadoutContext& ctx);
 /** 2D fusion of the image features, no field (merging::baselines::fusion2d). */
 ReadoutResult
 fusion2dReadout (const ReadoutContext& ctx);

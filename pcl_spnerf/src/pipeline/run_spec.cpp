@@ -197,7 +197,8 @@ RunOptions::table ()
       field ("feature_cache", &S::feature_cache, "CLIP feature cache folder (default OUT_DIR/cache/features)"),
       choiceField<S> ("method", &S::method,
                       "the rows of doc/baselines.md (spnerf, lerf-render-project, lerf-pointwise, fusion2d, "
-                      "fusion2d-superpoints) and the readouts pointwise, render-project of the SPNeRF field",
+                      "fusion2d-superpoints) and the readouts pointwise, render-project, pointwise-superpoints of the "
+                      "SPNeRF field",
                       methodNames ()),
       choiceField<S> ("ablation", &S::ablation, "SPNeRF's Table 2", ablationNames ()),
       field ("config", &S::config, "run configuration JSON: the stage sections (doc/parameters.md)"),
