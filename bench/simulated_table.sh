@@ -82,6 +82,8 @@ scene () { # preset layout seed: the rows of one scene, in order
   run_row "$preset" "$layout" "$seed" "pointwise" "$d/spnerf" "" --method pointwise
   run_row "$preset" "$layout" "$seed" "pointwise superpoints" "$d/spnerf" "" --method pointwise-superpoints
   run_row "$preset" "$layout" "$seed" "spnerf w/o consistency" "$d/nocons" "" --method spnerf --ablation no-consistency
+  # not a paper row: the field trained without the density loss of eq. 5 (density_weight 0)
+  run_row "$preset" "$layout" "$seed" "spnerf w/o density" "$d/nodensity" "_nodensity" --method spnerf
   run_row "$preset" "$layout" "$seed" "spnerf w/o both" "$d/nocons" "" --method spnerf --ablation no-both
   run_row "$preset" "$layout" "$seed" "lerf render-project" "$d/lerf" "" --method lerf-render-project
   run_row "$preset" "$layout" "$seed" "lerf pointwise" "$d/lerf" "" --method lerf-pointwise

@@ -18,7 +18,9 @@ ROWS = ["spnerf", "spnerf w/o affinity", "spnerf w/o consistency", "spnerf w/o b
         "lerf render-project", "lerf pointwise", "fusion2d", "fusion2d superpoints",
         # not the paper's rows: the SPNeRF field read per point (and voted per superpoint as the
         # fusion row votes, a diagnostic), and the label-free calibrated readouts
-        "pointwise", "pointwise superpoints", "spnerf calibrated", "fusion2d superpoints calibrated"]
+        "pointwise", "pointwise superpoints", "spnerf calibrated", "fusion2d superpoints calibrated",
+        # the field trained without eq. 5's density loss (density_weight 0)
+        "spnerf w/o density"]
 # Issue 23's targets, each a paired comparison (a - b >= margin): what holds and what does not.
 TARGETS = [("pointwise", "fusion2d", 0.0, "the SPNeRF field read per point >= fusion2d"),
            ("lerf pointwise", "fusion2d", 0.0, "the LERF field read per point >= fusion2d"),
