@@ -44,7 +44,8 @@ ORDERINGS = [("spnerf", "lerf render-project", "Table 1: SPNeRF > LERF"),
              ("spnerf", "spnerf w/o consistency", "Table 2: full > w/o consistency"),
              ("spnerf w/o affinity", "spnerf w/o both", "Table 2: w/o affinity > w/o both"),
              ("spnerf w/o consistency", "spnerf w/o both", "Table 2: w/o consistency > w/o both"),
-             ("spnerf", "spnerf w/o both", "Table 2: full > w/o both")]
+             ("spnerf", "spnerf w/o both", "Table 2: full > w/o both"),
+             ("spnerf", "spnerf w/o density", "full > w/o density (eq. 5; not in the paper's Table 2)")]
 
 
 def bootstrap(diffs, n=10000, seed=1):
