@@ -227,6 +227,19 @@ struct TwinLabels
 {
   std::vector<int> labels;
   std::vector<double> margin;
+
+  /** Appends the arg-max of one point's class scores (first maximum) and its margin over the
+    * runner-up. */
+  void push (const std::vector<double>& v)
+  {
+    const int arg = int (std::max_element (v.begin (), v.end ()) - v.begin ());
+    double second = -1e300;
+    for (std::size_t c = 0; c < v.size (); ++c)
+      if (int (c) != arg)
+        second = std::max (second, v[c]);
+    labels.push_back (arg);
+    margin.push_back (v[std::size_t (arg)] - second);
+  }
 };
 
 /** A brute-force twin of SPNeRF's merging (paper §3.3, doc/baselines.md), from the run folder's
@@ -310,14 +323,7 @@ mergeTwin (const std::string& dir, bool affinity, int count, double w, bool weig
       t.margin.push_back (1.0);
       continue;
     }
-    const auto& v = score[std::size_t (l)];
-    const int arg = int (std::max_element (v.begin (), v.end ()) - v.begin ());
-    double second = -1e300;
-    for (int c = 0; c < C; ++c)
-      if (c != arg)
-        second = std::max (second, v[std::size_t (c)]);
-    t.labels.push_back (arg);
-    t.margin.push_back (v[std::size_t (arg)] - second);
+    t.push (score[std::size_t (l)]);
   }
   return t;
 }
@@ -356,15 +362,8 @@ pointwiseTwin (const std::string& dir, const std::vector<Eigen::Vector3f>& point
       score[i][std::size_t (c)] = r[best][i];
   }
   TwinLabels t;
-  for (const auto& v : score) {
-    const int arg = int (std::max_element (v.begin (), v.end ()) - v.begin ());
-    double second = -1e300;
-    for (int c = 0; c < C; ++c)
-      if (c != arg)
-        second = std::max (second, v[std::size_t (c)]);
-    t.labels.push_back (arg);
-    t.margin.push_back (v[std::size_t (arg)] - second);
-  }
+  for (const auto& v : score)
+    t.push (v);
   return t;
 }
 
@@ -426,13 +425,7 @@ pointwiseSuperpointsTwin (const std::string& dir, const std::vector<Eigen::Vecto
     std::vector<double> v (static_cast<std::size_t> (C));
     for (int c = 0; c < C; ++c)
       v[std::size_t (c)] = r[best[std::size_t (c)]][std::size_t (superpoints[i])][std::size_t (c)];
-    const int arg = int (std::max_element (v.begin (), v.end ()) - v.begin ());
-    double second = -1e300;
-    for (int c = 0; c < C; ++c)
-      if (c != arg)
-        second = std::max (second, v[std::size_t (c)]);
-    t.labels.push_back (arg);
-    t.margin.push_back (v[std::size_t (arg)] - second);
+    t.push (v);
   }
   return t;
 }

@@ -185,7 +185,7 @@ TEST (SegmentConfig, CombinationsTheRunRefuses)
              "m.json: run.scene_only: (--scene-only) needs --demo");
   EXPECT_EQ (error ({{"method", "lerf"}}), "m.json: run.method: must be one of \"spnerf\", \"lerf-render-project\", "
                                            "\"lerf-pointwise\", \"fusion2d\", \"fusion2d-superpoints\", \"pointwise\", "
-                                           "\"render-project\", got \"lerf\"");
+                                           "\"pointwise-superpoints\", \"render-project\", got \"lerf\"");
   try {
     RunSpec::fromJson ({{"run", {{"features", "simulated"}}}, {"demo", {{"depth_noise", 0.1}}}}, "command line");
     FAIL ();
