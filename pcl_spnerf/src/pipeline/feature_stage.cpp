@@ -1,5 +1,6 @@
 // Stage 2: the image features (a CLIP extractor with its cache, or the simulated one) and the
 // text embeddings of the classes; the training's memory estimate.
+#include "pipeline_internal.h"
 #include "stages.h"
 
 #include <pcl/spnerf/clip/clip_model.h>
@@ -73,22 +74,6 @@ trainingMemoryMiB (const Inputs& in, std::size_t feature_bytes_per_frame, const 
          150.0; // + code, PCL
 }
 
-/** What the pictures (renders/) add: the offscreen GL context and VTK's pipelines (measured: +76
-  * MiB of peak over --no-renders on the demo and on Replica, whatever the feature size), the
-  * display server started when there is none (Xvfb, ~75 MiB resident, counted because a cluster
-  * counts it against the task), and the views figure's features at the tile size with VTK's
-  * copies of the cloud, less the training's freed batch buffers, which they reuse. */
-double
-rendersMemoryMiB (const Inputs& in, int dim, bool has_field, const language::LanguageTrainerConfig& tc)
-{
-  const auto& cam = in.scene.images.frame (0).camera;
-  const double f = std::min (1.0, double (kViewTile) / double (std::max (cam.width, cam.height)));
-  const double tile = std::round (cam.width * f) * std::round (cam.height * f);
-  const double views = has_field ? 1.25 * tile * double (dim) * 4.0 : 0.0; // features + the PCA's samples
-  const double cloud = double (in.cloud.size ()) * 64.0;
-  return 80.0 + 80.0 + std::max (0.0, views + cloud - batchBytes (tc)) / (1024.0 * 1024.0);
-}
-
 /** Memory of one frame's features: the size of their serialized form (grid and simulated
   * features serialize for the cache; 0 for a type that does not). */
 std::size_t
@@ -107,8 +92,8 @@ runMemoryEstimate (const RunSpec& spec, const Inputs& in, const Features& feats,
   MemoryEstimate e;
   e.training_mib = trainingMemoryMiB (in, featureBytes (*feats.extractor->extract (in.scene.images, 0)), tc);
   if (!spec.run.no_renders)
-    e.renders_mib =
-        rendersMemoryMiB (in, feats.extractor->dim (), trainingRecipe (method (spec.run.method).recipe).trains, tc);
+    e.renders_mib = rendersMemoryMiB (in.scene.images.frame (0).camera, in.cloud.size (), feats.extractor->dim (),
+                                      trainingRecipe (method (spec.run.method).recipe).trains, batchBytes (tc));
   return e;
 }
 

@@ -53,6 +53,16 @@ writeOutputs (const OutputContext& ctx, RunReport& report, std::ostream& log);
 nlohmann::json
 writeRenders (const OutputContext& ctx, std::ostream& log);
 
+/** What writeRenders adds to the run's peak memory, MiB: the offscreen GL context and VTK's
+  * pipelines (measured: +76 MiB of peak over --no-renders on the demo and on Replica, whatever
+  * the feature size), the display server started when there is none (Xvfb, ~75 MiB resident,
+  * counted because a cluster counts it against the task), and the views figure's features at
+  * the tile size (with a field of `dim` features) with VTK's copies of the cloud, less
+  * `reusable_bytes` freed before the pictures (the training's batch buffers), which they reuse.
+  * \param[in] camera the first frame's (the views figure's tiles follow it) */
+double
+rendersMemoryMiB (const io::PinholeCamera& camera, std::size_t points, int dim, bool has_field, double reusable_bytes);
+
 /** report.json and report.md. */
 void
 writeReports (const RunFolder& folder, const RunReport& report);

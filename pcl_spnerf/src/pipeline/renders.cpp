@@ -1,7 +1,6 @@
 // renders/ of a segmentation run: labeled cloud, superpoints, ground truth vs prediction, a
 // relevancy heat map, the trained field's views beside the inputs, and the training curves.
 #include "pipeline_internal.h"
-#include "stages.h"
 
 #include <pcl/spnerf/common/error.h>
 #include <pcl/spnerf/io/image.h>
@@ -14,6 +13,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <utility>
 
 namespace fs = std::filesystem;
 
@@ -71,6 +71,19 @@ classColors (const std::vector<int>& labels)
   return c;
 }
 
+/** Longest side of a tile of renders/views.png, pixels: the field is rendered at the tile's size,
+  * not the input's (a 1200 x 680 Replica view with 512-d features held 1.7 GB and took ~25 s). */
+constexpr int kViewTile = 256;
+
+/** The size of a views-figure tile for a camera: its image scaled to at most kViewTile pixels
+  * on the long side (never enlarged). */
+std::pair<int, int>
+viewTileSize (const io::PinholeCamera& camera)
+{
+  const double f = std::min (1.0, double (kViewTile) / double (std::max (camera.width, camera.height)));
+  return {std::max (1, int (std::lround (camera.width * f))), std::max (1, int (std::lround (camera.height * f)))};
+}
+
 /** The views figure: for a few training views, input | rendered RGB | depth | feature PCA, each
   * tile at most kViewTile pixels on its long side. */
 void
@@ -85,9 +98,7 @@ viewsFigure (const OutputContext& ctx, const std::string& file)
   for (int k = 0; k < shown; ++k) {
     const std::size_t i = std::size_t ((k * 2 + 1) * n / (2 * shown));
     const auto& fr = images.frame (i);
-    const double f = std::min (1.0, double (kViewTile) / double (std::max (fr.camera.width, fr.camera.height)));
-    const int w = std::max (1, int (std::lround (fr.camera.width * f)));
-    const int h = std::max (1, int (std::lround (fr.camera.height * f)));
+    const auto [w, h] = viewTileSize (fr.camera);
     if (k == 0) {
       tile_w = w;
       tile_h = h;
@@ -103,6 +114,15 @@ viewsFigure (const OutputContext& ctx, const std::string& file)
   io::writePNG (file, viz::composeGrid (tiles, 4, captions, tile_w, tile_h));
 }
 } // namespace
+
+double
+rendersMemoryMiB (const io::PinholeCamera& camera, std::size_t points, int dim, bool has_field, double reusable_bytes)
+{
+  const auto [w, h] = viewTileSize (camera);
+  const double views = has_field ? 1.25 * double (w) * double (h) * double (dim) * 4.0 : 0.0; // + the PCA's samples
+  const double cloud = double (points) * 64.0;
+  return 80.0 + 80.0 + std::max (0.0, views + cloud - reusable_bytes) / (1024.0 * 1024.0);
+}
 
 json
 writeRenders (const OutputContext& ctx, std::ostream& log)

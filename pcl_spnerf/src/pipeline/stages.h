@@ -114,10 +114,6 @@ trainInputs (const RunSpec& spec, const Inputs& in, const Features& feats, const
 StageInputs
 embeddingInputs (const RunSpec& spec, const std::string& superpoints_key, const std::string& train_key);
 
-/** Longest side of a tile of renders/views.png, pixels: the field is rendered at the tile's size,
-  * not the input's (a 1200 x 680 Replica view with 512-d features held 1.7 GB and took ~25 s). */
-constexpr int kViewTile = 256;
-
 /** The run's memory estimate (pcl_spnerf_segment --estimate-memory, the training's check, the
   * Slurm request of pcl_spnerf_batch), by part; the run's peak is at most their sum. */
 struct MemoryEstimate
