@@ -25,9 +25,9 @@ open(sys.argv[2], "w").write("".join(e["name"] + "\n" for e in sorted(c["classes
 PY
 echo '{"train": {"steps": 45, "language_start": 15, "consistency_start": 30}}' > "$WORK/cfg.json"
 
-# check NAME ESTIMATE.json RUN_DIR: peak <= estimate <= 1.6 peak; the report has the same estimate
+# check_peak ESTIMATE.json RUN_DIR: peak <= estimate <= 1.6 peak; the report has the same estimate
 check_peak () {
-  python3 - "$2" "$3/report.json" <<'PY'
+  python3 - "$1" "$2/report.json" <<'PY'
 import json, sys
 e = json.load(open(sys.argv[1])); r = json.load(open(sys.argv[2]))
 est, peak = e["memory_estimate_mib"], r["peak_memory_mib"]
@@ -56,11 +56,11 @@ a = json.load(open(sys.argv[1])); b = json.load(open(sys.argv[2]))
 assert b['parts_mib']['renders'] == 0 and b['parts_mib']['training'] == a['parts_mib']['training'], (a, b)
 " "$WORK/r_est.json" "$WORK/r_est_nr.json" && ok "--no-renders: no pictures' part" || bad "--no-renders estimate"
 "$SEG" "${REPLICA[@]}" --out "$WORK/r" > "$WORK/r.log" 2>&1 && ok "Replica: run" || bad "Replica run: $(tail -3 "$WORK/r.log")"
-check_peak replica "$WORK/r_est.json" "$WORK/r" && ok "Replica: peak <= estimate <= 1.6 peak" || bad "Replica: estimate vs peak"
+check_peak "$WORK/r_est.json" "$WORK/r" && ok "Replica: peak <= estimate <= 1.6 peak" || bad "Replica: estimate vs peak"
 
 DEMO=(--demo "$WORK/d" --config "$WORK/cfg.json" --checkpoint-every 20 --threads 2)
 "$SEG" "${DEMO[@]}" --estimate-memory "$WORK/d_est.json" > "$WORK/d_est.log" 2>&1 \
   && ok "demo: --estimate-memory" || bad "demo estimate: $(tail -3 "$WORK/d_est.log")"
 "$SEG" "${DEMO[@]}" > "$WORK/d.log" 2>&1 && ok "demo: run" || bad "demo run: $(tail -3 "$WORK/d.log")"
-check_peak demo "$WORK/d_est.json" "$WORK/d" && ok "demo: peak <= estimate <= 1.6 peak" || bad "demo: estimate vs peak"
+check_peak "$WORK/d_est.json" "$WORK/d" && ok "demo: peak <= estimate <= 1.6 peak" || bad "demo: estimate vs peak"
 [ $fail -eq 0 ] && echo "all memory estimate checks passed" || exit 1

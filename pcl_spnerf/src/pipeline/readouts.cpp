@@ -73,6 +73,31 @@ fusion2dParamsJson (const merging::baselines::Fusion2DParams& p)
           {"depth_tol_rel", p.depth_tol_rel},
           {"temperature", p.temperature}};
 }
+
+merging::baselines::SuperpointVoteParams
+voteParams (const RunSpec& cfg)
+{
+  merging::baselines::SuperpointVoteParams v;
+  v.temperature = cfg.baseline.temperature;
+  v.use_affinity = cfg.baseline.superpoint_affinity;
+  v.calibrated = cfg.baseline.calibrated;
+  v.affinity_count = cfg.merge.affinity_count;
+  v.affinity_weight = cfg.merge.affinity_weight;
+  v.scaling = cfg.merge.toParams ().scaling;
+  require (v.affinity_count >= 1, "config merge.affinity_count", "must be >= 1");
+  return v;
+}
+
+json
+voteParamsJson (const merging::baselines::SuperpointVoteParams& v)
+{
+  json params = {{"superpoint_affinity", v.use_affinity}, {"calibrated", v.calibrated}};
+  if (v.use_affinity)
+    params["affinity"] = {{"affinity_count", v.affinity_count},
+                          {"affinity_weight", v.affinity_weight},
+                          {"affinity_scaling", scalingName (v.scaling)}};
+  return params;
+}
 } // namespace
 
 StageInputs
@@ -171,34 +196,6 @@ pointwiseReadout (const ReadoutContext& ctx)
                  {{"scales", p.scales}, {"scale_selection", pj.scale_selection}, {"temperature", p.temperature}});
 }
 
-namespace
-{
-merging::baselines::SuperpointVoteParams
-voteParams (const RunSpec& cfg)
-{
-  merging::baselines::SuperpointVoteParams v;
-  v.temperature = cfg.baseline.temperature;
-  v.use_affinity = cfg.baseline.superpoint_affinity;
-  v.calibrated = cfg.baseline.calibrated;
-  v.affinity_count = cfg.merge.affinity_count;
-  v.affinity_weight = cfg.merge.affinity_weight;
-  v.scaling = cfg.merge.toParams ().scaling;
-  require (v.affinity_count >= 1, "config merge.affinity_count", "must be >= 1");
-  return v;
-}
-
-json
-voteParamsJson (const merging::baselines::SuperpointVoteParams& v)
-{
-  json params = {{"superpoint_affinity", v.use_affinity}, {"calibrated", v.calibrated}};
-  if (v.use_affinity)
-    params["affinity"] = {{"affinity_count", v.affinity_count},
-                          {"affinity_weight", v.affinity_weight},
-                          {"affinity_scaling", scalingName (v.scaling)}};
-  return params;
-}
-} // namespace
-
 ReadoutResult
 pointwiseSuperpointsReadout (const ReadoutContext& ctx)
 {
@@ -209,7 +206,7 @@ pointwiseSuperpointsReadout (const ReadoutContext& ctx)
   const std::vector<Eigen::Vector3f>& points = ctx.in.cloud.positions;
   const std::vector<int> evidence (points.size (), 1); // the field answers everywhere
   merging::baselines::BaselineResult best;
-  std::vector<int> chosen (std::size_t (ctx.feats.text.classes.rows ()), -1);
+  std::vector<int> chosen (std::size_t (ctx.feats.text.classes.rows ()), 0);
   Eigen::VectorXf best_peak;
   for (std::size_t s = 0; s < scales.size (); ++s) {
     merging::baselines::BaselineResult r = merging::baselines::superpointVote (
@@ -218,7 +215,6 @@ pointwiseSuperpointsReadout (const ReadoutContext& ctx)
     if (s == 0) {
       best = std::move (r);
       best_peak = peak;
-      std::fill (chosen.begin (), chosen.end (), 0);
       continue;
     }
     for (Eigen::Index c = 0; c < peak.size (); ++c)

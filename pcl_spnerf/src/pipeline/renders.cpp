@@ -203,15 +203,16 @@ writeRenders (const OutputContext& ctx, std::ostream& log)
       const double s = e.value ("step", 0.0);
       psnr.xs.push_back (s);
       psnr.ys.push_back (e.value ("psnr", 0.0));
-      auto add = [&] (viz::Curve& c, const char* key) {
+      // 0: the loss is not on yet; a signed loss (the cosine L_lang) keeps its negative values
+      auto add = [&] (viz::Curve& c, const char* key, bool is_signed = false) {
         const double y = e.value (key, 0.0);
-        if (y > 0 || (&c == &lang && y < 0)) { // 0: the loss is not on yet
+        if (is_signed ? y != 0 : y > 0) {
           c.xs.push_back (s);
           c.ys.push_back (y);
         }
       };
       add (rgb, "loss_rgb");
-      add (lang, "loss_language");
+      add (lang, "loss_language", true);
       add (cons, "loss_consistency");
       add (dens, "loss_density");
     }
@@ -219,8 +220,8 @@ writeRenders (const OutputContext& ctx, std::ostream& log)
     // number (L_lang + 1 = 1 - cos for λ = 1), said in its legend.
     if (!lang.ys.empty ()) {
       const double lo = *std::min_element (lang.ys.begin (), lang.ys.end ());
-      if (lo <= 0) {
-        const double shift = std::floor (lo) < lo ? -std::floor (lo) : 1.0 - lo;
+      if (lo < 0) {
+        const double shift = std::floor (-lo) + 1.0; // the smallest whole number that makes every value positive
         for (double& y : lang.ys)
           y += shift;
         char buf[48];

@@ -33,6 +33,14 @@ since (Clock::time_point t0)
   return std::chrono::duration<double> (Clock::now () - t0).count ();
 }
 
+/** The end of a stage in its record: the seconds since t0 and the peak memory so far. */
+inline void
+recordStageEnd (StageRecord& rec, Clock::time_point t0)
+{
+  rec.seconds = since (t0);
+  rec.peak_memory_mib = peakMemoryMiB ();
+}
+
 /** What a stage reads; the runner hashes it into the stage key (StageInputs::key), so a stage
   * reruns exactly when something it reads changed. */
 struct StageInputs
@@ -115,8 +123,7 @@ runStage (Job& job, const Stage<T>& s, bool* skipped = nullptr)
   rec.key = key;
   if (!job.run ().force && job.manifest.upToDate (s.name, key, s.outputs))
     if (std::optional<T> r = s.load (job.manifest.get (s.name))) {
-      rec.seconds = since (t0);
-      rec.peak_memory_mib = peakMemoryMiB ();
+      recordStageEnd (rec, t0);
       rec.skipped = true;
       if (skipped)
         *skipped = true;
@@ -126,8 +133,7 @@ runStage (Job& job, const Stage<T>& s, bool* skipped = nullptr)
   T r = s.run (entry);
   job.manifest[s.name] = entry;
   job.manifest.save ();
-  rec.seconds = since (t0);
-  rec.peak_memory_mib = peakMemoryMiB ();
+  recordStageEnd (rec, t0);
   rec.skipped = false;
   if (skipped)
     *skipped = false;
@@ -139,12 +145,7 @@ class StageTimer
 {
 public:
   StageTimer (Job& job, std::string name) : job_ (job), name_ (std::move (name)), t0_ (Clock::now ()) {}
-  ~StageTimer ()
-  {
-    StageRecord& rec = job_.report.stages[name_];
-    rec.seconds = since (t0_);
-    rec.peak_memory_mib = peakMemoryMiB ();
-  }
+  ~StageTimer () { recordStageEnd (job_.report.stages[name_], t0_); }
   StageTimer (const StageTimer&) = delete;
   StageTimer& operator= (const StageTimer&) = delete;
 

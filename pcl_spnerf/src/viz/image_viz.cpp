@@ -568,19 +568,18 @@ featurePCAImage (const float* feats, int width, int height, int dim)
   // Projections of every pixel: one 3 x dim x n product.
   Eigen::MatrixXf proj = basis.transpose () * F;
   proj.colwise () -= basis.transpose () * mean.cast<float> ();
+  proj = proj.unaryExpr ([] (float p) { return std::isfinite (p) ? p : 0.0f; });
   io::ImageRGB8 out (width, height);
   for (int c = 0; c < 3; ++c) {
     std::vector<float> ch;
     ch.reserve (std::size_t (m));
     for (std::size_t i = 0; i < n; i += step)
-      ch.push_back (std::isfinite (proj (c, Eigen::Index (i))) ? proj (c, Eigen::Index (i)) : 0.0f);
+      ch.push_back (proj (c, Eigen::Index (i)));
     const float lo = quantile (ch, 0.01), hi = quantile (ch, 0.99);
     const float scale = hi > lo ? 1.0f / (hi - lo) : 0.0f;
-    for (std::size_t i = 0; i < n; ++i) {
-      const float p = proj (c, Eigen::Index (i));
+    for (std::size_t i = 0; i < n; ++i)
       out.data[i * 3 + std::size_t (c)] =
-          scale > 0.0f ? to8 (((std::isfinite (p) ? p : 0.0f) - lo) * scale) : std::uint8_t (128);
-    }
+          scale > 0.0f ? to8 ((proj (c, Eigen::Index (i)) - lo) * scale) : std::uint8_t (128);
   }
   return out;
 }
