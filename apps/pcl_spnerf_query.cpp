@@ -242,16 +242,16 @@ main (int argc, char** argv)
     }
     const double text_ms = ms (t_text);
 
-    // Superpoint relevancy of every query (eq. 6-7, median per superpoint), then per point.
+    // Superpoint relevancy of every query (eq. 6-7, median per superpoint); per point it is the
+    // point's superpoint's value, filled in per text as the outputs are written.
     const auto t_query = Clock::now ();
-    std::vector<std::vector<float>> rel (texts.size ());
+    Eigen::MatrixXf sp_rel;              // index: superpoints x texts
+    std::vector<std::vector<float>> rel; // --legacy: per text, per point
     std::vector<Eigen::Vector3f> legacy_positions;
     const float* positions = nullptr;
     std::size_t n_points = 0;
     if (index) {
-      const Eigen::MatrixXf r = index->superpointRelevancy (Q, mp.temperature, mp.scale_selection);
-      for (std::size_t k = 0; k < texts.size (); ++k)
-        rel[k] = index->pointRelevancy (r, int (k));
+      sp_rel = index->superpointRelevancy (Q, mp.temperature, mp.scale_selection);
       positions = index->pointPositions ();
       n_points = index->points ();
     }
@@ -263,6 +263,7 @@ main (int argc, char** argv)
       merger.setNegatives (te.negatives);
       merger.setParams (mp);
       merger.setEmbeddings (std::move (run->emb));
+      rel.resize (texts.size ());
       for (std::size_t k = 0; k < texts.size (); ++k)
         rel[k] = merger.computePointRelevancy (Q.row (Eigen::Index (k)));
       legacy_positions = run->sp.positions;
@@ -279,8 +280,12 @@ main (int argc, char** argv)
     for (std::size_t i = 0; i < n_points; ++i)
       outp.positions[i] = Eigen::Vector3f (positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]);
     outp.colors.resize (n_points);
+    std::vector<float> rk (n_points);
     for (std::size_t k = 0; k < texts.size (); ++k) {
-      const std::vector<float>& rk = rel[k];
+      if (index)
+        index->pointRelevancy (sp_rel, int (k), rk.data ());
+      else
+        rk = rel[k];
       float lo = 1.f, hi = 0.f;
       for (float v : rk)
         if (std::isfinite (v)) {
@@ -322,16 +327,30 @@ main (int argc, char** argv)
       }
     }
     if (!labels_out.empty ()) {
+      // Per point the first of the most relevant texts (-1: in no superpoint); from the index
+      // per superpoint, as every point of a superpoint has its values.
+      const auto argmax = [&] (const auto& value) {
+        int best = -1;
+        float bv = -1.f;
+        for (std::size_t k = 0; k < texts.size (); ++k) {
+          const float v = value (k);
+          if (std::isfinite (v) && v > bv) {
+            bv = v;
+            best = int (k);
+          }
+        }
+        return best;
+      };
+      std::vector<int> sp_best;
+      if (index)
+        for (int sp = 0; sp < index->superpoints (); ++sp)
+          sp_best.push_back (argmax ([&] (std::size_t k) { return sp_rel (sp, Eigen::Index (k)); }));
       std::string txt;
       txt.reserve (n_points * 3);
       for (std::size_t i = 0; i < n_points; ++i) {
-        int best = -1;
-        float bv = -1.f;
-        for (std::size_t k = 0; k < texts.size (); ++k)
-          if (std::isfinite (rel[k][i]) && rel[k][i] > bv) {
-            bv = rel[k][i];
-            best = int (k);
-          }
+        const int l = index ? index->pointLabels ()[i] : 0;
+        const int best =
+            index ? (l >= 0 ? sp_best[std::size_t (l)] : -1) : argmax ([&] (std::size_t k) { return rel[k][i]; });
         txt += std::to_string (best);
         txt += '\n';
       }

@@ -1,5 +1,5 @@
 // The query index of pcl_spnerf_query (merging/query_index.h): half-precision conversion
-// against hand-picked values, the dispatched half-precision dot kernel against its plain twin,
+// against hand-picked values, every half-precision dot kernel this CPU runs against a double sum,
 // superpoint and point relevancy against the float path (mergeSuperpoints) within the stated
 // tolerance with the same arg-max labels, both scale selections, and bad files.
 #include <pcl/spnerf/common/error.h>
@@ -99,30 +99,38 @@ TEST (QueryIndex, HalfPrecisionConversion)
   }
 }
 
-TEST (QueryIndex, DispatchedDotsMatchThePlainTwin)
+TEST (QueryIndex, EveryDotKernelMatchesTheDoubleSum)
 {
+  using K = merging::HalfDotKernel;
   std::mt19937 rng (2);
   std::uniform_real_distribution<float> u (-1.f, 1.f);
-  for (int D : {512, 37, 16, 1})
-    for (int C : {1, 3, 8, 11}) {
-      const std::size_t N = 101;
-      std::vector<std::uint16_t> e (N * D);
-      for (auto& h : e)
-        h = merging::floatToHalf (u (rng) * 0.1f);
-      std::vector<float> q (std::size_t (C) * D), a (N * C), b (N * C);
-      for (float& v : q)
-        v = u (rng) * 0.1f;
-      merging::halfDots (e.data (), N, D, q.data (), C, a.data (), true);
-      merging::halfDots (e.data (), N, D, q.data (), C, b.data (), false);
-      for (std::size_t i = 0; i < a.size (); ++i) {
-        double ref = 0;
-        const std::size_t s = i / C, c = i % C;
-        for (int d = 0; d < D; ++d)
-          ref += double (merging::halfToFloat (e[s * D + d])) * q[c * D + d];
-        ASSERT_NEAR (b[i], ref, 1e-6) << "plain twin, D " << D << " C " << C << " at " << i;
-        ASSERT_NEAR (a[i], ref, 1e-6) << "dispatched, D " << D << " C " << C << " at " << i;
+  int ran = 0;
+  for (const K kernel : {K::kPlain, K::kDispatched, K::kAvx2, K::kAvx512}) {
+    if (!merging::halfDotKernelAvailable (kernel))
+      continue;
+    ++ran;
+    // D with and without a tail past the vector width; C over one and several query blocks
+    // with remainders; N = 101 leaves partial sample blocks and a partial 48-sample chunk.
+    for (int D : {512, 37, 16, 1})
+      for (int C : {1, 3, 8, 11, 14}) {
+        const std::size_t N = 101;
+        std::vector<std::uint16_t> e (N * D);
+        for (auto& h : e)
+          h = merging::floatToHalf (u (rng) * 0.1f);
+        std::vector<float> q (std::size_t (C) * D), a (N * C, -7.f);
+        for (float& v : q)
+          v = u (rng) * 0.1f;
+        merging::halfDots (e.data (), N, D, q.data (), C, a.data (), kernel);
+        for (std::size_t i = 0; i < a.size (); ++i) {
+          double ref = 0;
+          const std::size_t s = i / C, c = i % C;
+          for (int d = 0; d < D; ++d)
+            ref += double (merging::halfToFloat (e[s * D + d])) * q[c * D + d];
+          ASSERT_NEAR (a[i], ref, 1e-6) << "kernel " << int (kernel) << ", D " << D << " C " << C << " at " << i;
+        }
       }
-    }
+  }
+  EXPECT_GE (ran, 2); // the plain twin and the dispatched one at least
 }
 
 TEST (QueryIndex, RelevancyMatchesTheFloatPathWithTheSameLabels)

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <stdexcept>
+#include <utility>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -88,108 +90,116 @@ dotGeneric (const std::uint16_t* e, const float* q, int D)
 }
 
 #ifdef PCL_SPNERF_X86
+/** Dots of NS samples (rows of D halves from e) with NC queries (rows of D floats from q) in
+  * NS x NC AVX-512 accumulators (<= 24 of the 32 registers, with NS conversions and one query
+  * load beside them): each half row is converted once per 16 d and used NC times, each query
+  * vector loaded once and used NS times. out[s * ldo + c]. */
+template <int NS, int NC>
 __attribute__ ((target ("avx512f"))) void
-dotsAvx512 (const std::uint16_t* e, const float* q, int D, int C, float* out)
+blockAvx512 (const std::uint16_t* e, const float* q, int D, int ldo, float* out)
 {
   const int D16 = D / 16 * 16;
-  if (C == 1) { // one query: four partial sums over d hide the FMA latency
-    __m512 a0 = _mm512_setzero_ps (), a1 = a0, a2 = a0, a3 = a0;
-    int d = 0;
-    for (; d + 64 <= D16; d += 64) {
-      a0 = _mm512_fmadd_ps (_mm512_cvtph_ps (_mm256_loadu_si256 (reinterpret_cast<const __m256i*> (e + d))),
-                            _mm512_loadu_ps (q + d), a0);
-      a1 = _mm512_fmadd_ps (_mm512_cvtph_ps (_mm256_loadu_si256 (reinterpret_cast<const __m256i*> (e + d + 16))),
-                            _mm512_loadu_ps (q + d + 16), a1);
-      a2 = _mm512_fmadd_ps (_mm512_cvtph_ps (_mm256_loadu_si256 (reinterpret_cast<const __m256i*> (e + d + 32))),
-                            _mm512_loadu_ps (q + d + 32), a2);
-      a3 = _mm512_fmadd_ps (_mm512_cvtph_ps (_mm256_loadu_si256 (reinterpret_cast<const __m256i*> (e + d + 48))),
-                            _mm512_loadu_ps (q + d + 48), a3);
+  __m512 acc[NS][NC];
+#pragma GCC unroll 8
+  for (int s = 0; s < NS; ++s)
+#pragma GCC unroll 8
+    for (int c = 0; c < NC; ++c)
+      acc[s][c] = _mm512_setzero_ps ();
+  for (int d = 0; d < D16; d += 16) {
+    __m512 v[NS];
+#pragma GCC unroll 8
+    for (int s = 0; s < NS; ++s)
+      v[s] = _mm512_cvtph_ps (_mm256_loadu_si256 (reinterpret_cast<const __m256i*> (e + std::size_t (s) * D + d)));
+#pragma GCC unroll 8
+    for (int c = 0; c < NC; ++c) {
+      const __m512 w = _mm512_loadu_ps (q + std::size_t (c) * D + d);
+#pragma GCC unroll 8
+      for (int s = 0; s < NS; ++s)
+        acc[s][c] = _mm512_fmadd_ps (v[s], w, acc[s][c]);
     }
-    for (; d < D16; d += 16)
-      a0 = _mm512_fmadd_ps (_mm512_cvtph_ps (_mm256_loadu_si256 (reinterpret_cast<const __m256i*> (e + d))),
-                            _mm512_loadu_ps (q + d), a0);
-    alignas (64) float t[16];
-    _mm512_store_ps (t, _mm512_add_ps (_mm512_add_ps (a0, a1), _mm512_add_ps (a2, a3)));
-    float s = 0.f;
-    for (int k = 0; k < 16; ++k)
-      s += t[k];
-    for (; d < D; ++d)
-      s += halfToFloat (e[d]) * q[d];
-    out[0] = s;
-    return;
   }
-  for (int c0 = 0; c0 < C; c0 += 8) {
-    const int nc = std::min (8, C - c0);
-    __m512 acc[8];
-    for (int c = 0; c < 8; ++c)
-      acc[c] = _mm512_setzero_ps ();
-    for (int d = 0; d < D16; d += 16) {
-      const __m512 v = _mm512_cvtph_ps (_mm256_loadu_si256 (reinterpret_cast<const __m256i*> (e + d)));
-      for (int c = 0; c < nc; ++c)
-        acc[c] = _mm512_fmadd_ps (v, _mm512_loadu_ps (q + std::size_t (c0 + c) * D + d), acc[c]);
-    }
-    for (int c = 0; c < nc; ++c) {
-      alignas (64) float t[16];
-      _mm512_store_ps (t, acc[c]);
-      float s = 0.f;
+  for (int s = 0; s < NS; ++s)
+    for (int c = 0; c < NC; ++c) {
+      alignas (64) float t16[16];
+      _mm512_store_ps (t16, acc[s][c]);
+      float t = 0.f;
       for (int k = 0; k < 16; ++k)
-        s += t[k];
+        t += t16[k];
       for (int d = D16; d < D; ++d)
-        s += halfToFloat (e[d]) * q[std::size_t (c0 + c) * D + d];
-      out[c0 + c] = s;
+        t += halfToFloat (e[std::size_t (s) * D + d]) * q[std::size_t (c) * D + d];
+      out[std::size_t (s) * ldo + c] = t;
     }
-  }
 }
 
+/** The AVX2 + F16C twin of blockAvx512: NS x NC <= 12 of the 16 registers. */
+template <int NS, int NC>
 __attribute__ ((target ("avx2,fma,f16c"))) void
-dotsAvx2 (const std::uint16_t* e, const float* q, int D, int C, float* out)
+blockAvx2 (const std::uint16_t* e, const float* q, int D, int ldo, float* out)
 {
   const int D8 = D / 8 * 8;
-  for (int c0 = 0; c0 < C; c0 += 8) {
-    const int nc = std::min (8, C - c0);
-    __m256 acc[8];
-    for (int c = 0; c < 8; ++c)
-      acc[c] = _mm256_setzero_ps ();
-    for (int d = 0; d < D8; d += 8) {
-      const __m256 v = _mm256_cvtph_ps (_mm_loadu_si128 (reinterpret_cast<const __m128i*> (e + d)));
-      for (int c = 0; c < nc; ++c)
-        acc[c] = _mm256_fmadd_ps (v, _mm256_loadu_ps (q + std::size_t (c0 + c) * D + d), acc[c]);
-    }
-    for (int c = 0; c < nc; ++c) {
-      alignas (32) float t[8];
-      _mm256_store_ps (t, acc[c]);
-      float s = 0.f;
-      for (int k = 0; k < 8; ++k)
-        s += t[k];
-      for (int d = D8; d < D; ++d)
-        s += halfToFloat (e[d]) * q[std::size_t (c0 + c) * D + d];
-      out[c0 + c] = s;
+  __m256 acc[NS][NC];
+#pragma GCC unroll 8
+  for (int s = 0; s < NS; ++s)
+#pragma GCC unroll 8
+    for (int c = 0; c < NC; ++c)
+      acc[s][c] = _mm256_setzero_ps ();
+  for (int d = 0; d < D8; d += 8) {
+    __m256 v[NS];
+#pragma GCC unroll 8
+    for (int s = 0; s < NS; ++s)
+      v[s] = _mm256_cvtph_ps (_mm_loadu_si128 (reinterpret_cast<const __m128i*> (e + std::size_t (s) * D + d)));
+#pragma GCC unroll 8
+    for (int c = 0; c < NC; ++c) {
+      const __m256 w = _mm256_loadu_ps (q + std::size_t (c) * D + d);
+#pragma GCC unroll 8
+      for (int s = 0; s < NS; ++s)
+        acc[s][c] = _mm256_fmadd_ps (v[s], w, acc[s][c]);
     }
   }
+  for (int s = 0; s < NS; ++s)
+    for (int c = 0; c < NC; ++c) {
+      alignas (32) float t8[8];
+      _mm256_store_ps (t8, acc[s][c]);
+      float t = 0.f;
+      for (int k = 0; k < 8; ++k)
+        t += t8[k];
+      for (int d = D8; d < D; ++d)
+        t += halfToFloat (e[std::size_t (s) * D + d]) * q[std::size_t (c) * D + d];
+      out[std::size_t (s) * ldo + c] = t;
+    }
 }
-#endif
 
-enum class DotIsa
+using BlockFn = void (*) (const std::uint16_t*, const float*, int, int, float*);
+
+/** The kernels of one ISA: samples per block (kNS), queries per block (up to kNC), and the
+  * instantiation for a smaller remainder of either. */
+template <int NS, int NC>
+struct Avx512Kernel
 {
-  kGeneric,
-  kAvx2,
-  kAvx512
+  static void run (const std::uint16_t* e, const float* q, int D, int ldo, float* out)
+  {
+    blockAvx512<NS, NC> (e, q, D, ldo, out);
+  }
+};
+template <int NS, int NC>
+struct Avx2Kernel
+{
+  static void run (const std::uint16_t* e, const float* q, int D, int ldo, float* out)
+  {
+    blockAvx2<NS, NC> (e, q, D, ldo, out);
+  }
 };
 
-DotIsa
-dotIsa ()
+template <template <int, int> class K, int NS, int... NC>
+BlockFn
+pickBlock (int nc, std::integer_sequence<int, NC...>)
 {
-#ifdef PCL_SPNERF_X86
-  static const DotIsa isa =
-      __builtin_cpu_supports ("avx512f") ? DotIsa::kAvx512
-      : (__builtin_cpu_supports ("avx2") && __builtin_cpu_supports ("fma") && __builtin_cpu_supports ("f16c"))
-          ? DotIsa::kAvx2
-          : DotIsa::kGeneric;
-  return isa;
-#else
-  return DotIsa::kGeneric;
-#endif
+  BlockFn f = nullptr;
+  ((nc == NC + 1 ? (f = &K<NS, NC + 1>::run, 0) : 0), ...);
+  return f;
 }
+#endif
+
 } // namespace
 
 std::uint16_t
@@ -246,29 +256,75 @@ halfToFloat (std::uint16_t h)
   return f;
 }
 
-void
-halfDots (const std::uint16_t* emb, std::size_t samples, int D, const float* q, int C, float* dots, bool simd)
+bool
+halfDotKernelAvailable (HalfDotKernel kernel)
 {
-  const DotIsa isa = simd ? dotIsa () : DotIsa::kGeneric;
-  const std::ptrdiff_t n = std::ptrdiff_t (samples);
-#pragma omp parallel for schedule(static) if (n * D * C > (1 << 20))
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    const std::uint16_t* e = emb + std::size_t (i) * D;
-    float* out = dots + std::size_t (i) * C;
-    switch (isa) {
 #ifdef PCL_SPNERF_X86
-      case DotIsa::kAvx512:
-        dotsAvx512 (e, q, D, C, out);
-        break;
-      case DotIsa::kAvx2:
-        dotsAvx2 (e, q, D, C, out);
-        break;
+  static const bool avx512 = __builtin_cpu_supports ("avx512f");
+  static const bool avx2 =
+      __builtin_cpu_supports ("avx2") && __builtin_cpu_supports ("fma") && __builtin_cpu_supports ("f16c");
+#else
+  const bool avx512 = false, avx2 = false;
 #endif
-      default:
-        for (int c = 0; c < C; ++c)
-          out[c] = dotGeneric (e, q + std::size_t (c) * D, D);
+  switch (kernel) {
+    case HalfDotKernel::kAvx512:
+      return avx512;
+    case HalfDotKernel::kAvx2:
+      return avx2;
+    default:
+      return true;
+  }
+}
+
+void
+halfDots (const std::uint16_t* emb, std::size_t samples, int D, const float* q, int C, float* dots,
+          HalfDotKernel kernel)
+{
+  if (kernel == HalfDotKernel::kDispatched)
+    kernel = halfDotKernelAvailable (HalfDotKernel::kAvx512) ? HalfDotKernel::kAvx512
+             : halfDotKernelAvailable (HalfDotKernel::kAvx2) ? HalfDotKernel::kAvx2
+                                                             : HalfDotKernel::kPlain;
+  else if (!halfDotKernelAvailable (kernel))
+    throw std::invalid_argument ("halfDots: this CPU cannot run the requested kernel");
+  if (samples == 0 || C <= 0)
+    return;
+  if (kernel == HalfDotKernel::kPlain) {
+    const std::ptrdiff_t n = std::ptrdiff_t (samples);
+#pragma omp parallel for schedule(static) if (n * D * C > (1 << 20))
+    for (std::ptrdiff_t i = 0; i < n; ++i)
+      for (int c = 0; c < C; ++c)
+        dots[std::size_t (i) * C + c] = dotGeneric (emb + std::size_t (i) * D, q + std::size_t (c) * D, D);
+    return;
+  }
+#ifdef PCL_SPNERF_X86
+  // Register blocks of ns samples x up to nc queries; a chunk of 48 samples (48 KiB of halves
+  // at D = 512) stays in cache while every query block passes over it.
+  const bool wide = kernel == HalfDotKernel::kAvx512;
+  const int ns = wide ? 3 : 2, nc = wide ? 8 : 6;
+  const auto pick = [&] (int rows, int cols) -> BlockFn {
+    if (wide)
+      return rows == 3   ? pickBlock<Avx512Kernel, 3> (cols, std::make_integer_sequence<int, 8> ())
+             : rows == 2 ? pickBlock<Avx512Kernel, 2> (cols, std::make_integer_sequence<int, 8> ())
+                         : pickBlock<Avx512Kernel, 1> (cols, std::make_integer_sequence<int, 8> ());
+    return rows == 2 ? pickBlock<Avx2Kernel, 2> (cols, std::make_integer_sequence<int, 6> ())
+                     : pickBlock<Avx2Kernel, 1> (cols, std::make_integer_sequence<int, 6> ());
+  };
+  constexpr std::size_t kChunk = 48;
+  const std::ptrdiff_t chunks = std::ptrdiff_t ((samples + kChunk - 1) / kChunk);
+#pragma omp parallel for schedule(static) if (std::size_t(chunks) * D * C > (1u << 18))
+  for (std::ptrdiff_t k = 0; k < chunks; ++k) {
+    const std::size_t i0 = std::size_t (k) * kChunk, i1 = std::min (samples, i0 + kChunk);
+    for (int c0 = 0; c0 < C; c0 += nc) {
+      const int cols = std::min (nc, C - c0);
+      const BlockFn full = pick (ns, cols);
+      std::size_t i = i0;
+      for (; i + std::size_t (ns) <= i1; i += std::size_t (ns))
+        full (emb + i * D, q + std::size_t (c0) * D, D, C, dots + i * C + c0);
+      if (i < i1)
+        pick (int (i1 - i), cols) (emb + i * D, q + std::size_t (c0) * D, D, C, dots + i * C + c0);
     }
   }
+#endif
 }
 
 struct QueryIndex::Mapping
@@ -376,6 +432,20 @@ QueryIndex::open (const std::string& path)
   return q;
 }
 
+namespace
+{
+/** The value medianIndex picks (the lower median, element (n - 1) / 2 in sorted order) of n
+  * floats, through a scratch copy: the same value, without sorting. */
+float
+lowerMedian (const float* v, int n, std::vector<float>& scratch)
+{
+  scratch.assign (v, v + n);
+  const auto mid = scratch.begin () + (n - 1) / 2;
+  std::nth_element (scratch.begin (), mid, scratch.end ());
+  return *mid;
+}
+} // namespace
+
 Eigen::MatrixXf
 QueryIndex::superpointRelevancy (const EmbeddingMatrix& queries, float temperature, ScaleSelection selection,
                                  std::vector<int>* chosen_scale) const
@@ -386,71 +456,91 @@ QueryIndex::superpointRelevancy (const EmbeddingMatrix& queries, float temperatu
                                  std::to_string (D));
   EmbeddingMatrix qn = queries;
   normalizeRows (qn);
-  // Row-major queries for the kernel (EmbeddingMatrix is row-major already; copy to be sure).
-  std::vector<float> q (std::size_t (C) * D);
+  std::vector<float> q (std::size_t (C) * D); // row-major queries for the kernel
   for (int c = 0; c < C; ++c)
     for (int d = 0; d < D; ++d)
       q[std::size_t (c) * D + d] = qn (c, d);
-  // Sample relevancies per scale, samples x C.
+  // Per scale and query the margin m = s_pos - max_k s_neg_k of every sample, query-major
+  // (M[s][c N + i], so a superpoint's samples are contiguous). The relevancy of a sample,
+  // 1 / (1 + exp(τ (max_k s_neg_k - s_pos))) = relevancy (m) below, increases with m: the median
+  // over a superpoint and the largest median of a scale are taken on m and only they go through
+  // the exponential, the same values as taking them on the relevancies (the float path does),
+  // with superpoints x C exponentials instead of samples x C x S. Only Mean, which averages the
+  // relevancies over the scales before the median, needs them per sample.
   const std::size_t N = samples_;
-  std::vector<std::vector<float>> R (std::size_t (S), std::vector<float> (N * C));
-  for (int s = 0; s < S; ++s) {
-    std::vector<float>& r = R[std::size_t (s)];
-    halfDots (emb_ + std::size_t (s) * N * D, N, D, q.data (), C, r.data ());
-    const float* w = worst_ + std::size_t (s) * N;
-    const std::ptrdiff_t n = std::ptrdiff_t (N);
-#pragma omp parallel for schedule(static) if (n > 65536)
-    for (std::ptrdiff_t i = 0; i < n; ++i)
-      for (int c = 0; c < C; ++c) {
-        float& v = r[std::size_t (i) * C + c];
-        v = 1.f / (1.f + std::exp (temperature * (w[i] - v)));
-      }
+  const auto relevancy = [temperature] (float m) { return 1.f / (1.f + std::exp (temperature * -m)); };
+  std::vector<std::vector<float>> M (std::size_t (S), std::vector<float> (N * C));
+  {
+    std::vector<float> dots (N * C);
+    for (int s = 0; s < S; ++s) {
+      halfDots (emb_ + std::size_t (s) * N * D, N, D, q.data (), C, dots.data ());
+      const float* w = worst_ + std::size_t (s) * N;
+      float* m = M[std::size_t (s)].data ();
+      const std::ptrdiff_t n = std::ptrdiff_t (N);
+#pragma omp parallel for schedule(static) if (n * C > 65536)
+      for (std::ptrdiff_t i = 0; i < n; ++i)
+        for (int c = 0; c < C; ++c)
+          m[std::size_t (c) * N + std::size_t (i)] = dots[std::size_t (i) * C + c] - w[i];
+    }
   }
   Eigen::MatrixXf out = Eigen::MatrixXf::Zero (nsp_, C);
   if (chosen_scale)
     chosen_scale->assign (std::size_t (C), -1);
-  std::vector<float> col;
-#pragma omp parallel for schedule(dynamic, 1) private(col) if (C > 1)
-  for (int c = 0; c < C; ++c) {
-    col.resize (N);
-    const auto column = [&] (int s) {
-      for (std::size_t i = 0; i < N; ++i)
-        col[i] = R[std::size_t (s)][i * C + c];
-    };
-    if (selection == ScaleSelection::Mean) {
-      column (0);
-      for (int s = 1; s < S; ++s)
-        for (std::size_t i = 0; i < N; ++i)
-          col[i] += R[std::size_t (s)][i * C + c];
-      for (float& v : col)
-        v /= float (S);
-    }
-    else {
-      int best = 0;
-      float best_val = -1.f;
-      for (int s = 0; s < S; ++s) {
-        column (s);
-        float mx = -1.f;
-        for (int sp = 0; sp < nsp_; ++sp) {
-          const int n = offsets_[sp + 1] - offsets_[sp];
-          if (n == 0)
-            continue;
-          mx = std::max (mx, col[std::size_t (offsets_[sp] + medianIndex (col.data () + offsets_[sp], n))]);
-        }
-        if (mx > best_val) {
-          best_val = mx;
-          best = s;
-        }
-      }
-      if (chosen_scale)
-        (*chosen_scale)[std::size_t (c)] = best;
-      column (best);
-    }
-    for (int sp = 0; sp < nsp_; ++sp) {
+  const std::ptrdiff_t jobs = std::ptrdiff_t (C) * nsp_;
+  std::vector<float> scratch, mean;
+  if (selection == ScaleSelection::Mean) {
+#pragma omp parallel for schedule(static) private(scratch, mean) if (std::size_t(C) * N > 65536)
+    for (std::ptrdiff_t j = 0; j < jobs; ++j) {
+      const int c = int (j / nsp_), sp = int (j % nsp_);
       const int n = offsets_[sp + 1] - offsets_[sp];
-      if (n > 0)
-        out (sp, c) = col[std::size_t (offsets_[sp] + medianIndex (col.data () + offsets_[sp], n))];
+      if (n == 0)
+        continue;
+      const std::size_t at = std::size_t (c) * N + std::size_t (offsets_[sp]);
+      mean.resize (std::size_t (n));
+      for (int k = 0; k < n; ++k) { // the float path's order: scale 0, += the others, / S
+        float v = relevancy (M[0][at + std::size_t (k)]);
+        for (int s = 1; s < S; ++s)
+          v += relevancy (M[std::size_t (s)][at + std::size_t (k)]);
+        mean[std::size_t (k)] = v / float (S);
+      }
+      out (sp, c) = lowerMedian (mean.data (), n, scratch);
     }
+    return out;
+  }
+  // BestPerQuery: the median margins of every scale, then per query the scale whose largest
+  // superpoint relevancy is highest (the first of equal ones, as the float path).
+  std::vector<Eigen::MatrixXf> med (std::size_t (S), Eigen::MatrixXf::Zero (nsp_, C));
+#pragma omp parallel for schedule(static) private(scratch) if (std::size_t(C) * N > 65536)
+  for (std::ptrdiff_t j = 0; j < jobs; ++j) {
+    const int c = int (j / nsp_), sp = int (j % nsp_);
+    const int n = offsets_[sp + 1] - offsets_[sp];
+    if (n == 0)
+      continue;
+    const std::size_t at = std::size_t (c) * N + std::size_t (offsets_[sp]);
+    for (int s = 0; s < S; ++s)
+      med[std::size_t (s)](sp, c) = lowerMedian (M[std::size_t (s)].data () + at, n, scratch);
+  }
+  for (int c = 0; c < C; ++c) {
+    int best = 0;
+    float best_val = -1.f;
+    for (int s = 0; s < S; ++s) {
+      float mx = -std::numeric_limits<float>::infinity ();
+      bool any = false;
+      for (int sp = 0; sp < nsp_; ++sp)
+        if (offsets_[sp + 1] > offsets_[sp]) {
+          mx = std::max (mx, med[std::size_t (s)](sp, c));
+          any = true;
+        }
+      if (any && relevancy (mx) > best_val) {
+        best_val = relevancy (mx);
+        best = s;
+      }
+    }
+    if (chosen_scale)
+      (*chosen_scale)[std::size_t (c)] = best;
+    for (int sp = 0; sp < nsp_; ++sp)
+      if (offsets_[sp + 1] > offsets_[sp])
+        out (sp, c) = relevancy (med[std::size_t (best)](sp, c));
   }
   return out;
 }
@@ -458,12 +548,20 @@ QueryIndex::superpointRelevancy (const EmbeddingMatrix& queries, float temperatu
 std::vector<float>
 QueryIndex::pointRelevancy (const Eigen::MatrixXf& rel, int query) const
 {
-  std::vector<float> out (points_, std::numeric_limits<float>::quiet_NaN ());
-  const std::ptrdiff_t n = std::ptrdiff_t (points_);
-  for (std::ptrdiff_t i = 0; i < n; ++i)
-    if (labels_[i] >= 0)
-      out[std::size_t (i)] = rel (labels_[i], query);
+  std::vector<float> out (points_);
+  pointRelevancy (rel, query, out.data ());
   return out;
+}
+
+void
+QueryIndex::pointRelevancy (const Eigen::MatrixXf& rel, int query, float* out) const
+{
+  const float nan = std::numeric_limits<float>::quiet_NaN ();
+  const float* col = rel.col (query).data ();
+  const std::ptrdiff_t n = std::ptrdiff_t (points_);
+#pragma omp parallel for schedule(static) if (n > 65536)
+  for (std::ptrdiff_t i = 0; i < n; ++i)
+    out[i] = labels_[i] >= 0 ? col[labels_[i]] : nan;
 }
 
 } // namespace merging

@@ -25,13 +25,29 @@ floatToHalf (float f);
 float
 halfToFloat (std::uint16_t h);
 
-/** \brief Per sample and scale s, dots[c] = Σ_d q_c[d] e[d] for the C queries (rows of q, D
-  * floats each, row-major) against every sample's half-precision embedding (D halves, samples
-  * after each other): the kernel of QueryIndex::superpointRelevancy. The SIMD versions (AVX-512
-  * F, AVX2 + F16C, chosen at run time) sum in 16 / 8 partial sums; \a simd false is the plain
-  * twin (one sum in order of d). \param[out] dots samples x C, row-major */
+/** \brief The kernels of halfDots: the one the CPU runs fastest (chosen at run time), the plain
+  * twin (one sum in order of d), or one ISA's (for tests and benchmarks). */
+enum class HalfDotKernel
+{
+  kDispatched,
+  kPlain,
+  kAvx2,  ///< AVX2 + FMA + F16C: register blocks of 2 samples x 6 queries, 8 partial sums
+  kAvx512 ///< AVX-512 F: register blocks of 3 samples x 8 queries, 16 partial sums
+};
+
+/** \brief Whether this CPU can run the kernel (kDispatched and kPlain: always). */
+bool
+halfDotKernelAvailable (HalfDotKernel kernel);
+
+/** \brief dots[i C + c] = Σ_d q_c[d] e_i[d] for the C queries (rows of q, D floats each,
+  * row-major) against every sample's half-precision embedding (D halves, samples after each
+  * other): the kernel of QueryIndex::superpointRelevancy. Each SIMD kernel converts a block of
+  * samples once and keeps the block's sums in registers, over chunks of 48 samples shared by
+  * the threads. Throws std::invalid_argument for a kernel the CPU lacks.
+  * \param[out] dots samples x C, row-major */
 void
-halfDots (const std::uint16_t* emb, std::size_t samples, int D, const float* q, int C, float* dots, bool simd = true);
+halfDots (const std::uint16_t* emb, std::size_t samples, int D, const float* q, int C, float* dots,
+          HalfDotKernel kernel = HalfDotKernel::kDispatched);
 
 /** \brief The query file ("query_index.bin" beside embeddings.bin): magic "SPNQIDX1", version,
   * then in 64-byte aligned sections: the scales, the superpoint offsets and sample points, per
@@ -72,6 +88,8 @@ public:
                                        std::vector<int>* chosen_scale = nullptr) const;
   /** \brief Per point the relevancy of its superpoint (NaN for a point in none). */
   std::vector<float> pointRelevancy (const Eigen::MatrixXf& superpoint_relevancy, int query) const;
+  /** \brief The same into out[0, points()) (a caller's buffer, reused over queries). */
+  void pointRelevancy (const Eigen::MatrixXf& superpoint_relevancy, int query, float* out) const;
 
 private:
   struct Mapping;
