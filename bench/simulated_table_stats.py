@@ -135,6 +135,26 @@ def main(paths):
                     lo, hi = bootstrap(d)
                     print("| %s (`%s` - `%s`) | %+.1f [%+.1f, %+.1f] |" % (name, a, b, st.mean(d), lo, hi))
             print()
+        # The first step per class: each class's share of the mIoU gap between the two votes
+        # (its IoU difference / the classes scored in the scene, averaged over the scenes).
+        a, b = ACCOUNT[0][0], ACCOUNT[0][1]
+        pairs = [(by.get((preset, l, s, a)), by.get((preset, l, s, b))) for l, s in scenes]
+        if all(x and y for x, y in pairs):
+            share, iou_a, iou_b = {}, {}, {}
+            for x, y in pairs:
+                scored = [c for c, v in x["per_class_iou"].items() if v is not None]
+                for c in scored:
+                    va, vb = x["per_class_iou"][c], y["per_class_iou"].get(c) or 0.0
+                    share.setdefault(c, []).append(100 * (va - vb) / len(scored))
+                    iou_a.setdefault(c, []).append(100 * va)
+                    iou_b.setdefault(c, []).append(100 * vb)
+            print("| class | `%s` IoU | `%s` IoU | its share of the mIoU gap [95 %% CI] |" % (a, b))
+            print("|---|---:|---:|---:|")
+            for c in sorted(share, key=lambda c: -st.mean(share[c])):
+                lo, hi = bootstrap(share[c])
+                print("| %s | %.1f | %.1f | %+.2f [%+.2f, %+.2f] |"
+                      % (c, st.mean(iou_a[c]), st.mean(iou_b[c]), st.mean(share[c]), lo, hi))
+            print()
         # The fields' fidelity to their own features (report.json "fidelity", doc/field.md):
         # mean over the scenes, per query scale.
         fid_rows = [r for r in FIDELITY_ROWS if all(by.get((preset, l, s, r), {}).get("fidelity") for l, s in scenes)]

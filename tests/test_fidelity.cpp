@@ -168,6 +168,17 @@ TEST (Fidelity, MatchesAHandComputedTwin)
     double cos_sum = 0;
     Eigen::Vector4d mf = Eigen::Vector4d::Zero (), mt = Eigen::Vector4d::Zero ();
     int seen = 0, agree = 0, f_ok = 0, t_ok = 0, loo_n = 0, loo_ok = 0;
+    int c_n[3] = {0, 0, 0}, c_f[3] = {0, 0, 0}, c_t[3] = {0, 0, 0};
+    double c_fm[3] = {0, 0, 0}, c_tm[3] = {0, 0, 0};
+    // margin of class c: its score minus the best other class's, unit texts (text 2 has norm 2)
+    const auto margin3 = [] (const Eigen::Vector4d& x, int c) {
+      const double s[3] = {x[0], x[1], x[3]};
+      double other = -1e30;
+      for (int k = 0; k < 3; ++k)
+        if (k != c)
+          other = std::max (other, s[k]);
+      return s[c] - other;
+    };
     for (std::size_t i = 0; i < pts.size (); ++i) {
       if (obs[i].empty ())
         continue;
@@ -181,6 +192,11 @@ TEST (Fidelity, MatchesAHandComputedTwin)
       agree += argmax3 (fi) == argmax3 (t);
       f_ok += argmax3 (fi) == gt[i];
       t_ok += argmax3 (t) == gt[i];
+      ++c_n[gt[i]];
+      c_f[gt[i]] += argmax3 (fi) == gt[i];
+      c_t[gt[i]] += argmax3 (t) == gt[i];
+      c_fm[gt[i]] += margin3 (fi, gt[i]);
+      c_tm[gt[i]] += margin3 (t, gt[i]);
       if (obs[i].size () >= 2)
         for (const Eigen::Vector4d& o : obs[i]) {
           ++loo_n;
@@ -196,6 +212,20 @@ TEST (Fidelity, MatchesAHandComputedTwin)
     EXPECT_DOUBLE_EQ (r.agreement, double (agree) / seen);
     EXPECT_DOUBLE_EQ (r.field_accuracy, double (f_ok) / seen);
     EXPECT_DOUBLE_EQ (r.target_accuracy, double (t_ok) / seen);
+    ASSERT_EQ (r.class_points.size (), 3u);
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_EQ (r.class_points[std::size_t (c)], std::size_t (c_n[c])) << "class " << c;
+      if (c_n[c] == 0) {
+        EXPECT_TRUE (std::isnan (r.class_field_accuracy[std::size_t (c)]));
+        EXPECT_TRUE (f.toJson ()["scales"][si]["per_class"]["field_accuracy"][std::size_t (c)].is_null ());
+      }
+      else {
+        EXPECT_DOUBLE_EQ (r.class_field_accuracy[std::size_t (c)], double (c_f[c]) / c_n[c]) << "class " << c;
+        EXPECT_DOUBLE_EQ (r.class_target_accuracy[std::size_t (c)], double (c_t[c]) / c_n[c]) << "class " << c;
+        EXPECT_NEAR (r.class_field_margin[std::size_t (c)], c_fm[c] / c_n[c], 1e-5) << "class " << c;
+        EXPECT_NEAR (r.class_target_margin[std::size_t (c)], c_tm[c] / c_n[c], 1e-5) << "class " << c;
+      }
+    }
     EXPECT_EQ (r.loo_observations, std::size_t (loo_n));
     EXPECT_DOUBLE_EQ (r.loo_agreement, double (loo_ok) / loo_n);
   }

@@ -51,6 +51,20 @@ Fidelity::toJson () const
       e["field_accuracy"] = finiteOrNull (s.field_accuracy);
       e["target_accuracy"] = finiteOrNull (s.target_accuracy);
     }
+    if (!s.class_points.empty ()) {
+      nlohmann::json fa = nlohmann::json::array (), ta = fa, fm = fa, tm = fa;
+      for (std::size_t c = 0; c < s.class_points.size (); ++c) {
+        fa.push_back (finiteOrNull (s.class_field_accuracy[c]));
+        ta.push_back (finiteOrNull (s.class_target_accuracy[c]));
+        fm.push_back (finiteOrNull (s.class_field_margin[c]));
+        tm.push_back (finiteOrNull (s.class_target_margin[c]));
+      }
+      e["per_class"] = {{"points", s.class_points},
+                        {"field_accuracy", fa},
+                        {"target_accuracy", ta},
+                        {"field_margin", fm},
+                        {"target_margin", tm}};
+    }
     a.push_back (e);
   }
   return {{"sampled", sampled}, {"scales", a}};
@@ -159,6 +173,15 @@ measureFidelity (const std::vector<Eigen::Vector3f>& points, const io::PosedImag
     const Eigen::MatrixXf fs = f * T.transpose (), ts = t * T.transpose ();
     double cos_sum = 0;
     std::size_t agree = 0, gt_n = 0, f_ok = 0, t_ok = 0;
+    std::vector<std::size_t> c_n (gt ? std::size_t (C) : 0, 0), c_f (c_n), c_t (c_n);
+    std::vector<double> c_fm (c_n.size (), 0.0), c_tm (c_n.size (), 0.0);
+    const auto margin = [C] (const Eigen::MatrixXf& scores, Eigen::Index row, int c) {
+      float other = -std::numeric_limits<float>::infinity ();
+      for (int k = 0; k < C; ++k)
+        if (k != c)
+          other = std::max (other, scores (row, k));
+      return double (scores (row, c)) - double (other);
+    };
     for (std::size_t q = 0; q < seen.size (); ++q) {
       cos_sum += double (f.row (Eigen::Index (q)).dot (t.row (Eigen::Index (q))));
       Eigen::Index af = 0, at = 0;
@@ -171,6 +194,13 @@ measureFidelity (const std::vector<Eigen::Vector3f>& points, const io::PosedImag
           ++gt_n;
           f_ok += af == g;
           t_ok += at == g;
+          ++c_n[std::size_t (g)];
+          c_f[std::size_t (g)] += af == g;
+          c_t[std::size_t (g)] += at == g;
+          if (C > 1) {
+            c_fm[std::size_t (g)] += margin (fs, Eigen::Index (q), g);
+            c_tm[std::size_t (g)] += margin (ts, Eigen::Index (q), g);
+          }
         }
       }
     }
@@ -182,6 +212,18 @@ measureFidelity (const std::vector<Eigen::Vector3f>& points, const io::PosedImag
     if (gt) {
       r.field_accuracy = gt_n ? double (f_ok) / double (gt_n) : std::numeric_limits<double>::quiet_NaN ();
       r.target_accuracy = gt_n ? double (t_ok) / double (gt_n) : std::numeric_limits<double>::quiet_NaN ();
+      r.class_points = c_n;
+      for (int c = 0; c < C; ++c) {
+        const double nc = double (c_n[std::size_t (c)]);
+        r.class_field_accuracy.push_back (nc > 0 ? double (c_f[std::size_t (c)]) / nc
+                                                 : std::numeric_limits<double>::quiet_NaN ());
+        r.class_target_accuracy.push_back (nc > 0 ? double (c_t[std::size_t (c)]) / nc
+                                                  : std::numeric_limits<double>::quiet_NaN ());
+        r.class_field_margin.push_back (nc > 0 && C > 1 ? c_fm[std::size_t (c)] / nc
+                                                        : std::numeric_limits<double>::quiet_NaN ());
+        r.class_target_margin.push_back (nc > 0 && C > 1 ? c_tm[std::size_t (c)] / nc
+                                                         : std::numeric_limits<double>::quiet_NaN ());
+      }
     }
     // Leave one view out: the sum's scores minus the observation's own (scores are linear).
     std::vector<Eigen::VectorXf> total (M);

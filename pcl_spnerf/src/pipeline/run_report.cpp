@@ -263,6 +263,28 @@ RunReport::toMarkdown () const
          << g (e, "agreement", "%.3f") << " | " << g (e, "loo_agreement", "%.3f") << " | "
          << g (e, "field_accuracy", "%.3f") << " / " << g (e, "target_accuracy", "%.3f") << " |\n";
     md << "\n";
+    // Per class (with ground truth): the overall accuracy is the large classes'.
+    const json& sc = fidelity["scales"];
+    if (!sc.empty () && sc[0].contains ("per_class") &&
+        sc[0]["per_class"]["points"].size () == inputs.classes.size ()) {
+      md << "Per class at the smallest scale (" << g (sc[0], "scale", "%.3f")
+         << " m): the share of its labelled sampled points whose arg-max is the class, and the mean margin "
+            "(its score minus the best other class's; > 0 wins), field f / target t:\n\n";
+      md << "| class | points | accuracy f / t | margin f / t |\n|---|---:|---|---|\n";
+      const json& pc = sc[0]["per_class"];
+      auto at = [&] (const char* key, std::size_t c, const char* fmt) {
+        if (!pc.contains (key) || pc[key][c].is_null ())
+          return std::string ("–");
+        char b[24];
+        std::snprintf (b, sizeof b, fmt, pc[key][c].get<double> ());
+        return std::string (b);
+      };
+      for (std::size_t c = 0; c < inputs.classes.size (); ++c)
+        md << "| " << inputs.classes[c] << " | " << pc["points"][c].get<std::size_t> () << " | "
+           << at ("field_accuracy", c, "%.2f") << " / " << at ("target_accuracy", c, "%.2f") << " | "
+           << at ("field_margin", c, "%+.3f") << " / " << at ("target_margin", c, "%+.3f") << " |\n";
+      md << "\n";
+    }
   }
 
   if (renders.is_object () && !renders.empty ()) {

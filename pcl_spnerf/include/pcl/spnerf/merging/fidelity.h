@@ -44,6 +44,15 @@ struct ScaleFidelity
   /// with ground truth: share of the labelled points whose arg-max is their class (NaN without)
   double field_accuracy = std::numeric_limits<double>::quiet_NaN ();
   double target_accuracy = std::numeric_limits<double>::quiet_NaN ();
+  /// with ground truth, per class c (the rows of the texts): the labelled points of class c
+  /// among the seen ones, and the share of them whose arg-max of f (of t) is c (NaN for none) —
+  /// where the overall accuracy, dominated by the large classes, hides a class the field loses
+  std::vector<std::size_t> class_points;
+  std::vector<double> class_field_accuracy, class_target_accuracy;
+  /// with ground truth, per class c: the mean over its points of the margin q̂_c·x − max_{c' ≠ c}
+  /// q̂_c'·x for x = f̂ (field) and x = t̂ (target): how far the class wins (> 0) or loses, a finer
+  /// figure than the accuracy where the margins are a few hundredths (NaN for no points)
+  std::vector<double> class_field_margin, class_target_margin;
 };
 
 /** \brief measureFidelity()'s result: one entry per scale. */
@@ -52,8 +61,11 @@ struct Fidelity
   std::size_t sampled = 0; ///< points drawn
   std::vector<ScaleFidelity> scales;
   /** \brief {"sampled", "scales": [{"scale", "points", "mean_cos", "field_cone", "target_cone",
-    * "agreement", "loo_agreement", "loo_observations", "field_accuracy", "target_accuracy"}]}
-    * (the accuracies only with ground truth). */
+    * "agreement", "loo_agreement", "loo_observations", "field_accuracy", "target_accuracy",
+    * "per_class": {"points", "field_accuracy", "target_accuracy", "field_margin", "target_margin":
+    * [...]}}]} (the
+    * accuracies only with ground truth; per class in the texts' order, null for a class without
+    * points). */
   nlohmann::json toJson () const;
 };
 
