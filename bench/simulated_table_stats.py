@@ -101,7 +101,7 @@ def main(paths):
             sec = st.mean(g["seconds"] for g in got)
             cells = ["%.1f +- %.1f" % (st.mean(mi), st.stdev(mi) if len(mi) > 1 else 0),
                      "%.1f +- %.1f" % (st.mean(ma), st.stdev(ma) if len(ma) > 1 else 0)]
-            if row == "spnerf":
+            if row == "spnerf" or any(by.get((preset, l, s, "spnerf")) is None for l, s in scenes):
                 cells += ["-", "-", "-"]
             else:
                 ref = [by[(preset, l, s, "spnerf")] for l, s in scenes]
@@ -173,6 +173,28 @@ def main(paths):
                     print("| %s | %d (%.2f m) | %.3f | %.3f | %.3f | %+.3f [%+.3f, %+.3f] | %.3f (%.3f) | %s |"
                           % (row, k, m("scale"), m("mean_cos"), m("field_cone"), m("target_cone"), st.mean(dc), lo, hi,
                              m("agreement"), m("loo_agreement"), acc))
+            print()
+        # Per class at the smallest scale (runs whose report has fidelity "per_class"): where the
+        # field loses to its own targets, the accuracy and the mean class margin of f and of t.
+        pc_rows = [r for r in FIDELITY_ROWS + ["pointwise"]
+                   if all("per_class" in (by.get((preset, l, s, r), {}).get("fidelity") or {"scales": [{}]})["scales"][0]
+                          for l, s in scenes)]
+        for row in pc_rows:
+            prs = [by[(preset, l, s, row)] for l, s in scenes]
+            classes = list(prs[0]["per_class_iou"].keys())
+            print("| field of `%s`, smallest scale | points | accuracy f / t | margin f / t | margin f - t [95 %% CI] |" % row)
+            print("|---|---:|---:|---:|---:|")
+            for k, c in enumerate(classes):
+                e = [r["fidelity"]["scales"][0]["per_class"] for r in prs]
+                have = [x for x in e if x["field_margin"][k] is not None]
+                if not have:
+                    continue
+                m = lambda key: st.mean(x[key][k] for x in have)
+                d = [x["field_margin"][k] - x["target_margin"][k] for x in have]
+                lo, hi = bootstrap(d)
+                print("| %s | %.0f | %.2f / %.2f | %+.3f / %+.3f | %+.3f [%+.3f, %+.3f] |"
+                      % (c, m("points"), m("field_accuracy"), m("target_accuracy"), m("field_margin"),
+                         m("target_margin"), st.mean(d), lo, hi))
             print()
         print("| the paper's ordering | paired mIoU difference [95 % CI] | reading |")
         print("|---|---:|---|")
