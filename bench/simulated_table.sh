@@ -84,6 +84,9 @@ scene () { # preset layout seed: the rows of one scene, in order
   run_row "$preset" "$layout" "$seed" "spnerf w/o consistency" "$d/nocons" "" --method spnerf --ablation no-consistency
   # not a paper row: the field trained without the density loss of eq. 5 (density_weight 0)
   run_row "$preset" "$layout" "$seed" "spnerf w/o density" "$d/nodensity" "_nodensity" --method spnerf
+  # not a paper row: language rays balanced over feature clusters (ray_sampling "balanced")
+  run_row "$preset" "$layout" "$seed" "spnerf balanced rays" "$d/balanced" "_balanced" --method spnerf
+  run_row "$preset" "$layout" "$seed" "pointwise balanced rays" "$d/balanced" "_balanced" --method pointwise
   run_row "$preset" "$layout" "$seed" "spnerf w/o both" "$d/nocons" "" --method spnerf --ablation no-both
   run_row "$preset" "$layout" "$seed" "lerf render-project" "$d/lerf" "" --method lerf-render-project
   run_row "$preset" "$layout" "$seed" "lerf pointwise" "$d/lerf" "" --method lerf-pointwise

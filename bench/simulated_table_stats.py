@@ -19,8 +19,9 @@ ROWS = ["spnerf", "spnerf w/o affinity", "spnerf w/o consistency", "spnerf w/o b
         # not the paper's rows: the SPNeRF field read per point (and voted per superpoint as the
         # fusion row votes, a diagnostic), and the label-free calibrated readouts
         "pointwise", "pointwise superpoints", "spnerf calibrated", "fusion2d superpoints calibrated",
-        # the field trained without eq. 5's density loss (density_weight 0)
-        "spnerf w/o density"]
+        # the field trained without eq. 5's density loss (density_weight 0), and with language
+        # rays balanced over feature clusters (ray_sampling "balanced"; and read per point)
+        "spnerf w/o density", "spnerf balanced rays", "pointwise balanced rays"]
 # Issue 23's targets, each a paired comparison (a - b >= margin): what holds and what does not.
 TARGETS = [("pointwise", "fusion2d", 0.0, "the SPNeRF field read per point >= fusion2d"),
            ("lerf pointwise", "fusion2d", 0.0, "the LERF field read per point >= fusion2d"),
@@ -37,7 +38,7 @@ ACCOUNT = [("fusion2d superpoints", "pointwise superpoints",
             "the merging: a vote over every point vs the median relevancy of N_p samples (same field)"),
            ("spnerf w/o affinity", "spnerf", "the affinity step (eq. 8-10)"),
            ("pointwise superpoints", "pointwise", "the superpoint vote over the field read per point")]
-FIDELITY_ROWS = ["spnerf", "spnerf w/o consistency", "lerf pointwise"]
+FIDELITY_ROWS = ["spnerf", "spnerf w/o consistency", "lerf pointwise", "pointwise balanced rays"]
 # The paper's orderings (Table 1: SPNeRF 17.25 > LERF 10.5 mIoU; Table 2: 17.25 > 17.13 > 15.31 > 13.78).
 ORDERINGS = [("spnerf", "lerf render-project", "Table 1: SPNeRF > LERF"),
              ("spnerf", "spnerf w/o affinity", "Table 2: full > w/o affinity"),
@@ -45,7 +46,9 @@ ORDERINGS = [("spnerf", "lerf render-project", "Table 1: SPNeRF > LERF"),
              ("spnerf w/o affinity", "spnerf w/o both", "Table 2: w/o affinity > w/o both"),
              ("spnerf w/o consistency", "spnerf w/o both", "Table 2: w/o consistency > w/o both"),
              ("spnerf", "spnerf w/o both", "Table 2: full > w/o both"),
-             ("spnerf", "spnerf w/o density", "full > w/o density (eq. 5; not in the paper's Table 2)")]
+             ("spnerf", "spnerf w/o density", "full > w/o density (eq. 5; not in the paper's Table 2)"),
+             ("spnerf balanced rays", "spnerf", "balanced language rays > uniform (not the paper's)"),
+             ("pointwise balanced rays", "pointwise", "balanced language rays > uniform, the field read per point")]
 
 
 def bootstrap(diffs, n=10000, seed=1):

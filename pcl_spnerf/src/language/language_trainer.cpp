@@ -68,6 +68,20 @@ LanguageTrainerConfig::table ()
       config::field ("consistency_pairs", &S::consistency_pairs, "point pairs per step"),
       config::field ("consistency_scales", &S::consistency_scales, "S of eq. 4"),
       config::field ("density_weight", &S::density_weight, "lambda of eq. 5 (0 disables it)"),
+      config::choice<S, LanguageTrainerConfig::RaySampling> (
+          "ray_sampling", [] (S& s) -> LanguageTrainerConfig::RaySampling& { return s.ray_sampling; },
+          {{"uniform", LanguageTrainerConfig::RaySampling::Uniform},
+           {"balanced", LanguageTrainerConfig::RaySampling::Balanced}},
+          "language-ray pixels: uniform (LERF) or balanced over feature clusters (not the paper's)"),
+      config::fieldAt<S, int> (
+          "ray_sampling_clusters", [] (S& s) -> int& { return s.balanced.clusters; },
+          "balanced: k of the k-means over the views' smallest-crop features", config::atLeast<int> (1)),
+      config::fieldAt<S, float> (
+          "ray_sampling_power", [] (S& s) -> float& { return s.balanced.power; },
+          "balanced: a cell's weight is its cluster's share^-power (0 = uniform)"),
+      config::fieldAt<S, int> (
+          "ray_sampling_stride", [] (S& s) -> int& { return s.balanced.stride; },
+          "balanced: pixels between the clustered cells", config::atLeast<int> (1)),
       config::field ("feature_views", &S::feature_views, "language rays from this many evenly spaced views (0 = all)"),
       config::field ("seed", &S::seed, "training seed"),
   });
@@ -99,6 +113,7 @@ LanguageTrainerConfig::validate () const
   trainer.validate ();
   language.validate ();
   require (feature_views >= 0, ctx, "feature_views must be >= 0 (0 = every view)");
+  require (balanced.power >= 0.f && std::isfinite (balanced.power), ctx, "ray_sampling_power must be >= 0");
   require (language_start <= consistency_start && consistency_start <= steps, ctx,
            "need language_start <= consistency_start <= steps");
   require (language_rays_per_batch >= 1 && consistency_pairs >= 1 && consistency_scales >= 1 && language_lr > 0 &&
@@ -185,6 +200,11 @@ LanguageTrainer::LanguageTrainer (const io::PosedImageSet& images, const std::ve
   features_.assign (images.size (), nullptr);
   for (std::size_t i : feature_frames_)
     features_[i] = extractor_->extract (images, i);
+  if (config.ray_sampling == LanguageTrainerConfig::RaySampling::Balanced) {
+    BalancedSamplingParams bp = config.balanced;
+    bp.seed = config.seed;
+    sampler_ = BalancedPixelSampler (images, features_, bp);
+  }
 
   // World scales for the consistency loss and for queries: crop sizes at the typical
   // camera-to-surface distance (median over cameras of the distance to the cloud centroid).
@@ -267,10 +287,20 @@ LanguageTrainer::step ()
     std::vector<float> jitter (R), crop (R), hfy (R), lerf_per_t (R);
     std::vector<float> level (static_cast<std::size_t> (D), 0.f);
     for (int r = 0; r < R; ++r) {
-      const std::size_t i = feature_frames_[std::size_t (rng_ () % feature_frames_.size ())];
+      std::size_t i;
+      float u, v;
+      if (config_.ray_sampling == LanguageTrainerConfig::RaySampling::Balanced) {
+        const BalancedPixelSampler::Pixel p = sampler_.sample (rng_);
+        i = p.view;
+        u = p.u;
+        v = p.v;
+      }
+      else {
+        i = feature_frames_[std::size_t (rng_ () % feature_frames_.size ())];
+        u = uniform01 (rng_) * float (images_.frame (i).camera.width) - 0.5f;
+        v = uniform01 (rng_) * float (images_.frame (i).camera.height) - 0.5f;
+      }
       const io::PinholeCamera& cam = images_.frame (i).camera;
-      const float u = uniform01 (rng_) * float (cam.width) - 0.5f;
-      const float v = uniform01 (rng_) * float (cam.height) - 0.5f;
       const float k = uniform01 (rng_) * S1;
       jitter[r] = uniform01 (rng_);
       const int k0 = std::min (int (k), int (S1));

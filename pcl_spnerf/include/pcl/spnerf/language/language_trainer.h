@@ -10,6 +10,7 @@
 #include <pcl/spnerf/field/trainer.h>
 #include <pcl/spnerf/language/consistency_loss.h>
 #include <pcl/spnerf/language/language_loss.h>
+#include <pcl/spnerf/language/ray_sampler.h>
 #include <pcl/spnerf/language_field.h>
 
 #include <nlohmann/json.hpp>
@@ -69,6 +70,17 @@ struct LanguageTrainerConfig
   int consistency_pairs = 1024;
   int consistency_scales = 3;   ///< S of eq. 4: crop scales spread over the training range
   float density_weight = 0.01f; ///< λ of eq. 5 (0 disables it)
+  /** \brief Where the language rays go: Uniform over the pixels of the feature views (LERF; the
+    * default), or Balanced (not the paper's: BalancedPixelSampler, label-free, rare features get
+    * as many rays as common ones with power 1; doc/field.md "Where the field loses its own
+    * features"). */
+  enum class RaySampling
+  {
+    Uniform,
+    Balanced
+  };
+  RaySampling ray_sampling = RaySampling::Uniform;
+  BalancedSamplingParams balanced; ///< with Balanced (its seed is this config's seed)
   int feature_views =
       0; ///< language rays from this many evenly spaced views only (featureViews; 0 = all): the feature cost scales with it, the RGB field still sees every view
   std::uint64_t seed = 0;
@@ -146,6 +158,7 @@ private:
   field::UnitCubeTransform tf_;
   features::FeatureExtractor::ConstPtr extractor_;
   std::vector<features::ImageFeatures::ConstPtr> features_; ///< null for views without features (feature_views)
+  BalancedPixelSampler sampler_; ///< with RaySampling::Balanced
   std::vector<std::size_t> feature_frames_;                 ///< the views that have features
   std::unique_ptr<field::RadianceFieldTrainer> rgb_;
   field::LanguageNetwork<float> net_;
