@@ -79,7 +79,7 @@ TEST (RaySampler, SphericalKMeansFindsTheDirections)
   for (int i = 0; i < 100; ++i)
     for (int j = 0; j < 100; ++j)
       ASSERT_EQ (a[i] == a[j], truth[i] == truth[j]) << i << " " << j;
-  EXPECT_EQ (language::sphericalKMeans (X, 3, 10, 1), a); // deterministic
+  EXPECT_EQ (language::sphericalKMeans (X, 3, 10, 1), a);             // deterministic
   EXPECT_EQ (language::sphericalKMeans (X, 500, 3, 1).size (), 100u); // k > n is reduced
 }
 
@@ -87,7 +87,7 @@ TEST (RaySampler, BalancedDrawsEveryClusterAlikeAndPowerZeroIsUniform)
 {
   const io::PosedImageSet set = views (2);
   std::vector<features::ImageFeatures::ConstPtr> feats = {std::make_shared<TwoRegionFeatures> (6),
-                                                           std::make_shared<TwoRegionFeatures> (22)};
+                                                          std::make_shared<TwoRegionFeatures> (22)};
   const auto inside = [&] (const language::BalancedPixelSampler::Pixel& p) {
     return static_cast<const TwoRegionFeatures&> (*feats[p.view]).inside (p.u, p.v);
   };

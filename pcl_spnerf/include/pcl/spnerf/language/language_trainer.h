@@ -158,7 +158,7 @@ private:
   field::UnitCubeTransform tf_;
   features::FeatureExtractor::ConstPtr extractor_;
   std::vector<features::ImageFeatures::ConstPtr> features_; ///< null for views without features (feature_views)
-  BalancedPixelSampler sampler_; ///< with RaySampling::Balanced
+  BalancedPixelSampler sampler_;                            ///< with RaySampling::Balanced
   std::vector<std::size_t> feature_frames_;                 ///< the views that have features
   std::unique_ptr<field::RadianceFieldTrainer> rgb_;
   field::LanguageNetwork<float> net_;

@@ -20,10 +20,10 @@ namespace language
 /** \brief Parameters of BalancedPixelSampler (LanguageTrainerConfig "ray_sampling_*"). */
 struct BalancedSamplingParams
 {
-  int stride = 8;        ///< pixels between the grid cells whose features are clustered
-  int clusters = 16;     ///< k of the spherical k-means over every cell of every feature view
-  float power = 1.f;     ///< a cell's weight is (its cluster's share of the cells)^-power: 0 = uniform
-  int iterations = 10;   ///< k-means iterations (after a k-means++ start)
+  int stride = 8;      ///< pixels between the grid cells whose features are clustered
+  int clusters = 16;   ///< k of the spherical k-means over every cell of every feature view
+  float power = 1.f;   ///< a cell's weight is (its cluster's share of the cells)^-power: 0 = uniform
+  int iterations = 10; ///< k-means iterations (after a k-means++ start)
   std::uint64_t seed = 0;
 };
 
