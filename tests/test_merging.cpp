@@ -61,6 +61,21 @@ TEST (Relevancy, MedianIsAnActualSample)
   EXPECT_EQ (merging::medianIndex (w, 0), -1);
 }
 
+TEST (Relevancy, MedianValueIsTheValueMedianIndexPicks)
+{
+  // Random lengths 1..12 with ties (values from a small set), against the sorting twin.
+  std::mt19937 rng (11);
+  std::vector<float> scratch;
+  for (int trial = 0; trial < 500; ++trial) {
+    const int n = 1 + int (rng () % 12);
+    std::vector<float> v (static_cast<std::size_t> (n));
+    for (float& x : v)
+      x = float (rng () % 5) * 0.25f;
+    ASSERT_EQ (merging::medianValue (v.data (), n, scratch), v[std::size_t (merging::medianIndex (v.data (), n))])
+        << "trial " << trial;
+  }
+}
+
 TEST (Affinity, HandComputedThreeSuperpoints)
 {
   // R = (0.9, 0.5, 0.1), N_a = 1: positive {0}, negative {2}; f0=(1,0), f1=(0.8,0.6), f2=(0,1).

@@ -90,6 +90,19 @@ dotGeneric (const std::uint16_t* e, const float* q, int D)
 }
 
 #ifdef PCL_SPNERF_X86
+/** The end of one dot of the SIMD kernels: the sum of the accumulator's n lanes in order, then
+  * the scalar tail d in [from, D) of the half row e and the query q. */
+float
+finishDot (const float* lanes, int n, const std::uint16_t* e, const float* q, int from, int D)
+{
+  float t = 0.f;
+  for (int k = 0; k < n; ++k)
+    t += lanes[k];
+  for (int d = from; d < D; ++d)
+    t += halfToFloat (e[d]) * q[d];
+  return t;
+}
+
 /** Dots of NS samples (rows of D halves from e) with NC queries (rows of D floats from q) in
   * NS x NC AVX-512 accumulators (<= 24 of the 32 registers, with NS conversions and one query
   * load beside them): each half row is converted once per 16 d and used NC times, each query
@@ -120,14 +133,9 @@ blockAvx512 (const std::uint16_t* e, const float* q, int D, int ldo, float* out)
   }
   for (int s = 0; s < NS; ++s)
     for (int c = 0; c < NC; ++c) {
-      alignas (64) float t16[16];
-      _mm512_store_ps (t16, acc[s][c]);
-      float t = 0.f;
-      for (int k = 0; k < 16; ++k)
-        t += t16[k];
-      for (int d = D16; d < D; ++d)
-        t += halfToFloat (e[std::size_t (s) * D + d]) * q[std::size_t (c) * D + d];
-      out[std::size_t (s) * ldo + c] = t;
+      alignas (64) float lanes[16];
+      _mm512_store_ps (lanes, acc[s][c]);
+      out[std::size_t (s) * ldo + c] = finishDot (lanes, 16, e + std::size_t (s) * D, q + std::size_t (c) * D, D16, D);
     }
 }
 
@@ -158,21 +166,16 @@ blockAvx2 (const std::uint16_t* e, const float* q, int D, int ldo, float* out)
   }
   for (int s = 0; s < NS; ++s)
     for (int c = 0; c < NC; ++c) {
-      alignas (32) float t8[8];
-      _mm256_store_ps (t8, acc[s][c]);
-      float t = 0.f;
-      for (int k = 0; k < 8; ++k)
-        t += t8[k];
-      for (int d = D8; d < D; ++d)
-        t += halfToFloat (e[std::size_t (s) * D + d]) * q[std::size_t (c) * D + d];
-      out[std::size_t (s) * ldo + c] = t;
+      alignas (32) float lanes[8];
+      _mm256_store_ps (lanes, acc[s][c]);
+      out[std::size_t (s) * ldo + c] = finishDot (lanes, 8, e + std::size_t (s) * D, q + std::size_t (c) * D, D8, D);
     }
 }
 
 using BlockFn = void (*) (const std::uint16_t*, const float*, int, int, float*);
 
-/** The kernels of one ISA: samples per block (kNS), queries per block (up to kNC), and the
-  * instantiation for a smaller remainder of either. */
+/** The block kernels as class templates, so that pickBlock can instantiate either ISA's for a
+  * given number of samples and queries (the remainders of a chunk included). */
 template <int NS, int NC>
 struct Avx512Kernel
 {
@@ -432,20 +435,6 @@ QueryIndex::open (const std::string& path)
   return q;
 }
 
-namespace
-{
-/** The value medianIndex picks (the lower median, element (n - 1) / 2 in sorted order) of n
-  * floats, through a scratch copy: the same value, without sorting. */
-float
-lowerMedian (const float* v, int n, std::vector<float>& scratch)
-{
-  scratch.assign (v, v + n);
-  const auto mid = scratch.begin () + (n - 1) / 2;
-  std::nth_element (scratch.begin (), mid, scratch.end ());
-  return *mid;
-}
-} // namespace
-
 Eigen::MatrixXf
 QueryIndex::superpointRelevancy (const EmbeddingMatrix& queries, float temperature, ScaleSelection selection,
                                  std::vector<int>* chosen_scale) const
@@ -503,7 +492,7 @@ QueryIndex::superpointRelevancy (const EmbeddingMatrix& queries, float temperatu
           v += relevancy (M[std::size_t (s)][at + std::size_t (k)]);
         mean[std::size_t (k)] = v / float (S);
       }
-      out (sp, c) = lowerMedian (mean.data (), n, scratch);
+      out (sp, c) = medianValue (mean.data (), n, scratch);
     }
     return out;
   }
@@ -518,21 +507,19 @@ QueryIndex::superpointRelevancy (const EmbeddingMatrix& queries, float temperatu
       continue;
     const std::size_t at = std::size_t (c) * N + std::size_t (offsets_[sp]);
     for (int s = 0; s < S; ++s)
-      med[std::size_t (s)](sp, c) = lowerMedian (M[std::size_t (s)].data () + at, n, scratch);
+      med[std::size_t (s)](sp, c) = medianValue (M[std::size_t (s)].data () + at, n, scratch);
   }
   for (int c = 0; c < C; ++c) {
     int best = 0;
     float best_val = -1.f;
     for (int s = 0; s < S; ++s) {
-      float mx = -std::numeric_limits<float>::infinity ();
-      bool any = false;
+      float mx = -std::numeric_limits<float>::infinity (); // stays so when every superpoint is empty
       for (int sp = 0; sp < nsp_; ++sp)
-        if (offsets_[sp + 1] > offsets_[sp]) {
+        if (offsets_[sp + 1] > offsets_[sp])
           mx = std::max (mx, med[std::size_t (s)](sp, c));
-          any = true;
-        }
-      if (any && relevancy (mx) > best_val) {
-        best_val = relevancy (mx);
+      const float r = relevancy (mx);
+      if (mx > -std::numeric_limits<float>::infinity () && r > best_val) {
+        best_val = r;
         best = s;
       }
     }

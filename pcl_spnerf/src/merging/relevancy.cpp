@@ -93,6 +93,15 @@ medianIndex (const float* values, int n, int stride)
   return order[(n - 1) / 2];
 }
 
+float
+medianValue (const float* values, int n, std::vector<float>& scratch)
+{
+  scratch.assign (values, values + n);
+  const auto mid = scratch.begin () + (n - 1) / 2;
+  std::nth_element (scratch.begin (), mid, scratch.end ());
+  return *mid;
+}
+
 // ---------------------------------------------------------------------------------------
 AffinityResult
 affinity (const Eigen::VectorXf& relevancy, const EmbeddingMatrix& embeddings, int count, float weight,

@@ -7,6 +7,8 @@
 
 #include <Eigen/Core>
 
+#include <vector>
+
 namespace pcl
 {
 namespace spnerf
@@ -66,6 +68,12 @@ relevancyFromSimilarities (const Eigen::MatrixXf& sim_pos, const Eigen::MatrixXf
   * superpoint embedding must be), ties broken by position. -1 for n = 0. */
 int
 medianIndex (const float* values, int n, int stride = 1);
+
+/** \brief The value of the element medianIndex (values, n) picks, without sorting: a copy in
+  * \a scratch (reused between calls) and std::nth_element. Equal values are equal, so the tie
+  * order does not matter. n >= 1. */
+float
+medianValue (const float* values, int n, std::vector<float>& scratch);
 
 } // namespace merging
 } // namespace spnerf
