@@ -15,6 +15,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <cstdio>
 #include <algorithm>
 #include <mutex>
@@ -305,6 +307,44 @@ TEST (LanguageTrainer, FeatureViewsExtractOnlyKeyframes)
   nlohmann::json bad = c.toJson ();
   bad["feature_views"] = -1;
   EXPECT_THROW (language::LanguageTrainerConfig::fromJson (bad), InputError);
+}
+
+TEST (LanguageTrainer, BalancedRaySamplingIsUsedAndItsKeysAreStrict)
+{
+  Fixture& fx = fixture ();
+  language::LanguageTrainerConfig c = fx.config (false);
+  c.steps = 12;
+  c.language_start = 2;
+  c.consistency_start = 12;
+  const auto langLosses = [&] (const language::LanguageTrainerConfig& cfg) {
+    language::LanguageTrainer t (fx.images, fx.cloud, fx.superpoints, fx.extractor, cfg);
+    std::vector<double> l;
+    for (int s = 0; s < 8; ++s)
+      l.push_back (t.step ().loss_language);
+    return l;
+  };
+  const std::vector<double> uniform = langLosses (c);
+  language::LanguageTrainerConfig b = c;
+  b.ray_sampling = language::LanguageTrainerConfig::RaySampling::Balanced;
+  b.balanced.clusters = 4;
+  const std::vector<double> balanced = langLosses (b);
+  ASSERT_EQ (balanced.size (), uniform.size ());
+  for (std::size_t k = 2; k < balanced.size (); ++k)
+    EXPECT_TRUE (std::isfinite (balanced[k]) && balanced[k] != 0.0) << k;
+  EXPECT_NE (balanced, uniform);        // other rays, so other losses: the option is used
+  EXPECT_EQ (langLosses (b), balanced); // deterministic for a seed
+  // The keys round-trip and refuse bad values.
+  const nlohmann::json j = b.toJson ();
+  EXPECT_EQ (j.at ("ray_sampling"), "balanced");
+  EXPECT_EQ (language::LanguageTrainerConfig::fromJson (j).balanced.clusters, 4);
+  for (const auto& [key, value] : std::vector<std::pair<std::string, nlohmann::json>>{{"ray_sampling", "sideways"},
+                                                                                      {"ray_sampling_power", -1.0},
+                                                                                      {"ray_sampling_clusters", 0},
+                                                                                      {"ray_sampling_stride", 0}}) {
+    nlohmann::json bad = j;
+    bad[key] = value;
+    EXPECT_THROW (language::LanguageTrainerConfig::fromJson (bad), InputError) << key;
+  }
 }
 
 TEST (LanguageTrainer, LerfSceneUnitAndScaleInputByHand)
